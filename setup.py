@@ -1,9 +1,12 @@
-"""Build of the optional compiled sampled loop (src/adcc/_kernel/sampled_loop.cpp).
+"""Build of the optional Pinocchio shim (src/adcc/_kernel/pin_shim.cpp).
 
-Everything else is in pyproject.toml. The kernel is compiled against the C++ headers and
-libraries that the ``pin`` wheel ships (Eigen from ``cmeel-eigen``), both build requirements.
-If it cannot be built (no compiler, no headers), the install still succeeds and adcc uses its
-pure-Python loop (``optional=True``); ``adcc.sim.compiled.available()`` tells which.
+Everything else is in pyproject.toml. The shim is a tiny C API over Pinocchio's C++ (forward
+dynamics, frame kinematics) that the numba-compiled simulation calls; it is compiled against
+the C++ headers and libraries that the ``pin`` wheel ships (Eigen from ``cmeel-eigen``), both
+build requirements. If it cannot be built (no compiler, no headers), the install still
+succeeds and the same symbols are provided by ctypes callbacks over Pinocchio's Python
+bindings (``optional=True``); ``adcc.engines.dynamics.backend()`` tells which. Setting
+``ADCC_NO_KERNEL`` skips the build.
 """
 
 import os
@@ -26,12 +29,12 @@ def _extensions():
     pin = _cmeel_prefix("include/pinocchio")
     eig = _cmeel_prefix("include/eigen3/Eigen")
     if pin is None or eig is None:
-        print("adcc: pinocchio or Eigen headers not found; building without the kernel")
+        print("adcc: pinocchio or Eigen headers not found; building without the Pinocchio shim")
         return []
     return [
         Extension(
-            "adcc._kernel._sampled_loop",
-            sources=["src/adcc/_kernel/sampled_loop.cpp"],
+            "adcc._kernel._pin_shim",
+            sources=["src/adcc/_kernel/pin_shim.cpp"],
             include_dirs=[os.path.join(pin, "include"), os.path.join(eig, "include", "eigen3")],
             define_macros=[
                 ("NDEBUG", None),

@@ -1,7 +1,10 @@
 """Speed of the sampled loop: 10 s simulated, 1 kHz control, RK4, physics step = control step.
 
-Prints the real-time factor (simulated time / wall time of the loop) of planar2 and ur5 in
-contact, against the targets of issue #2 (planar2 >= 200x, ur5 >= 50x on one core).
+Prints the real-time factor (simulated time / wall time of the compiled loop, compile time
+excluded: a first run warms the cache) of planar2 and the UR5 in contact, with the paper's
+controller (known and unknown stiffness) and the plain joint PD, against the targets of the
+issue "One loop for every controller" (UR5 >= 140x for known and unknown stiffness and for
+pd, planar2 >= 400x, on one core).
 
 Usage: python benchmarks/bench_sampled.py [--duration 10] [--repeat 1]
 """
@@ -20,8 +23,10 @@ from adcc.run import run_setup
 from adcc.scenario import build_setup
 
 CASES = {
-    "planar2": ("planar2-line-known-stiffness", 200.0),
-    "ur5": ("ur5-plane-known-stiffness", 50.0),
+    "planar2": ("planar2-line-known-stiffness", {}, 400.0),
+    "ur5": ("ur5-plane-known-stiffness", {}, 140.0),
+    "ur5-pd": ("ur5-plane-known-stiffness", {"controller": {"type": "pd"}}, 140.0),
+    "ur5-unknown": ("ur5-plane-unknown-stiffness", {}, 140.0),
 }
 
 
@@ -30,14 +35,16 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
     ap.add_argument("--repeat", type=int, default=1, help="runs per robot (best is kept)")
     args = ap.parse_args(argv)
-    print(f"{'robot':8s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>8s} {'target':>7s}  contact")
-    for robot, (scn_name, target) in CASES.items():
+    print(f"{'case':12s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>8s} {'target':>7s}  contact")
+    for robot, (scn_name, extra, target) in CASES.items():
         scn = load_with(
             scn_name,
             task={"duration": args.duration},
             simulation={"mode": "sampled", "control_rate": 1000.0, "physics_dt": 0.001,
                         "integrator": "rk4"},
+            **extra,
         )  # fmt: skip
+        run_setup(build_setup(scn))  # warm-up: compile or load the cached loop
         best = None
         for _ in range(args.repeat):
             res = run_setup(build_setup(scn))
@@ -46,7 +53,7 @@ def main(argv=None) -> int:
         in_contact = bool((res.record.delta > 0).all())
         rtf = args.duration / best
         flag = "ok" if rtf >= target else "BELOW TARGET"
-        print(f"{robot:8s} {args.duration:8.1f} {best:9.3f} {rtf:8.1f} {target:7.0f}x  "
+        print(f"{robot:12s} {args.duration:8.1f} {best:9.3f} {rtf:8.1f} {target:7.0f}x  "
               f"{'yes' if in_contact else 'no'}  {flag}")  # fmt: skip
     return 0
 

@@ -6,21 +6,30 @@ import contextlib
 import io
 import json
 import math
+import zipfile
 
 import numpy as np
 import pytest
 import yaml
 
+from adcc import __version__
 from adcc.cli import build_parser, main
 from adcc.metrics import METRIC_NAMES
-from adcc.plots import FIGURES
+from adcc.plots import ALL_FIGURES, FIGURES
 from adcc.robots import robot_names
-from adcc.scenario import parse_scenario
+from adcc.scenario import build_setup, load_scenario, parse_scenario
 from conftest import DELETE, PLANAR2, SHIPPED, short_scenario, write_yaml
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 RUN_DURATION = 0.3  # [s]
 CONTROL_RATE = 1000.0  # [Hz], planar2 scenario's rate
+#: Files every run writes besides the figures (a contract of the output folder).
+DATA_FILES = {"metrics.json", "timeseries.npz", "units.json", "scenario.yaml"}
+#: Keys of metrics.json that describe the run (besides the metrics).
+RUN_KEYS = ("status", "scenario", "adcc_version", "mode", "controller", "model_knowledge",
+            "engine", "backend", "dynamics")  # fmt: skip
+#: Gains that make the planar2 run blow up within a few control periods.
+DIVERGING_GAINS = {"kp": 1.0e9, "kd": 1.0e3}
 
 
 def call(argv: list[str]) -> tuple[int, str, str]:
@@ -86,9 +95,15 @@ def test_run_exit_code_and_quiet_output(cli_run):
     assert "force final error" in stdout
 
 
+def test_figure_lists():
+    assert set(FIGURES) <= set(ALL_FIGURES)
+    assert set(ALL_FIGURES) - set(FIGURES) == {"adaptive_estimates.png", "generator.png"}
+
+
 def test_run_writes_exactly_the_contracted_files(cli_run):
     _, _, _, out, _ = cli_run
-    expected = {"metrics.json", "timeseries.npz", "scenario.yaml", *FIGURES}
+    # the paper's controller has estimates; known stiffness: no generator figure
+    expected = {*DATA_FILES, *FIGURES, "adaptive_estimates.png"}
     assert {p.name for p in out.iterdir()} == expected
     # No temporary folder left beside the output folder.
     assert sorted(p.name for p in out.parent.iterdir()) == ["out", "short.yaml"]
@@ -103,9 +118,23 @@ def test_run_metrics_json(cli_run):
         assert math.isfinite(value), f"{name} = {value}"
     assert metrics["scenario"] == data["name"]
     assert metrics["mode"] == "sampled"
+    assert "reason" not in metrics and "stop_time" not in metrics
     assert metrics["wall_time"] > 0
     assert metrics["realtime_factor"] == pytest.approx(RUN_DURATION / metrics["wall_time"])
     assert f"{metrics['force_final_error']:.4g} N" in stdout
+
+
+def test_run_metrics_json_describes_the_run(cli_run):
+    _, _, _, out, data = cli_run
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "ok"
+    assert metrics["adcc_version"] == __version__
+    assert metrics["controller"] == data["controller"]["type"] == "adaptive_decentralized"
+    assert metrics["model_knowledge"] == "nothing"
+    assert metrics["engine"] == "pinocchio"
+    assert metrics["backend"] == "compiled"
+    for key in RUN_KEYS:
+        assert isinstance(metrics[key], str) and metrics[key], key
 
 
 def test_run_timeseries_npz(cli_run):
@@ -114,17 +143,41 @@ def test_run_timeseries_npz(cli_run):
     n, k = 2, 1  # planar2: 2 joints, 1 surface coordinate
     shapes = {
         "t": (N,), "q": (N, n), "qdot": (N, n), "q_d": (N, n), "qdot_d": (N, n),
-        "tau": (N, n), "u": (N, n), "f_n": (N,), "f_nd": (N,), "delta": (N,),
-        "x_c": (N, k), "x_cd": (N, k), "beta_hat": (N, n, 3), "d_hat": (N, n, 3),
-        "epsilon": (N, n),
+        "tau": (N, n), "f_n": (N,), "f_nd": (N,), "delta": (N,), "x_c": (N, k),
+        "x_cd": (N, k), "contact_force": (N, 3), "position": (N, 3), "depth_d": (N,),
+        "adaptive.u": (N, n), "adaptive.beta_hat": (N, n, 3), "adaptive.d_hat": (N, n, 3),
+        "adaptive.epsilon": (N, n), "sensor.f_n": (N,),
     }  # fmt: skip
     with np.load(out / "timeseries.npz") as z:
         arrays = {name: z[name] for name in z.files}
     assert set(shapes) <= set(arrays)
+    assert not any(name.startswith("generator.") for name in arrays), "known stiffness"
     for name, shape in shapes.items():
         assert arrays[name].shape == shape, name
         assert np.isfinite(arrays[name]).all(), name
     np.testing.assert_allclose(arrays["t"], np.arange(N) / CONTROL_RATE, rtol=0, atol=1e-12)
+    # an ideal sensor (the scenario has none configured) measures the true force
+    np.testing.assert_array_equal(arrays["sensor.f_n"], arrays["f_n"])
+
+
+def test_run_timeseries_npz_is_uncompressed(cli_run):
+    _, _, _, out, _ = cli_run
+    with zipfile.ZipFile(out / "timeseries.npz") as zf:
+        infos = zf.infolist()
+    assert infos and all(i.compress_type == zipfile.ZIP_STORED for i in infos)
+
+
+def test_run_units_json_has_a_unit_for_every_array(cli_run):
+    _, _, _, out, _ = cli_run
+    units = json.loads((out / "units.json").read_text(encoding="utf-8"))
+    with np.load(out / "timeseries.npz") as z:
+        names = set(z.files)
+    assert set(units) == names
+    assert all(isinstance(u, str) and u for u in units.values()), units
+    expected = {"t": "s", "q": "rad", "qdot": "rad/s", "tau": "N·m", "f_n": "N", "delta": "m",
+                "position": "m", "adaptive.u": "N·m", "adaptive.epsilon": "N·m·rad",
+                "sensor.f_n": "N"}  # fmt: skip
+    assert {k: units[k] for k in expected} == expected
 
 
 def test_run_metrics_match_the_written_series(cli_run):
@@ -138,15 +191,42 @@ def test_run_metrics_match_the_written_series(cli_run):
     assert metrics["max_torque"] == pytest.approx(np.max(np.abs(tau)), rel=1e-12)
 
 
+def _without_gains(scn) -> dict:
+    dumped = scn.model_dump(mode="json")
+    dumped["controller"].pop("gains")
+    return dumped
+
+
 def test_run_scenario_yaml_reproduces_the_input(cli_run):
     _, _, _, out, data = cli_run
-    written = yaml.safe_load((out / "scenario.yaml").read_text())
-    assert parse_scenario(written) == parse_scenario(data)
+    written = parse_scenario(yaml.safe_load((out / "scenario.yaml").read_text()))
+    # The input, plus the gains the controller used (the input names none).
+    assert data["controller"].get("gains") is None
+    assert _without_gains(written) == _without_gains(parse_scenario(data))
+    used = build_setup(parse_scenario(data)).gains
+    assert written.controller.gains.model_dump(exclude_none=True) == used
+
+
+def test_run_scenario_yaml_reruns_to_the_same_result(cli_run, tmp_path):
+    _, _, _, out, _ = cli_run
+    again = tmp_path / "again"
+    rc, _, stderr = call(["run", str(out / "scenario.yaml"), "--out", str(again), "--quiet",
+                          "--no-plots"])  # fmt: skip
+    assert rc == 0, stderr
+    # the gains read back are the gains used: written again, the scenario is unchanged
+    assert load_scenario(again / "scenario.yaml") == load_scenario(out / "scenario.yaml")
+    first = json.loads((out / "metrics.json").read_text())
+    second = json.loads((again / "metrics.json").read_text())
+    assert second["force_final_error"] == first["force_final_error"]
+    with np.load(out / "timeseries.npz") as a, np.load(again / "timeseries.npz") as b:
+        assert a.files == b.files
+        for name in a.files:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
 
 def test_run_figures_are_png(cli_run):
     _, _, _, out, _ = cli_run
-    for name in FIGURES:
+    for name in (*FIGURES, "adaptive_estimates.png"):
         blob = (out / name).read_bytes()
         assert blob[:8] == PNG_MAGIC, name
         assert len(blob) > 1000, name
@@ -158,7 +238,7 @@ def test_run_no_plots_and_default_out(make_scenario, tmp_path, monkeypatch):
     rc, _, stderr = call(["run", str(scenario), "--no-plots", "--quiet"])
     assert rc == 0, stderr
     out = tmp_path / "runs" / short_scenario()["name"]
-    assert {p.name for p in out.iterdir()} == {"metrics.json", "timeseries.npz", "scenario.yaml"}
+    assert {p.name for p in out.iterdir()} == DATA_FILES
 
 
 def test_run_progress_on_stderr_without_quiet(make_scenario, tmp_path):
@@ -188,6 +268,11 @@ BAD_EDITS = {
     "unreachable-target": ({"surface.point": [5.0, 0.0, -5.0]}, ["t = "]),
     "wrong-initial-q-length": ({"robot.initial_q": [0.1]}, ["robot.initial_q", "[0.1]"]),
     "bad-mode": ({"simulation.mode": "hybrid"}, ["simulation.mode", "'hybrid'"]),
+    "unknown-controller-type": ({"controller.type": "mpc"}, ["controller.type", "'mpc'", "pd"]),
+    "pd-has-no-gamma": ({"controller": {"type": "pd", "gains": {"gamma": 0.1}}},
+                        ["controller.gains.gamma", "0.1", "pd"]),
+    "pd-nonpositive-kp": ({"controller": {"type": "pd", "gains": {"kp": 0.0}}},
+                          ["controller.gains.kp"]),
 }  # fmt: skip
 
 # Bad inputs that were once mishandled (the third entry says how); regressions now.
@@ -352,3 +437,141 @@ def test_no_plots_after_plots_leaves_no_stale_figures(make_scenario, tmp_path):
     assert main(["run", str(scenario), "--out", str(out), "--quiet", "--no-plots"]) == 0
     assert not list(out.glob("*.png"))
     assert (out / "metrics.json").exists()
+
+
+# ------------------------------------------------------------------- other controllers
+
+
+@pytest.fixture(scope="module")
+def pd_run(tmp_path_factory):
+    """A short planar2 run of the plain joint PD: (exit code, stdout, stderr, out dir)."""
+    root = tmp_path_factory.mktemp("pd_run")
+    data = short_scenario(PLANAR2, {"controller": {"type": "pd"}}, duration=RUN_DURATION)
+    out = root / "out"
+    rc, stdout, stderr = call(["run", str(write_yaml(root / "pd.yaml", data)), "--out",
+                               str(out), "--quiet"])  # fmt: skip
+    return rc, stdout, stderr, out
+
+
+def test_pd_run_writes_no_adaptive_estimates(pd_run):
+    rc, stdout, stderr, out = pd_run
+    assert rc == 0, stderr
+    assert stderr == ""
+    assert "force final error" in stdout
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
+    for name in FIGURES:
+        assert (out / name).read_bytes()[:8] == PNG_MAGIC, name
+
+
+def test_pd_run_outputs(pd_run):
+    _, _, _, out = pd_run
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "ok"
+    assert metrics["controller"] == "pd"
+    for name in METRIC_NAMES:
+        assert math.isfinite(metrics[name]), name
+    with np.load(out / "timeseries.npz") as z:
+        names = set(z.files)
+        assert z["t"].shape == (round(RUN_DURATION * CONTROL_RATE),)
+    assert not any(name.startswith("adaptive.") for name in names)
+    assert set(json.loads((out / "units.json").read_text(encoding="utf-8"))) == names
+    written = load_scenario(out / "scenario.yaml")
+    assert written.controller.type == "pd"
+    assert set(written.controller.gains.model_dump(exclude_none=True)) == {
+        "rough_inertia", "rated_torque", "kp", "kd"}  # fmt: skip
+
+
+def test_switching_controller_removes_the_stale_estimates_figure(make_scenario, tmp_path):
+    out = tmp_path / "out"
+    adaptive = make_scenario(duration=0.05, filename="adaptive.yaml")
+    assert main(["run", str(adaptive), "--out", str(out), "--quiet"]) == 0
+    assert (out / "adaptive_estimates.png").exists()
+    pd = make_scenario(edits={"controller.type": "pd"}, duration=0.05, filename="pd.yaml")
+    assert main(["run", str(pd), "--out", str(out), "--quiet"]) == 0
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
+
+
+@pytest.mark.parametrize("base", ["planar2-line-unknown-stiffness"])
+def test_unknown_stiffness_run_writes_the_generator_outputs(base, make_scenario, tmp_path):
+    out = tmp_path / "out"
+    rc, _, stderr = call(["run", str(make_scenario(base, duration=0.1)), "--out", str(out),
+                          "--quiet"])  # fmt: skip
+    assert rc == 0, stderr
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *ALL_FIGURES}
+    with np.load(out / "timeseries.npz") as z:
+        arrays = {name: z[name] for name in z.files}
+    N = arrays["t"].size
+    for name in ("generator.depth_d", "generator.stiffness_estimate", "sensor.f_n"):
+        assert arrays[name].shape == (N,), name
+        assert np.isfinite(arrays[name]).all(), name
+    units = json.loads((out / "units.json").read_text(encoding="utf-8"))
+    assert set(units) == set(arrays)
+    assert units["generator.depth_d"] == "m"
+    assert units["generator.stiffness_estimate"] == "N/m"
+
+
+# ---------------------------------------------------------------------------- divergence
+
+
+@pytest.fixture(scope="module")
+def diverged_run(tmp_path_factory):
+    """A planar2 run with absurd gains: (exit code, stdout, stderr, out dir, duration)."""
+    root = tmp_path_factory.mktemp("diverged_run")
+    duration = 0.1
+    data = short_scenario(PLANAR2, {"controller.gains": DIVERGING_GAINS}, duration=duration)
+    out = root / "out"
+    rc, stdout, stderr = call(["run", str(write_yaml(root / "div.yaml", data)), "--out",
+                               str(out), "--quiet"])  # fmt: skip
+    return rc, stdout, stderr, out, duration
+
+
+def test_diverged_run_exit_code_and_one_line(diverged_run):
+    rc, stdout, stderr, out, _ = diverged_run
+    assert rc == 3
+    assert "Traceback" not in stderr
+    assert stderr.startswith("adcc: diverged:")
+    assert stderr.endswith("\n") and stderr.count("\n") == 1, repr(stderr)
+    assert str(out) in stderr
+    assert f"wrote {out}/" in stdout
+    assert "force final error" not in stdout
+
+
+def test_diverged_run_metrics_json(diverged_run):
+    _, _, stderr, out, duration = diverged_run
+    assert {p.name for p in out.iterdir()} >= DATA_FILES
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "diverged"
+    assert isinstance(metrics["reason"], str) and metrics["reason"]
+    assert metrics["reason"] in stderr
+    stop = metrics["stop_time"]
+    assert isinstance(stop, float) and 0.0 < stop < duration
+    assert f"t = {stop:.4f} s" in stderr
+    for name in METRIC_NAMES:
+        assert name in metrics, name
+
+
+def test_diverged_run_timeseries_ends_at_the_stop(diverged_run):
+    _, _, _, out, duration = diverged_run
+    stop = json.loads((out / "metrics.json").read_text())["stop_time"]
+    with np.load(out / "timeseries.npz") as z:
+        arrays = {name: z[name] for name in z.files}
+    t = arrays["t"]
+    N = t.size
+    assert 0 < N < round(duration * CONTROL_RATE)
+    # the last recorded instant is the last control instant before the stop
+    assert t[-1] < stop <= t[-1] + 1.0 / CONTROL_RATE + 1e-12
+    np.testing.assert_allclose(t, np.arange(N) / CONTROL_RATE, rtol=0, atol=1e-12)
+    for name, arr in arrays.items():
+        assert arr.shape[0] == N, name
+        assert np.isfinite(arr).all(), f"{name}: the series must stop before the blow-up"
+    assert set(json.loads((out / "units.json").read_text(encoding="utf-8"))) == set(arrays)
+
+
+def test_diverged_run_without_quiet_ends_with_the_one_line(make_scenario, tmp_path):
+    scenario = make_scenario(edits={"controller.gains": DIVERGING_GAINS}, duration=0.1)
+    rc, _, stderr = call(["run", str(scenario), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert rc == 3
+    assert "Traceback" not in stderr
+    lines = stderr.splitlines()
+    assert lines[-1].startswith("adcc: diverged:")
+    assert sum(line.startswith("adcc: diverged:") for line in lines) == 1

@@ -7,9 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from adcc.contact import ContactModel, ContactState
+from adcc._jit import jit
+from adcc.contact import ContactModel, ContactState, contact_force
 from adcc.exceptions import ConfigError
-from adcc.surfaces import SURFACES, Cylinder, Plane, Sphere, make_surface
+from adcc.surfaces import SURFACES, Cylinder, PatchStiffness, Plane, Sphere, make_surface
+from adcc.surfaces.stiffness import KP_SIZE, constant_stiffness_params, stiffness_at
 
 SURFACE_PARAMS = {
     "plane": {"point": [0.1, -0.2, 0.3], "normal": [0.3, -0.2, 1.0]},
@@ -197,3 +199,100 @@ def test_bad_surface_arguments_raise_config_error():
     with pytest.raises(ConfigError) as info:
         make_surface("cone", radius=1.0)
     assert info.value.field == "surface.shape"
+
+
+# ---------------------------------------------------------------- compiled kernels
+
+
+@jit
+def _force_from_nopython(sp, kp, r):
+    f = np.empty(3)
+    xc = np.empty(2)
+    depth = contact_force(sp, kp, r, f, xc)
+    return depth, f, xc, stiffness_at(kp, xc)
+
+
+def test_stiffness_parameter_vectors():
+    kp = constant_stiffness_params(1234)
+    np.testing.assert_array_equal(kp, [0.0, 1234.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert kp.shape == (KP_SIZE,) == (7,)
+    assert not kp.flags.writeable
+    patch = PatchStiffness(2.0e4, [0.05, -0.02], radius=0.015, stiffness=3.0e3, blend=0.01)
+    kp = patch.kernel_params()
+    np.testing.assert_array_equal(kp, [1.0, 2.0e4, 0.05, -0.02, 0.015, 3.0e3, 0.01])
+    assert not kp.flags.writeable
+    assert patch.kernel_params() is kp
+    for bad in (0.0, -1.0, float("nan"), "stiff", True):
+        with pytest.raises(ConfigError) as info:
+            constant_stiffness_params(bad)
+        assert info.value.field == "contact.stiffness"
+    unknown = np.array([5.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert math.isnan(stiffness_at(unknown, np.zeros(2)))
+
+
+def test_patch_stiffness_call_is_the_kernel():
+    patch = PatchStiffness(2.0e4, [0.05, -0.02], radius=0.015, stiffness=3.0e3, blend=0.01)
+    rng = np.random.default_rng(21)
+    for _ in range(200):
+        xc = np.array([0.05, -0.02]) + rng.uniform(-0.04, 0.04, size=2)
+        assert patch(xc) == stiffness_at(patch.kernel_params(), xc)
+        assert patch(list(xc)) == patch(xc)
+    assert patch([0.05, -0.02]) == 3.0e3
+    assert patch([0.5, 0.5]) == 2.0e4
+    with pytest.raises(ValueError, match=r"\(2,\)"):
+        patch([0.05])
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_contact_force_kernel_on_a_patch_is_k_delta_n(shape):
+    surf = make_surface(shape, **SURFACE_PARAMS[shape])
+    patch = PatchStiffness(2.0e4, [0.02, 0.01], radius=0.03, stiffness=3.0e3, blend=0.02)
+    model = ContactModel(surf, patch)
+    sp, kp = model.kernel_params()
+    assert sp is surf.kernel_params()
+    assert kp is patch.kernel_params()
+    rng = np.random.default_rng(22)
+    ks = set()
+    for _ in range(60):
+        xc = np.array([0.02, 0.01]) + rng.uniform(-0.07, 0.07, size=2)
+        depth = float(rng.uniform(-0.005, 0.01))
+        r = surf.compute_point(xc, depth)
+        d, f, xc_k, k = _force_from_nopython(sp.copy(), kp.copy(), r)
+        assert d == surf.compute_depth(r)
+        np.testing.assert_array_equal(xc_k, surf.compute_coordinates(r))
+        np.testing.assert_allclose(xc_k, xc, atol=1e-12)
+        assert k == patch(xc_k)
+        if d > 0.0:
+            ks.add(k)
+            np.testing.assert_allclose(f, k * d * surf.compute_normal(r), rtol=1e-12, atol=0)
+        else:
+            np.testing.assert_array_equal(f, np.zeros(3))
+        # The model's methods are the kernel.
+        force, depth_m = model.compute_force(r)
+        assert depth_m == d
+        np.testing.assert_array_equal(force, f)
+        assert model.stiffness_at(r) == k
+        state = model.compute_contact_state(r)
+        np.testing.assert_array_equal(state.coordinates, xc_k)
+        np.testing.assert_array_equal(state.force, f)
+    assert 3.0e3 in ks and 2.0e4 in ks and len(ks) > 2  # inside, outside and in the ring
+
+
+def test_constant_stiffness_kernel_params():
+    surf = Plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+    sp, kp = ContactModel(surf, 1500).kernel_params()
+    assert sp is surf.kernel_params()
+    np.testing.assert_array_equal(kp, constant_stiffness_params(1500.0))
+    f = np.empty(3)
+    xc = np.empty(2)
+    depth = contact_force(sp, kp, np.array([0.3, -0.1, -0.002]), f, xc)
+    assert depth == pytest.approx(0.002)
+    np.testing.assert_allclose(f, [0.0, 0.0, 1500.0 * depth])
+    np.testing.assert_allclose(xc, [0.3, -0.1])
+
+
+def test_stiffness_callable_has_no_kernel_params():
+    model = ContactModel(Plane([0, 0, 0], [0, 0, 1]), lambda x_c: 1.0e3)
+    with pytest.raises(ConfigError) as info:
+        model.kernel_params()
+    assert info.value.field == "contact.stiffness"

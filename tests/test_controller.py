@@ -1,9 +1,11 @@
 """Tests of adcc.controllers: the adaptive law (3.13)–(3.16), the decentralized controller, the
-default gains and the positive definiteness that the proof of Theorem 3.1 needs.
+PD controller, the default gains and the positive definiteness that the proof of Theorem 3.1
+needs.
 
 Every reference value is computed here independently of the implementation (plain formulas,
 per-joint Python loops), so that a wrong sign, a swapped branch or a coupling between joints
-makes a test fail.
+makes a test fail. The law functions are scalar (one joint's servo); where a test feeds them
+arrays it applies them element by element.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from adcc.controllers import (
     AdaptiveGains,
     AdaptiveJointServo,
     GainRules,
+    PDController,
     default_gains,
     round_up_inertia,
 )
@@ -29,6 +32,7 @@ from adcc.controllers import adaptive_law as law
 from adcc.exceptions import ConfigError
 from adcc.robots import Robot, load_robot, robot_names
 from adcc.scenario import build_gains, build_setup, load_scenario, parse_scenario
+from adcc.types import make_observation, make_reference
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 SCENARIO_FILES = sorted(SCENARIO_DIR.glob("*.yaml"))
@@ -37,6 +41,12 @@ SCENARIO_FILES = sorted(SCENARIO_DIR.glob("*.yaml"))
 ROUGH6 = np.array([1.1, 2.7, 0.9, 0.25, 0.25, 0.02])
 RATED6 = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])
 PERIOD = 1.0e-3
+
+# The scalar law functions applied element by element (broadcasting like numpy).
+compensation = np.vectorize(law.compute_compensation, otypes=[float])
+effective_epsilon = np.vectorize(law.compute_effective_epsilon, otypes=[float])
+projection = np.vectorize(law.compute_projection, otypes=[float])
+sliding_variable = np.vectorize(law.compute_sliding_variable, otypes=[float])
 
 
 def _gains6(law_name: str = "sampled") -> AdaptiveGains:
@@ -50,6 +60,56 @@ def _random_signals(rng: np.random.Generator, n: int, scale: float = 0.2):
     q = q_d + rng.uniform(-scale, scale, n)
     v = v_d + rng.uniform(-5 * scale, 5 * scale, n)
     return q, v, q_d, v_d
+
+
+def _step(ctrl, q, v, q_d, v_d, dt):
+    """One sampled step (the Command)."""
+    return ctrl.compute(make_observation(0.0, q, v), make_reference(q_d, v_d), dt)
+
+
+def _output(ctrl, q, v, q_d, v_d):
+    """The Command at the current state (continuous mode)."""
+    return ctrl.compute_output(make_observation(0.0, q, v), make_reference(q_d, v_d))
+
+
+def _derivative(ctrl, q, v, q_d, v_d):
+    """The state derivative at the current state (continuous mode)."""
+    return ctrl.compute_state_derivative(make_observation(0.0, q, v), make_reference(q_d, v_d))
+
+
+def _flat_state(beta, dhat, eps, integ):
+    """Flat controller state, joint after joint: [β̂_i (3), d̂_i (3), ε_i, ∫e1_i]."""
+    beta, dhat = np.asarray(beta, float), np.asarray(dhat, float)
+    eps, integ = np.asarray(eps, float), np.asarray(integ, float)
+    return np.concatenate([np.r_[beta[i], dhat[i], eps[i], integ[i]] for i in range(beta.shape[0])])
+
+
+def _joint_params(**kw) -> np.ndarray:
+    """One joint's gain vector with harmless defaults (no leakage, no projection, κ_I = 0)."""
+    g = {
+        "kp": 100.0,
+        "kd": 10.0,
+        "gamma": 0.04,
+        "gain_beta": np.ones(3),
+        "gain_d": np.ones(3),
+        "epsilon_decay": 1.0,
+        "epsilon0": 0.1,
+        "beta0": np.zeros(3),
+        "d0": np.zeros(3),
+        "sigma": 0.0,
+        "upper_beta": np.full(3, np.inf),
+        "upper_d": np.full(3, np.inf),
+        "gain_limit": np.inf,
+        "integral_rate": 0.0,
+        "integral_limit": np.inf,
+    } | kw
+    return law.pack_joint_params(g)
+
+
+def _joint_rates(jp, js, q, v, q_d, v_d, z):
+    ds = np.full(law.JOINT_STATE, np.nan)
+    law.joint_rates(jp, np.ascontiguousarray(js, dtype=float), q, v, q_d, v_d, z, ds)
+    return ds
 
 
 def _reference_compensation(z, rho, eps):
@@ -125,17 +185,17 @@ def test_compensation_is_the_two_branch_law_with_corrected_sign():
     z, rho, eps = _random_law_inputs(rng)
     inner = rho * np.abs(z) <= eps
     assert 500 < inner.sum() < z.size - 500, "both branches must be exercised"
-    u = law.compute_compensation(z, rho, eps)
+    u = compensation(z, rho, eps)
     ref = _reference_compensation(z, rho, eps)
     np.testing.assert_allclose(u, ref, rtol=1e-13, atol=0.0)
     assert np.all(u[z == 0.0] == 0.0)
     # Outer branch is saturated at ρ with the sign opposite to z.
     out = ~inner
     np.testing.assert_allclose(u[out], -rho[out] * np.sign(z[out]), rtol=1e-13)
-    # Scalars (one joint's servo) give the same numbers.
+    # Plain Python floats (one joint's servo) give the same numbers.
     for k in range(0, z.size, 397):
-        assert float(law.compute_compensation(z[k], rho[k], eps[k])) == pytest.approx(
-            ref[k], rel=1e-13, abs=0.0
+        assert law.compute_compensation(float(z[k]), float(rho[k]), float(eps[k])) == (
+            pytest.approx(ref[k], rel=1e-13, abs=0.0)
         )
 
 
@@ -146,9 +206,9 @@ def test_compensation_is_continuous_across_the_switching_surface():
     sign = rng.choice([-1.0, 1.0], 500)
     z_s = sign * eps / rho  # ρ|z| = ε
     rel = 1e-9
-    u_in = law.compute_compensation(z_s * (1 - rel), rho, eps)
-    u_on = law.compute_compensation(z_s, rho, eps)
-    u_out = law.compute_compensation(z_s * (1 + rel), rho, eps)
+    u_in = compensation(z_s * (1 - rel), rho, eps)
+    u_on = compensation(z_s, rho, eps)
+    u_out = compensation(z_s * (1 + rel), rho, eps)
     np.testing.assert_allclose(u_on, -rho * sign, rtol=1e-12)
     np.testing.assert_allclose(u_in, -rho * sign, rtol=3 * rel)
     np.testing.assert_allclose(u_out, -rho * sign, rtol=1e-12)
@@ -157,7 +217,7 @@ def test_compensation_is_continuous_across_the_switching_surface():
 def test_compensation_opposes_the_sliding_variable():
     rng = np.random.default_rng(3)
     z, rho, eps = _random_law_inputs(rng)
-    u = law.compute_compensation(z, rho, eps)
+    u = compensation(z, rho, eps)
     assert np.all(z * u <= 0.0)
     assert np.all(np.abs(u) <= rho * (1 + 1e-15))  # |u| ≤ ρ in both branches
 
@@ -166,7 +226,7 @@ def test_lyapunov_bracket_of_3_22_is_negative():
     """z u + ρ|z| − ε ≤ −3ε/4 in the boundary layer and = −ε outside it."""
     rng = np.random.default_rng(4)
     z, rho, eps = _random_law_inputs(rng)
-    u = law.compute_compensation(z, rho, eps)
+    u = compensation(z, rho, eps)
     bracket = z * u + rho * np.abs(z) - eps
     assert np.all(bracket < 0.0)
     inner = rho * np.abs(z) <= eps
@@ -176,7 +236,7 @@ def test_lyapunov_bracket_of_3_22_is_negative():
     assert np.all(np.abs(bracket[out] + eps[out]) <= slack)
     # The inner bound is attained at ρ|z| = ε/2.
     z_half = 0.5 * eps / np.maximum(rho, 1e-300)
-    b_half = z_half * law.compute_compensation(z_half, rho, eps) + rho * z_half - eps
+    b_half = z_half * compensation(z_half, rho, eps) + rho * z_half - eps
     ok = rho > 0
     np.testing.assert_allclose(b_half[ok], -0.75 * eps[ok], rtol=1e-12)
 
@@ -186,7 +246,7 @@ def test_effective_epsilon_caps_the_boundary_layer_gain():
     eps = 10.0 ** rng.uniform(-6, 0, 2000)
     rho = 10.0 ** rng.uniform(-3, 3, 2000)
     k_max = 10.0 ** rng.uniform(0, 4, 2000)
-    eff = law.compute_effective_epsilon(eps, rho, k_max)
+    eff = effective_epsilon(eps, rho, k_max)
     assert np.all(eff >= eps)
     assert np.all(rho**2 / eff <= k_max * (1 + 1e-12))
     capped = rho**2 / eps > k_max
@@ -195,7 +255,7 @@ def test_effective_epsilon_caps_the_boundary_layer_gain():
     np.testing.assert_array_equal(eff[~capped], eps[~capped])
     np.testing.assert_allclose(rho[capped] ** 2 / eff[capped], k_max[capped], rtol=1e-12)
     # gain_limit = inf is the paper's law.
-    np.testing.assert_array_equal(law.compute_effective_epsilon(eps, rho, np.inf), eps)
+    np.testing.assert_array_equal(effective_epsilon(eps, rho, np.inf), eps)
 
 
 # --------------------------------------------------------------------- regressors and ρ
@@ -203,15 +263,32 @@ def test_effective_epsilon_caps_the_boundary_layer_gain():
 
 def test_regressor_sliding_variable_and_rho():
     rng = np.random.default_rng(6)
-    x, xd = rng.normal(size=7), rng.normal(size=7)
-    w = law.compute_regressor(x, xd)
-    np.testing.assert_array_equal(w, np.column_stack([np.ones(7), np.abs(x), np.abs(xd)]))
-    np.testing.assert_array_equal(law.compute_regressor(-0.3, 2.0), [1.0, 0.3, 2.0])
-    e1, e2 = rng.normal(size=7), rng.normal(size=7)
-    np.testing.assert_allclose(law.compute_sliding_variable(e1, e2, 0.04), e1 + 0.04 * e2)
-    b, d, phi = rng.random((7, 3)), rng.random((7, 3)), rng.random((7, 3))
-    ref = [b[i] @ w[i] + d[i] @ phi[i] for i in range(7)]
-    np.testing.assert_allclose(law.compute_rho(b, d, w, phi), ref, rtol=1e-14)
+    # The regressors, one entry at a time: a unit β̂ picks w(ξ_d) = (1, |q_d|, |q̇_d|), a unit
+    # d̂ picks φ = (1, |q|, |q̇|).
+    q_d, v_d, q, v = -0.3, 2.0, 0.7, -1.5
+    unit, zero = np.eye(3), np.zeros(3)
+    w = [law.compute_rho(unit[k], zero, q_d, v_d, q, v) for k in range(3)]
+    phi = [law.compute_rho(zero, unit[k], q_d, v_d, q, v) for k in range(3)]
+    assert w == [1.0, 0.3, 2.0]
+    assert phi == [1.0, 0.7, 1.5]
+    # z = e1 + γ e2 + κ_I ∫e1; κ_I = 0 is N6 whatever the integral holds.
+    e1, e2, integ = rng.normal(size=7), rng.normal(size=7), rng.normal(size=7)
+    kappa = rng.uniform(0.5, 20.0, 7)
+    np.testing.assert_allclose(sliding_variable(e1, e2, 0.04, integ, 0.0), e1 + 0.04 * e2)
+    np.testing.assert_allclose(
+        sliding_variable(e1, e2, 0.04, integ, kappa), e1 + 0.04 * e2 + kappa * integ, rtol=1e-14
+    )
+    # ρ̂_i = β̂_iᵀ w_i + d̂_iᵀ φ_i, joint by joint, with w ≠ φ (β̂ and d̂ not interchangeable).
+    b, d = rng.random((7, 3)), rng.random((7, 3))
+    qd, vd = rng.normal(size=7), rng.normal(size=7)
+    qq, vv = rng.normal(size=7), rng.normal(size=7)
+    for i in range(7):
+        wi = np.array([1.0, abs(qd[i]), abs(vd[i])])
+        pi = np.array([1.0, abs(qq[i]), abs(vv[i])])
+        got = law.compute_rho(b[i], d[i], qd[i], vd[i], qq[i], vv[i])
+        assert got == pytest.approx(b[i] @ wi + d[i] @ pi, rel=1e-14)
+        swapped = law.compute_rho(d[i], b[i], qd[i], vd[i], qq[i], vv[i])
+        assert got != pytest.approx(swapped, rel=1e-6)
 
 
 # --------------------------------------------------------------------- adaptive laws (3.15)–(3.16)
@@ -220,41 +297,45 @@ def test_regressor_sliding_variable_and_rho():
 def test_estimate_rates_without_leakage_are_the_paper_laws():
     rng = np.random.default_rng(7)
     n = 5
-    z = rng.normal(size=n)
-    w, phi = rng.random((n, 3)) * 3, rng.random((n, 3)) * 3
+    z = rng.normal(size=n)  # given to the rates as is (not recomputed from the signals)
+    q, v, q_d, v_d = (rng.normal(size=n) * 2 for _ in range(4))
     gb, gd = rng.random((n, 3)) * 100, rng.random((n, 3)) * 100
     b, d = rng.random((n, 3)), rng.random((n, 3))
-    rb, rd = law.compute_estimate_rates(z, w, phi, gb, gd, b, d, 0.0, b * 0.3, d * 0.7)
-    np.testing.assert_allclose(rb, gb * np.abs(z)[:, None] * w, rtol=1e-15, atol=0)
-    np.testing.assert_allclose(rd, gd * np.abs(z)[:, None] * phi, rtol=1e-15, atol=0)
-    assert np.all(rb >= 0) and np.all(rd >= 0)  # |z|: estimates never decrease
-    # One joint (scalar z, (3,) vectors).
-    rb0, rd0 = law.compute_estimate_rates(
-        z[0], w[0], phi[0], gb[0], gd[0], b[0], d[0], 0.0, b[0], d[0]
-    )
-    np.testing.assert_allclose(rb0, gb[0] * abs(z[0]) * w[0], rtol=1e-15)
-    np.testing.assert_allclose(rd0, gd[0] * abs(z[0]) * phi[0], rtol=1e-15)
+    for i in range(n):
+        jp = _joint_params(gain_beta=gb[i], gain_d=gd[i], beta0=b[i] * 0.3, d0=d[i] * 0.7)
+        js = np.r_[b[i], d[i], 0.2, 0.0]
+        ds = _joint_rates(jp, js, q[i], v[i], q_d[i], v_d[i], z[i])
+        w = np.array([1.0, abs(q_d[i]), abs(v_d[i])])
+        phi = np.array([1.0, abs(q[i]), abs(v[i])])
+        np.testing.assert_allclose(ds[0:3], gb[i] * abs(z[i]) * w, rtol=1e-15, atol=0)
+        np.testing.assert_allclose(ds[3:6], gd[i] * abs(z[i]) * phi, rtol=1e-15, atol=0)
+        assert np.all(ds[:6] >= 0)  # |z|: estimates never decrease
 
 
 def test_estimate_rates_with_leakage():
     rng = np.random.default_rng(8)
     n = 4
     z = rng.normal(size=n)
-    w, phi = rng.random((n, 3)), rng.random((n, 3))
+    q, v, q_d, v_d = (rng.normal(size=n) for _ in range(4))
     gb, gd = rng.random((n, 3)) * 10, rng.random((n, 3)) * 10
     b, d = rng.random((n, 3)) * 5, rng.random((n, 3)) * 5
     b0, d0 = rng.random((n, 3)), rng.random((n, 3))
     sigma = np.array([0.0, 0.05, 1.0, 7.0])
-    rb, rd = law.compute_estimate_rates(z, w, phi, gb, gd, b, d, sigma, b0, d0)
-    az, s = np.abs(z)[:, None], sigma[:, None]
-    np.testing.assert_allclose(rb, gb * az * w - s * (b - b0), rtol=1e-13, atol=1e-15)
-    np.testing.assert_allclose(rd, gd * az * phi - s * (d - d0), rtol=1e-13, atol=1e-15)
-    # With z = 0 the leakage pulls the estimates back towards their initial values.
-    rb, rd = law.compute_estimate_rates(
-        np.zeros(n), w, phi, gb, gd, b0 + 1.0, d0 + 1.0, 2.0, b0, d0
-    )
-    np.testing.assert_allclose(rb, -2.0 * np.ones((n, 3)))
-    np.testing.assert_allclose(rd, -2.0 * np.ones((n, 3)))
+    for i in range(n):
+        jp = _joint_params(gain_beta=gb[i], gain_d=gd[i], beta0=b0[i], d0=d0[i], sigma=sigma[i])
+        ds = _joint_rates(jp, np.r_[b[i], d[i], 0.2, 0.0], q[i], v[i], q_d[i], v_d[i], z[i])
+        w = np.array([1.0, abs(q_d[i]), abs(v_d[i])])
+        phi = np.array([1.0, abs(q[i]), abs(v[i])])
+        az, s = abs(z[i]), sigma[i]
+        np.testing.assert_allclose(ds[0:3], gb[i] * az * w - s * (b[i] - b0[i]), rtol=1e-13,
+                                   atol=1e-15)  # fmt: skip
+        np.testing.assert_allclose(ds[3:6], gd[i] * az * phi - s * (d[i] - d0[i]), rtol=1e-13,
+                                   atol=1e-15)  # fmt: skip
+        # With z = 0 the leakage pulls the estimates back towards their initial values.
+        jp = _joint_params(gain_beta=gb[i], gain_d=gd[i], beta0=b0[i], d0=d0[i], sigma=2.0)
+        ds = _joint_rates(jp, np.r_[b0[i] + 1, d0[i] + 1, 0.2, 0.0], q[i], v[i], q_d[i],
+                          v_d[i], 0.0)  # fmt: skip
+        np.testing.assert_allclose(ds[:6], -2.0 * np.ones(6))
 
 
 def test_projection_zeroes_only_rates_that_leave_the_box():
@@ -262,22 +343,21 @@ def test_projection_zeroes_only_rates_that_leave_the_box():
     est = np.array([0.0, 0.0, 0.0, 1.0, 1.0, 3.0, 3.0, 3.0, -0.1, 3.5, 1.5])
     rate = np.array([-2.0, 0.0, 2.0, -2.0, 2.0, 2.0, 0.0, -2.0, -1.0, 1.0, 0.0])
     want = np.array([0.0, 0.0, 2.0, -2.0, 2.0, 0.0, 0.0, -2.0, 0.0, 0.0, 0.0])
-    np.testing.assert_array_equal(law.compute_projection(est, rate, upper), want)
+    np.testing.assert_array_equal(projection(est, rate, upper), want)
     rng = np.random.default_rng(9)
     est = rng.choice([0.0, 1.0, 2.0], size=(50, 3)) * rng.uniform(0.5, 1.0, (50, 3))
     est[rng.random((50, 3)) < 0.3] = 0.0
     upper = rng.uniform(0.5, 2.0, (50, 3))
     est = np.minimum(est, upper)
     rate = rng.normal(size=(50, 3))
-    got = law.compute_projection(est, rate, upper)
+    got = projection(est, rate, upper)
     leaving = ((est <= 0) & (rate < 0)) | ((est >= upper) & (rate > 0))
     assert leaving.any() and (~leaving).any()
     np.testing.assert_array_equal(got[leaving], 0.0)
     np.testing.assert_array_equal(got[~leaving], rate[~leaving])
     # No bound (inf): only the lower bound acts.
-    np.testing.assert_array_equal(
-        law.compute_projection(np.array([5.0]), np.array([1e9]), np.inf), [1e9]
-    )
+    assert law.compute_projection(5.0, 1e9, np.inf) == 1e9
+    assert law.compute_projection(0.0, -1e9, np.inf) == 0.0
 
 
 # --------------------------------------------------------------------- the controller
@@ -295,34 +375,64 @@ def test_controller_step_matches_independent_reference():
             dt = rng.uniform(0.5e-3, 2e-3)
             tau_ref, state = _reference_step(g, state, q, v, q_d, v_d, dt)
             ctrl_integral_before = ctrl.integral.copy()
-            out = ctrl.compute_torque(q, v, q_d, v_d, dt)
+            out = _step(ctrl, q, v, q_d, v_d, dt)
+            sig = out.signals
             np.testing.assert_allclose(out.tau, tau_ref, rtol=1e-12, atol=1e-12)
             z_ref = (q - q_d) + g.gamma * (v - v_d) + g.integral_rate * ctrl_integral_before
-            np.testing.assert_allclose(out.z, z_ref, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(sig["z"], z_ref, rtol=1e-12, atol=1e-15)
             np.testing.assert_allclose(
-                out.tau, out.u - g.kp * (q - q_d) - g.kd * (v - v_d), rtol=1e-14, atol=1e-12
+                out.tau, sig["u"] - g.kp * (q - q_d) - g.kd * (v - v_d), rtol=1e-14, atol=1e-12
             )
             np.testing.assert_allclose(ctrl.beta_hat, state[0], rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(ctrl.d_hat, state[1], rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(ctrl.epsilon, state[2], rtol=1e-12, atol=0)
             np.testing.assert_allclose(ctrl.integral, state[3], rtol=1e-12, atol=1e-15)
+            # The recorded estimates are those after the step.
+            np.testing.assert_array_equal(sig["beta_hat"], ctrl.beta_hat)
+            np.testing.assert_array_equal(sig["d_hat"], ctrl.d_hat)
         assert np.any(ctrl.beta_hat > g.beta0)  # the estimates did adapt
         if law_name == "sampled":
             assert np.any(g.integral_rate > 0) and np.any(ctrl.integral != 0)
 
 
-def test_controller_holds_no_model():
-    params = list(inspect.signature(AdaptiveDecentralizedController.__init__).parameters)
-    assert params == ["self", "gains"]
-    ctrl = AdaptiveDecentralizedController(_gains6())
-    rng = np.random.default_rng(11)
-    ctrl.compute_torque(*_random_signals(rng, 6), 1e-3)
-    allowed = (np.ndarray, float, int, str, AdaptiveGains, type(None))
+def _independent_params(g: AdaptiveGains) -> np.ndarray:
+    """[n, jp_0, …] laid out as adaptive_law's docstring says, from the gains alone."""
+    rows = [[float(g.n)]]
+    for i in range(g.n):
+        rows.append(np.r_[g.kp[i], g.kd[i], g.gamma, g.gain_beta[i], g.gain_d[i],
+                          g.epsilon_decay[i], g.epsilon0[i], g.beta0[i], g.d0[i], g.sigma[i],
+                          g.upper_beta[i], g.upper_d[i], g.gain_limit[i], g.integral_rate[i],
+                          g.integral_limit[i]])  # fmt: skip
+    return np.concatenate(rows)
+
+
+def _assert_holds_no_model(ctrl, allowed):
     for name, value in vars(ctrl).items():
         assert isinstance(value, allowed), f"attribute {name!r} is a {type(value).__name__}"
         assert not isinstance(value, Robot | pin.Model | pin.Data)
+        assert name not in ("robot", "model", "data", "nominal"), name
+    assert ctrl.model_knowledge == "nothing"
+
+
+def test_controller_holds_no_model():
+    params = list(inspect.signature(AdaptiveDecentralizedController.__init__).parameters)
+    assert params == ["self", "gains"]
+    g = _gains6()
+    ctrl = AdaptiveDecentralizedController(g)
+    rng = np.random.default_rng(11)
+    _step(ctrl, *_random_signals(rng, 6), 1e-3)
+    _assert_holds_no_model(ctrl, (np.ndarray, float, int, str, AdaptiveGains, type(None)))
     for name in AdaptiveGains.__dataclass_fields__:
         assert isinstance(getattr(ctrl.gains, name), np.ndarray | float), name
+    # Its parameters are the gains and nothing else.
+    np.testing.assert_array_equal(ctrl.params, _independent_params(g))
+    # The PD controller: K_P and K_D only.
+    params = list(inspect.signature(PDController.__init__).parameters)
+    assert params == ["self", "kp", "kd"]
+    pd = PDController(g.kp, g.kd)
+    _step(pd, *_random_signals(rng, 6), 1e-3)
+    _assert_holds_no_model(pd, (np.ndarray, float, int, str, type(None)))
+    np.testing.assert_array_equal(pd.params, np.r_[6.0, g.kp, g.kd])
 
 
 @pytest.mark.parametrize("law_name", ["paper", "sampled"])
@@ -334,22 +444,23 @@ def test_controller_is_decentralized(law_name):
     ctrl = AdaptiveDecentralizedController(g)
     for _ in range(4):
         for _ in range(15):  # let the states evolve
-            ctrl.compute_torque(*_random_signals(rng, n), PERIOD)
+            _step(ctrl, *_random_signals(rng, n), PERIOD)
         signals = _random_signals(rng, n)
         base = copy.deepcopy(ctrl)
-        tau = base.compute_torque(*signals, PERIOD).tau
+        tau = _step(base, *signals, PERIOD).tau
         for j in range(n):
             for s in range(4):
                 pert = [a.copy() for a in signals]
                 pert[s][j] += rng.uniform(0.05, 0.1) * rng.choice([-1.0, 1.0])
                 other = copy.deepcopy(ctrl)
-                tau_p = other.compute_torque(*pert, PERIOD).tau
+                tau_p = _step(other, *pert, PERIOD).tau
                 keep = np.arange(n) != j
                 assert np.array_equal(tau_p[keep], tau[keep]), (j, s)
                 assert tau_p[j] != tau[j], (j, s)
                 assert np.array_equal(other.beta_hat[keep], base.beta_hat[keep])
                 assert np.array_equal(other.d_hat[keep], base.d_hat[keep])
                 assert np.array_equal(other.epsilon[keep], base.epsilon[keep])
+                assert np.array_equal(other.integral[keep], base.integral[keep])
         ctrl = base
 
 
@@ -363,7 +474,7 @@ def test_vectorized_controller_equals_independent_joint_servos(law_name):
     for _ in range(200):
         q, v, q_d, v_d = _random_signals(rng, g.n, scale=0.3)
         dt = rng.uniform(0.5e-3, 2e-3)
-        tau = ctrl.compute_torque(q, v, q_d, v_d, dt).tau
+        tau = _step(ctrl, q, v, q_d, v_d, dt).tau
         tau_s = [s.compute_torque(q[i], v[i], q_d[i], v_d[i], dt) for i, s in enumerate(servos)]
         np.testing.assert_allclose(tau, tau_s, rtol=1e-12, atol=1e-12)
         hit_bound |= bool(np.any(ctrl.beta_hat >= g.upper_beta))
@@ -371,6 +482,7 @@ def test_vectorized_controller_equals_independent_joint_servos(law_name):
         np.testing.assert_allclose(s.beta_hat, ctrl.beta_hat[i], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(s.d_hat, ctrl.d_hat[i], rtol=1e-12, atol=1e-12)
         assert s.epsilon == pytest.approx(ctrl.epsilon[i], rel=1e-12)
+        assert s.integral == pytest.approx(ctrl.integral[i], rel=1e-12, abs=1e-15)
     assert hit_bound == (law_name == "sampled")  # the projection was exercised
 
 
@@ -382,7 +494,7 @@ def test_sampled_update_decays_epsilon_exactly():
     for _ in range(100):
         before = ctrl.epsilon.copy()
         dt = rng.uniform(1e-4, 5e-2)
-        ctrl.compute_torque(*_random_signals(rng, g.n), dt)
+        _step(ctrl, *_random_signals(rng, g.n), dt)
         total += dt
         np.testing.assert_allclose(
             ctrl.epsilon, before * np.exp(-g.epsilon_decay * dt), rtol=1e-15, atol=0
@@ -400,18 +512,26 @@ def test_sampled_update_keeps_estimates_in_their_box_with_huge_rates():
     ctrl = AdaptiveDecentralizedController(g)
     rng = np.random.default_rng(15)
     for _ in range(30):
-        ctrl.compute_torque(*_random_signals(rng, g.n), 1e-3)
+        _step(ctrl, *_random_signals(rng, g.n), 1e-3)
         assert np.all(ctrl.beta_hat >= 0) and np.all(ctrl.beta_hat <= g.upper_beta)
         assert np.all(ctrl.d_hat >= 0) and np.all(ctrl.d_hat <= g.upper_d)
     np.testing.assert_array_equal(ctrl.beta_hat, g.upper_beta)  # saturated, not beyond
     # Huge leakage with z = 0: the Euler step would go far below 0; it is clipped at 0.
     fields.update(sigma=1e7)
     ctrl2 = AdaptiveDecentralizedController(AdaptiveGains(**fields))
-    ctrl2.beta_hat, ctrl2.d_hat = ctrl.beta_hat.copy(), ctrl.d_hat.copy()
+    ctrl2.set_state(_flat_state(ctrl.beta_hat, ctrl.d_hat, ctrl2.epsilon, ctrl2.integral))
+    np.testing.assert_array_equal(ctrl2.beta_hat, ctrl.beta_hat)
+    assert np.all(ctrl2.beta_hat > 0) and np.all(ctrl2.d_hat > 0)
     q = rng.normal(size=g.n)
-    ctrl2.compute_torque(q, np.zeros(g.n), q, np.zeros(g.n), 1e-3)
+    _step(ctrl2, q, np.zeros(g.n), q, np.zeros(g.n), 1e-3)
     np.testing.assert_array_equal(ctrl2.beta_hat, 0.0)
     np.testing.assert_array_equal(ctrl2.d_hat, 0.0)
+
+
+def _random_state(rng, n):
+    """(β̂ (n, 3), d̂ (n, 3), ε (n,), ∫e1 (n,)) in their ranges."""
+    return (rng.uniform(0, 10, (n, 3)), rng.uniform(0, 10, (n, 3)),
+            rng.uniform(1e-3, 1e-1, n), rng.uniform(-1e-3, 1e-3, n))  # fmt: skip
 
 
 def test_state_round_trip_and_layout():
@@ -419,9 +539,8 @@ def test_state_round_trip_and_layout():
     n = g.n
     ctrl = AdaptiveDecentralizedController(g)
     rng = np.random.default_rng(16)
-    x = np.concatenate(
-        [rng.uniform(0, 10, 6 * n), rng.uniform(1e-3, 1e-1, n), rng.uniform(-1e-3, 1e-3, n)]
-    )
+    x = _flat_state(*_random_state(rng, n))
+    assert x.shape == ctrl.get_state().shape == (8 * n,)
     saved = x.copy()
     ctrl.set_state(x)
     got = ctrl.get_state()
@@ -429,26 +548,35 @@ def test_state_round_trip_and_layout():
     x[:] = -1.0  # the controller keeps its own copy ...
     got[:] = -2.0  # ... and hands out copies
     np.testing.assert_array_equal(ctrl.get_state(), saved)
-    # Layout [β̂ (n×3), d̂ (n×3), ε (n), ∫e1 (n)]: ρ̂ = β̂ᵀw + d̂ᵀφ with w ≠ φ tells β̂ from d̂.
-    x = np.concatenate(
-        [rng.uniform(0, 10, 6 * n), rng.uniform(1e-3, 1e-1, n), rng.uniform(-1e-3, 1e-3, n)]
-    )
-    ctrl.set_state(x)
+    # Layout per joint [β̂_i (3), d̂_i (3), ε_i, ∫e1_i]: ρ̂ = β̂ᵀw + d̂ᵀφ with w ≠ φ tells β̂ from d̂.
+    B, D, E, Ie = _random_state(rng, n)
+    ctrl.set_state(_flat_state(B, D, E, Ie))
+    np.testing.assert_array_equal(ctrl.beta_hat, B)
+    np.testing.assert_array_equal(ctrl.d_hat, D)
+    np.testing.assert_array_equal(ctrl.epsilon, E)
+    np.testing.assert_array_equal(ctrl.integral, Ie)
     q, v, q_d, v_d = _random_signals(rng, n, scale=1.0)
     before = ctrl.get_state()
-    out = ctrl.compute_output(q, v, q_d, v_d)
+    out = _output(ctrl, q, v, q_d, v_d)
     np.testing.assert_array_equal(ctrl.get_state(), before)  # output does not advance
-    B, D = x[: 3 * n].reshape(n, 3), x[3 * n : 6 * n].reshape(n, 3)
-    E, Ie = x[6 * n : 7 * n], x[7 * n :]
+    sig = out.signals
     z_ref = (q - q_d) + g.gamma * (v - v_d) + g.integral_rate * Ie
-    np.testing.assert_allclose(out.z, z_ref, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(sig["z"], z_ref, rtol=1e-13, atol=1e-15)
     w = np.column_stack([np.ones(n), np.abs(q_d), np.abs(v_d)])
     phi = np.column_stack([np.ones(n), np.abs(q), np.abs(v)])
-    np.testing.assert_allclose(out.rho, np.sum(B * w + D * phi, axis=1), rtol=1e-14)
-    np.testing.assert_allclose(out.epsilon, np.maximum(E, out.rho**2 / g.gain_limit))
+    np.testing.assert_allclose(sig["rho"], np.sum(B * w + D * phi, axis=1), rtol=1e-14)
+    np.testing.assert_allclose(sig["epsilon"], np.maximum(E, sig["rho"] ** 2 / g.gain_limit))
+    np.testing.assert_allclose(
+        sig["u"], _reference_compensation(sig["z"], sig["rho"], sig["epsilon"]), rtol=1e-13
+    )
+    np.testing.assert_allclose(
+        out.tau, sig["u"] - g.kp * (q - q_d) - g.kd * (v - v_d), rtol=1e-14, atol=1e-12
+    )
+    np.testing.assert_array_equal(sig["beta_hat"], B)
+    np.testing.assert_array_equal(sig["d_hat"], D)
     ctrl.reset()
     np.testing.assert_array_equal(
-        ctrl.get_state(), np.concatenate([g.beta0.ravel(), g.d0.ravel(), g.epsilon0, np.zeros(n)])
+        ctrl.get_state(), _flat_state(g.beta0, g.d0, g.epsilon0, np.zeros(n))
     )
 
 
@@ -458,40 +586,100 @@ def test_state_derivative_matches_the_sampled_update(law_name):
     n = g.n
     rng = np.random.default_rng(17)
     ctrl = AdaptiveDecentralizedController(g)
-    upper = np.minimum(np.concatenate([g.upper_beta.ravel(), g.upper_d.ravel()]), 100.0)
+    upper_b, upper_d = np.minimum(g.upper_beta, 100.0), np.minimum(g.upper_d, 100.0)
     for _ in range(10):
-        est = rng.uniform(0.2, 0.8, 6 * n) * upper  # away from the projection bounds
-        x0 = np.concatenate([est, rng.uniform(1e-3, 1e-1, n), rng.uniform(-1e-4, 1e-4, n)])
+        # away from the projection bounds
+        B = rng.uniform(0.2, 0.8, (n, 3)) * upper_b
+        D = rng.uniform(0.2, 0.8, (n, 3)) * upper_d
+        E, Ie = rng.uniform(1e-3, 1e-1, n), rng.uniform(-1e-4, 1e-4, n)
+        x0 = _flat_state(B, D, E, Ie)
         ctrl.set_state(x0)
         signals = _random_signals(rng, n)
-        out = ctrl.compute_output(*signals)
-        xdot = ctrl.compute_state_derivative(*signals, out)
+        xdot = _derivative(ctrl, *signals)
         assert xdot.shape == x0.shape
+        np.testing.assert_array_equal(ctrl.get_state(), x0)  # the derivative does not advance
         dt = 1e-7
-        ctrl.compute_torque(*signals, dt)
+        _step(ctrl, *signals, dt)
         fd = (ctrl.get_state() - x0) / dt
         np.testing.assert_allclose(fd, xdot, rtol=1e-5, atol=1e-6 * np.abs(xdot).max())
-        eps0 = x0[6 * n : 7 * n]
-        np.testing.assert_allclose(xdot[6 * n : 7 * n], -g.epsilon_decay * eps0, rtol=1e-15)
-        np.testing.assert_allclose(xdot[7 * n :], signals[0] - signals[2], rtol=1e-15)  # e1
+        xj = xdot.reshape(n, 8)
+        np.testing.assert_allclose(xj[:, 6], -g.epsilon_decay * E, rtol=1e-15)
+        np.testing.assert_allclose(xj[:, 7], signals[0] - signals[2], rtol=1e-15)  # e1
     if law_name == "sampled":
         # At the upper bound an increasing rate is projected to zero (the Euler step agrees).
-        x = np.concatenate([g.upper_beta.ravel(), g.upper_d.ravel(), g.epsilon0, np.zeros(n)])
-        ctrl.set_state(x)
+        ctrl.set_state(_flat_state(g.upper_beta, g.upper_d, g.epsilon0, np.zeros(n)))
         q, v, q_d, v_d = signals = _random_signals(rng, n)
         q[:2], v[:2] = q_d[:2], v_d[:2]  # z = 0: only the leakage acts, inwards
-        out = ctrl.compute_output(*signals)
-        xdot = ctrl.compute_state_derivative(*signals, out)
-        az = np.abs(out.z)[:, None]
+        out = _output(ctrl, *signals)
+        xj = _derivative(ctrl, *signals).reshape(n, 8)
+        az = np.abs(out.signals["z"])[:, None]
+        assert np.all(az[:2] == 0.0)
         w = np.column_stack([np.ones(n), np.abs(q_d), np.abs(v_d)])
         phi = np.column_stack([np.ones(n), np.abs(q), np.abs(v)])
         raw_b = g.gain_beta * az * w - g.sigma[:, None] * (g.upper_beta - g.beta0)
         raw_d = g.gain_d * az * phi - g.sigma[:, None] * (g.upper_d - g.d0)
-        raw = np.concatenate([raw_b.ravel(), raw_d.ravel()])
+        raw = np.concatenate([raw_b, raw_d], axis=1)
         assert (raw > 0).any() and (raw < 0).any()
-        np.testing.assert_allclose(xdot[: 6 * n], np.where(raw > 0, 0.0, raw), rtol=1e-13)
-        ctrl.compute_torque(*signals, 1e-3)  # the sampled step stays in the box, too
+        np.testing.assert_allclose(xj[:, :6], np.where(raw > 0, 0.0, raw), rtol=1e-13)
+        _step(ctrl, *signals, 1e-3)  # the sampled step stays in the box, too
         np.testing.assert_array_equal(ctrl.beta_hat <= g.upper_beta, True)
+        np.testing.assert_array_equal(ctrl.d_hat <= g.upper_d, True)
+
+
+# --------------------------------------------------------------------- the PD controller
+
+
+def test_pd_torque_is_minus_kp_e1_minus_kd_e2():
+    rng = np.random.default_rng(19)
+    n = 6
+    kp = rng.uniform(10.0, 1000.0, n)
+    kd = rng.uniform(1.0, 50.0, n)
+    ctrl = PDController(kp, kd)
+    for _ in range(50):
+        q, v, q_d, v_d = _random_signals(rng, n)
+        want = -kp * (q - q_d) - kd * (v - v_d)
+        step = _step(ctrl, q, v, q_d, v_d, rng.uniform(1e-4, 1e-2))
+        np.testing.assert_array_equal(step.tau, want)
+        np.testing.assert_array_equal(_output(ctrl, q, v, q_d, v_d).tau, want)
+        assert step.signals == {}
+    # Decentralized: joint j's signals move τ_j only.
+    q, v, q_d, v_d = signals = _random_signals(rng, n)
+    tau = _step(ctrl, *signals, PERIOD).tau
+    for j in range(n):
+        for s in range(4):
+            pert = [a.copy() for a in signals]
+            pert[s][j] += 0.1
+            tau_p = _step(ctrl, *pert, PERIOD).tau
+            keep = np.arange(n) != j
+            assert np.array_equal(tau_p[keep], tau[keep]) and tau_p[j] != tau[j], (j, s)
+    # From the default design: the same K_P, K_D as the adaptive servo's.
+    g = _gains6()
+    pd = PDController.from_gains(g)
+    np.testing.assert_array_equal(pd.kp, g.kp)
+    np.testing.assert_array_equal(pd.kd, g.kd)
+    with pytest.raises(ConfigError, match="kd"):
+        PDController(kp, -kd)
+    with pytest.raises(ConfigError, match="kp"):
+        PDController(np.r_[kp[:-1], 0.0], kd)
+
+
+def test_pd_compute_leaves_no_state():
+    rng = np.random.default_rng(20)
+    g = _gains6()
+    ctrl = PDController.from_gains(g)
+    fresh = PDController.from_gains(g)
+    params = ctrl.params.copy()
+    assert ctrl.state.size == 0 and ctrl.get_state().size == 0
+    for _ in range(100):
+        _step(ctrl, *_random_signals(rng, g.n, scale=1.0), rng.uniform(1e-4, 1e-1))
+    assert ctrl.state.size == 0 and ctrl.get_state().size == 0
+    np.testing.assert_array_equal(ctrl.params, params)
+    # The torque after 100 steps is that of a controller that never stepped.
+    for _ in range(10):
+        signals = _random_signals(rng, g.n)
+        np.testing.assert_array_equal(_step(ctrl, *signals, PERIOD).tau,
+                                      _step(fresh, *signals, PERIOD).tau)  # fmt: skip
+        assert _derivative(ctrl, *signals).size == 0
 
 
 # --------------------------------------------------------------------- default gains
@@ -606,7 +794,8 @@ def test_round_up_inertia():
 def _scenario_for(robot_name: str):
     for f in SCENARIO_FILES:
         scn = load_scenario(f)
-        if scn.robot.model == robot_name:
+        # known stiffness: the reference is planned before the run (it has a trajectory)
+        if scn.robot.model == robot_name and scn.controller.stiffness == "known":
             return scn
     return None
 
@@ -631,7 +820,7 @@ def _rest_setup(robot_name: str):
             },
         }
     )
-    gains = build_gains(scn, robot, robot, robot.q_rest)
+    gains, _, _ = build_gains(scn, robot, robot, robot.q_rest)
     q = np.array(robot.q_rest)[None, :]
     return robot, gains, q, np.zeros_like(q)
 
@@ -646,8 +835,8 @@ def test_default_gains_make_p_and_q_positive_definite(robot_name):
     scn = _scenario_for(robot_name)
     if scn is not None:
         setup = build_setup(scn)
-        robot, g = setup.robot, setup.gains
-        q_path, v_path = setup.reference.q_d, setup.reference.v_d
+        robot, g = setup.robot, setup.controller.gains
+        q_path, v_path = setup.reference.trajectory.q_d, setup.reference.trajectory.v_d
     else:
         robot, g, q_path, v_path = _rest_setup(robot_name)
     KP, KD, gam = np.diag(g.kp), np.diag(g.kd), g.gamma

@@ -4,14 +4,25 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
+import adcc.planning.generator as gm
+from adcc._jit import jit
 from adcc.exceptions import ConfigError
 from adcc.planning.generator import (
+    GENERATOR_N_PARAMS,
+    GENERATOR_N_STATE,
     VARIANTS,
     MotionModificationGenerator,
     default_gain,
+    generator_advance,
+    generator_estimate_derivative,
+    generator_rate,
+    generator_reset,
+    generator_stiffness_estimate,
+    generator_update_estimate,
     predicted_residual,
 )
 from adcc.surfaces import PatchStiffness
@@ -344,3 +355,205 @@ def test_patch_stiffness_bad_values_raise_config_error(kwargs, field):
 def test_patch_stiffness_bad_base_raises_config_error(base):
     with pytest.raises(ConfigError):
         PatchStiffness(base, [0.0, 0.0], radius=0.01, stiffness=3e3)
+
+
+# ------------------------------------------------------------------------------ compiled kernels
+
+
+class _ReferenceGenerator:
+    """The Python laws before the kernels (verbatim): the reference for bit-identity."""
+
+    def __init__(self, variant, lambda_f, gain, max_depth=0.02, stiffness_guess=1.0e4,
+                 estimator_time=0.2, min_depth=1.0e-5):  # fmt: skip
+        self.variant, self.lambda_f, self.gain = variant, lambda_f, gain
+        self.max_depth, self.stiffness_guess = max_depth, stiffness_guess
+        self.estimator_time, self.min_depth = estimator_time, min_depth
+        self.depth = 0.0
+        self.s_fd = self.stiffness_guess * self.min_depth**2
+        self.s_dd = self.min_depth**2
+
+    @property
+    def stiffness_estimate(self):
+        return self.s_fd / self.s_dd
+
+    def compute_rate(self, f_nd, f_m):
+        if self.variant == "paper":
+            rate = -self.lambda_f * self.depth + self.gain * (f_nd - f_m)
+        elif self.variant == "integral":
+            rate = self.gain * (f_nd - f_m)
+        else:
+            k = self.stiffness_estimate
+            rate = (self.gain / k) * (f_nd - f_m) - self.lambda_f * (self.depth - f_nd / k)
+        if (self.depth >= self.max_depth and rate > 0) or (
+            self.depth <= -self.max_depth and rate < 0
+        ):
+            return 0.0
+        return rate
+
+    def update_estimate(self, f_m, depth_measured, dt):
+        if self.variant != "estimated_stiffness" or depth_measured < self.min_depth or f_m <= 0:
+            return
+        a = 1.0 - math.exp(-dt / self.estimator_time)
+        self.s_fd += a * (f_m * depth_measured - self.s_fd)
+        self.s_dd += a * (depth_measured * depth_measured - self.s_dd)
+
+    def advance(self, rate, dt):
+        self.depth = min(max(self.depth + dt * rate, -self.max_depth), self.max_depth)
+
+    def estimate_derivative(self, f_m, depth_measured):
+        """What UnknownStiffnessPlanner.compute_state_derivative computed inline."""
+        ds = np.zeros(2)
+        if (self.variant == "estimated_stiffness" and depth_measured >= self.min_depth
+                and f_m > 0):  # fmt: skip
+            ds = np.array([f_m * depth_measured - self.s_fd,
+                           depth_measured**2 - self.s_dd]) / self.estimator_time  # fmt: skip
+        return ds
+
+
+def _noisy_plant_run(gen, k: float, steps: int, seed: int):
+    """Closed loop with a noisy force and a lagging depth; returns the per-step records."""
+    rng = np.random.default_rng(seed)
+    out = np.empty((steps, 4))
+    depth = 0.0
+    for i in range(steps):
+        depth += 0.3 * (gen.depth - depth)  # the servo lags δ_d
+        f_m = max(k * depth, 0.0) + float(rng.normal(0.0, 0.05))
+        gen.update_estimate(f_m, depth, DT)
+        rate = gen.compute_rate(F_ND, f_m)
+        gen.advance(rate, DT)
+        out[i] = rate, gen.depth, gen.s_fd, gen.s_dd
+    return out
+
+
+CASES = [
+    ("paper", {"lambda_f": 1.0}),
+    ("paper", {"lambda_f": 3.0, "gain": 2e-3, "max_depth": 1e-3}),  # reaches the clamp
+    ("integral", {"lambda_f": 0.0}),
+    ("integral", {"lambda_f": 0.0, "gain": 5e-3, "max_depth": 2e-3}),
+    ("estimated_stiffness", {"lambda_f": 1.0}),
+    ("estimated_stiffness", {"lambda_f": 0.0, "stiffness_guess": 3e3, "estimator_time": 0.05}),
+]
+
+
+@pytest.mark.parametrize(("variant", "kwargs"), CASES)
+@pytest.mark.parametrize("k", [1.0e3, 1.0e5])
+def test_generator_is_bit_identical_to_the_reference_laws(variant, kwargs, k):
+    kw = dict(kwargs)
+    kw.setdefault("gain", default_gain(variant, DT))
+    new = MotionModificationGenerator(variant, **kw)
+    old = _ReferenceGenerator(variant, **kw)
+    assert np.array_equal(_noisy_plant_run(new, k, 3000, 1), _noisy_plant_run(old, k, 3000, 1))
+    assert new.stiffness_estimate == old.stiffness_estimate
+
+
+@jit
+def _compiled_run(p, s, k, f_nd, dt, steps, out, dstate):
+    """A compiled caller: proves every kernel runs in nopython mode from numba code."""
+    generator_reset(p, s)
+    for i in range(steps):
+        f_m = k * s[0]
+        generator_estimate_derivative(p, s, f_m, s[0], dstate[i])
+        generator_update_estimate(p, s, f_m, s[0], dt)
+        rate = generator_rate(p, s, f_nd, f_m)
+        generator_advance(p, s, rate, dt)
+        out[i, 0] = rate
+        out[i, 1] = s[0]
+        out[i, 2] = generator_stiffness_estimate(p, s)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_compiled_caller_matches_the_python_methods(variant):
+    k, steps = 2.0e4, 2000
+    gen = MotionModificationGenerator(variant, lambda_f=1.0, gain=default_gain(variant, DT))
+    p = gen.kernel_params()
+    s = gen.kernel_state()
+    out, dstate = np.empty((steps, 3)), np.empty((steps, 2))
+    _compiled_run(p, s, k, F_ND, DT, steps, out, dstate)
+    gen.depth = 0.7  # reset must bring everything back
+    gen.reset()
+    for i in range(steps):
+        f_m = k * gen.depth
+        assert np.array_equal(gen.estimate_derivative(f_m, gen.depth), dstate[i])
+        gen.update_estimate(f_m, gen.depth, DT)
+        rate = gen.compute_rate(F_ND, f_m)
+        gen.advance(rate, DT)
+        assert (rate, gen.depth, gen.stiffness_estimate) == tuple(out[i])
+    assert np.array_equal(gen.state, s)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_estimate_derivative_is_the_former_inline_continuous_law(variant):
+    rng = np.random.default_rng(17)
+    gen = MotionModificationGenerator(variant, lambda_f=1.0, min_depth=1e-4, estimator_time=0.3)
+    ref = _ReferenceGenerator(variant, 1.0, gen.gain, min_depth=1e-4, estimator_time=0.3)
+    for _ in range(200):
+        gen.s_fd = ref.s_fd = rng.uniform(1e-6, 1e-2)
+        gen.s_dd = ref.s_dd = rng.uniform(1e-10, 1e-5)
+        f_m = rng.choice([rng.uniform(0.1, 30.0), 0.0, -1.0])
+        depth = rng.choice([rng.uniform(1e-4, 1e-2), 5e-5, -1e-3])
+        expected = ref.estimate_derivative(f_m, depth)
+        np.testing.assert_allclose(gen.estimate_derivative(f_m, depth), expected, rtol=1e-15)
+        if variant != "estimated_stiffness" or depth < 1e-4 or f_m <= 0:
+            assert np.array_equal(gen.estimate_derivative(f_m, depth), [0.0, 0.0])
+
+
+def test_kernel_params_and_state_layout():
+    gen = MotionModificationGenerator("estimated_stiffness", lambda_f=0.5, gain=20.0,
+                                      max_depth=0.03, stiffness_guess=5e3,
+                                      estimator_time=0.1, min_depth=2e-5)  # fmt: skip
+    p = gen.kernel_params()
+    assert p.dtype == np.float64 and p.shape == (GENERATOR_N_PARAMS,)
+    assert list(p) == [2.0, 0.5, 20.0, 0.03, 5e3, 0.1, 2e-5]
+    assert [MotionModificationGenerator(v).kernel_params()[0] for v in VARIANTS] == [0, 1, 2]
+    p[1] = 99.0  # a copy
+    assert gen.lambda_f == 0.5
+    assert gen.state.dtype == np.float64 and gen.state.shape == (GENERATOR_N_STATE,)
+    assert list(gen.state) == [0.0, 5e3 * 2e-5 * 2e-5, 2e-5 * 2e-5]
+    assert np.array_equal(gen.kernel_state(), gen.state) and gen.kernel_state() is not gen.state
+
+
+def test_depth_and_averages_are_views_of_the_state_array():
+    gen = MotionModificationGenerator("estimated_stiffness")
+    state = gen.state
+    gen.depth, gen.s_fd, gen.s_dd = 0.004, 2.0, 3e-4
+    assert list(state) == [0.004, 2.0, 3e-4]
+    state[0] = -0.001
+    assert gen.depth == -0.001 and isinstance(gen.depth, float)
+    gen.reset()
+    assert gen.state is state  # reset writes in place (a compiled loop may hold the array)
+    assert state[0] == 0.0
+
+
+def test_generator_configuration_is_read_only():
+    gen = MotionModificationGenerator("paper")
+    with pytest.raises(AttributeError):
+        gen.gain = 1.0
+
+
+def _allocates(dispatcher, sig) -> bool:
+    """True if a fresh (uncached) compile of the kernel for ``sig`` calls numba's allocator."""
+    fresh = numba.njit(sig, cache=False, error_model="numpy")(dispatcher.py_func)
+    ir = fresh.inspect_llvm(sig.args)
+    return "NRT_MemInfo_alloc" in ir or "NRT_Allocate" in ir
+
+
+@pytest.mark.parametrize(
+    ("kernel", "sig"),
+    [
+        (generator_reset, gm.GENERATOR_RESET_SIG),
+        (generator_rate, gm.GENERATOR_RATE_SIG),
+        (generator_update_estimate, gm.GENERATOR_UPDATE_ESTIMATE_SIG),
+        (generator_advance, gm.GENERATOR_ADVANCE_SIG),
+        (generator_estimate_derivative, gm.GENERATOR_ESTIMATE_DERIVATIVE_SIG),
+        (generator_stiffness_estimate, gm.GENERATOR_STIFFNESS_ESTIMATE_SIG),
+    ],
+)
+def test_generator_kernels_are_allocation_free_and_python_uses_the_documented_types(kernel, sig):
+    assert not _allocates(kernel, sig)
+    gen = MotionModificationGenerator("estimated_stiffness", lambda_f=1)
+    gen.update_estimate(3, 1, 1)  # ints from Python still reach the float64 specialization
+    gen.advance(gen.compute_rate(10, 3), 1)
+    gen.estimate_derivative(3, 1)
+    gen.reset()
+    assert gen.stiffness_estimate > 0
+    assert kernel.signatures == [sig.args]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from adcc.metrics import METRIC_NAMES, compute_metrics
-from adcc.sim.record import SIGNALS, RunRecord
+from adcc.sim.record import SIGNALS, STATUSES, RunRecord
 
 N = 200
 T = 0.005  # [s] sample period
@@ -46,9 +46,13 @@ def make_record(**overrides) -> RunRecord:
     delta[30] = 0.0  # δ = 0 is no contact
     fields = dict(
         t=t, q=q_d + e1, qdot=np.zeros((N, n)), q_d=q_d, qdot_d=np.zeros((N, n)), tau=tau,
-        u=np.zeros((N, n)), f_n=f_nd + force_error(), f_nd=f_nd, delta=delta, x_c=x_c,
-        x_cd=x_cd, beta_hat=np.zeros((N, n, 3)), d_hat=np.zeros((N, n, 3)),
-        epsilon=np.ones((N, n)), info={"duration": DURATION, "wall_time": WALL, "mode": "sampled"},
+        f_n=f_nd + force_error(), f_nd=f_nd, delta=delta, x_c=x_c, x_cd=x_cd,
+        contact_force=np.zeros((N, 3)), position=np.zeros((N, 3)), depth_d=delta.copy(),
+        signals={"adaptive.u": np.zeros((N, n)), "adaptive.beta_hat": np.zeros((N, n, 3)),
+                 "adaptive.d_hat": np.zeros((N, n, 3)), "adaptive.epsilon": np.ones((N, n))},
+        units={"adaptive.u": "N·m", "adaptive.beta_hat": "N·m, N·m/rad, N·m·s/rad",
+               "adaptive.d_hat": "N·m, N·m/rad, N·m·s/rad", "adaptive.epsilon": "N·m·rad"},
+        info={"duration": DURATION, "wall_time": WALL, "mode": "sampled"},
     )  # fmt: skip
     fields.update(overrides)
     return RunRecord(**fields)
@@ -66,6 +70,26 @@ def test_names_are_the_contract(metrics):
 
 def test_record_names_match_signals():
     assert tuple(SIGNALS) == RunRecord.NAMES
+
+
+def test_record_arrays_are_core_then_namespaced_with_a_unit_each():
+    r = make_record()
+    arrays = r.arrays()
+    assert tuple(arrays)[: len(SIGNALS)] == tuple(SIGNALS)
+    assert set(tuple(arrays)[len(SIGNALS) :]) == set(r.signals)
+    assert all("." in name for name in r.signals)
+    units = r.all_units()
+    assert set(units) == set(arrays)
+    assert all(isinstance(u, str) and u for u in units.values())
+    assert units["adaptive.epsilon"] == "N·m·rad" and units["f_n"] == "N"
+    assert r.signal("adaptive.beta_hat") is r.signals["adaptive.beta_hat"]
+    assert r.signal("generator.depth_d") is None
+
+
+def test_record_status_defaults_to_ok():
+    r = make_record()
+    assert r.status == "ok" and r.status in STATUSES
+    assert r.reason is None and r.stop_time is None
 
 
 def test_force_rms_error(metrics):
@@ -138,3 +162,26 @@ def test_wall_time_and_realtime_factor(metrics):
 def test_realtime_factor_uses_the_recorded_duration():
     r = make_record(info={"duration": 3.0, "wall_time": 1.5})
     assert compute_metrics(r)["realtime_factor"] == pytest.approx(2.0, rel=1e-12)
+
+
+def test_metrics_of_a_diverged_record_use_the_samples_up_to_the_stop():
+    m = 150  # the run stopped at k = 150: the arrays end there
+    full = make_record()
+    cut = {name: getattr(full, name)[:m] for name in RunRecord.NAMES}
+    r = RunRecord(
+        **cut,
+        signals={k: v[:m] for k, v in full.signals.items()},
+        units=full.units,
+        info=full.info,
+        status="diverged",
+        reason="the state became non-finite",
+        stop_time=m * T,
+    )
+    e = force_error()[:m]
+    got = compute_metrics(r)
+    assert set(got) == set(METRIC_NAMES)
+    assert got["force_rms_error"] == pytest.approx(math.sqrt(np.mean(e**2)), rel=1e-12)
+    assert got["force_final_error"] == pytest.approx(0.1, rel=1e-12)  # k = 135 … 149
+    assert got["force_max_error"] == pytest.approx(1.0, rel=1e-12)
+    assert got["force_settling_time"] == 121 * T
+    assert got["position_final_error"] == pytest.approx(5.0e-3, rel=1e-9)

@@ -19,6 +19,7 @@ from adcc.robots import load_robot
 from adcc.scenario import build_setup, load_scenario
 from adcc.surfaces import Plane
 from adcc.tasks import ConstantForce, HoldPath, LinePath
+from adcc.types import make_observation, pack_reference
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 # Planned (known-stiffness) references; unknown stiffness plans online (tests/test_theorem32.py).
@@ -42,7 +43,7 @@ def planned(request):
 def test_planned_pose_matches_the_target(planned):
     """Tool at q_d is at the surface point of x_cd, a depth f_nd/k_f inside, normal to it."""
     scn, setup, planner = planned
-    robot, surface, ref = setup.robot, setup.surface, setup.reference
+    robot, surface, ref = setup.robot, setup.surface, setup.reference.trajectory
     k_f = scn.surface.stiffness
     assert ref.t[0] == 0.0 and ref.t[-1] >= scn.task.duration - 1e-12
     for k, t in enumerate(ref.t):
@@ -67,7 +68,7 @@ def test_planned_pose_matches_the_target(planned):
 def test_planned_rates_are_consistent_with_positions(planned):
     """Central differences of q_d(t) at the knots ≈ q̇_d, and J q̇_d = ẋ_d."""
     scn, setup, planner = planned
-    robot, surface, ref = setup.robot, setup.surface, setup.reference
+    robot, surface, ref = setup.robot, setup.surface, setup.reference.trajectory
     k_f = scn.surface.stiffness
     t = ref.t
     dt = t[1] - t[0]
@@ -95,6 +96,33 @@ def test_planned_rates_are_consistent_with_positions(planned):
         p_dot = (target(x + h) - target(x - h)) / (2 * h)
         J = robot.tool_jacobian(ref.q_d[k])
         np.testing.assert_allclose((J @ ref.v_d[k])[lin], p_dot[lin], rtol=0, atol=1e-7)
+
+
+def test_planned_reference_serves_the_plan(planned):
+    """The reference source hands the loop what was planned: q_d, q̇_d (the Hermite
+    interpolant of the plan), x_cd, f_nd and δ_d = f_nd / k_f of (3.1), whatever it observes."""
+    scn, setup, planner = planned
+    source, ref = setup.reference, setup.reference.trajectory
+    k_f = scn.surface.stiffness
+    n = setup.robot.nq
+    np.testing.assert_array_equal(source.q_initial, ref.q_d[0])
+    np.testing.assert_array_equal(setup.q0, ref.q_d[0])  # the run starts on the plan
+    knots = ref.t[:: max(1, ref.t.size // 20)]
+    rows = source.compute_rows(knots)
+    assert rows.shape == (knots.size, 2 * n + 4)
+    source.reset()
+    for k, t in enumerate(knots):
+        # an observation far from the plan: a planned reference does not look at it
+        obs = make_observation(t, ref.q_d[0] + 0.1, np.ones(n), force=[0.0, 0.0, 3.0])
+        got = source.step(t, obs, 1.0e-3)
+        q_d, v_d = ref.interpolate(t)
+        np.testing.assert_allclose(got.q_d, q_d, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.qdot_d, v_d, rtol=0, atol=1e-12)
+        x_cd = planner.target.full_coordinates(setup.path.compute(t))
+        np.testing.assert_allclose(got.x_cd, x_cd, rtol=0, atol=1e-15)
+        assert got.f_nd == pytest.approx(setup.force.compute(t), abs=1e-12)
+        assert got.depth_d == pytest.approx(setup.force.compute(t) / k_f, abs=1e-12)
+        np.testing.assert_array_equal(rows[k], pack_reference(got))
 
 
 def _planar2_planner(plane: Plane, force: float = 5.0, k_f: float = 1.0e4, q_start=None):
@@ -189,3 +217,23 @@ def test_line_on_vertical_wall_plans_for_planar2():
     want = wall.compute_point(planner.target.full_coordinates([0.1]), 5e-4)
     np.testing.assert_allclose(p_end, want, atol=1e-9)
     assert abs(p_end[2] - (-0.3)) == pytest.approx(0.1, abs=1e-9)
+
+
+def test_hermite_interpolation_agrees_with_scipy():
+    """The compiled cubic Hermite interpolant of the planned samples is SciPy's (independent
+    reference), inside the knots and on the extended end pieces."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    from adcc.planning.reference import ReferenceTrajectory
+
+    rng = np.random.default_rng(7)
+    t = np.cumsum(rng.uniform(0.01, 0.1, 30)) - 0.01
+    t[0] = 0.0
+    q, v = rng.normal(size=(30, 4)), rng.normal(size=(30, 4))
+    tr = ReferenceTrajectory(t, q, v, None, None, None, None)
+    tn = np.concatenate([rng.uniform(t[0], t[-1], 500), t, [t[-1] + 0.02, -0.01]])
+    got_q, got_v = tr.resample(tn)
+    ref = CubicHermiteSpline(t, q, v)
+    np.testing.assert_allclose(got_q, ref(tn), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got_v, ref(tn, 1), rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(tr.interpolate(t[5])[0], q[5])

@@ -10,7 +10,7 @@ import yaml
 from pydantic import BaseModel
 
 import adcc.plots
-from adcc.controllers import default_gains
+from adcc.controllers import AdaptiveDecentralizedController, PDController, default_gains
 from adcc.exceptions import ConfigError
 from adcc.run import run_scenario, run_setup, write_results
 from adcc.scenario import (
@@ -18,6 +18,7 @@ from adcc.scenario import (
     SurfaceSpec,
     build_setup,
     load_scenario,
+    load_yaml,
     parse_scenario,
     validate_file,
 )
@@ -25,8 +26,9 @@ from conftest import PLANAR2, SHIPPED, apply_edits, load_shipped, short_scenario
 
 GAIN_FIELDS = (
     "kp", "kd", "gamma", "gain_beta", "gain_d", "epsilon_decay", "epsilon0", "beta0", "d0",
-    "sigma", "upper_beta", "upper_d", "gain_limit",
+    "sigma", "upper_beta", "upper_d", "gain_limit", "integral_rate", "integral_limit",
 )  # fmt: skip
+OUTPUT_FILES = ["metrics.json", "scenario.yaml", "timeseries.npz", "units.json"]
 
 
 def minimal_scenario(**edits) -> dict:
@@ -46,7 +48,15 @@ def minimal_scenario(**edits) -> dict:
 
 
 def gains_of(data: dict):
-    return build_setup(parse_scenario(data)).gains
+    """The AdaptiveGains object the adaptive controller was built from."""
+    return build_setup(parse_scenario(data)).controller.gains
+
+
+def without_gains(scn: Scenario) -> dict:
+    """The scenario as a plain mapping, without ``controller.gains`` (filled in when written)."""
+    data = scn.model_dump(mode="json")
+    data["controller"].pop("gains")
+    return data
 
 
 def assert_gains_equal(a, b, skip=()) -> None:
@@ -137,10 +147,10 @@ def test_surface_spec_keeps_shape_parameters():
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_shipped_scenarios_parse_and_round_trip(path):
     scn = load_scenario(path)
-    assert scn == parse_scenario(yaml.safe_load(path.read_text()))
+    assert scn == parse_scenario(load_yaml(path.read_text()))
     # What write_results writes as scenario.yaml must give back the same scenario.
     dumped = yaml.safe_dump(scn.model_dump(mode="json"), sort_keys=False)
-    assert parse_scenario(yaml.safe_load(dumped)) == scn
+    assert parse_scenario(load_yaml(dumped)) == scn
 
 
 def test_scenario_is_frozen():
@@ -308,16 +318,127 @@ def test_write_results_failure_leaves_existing_out_unchanged(
 def test_write_results_without_plots(tiny_result, tmp_path):
     out = tmp_path / "a" / "b"
     written = write_results(tiny_result, out, plots=False)
-    assert sorted(p.name for p in written) == ["metrics.json", "scenario.yaml", "timeseries.npz"]
+    assert sorted(p.name for p in written) == OUTPUT_FILES
     assert all(p.parent == out and p.is_file() for p in written)
     assert [p.name for p in (tmp_path / "a").iterdir()] == ["b"]
     scn = parse_scenario(yaml.safe_load((out / "scenario.yaml").read_text()))
-    assert scn == tiny_result.setup.scenario
+    # The input scenario, with the gains the controller actually used filled in.
+    assert without_gains(scn) == without_gains(tiny_result.setup.scenario)
+    assert scn.controller.gains.model_dump(exclude_none=True) == tiny_result.setup.gains
 
 
 def test_written_scenario_keeps_infinite_gain_overrides(tmp_path):
     data = short_scenario(PLANAR2, {"controller.gains.upper_beta": math.inf}, duration=0.02)
     result = run_setup(build_setup(parse_scenario(data)))
+    assert np.isposinf(result.setup.gains["upper_beta"]).all()
     write_results(result, tmp_path / "out", plots=False)
+    written = parse_scenario(yaml.safe_load((tmp_path / "out" / "scenario.yaml").read_text()))
+    assert without_gains(written) == without_gains(result.setup.scenario)
+    assert np.isposinf(written.controller.gains.upper_beta).all()
+    assert build_setup(written).gains == result.setup.gains
+
+
+# (base scenario, edits): the written scenario.yaml must rebuild the same gains and run
+ROUND_TRIPS = {
+    "adaptive-defaults": (PLANAR2, {}),
+    "adaptive-overrides": (PLANAR2, {"controller.gains": {"kp": [3000.0, 400.0], "gamma": 0.02,
+                                                          "rough_inertia": [2.5, 0.3]}}),
+    "adaptive-paper-law": (PLANAR2, {"controller.law": "paper"}),
+    "pd": (PLANAR2, {"controller": {"type": "pd"}}),
+    "pd-overrides": (PLANAR2, {"controller": {"type": "pd", "gains": {"kd": 150.0}}}),
+    "unknown-stiffness": ("planar2-line-unknown-stiffness", {}),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(("base", "edits"), ROUND_TRIPS.values(), ids=ROUND_TRIPS.keys())
+def test_written_scenario_reads_back_to_the_same_gains_and_run(base, edits, tmp_path):
+    data = short_scenario(base, edits, duration=0.05)
+    result = run_setup(build_setup(parse_scenario(data)))
+    write_results(result, tmp_path / "out", plots=False)
+    scn = load_scenario(tmp_path / "out" / "scenario.yaml")
+    setup = build_setup(scn)
+    assert setup.gains == result.setup.gains
+    again = run_setup(setup)
+    assert again.metrics["force_final_error"] == result.metrics["force_final_error"]
+    np.testing.assert_array_equal(again.record.tau, result.record.tau)
+    # Written a second time, the gains block is a fixed point.
+    write_results(again, tmp_path / "again", plots=False)
+    assert load_scenario(tmp_path / "again" / "scenario.yaml") == scn
+
+
+# ----------------------------------------------------------------------- controller type
+
+
+def test_controller_type_picks_the_controller_from_the_registry():
+    adaptive = build_setup(parse_scenario(minimal_scenario()))
+    pd = build_setup(parse_scenario(minimal_scenario(**{"controller.type": "pd"})))
+    assert isinstance(adaptive.controller, AdaptiveDecentralizedController)
+    assert isinstance(pd.controller, PDController)
+    assert pd.controller.name == "pd"
+    # Same default design rule for K_P and K_D; the PD uses (and records) nothing else.
+    assert set(pd.gains) == {"rough_inertia", "rated_torque", "kp", "kd"}
+    for key in pd.gains:
+        assert pd.gains[key] == adaptive.gains[key], key
+    np.testing.assert_array_equal(pd.controller.kp, adaptive.controller.gains.kp)
+    np.testing.assert_array_equal(pd.controller.kd, adaptive.controller.gains.kd)
+
+
+def test_pd_gain_override():
+    edits = {"controller.type": "pd", "controller.gains.kp": [10.0, 20.0]}
+    pd = build_setup(parse_scenario(minimal_scenario(**edits)))
+    np.testing.assert_array_equal(pd.controller.kp, [10.0, 20.0])
+    assert pd.gains["kp"] == [10.0, 20.0]
+
+
+@pytest.mark.parametrize("gain", ["gamma", "sigma", "gain_limit"])
+def test_pd_refuses_a_gain_it_does_not_have(gain):
+    data = minimal_scenario(**{"controller.type": "pd", f"controller.gains.{gain}": 0.1})
+    with pytest.raises(ConfigError) as exc:
+        build_setup(parse_scenario(data))
+    assert exc.value.field == f"controller.gains.{gain}"
+    assert exc.value.value == 0.1
+    assert "pd" in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_unknown_controller_type_is_named():
+    with pytest.raises(ConfigError) as exc:
+        build_setup(parse_scenario(minimal_scenario(**{"controller.type": "mpc"})))
+    assert exc.value.field == "controller.type" and exc.value.value == "mpc"
+    assert "pd" in str(exc.value) and "adaptive_decentralized" in str(exc.value)
+
+
+# ---------------------------------------------------------------------------- divergence
+
+
+def test_a_diverging_run_is_a_result_not_an_exception(tmp_path):
+    data = short_scenario(PLANAR2, {"controller.gains": {"kp": 1e9, "kd": 1e3}}, duration=0.1)
+    result = run_setup(build_setup(parse_scenario(data)))
+    rec = result.record
+    assert rec.status == "diverged"
+    assert isinstance(rec.reason, str) and rec.reason
+    assert 0.0 < rec.stop_time < 0.1
+    assert rec.t.size < 100 and rec.t[-1] < rec.stop_time
+    for name, arr in rec.arrays().items():
+        assert arr.shape[0] == rec.t.size, name
+    written = write_results(result, tmp_path / "out", plots=False)
+    assert sorted(p.name for p in written) == OUTPUT_FILES
+
+
+def test_exponent_without_sign_is_a_number_and_reads_back_as_one(tmp_path):
+    """YAML 1.1 reads ``3.0e3`` as a string; scenario files read it as a number everywhere,
+    also in free-form mappings (the stiffness patch), and the written scenario keeps it."""
+    from adcc.scenario import build_setup, load_scenario
+    from conftest import SCENARIO_DIR
+
+    src = (SCENARIO_DIR / "ur5-plane-unknown-stiffness.yaml").read_text()
+    assert "stiffness: 3.0e3" in src
+    src = src.replace("duration: 8.0", "duration: 0.05")
+    path = tmp_path / "s.yaml"
+    path.write_text(src)
+    setup = build_setup(load_scenario(path))
+    assert setup.contact.stiffness.stiffness == 3000.0
+    write_results(run_setup(setup), tmp_path / "out", plots=False)
     written = yaml.safe_load((tmp_path / "out" / "scenario.yaml").read_text())
-    assert parse_scenario(written) == result.setup.scenario
+    assert written["surface"]["stiffness_patch"]["stiffness"] == 3000.0
+    again = build_setup(load_scenario(tmp_path / "out" / "scenario.yaml"))
+    assert again.contact.stiffness.stiffness == 3000.0

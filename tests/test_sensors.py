@@ -1,14 +1,31 @@
-"""Tests of the tool force sensor: ideal, bias, noise, low-pass filter, delay, reset, errors."""
+"""Tests of the tool force sensor: ideal, bias, noise, low-pass filter, delay, reset, errors,
+and its compiled kernel (nopython, allocation-free, bit-identical to the former Python law)."""
 
 from __future__ import annotations
 
 import math
+from collections import deque
 
+import numba
 import numpy as np
 import pytest
 
+from adcc._jit import jit
 from adcc.exceptions import ConfigError
-from adcc.sensors import ForceSensor
+from adcc.sensors import (
+    SENSOR_N_PARAMS,
+    ForceSensor,
+    force_sensor_measure,
+    force_sensor_reset,
+    force_sensor_state_size,
+)
+from adcc.sensors.force_sensor import (
+    FORCE_SENSOR_MEASURE_SIG,
+    FORCE_SENSOR_RESET_SIG,
+    SENSOR_COUNT,
+    SENSOR_CUTOFF_HZ,
+    SENSOR_HAS_Y,
+)
 
 DT = 1.0e-3  # [s], the control period of the shipped scenarios
 
@@ -177,3 +194,179 @@ def test_non_finite_delay_raises_config_error(delay):
     with pytest.raises(ConfigError) as exc:
         ForceSensor(delay_steps=delay)
     assert exc.value.field == "sensors.force.delay_steps"
+
+
+# ------------------------------------------------------------------------------ compiled kernel
+
+
+class _ReferenceSensor:
+    """The Python implementation before the kernel (verbatim law): the bit-identity reference."""
+
+    def __init__(self, noise_std=0.0, bias=0.0, cutoff_hz=None, delay_steps=0, rng=None):
+        self.noise_std, self.bias = float(noise_std), float(bias)
+        self.cutoff_hz, self.delay_steps = cutoff_hz, int(delay_steps)
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._rng_state = self.rng.bit_generator.state
+        self.reset()
+
+    def reset(self):
+        self.rng.bit_generator.state = self._rng_state
+        self._y = None
+        self._line = deque()
+
+    def measure(self, force, dt):
+        x = force + self.bias
+        if self.noise_std > 0:
+            x += self.noise_std * float(self.rng.standard_normal())
+        if self.cutoff_hz is not None:
+            a = 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * dt)
+            self._y = x if self._y is None else self._y + a * (x - self._y)
+            x = self._y
+        if self.delay_steps:
+            self._line.append(x)
+            if len(self._line) <= self.delay_steps:
+                return self._line[0]
+            return self._line.popleft()
+        return x
+
+
+@jit
+def _measure_series(p, s, forces, noise, dts, out):
+    """A compiled caller: proves the kernels run in nopython mode from numba code."""
+    force_sensor_reset(p, s)
+    for k in range(forces.size):
+        out[k] = force_sensor_measure(p, s, forces[k], noise[k], dts[k])
+
+
+CONFIGS = [
+    {},
+    {"noise_std": 0.3},
+    {"bias": -0.7},
+    {"cutoff_hz": 35.0},
+    {"delay_steps": 1},
+    {"delay_steps": 4},
+    {"noise_std": 0.3, "bias": 0.45, "cutoff_hz": 35.0, "delay_steps": 3},
+    {"noise_std": 2.0, "bias": -1.5, "cutoff_hz": 400.0, "delay_steps": 1},
+    {"noise_std": 0.05, "cutoff_hz": 2.0, "delay_steps": 7},
+]
+
+
+def _series(seed: int, n: int = 400):
+    rng = np.random.default_rng(seed)
+    forces = rng.uniform(-5.0, 30.0, n)
+    dts = rng.choice([1e-3, 5e-4, 2e-3], n)  # the filter uses each sample's period
+    return forces, dts
+
+
+@pytest.mark.parametrize("cfg", CONFIGS)
+def test_measure_is_bit_identical_to_the_reference_implementation(cfg):
+    forces, dts = _series(len(cfg))
+    new = ForceSensor(**cfg, rng=np.random.default_rng(42))
+    old = _ReferenceSensor(**cfg, rng=np.random.default_rng(42))
+    y_new = np.array([new.measure(f, dt) for f, dt in zip(forces, dts, strict=True)])
+    y_old = np.array([old.measure(float(f), float(dt)) for f, dt in zip(forces, dts, strict=True)])
+    assert np.array_equal(y_new, y_old)
+    # reset replays the noise and forgets the filter and the line, as the reference does
+    new.reset()
+    old.reset()
+    y_new = np.array([new.measure(f, dt) for f, dt in zip(forces, dts, strict=True)])
+    y_old = np.array([old.measure(float(f), float(dt)) for f, dt in zip(forces, dts, strict=True)])
+    assert np.array_equal(y_new, y_old)
+
+
+@pytest.mark.parametrize("cfg", CONFIGS)
+def test_compiled_caller_with_predrawn_noise_is_bit_identical_to_the_reference(cfg):
+    forces, dts = _series(len(cfg) + 100)
+    sensor = ForceSensor(**cfg, rng=np.random.default_rng(9))
+    old = _ReferenceSensor(**cfg, rng=np.random.default_rng(9))
+    y_old = np.array([old.measure(float(f), float(dt)) for f, dt in zip(forces, dts, strict=True)])
+    noise = sensor.draw_noise(forces.size)
+    s = sensor.kernel_state()
+    out = np.empty(forces.size)
+    _measure_series(sensor.kernel_params(), s, forces, noise, dts, out)
+    assert np.array_equal(out, y_old)
+    # the Python method after reset uses the same stream and ends in the same state
+    sensor.reset()
+    y_py = np.array([sensor.measure(f, dt) for f, dt in zip(forces, dts, strict=True)])
+    assert np.array_equal(y_py, y_old)
+    assert np.array_equal(sensor.state, s)
+
+
+def test_draw_noise_is_the_stream_of_per_sample_draws():
+    sensor = ForceSensor(noise_std=0.5, rng=np.random.default_rng(3))
+    drawn = sensor.draw_noise(1000)
+    scalar = np.random.default_rng(3)
+    assert np.array_equal(drawn, [float(scalar.standard_normal()) for _ in range(1000)])
+    sensor.reset()
+    assert np.array_equal(sensor.draw_noise(1000), drawn)  # reset restarts the stream
+    # in two chunks: the same numbers, in order
+    sensor.reset()
+    assert np.array_equal(np.concatenate([sensor.draw_noise(300), sensor.draw_noise(700)]), drawn)
+
+
+def test_draw_noise_without_noise_is_zeros_and_leaves_the_generator_alone():
+    rng = np.random.default_rng(5)
+    before = rng.bit_generator.state
+    sensor = ForceSensor(bias=0.1, rng=rng)
+    assert np.array_equal(sensor.draw_noise(10), np.zeros(10))
+    sensor.measure(1.0, DT)
+    assert rng.bit_generator.state == before  # as before the kernel: no draw without noise
+
+
+def test_kernel_params_and_state_layout():
+    sensor = ForceSensor(noise_std=0.2, bias=0.3, cutoff_hz=50.0, delay_steps=3)
+    p = sensor.kernel_params()
+    assert p.dtype == np.float64 and p.shape == (SENSOR_N_PARAMS,)
+    assert list(p) == [0.3, 0.2, 50.0, 3.0]
+    assert ForceSensor().kernel_params()[SENSOR_CUTOFF_HZ] == 0.0  # <= 0: no filter
+    s = sensor.kernel_state()
+    assert s.dtype == np.float64 and s.shape == (force_sensor_state_size(3),) == (8,)
+    assert np.array_equal(s, np.zeros(8))
+    assert s is not sensor.state
+    p[0] = 99.0  # a copy: the sensor keeps its own parameters
+    assert sensor.kernel_params()[0] == 0.3
+    sensor.measure(2.0, DT)
+    assert sensor.state[SENSOR_HAS_Y] == 1.0 and sensor.state[SENSOR_COUNT] == 1.0
+    assert np.array_equal(sensor.kernel_state(), np.zeros(8))  # fresh, whatever the state
+
+
+def test_kernel_honours_a_non_positive_cutoff_as_no_filter():
+    p = np.array([0.0, 0.0, -1.0, 0.0])
+    s = np.zeros(force_sensor_state_size(0))
+    assert [force_sensor_measure(p, s, x, 0.0, DT) for x in (1.0, 5.0)] == [1.0, 5.0]
+
+
+def test_kernel_uses_the_noise_draw_scaled_by_noise_std():
+    p = np.array([0.5, 0.25, 0.0, 0.0])
+    s = np.zeros(force_sensor_state_size(0))
+    assert force_sensor_measure(p, s, 2.0, -1.2, DT) == 2.0 + 0.5 + 0.25 * -1.2
+    p[1] = 0.0
+    assert force_sensor_measure(p, s, 2.0, -1.2, DT) == 2.5  # no noise: the draw is ignored
+
+
+def test_configuration_is_read_only():
+    sensor = ForceSensor(bias=0.1)
+    with pytest.raises(AttributeError):
+        sensor.bias = 0.2
+
+
+def _allocates(dispatcher, sig) -> bool:
+    """True if a fresh (uncached) compile of the kernel for ``sig`` calls numba's allocator."""
+    fresh = numba.njit(sig, cache=False, error_model="numpy")(dispatcher.py_func)
+    ir = fresh.inspect_llvm(sig.args)
+    return "NRT_MemInfo_alloc" in ir or "NRT_Allocate" in ir
+
+
+@pytest.mark.parametrize(
+    ("kernel", "sig"),
+    [
+        (force_sensor_measure, FORCE_SENSOR_MEASURE_SIG),
+        (force_sensor_reset, FORCE_SENSOR_RESET_SIG),
+    ],
+)
+def test_kernels_are_allocation_free_and_python_uses_the_documented_types(kernel, sig):
+    assert not _allocates(kernel, sig)
+    sensor = ForceSensor(noise_std=0.1, cutoff_hz=20.0, delay_steps=2)
+    sensor.measure(1, 1)  # ints from Python still reach the float64 specialization
+    sensor.reset()
+    assert kernel.signatures == [sig.args]

@@ -60,7 +60,10 @@ def test_recorded_arrays_are_finite_and_shaped(two_runs):
     name, result, _ = two_runs
     robot = result.setup.robot
     N = round(DURATION * CONTROL_RATE)
+    assert result.record.status == "ok", f"{name}: {result.record.reason}"
+    assert result.record.reason is None and result.record.stop_time is None
     arrays = result.record.arrays()
+    assert arrays["adaptive.beta_hat"].shape == (N, robot.nq, 3), "namespaced signals"
     for key, arr in arrays.items():
         assert np.isfinite(arr).all(), f"{name}: {key} not finite"
         assert arr.shape[0] == N, f"{name}: {key} has {arr.shape[0]} samples"
@@ -72,6 +75,7 @@ def test_recorded_arrays_are_finite_and_shaped(two_runs):
 def test_runs_are_deterministic(two_runs):
     name, a, b = two_runs
     arrays_a, arrays_b = a.record.arrays(), b.record.arrays()
+    assert arrays_a.keys() == arrays_b.keys()
     for key in arrays_a:
         np.testing.assert_array_equal(arrays_a[key], arrays_b[key], err_msg=f"{name}: {key}")
 
@@ -114,4 +118,7 @@ def test_continuous_mode_planar2_is_finite():
         assert arr.shape[0] == N, key
     assert result.record.info["mode"] == "continuous"
     assert (result.record.delta > 0).all()
-    assert np.isposinf(result.setup.gains.gain_limit).all(), "auto law is the paper law"
+    assert result.record.status == "ok", result.record.reason
+    gain_limit = result.setup.controller.gains.gain_limit
+    assert np.isposinf(gain_limit).all(), "auto law is the paper law"
+    assert np.isposinf(result.setup.gains["gain_limit"]).all(), "and is reported as used"

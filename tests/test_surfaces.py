@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from adcc._jit import jit
 from adcc.exceptions import ConfigError
-from adcc.surfaces import SURFACES, Cylinder, Plane, Sphere, Surface, make_surface
+from adcc.surfaces import SURFACES, Cylinder, Plane, Sphere, Surface, kernels, make_surface
 
 # Per shape: constructor params (deliberately tilted / off-origin), an anchor and a length scale
 # used to sample points near the surface, and the x_c box [m] in which the chart is regular.
@@ -364,3 +365,144 @@ def test_direct_constructors_validate():
         Plane([0, 0, 0], [1e-15, 0, 0])
     with pytest.raises(ConfigError):
         Cylinder([0, 0, 0], [0, 1, 0], True)
+
+
+# ---------------------------------------------------------------- compiled kernels
+
+
+@jit
+def _call_every_kernel(sp, r, xc, xc_dot, depth, depth_dot, points):
+    """Calls each surface kernel from nopython code; returns all outputs in one flat array."""
+    n = np.empty(3)
+    xc_r = np.empty(2)
+    p = np.empty(3)
+    nc = np.empty(3)
+    dp = np.empty((3, 2))
+    dn = np.empty((3, 2))
+    q = np.empty(3)
+    R = np.empty((3, 3))
+    v = np.empty(3)
+    xcs = np.empty((points.shape[0], 2))
+    d = kernels.surface_depth_normal(sp, r, n)
+    kernels.surface_coordinates(sp, r, xc_r)
+    kernels.surface_chart(sp, xc, p, nc, dp, dn)
+    kernels.surface_point(sp, xc, depth, q)
+    kernels.surface_frame(sp, xc, R)
+    kernels.surface_point_velocity(sp, xc, xc_dot, depth, depth_dot, v)
+    kernels.coordinates_array(sp, points, xcs)
+    return np.concatenate(
+        (np.array([d]), n, xc_r, p, nc, dp.ravel(), dn.ravel(), q, R.ravel(), v, xcs.ravel())
+    )
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_kernel_params_layout(shape):
+    surf = _surface(shape)
+    sp = surf.kernel_params()
+    assert sp.shape == (kernels.SP_SIZE,) == (16,)
+    assert sp.dtype == np.float64
+    assert not sp.flags.writeable
+    assert surf.kernel_params() is sp  # cached
+    if shape == "plane":
+        assert sp[0] == kernels.PLANE == 0
+        parts = (surf.point, surf.normal, surf.t1, surf.t2)
+        np.testing.assert_array_equal(sp[1:13], np.concatenate(parts))
+        np.testing.assert_array_equal(sp[13:], 0.0)
+    elif shape == "sphere":
+        assert sp[0] == kernels.SPHERE == 1
+        np.testing.assert_array_equal(sp[1:4], surf.center)
+        assert sp[4] == surf.radius
+        np.testing.assert_array_equal(sp[5:], 0.0)
+    else:
+        assert sp[0] == kernels.CYLINDER == 2
+        parts = (surf.point, surf.axis, surf.e1, surf.e2)
+        np.testing.assert_array_equal(sp[1:13], np.concatenate(parts))
+        assert sp[13] == surf.radius
+        np.testing.assert_array_equal(sp[14:], 0.0)
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_kernels_are_callable_from_nopython_code_and_match_the_methods(shape):
+    surf = _surface(shape)
+    rng = np.random.default_rng(12)
+    points = np.array(_near_points(shape, rng, 7))
+    for r in points:
+        xc = _random_xc(shape, rng)
+        xc_dot = rng.normal(size=2)
+        d = _random_depth(shape, rng)
+        d_dot = float(rng.normal())
+        # A writable copy of the parameters, as the compiled loop holds them.
+        out = _call_every_kernel(surf.kernel_params().copy(), r, xc, xc_dot, d, d_dot, points)
+        p, n, dp, dn = surf._evaluate_chart(xc)
+        expected = np.concatenate(
+            (
+                [surf.compute_depth(r)],
+                surf.compute_normal(r),
+                surf.compute_coordinates(r),
+                p, n, dp.ravel(), dn.ravel(),
+                surf.compute_point(xc, d),
+                surf.compute_frame(xc).ravel(),
+                surf.compute_point_velocity(xc, xc_dot, d, d_dot),
+                surf.compute_coordinates_array(points).ravel(),
+            )
+        )  # fmt: skip
+        np.testing.assert_array_equal(out, expected)
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_coordinates_array_agrees_with_per_point_calls(shape):
+    surf = _surface(shape)
+    pts = np.array(_near_points(shape, np.random.default_rng(13), 50))
+    xcs = surf.compute_coordinates_array(pts)
+    assert xcs.shape == (50, 2)
+    for r, xc in zip(pts, xcs, strict=True):
+        np.testing.assert_array_equal(xc, surf.compute_coordinates(r))
+    out = np.full((50, 2), np.nan)
+    kernels.coordinates_array(surf.kernel_params(), pts, out)
+    np.testing.assert_array_equal(out, xcs)
+    # Lists, non-contiguous views and empty inputs.
+    np.testing.assert_array_equal(surf.compute_coordinates_array(pts.tolist()), xcs)
+    wide = np.zeros((50, 6))
+    wide[:, ::2] = pts
+    np.testing.assert_array_equal(surf.compute_coordinates_array(wide[:, ::2]), xcs)
+    np.testing.assert_array_equal(surf.compute_coordinates(wide[0, ::2]), xcs[0])
+    assert surf.compute_coordinates_array(np.zeros((0, 3))).shape == (0, 2)
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        surf.compute_coordinates_array(pts[:, :2])
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_methods_refuse_wrong_shapes(shape):
+    surf = _surface(shape)
+    with pytest.raises(ValueError, match=r"\(3,\)"):
+        surf.compute_depth([0.0, 0.0])
+    with pytest.raises(ValueError, match=r"\(2,\)"):
+        surf.compute_point([0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"\(2,\)"):
+        surf.compute_frame([0.0])
+
+
+def test_singular_points_give_the_documented_values():
+    sphere = Sphere([0.1, 0.2, 0.3], 0.5)
+    d, n = sphere.compute_depth_and_normal(np.array([0.1, 0.2, 0.3]))
+    assert d == 0.5
+    np.testing.assert_array_equal(n, [0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(sphere.compute_coordinates([0.1, 0.2, 0.3]), [0.0, 0.0])
+    cyl = Cylinder([0.1, 0.2, 0.3], [0.0, 1.0, 0.0], 0.4)
+    on_axis = np.array([0.1, 0.7, 0.3])
+    d, n = cyl.compute_depth_and_normal(on_axis)
+    assert d == 0.4
+    np.testing.assert_array_equal(n, cyl.e1)
+    np.testing.assert_allclose(cyl.compute_coordinates(on_axis), [0.0, 0.5], atol=1e-15)
+
+
+def test_unknown_shape_id_gives_nan():
+    sp = np.zeros(16)
+    sp[0] = 7.0
+    n = np.zeros(3)
+    xc = np.zeros(2)
+    R = np.zeros((3, 3))
+    assert math.isnan(kernels.surface_depth_normal(sp, np.zeros(3), n))
+    kernels.surface_coordinates(sp, np.zeros(3), xc)
+    kernels.surface_frame(sp, np.zeros(2), R)
+    assert np.isnan(n).all() and np.isnan(xc).all() and np.isnan(R).all()

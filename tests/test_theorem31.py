@@ -39,7 +39,9 @@ def test_continuous_mode_converges(name, duration):
     assert scn.robot.payload > 0
     res = run_setup(build_setup(scn))
     r, m = res.record, res.metrics
-    assert res.setup.gains.gain_limit.max() == np.inf  # the paper's pure law
+    assert res.record.status == "ok", res.record.reason
+    assert np.isposinf(res.setup.controller.gains.gain_limit).all()  # the paper's pure law
+    assert np.isposinf(res.setup.gains["gain_limit"]).all()  # and that is what is reported
     f_nd_final = r.f_nd[-1]
     assert m["force_final_error"] < 0.01 * f_nd_final
     assert m["position_final_error"] < 1e-4
@@ -64,14 +66,21 @@ def test_sampled_mode_bounded_60s(name, force_bound):
     scn = scenario(name, task={"duration": 60.0})
     res = run_setup(build_setup(scn))
     r, m = res.record, res.metrics
-    g = res.setup.gains
+    g = res.setup.controller.gains
+    assert r.status == "ok", r.reason
+    assert r.t.size == round(60.0 * scn.simulation.control_rate)
     arrays = r.arrays()
     assert all(np.isfinite(a).all() for a in arrays.values())
-    # estimates stay in their projection box; ε_eff stays above its floor
-    assert (r.beta_hat <= g.upper_beta + 1e-12).all() and (r.beta_hat >= 0).all()
-    assert (r.d_hat <= g.upper_d + 1e-12).all() and (r.d_hat >= 0).all()
-    rho = r.u  # |u| ≤ ρ̂ ≤ bounded
-    assert np.abs(rho).max() < 10 * res.setup.robot.rated_torque.max()
+    # estimates stay in their projection box; ε_eff stays above zero
+    beta_hat, d_hat = r.signal("adaptive.beta_hat"), r.signal("adaptive.d_hat")
+    n = res.setup.robot.nq
+    assert beta_hat.shape == d_hat.shape == (r.t.size, n, 3)
+    assert (beta_hat <= g.upper_beta + 1e-12).all() and (beta_hat >= 0).all()
+    assert (d_hat <= g.upper_d + 1e-12).all() and (d_hat >= 0).all()
+    assert (r.signal("adaptive.epsilon") > 0).all()
+    u, rho = r.signal("adaptive.u"), r.signal("adaptive.rho")
+    assert (np.abs(u) <= rho + 1e-12).all()  # |u| ≤ ρ̂ (3.13) ...
+    assert rho.max() < 10 * res.setup.robot.rated_torque.max()  # ... and ρ̂ is bounded
     # torques bounded, no drift in the second half: the last 10 s are like 20–30 s
     assert m["max_torque"] < 3 * res.setup.robot.rated_torque.max()
     late = r.t > 50.0
@@ -80,7 +89,7 @@ def test_sampled_mode_bounded_60s(name, force_bound):
     assert m["contact_lost_time"] == 0.0
     assert m["force_final_error"] < force_bound
     assert m["position_final_error"] < 1e-4
-    assert (g.integral_rate > 0).all()  # the default sampled law uses the integral z
+    assert (np.asarray(g.integral_rate) > 0).all()  # the default sampled law uses integral z
 
 
 @pytest.mark.slow

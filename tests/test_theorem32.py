@@ -87,7 +87,7 @@ def test_estimated_stiffness_removes_the_residual(robot):
         assert abs(ef) < 0.005 * 10.0, (k_f, ef)
         assert ep < 1e-4
         assert "force_residual_predicted" not in res.metrics
-        k_hat = res.record.extra["stiffness_estimate"][-1]
+        k_hat = res.record.signals["generator.stiffness_estimate"][-1]
         assert k_hat == pytest.approx(k_f, rel=0.02)
 
 
@@ -117,7 +117,7 @@ def test_soft_patch_and_force_step_are_recovered():
     patch = (t > 3.0) & (t < 3.6)  # the tool crosses the soft patch
     assert ef[patch].max() > 1.0  # the patch is felt ...
     assert ef[(t > 4.4) & (t < 4.6)].max() < 0.2  # ... and recovered
-    k_hat = r.extra["stiffness_estimate"]
+    k_hat = r.signals["generator.stiffness_estimate"]
     assert k_hat[(t > 3.2) & (t < 3.5)].min() < 1.0e4  # the estimate follows the soft patch
     assert ef[t > 7.5].max() < 0.1  # after the step to 15 N
     assert r.f_nd[-1] == pytest.approx(15.0)

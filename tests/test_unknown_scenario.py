@@ -14,6 +14,7 @@ import yaml
 
 from adcc.cli import main
 from adcc.planning import UnknownStiffnessPlanner, default_gain
+from adcc.planning.offline import PlannedReference
 from adcc.run import predicted_force_residual, run_setup
 from adcc.scenario import build_setup, parse_scenario
 from adcc.sensors import ForceSensor
@@ -107,9 +108,10 @@ def test_shipped_unknown_scenario_validates_and_builds_its_generator_and_sensor(
         assert list(k.center) == [float(c) for c in patch["center"]]
 
 
-def test_known_stiffness_scenario_has_no_sensor_and_a_planned_reference():
+def test_known_stiffness_scenario_has_an_ideal_sensor_and_a_planned_reference():
     setup = setup_of(short_scenario(PLANAR2))
-    assert setup.sensor is None
+    assert setup.sensors.ideal  # nothing in the file: the force sensor reports the truth
+    assert isinstance(setup.reference, PlannedReference)
     assert not isinstance(setup.reference, UnknownStiffnessPlanner)
 
 
@@ -200,7 +202,8 @@ def test_controller_and_initial_reference_do_not_depend_on_the_true_stiffness():
     soft = setup_of(p2u({"surface.stiffness": 1.0e4}))
     hard = setup_of(p2u({"surface.stiffness": 1.0e5}))
     assert soft.contact.stiffness != hard.contact.stiffness
-    assert _gains_equal(soft.gains, hard.gains)
+    assert _gains_equal(soft.controller.gains, hard.controller.gains)
+    assert soft.gains == hard.gains
     assert np.array_equal(soft.reference.q_initial, hard.reference.q_initial)
     assert np.array_equal(soft.q0, hard.q0)
     gs, gh = soft.reference.generator, hard.reference.generator
@@ -210,7 +213,7 @@ def test_controller_and_initial_reference_do_not_depend_on_the_true_stiffness():
     # ... yet the plant differs, so the runs do
     rs, rh = run_setup(soft).record, run_setup(hard).record
     assert not np.allclose(rs.f_n, rh.f_n, rtol=1e-3, atol=1e-3)
-    assert not np.array_equal(rs.extra["depth_d"], rh.extra["depth_d"])
+    assert not np.array_equal(rs.signals["generator.depth_d"], rh.signals["generator.depth_d"])
 
 
 def test_known_stiffness_initial_reference_does_depend_on_the_stiffness():
@@ -251,15 +254,15 @@ def test_run_writes_the_online_signals(paper_run):
     out, _ = paper_run
     with np.load(out / "timeseries.npz") as ts:
         N = round(DURATION * 1000)
-        for name in ("depth_d", "stiffness_estimate", "f_measured"):
+        for name in ("generator.depth_d", "generator.stiffness_estimate", "sensor.f_n"):
             assert name in ts.files
             assert ts[name].shape == (N,)
             assert np.isfinite(ts[name]).all()
         assert ts["t"].shape == (N,)
-        assert ts["depth_d"][0] == 0.0  # δ_d(t0) = 0
-        assert np.abs(ts["depth_d"]).max() > 0  # the generator moved
+        assert ts["generator.depth_d"][0] == 0.0  # δ_d(t0) = 0
+        assert np.abs(ts["generator.depth_d"]).max() > 0  # the generator moved
         # noisy, filtered sensor: close to but not equal to the true force
-        assert not np.array_equal(ts["f_measured"], ts["f_n"])
+        assert not np.array_equal(ts["sensor.f_n"], ts["f_n"])
 
 
 def test_predicted_residual_with_an_explicit_gain(tmp_path):
@@ -289,7 +292,7 @@ def test_no_predicted_residual_where_the_closed_form_does_not_apply(tmp_path, ed
 
 def test_ideal_sensor_measures_the_true_force():
     rec = run_setup(setup_of(p2u({"sensors.force": {}}))).record
-    assert np.array_equal(rec.extra["f_measured"], rec.f_n)
+    assert np.array_equal(rec.signals["sensor.f_n"], rec.f_n)
 
 
 # ------------------------------------------------------------------------------ residual study
@@ -363,7 +366,7 @@ def test_study_residual_out_on_an_existing_file_is_refused(tmp_path):
 
 def _f_measured(seed: int) -> tuple[np.ndarray, np.ndarray]:
     rec = run_setup(setup_of(p2u({"seed": seed, "sensors.force": {"noise_std": 0.1}}))).record
-    return rec.extra["f_measured"], rec.f_n
+    return rec.signals["sensor.f_n"], rec.f_n
 
 
 def test_noisy_sensor_runs_are_reproducible_per_seed():
@@ -381,10 +384,10 @@ def test_rerunning_a_setup_with_an_ideal_sensor_is_identical():
     setup = setup_of(p2u({"sensors.force": {}}, duration=0.1))
     a, b = run_setup(setup).record, run_setup(setup).record
     assert np.array_equal(a.f_n, b.f_n)
-    assert np.array_equal(a.extra["depth_d"], b.extra["depth_d"])
+    assert np.array_equal(a.signals["generator.depth_d"], b.signals["generator.depth_d"])
 
 
 def test_rerunning_a_setup_with_a_noisy_sensor_is_identical():
     setup = setup_of(p2u({"seed": 3, "sensors.force": {"noise_std": 0.1}}, duration=0.1))
     a, b = run_setup(setup).record, run_setup(setup).record
-    assert np.array_equal(a.extra["f_measured"], b.extra["f_measured"])
+    assert np.array_equal(a.signals["sensor.f_n"], b.signals["sensor.f_n"])

@@ -1,7 +1,9 @@
 """Command-line interface: ``adcc run | validate | robots | study residual``.
 
 Bad input (any :class:`adcc.AdccError`) prints one line ``adcc: error: …`` on stderr and exits
-with code 2, without a traceback and without writing into the output folder.
+with code 2, without a traceback and without writing into the output folder. A run that
+diverges is a result: its folder is written (``"status": "diverged"`` in metrics.json), one
+line ``adcc: diverged: …`` is printed and the exit code is 3.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from adcc.exceptions import AdccError
 
 EXIT_OK = 0
 EXIT_USAGE = 2
+EXIT_DIVERGED = 3
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -111,6 +114,14 @@ def _cmd_run(args) -> int:
             f"{result.record.info['first_damped_time']:.4f} s\n"
         )
     m = result.metrics
+    rec = result.record
+    if rec.status != "ok":
+        print(f"wrote {out}/")
+        sys.stderr.write(
+            f"adcc: diverged: {name}: {rec.reason} at t = {rec.stop_time:.4f} s; the series "
+            f"up to then are in {out}/ (lower the gains or the physics step)\n"
+        )
+        return EXIT_DIVERGED
     print(
         f"{name}: force final error {m['force_final_error']:.4g} N "
         f"(rms {m['force_rms_error']:.4g} N, settling {m['force_settling_time']:.3g} s), "

@@ -7,22 +7,66 @@ force of the surface on the tool, in world frame, is
 
 with ``n_out`` the outward unit normal (the paper writes ``f_n = -k_f·δ·n`` with
 ``n = ∇φ/‖∇φ‖ = -n_out``). The force is continuous at ``δ = 0``.
+
+The law is the compiled kernel :func:`contact_force` over the surface parameter vector
+(:mod:`adcc.surfaces.kernels`) and the stiffness parameter vector
+(:mod:`adcc.surfaces.stiffness`); :class:`ContactModel` calls it.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 
+from adcc._jit import inline
 from adcc.exceptions import ConfigError
-from adcc.surfaces.surface import Surface
+from adcc.surfaces.kernels import surface_coordinates, surface_depth_normal
+from adcc.surfaces.stiffness import (
+    PatchStiffness,
+    _check_stiffness,
+    constant_stiffness_params,
+    stiffness_at,
+)
+from adcc.surfaces.surface import Surface, _as_vector
 
-__all__ = ["ContactModel", "ContactState"]
+__all__ = ["ContactModel", "ContactState", "contact_force"]
 
-Stiffness = float | Callable[[np.ndarray], float]
+Stiffness = float | PatchStiffness | Callable[[np.ndarray], float]
+
+#: Stiffness parameters of k_f = 1: the kernel then gives δ·n_out, scaled in Python by a
+#: stiffness callable that has no kernel.
+_UNIT_STIFFNESS = constant_stiffness_params(1.0)
+
+
+@inline
+def contact_force(sp, kp, r, f_out, xc_out):
+    """Contact force of the surface on the tool, eq. (2.4) (the law of :class:`ContactModel`).
+
+    Args:
+        sp: Surface parameter vector, shape (16,) (:meth:`Surface.kernel_params`).
+        kp: Stiffness parameter vector, shape (7,) (:mod:`adcc.surfaces.stiffness`).
+        r: Tool contact point in world frame, shape (3,) [m].
+        f_out: Output, force in world frame, shape (3,) [N]: ``k_f(x_c)·δ·n_out`` if
+            ``δ > 0``, zero otherwise.
+        xc_out: Output, surface coordinates x_c of ``r``, shape (2,) [m].
+
+    Returns:
+        The depth δ [m] of ``r`` (> 0 when penetrating).
+    """
+    depth = surface_depth_normal(sp, r, f_out)  # n_out, scaled below
+    surface_coordinates(sp, r, xc_out)
+    if depth <= 0.0:
+        f_out[0] = 0.0
+        f_out[1] = 0.0
+        f_out[2] = 0.0
+        return depth
+    scale = stiffness_at(kp, xc_out) * depth
+    f_out[0] = scale * f_out[0]
+    f_out[1] = scale * f_out[1]
+    f_out[2] = scale * f_out[2]
+    return depth
 
 
 class ContactState(NamedTuple):
@@ -41,25 +85,17 @@ class ContactState(NamedTuple):
     coordinates: np.ndarray
 
 
-def _check_stiffness(value: object, field: str = "contact.stiffness") -> float:
-    if isinstance(value, bool):
-        raise ConfigError(field, value, "a finite number > 0 [N/m]")
-    try:
-        k = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ConfigError(field, value, "a finite number > 0 [N/m]") from None
-    if not (math.isfinite(k) and k > 0.0):
-        raise ConfigError(field, value, "a finite number > 0 [N/m]")
-    return k
-
-
 class ContactModel:
     """Unilateral linear-spring contact, eq. (2.4).
 
+    The force is the kernel :func:`contact_force` over :meth:`kernel_params`. A stiffness
+    callable other than :class:`PatchStiffness` has no kernel: it is evaluated in Python at
+    the coordinates the kernel returns (slow path, refused by :meth:`kernel_params`).
+
     Args:
         surface: The contact surface.
-        stiffness: Contact stiffness k_f > 0 [N/m], or a function of the surface coordinates
-            ``x_c`` (shape (2,) [m]) returning k_f > 0 [N/m] (e.g. soft patches).
+        stiffness: Contact stiffness k_f > 0 [N/m], a :class:`PatchStiffness`, or a function of
+            the surface coordinates ``x_c`` (shape (2,) [m]) returning k_f > 0 [N/m].
 
     Raises:
         ConfigError: If ``surface`` is not a :class:`Surface` or ``stiffness`` is neither a
@@ -72,12 +108,31 @@ class ContactModel:
             raise ConfigError("contact.surface", surface, "a Surface instance")
         self.surface = surface
         self.stiffness = stiffness
-        if callable(stiffness):
-            self._k: float | None = None
-            self._k_fun: Callable[[np.ndarray], float] | None = stiffness
+        self._sp = surface.kernel_params()
+        self._k_fun: Callable[[np.ndarray], float] | None = None
+        if isinstance(stiffness, PatchStiffness):
+            self._kp = stiffness.kernel_params()
+        elif callable(stiffness):
+            self._kp = _UNIT_STIFFNESS
+            self._k_fun = stiffness
         else:
-            self._k = _check_stiffness(stiffness)
-            self._k_fun = None
+            self._kp = constant_stiffness_params(stiffness)
+
+    def kernel_params(self) -> tuple[np.ndarray, np.ndarray]:
+        """Parameters of :func:`contact_force` (the compiled loop's view of this model).
+
+        Returns:
+            ``(sp, kp)``: the surface parameter vector (16,) and the stiffness parameter
+            vector (7,), both read-only.
+
+        Raises:
+            ConfigError: If the stiffness is a callable other than :class:`PatchStiffness`
+                (field ``contact.stiffness``), which has no kernel.
+        """
+        if self._k_fun is not None:
+            raise ConfigError("contact.stiffness", self.stiffness,
+                              "a number > 0 [N/m] or a PatchStiffness (compiled path)")  # fmt: skip
+        return self._sp, self._kp
 
     def stiffness_at(self, r: np.ndarray) -> float:
         """Stiffness k_f [N/m] at the surface point nearest ``r``.
@@ -86,15 +141,24 @@ class ContactModel:
             r: Point in world frame, shape (3,) [m].
 
         Returns:
-            k_f [N/m] (the constant, or the callable evaluated at ``compute_coordinates(r)``).
+            k_f [N/m] (the constant, or the stiffness evaluated at ``compute_coordinates(r)``).
 
         Raises:
             ConfigError: If the stiffness callable returns a value that is not finite and > 0.
         """
-        if self._k is not None:
-            return self._k
-        k = self._k_fun(self.surface.compute_coordinates(r))  # type: ignore[misc]
-        return _check_stiffness(k, "contact.stiffness(x_c)")
+        xc = self.surface.compute_coordinates(r)
+        if self._k_fun is not None:
+            return _check_stiffness(self._k_fun(xc), "contact.stiffness(x_c)")
+        return stiffness_at(self._kp, xc)
+
+    def _force(self, r: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+        """``(force (3,) [N], depth [m], coordinates (2,) [m])`` at ``r`` (new arrays)."""
+        f = np.empty(3)
+        xc = np.empty(2)
+        depth = contact_force(self._sp, self._kp, _as_vector(r, 3), f, xc)
+        if self._k_fun is not None and depth > 0.0:
+            f *= _check_stiffness(self._k_fun(xc), "contact.stiffness(x_c)")
+        return f, depth, xc
 
     def compute_force(self, r: np.ndarray) -> tuple[np.ndarray, float]:
         """Contact force on the tool (simulation hot path).
@@ -106,11 +170,8 @@ class ContactModel:
             ``(force, depth)``: a new array of shape (3,) [N], ``k_f·δ·n_out`` if ``δ > 0`` and
             zero otherwise, and the depth δ [m].
         """
-        depth, n = self.surface.compute_depth_and_normal(r)
-        if depth <= 0.0:
-            return np.zeros(3), depth
-        k = self._k if self._k is not None else self.stiffness_at(r)
-        return (k * depth) * n, depth
+        f, depth, _ = self._force(r)
+        return f, depth
 
     def compute_contact_state(self, r: np.ndarray) -> ContactState:
         """Full contact record at ``r`` (for logging and controllers).
@@ -121,9 +182,8 @@ class ContactModel:
         Returns:
             The :class:`ContactState` (depth, normal, force, coordinates) at ``r``.
         """
-        force, depth = self.compute_force(r)
+        force, depth, coords = self._force(r)
         normal = self.surface.compute_normal(r)
-        coords = self.surface.compute_coordinates(r)
         for a in (normal, force, coords):
             a.setflags(write=False)
         return ContactState(depth=depth, normal=normal, force=force, coordinates=coords)

@@ -21,7 +21,7 @@ from adcc.exceptions import ConfigError
 from adcc.metrics import compute_metrics
 from adcc.planning import predicted_residual
 from adcc.scenario import RunSetup, Scenario, build_setup, load_scenario
-from adcc.sim import RunRecord, simulate_continuous, simulate_sampled
+from adcc.sim.record import RunRecord
 
 
 @dataclass(frozen=True)
@@ -40,24 +40,30 @@ class RunResult:
 
 
 def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) -> RunResult:
-    """Simulate a built setup in its scenario's mode and compute the metrics."""
+    """Simulate a built setup in its scenario's mode and compute the metrics.
+
+    A run that diverges is a result, not an exception: its record ends where it stopped and
+    the metrics say ``"status": "diverged"`` with the reason and the time.
+    """
     scn = setup.scenario
     sim = scn.simulation
     common = dict(
-        plant=setup.plant, controller=setup.controller, reference=setup.reference,
-        force=setup.force, path=setup.path, duration=scn.task.duration, q0=setup.q0,
-        progress=progress,
+        engine=setup.engine, controller=setup.controller, reference=setup.reference,
+        duration=scn.task.duration, q0=setup.q0, coordinate_index=setup.coordinate_index,
+        v_max=None, progress=progress,
     )  # fmt: skip
     if sim.mode == "sampled":
+        from adcc.sim.sampled import simulate_sampled
+
         record = simulate_sampled(
+            sensors=setup.sensors,
             control_rate=sim.control_rate,
             physics_dt=sim.physics_dt or 1.0 / sim.control_rate,
-            integrator=sim.integrator,
-            backend=sim.backend,
-            sensor=setup.sensor,
             **common,
         )
     else:
+        from adcc.sim.continuous import simulate_continuous
+
         record = simulate_continuous(
             record_rate=sim.control_rate, method=sim.solver, rtol=sim.rtol, atol=sim.atol,
             **common,
@@ -79,7 +85,9 @@ def predicted_force_residual(setup: RunSetup) -> float | None:
     scn = setup.scenario
     if scn.controller.stiffness != "unknown":
         return None
-    gen = setup.reference.generator
+    gen = getattr(setup.reference, "generator", None)
+    if gen is None:
+        return None
     if gen.variant != "paper" or callable(setup.contact.stiffness):
         return None
     f_end = setup.force.compute(scn.task.duration)
@@ -115,13 +123,43 @@ def _json_default(obj):
     raise TypeError(type(obj).__name__)
 
 
+def describe_run(result: RunResult) -> dict:
+    """What ``metrics.json`` says about the run itself: version, controller, engine, backend."""
+    from adcc import __version__
+
+    rec = result.record
+    out = {
+        "status": rec.status,
+        "scenario": result.setup.scenario.name,
+        "adcc_version": __version__,
+        "mode": rec.info.get("mode"),
+        "controller": result.setup.controller.name,
+        "model_knowledge": result.setup.controller.model_knowledge,
+        "engine": result.setup.engine.name,
+        "backend": rec.info.get("backend"),
+        "dynamics": rec.info.get("dynamics"),
+    }
+    if rec.status != "ok":
+        out["reason"] = rec.reason
+        out["stop_time"] = rec.stop_time
+    return out
+
+
+def scenario_as_used(result: RunResult) -> dict:
+    """The scenario with the gains that the controller actually used (plain Python)."""
+    data = _plain(result.setup.scenario.model_dump())
+    data["controller"]["gains"] = _plain(result.setup.gains)
+    return data
+
+
 def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) -> list[Path]:
-    """Write metrics.json, timeseries.npz, scenario.yaml and the figures into ``out_dir``.
+    """Write metrics.json, timeseries.npz, units.json, scenario.yaml and the figures.
 
     All files are first written into a temporary folder beside ``out_dir`` and only then moved
     in one by one with :func:`os.replace`, so a reader never sees a half-written file and a
     failure while writing leaves ``out_dir`` as it was. Figures of an earlier run that this run
-    does not write (``--no-plots``) are removed, so the folder describes one run.
+    does not write (``--no-plots``, or a controller without estimates) are removed, so the
+    folder describes one run.
 
     Returns:
         The paths written.
@@ -133,20 +171,23 @@ def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) ->
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
     try:
         names = []
-        metrics = dict(result.metrics)
-        metrics["scenario"] = result.setup.scenario.name
-        metrics["mode"] = result.record.info.get("mode")
+        metrics = describe_run(result)
+        metrics.update(result.metrics)
         (tmp / "metrics.json").write_text(
             json.dumps(metrics, indent=2, default=_json_default) + "\n"
         )
         names.append("metrics.json")
         with open(tmp / "timeseries.npz", "wb") as fh:
-            np.savez_compressed(fh, **result.record.arrays())
+            np.savez(fh, **result.record.arrays())
         names.append("timeseries.npz")
+        (tmp / "units.json").write_text(
+            json.dumps(result.record.all_units(), indent=2, ensure_ascii=False) + "\n"
+        )
+        names.append("units.json")
         import yaml
 
         (tmp / "scenario.yaml").write_text(
-            yaml.safe_dump(_plain(result.setup.scenario.model_dump()), sort_keys=False)
+            yaml.safe_dump(scenario_as_used(result), sort_keys=False)
         )
         names.append("scenario.yaml")
         if plots:

@@ -7,6 +7,7 @@ dotted field name and the bad value, so that the CLI can print it on one line.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -17,26 +18,51 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from adcc.contact import ContactModel
 from adcc.controllers import (
-    AdaptiveDecentralizedController,
+    CONTROLLERS,
     AdaptiveGains,
     Controller,
     default_gains,
     round_up_inertia,
 )
+from adcc.engines.base import Engine
+from adcc.engines.registry import ENGINES
 from adcc.exceptions import AdccError, ConfigError
 from adcc.planning import (
     KnownStiffnessPlanner,
     MotionModificationGenerator,
-    ReferenceTrajectory,
     UnknownStiffnessPlanner,
     default_gain,
 )
+from adcc.planning.base import ReferenceSource
+from adcc.planning.offline import PlannedReference
 from adcc.robots import Robot, load_robot, load_urdf, robot_names
 from adcc.sensors import ForceSensor
-from adcc.sim import InputDisturbance, Plant, compute_n_steps
+from adcc.sensors.suite import SensorSuite
+from adcc.sim.disturbance import InputDisturbance
+from adcc.sim.integrators import compute_n_steps
 from adcc.surfaces import PatchStiffness, Surface, make_surface
 from adcc.tasks import ForceProfile, make_force_profile, make_path
 from adcc.tasks import Path as TaskPath
+
+
+class _Loader(yaml.SafeLoader):
+    """Safe YAML loader that reads ``1.0e1`` and ``3e3`` as numbers (YAML 1.2 floats).
+
+    PyYAML follows YAML 1.1, where an exponent needs a sign (``1.0e+1``) and ``3.0e3`` is a
+    string; a scenario's numbers are numbers wherever they are written.
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def load_yaml(text: str):
+    """Parse YAML text with the scenario loader (safe: no tag runs code)."""
+    return yaml.load(text, Loader=_Loader)
 
 
 class _Strict(BaseModel):
@@ -77,7 +103,13 @@ class TaskSpec(_Strict):
 
 
 class GainsSpec(_Strict):
-    """``controller.gains``: every gain optional; defaults from the rules in adcc.controllers."""
+    """``controller.gains``: every gain optional; defaults from the rules in adcc.controllers.
+
+    Infinite values are allowed (``.inf``: no limit, as the paper's law has); NaN is refused
+    where the gains are checked.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=True)
 
     rough_inertia: list[float] | float | None = None
     rated_torque: list[float] | float | None = None
@@ -112,7 +144,7 @@ class GeneratorSpec(_Strict):
 class ControllerSpec(_Strict):
     """``controller``: type, stiffness knowledge, law (auto/paper/sampled), gains, generator."""
 
-    type: Literal["adaptive_decentralized"] = "adaptive_decentralized"
+    type: str = "adaptive_decentralized"
     stiffness: Literal["known", "unknown"] = "known"
     law: Literal["auto", "paper", "sampled"] = "auto"
     gains: GainsSpec = GainsSpec()
@@ -155,7 +187,8 @@ class SimulationSpec(_Strict):
     control_rate: float = Field(1000.0, gt=0.0)
     physics_dt: float | None = Field(None, gt=0.0)
     integrator: Literal["rk4", "euler"] = "rk4"
-    backend: Literal["auto", "python", "compiled"] = "auto"
+    backend: Literal["auto", "compiled"] = "auto"
+    engine: str = "pinocchio"
     planning_rate: float = Field(200.0, gt=0.0)
     solver: Literal["Radau", "BDF", "LSODA"] = "Radau"
     rtol: float = Field(1e-7, gt=0.0)
@@ -226,7 +259,7 @@ def load_scenario(path: str | Path) -> Scenario:
     if not p.is_file():
         raise ConfigError("scenario", str(p), "an existing YAML file")
     try:
-        data = yaml.safe_load(p.read_text())
+        data = load_yaml(p.read_text())
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else "?"
@@ -245,14 +278,16 @@ class RunSetup:
         contact: Surface + stiffness (the plant's contact law).
         force: Wanted force profile f_nd(t).
         path: Wanted path x_cd(t).
-        reference: Planned joint reference q_d, q̇_d (known stiffness), or the online
-            planner (unknown stiffness).
-        controller: The joint controller.
-        plant: The plant.
+        reference: The reference source (planned before the run with known stiffness, the
+            online planner with unknown stiffness).
+        controller: The controller.
+        engine: The plant's engine.
+        sensors: What the controller's sensors report.
         q0: Initial joint positions (n,) [rad].
-        gains: The controller's gains (None for gain-less controllers).
+        coordinate_index: Which surface coordinates form x_c (planar arms: one).
+        gains: The controller's gains as used (names → values), also written to the run
+            folder's scenario.yaml.
         rng: The run's seeded random generator.
-        sensor: The force sensor (unknown stiffness), or None.
     """
 
     scenario: Scenario
@@ -261,13 +296,19 @@ class RunSetup:
     contact: ContactModel
     force: ForceProfile
     path: TaskPath
-    reference: ReferenceTrajectory
+    reference: ReferenceSource
     controller: Controller
-    plant: Plant
+    engine: Engine
+    sensors: SensorSuite
     q0: np.ndarray
-    gains: AdaptiveGains | None
+    coordinate_index: np.ndarray
+    gains: dict
     rng: np.random.Generator
-    sensor: ForceSensor | None = None
+
+    @property
+    def sensor(self) -> ForceSensor:
+        """The tool force sensor."""
+        return self.sensors.force
 
 
 def build_robot(spec: RobotSpec, payload: float | None = None) -> Robot:
@@ -312,51 +353,85 @@ def build_stiffness(scn: Scenario, robot: Robot):
     return PatchStiffness(stiffness, center, **values)
 
 
-def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray) -> AdaptiveGains:
-    """Gains: defaults from rough inertia, rated torque and control period, then overrides."""
+def _per_joint(name: str, value, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ConfigError(f"controller.gains.{name}", value,
+                          f"a number or a list of {n} numbers (one per joint)")  # fmt: skip
+    return arr
+
+
+#: Gains every controller accepts (they tune the default design).
+_DESIGN_KEYS = ("rough_inertia", "rated_torque")
+
+
+def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
+    """Gains: defaults from rough inertia, rated torque and control period, then overrides.
+
+    Returns:
+        (the :class:`AdaptiveGains`, the rough inertias (n,) [kg·m²], the rated torques (n,)
+        [N·m]) that the design used.
+    """
     g = scn.controller.gains
     law = scn.controller.law
     if law == "auto":
         law = "sampled" if scn.simulation.mode == "sampled" else "paper"
     n = robot.nq
-
-    def per_joint(name: str, value) -> np.ndarray:
-        arr = np.asarray(value, dtype=float)
-        if arr.ndim == 0:
-            arr = np.full(n, float(arr))
-        if arr.shape != (n,):
-            raise ConfigError(f"controller.gains.{name}", value,
-                              f"a number or a list of {n} numbers (one per joint)")  # fmt: skip
-        return arr
-
     if g.rough_inertia is None:
         rough = round_up_inertia(np.diag(nominal.mass_matrix(q0)))
     else:
-        rough = per_joint("rough_inertia", g.rough_inertia)
-    rated = per_joint("rated_torque", robot.rated_torque if g.rated_torque is None
-                      else g.rated_torque)  # fmt: skip
+        rough = _per_joint("rough_inertia", g.rough_inertia, n)
+    rated = _per_joint("rated_torque", robot.rated_torque if g.rated_torque is None
+                       else g.rated_torque, n)  # fmt: skip
     base = default_gains(rough, rated, 1.0 / scn.simulation.control_rate, law=law)
     overrides = {
-        k: v for k, v in g.model_dump().items()
-        if v is not None and k not in ("rough_inertia", "rated_torque")
+        k: v for k, v in g.model_dump().items() if v is not None and k not in _DESIGN_KEYS
     }  # fmt: skip
     for key in ("kp", "kd", "epsilon_decay", "epsilon0", "sigma", "gain_limit", "integral_rate",
                 "integral_limit"):  # fmt: skip
         if key in overrides:
-            arr = np.asarray(overrides[key], dtype=float)
-            if arr.ndim == 0:
-                arr = np.full(n, float(arr))
-            if arr.shape != (n,):
-                raise ConfigError(f"controller.gains.{key}", overrides[key],
-                                  f"a number or a list of {n} numbers (one per joint)")  # fmt: skip
-            overrides[key] = arr
+            overrides[key] = _per_joint(key, overrides[key], n)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(overrides)
-    return AdaptiveGains(**fields)
+    return AdaptiveGains(**fields), rough, rated
+
+
+def _gains_used(gains: AdaptiveGains, rough, rated) -> dict:
+    out = {"rough_inertia": rough, "rated_torque": rated}
+    out.update({f: getattr(gains, f) for f in gains.__dataclass_fields__})
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in out.items()}
+
+
+def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
+    """The controller of ``controller.type`` from the registry, and its gains as used.
+
+    Raises:
+        ConfigError: unknown type, or a gain that this type does not have.
+    """
+    kind = scn.controller.type
+    if kind not in CONTROLLERS:
+        raise ConfigError("controller.type", kind, f"one of {sorted(CONTROLLERS)}")
+    gains, rough, rated = build_gains(scn, robot, nominal, q0)
+    g = scn.controller.gains
+    cls = CONTROLLERS[kind]
+    names = cls.gain_names
+    if names is not None:
+        for key, value in g.model_dump().items():
+            if value is not None and key not in (*_DESIGN_KEYS, *names):
+                allowed = list(_DESIGN_KEYS + tuple(names))
+                raise ConfigError(f"controller.gains.{key}", value,
+                                  f"no such gain for controller.type {kind}",
+                                  hint=f"{kind} has {allowed}")  # fmt: skip
+    used = _gains_used(gains, rough.tolist(), rated.tolist())
+    if names is not None:
+        used = {k: v for k, v in used.items() if k in (*_DESIGN_KEYS, *names)}
+    return cls.from_gains(gains), used
 
 
 def build_setup(scn: Scenario) -> RunSetup:
-    """Build robot, surface, task, planner reference, controller and plant of a scenario.
+    """Build robot, surface, task, reference source, controller, sensors and engine.
 
     The reference is planned here, so an unreachable target is reported before simulating.
 
@@ -390,21 +465,23 @@ def build_setup(scn: Scenario) -> RunSetup:
                           f"at least 2 control periods ({2 / sim.control_rate:g} s)")  # fmt: skip
     if sim.mode == "sampled":
         compute_n_steps(1.0 / sim.control_rate, sim.physics_dt or 1.0 / sim.control_rate)
+    if sim.engine not in ENGINES:
+        raise ConfigError("simulation.engine", sim.engine, f"one of {sorted(ENGINES)}")
     q_init = None
     if scn.robot.initial_q is not None:
         q_init = np.asarray(scn.robot.initial_q, float)
         if q_init.shape != (n,):
             raise ConfigError("robot.initial_q", scn.robot.initial_q, f"a list of {n} angles")
     ctrl = scn.controller
-    sensor = None
+    force_sensor = ForceSensor(**scn.sensors.force.model_dump(), rng=rng)
     if ctrl.stiffness == "known":
         if ctrl.generator is not None:
             raise ConfigError("controller.generator", ctrl.generator.model_dump(),
                               "no generator with controller.stiffness: known")  # fmt: skip
         planner = KnownStiffnessPlanner(robot, contact, force, path, q_start=q_init,
                                         rate=sim.planning_rate)  # fmt: skip
-        reference = planner.compute_reference(scn.task.duration)
-        q0 = reference.q_d[0].copy() if q_init is None else q_init
+        trajectory = planner.compute_reference(scn.task.duration)
+        reference = PlannedReference(trajectory, force, path, planner.target)
     else:
         gen_spec = (ctrl.generator or GeneratorSpec()).model_dump()
         if gen_spec["gain"] is None:
@@ -412,21 +489,20 @@ def build_setup(scn: Scenario) -> RunSetup:
         generator = MotionModificationGenerator(**gen_spec)
         planner = UnknownStiffnessPlanner(robot, surface, force, path, generator, q_start=q_init)
         reference = planner
-        q0 = planner.q_initial.copy() if q_init is None else q_init
-        sensor = ForceSensor(**scn.sensors.force.model_dump(), rng=rng)
-        if sim.mode == "continuous" and not sensor.ideal:
-            raise ConfigError(
-                "sensors.force", scn.sensors.force.model_dump(),
-                "an ideal sensor in continuous mode",
-                hint="noise, bias, filter and delay are sampled-mode effects",
-            )  # fmt: skip
-    gains = build_gains(scn, robot, nominal, q0)
-    controller = AdaptiveDecentralizedController(gains)
+    q0 = reference.q_initial.copy() if q_init is None else q_init
+    if sim.mode == "continuous" and not force_sensor.ideal:
+        raise ConfigError(
+            "sensors.force", scn.sensors.force.model_dump(),
+            "an ideal sensor in continuous mode",
+            hint="noise, bias, filter and delay are sampled-mode effects",
+        )  # fmt: skip
+    controller, gains = build_controller(scn, robot, nominal, q0)
     d = scn.plant.disturbance
     disturbance = InputDisturbance(n, d.constant, d.position, d.velocity)
-    plant = Plant(robot, contact, disturbance, planner.target.coordinate_index)
-    return RunSetup(scn, robot, surface, contact, force, path, reference, controller, plant,
-                    q0, gains, rng, sensor)  # fmt: skip
+    engine = ENGINES[sim.engine](robot, contact, disturbance, integrator=sim.integrator)
+    sensors = SensorSuite(n, force_sensor)
+    return RunSetup(scn, robot, surface, contact, force, path, reference, controller, engine,
+                    sensors, q0, planner.target.coordinate_index, gains, rng)  # fmt: skip
 
 
 def validate_file(path: str | Path) -> RunSetup:

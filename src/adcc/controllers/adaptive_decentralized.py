@@ -3,20 +3,85 @@
 τ = u − K_P e1 − K_D e2                                     (3.5)
 u_i from (3.13) (sign corrected), ε_i from (3.14), β̂_i and d̂_i from (3.15)–(3.16).
 
-Decentralized: every operation below is elementwise over joints (see
-:mod:`adcc.controllers.adaptive_law`), so joint i's torque depends on q_i, q̇_i, q_d,i, q̇_d,i and
-joint i's own gains and states alone. No model parameter enters.
+Decentralized: the n-joint law is a loop of n joint servos
+(:func:`adcc.controllers.adaptive_law.joint_step`), each reading its own joint's signals, gains
+and states only. No model parameter enters.
+
+Parameters ``p``: ``[n, jp_0 (27), …, jp_{n−1} (27)]``; state ``s``: ``[js_0 (8), …]``
+(layouts in :mod:`adcc.controllers.adaptive_law`). Signals: ``u, z, rho, epsilon`` (n,) and
+``beta_hat, d_hat`` (n, 3), the estimates after the step.
 """
 
 from __future__ import annotations
 
-import math
+from typing import ClassVar
 
 import numpy as np
 
+from adcc._jit import jit, kernel
 from adcc.controllers import adaptive_law as law
-from adcc.controllers.controller import Controller, ControlOutput
+from adcc.controllers.controller import Controller
 from adcc.controllers.gains import AdaptiveGains
+from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+
+JP = law.JOINT_PARAMS
+JS = law.JOINT_STATE
+
+
+@jit
+def _put_signals(sig, i, n, out, js):
+    sig[i] = out[1]
+    sig[n + i] = out[2]
+    sig[2 * n + i] = out[3]
+    sig[3 * n + i] = out[4]
+    for j in range(3):
+        sig[4 * n + 3 * i + j] = js[j]
+        sig[7 * n + 3 * i + j] = js[3 + j]
+
+
+@kernel(CONTROL_STEP)
+def adaptive_step(p, s, obs, ref, dt, tau, sig):
+    """Sampled step of the n joint servos (signature CONTROL_STEP)."""
+    n = int(p[0])
+    out = np.empty(law.JOINT_OUTPUT)
+    ds = np.empty(JS)
+    for i in range(n):
+        jp = p[1 + JP * i : 1 + JP * (i + 1)]
+        js = s[JS * i : JS * (i + 1)]
+        law.joint_step(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], dt, out, ds)
+        tau[i] = out[0]
+        if sig.size > 0:
+            _put_signals(sig, i, n, out, js)
+    return 0
+
+
+@kernel(CONTROL_OUTPUT)
+def adaptive_output(p, s, obs, ref, tau, sig):
+    """Torque at the current state (signature CONTROL_OUTPUT)."""
+    n = int(p[0])
+    out = np.empty(law.JOINT_OUTPUT)
+    for i in range(n):
+        jp = p[1 + JP * i : 1 + JP * (i + 1)]
+        js = s[JS * i : JS * (i + 1)]
+        law.joint_output(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], out)
+        tau[i] = out[0]
+        if sig.size > 0:
+            _put_signals(sig, i, n, out, js)
+    return 0
+
+
+@kernel(CONTROL_DERIVATIVE)
+def adaptive_derivative(p, s, obs, ref, ds):
+    """State derivative (signature CONTROL_DERIVATIVE)."""
+    n = int(p[0])
+    out = np.empty(law.JOINT_OUTPUT)
+    for i in range(n):
+        jp = p[1 + JP * i : 1 + JP * (i + 1)]
+        js = s[JS * i : JS * (i + 1)]
+        q, v, qd, vd = obs[1 + i], obs[1 + n + i], ref[i], ref[n + i]
+        law.joint_output(jp, js, q, v, qd, vd, out)
+        law.joint_rates(jp, js, q, v, qd, vd, out[2], ds[JS * i : JS * (i + 1)])
+    return 0
 
 
 class AdaptiveDecentralizedController(Controller):
@@ -27,135 +92,113 @@ class AdaptiveDecentralizedController(Controller):
     """
 
     name = "adaptive_decentralized"
+    namespace = "adaptive"
+    model_knowledge = "nothing"
+    signal_units: ClassVar[dict[str, str]] = {
+        "u": "N·m",
+        "z": "rad",
+        "rho": "N·m",
+        "epsilon": "N·m·rad",
+        "beta_hat": "N·m, N·m/rad, N·m·s/rad",
+        "d_hat": "N·m, N·m/rad, N·m·s/rad",
+    }
+    step_kernel = adaptive_step
+    output_kernel = adaptive_output
+    derivative_kernel = adaptive_derivative
 
     def __init__(self, gains: AdaptiveGains):
-        super().__init__(gains.n)
         self.gains = gains
-        self.reset()
+        super().__init__(gains.n)
 
-    def reset(self) -> None:
+    def compute_params(self) -> np.ndarray:
         g = self.gains
-        self.beta_hat = g.beta0.copy()
-        self.d_hat = g.d0.copy()
-        self.epsilon = g.epsilon0.copy()
-        self.integral = np.zeros(self.n)
+        rows = [law.pack_joint_params(g.for_joint(i)) for i in range(g.n)]
+        return np.concatenate([[float(g.n)], *rows])
 
-    def compute_output(self, q, v, q_d, v_d) -> ControlOutput:
-        g = self.gains
-        e1 = q - q_d
-        e2 = v - v_d
-        z = law.compute_sliding_variable(e1, e2, g.gamma, self.integral, g.integral_rate)
-        w = law.compute_regressor(q_d, v_d)
-        phi = law.compute_regressor(q, v)
-        rho = law.compute_rho(self.beta_hat, self.d_hat, w, phi)
-        eps = law.compute_effective_epsilon(self.epsilon, rho, g.gain_limit)
-        u = law.compute_compensation(z, rho, eps)
-        tau = u - g.kp * e1 - g.kd * e2
-        self._w, self._phi, self._e1 = w, phi, e1
-        return ControlOutput(tau=tau, u=u, z=z, rho=rho, epsilon=eps)
-
-    def _rates(self, out: ControlOutput):
-        g = self.gains
-        rb, rd = law.compute_estimate_rates(
-            out.z, self._w, self._phi, g.gain_beta, g.gain_d,
-            self.beta_hat, self.d_hat, g.sigma, g.beta0, g.d0,
-        )  # fmt: skip
-        rb = law.compute_projection(self.beta_hat, rb, g.upper_beta)
-        rd = law.compute_projection(self.d_hat, rd, g.upper_d)
-        return rb, rd
-
-    def _integral_rate(self) -> np.ndarray:
-        g = self.gains
-        return law.compute_integral_rate(self.integral, self._e1, g.integral_rate,
-                                         g.integral_limit)  # fmt: skip
-
-    def compute_state_derivative(self, q, v, q_d, v_d, out: ControlOutput) -> np.ndarray:
-        rb, rd = self._rates(out)
-        de = -self.gains.epsilon_decay * self.epsilon  # (3.14)
-        return np.concatenate([rb.ravel(), rd.ravel(), de, self._integral_rate()])
-
-    def get_state(self) -> np.ndarray:
-        """Flat state [β̂ (3n), d̂ (3n), ε (n), ∫e1 (n)]."""
-        return np.concatenate(
-            [self.beta_hat.ravel(), self.d_hat.ravel(), self.epsilon, self.integral]
-        )
-
-    def set_state(self, x: np.ndarray) -> None:
+    def compute_initial_state(self) -> np.ndarray:
         n = self.n
-        self.beta_hat = x[: 3 * n].reshape(n, 3).copy()
-        self.d_hat = x[3 * n : 6 * n].reshape(n, 3).copy()
-        self.epsilon = x[6 * n : 7 * n].copy()
-        self.integral = x[7 * n : 8 * n].copy()
+        return np.concatenate(
+            [law.initial_joint_state(self.params[1 + JP * i : 1 + JP * (i + 1)])
+             for i in range(n)]
+        )  # fmt: skip
 
-    def compute_torque(self, q, v, q_d, v_d, dt: float) -> ControlOutput:
-        """Sampled step: torque for the next period, then explicit-Euler update of β̂, d̂, ∫e1.
+    def signal_shapes(self) -> dict[str, tuple[int, ...]]:
+        n = self.n
+        return {"u": (n,), "z": (n,), "rho": (n,), "epsilon": (n,), "beta_hat": (n, 3),
+                "d_hat": (n, 3)}  # fmt: skip
 
-        ε is advanced exactly, ε ← ε·exp(−g dt). Estimates are clipped to their projection box,
-        which the Euler step can overshoot by one step.
-        """
-        out = self.compute_output(q, v, q_d, v_d)
-        rb, rd = self._rates(out)
-        ri = self._integral_rate()
-        g = self.gains
-        self.beta_hat = np.clip(self.beta_hat + dt * rb, 0.0, g.upper_beta)
-        self.d_hat = np.clip(self.d_hat + dt * rd, 0.0, g.upper_d)
-        self.epsilon = self.epsilon * np.exp(-g.epsilon_decay * dt)
-        self.integral = law.clip_integral(self.integral + dt * ri, g.integral_rate,
-                                          g.integral_limit)  # fmt: skip
-        return out
+    def _joint_states(self) -> np.ndarray:
+        return self.state.reshape(self.n, JS)
 
-    def record(self) -> dict[str, np.ndarray]:
-        return {
-            "beta_hat": self.beta_hat.copy(),
-            "d_hat": self.d_hat.copy(),
-        }
+    @property
+    def beta_hat(self) -> np.ndarray:
+        """β̂_i, shape (n, 3) (a copy)."""
+        return self._joint_states()[:, 0:3].copy()
+
+    @property
+    def d_hat(self) -> np.ndarray:
+        """d̂_i, shape (n, 3) (a copy)."""
+        return self._joint_states()[:, 3:6].copy()
+
+    @property
+    def epsilon(self) -> np.ndarray:
+        """ε_i of (3.14), shape (n,) (a copy)."""
+        return self._joint_states()[:, 6].copy()
+
+    @property
+    def integral(self) -> np.ndarray:
+        """∫e1 dt per joint, shape (n,) (a copy)."""
+        return self._joint_states()[:, 7].copy()
 
 
 class AdaptiveJointServo:
     """One joint's servo: the same law with scalars, as it would run on a joint drive.
 
     This is the hardware-facing form (item 5 of the project's users): it needs only the joint's
-    own encoder signals and references. ``AdaptiveDecentralizedController`` is the vectorized
-    form of n of these; a test checks that both agree.
+    own encoder signals and references. It calls the same compiled joint law
+    (:func:`adcc.controllers.adaptive_law.joint_step`) as the n-joint controller.
 
     Args:
         kp, kd, gamma, gain_beta, gain_d, epsilon_decay, epsilon0, beta0, d0, sigma,
         upper_beta, upper_d, gain_limit, integral_rate, integral_limit: As in
-            :class:`AdaptiveGains`, for one joint
-            (see :meth:`AdaptiveGains.for_joint`).
+            :class:`AdaptiveGains`, for one joint (see :meth:`AdaptiveGains.for_joint`).
     """
 
     def __init__(self, **params):
-        self.p = params
+        one = {k: (np.asarray(v, dtype=float)[None] if k != "gamma" else v)
+               for k, v in params.items()}  # fmt: skip
+        checked = AdaptiveGains(**one)  # the same checks as for n joints
+        self.params = law.pack_joint_params(checked.for_joint(0))
+        self._out = np.zeros(law.JOINT_OUTPUT)
+        self._ds = np.zeros(JS)
         self.reset()
 
     def reset(self) -> None:
-        self.beta_hat = np.array(self.p["beta0"], dtype=float)
-        self.d_hat = np.array(self.p["d0"], dtype=float)
-        self.epsilon = float(self.p["epsilon0"])
-        self.integral = 0.0
+        """States back to their initial values."""
+        self.state = law.initial_joint_state(self.params)
+
+    @property
+    def beta_hat(self) -> np.ndarray:
+        """β̂ (3,)."""
+        return self.state[0:3].copy()
+
+    @property
+    def d_hat(self) -> np.ndarray:
+        """d̂ (3,)."""
+        return self.state[3:6].copy()
+
+    @property
+    def epsilon(self) -> float:
+        """ε of (3.14)."""
+        return float(self.state[6])
+
+    @property
+    def integral(self) -> float:
+        """∫e1 dt [rad·s]."""
+        return float(self.state[7])
 
     def compute_torque(self, q: float, v: float, q_d: float, v_d: float, dt: float) -> float:
         """Torque [N·m] of this joint for the next period dt [s]; advances the joint's states."""
-        p = self.p
-        e1, e2 = q - q_d, v - v_d
-        z = law.compute_sliding_variable(e1, e2, p["gamma"], self.integral, p["integral_rate"])
-        w = law.compute_regressor(q_d, v_d)
-        phi = law.compute_regressor(q, v)
-        rho = law.compute_rho(self.beta_hat, self.d_hat, w, phi)
-        eps = law.compute_effective_epsilon(self.epsilon, rho, p["gain_limit"])
-        u = float(law.compute_compensation(z, rho, eps))
-        rb, rd = law.compute_estimate_rates(
-            z, w, phi, p["gain_beta"], p["gain_d"], self.beta_hat, self.d_hat,
-            p["sigma"], p["beta0"], p["d0"],
-        )  # fmt: skip
-        rb = law.compute_projection(self.beta_hat, rb, p["upper_beta"])
-        rd = law.compute_projection(self.d_hat, rd, p["upper_d"])
-        self.beta_hat = np.clip(self.beta_hat + dt * rb, 0.0, p["upper_beta"])
-        self.d_hat = np.clip(self.d_hat + dt * rd, 0.0, p["upper_d"])
-        self.epsilon *= math.exp(-p["epsilon_decay"] * dt)
-        ri = float(law.compute_integral_rate(self.integral, e1, p["integral_rate"],
-                                             p["integral_limit"]))  # fmt: skip
-        self.integral = float(law.clip_integral(self.integral + dt * ri, p["integral_rate"],
-                                                p["integral_limit"]))  # fmt: skip
-        return u - p["kp"] * e1 - p["kd"] * e2
+        law.joint_step(self.params, self.state, float(q), float(v), float(q_d), float(v_d),
+                       float(dt), self._out, self._ds)  # fmt: skip
+        return float(self._out[0])

@@ -1,35 +1,40 @@
 """The per-joint adaptive law of the paper, eqs. (3.5), (3.13)–(3.16), in corrected form.
 
-Every function here is **elementwise over joints**: its arguments are arrays whose first axis
-(if any) is the joint index, and the result for joint i depends on entry i of each argument
-only. Called with scalars (and (3,)-vectors for the regressors) they give one joint's servo,
-which is what :class:`adcc.controllers.adaptive_decentralized.AdaptiveJointServo` does;
-called with (n,) arrays they give the whole decentralized controller. The derivation of the
-signs and of the remedies for sampled loops is in ``docs/derivation.md``.
+This module is the one copy of the law. Every function is **one joint's servo**: it reads that
+joint's gains ``jp``, its states ``js`` and its own signals (q_i, q̇_i, q_d,i, q̇_d,i) and
+nothing else. The n-joint controller (:mod:`adcc.controllers.adaptive_decentralized`) is a loop
+of these over the joints, and :class:`~adcc.controllers.AdaptiveJointServo` runs one of them
+from scalars, as a joint drive would. All functions are compiled with numba; the compiled
+simulation loop calls the same code. The derivation of the signs and of the sampled-loop
+remedies is in ``docs/derivation.md``.
+
+Per-joint gains ``jp`` (:data:`JOINT_PARAMS` entries)::
+
+    0 kp  1 kd  2 γ  3:6 Γ (β̂)  6:9 Γ̄ (d̂)  9 g (ε decay)  10 ε(t0)  11:14 β̂(t0)  14:17 d̂(t0)
+    17 σ  18:21 upper β̂  21:24 upper d̂  24 k_max (gain limit)  25 κ_I  26 anti-windup limit
+
+Per-joint state ``js`` (:data:`JOINT_STATE` entries)::
+
+    0:3 β̂_i  3:6 d̂_i  6 ε_i  7 ∫e1 dt
+
+Per-joint output (:data:`JOINT_OUTPUT` entries): ``τ_i, u_i, z_i, ρ̂_i, ε_eff,i``.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from adcc._jit import jit
 
-def compute_regressor(position, velocity) -> np.ndarray:
-    """Regressor (1, |x|, |ẋ|) of one joint's signals.
-
-    With desired signals it is w(ξ_d,i) of (3.12)/(3.13); with measured signals it is φ_i of N4.
-
-    Args:
-        position: Joint position(s), scalar or shape (n,) [rad].
-        velocity: Joint velocity(ies), same shape [rad/s].
-
-    Returns:
-        Shape (3,) or (n, 3) [1, rad, rad/s].
-    """
-    position = np.asarray(position, dtype=float)
-    return np.stack([np.ones_like(position), np.abs(position), np.abs(velocity)], axis=-1)
+JOINT_PARAMS = 27
+JOINT_STATE = 8
+JOINT_OUTPUT = 5
 
 
-def compute_sliding_variable(e1, e2, gamma, integral=0.0, integral_rate=0.0):
+@jit
+def compute_sliding_variable(e1, e2, gamma, integral, integral_rate):
     """z = e1 + γ e2 + κ_I ∫e1 dt [rad].
 
     With κ_I = 0 this is N6 of the paper. κ_I > 0 gives the integral sliding variable of
@@ -47,32 +52,24 @@ def compute_sliding_variable(e1, e2, gamma, integral=0.0, integral_rate=0.0):
     return e1 + gamma * e2 + integral_rate * integral
 
 
-def clip_integral(integral, integral_rate, limit):
-    """∫e1 clipped so that |κ_I ∫e1| ≤ limit (after an Euler step that overshot it)."""
-    bound = np.where(integral_rate > 0, limit / np.where(integral_rate > 0, integral_rate, 1.0),
-                     np.inf)  # fmt: skip
-    return np.clip(integral, -bound, bound)
-
-
-def compute_integral_rate(integral, e1, integral_rate, limit):
-    """d/dt ∫e1 with anti-windup: zero when |κ_I ∫e1| is at ``limit`` [rad] and e1 pushes out."""
-    a = integral_rate * integral
-    stop = ((a >= limit) & (e1 > 0)) | ((a <= -limit) & (e1 < 0))
-    return np.where(stop, 0.0, e1)
-
-
-def compute_rho(beta_hat, d_hat, w, phi):
+@jit
+def compute_rho(beta_hat, d_hat, q_d, v_d, q, v):
     """Compensation magnitude ρ̂_i = β̂_iᵀ w(ξ_d,i) + d̂_iᵀ φ_i [N·m], eq. (3.13).
 
+    The regressors are w(ξ_d,i) = (1, |q_d,i|, |q̇_d,i|) of (3.12) and φ_i = (1, |q_i|, |q̇_i|)
+    of N4.
+
     Args:
-        beta_hat: Estimates β̂_i, shape (3,) or (n, 3).
-        d_hat: Estimates d̂_i, same shape.
-        w: Desired-signal regressor, same shape.
-        phi: Measured-signal regressor, same shape.
+        beta_hat: β̂_i, shape (3,).
+        d_hat: d̂_i, shape (3,).
+        q_d, v_d: Desired position [rad] and velocity [rad/s] of the joint.
+        q, v: Measured position [rad] and velocity [rad/s] of the joint.
     """
-    return np.sum(beta_hat * w + d_hat * phi, axis=-1)
+    return ((beta_hat[0] + d_hat[0]) + (beta_hat[1] * abs(q_d) + d_hat[1] * abs(q))
+            + (beta_hat[2] * abs(v_d) + d_hat[2] * abs(v)))  # fmt: skip
 
 
+@jit
 def compute_effective_epsilon(epsilon, rho, gain_limit):
     """Boundary-layer parameter actually used: ε_eff = max(ε_i, ρ̂_i² / k_max,i) [N·m·rad].
 
@@ -81,9 +78,10 @@ def compute_effective_epsilon(epsilon, rho, gain_limit):
     time (docs/derivation.md, "Sampled loop: the boundary-layer floor"). ``gain_limit = inf``
     gives the paper's pure law ε_eff = ε.
     """
-    return np.maximum(epsilon, rho * rho / gain_limit)
+    return max(epsilon, rho * rho / gain_limit)
 
 
+@jit
 def compute_compensation(z, rho, epsilon):
     """Smoothed sliding compensation u_i, eq. (3.13) with the sign corrected [N·m].
 
@@ -95,41 +93,139 @@ def compute_compensation(z, rho, epsilon):
     (3.22); the paper prints a plus. Both branches agree on the switching surface ρ̂|z| = ε, so
     u is continuous. Requires ε_i > 0.
     """
-    return -rho * rho * z / np.maximum(epsilon, rho * np.abs(z))
+    return -rho * rho * z / max(epsilon, rho * abs(z))
 
 
-def compute_estimate_rates(z, w, phi, gain_beta, gain_d, beta_hat, d_hat, sigma, beta0, d0):
-    """Adaptive laws (3.15)–(3.16), with optional σ-modification (leakage).
-
-    β̂̇_i = Γ_i |z_i| w(ξ_d,i) − σ_i (β̂_i − β̂_i,0)
-    d̂̇_i = Γ̄_i |z_i| φ_i − σ_i (d̂_i − d̂_i,0)
-
-    σ = 0 gives the paper's law. Γ_i, Γ̄_i are diagonal, given by their diagonals.
-
-    Args:
-        z: Sliding variable, scalar or (n,) [rad].
-        w, phi: Regressors, (3,) or (n, 3).
-        gain_beta, gain_d: Diagonals of Γ_i and Γ̄_i, (3,) or (n, 3).
-        beta_hat, d_hat: Current estimates, (3,) or (n, 3).
-        sigma: Leakage rate(s) σ_i [1/s], scalar or (n,).
-        beta0, d0: Leakage targets (initial estimates), (3,) or (n, 3).
-
-    Returns:
-        (β̂̇, d̂̇), each shaped like the estimates.
-    """
-    az = np.abs(z)[..., None]
-    s = np.asarray(sigma, dtype=float)[..., None]
-    beta_rate = gain_beta * az * w - s * (beta_hat - beta0)
-    d_rate = gain_d * az * phi - s * (d_hat - d0)
-    return beta_rate, d_rate
-
-
+@jit
 def compute_projection(estimate, rate, upper):
-    """Projection of an adaptive law onto the box [0, upper] (componentwise).
+    """Projection of an adaptive law onto the interval [0, upper].
 
-    A rate that would push a component out of the box at its bound is set to zero
+    A rate that would push the estimate out of the interval at its bound is set to zero
     (Ioannou & Sun 1996, §8.5.5). Returns the projected rate.
     """
-    out_low = (estimate <= 0.0) & (rate < 0.0)
-    out_high = (estimate >= upper) & (rate > 0.0)
-    return np.where(out_low | out_high, 0.0, rate)
+    if (estimate <= 0.0 and rate < 0.0) or (estimate >= upper and rate > 0.0):
+        return 0.0
+    return rate
+
+
+@jit
+def compute_integral_rate(integral, e1, integral_rate, limit):
+    """d/dt ∫e1 with anti-windup: zero when |κ_I ∫e1| is at ``limit`` [rad] and e1 pushes out."""
+    a = integral_rate * integral
+    if (a >= limit and e1 > 0) or (a <= -limit and e1 < 0):
+        return 0.0
+    return e1
+
+
+@jit
+def clip_integral(integral, integral_rate, limit):
+    """∫e1 clipped so that |κ_I ∫e1| ≤ limit (after an Euler step that overshot it)."""
+    if integral_rate <= 0:
+        return integral
+    bound = limit / integral_rate
+    return min(max(integral, -bound), bound)
+
+
+@jit
+def joint_output(jp, js, q, v, q_d, v_d, out):
+    """One joint's torque at its current state (3.5), (3.13); the state is not changed.
+
+    Args:
+        jp: The joint's gains (27,).
+        js: The joint's state (8,).
+        q, v: Measured position [rad] and velocity [rad/s].
+        q_d, v_d: Desired position [rad] and velocity [rad/s].
+        out: (5,) output: τ_i [N·m], u_i [N·m], z_i [rad], ρ̂_i [N·m], ε_eff,i [N·m·rad].
+    """
+    e1 = q - q_d
+    e2 = v - v_d
+    z = compute_sliding_variable(e1, e2, jp[2], js[7], jp[25])
+    rho = compute_rho(js[0:3], js[3:6], q_d, v_d, q, v)
+    eps = compute_effective_epsilon(js[6], rho, jp[24])
+    u = compute_compensation(z, rho, eps)
+    out[0] = u - jp[0] * e1 - jp[1] * e2
+    out[1] = u
+    out[2] = z
+    out[3] = rho
+    out[4] = eps
+
+
+@jit
+def joint_rates(jp, js, q, v, q_d, v_d, z, ds):
+    """Time derivative of one joint's state: (3.15), (3.16), (3.14) and the integral.
+
+    β̂̇_i = Γ_i |z_i| w(ξ_d,i) − σ_i (β̂_i − β̂_i,0),  d̂̇_i = Γ̄_i |z_i| φ_i − σ_i (d̂_i − d̂_i,0),
+    each component projected onto [0, upper] (σ = 0 and upper = inf give the paper's law);
+    ε̇_i = −g_i ε_i; d/dt ∫e1 with anti-windup.
+
+    Args:
+        jp, js: The joint's gains and state.
+        q, v, q_d, v_d: The joint's signals.
+        z: Its sliding variable (from :func:`joint_output`).
+        ds: (8,) output, laid out like the state.
+    """
+    az = abs(z)
+    sigma = jp[17]
+    w1 = abs(q_d)
+    w2 = abs(v_d)
+    p1 = abs(q)
+    p2 = abs(v)
+    rb0 = jp[3] * az * 1.0 - sigma * (js[0] - jp[11])
+    rb1 = jp[4] * az * w1 - sigma * (js[1] - jp[12])
+    rb2 = jp[5] * az * w2 - sigma * (js[2] - jp[13])
+    rd0 = jp[6] * az * 1.0 - sigma * (js[3] - jp[14])
+    rd1 = jp[7] * az * p1 - sigma * (js[4] - jp[15])
+    rd2 = jp[8] * az * p2 - sigma * (js[5] - jp[16])
+    ds[0] = compute_projection(js[0], rb0, jp[18])
+    ds[1] = compute_projection(js[1], rb1, jp[19])
+    ds[2] = compute_projection(js[2], rb2, jp[20])
+    ds[3] = compute_projection(js[3], rd0, jp[21])
+    ds[4] = compute_projection(js[4], rd1, jp[22])
+    ds[5] = compute_projection(js[5], rd2, jp[23])
+    ds[6] = -jp[9] * js[6]
+    ds[7] = compute_integral_rate(js[7], q - q_d, jp[25], jp[26])
+
+
+@jit
+def joint_step(jp, js, q, v, q_d, v_d, dt, out, ds):
+    """One sampled control period of one joint: the torque to hold, then advance the state.
+
+    β̂, d̂ and ∫e1 take an explicit-Euler step of dt [s] and are clipped to their bounds (which
+    the step can overshoot by one step); ε is advanced exactly, ε ← ε·exp(−g dt).
+
+    Args:
+        jp, js: The joint's gains and state (updated in place).
+        q, v, q_d, v_d: The joint's signals.
+        dt: Control period [s].
+        out: (5,) output as in :func:`joint_output`.
+        ds: (8,) workspace (receives the state derivative).
+    """
+    joint_output(jp, js, q, v, q_d, v_d, out)
+    joint_rates(jp, js, q, v, q_d, v_d, out[2], ds)
+    for j in range(3):
+        js[j] = min(max(js[j] + dt * ds[j], 0.0), jp[18 + j])
+        js[3 + j] = min(max(js[3 + j] + dt * ds[3 + j], 0.0), jp[21 + j])
+    js[6] = js[6] * math.exp(-jp[9] * dt)
+    js[7] = clip_integral(js[7] + dt * ds[7], jp[25], jp[26])
+
+
+def pack_joint_params(g: dict) -> np.ndarray:
+    """The (27,) gain vector of one joint from :meth:`AdaptiveGains.for_joint`'s dict."""
+    jp = np.empty(JOINT_PARAMS)
+    jp[0], jp[1], jp[2] = g["kp"], g["kd"], g["gamma"]
+    jp[3:6], jp[6:9] = g["gain_beta"], g["gain_d"]
+    jp[9], jp[10] = g["epsilon_decay"], g["epsilon0"]
+    jp[11:14], jp[14:17] = g["beta0"], g["d0"]
+    jp[17] = g["sigma"]
+    jp[18:21], jp[21:24] = g["upper_beta"], g["upper_d"]
+    jp[24], jp[25], jp[26] = g["gain_limit"], g["integral_rate"], g["integral_limit"]
+    return jp
+
+
+def initial_joint_state(jp: np.ndarray) -> np.ndarray:
+    """The (8,) state of one joint at t0: β̂(t0), d̂(t0), ε(t0), ∫e1 = 0."""
+    js = np.zeros(JOINT_STATE)
+    js[0:3] = jp[11:14]
+    js[3:6] = jp[14:17]
+    js[6] = jp[10]
+    return js

@@ -16,10 +16,121 @@ well-defined function of the target. Warm-starting from the previous sample keep
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
+from adcc._jit import jit
+from adcc.engines import dynamics
+from adcc.engines.dynamics import log3, tool_kinematics
 from adcc.exceptions import PlanningError
 from adcc.robots import Robot
+
+#: Status codes of :func:`ik_solve`.
+IK_OK, IK_UNREACHABLE, IK_FAILED = 0, 1, 2
+
+
+@jit
+def compute_task_error(h, rows, q, p_d, R_d, err, J):
+    """Task error [p_d − p; log₃(R_d Rᵀ)] restricted to ``rows`` (m,) and the task Jacobian.
+
+    Args:
+        h: Dynamics handle of the arm.
+        rows: Indices (m,) of the rows of the 6-D twist [v; ω] the task controls.
+        q: Joint positions (n,) [rad].
+        p_d: Desired tool position (3,) [m].
+        R_d: Desired tool orientation (3, 3).
+        err: Output (m,) [m, rad].
+        J: Output (m, n): the rows of the tool Jacobian (LOCAL_WORLD_ALIGNED).
+
+    Returns:
+        The dynamics status (0 on success).
+    """
+    n = q.size
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    J6 = np.empty((6, n))
+    code = tool_kinematics(h, q, p, R, J6)
+    # log3 error e_R = log(R_d Rᵀ) has ė_R ≈ ω_d − ω near the solution (world axes).
+    E = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = R_d[i, 0] * R[j, 0] + R_d[i, 1] * R[j, 1] + R_d[i, 2] * R[j, 2]
+    w = np.empty(3)
+    log3(E, w)
+    e6 = np.empty(6)
+    for i in range(3):
+        e6[i] = p_d[i] - p[i]
+        e6[3 + i] = w[i]
+    for a in range(rows.size):
+        err[a] = e6[rows[a]]
+        for j in range(n):
+            J[a, j] = J6[rows[a], j]
+    return code
+
+
+@jit
+def damped_pseudo_inverse(J, lam2):
+    """Jᵀ (J Jᵀ + λ² I)⁻¹ (n, m) of a task Jacobian J (m, n)."""
+    m = J.shape[0]
+    A = J @ J.T
+    for i in range(m):
+        A[i, i] += lam2
+    return J.T @ np.linalg.solve(A, np.eye(m))
+
+
+@jit
+def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, tolerance, max_iterations, damping,
+             null_gain):  # fmt: skip
+    """Newton / damped least squares on the task error, warm-started at q (updated in place).
+
+    Δq = J⁺ e (+ (I − J⁺J) k_null (q_rest − q) for redundant arms), with a trust region of
+    0.5 rad per iteration.
+
+    Returns:
+        (status, final task-error norm, smallest singular value of the task Jacobian).
+    """
+    n = q.size
+    m = rows.size
+    err = np.empty(m)
+    J = np.empty((m, n))
+    enorm = np.inf
+    for _ in range(max_iterations):
+        if compute_task_error(h, rows, q, p_d, R_d, err, J) != 0:
+            return IK_FAILED, enorm, 0.0
+        Jp = damped_pseudo_inverse(J, damping * damping)
+        dq = Jp @ err
+        if redundant:
+            N = np.eye(n) - Jp @ J
+            dq += N @ (null_gain * (q_rest - q))
+        enorm = np.sqrt(np.sum(err * err))
+        if enorm < tolerance and (not redundant or np.sqrt(np.sum(dq * dq)) < 1e3 * tolerance):
+            ev = np.linalg.eigvalsh(J @ J.T)  # σ² of J, ascending
+            return IK_OK, enorm, np.sqrt(max(ev[0], 0.0))
+        step = np.sqrt(np.sum(dq * dq))
+        if step > 0.5:  # trust region [rad]
+            dq *= 0.5 / step
+        for i in range(n):
+            q[i] += dq[i]
+    return IK_UNREACHABLE, enorm, 0.0
+
+
+@jit
+def ik_velocity(h, rows, q, twist, out):
+    """q̇_d = J_x⁺(q) ẋ_d (minimum norm, least squares) into out (n,) [rad/s]."""
+    n = q.size
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    J6 = np.empty((6, n))
+    code = tool_kinematics(h, q, p, R, J6)
+    m = rows.size
+    J = np.empty((m, n))
+    b = np.empty(m)
+    for a in range(m):
+        b[a] = twist[rows[a]]
+        for j in range(n):
+            J[a, j] = J6[rows[a], j]
+    x = np.linalg.lstsq(J, b)[0]
+    for j in range(n):
+        out[j] = x[j]
+    return code
 
 
 def task_rows(robot: Robot) -> np.ndarray:
@@ -54,7 +165,7 @@ class InverseKinematics:
         min_singular_value: float = 1e-3,
     ):
         self.robot = robot
-        self.rows = task_rows(robot)
+        self.rows = np.ascontiguousarray(task_rows(robot), dtype=np.int64)
         self.m = self.rows.size
         if self.m > robot.nq:
             raise PlanningError(
@@ -68,18 +179,32 @@ class InverseKinematics:
         self.damping = damping
         self.null_gain = null_gain
         self.min_singular_value = min_singular_value
+        self._handle: int | None = None
+
+    @property
+    def handle(self) -> int:
+        """The dynamics handle of the arm's kinematic model (created on first use)."""
+        if self._handle is None:
+            self._handle = dynamics.create(self.robot.model, int(self.robot.tool_frame_id))
+        return self._handle
+
+    def __del__(self):
+        h = getattr(self, "_handle", None)
+        if h:
+            try:
+                dynamics.destroy(h)
+            except Exception:  # pragma: no cover - interpreter shutdown
+                pass
+            self._handle = None
 
     def compute_error(self, q, p_d, R_d) -> tuple[np.ndarray, np.ndarray]:
         """Task error (m,) and task Jacobian (m, n) at q."""
-        p, R = self.robot.tool_pose(q)
-        J = self.robot.tool_jacobian(q)
-        err6 = np.concatenate([p_d - p, pin.log3(R_d @ R.T)])
-        # log3 error e_R = log(R_d Rᵀ) has ė_R ≈ ω_d − ω near the solution (world axes).
-        return err6[self.rows], J[self.rows]
-
-    def _pinv(self, J: np.ndarray) -> np.ndarray:
-        JJt = J @ J.T + (self.damping**2) * np.eye(self.m)
-        return J.T @ np.linalg.solve(JJt, np.eye(self.m))
+        err = np.empty(self.m)
+        J = np.empty((self.m, self.robot.nq))
+        compute_task_error(self.handle, self.rows, np.ascontiguousarray(q, dtype=float),
+                           np.ascontiguousarray(p_d, dtype=float),
+                           np.ascontiguousarray(R_d, dtype=float), err, J)  # fmt: skip
+        return err, J
 
     def solve(self, p_d, R_d, q_guess, t: float = 0.0) -> np.ndarray:
         """Joint positions that put the tool at (p_d, R_d).
@@ -95,28 +220,18 @@ class InverseKinematics:
                 the joint limits; the message names the time and the target.
         """
         q = np.array(q_guess, dtype=float)
-        err = None
-        for _ in range(self.max_iterations):
-            err, J = self.compute_error(q, p_d, R_d)
-            Jp = self._pinv(J)
-            dq = Jp @ err
-            if self.redundant:
-                dq += (np.eye(self.robot.nq) - Jp @ J) @ (self.null_gain * (self.q_rest - q))
-            if np.linalg.norm(err) < self.tolerance and (
-                not self.redundant or np.linalg.norm(dq) < 1e3 * self.tolerance
-            ):
-                break
-            step = np.linalg.norm(dq)
-            if step > 0.5:  # trust region [rad]
-                dq *= 0.5 / step
-            q = q + dq
-        else:
+        p_d = np.ascontiguousarray(p_d, dtype=float)
+        status, enorm, s_min = ik_solve(
+            self.handle, self.rows, p_d, np.ascontiguousarray(R_d, dtype=float), q,
+            self.q_rest, self.redundant, self.tolerance, self.max_iterations, self.damping,
+            self.null_gain,
+        )  # fmt: skip
+        if status != IK_OK:
             raise PlanningError(
                 f"t = {t:.4f} s: target tool position {np.round(p_d, 5).tolist()} m is "
-                f"unreachable (task error {np.linalg.norm(err):.2e} after "
+                f"unreachable (task error {enorm:.2e} after "
                 f"{self.max_iterations} iterations); move the surface or the path closer"
             )
-        s_min = np.linalg.svd(J, compute_uv=False)[-1]
         if s_min < self.min_singular_value:
             raise PlanningError(
                 f"t = {t:.4f} s: target tool position {np.round(p_d, 5).tolist()} m is at a "
@@ -139,5 +254,7 @@ class InverseKinematics:
         For redundant arms this is the minimum-norm rate; the null-space drift of q_d(t) is
         second order in the posture error and is neglected (docs/derivation.md).
         """
-        J = self.robot.tool_jacobian(q)[self.rows]
-        return np.linalg.lstsq(J, np.asarray(twist)[self.rows], rcond=None)[0]
+        out = np.empty(self.robot.nq)
+        ik_velocity(self.handle, self.rows, np.ascontiguousarray(q, dtype=float),
+                    np.ascontiguousarray(twist, dtype=float), out)  # fmt: skip
+        return out

@@ -11,13 +11,78 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcc._jit import jit
 from adcc.contact import ContactModel
 from adcc.exceptions import PlanningError
-from adcc.planning.ik import InverseKinematics
+from adcc.planning.ik import IK_OK, InverseKinematics, ik_solve, ik_velocity
 from adcc.planning.reference import ReferenceTrajectory
-from adcc.planning.targets import ToolTarget
+from adcc.planning.targets import TW_SHAPE, ToolTarget, target_pose_twist
 from adcc.robots import Robot
+from adcc.surfaces.stiffness import stiffness_at
 from adcc.tasks import ForceProfile, Path
+
+#: Why :func:`plan_samples` stopped (``info[0]``).
+PLAN_OK, PLAN_UNREACHABLE, PLAN_SINGULAR, PLAN_LIMITS, PLAN_JUMP, PLAN_AXIS = range(6)
+
+
+@jit
+def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, q_start, q_rest, redundant, lower,
+                 upper, tolerance, max_iterations, damping, null_gain, min_singular_value,
+                 q_out, v_out, depth_out, p_out, info):  # fmt: skip
+    """(3.1)–(3.2) at every planning sample: δ*_d = f_nd / k_f, the tool target, IK, q̇_d.
+
+    Args:
+        h, rows: Dynamics handle and task rows of the arm.
+        tp: Tool-target parameters (:class:`ToolTarget`), kp: stiffness parameters.
+        xc, xc_dot: (N, 2) both surface coordinates of the path and their rates.
+        f_nd, f_dot: (N,) wanted force [N] and its rate [N/s].
+        q_start: IK guess for the first sample; later samples start from the previous one.
+        q_rest, redundant, lower, upper, tolerance, max_iterations, damping, null_gain,
+        min_singular_value: As in :class:`InverseKinematics`.
+        q_out, v_out: (N, n) outputs q_d, q̇_d. depth_out: (N,) δ*_d. p_out: (N, 3) p_d.
+        info: (7,) output: [reason (PLAN_*), sample, task error, smallest singular value,
+            joint, its angle, jump].
+    """
+    N = xc.shape[0]
+    n = q_start.size
+    q = q_start.copy()
+    work = np.empty(TW_SHAPE)
+    R = np.empty((3, 3))
+    tw = np.empty(6)
+    for k in range(N):
+        kf = stiffness_at(kp, xc[k])
+        dd = f_nd[k] / kf
+        dd_dot = f_dot[k] / kf
+        p = p_out[k]
+        if target_pose_twist(tp, xc[k], xc_dot[k], dd, dd_dot, work, p, R, tw) != 0:
+            info[0], info[1] = PLAN_AXIS, k
+            return PLAN_AXIS
+        status, enorm, s_min = ik_solve(h, rows, p, R, q, q_rest, redundant, tolerance,
+                                        max_iterations, damping, null_gain)  # fmt: skip
+        info[1], info[2], info[3] = k, enorm, s_min
+        if status != IK_OK:
+            info[0] = PLAN_UNREACHABLE
+            return PLAN_UNREACHABLE
+        if s_min < min_singular_value:
+            info[0] = PLAN_SINGULAR
+            return PLAN_SINGULAR
+        for j in range(n):
+            if q[j] < lower[j] - 1e-9 or q[j] > upper[j] + 1e-9:
+                info[0], info[4], info[5] = PLAN_LIMITS, j, q[j]
+                return PLAN_LIMITS
+        if k > 0:
+            jump = 0.0
+            for j in range(n):
+                jump = max(jump, abs(q[j] - q_out[k - 1, j]))
+            if jump > 0.2:
+                info[0], info[6] = PLAN_JUMP, jump
+                return PLAN_JUMP
+        for j in range(n):
+            q_out[k, j] = q[j]
+        ik_velocity(h, rows, q, tw, v_out[k])
+        depth_out[k] = dd
+    info[0] = PLAN_OK
+    return PLAN_OK
 
 
 class KnownStiffnessPlanner:
@@ -54,8 +119,9 @@ class KnownStiffnessPlanner:
 
     def compute_depth(self, t: float, x_c) -> tuple[float, float]:
         """δ*_d (3.1) [m] and its rate [m/s] at time t."""
-        k = self.contact.stiffness_at(self.contact.surface.compute_point(
-            self.target.full_coordinates(x_c), 0.0))  # fmt: skip
+        _, kp = self.contact.kernel_params()
+        xc = np.ascontiguousarray(self.target.full_coordinates(x_c), dtype=float)
+        k = stiffness_at(kp, xc)
         return self.force.compute(t) / k, self.force.compute_derivative(t) / k
 
     def compute_reference(self, duration: float) -> ReferenceTrajectory:
@@ -67,27 +133,54 @@ class KnownStiffnessPlanner:
         n_samples = int(np.ceil(duration * self.rate - 1e-9)) + 1
         times = np.linspace(0.0, (n_samples - 1) / self.rate, n_samples)
         n = self.robot.nq
-        q_d = np.empty((n_samples, n))
-        v_d = np.empty((n_samples, n))
-        x_cd = np.empty((n_samples, self.path.dim))
-        f_nd = np.empty(n_samples)
-        depth = np.empty(n_samples)
-        p_d = np.empty((n_samples, 3))
-        q = self.q_start
-        for k, t in enumerate(times):
-            xc = self.path.compute(t)
-            xc_dot = self.path.compute_velocity(t)
-            dd, dd_dot = self.compute_depth(t, xc)
-            p, R = self.target.compute_pose(xc, dd, t)
-            q = self.ik.solve(p, R, q, t)
-            if k > 0 and np.max(np.abs(q - q_d[k - 1])) > 0.2:
-                raise PlanningError(
-                    f"t = {t:.4f} s: the inverse kinematics jumped by "
-                    f"{np.max(np.abs(q - q_d[k - 1])):.3f} rad between samples at target "
-                    f"{np.round(p, 5).tolist()} m (a branch change near a singularity)"
-                )
-            twist = self.target.compute_twist(xc, xc_dot, dd, dd_dot)
-            q_d[k], v_d[k] = q, self.ik.compute_velocity(q, twist)
-            x_cd[k], f_nd[k], depth[k], p_d[k] = xc, self.force.compute(t), dd, p
+        x_cd = self.path.compute_array(times).reshape(n_samples, self.path.dim)
+        x_dot = self.path.compute_velocity_array(times).reshape(n_samples, self.path.dim)
+        full = np.zeros((n_samples, 2))
+        full_dot = np.zeros((n_samples, 2))
+        full[:, self.target.coordinate_index] = x_cd
+        full_dot[:, self.target.coordinate_index] = x_dot
+        f_nd = np.ascontiguousarray(self.force.compute_array(times), dtype=float)
+        f_dot = np.ascontiguousarray(self.force.compute_derivative_array(times), dtype=float)
+        q_d = np.zeros((n_samples, n))
+        v_d = np.zeros((n_samples, n))
+        depth = np.zeros(n_samples)
+        p_d = np.zeros((n_samples, 3))
+        info = np.zeros(7)
+        ik, r = self.ik, self.robot
+        _, kp = self.contact.kernel_params()
+        plan_samples(ik.handle, ik.rows, self.target.kernel_params(), kp, full, full_dot, f_nd,
+                     f_dot, np.ascontiguousarray(self.q_start, dtype=float), ik.q_rest,
+                     ik.redundant, np.ascontiguousarray(r.lower), np.ascontiguousarray(r.upper),
+                     ik.tolerance, ik.max_iterations, ik.damping, ik.null_gain,
+                     ik.min_singular_value, q_d, v_d, depth, p_d, info)  # fmt: skip
+        code, k = int(info[0]), int(info[1])
+        if code != PLAN_OK:
+            raise PlanningError(self._explain(code, times[k], p_d[k], info))
         return ReferenceTrajectory(t=times, q_d=q_d, v_d=v_d, x_cd=x_cd, f_nd=f_nd,
                                    depth_d=depth, p_d=p_d)  # fmt: skip
+
+    def _explain(self, code: int, t: float, p: np.ndarray, info: np.ndarray) -> str:
+        """The message of a failed plan (the same words as :meth:`InverseKinematics.solve`)."""
+        target = np.round(p, 5).tolist()
+        ik, r = self.ik, self.robot
+        if code == PLAN_AXIS:
+            return (f"t = {t:.4f} s: the tool reference axis {self.target.reference_axis.tolist()} "
+                    "is normal to the surface; choose another initial posture")  # fmt: skip
+        if code == PLAN_UNREACHABLE:
+            return (f"t = {t:.4f} s: target tool position {target} m is unreachable (task error "
+                    f"{info[2]:.2e} after {ik.max_iterations} iterations); move the surface or "
+                    "the path closer")  # fmt: skip
+        if code == PLAN_SINGULAR:
+            return (f"t = {t:.4f} s: target tool position {target} m is at a singular "
+                    f"configuration (smallest singular value {info[3]:.2e} < "
+                    f"{ik.min_singular_value:g}); move the target away from the workspace "
+                    "boundary")  # fmt: skip
+        if code == PLAN_LIMITS:
+            j = int(info[4])
+            return (f"t = {t:.4f} s: target tool position {target} m needs joint "
+                    f"{r.joint_names[j]} at {info[5]:.4f} rad, outside [{r.lower[j]:.4f}, "
+                    f"{r.upper[j]:.4f}]")  # fmt: skip
+        return (
+            f"t = {t:.4f} s: the inverse kinematics jumped by {info[6]:.3f} rad between "
+            f"samples at target {target} m (a branch change near a singularity)"
+        )

@@ -8,28 +8,323 @@ integrated online by resolved rates (3.34), corrected:
     q_d(t0) = Ψ⁻¹(x_d(t0)),
 
 with x_d = [δ_d, x_cd, orientation] (the normal component of x_d is the scheduled depth), ẋ_d
-its rate (δ̇_d from the generator), e_x the task error of q_d (closed-loop inverse kinematics,
-Siciliano 1990: without it the Euler-integrated q_d drifts from x_d), and the null-space term
-for redundant arms. Near a singularity (smallest singular value of J_x below a threshold) the
-pseudo-inverse is damped and the event is recorded. The servos are those of the known-stiffness
-case: only q_d,i and q̇_d,i change.
+its rate (δ̇_d from the generator, the twist analytic: :mod:`adcc.planning.targets`), e_x the
+task error of q_d (closed-loop inverse kinematics, Siciliano 1990: without it the
+Euler-integrated q_d drifts from x_d), and the null-space term for redundant arms. J_x⁺ is the
+damped pseudo-inverse J_xᵀ(J_xJ_xᵀ + λ²I)⁻¹ with λ = 0 unless the smallest singular value σ_min
+of J_x is below a threshold σ̄, where λ² = σ̄² − σ_min²; such steps are counted, with the time
+of the first. The servos are those of the known-stiffness case: only q_d,i and q̇_d,i change.
+
+The planner is a :class:`~adcc.planning.base.ReferenceSource` whose compiled law
+:func:`online_step` (signature REFERENCE_STEP) the sampled loop calls; the Python methods call
+the same compiled functions. Only the initial inverse kinematics q_d(t0) runs in Python.
+
+Rows (:meth:`UnknownStiffnessPlanner.compute_rows`), :data:`ROW_SIZE` = 5 per instant::
+
+    [f_nd [N] | x_cd (2, both surface coordinates) [m] | ẋ_cd (2) [m/s]]
+
+Parameters ``p`` (:data:`P_HEAD` + n)::
+
+    0 n                      1 dynamics handle (int64 bits)   2 m (task rows)
+    3 redundant (0/1)        4 K_c [1/s]                      5 k_null [1/s]
+    6 σ̄ [-]                  7:13 task rows (m indices into [v; ω], then −1)
+    13:33 tool target (20: surface (16), planar flag, reference axis a (3); targets.py)
+    33:40 generator (7, layout of adcc.planning.generator)    40:40+n q_rest [rad]
+
+State ``s`` (n + 5)::
+
+    [q_d (n) [rad] | δ_d [m], ⟨fδ⟩ [N·m], ⟨δ²⟩ [m²] (generator) | damped steps | first
+     damped time [s] (−1 if none)]
+
+Signals (namespace ``generator``): ``depth_d`` [m] and ``stiffness_estimate`` [N/m], the values
+at the instant, before the estimate is updated and the state advanced.
+
+The handle indexes the planner's own copy of the kinematic model (``robot.model``, tool frame),
+never the plant's. Linear algebra is allocation-light: σ_min ≥ σ̄ is decided by a Cholesky
+factorization of J_xJ_xᵀ − σ̄²I (the eigenvalues of J_xJ_xᵀ, ``np.linalg.eigvalsh``, are only
+computed when it fails), and both solves use a Cholesky factor of J_xJ_xᵀ + λ²I.
+
+Continuous mode integrates the same rates: :meth:`UnknownStiffnessPlanner.compute_continuous`
+(the whole state) or :meth:`~UnknownStiffnessPlanner.compute_state_derivative` (the ODE part
+[q_d, δ_d, ⟨fδ⟩, ⟨δ²⟩]).
 """
 
 from __future__ import annotations
 
+import math
+from typing import ClassVar
+
 import numpy as np
 
+from adcc._jit import jit, kernel
+from adcc.engines import dynamics
+from adcc.engines.dynamics import pin_log3, pin_tool_kinematics
 from adcc.exceptions import PlanningError
-from adcc.planning.generator import MotionModificationGenerator
+from adcc.planning.base import ReferenceSource
+from adcc.planning.generator import (
+    GENERATOR_N_PARAMS,
+    GENERATOR_N_STATE,
+    MotionModificationGenerator,
+    generator_advance,
+    generator_rate,
+    generator_stiffness_estimate,
+    generator_update_estimate,
+)
 from adcc.planning.ik import InverseKinematics
-from adcc.planning.targets import ToolTarget
+from adcc.planning.targets import TP_SIZE, TW_SHAPE, ToolTarget, target_pose_twist
 from adcc.robots import Robot
+from adcc.signatures import REFERENCE_STEP
 from adcc.surfaces import Surface
 from adcc.tasks import ForceProfile, Path
+from adcc.types import (
+    Observation,
+    Reference,
+    obs_depth,
+    obs_fn,
+    pack_observation,
+    reference_size,
+    unpack_reference,
+)
+
+__all__ = [
+    "P_GENERATOR",
+    "P_HEAD",
+    "P_TARGET",
+    "ROW_SIZE",
+    "UnknownStiffnessPlanner",
+    "online_rates",
+    "online_step",
+]
+
+# -- parameter layout ---------------------------------------------------------------------------
+_N = 0
+_HANDLE = 1
+_M = 2
+_REDUNDANT = 3
+_KC = 4
+_KNULL = 5
+_SIGMA = 6
+_ROWS = 7
+_TP = 13
+_GP = _TP + TP_SIZE  # 33
+_QREST = _GP + GENERATOR_N_PARAMS  # 40
+#: Offset of the tool target's parameters (20) in ``p``.
+P_TARGET = _TP
+#: Offset of the generator's parameters (7) in ``p``.
+P_GENERATOR = _GP
+#: Length of the parameter vector without q_rest (which adds n).
+P_HEAD = _QREST
+#: Length of a row of :meth:`UnknownStiffnessPlanner.compute_rows`.
+ROW_SIZE = 5
+
+#: Return code: the reference became non-finite (the loop's reason 4).
+CODE_NON_FINITE = 4
+#: Return code: the target or the kinematics could not be evaluated (the loop's reason 6).
+CODE_FAILED = 6
 
 
-class UnknownStiffnessPlanner:
+@jit
+def _handle(p):
+    return p[_HANDLE : _HANDLE + 1].view(np.int64)[0]
+
+
+@jit
+def _cholesky(A, L, m):
+    """Lower Cholesky factor L of the m×m matrix A (both flat, row-major); False if A is not
+    positive definite."""
+    for j in range(m):
+        d = A[j * m + j]
+        for k in range(j):
+            d -= L[j * m + k] * L[j * m + k]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        L[j * m + j] = d
+        for i in range(j + 1, m):
+            v = A[i * m + j]
+            for k in range(j):
+                v -= L[i * m + k] * L[j * m + k]
+            L[i * m + j] = v / d
+    return True
+
+
+@jit
+def _cholesky_solve(L, b, m):
+    """b ← (L Lᵀ)⁻¹ b in place (L flat, row-major m×m; first m entries of b)."""
+    for i in range(m):
+        v = b[i]
+        for k in range(i):
+            v -= L[i * m + k] * b[k]
+        b[i] = v / L[i * m + i]
+    for i in range(m - 1, -1, -1):
+        v = b[i]
+        for k in range(i + 1, m):
+            v -= L[k * m + i] * b[k]
+        b[i] = v / L[i * m + i]
+
+
+@jit
+def online_rates(p, s, q_d, row, t, f_m, out):
+    """Rates of the planner state: q̇_d of (3.34) (corrected) and δ̇_d of (3.33).
+
+    Counts a damped pseudo-inverse in ``s`` (and the time of the first); reads the generator
+    state in ``s`` and the joint reference from ``q_d``.
+
+    Args:
+        p: Planner parameters (module layout).
+        s: Planner state (module layout); its two event entries are updated.
+        q_d: Joint reference at which the rates are evaluated, shape (n,) [rad].
+        row: Task values at t, ``[f_nd, x_cd (2), ẋ_cd (2)]``.
+        t: Time [s] (recorded for the first damped step).
+        f_m: Measured normal force [N].
+        out: Output, ``[q̇_d (n) [rad/s], δ̇_d [m/s]]``, shape (n + 1,).
+
+    Returns:
+        0, or :data:`CODE_FAILED` (target undefined or kinematics failed).
+    """
+    n = int(p[_N])
+    m = int(p[_M])
+    gp = p[_GP : _GP + GENERATOR_N_PARAMS]
+    gs = s[n : n + GENERATOR_N_STATE]
+    rate = generator_rate(gp, gs, row[0], f_m)  # δ̇_d (3.33)
+    # work: 2-D for the target (chart, R_d), flat for the rest (no reshape: it is not free)
+    w2 = np.empty((3, TW_SHAPE[1] + 3))
+    R_d = w2[:, TW_SHAPE[1] :]
+    w = np.empty(45 + 13 * n + 2 * m * m)
+    pos = w[0:3]
+    R = w[3:12]  # row-major, as the shim writes it
+    M = w[12:21]
+    e_r = w[21:24]
+    tw = w[24:30]
+    p_d = w[30:33]
+    y = w[33:39]
+    c = w[39:45]
+    J = w[45 : 45 + 6 * n]  # row-major 6×n
+    z = w[45 + 6 * n : 45 + 7 * n]
+    Jx = w[45 + 7 * n : 45 + 13 * n]  # the m rows of J the task controls, row-major m×n
+    A = w[45 + 13 * n : 45 + 13 * n + m * m]  # J_x J_xᵀ (+ λ²I), row-major
+    L = w[45 + 13 * n + m * m :]  # its Cholesky factor
+    # x_d and ẋ_d: pose and twist of the target at (x_cd, δ_d), rates (ẋ_cd, δ̇_d)
+    code = target_pose_twist(p[_TP:_GP], row[1:3], row[3:5], gs[0], rate,
+                             w2[:, : TW_SHAPE[1]], p_d, R_d, tw)  # fmt: skip
+    if code != 0:
+        return CODE_FAILED
+    if pin_tool_kinematics(_handle(p), q_d.ctypes, pos.ctypes, R.ctypes, J.ctypes) != 0:
+        return CODE_FAILED
+    # e_x = [p_d − p; log₃(R_d Rᵀ)] (CLIK error, world axes)
+    for i in range(3):
+        for j in range(3):
+            M[3 * i + j] = (R_d[i, 0] * R[3 * j] + R_d[i, 1] * R[3 * j + 1]
+                            + R_d[i, 2] * R[3 * j + 2])  # fmt: skip
+    if pin_log3(M.ctypes, e_r.ctypes) != 0:
+        return CODE_FAILED
+    kc = p[_KC]
+    for a in range(m):
+        r = int(p[_ROWS + a])
+        e = p_d[r] - pos[r] if r < 3 else e_r[r - 3]
+        y[a] = tw[r] + kc * e  # ẋ_d + K_c e_x
+        for j in range(n):
+            Jx[a * n + j] = J[r * n + j]
+    # J_x J_xᵀ; σ_min ≥ σ̄ iff J_x J_xᵀ − σ̄²I is positive definite (no eigenvalues needed)
+    sigma2 = p[_SIGMA] * p[_SIGMA]
+    for a in range(m):
+        for b in range(a + 1):
+            v = 0.0
+            for j in range(n):
+                v += Jx[a * n + j] * Jx[b * n + j]
+            A[a * m + b] = v
+            A[b * m + a] = v
+    for a in range(m):
+        A[a * m + a] -= sigma2
+    ok = _cholesky(A, L, m)
+    for a in range(m):
+        A[a * m + a] += sigma2
+    if not ok:
+        lam_min = np.linalg.eigvalsh(A.reshape((m, m)))[0]
+        s2_min = max(lam_min, 0.0)  # σ_min²
+        if s2_min < sigma2:
+            for a in range(m):
+                A[a * m + a] += sigma2 - s2_min  # damping λ² = σ̄² − σ_min²
+            s[n + GENERATOR_N_STATE] += 1.0
+            if s[n + GENERATOR_N_STATE + 1] < 0.0:
+                s[n + GENERATOR_N_STATE + 1] = t
+        if not _cholesky(A, L, m):
+            return CODE_FAILED
+    else:
+        _cholesky(A, L, m)
+    # q̇_d = J_xᵀ (J_xJ_xᵀ + λ²I)⁻¹ (ẋ_d + K_c e_x)        (3.34), corrected
+    _cholesky_solve(L, y, m)
+    for j in range(n):
+        v = 0.0
+        for a in range(m):
+            v += Jx[a * n + j] * y[a]
+        out[j] = v
+    if p[_REDUNDANT] != 0.0:
+        # + (I − J_x⁺J_x) z with z = k_null (q_rest − q_d)
+        kn = p[_KNULL]
+        for j in range(n):
+            z[j] = kn * (p[_QREST + j] - q_d[j])
+        for a in range(m):
+            v = 0.0
+            for j in range(n):
+                v += Jx[a * n + j] * z[j]
+            c[a] = v
+        _cholesky_solve(L, c, m)
+        for j in range(n):
+            v = z[j]
+            for a in range(m):
+                v -= Jx[a * n + j] * c[a]
+            out[j] += v
+    out[n] = rate
+    return 0
+
+
+@kernel(REFERENCE_STEP)
+def online_step(p, s, obs, row, t, dt, ref, sig):
+    """One control period of the planner (signature REFERENCE_STEP).
+
+    Updates the stiffness estimate from the sensed force and depth, writes the Reference
+    ``[q_d, q̇_d, x_cd, f_nd, δ_d]`` at t (q_d and δ_d before they advance), then advances
+    q_d ← q_d + dt q̇_d and δ_d ← δ_d + dt δ̇_d (explicit Euler). Signals: δ_d and k̂_f at the
+    instant (before the update).
+
+    Returns:
+        0; :data:`CODE_NON_FINITE` if q_d became non-finite; :data:`CODE_FAILED` if the rates
+        could not be evaluated (nothing written to ``ref``).
+    """
+    n = int(p[_N])
+    gp = p[_GP : _GP + GENERATOR_N_PARAMS]
+    gs = s[n : n + GENERATOR_N_STATE]
+    f_m = obs[obs_fn(n)]
+    if sig.size >= 2:
+        sig[0] = gs[0]
+        sig[1] = generator_stiffness_estimate(gp, gs)
+    generator_update_estimate(gp, gs, f_m, obs[obs_depth(n)], dt)
+    out = np.empty(n + 1)
+    code = online_rates(p, s, s[:n], row, t, f_m, out)
+    if code != 0:
+        return code
+    for i in range(n):
+        ref[i] = s[i]
+        ref[n + i] = out[i]
+    ref[2 * n] = row[1]
+    ref[2 * n + 1] = row[2]
+    ref[2 * n + 2] = row[0]
+    ref[2 * n + 3] = gs[0]  # δ_d before it advances
+    finite = True
+    for i in range(n):
+        s[i] += dt * out[i]
+        if not math.isfinite(s[i]):
+            finite = False
+    generator_advance(gp, gs, out[n], dt)
+    return 0 if finite else CODE_NON_FINITE
+
+
+class UnknownStiffnessPlanner(ReferenceSource):
     """Generator + resolved-rate planner, stepped at the control rate or as part of an ODE.
+
+    The generator's state is a view of the planner's state (entries n … n + 2): the two are
+    always the same numbers.
 
     Args:
         robot: The arm (kinematics only).
@@ -40,9 +335,21 @@ class UnknownStiffnessPlanner:
         q_start: Initial guess for q_d(t0) = Ψ⁻¹(x_d(t0)); default the rest posture.
         clik_gain: K_c [1/s] of the task-error feedback.
         null_gain: k_null [1/s] of the posture term (redundant arms).
-        singular_value: Threshold on the smallest singular value of J_x below which the
+        singular_value: Threshold σ̄ on the smallest singular value of J_x below which the
             pseudo-inverse is damped.
+
+    Attributes:
+        robot: The arm.
+        generator: The motion modification generator (its state: a view of :attr:`state`).
+        target: The tool target x_d(x_cd, δ_d) (:class:`~adcc.planning.targets.ToolTarget`).
+        ik: The inverse kinematics that solved q_d(t0).
+        q_initial: q_d(t0) [rad].
+        params, state: The flat parameters and state of :func:`online_step` (module layout).
     """
+
+    namespace = "generator"
+    signal_units: ClassVar[dict[str, str]] = {"depth_d": "m", "stiffness_estimate": "N/m"}
+    step_kernel = online_step
 
     def __init__(
         self,
@@ -63,85 +370,188 @@ class UnknownStiffnessPlanner:
         self.clik_gain = float(clik_gain)
         self.null_gain = float(null_gain)
         self.singular_value = float(singular_value)
+        self.n = robot.nq
         self.ik = InverseKinematics(robot, rest_posture=robot.q_rest)
         q_guess = np.array(robot.q_rest if q_start is None else q_start, float)
         _, R0 = robot.tool_pose(q_guess)
         self.target = ToolTarget(surface, robot.planar, reference_axis=R0[:, 0])
         p, R = self.target.compute_pose(path.compute(0.0), 0.0, 0.0)
         self.q_initial = self.ik.solve(p, R, q_guess, 0.0)  # q_d(t0) = Ψ⁻¹(x_d(t0))
+        self._handle = dynamics.create(robot.model, int(robot.tool_frame_id))
+        self.params = self._build_params()
         self.reset()
 
+    def __del__(self):
+        h = getattr(self, "_handle", None)
+        if h:
+            try:
+                dynamics.destroy(h)
+            except Exception:  # pragma: no cover - interpreter shutdown
+                pass
+            self._handle = None
+
+    def _build_params(self) -> np.ndarray:
+        n = self.n
+        p = np.zeros(P_HEAD + n)
+        p[_N] = n
+        p[_HANDLE : _HANDLE + 1] = np.array([self._handle], dtype=np.int64).view(np.float64)
+        rows = self.ik.rows
+        p[_M] = rows.size
+        p[_REDUNDANT] = 1.0 if self.ik.redundant else 0.0
+        p[_KC] = self.clik_gain
+        p[_KNULL] = self.null_gain
+        p[_SIGMA] = self.singular_value
+        p[_ROWS : _ROWS + 6] = -1.0
+        p[_ROWS : _ROWS + rows.size] = rows
+        p[_TP:_GP] = self.target.kernel_params()
+        p[_GP:_QREST] = self.generator.kernel_params()
+        p[_QREST:] = self.ik.q_rest
+        return p
+
+    # -- ReferenceSource ----------------------------------------------------------------------
+    def signal_shapes(self) -> dict[str, tuple[int, ...]]:
+        """δ_d [m] and k̂_f [N/m] at the instant."""
+        return {"depth_d": (), "stiffness_estimate": ()}
+
+    def compute_rows(self, t: np.ndarray) -> np.ndarray:
+        """``[f_nd, x_cd (2), ẋ_cd (2)]`` at the times t [s], shape (len(t), 5)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        rows = np.zeros((t.size, ROW_SIZE))
+        idx = self.target.coordinate_index
+        rows[:, 0] = self.force.compute_array(t)
+        rows[:, 1 + idx] = self.path.compute_array(t)
+        rows[:, 3 + idx] = self.path.compute_velocity_array(t)
+        return rows
+
+    def compute_initial_state(self) -> np.ndarray:
+        """``[q_d(t0), δ_d = 0 and the estimate at its guess, 0 damped steps, −1]``."""
+        return np.concatenate([self.q_initial, self.generator.kernel_state(), [0.0, -1.0]])
+
     def reset(self) -> None:
-        """q_d back to q_d(t0), δ_d to 0, events cleared."""
-        self.generator.reset()
-        self.q_d = self.q_initial.copy()
-        self.damped_steps = 0
-        self.first_damped_time: float | None = None
+        """q_d back to q_d(t0), δ_d to 0, the estimate to its guess, events cleared."""
+        super().reset()
+        n = self.n
+        self.generator.state = self.state[n : n + GENERATOR_N_STATE]
 
+    def step(self, t: float, observation: Observation, dt: float) -> Reference:
+        """The Reference at t [s] from the sensed Observation, then advance by dt [s].
+
+        Raises:
+            PlanningError: The reference became non-finite, or the target or the kinematics
+                could not be evaluated.
+        """
+        n = self.n
+        row = np.ascontiguousarray(self.compute_rows(np.array([float(t)]))[0])
+        ref = np.zeros(reference_size(n))
+        sig = np.zeros(self.signal_size)
+        code = online_step(self.params, self.state, pack_observation(observation), row,
+                           float(t), float(dt), ref, sig)  # fmt: skip
+        self._raise(code, t, row)
+        return unpack_reference(ref, n)
+
+    def _raise(self, code: int, t: float, row: np.ndarray) -> None:
+        if code == 0:
+            return
+        if code == CODE_NON_FINITE:
+            raise PlanningError(f"t = {t:.4f} s: the online reference became non-finite")
+        if not self.target.planar:  # raises with the target's message if the target failed
+            self.target.compute_pose(row[1:3], self.generator.depth, t)
+        raise PlanningError(f"t = {t:.4f} s: the planner's kinematics failed "
+                            f"({dynamics.last_error()})")  # fmt: skip
+
+    def info(self) -> dict:
+        """``{"damped_steps": int, "first_damped_time": float | None}``."""
+        return {"damped_steps": self.damped_steps, "first_damped_time": self.first_damped_time}
+
+    # -- state ------------------------------------------------------------------------------
+    @property
+    def q_d(self) -> np.ndarray:
+        """The joint reference q_d [rad] (a copy)."""
+        return self.state[: self.n].copy()
+
+    @q_d.setter
+    def q_d(self, value) -> None:
+        self.state[: self.n] = value
+
+    @property
+    def damped_steps(self) -> int:
+        """Number of rate evaluations with a damped pseudo-inverse since the reset."""
+        return int(self.state[self.n + GENERATOR_N_STATE])
+
+    @damped_steps.setter
+    def damped_steps(self, value: int) -> None:
+        self.state[self.n + GENERATOR_N_STATE] = float(value)
+
+    @property
+    def first_damped_time(self) -> float | None:
+        """Time [s] of the first damped pseudo-inverse, None if none."""
+        v = float(self.state[self.n + GENERATOR_N_STATE + 1])
+        return None if v < 0.0 else v
+
+    @first_damped_time.setter
+    def first_damped_time(self, value: float | None) -> None:
+        self.state[self.n + GENERATOR_N_STATE + 1] = -1.0 if value is None else float(value)
+
+    # -- Python evaluation of the same compiled law ---------------------------------------------
     def compute_rates(self, t: float, q_d: np.ndarray, f_m: float) -> tuple[np.ndarray, float]:
-        """(q̇_d (n,) [rad/s], δ̇_d [m/s]) at time t for the state (q_d, generator.depth)."""
-        gen = self.generator
-        xc = self.path.compute(t)
-        xc_dot = self.path.compute_velocity(t)
-        rate = gen.compute_rate(self.force.compute(t), f_m)
-        p, R = self.target.compute_pose(xc, gen.depth, t)
-        twist = self.target.compute_twist(xc, xc_dot, gen.depth, rate)
-        err, J = self.ik.compute_error(q_d, p, R)
-        xdot = twist[self.ik.rows] + self.clik_gain * err
-        s = np.linalg.svd(J, compute_uv=False)
-        lam2 = 0.0
-        if s[-1] < self.singular_value:
-            lam2 = self.singular_value**2 - s[-1] ** 2
-            self.damped_steps += 1
-            if self.first_damped_time is None:
-                self.first_damped_time = t
-        Jp = J.T @ np.linalg.inv(J @ J.T + lam2 * np.eye(J.shape[0]))
-        v_d = Jp @ xdot
-        if self.ik.redundant:
-            v_d += (np.eye(self.robot.nq) - Jp @ J) @ (self.null_gain * (self.ik.q_rest - q_d))
-        return v_d, rate
+        """(q̇_d (n,) [rad/s], δ̇_d [m/s]) at time t for q_d and the generator's state.
 
-    def step(self, t: float, f_m: float, depth_measured: float, dt: float):
-        """One control period: (q_d(t), q̇_d(t)) for the servos, then advance to t + dt.
+        A damped pseudo-inverse is counted as in :func:`online_step`.
+
+        Raises:
+            PlanningError: The target or the kinematics could not be evaluated.
+        """
+        row = np.ascontiguousarray(self.compute_rows(np.array([float(t)]))[0])
+        out = np.empty(self.n + 1)
+        q = np.ascontiguousarray(q_d, dtype=np.float64)
+        self._raise(online_rates(self.params, self.state, q, row, float(t), float(f_m), out),
+                    t, row)  # fmt: skip
+        return out[: self.n], float(out[self.n])
+
+    # -- continuous mode: ODE state [q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩] ----------------------------------
+    def get_state(self) -> np.ndarray:
+        """The ODE state ``[q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩]`` (a copy)."""
+        return self.state[: self.n + GENERATOR_N_STATE].copy()
+
+    def set_state(self, x: np.ndarray) -> None:
+        """Set the ODE state ``[q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩]`` (the event counters are kept)."""
+        self.state[: self.n + GENERATOR_N_STATE] = x[: self.n + GENERATOR_N_STATE]
+
+    def compute_state_derivative(self, t: float, f_m: float, depth_measured: float):
+        """(d/dt of the ODE state (n + 3,), q_d (n,), q̇_d (n,)) at time t (ideal sensor).
 
         Args:
             t: Time [s].
             f_m: Measured normal force [N].
-            depth_measured: Depth of the tool from the kinematics and the known surface geometry
-                [m] (only the stiffness estimator uses it).
-            dt: Control period [s].
+            depth_measured: Depth of the tool from the kinematics and the surface geometry [m].
         """
-        self.generator.update_estimate(f_m, depth_measured, dt)
-        v_d, rate = self.compute_rates(t, self.q_d, f_m)
-        out = (self.q_d.copy(), v_d)
-        self.q_d = self.q_d + dt * v_d
-        self.generator.advance(rate, dt)
-        if not np.isfinite(self.q_d).all():
-            raise PlanningError(f"t = {t:.4f} s: the online reference became non-finite")
-        return out
+        q_d = self.q_d
+        v_d, rate = self.compute_rates(t, q_d, f_m)
+        ds = self.generator.estimate_derivative(f_m, depth_measured)  # generator kernel
+        return np.concatenate([v_d, [rate], ds]), q_d, v_d
 
-    # -- continuous mode: state [q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩] --------------------------------------
-    def get_state(self) -> np.ndarray:
-        g = self.generator
-        return np.concatenate([self.q_d, [g.depth, g.s_fd, g.s_dd]])
+    def compute_continuous(self, t: float, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous mode: (flat Reference, d/dt of the whole state (n + 5,)) at t [s].
 
-    def set_state(self, x: np.ndarray) -> None:
-        n = self.robot.nq
-        self.q_d = np.array(x[:n])
-        g = self.generator
-        g.depth, g.s_fd, g.s_dd = float(x[n]), float(x[n + 1]), float(x[n + 2])
+        Args:
+            t: Time [s].
+            obs: The flat Observation (continuous mode: the true one, an ideal sensor).
 
-    def compute_state_derivative(self, t: float, f_m: float, depth_measured: float):
-        """(d/dt of the state, q_d, q̇_d) at time t (ideal sensor)."""
-        g = self.generator
-        v_d, rate = self.compute_rates(t, self.q_d, f_m)
-        ds = np.zeros(2)
-        if g.variant == "estimated_stiffness" and depth_measured >= g.min_depth and f_m > 0:
-            ds = np.array([f_m * depth_measured - g.s_fd,
-                           depth_measured**2 - g.s_dd]) / g.estimator_time  # fmt: skip
-        return np.concatenate([v_d, [rate], ds]), self.q_d.copy(), v_d
+        Returns:
+            The Reference ``[q_d, q̇_d, x_cd, f_nd, δ_d]`` and the state derivative
+            ``[q̇_d, δ̇_d, d⟨fδ⟩/dt, d⟨δ²⟩/dt, 0, 0]`` (the event entries are not integrated).
+        """
+        n = self.n
+        obs = np.asarray(obs, dtype=np.float64)
+        f_m, depth = float(obs[obs_fn(n)]), float(obs[obs_depth(n)])
+        deriv, q_d, v_d = self.compute_state_derivative(t, f_m, depth)
+        row = self.compute_rows(np.array([float(t)]))[0]
+        ref = np.concatenate([q_d, v_d, row[1:3], [row[0], self.generator.depth]])
+        dr = np.zeros(self.state.size)
+        dr[: n + GENERATOR_N_STATE] = deriv
+        return ref, dr
 
     def record(self) -> dict[str, float]:
-        """Planner signals worth recording at this instant."""
+        """The signals at this instant: ``depth_d`` [m], ``stiffness_estimate`` [N/m]."""
         return {"depth_d": self.generator.depth,
                 "stiffness_estimate": self.generator.stiffness_estimate}  # fmt: skip

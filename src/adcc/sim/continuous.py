@@ -1,136 +1,180 @@
-"""Continuous-time simulation: plant, controller states and ε_i integrated as one ODE.
+"""Continuous-time simulation: plant, controller and reference states integrated as one ODE.
 
 This is the setting of Theorems 3.1/3.2: the controller acts continuously, ε_i(t) decays as in
 (3.14), and the closed loop becomes stiff as ε_i shrinks (the boundary-layer gain ρ̂²/ε grows
 without bound), so a stiff-capable implicit solver is used (Radau IIA by default; BDF and
-LSODA are available).
+LSODA are available). The state is x = [q, q̇, controller state, reference state]; the
+right-hand side evaluates the same compiled laws as the sampled loop (the controller's output
+and state derivative, the engine's acceleration). The sensors are ideal.
+
+The solve runs in chunks: progress is reported between them, and a chunk that fails (a
+non-finite state, a solver failure) ends the run as ``"diverged"`` with what was recorded.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from adcc.controllers import Controller
-from adcc.exceptions import SimulationError
-from adcc.planning import ReferenceTrajectory
-from adcc.sim.plant import Plant
-from adcc.sim.record import Recorder, RunRecord
-from adcc.tasks import ForceProfile, Path
+from adcc._jit import kernel
+from adcc.signatures import CONTROL_DERIVATIVE
+from adcc.sim.closed_loop import compiled_closed_loop
+from adcc.sim.record import RunRecord, build_record
+from adcc.types import observation_size, reference_size
+
+
+@kernel(CONTROL_DERIVATIVE)
+def _no_derivative(p, s, obs, ref, ds):
+    """A controller without a state has no derivative."""
+    return 0
 
 
 def simulate_continuous(
-    plant: Plant,
-    controller: Controller,
-    reference: ReferenceTrajectory,
-    force: ForceProfile,
-    path: Path,
+    engine,
+    controller,
+    reference,
     duration: float,
     record_rate: float,
     q0: np.ndarray,
+    coordinate_index,
     v0: np.ndarray | None = None,
+    v_max: np.ndarray | None = None,
     method: str = "Radau",
     rtol: float = 1e-7,
     atol: float = 1e-9,
     max_step: float = 0.01,
     progress: Callable[[float], None] | None = None,
+    chunks: int = 10,
 ) -> RunRecord:
     """Integrate the closed loop as one ODE and record it at ``record_rate``.
 
     Args:
-        plant, controller, reference, force, path, duration, q0, v0: As in
-            :func:`adcc.sim.sampled.simulate_sampled`.
+        engine, controller, reference, duration, q0, coordinate_index, v0, v_max, progress:
+            As in :func:`adcc.sim.sampled.simulate_sampled`.
         record_rate: Rate of the recorded samples [Hz].
         method: solve_ivp method ("Radau", "BDF", "LSODA").
         rtol, atol: Solver tolerances.
-        max_step: Largest solver step [s] (the reference is a spline with knots at the
-            planning rate).
-        progress: Called with the completed fraction from time to time.
+        max_step: Largest solver step [s].
+        chunks: Number of solver calls the run is cut into.
     """
-    n = plant.n
+    from scipy.integrate import solve_ivp
+
+    n = engine.n
     controller.reset()
-    c0 = controller.get_state()
-    nc = c0.size
-    online = hasattr(reference, "step")
-    p0 = np.zeros(0)
-    if online:  # the planner's states (q_d, δ_d, estimator) join the ODE; the sensor is ideal
-        reference.reset()
-        p0 = reference.get_state()
+    reference.reset()
+    engine.reset(q0, v0)
+    nc = controller.state.size
     v0 = np.zeros(n) if v0 is None else np.asarray(v0, float)
-    y0 = np.concatenate([np.asarray(q0, float), v0, c0, p0])
-    last = [0.0]
+    vmax = np.full(n, 100.0) if v_max is None else np.asarray(v_max, float)
+    y0 = np.concatenate([np.asarray(q0, float), v0, controller.state, reference.state])
+    obs = np.zeros(observation_size(n))
+    tau = np.zeros(n)
+    sig = np.zeros(controller.signal_size)
+    m = 2 * n + nc
+    jac_out = np.zeros((m, m))
+    counts = {"rhs": 0, "jac": 0}
+    closed = compiled_closed_loop()
+    laws = (engine.observe_kernel.dispatcher, engine.acceleration_kernel.dispatcher,
+            controller.output_kernel.dispatcher,
+            (controller.derivative_kernel or _no_derivative).dispatcher)  # fmt: skip
+    ex = engine.state.copy()
+    cs = controller.state.copy()
 
-    def rec_force(q) -> float:
-        f = plant.compute_contact(q).force
-        return float(np.dot(f, f) ** 0.5)
+    def evaluate(t, y):
+        """Observation, Reference and torque at (t, y), for the record and the reference."""
+        engine.state[:] = y[: 2 * n]
+        controller.state[:] = y[2 * n : m]
+        reference.state[:] = y[m:]
+        engine.observe_kernel(engine.params, engine.state, engine.workspace, float(t), obs)
+        ref, dr = reference.compute_continuous(t, obs)
+        controller.output_kernel(controller.params, controller.state, obs, ref, tau, sig)
+        return ref, dr
 
-    def references(t, y, q):
-        if not online:
-            q_d, v_d = reference.interpolate(t)
-            return q_d, v_d, np.zeros(0)
-        reference.set_state(y[2 * n + nc :])
-        pc = plant.compute_contact(q)
-        f_m = float(np.dot(pc.force, pc.force) ** 0.5)
-        dp, q_d, v_d = reference.compute_state_derivative(t, f_m, pc.depth)
-        return q_d, v_d, dp
+    qdd = np.zeros(n)
+    ds = np.zeros(nc)
 
     def rhs(t, y):
-        q, v = y[:n], y[n : 2 * n]
-        controller.set_state(y[2 * n : 2 * n + nc])
-        q_d, v_d, dp = references(t, y, q)
-        out = controller.compute_output(q, v, q_d, v_d)
-        qdd = plant.compute_acceleration(t, q, v, out.tau)
-        dc = controller.compute_state_derivative(q, v, q_d, v_d, out)
-        if progress is not None and t - last[0] > 0.01 * duration:
-            last[0] = t
-            progress(min(t / duration, 1.0))
-        return np.concatenate([v, qdd, dc, dp])
+        counts["rhs"] += 1
+        ref, dr = evaluate(t, y)
+        engine.acceleration_kernel(engine.params, engine.state[:n], engine.state[n:], tau,
+                                   float(t), engine.workspace, qdd)  # fmt: skip
+        if controller.derivative_kernel is not None:
+            controller.derivative_kernel(controller.params, controller.state, obs, ref, ds)
+        return np.concatenate([y[n : 2 * n], qdd, ds, dr])
 
+    def jac(t, y):
+        counts["jac"] += 1
+        ref, _ = evaluate(t, y)
+        closed(*laws, engine.params, ex, engine.workspace, controller.params, cs, ref, sig,
+               float(t), np.ascontiguousarray(y[:m]), jac_out)  # fmt: skip
+        return jac_out.copy()
+
+    use_jac = reference.open_loop and method in ("Radau", "BDF")
     N = round(duration * record_rate)
     t_eval = np.arange(N) / record_rate
+    t_end = t_eval[-1] if N > 1 else duration
+    bounds = np.linspace(0.0, t_end, min(chunks, max(N - 1, 1)) + 1)
+    ys, ts = [y0[None, :]], [np.zeros(1)]
+    reason, stop = None, None
     wall0 = time.perf_counter()
-    sol = solve_ivp(
-        rhs, (0.0, t_eval[-1] if N > 1 else duration), y0, method=method, t_eval=t_eval,
-        rtol=rtol, atol=atol, max_step=max_step,
-    )  # fmt: skip
+    y = y0
+    for ta, tb in itertools.pairwise(bounds):
+        sel = t_eval[(t_eval > ta) & (t_eval <= tb)]
+        extra = sel.size == 0 or sel[-1] < tb  # the chunk's end, to restart from exactly tb
+        te = np.append(sel, tb) if extra else sel
+        try:
+            sol = solve_ivp(rhs, (ta, tb), y, method=method, t_eval=te, rtol=rtol, atol=atol,
+                            max_step=max_step, jac=jac if use_jac else None)  # fmt: skip
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
+            reason, stop = f"the {method} solver failed: {err}", float(ta)
+            break
+        k = min(sol.t.size, sel.size)
+        if k:
+            ys.append(sol.y[:, :k].T)
+            ts.append(sol.t[:k])
+        if not sol.success:
+            reason, stop = f"the {method} solver failed: {sol.message}", float(sol.t[-1])
+            break
+        y = sol.y[:, -1]
+        if not np.isfinite(y).all():
+            reason, stop = "the state became non-finite", float(tb)
+            break
+        if (np.abs(y[n : 2 * n]) > vmax).any():
+            reason, stop = "a joint speed ran away (beyond its bound)", float(tb)
+            break
+        if progress is not None:
+            progress(min(tb / duration, 1.0))
     wall = time.perf_counter() - wall0
-    if not sol.success:
-        raise SimulationError(f"the {method} solver failed at t = {sol.t[-1]:.4f} s: "
-                              f"{sol.message}")  # fmt: skip
-    f_nd = force.compute_array(t_eval)
-    x_cd = path.compute_array(t_eval)
-    k_dim = x_cd.shape[1]
-    rec = Recorder(N, n, k_dim)
-    extra = {"depth_d": np.zeros(N), "stiffness_estimate": np.zeros(N),
-             "f_measured": np.zeros(N)}  # fmt: skip
-    if online:  # count damped pseudo-inverses at the recorded instants, not at solver stages
-        reference.damped_steps = 0
-        reference.first_damped_time = None
-    for k, t in enumerate(t_eval):
-        y = sol.y[:, k]
-        q, v = y[:n], y[n : 2 * n]
-        controller.set_state(y[2 * n : 2 * n + nc])
-        q_dk, v_dk, _ = references(t, y, q)
-        if online:
-            pr = reference.record()
-            extra["depth_d"][k] = pr["depth_d"]
-            extra["stiffness_estimate"][k] = pr["stiffness_estimate"]
-            extra["f_measured"][k] = rec_force(q)  # the sensor is ideal in continuous mode
-        out = controller.compute_output(q, v, q_dk, v_dk)
-        po = plant.compute_output(t, q, v, out.tau)
-        st = controller.record()
-        rec.append_sample(t, q, v, q_dk, v_dk, out, po, f_nd[k], x_cd[k], plant, st)
-    if progress is not None:
+    Y = np.concatenate(ys)
+    t_rec = np.concatenate(ts)
+    keep = np.isfinite(Y).all(axis=1)
+    if not keep.all():
+        first = int(np.argmin(keep))
+        Y, t_rec = Y[:first], t_rec[:first]
+        reason = reason or "the state became non-finite"
+    n_rec = t_rec.size
+    rec_obs = np.zeros((n_rec, observation_size(n)))
+    rec_ref = np.zeros((n_rec, reference_size(n)))
+    rec_tau = np.zeros((n_rec, n))
+    rec_c = np.zeros((n_rec, controller.signal_size))
+    for k in range(n_rec):
+        ref, _ = evaluate(t_rec[k], Y[k])
+        rec_obs[k], rec_ref[k], rec_tau[k], rec_c[k] = obs, ref, tau, sig
+    signals = {f"{controller.namespace}.{k}": v
+               for k, v in controller.split_signals(rec_c).items()}  # fmt: skip
+    units = {f"{controller.namespace}.{k}": controller.signal_units.get(k, "")
+             for k in controller.signal_shapes()}  # fmt: skip
+    if progress is not None and reason is None:
         progress(1.0)
-    record = rec.finish(
-        {"mode": "continuous", "wall_time": wall, "duration": duration, "method": method,
-         "rhs_evaluations": int(sol.nfev), "record_rate": record_rate}
-    )  # fmt: skip
-    if online:
-        record.extra.update(extra)
-        record.info["damped_steps"] = reference.damped_steps
-        record.info["first_damped_time"] = reference.first_damped_time
-    return record
+    simulated = float(t_rec[-1]) if reason and n_rec else duration
+    info = {"mode": "continuous", "wall_time": wall, "duration": simulated, "method": method,
+            "rhs_evaluations": counts["rhs"], "jacobian_evaluations": counts["jac"],
+            "compiled_jacobian": use_jac, "record_rate": record_rate,
+            "backend": "compiled laws, scipy solver"}  # fmt: skip
+    info.update(reference.info())
+    return build_record(t_rec, rec_obs, rec_ref, rec_tau, n, coordinate_index, signals, units,
+                        info, status="diverged" if reason else "ok", reason=reason,
+                        stop_time=stop)  # fmt: skip

@@ -11,7 +11,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcc._jit import inline
 from adcc.exceptions import ConfigError
+
+
+@inline
+def compute_disturbance(d1, d2, d3, q, v, i):
+    """d_i = d¹_i + d²_i q_i + d³_i q̇_i [N·m] of joint i."""
+    return d1[i] + d2[i] * q[i] + d3[i] * v[i]
 
 
 class InputDisturbance:
@@ -43,6 +50,15 @@ class InputDisturbance:
             )
         return arr
 
+    def kernel_params(self) -> np.ndarray:
+        """[d¹ (n), d² (n), d³ (n)]."""
+        return np.concatenate([self.constant, self.position, self.velocity])
+
     def compute(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """d(t, q, q̇), shape (n,) [N·m]."""
-        return self.constant + self.position * q + self.velocity * v
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        return np.array(
+            [compute_disturbance(self.constant, self.position, self.velocity, q, v, i)
+             for i in range(self.n)]
+        )  # fmt: skip

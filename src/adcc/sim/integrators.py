@@ -1,10 +1,27 @@
-"""Fixed-step integrators of the plant under a held torque, and the step-count rule."""
+"""Fixed-step integrators of a plant under a held torque, and the step-count rule.
+
+The integrators are compiled laws over the plant state (q, q̇), written as stages so that an
+engine evaluates its own acceleration between them (numba caches code that calls a function
+it names, not one it is handed)::
+
+    for stage in range(4):
+        dt = rk4_point(stage, h, q, v, iw)          # evaluation point into the workspace
+        q_s, v_s = stage_point(iw, n)
+        accel(q_s, v_s, t + dt) → rk4_slot(stage, iw, n)
+    rk4_finish(h, q, v, iw)
+
+and the semi-implicit Euler step is ``accel(q, v, t) → a; euler_finish(h, q, v, a)``.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from adcc._jit import inline
 from adcc.exceptions import ConfigError
+
+#: Integrator names (``simulation.integrator``) and their ids in the engines' parameters.
+INTEGRATORS = {"rk4": 0, "euler": 1}
 
 
 def compute_n_steps(control_timestep: float, physics_timestep: float) -> int:
@@ -32,28 +49,67 @@ def compute_n_steps(control_timestep: float, physics_timestep: float) -> int:
     return n
 
 
-def step_rk4(plant, t: float, q, v, tau, h: float):
-    """One classical Runge–Kutta 4 step of (q, q̇) under the held torque τ."""
-    a1 = plant.compute_acceleration(t, q, v, tau)
-    q2 = q + 0.5 * h * v
-    v2 = v + 0.5 * h * a1
-    a2 = plant.compute_acceleration(t + 0.5 * h, q2, v2, tau)
-    q3 = q + 0.5 * h * v2
-    v3 = v + 0.5 * h * a2
-    a3 = plant.compute_acceleration(t + 0.5 * h, q3, v3, tau)
-    q4 = q + h * v3
-    v4 = v + h * a3
-    a4 = plant.compute_acceleration(t + h, q4, v4, tau)
-    q_new = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-    v_new = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    return q_new, v_new
+def workspace_size(n: int) -> int:
+    """Length of the integrators' workspace for n joints: 9 vectors of n."""
+    return 9 * n
 
 
-def step_semi_implicit_euler(plant, t: float, q, v, tau, h: float):
-    """Symplectic (semi-implicit) Euler step: v ← v + h q̈(q, v); q ← q + h v."""
-    a = plant.compute_acceleration(t, q, v, tau)
-    v_new = v + h * a
-    return q + h * v_new, v_new
+# Workspace layout (n each): 0 q_s, 1 v_s (the stage's evaluation point), 2 v2, 3 v3, 4 v4,
+# 5 a1, 6 a2, 7 a3, 8 a4.
 
 
-INTEGRATORS = {"rk4": step_rk4, "euler": step_semi_implicit_euler}
+@inline
+def rk4_point(stage, h, q, v, iw):
+    """Where stage ``stage`` (0…3) of classical RK4 evaluates q̈; returns its time offset [s].
+
+    The point (q_s, v_s) is written into the workspace (:func:`stage_point`); the caller then
+    evaluates q̈ there into :func:`rk4_slot` (stage).
+    """
+    n = q.size
+    qs = iw[0:n]
+    vs = iw[n : 2 * n]
+    if stage == 0:
+        for i in range(n):
+            qs[i] = q[i]
+            vs[i] = v[i]
+        return 0.0
+    c = 0.5 * h if stage < 3 else h
+    a_prev = iw[(4 + stage) * n : (5 + stage) * n]
+    v_out = iw[(1 + stage) * n : (2 + stage) * n]
+    for i in range(n):
+        v_prev = v[i] if stage == 1 else iw[stage * n + i]
+        qs[i] = q[i] + c * v_prev
+        v_out[i] = v[i] + c * a_prev[i]
+        vs[i] = v_out[i]
+    return c
+
+
+@inline
+def stage_point(iw, n):
+    """(q_s, v_s): the point of the current stage."""
+    return iw[0:n], iw[n : 2 * n]
+
+
+@inline
+def rk4_slot(stage, iw, n):
+    """Where stage ``stage``'s q̈ goes (a_{stage+1})."""
+    return iw[(5 + stage) * n : (6 + stage) * n]
+
+
+@inline
+def rk4_finish(h, q, v, iw):
+    """q ← q + h/6 (v + 2 v2 + 2 v3 + v4), q̇ ← q̇ + h/6 (a1 + 2 a2 + 2 a3 + a4), in place."""
+    n = q.size
+    c = h / 6.0
+    for i in range(n):
+        q[i] = q[i] + c * (v[i] + 2.0 * iw[2 * n + i] + 2.0 * iw[3 * n + i] + iw[4 * n + i])
+        v[i] = v[i] + c * (iw[5 * n + i] + 2.0 * iw[6 * n + i] + 2.0 * iw[7 * n + i]
+                           + iw[8 * n + i])  # fmt: skip
+
+
+@inline
+def euler_finish(h, q, v, a):
+    """Symplectic (semi-implicit) Euler: q̇ ← q̇ + h q̈(q, q̇); q ← q + h q̇, in place."""
+    for i in range(q.size):
+        v[i] = v[i] + h * a[i]
+        q[i] = q[i] + h * v[i]

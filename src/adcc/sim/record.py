@@ -1,4 +1,9 @@
-"""The record of a run: time series at the control rate, with fixed names."""
+"""The record of a run: time series at the control rate, with fixed names and units.
+
+Core signals have fixed names (:data:`SIGNALS`); each part's own signals are kept under its
+namespace, e.g. ``adaptive.beta_hat`` (the paper's controller), ``generator.depth_d`` (the
+unknown-stiffness planner), ``sensor.f_n`` (the measured force).
+"""
 
 from __future__ import annotations
 
@@ -6,33 +11,36 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: Names of the recorded signals (the contract of ``timeseries.npz``), with shapes and units.
+#: Core signals (the contract of ``timeseries.npz``): shape, unit, meaning.
 SIGNALS = {
-    "t": "(N,) [s] time",
-    "q": "(N, n) [rad] joint positions",
-    "qdot": "(N, n) [rad/s] joint velocities q̇",
-    "q_d": "(N, n) [rad] desired joint positions",
-    "qdot_d": "(N, n) [rad/s] desired joint velocities q̇_d",
-    "tau": "(N, n) [N·m] commanded torque τ",
-    "u": "(N, n) [N·m] compensation u of (3.13)",
-    "f_n": "(N,) [N] normal contact force magnitude k_f·max(δ, 0)",
-    "f_nd": "(N,) [N] wanted normal force",
-    "delta": "(N,) [m] contact depth δ (negative: no contact)",
-    "x_c": "(N, k) [m] surface coordinates of the tool",
-    "x_cd": "(N, k) [m] wanted surface coordinates",
-    "beta_hat": "(N, n, 3) adaptive estimates β̂_i",
-    "d_hat": "(N, n, 3) adaptive estimates d̂_i",
-    "epsilon": "(N, n) [N·m·rad] boundary-layer parameter in use ε_eff",
+    "t": ("(N,)", "s", "time"),
+    "q": ("(N, n)", "rad", "joint positions"),
+    "qdot": ("(N, n)", "rad/s", "joint velocities q̇"),
+    "q_d": ("(N, n)", "rad", "desired joint positions"),
+    "qdot_d": ("(N, n)", "rad/s", "desired joint velocities q̇_d"),
+    "tau": ("(N, n)", "N·m", "commanded torque τ"),
+    "f_n": ("(N,)", "N", "normal contact force magnitude k_f·max(δ, 0)"),
+    "f_nd": ("(N,)", "N", "wanted normal force"),
+    "delta": ("(N,)", "m", "contact depth δ (negative: no contact)"),
+    "x_c": ("(N, k)", "m", "surface coordinates of the tool"),
+    "x_cd": ("(N, k)", "m", "wanted surface coordinates"),
+    "contact_force": ("(N, 3)", "N", "force of the surface on the tool, world frame"),
+    "position": ("(N, 3)", "m", "tool position, world frame"),
+    "depth_d": ("(N,)", "m", "desired depth δ_d of the reference"),
 }
+
+#: Statuses of a run (``metrics.json`` ``status``).
+STATUSES = ("ok", "diverged")
 
 
 @dataclass(frozen=True)
 class RunRecord:
-    """Recorded signals of one run, all sampled at the control instants t_k.
+    """Recorded signals of one run, all sampled at the control (record) instants t_k.
 
-    Attributes are the arrays listed in :data:`SIGNALS`; ``extra`` holds further signals by
-    name (the contact force vector; with unknown stiffness the scheduled depth, the stiffness
-    estimate and the measured force); ``info`` holds scalars (wall time, mode, counts).
+    Attributes are the arrays listed in :data:`SIGNALS`; ``signals`` holds each part's own
+    signals under ``namespace.name`` with their units in ``units``; ``info`` holds scalars
+    (wall time, mode, backend, counts). ``status`` is ``"ok"`` or ``"diverged"`` (then
+    ``reason`` says why and ``stop_time`` [s] when; the arrays end there).
     """
 
     t: np.ndarray
@@ -41,74 +49,58 @@ class RunRecord:
     q_d: np.ndarray
     qdot_d: np.ndarray
     tau: np.ndarray
-    u: np.ndarray
     f_n: np.ndarray
     f_nd: np.ndarray
     delta: np.ndarray
     x_c: np.ndarray
     x_cd: np.ndarray
-    beta_hat: np.ndarray
-    d_hat: np.ndarray
-    epsilon: np.ndarray
-    extra: dict = field(default_factory=dict)
+    contact_force: np.ndarray
+    position: np.ndarray
+    depth_d: np.ndarray
+    signals: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    status: str = "ok"
+    reason: str | None = None
+    stop_time: float | None = None
 
-    NAMES = (
-        "t", "q", "qdot", "q_d", "qdot_d", "tau", "u", "f_n", "f_nd", "delta",
-        "x_c", "x_cd", "beta_hat", "d_hat", "epsilon",
-    )  # fmt: skip
+    NAMES = tuple(SIGNALS)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """All signals by their npz name (standard ones first, then ``extra``)."""
+        """All signals by their npz name (core ones first, then the namespaced ones)."""
         out = {k: getattr(self, k) for k in self.NAMES}
-        out.update(self.extra)
+        out.update(self.signals)
         return out
 
+    def all_units(self) -> dict[str, str]:
+        """Unit of every signal of :meth:`arrays` (``units.json``)."""
+        out = {k: v[1] for k, v in SIGNALS.items()}
+        out.update(self.units)
+        return out
 
-class Recorder:
-    """Preallocated buffers filled one control sample at a time."""
+    def signal(self, name: str) -> np.ndarray | None:
+        """A namespaced signal, or None if the run has none of that name."""
+        return self.signals.get(name)
 
-    def __init__(self, n_samples: int, n: int, k: int):
-        self.i = 0
-        N = n_samples
-        self.buf = {
-            "t": np.zeros(N), "q": np.zeros((N, n)), "qdot": np.zeros((N, n)),
-            "q_d": np.zeros((N, n)), "qdot_d": np.zeros((N, n)), "tau": np.zeros((N, n)),
-            "u": np.zeros((N, n)), "f_n": np.zeros(N), "f_nd": np.zeros(N),
-            "delta": np.zeros(N), "x_c": np.zeros((N, k)), "x_cd": np.zeros((N, k)),
-            "beta_hat": np.zeros((N, n, 3)), "d_hat": np.zeros((N, n, 3)),
-            "epsilon": np.zeros((N, n)), "contact_force": np.zeros((N, 3)),
-        }  # fmt: skip
 
-    def append(self, **values) -> None:
-        """Store one sample; keys are signal names."""
-        i = self.i
-        b = self.buf
-        for key, val in values.items():
-            b[key][i] = val
-        self.i = i + 1
+def build_record(t, obs, ref, tau, n, coordinate_index, signals, units, info, status="ok",
+                 reason=None, stop_time=None) -> RunRecord:  # fmt: skip
+    """A :class:`RunRecord` from the flat records of the loop (layouts of :mod:`adcc.types`).
 
-    def append_sample(self, t, q, v, q_d, v_d, out, contact, f_nd, x_cd, plant, states) -> None:
-        """Store one control instant from the loop's objects.
-
-        Args:
-            t, q, v, q_d, v_d: Time [s] and joint signals at t.
-            out: The controller's :class:`~adcc.controllers.ControlOutput`.
-            contact: The plant's contact at t (force, depth, position).
-            f_nd, x_cd: Wanted force [N] and path [m] at t.
-            plant: The plant (surface and recorded coordinate indices).
-            states: The controller's ``record()`` (β̂, d̂).
-        """
-        x_c = plant.contact.surface.compute_coordinates(contact.position)[plant.coordinate_index]
-        self.append(
-            t=t, q=q, qdot=v, q_d=q_d, qdot_d=v_d, tau=out.tau, u=out.u,
-            f_n=float(np.dot(contact.force, contact.force) ** 0.5), f_nd=f_nd,
-            delta=contact.depth, x_c=x_c, x_cd=x_cd, beta_hat=states.get("beta_hat", 0.0),
-            d_hat=states.get("d_hat", 0.0), epsilon=out.epsilon, contact_force=contact.force,
-        )  # fmt: skip
-
-    def finish(self, info: dict) -> RunRecord:
-        """The record of the samples stored so far."""
-        b = {k: v[: self.i] for k, v in self.buf.items()}
-        extra = {"contact_force": b.pop("contact_force")}
-        return RunRecord(**b, extra=extra, info=info)
+    Args:
+        t: (N,) [s]. obs: (N, 2n+20) true Observations. ref: (N, 2n+4) References.
+        tau: (N, n) [N·m]. n: joints. coordinate_index: which surface coordinates form x_c.
+        signals, units: The parts' namespaced signals and their units.
+        info: Scalars. status, reason, stop_time: How the run ended.
+    """
+    ci = np.asarray(coordinate_index)
+    return RunRecord(
+        t=t, q=obs[:, 1 : 1 + n].copy(), qdot=obs[:, 1 + n : 1 + 2 * n].copy(),
+        q_d=ref[:, :n].copy(), qdot_d=ref[:, n : 2 * n].copy(), tau=tau.copy(),
+        f_n=obs[:, 4 + 2 * n].copy(), f_nd=ref[:, 2 * n + 2].copy(),
+        delta=obs[:, 16 + 2 * n].copy(), x_c=obs[:, 14 + 2 * n + ci].copy(),
+        x_cd=ref[:, 2 * n + ci].copy(), contact_force=obs[:, 1 + 2 * n : 4 + 2 * n].copy(),
+        position=obs[:, 17 + 2 * n : 20 + 2 * n].copy(), depth_d=ref[:, 2 * n + 3].copy(),
+        signals=signals, units=units, info=info, status=status, reason=reason,
+        stop_time=stop_time,
+    )  # fmt: skip

@@ -1,171 +1,125 @@
 """Sampled-data simulation: a digital controller with zero-order hold on a continuous plant.
 
-Per control period T = 1/control_rate: the controller reads (q, q̇) and (q_d, q̇_d) at t_k,
-returns τ_k, which is held while the plant is integrated over n = T / physics_dt fixed steps
-(RK4 by default). T must be an integer multiple of physics_dt (:func:`compute_n_steps`).
+Per control period T = 1/control_rate the compiled loop (:mod:`adcc.sim.loop`) reads the
+sensors at t_k, asks the reference source and the controller, and holds τ_k while the engine
+integrates n = T / physics_dt fixed steps (RK4 by default). T must be an integer multiple of
+physics_dt (:func:`~adcc.sim.integrators.compute_n_steps`). The loop runs in chunks, so that
+progress can be reported between them.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable
 
 import numpy as np
 
-from adcc.controllers import Controller
-from adcc.exceptions import ConfigError, SimulationError
-from adcc.planning import ReferenceTrajectory
-from adcc.sensors import ForceSensor
-from adcc.sim import compiled
-from adcc.sim.integrators import INTEGRATORS, compute_n_steps
-from adcc.sim.plant import Plant
-from adcc.sim.record import Recorder, RunRecord
-from adcc.tasks import ForceProfile, Path
+from adcc.engines import dynamics
+from adcc.sim.integrators import compute_n_steps
+from adcc.sim.loop import STATUS_REASONS, compiled_loop
+from adcc.sim.record import RunRecord, build_record
+from adcc.types import observation_size, reference_size
+
+
+def _prefixed(part, flat) -> tuple[dict, dict]:
+    sig = {f"{part.namespace}.{k}": v for k, v in part.split_signals(flat).items()}
+    units = {f"{part.namespace}.{k}": part.signal_units.get(k, "") for k in part.signal_shapes()}
+    return sig, units
 
 
 def simulate_sampled(
-    plant: Plant,
-    controller: Controller,
-    reference: ReferenceTrajectory,
-    force: ForceProfile,
-    path: Path,
+    engine,
+    controller,
+    reference,
+    sensors,
     duration: float,
     control_rate: float,
     physics_dt: float,
     q0: np.ndarray,
+    coordinate_index,
     v0: np.ndarray | None = None,
-    integrator: str = "rk4",
+    v_max: np.ndarray | None = None,
     progress: Callable[[float], None] | None = None,
-    backend: str = "auto",
-    sensor: ForceSensor | None = None,
+    chunks: int = 50,
 ) -> RunRecord:
     """Run the sampled loop for ``duration`` seconds.
 
     Args:
-        plant: Arm + surface + disturbance.
-        controller: The joint controller (reset before the run).
-        reference: Joint reference: a planned :class:`ReferenceTrajectory` (interpolated to
-            the control instants), or an online planner with a ``step(t, f_m, depth, dt)``
-            method (unknown stiffness), fed each period with the force sensor's reading.
-        force: Wanted force f_nd(t), recorded for the metrics.
-        path: Wanted path x_cd(t), recorded for the metrics.
+        engine: The plant (:class:`~adcc.engines.base.Engine`).
+        controller: The controller (:class:`~adcc.controllers.Controller`), reset here.
+        reference: The reference source (:class:`~adcc.planning.base.ReferenceSource`), reset
+            here.
+        sensors: The sensors (:class:`~adcc.sensors.suite.SensorSuite`), reset here.
         duration: Simulated time [s].
         control_rate: Controller rate [Hz].
         physics_dt: Integrator step [s], a divisor of 1/control_rate.
         q0: Initial joint positions (n,) [rad].
+        coordinate_index: Which surface coordinates form the recorded x_c.
         v0: Initial joint velocities (n,) [rad/s]; zeros by default.
-        integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
-        progress: Called with the completed fraction from time to time.
-        backend: ``"python"`` (this loop), ``"compiled"`` (the C++ kernel of
-            :mod:`adcc.sim.compiled`, same computation) or ``"auto"`` (compiled when available
-            and the run is supported, else Python). Online planners run in Python.
-        sensor: Force sensor read by an online planner; ideal if None.
+        v_max: Joint speeds (n,) [rad/s] beyond which the run is stopped as diverged
+            (default 100 rad/s: no arm moves that fast).
+        progress: Called with the completed fraction between chunks.
+        chunks: Number of chunks the run is cut into for progress reports.
 
     Returns:
-        The record at the control instants t_k = k T, k = 0 … N−1.
-
-    Raises:
-        SimulationError: the state became non-finite.
+        The record at the control instants t_k = k T; ``status`` is ``"diverged"`` (with the
+        reason and the time) if the loop stopped early.
     """
     T = 1.0 / control_rate
     n_sub = compute_n_steps(T, physics_dt)
     h = T / n_sub
-    step = INTEGRATORS[integrator]
     N = round(duration * control_rate)
+    n = engine.n
     t_k = np.arange(N) * T
-    online = hasattr(reference, "step")
-    if not online:
-        q_d, v_d = reference.resample(t_k)
-    f_nd = force.compute_array(t_k)
-    x_cd = path.compute_array(t_k)
-    k_dim = x_cd.shape[1]
-    rec = Recorder(N, plant.n, k_dim)
-    q = np.array(q0, dtype=float)
-    v = np.zeros(plant.n) if v0 is None else np.array(v0, dtype=float)
     controller.reset()
-    use_kernel = backend == "compiled" or (
-        backend == "auto" and not online and compiled.available()
-        and compiled.supports(plant, controller, integrator)
-    )  # fmt: skip
-    if use_kernel:
-        if not compiled.available():
-            raise ConfigError("simulation.backend", backend, "'python' or 'auto'",
-                              hint=compiled.unavailable_reason())  # fmt: skip
-        if online or not compiled.supports(plant, controller, integrator):
-            raise ConfigError("simulation.backend", backend, "'python' or 'auto' for this run",
-                              hint="the kernel supports the adaptive controller, a planned "
-                              "reference, constant stiffness, plane/sphere/cylinder")  # fmt: skip
-        return _simulate_kernel(plant, controller, q_d, v_d, f_nd, x_cd, T, n_sub, integrator,
-                                q, v, duration, control_rate, progress)  # fmt: skip
-    report_every = max(1, N // 100)
-    if online:
-        reference.reset()
-        if sensor is not None:
-            sensor.reset()
-        extra = {"depth_d": np.zeros(N), "stiffness_estimate": np.zeros(N),
-                 "f_measured": np.zeros(N)}  # fmt: skip
+    reference.reset()
+    sensors.reset()
+    engine.reset(q0, v0)
+    rows = np.ascontiguousarray(reference.compute_rows(t_k), dtype=np.float64)
+    noise = sensors.draw_noise(N)
+    vmax = np.full(n, 100.0) if v_max is None else np.ascontiguousarray(v_max, dtype=float)
+    rec_obs = np.zeros((N, observation_size(n)))
+    rec_ref = np.zeros((N, reference_size(n)))
+    rec_tau = np.zeros((N, n))
+    rec_c = np.zeros((N, controller.signal_size))
+    rec_r = np.zeros((N, reference.signal_size))
+    rec_s = np.zeros((N, sensors.signal_size))
+    status = np.zeros(2)
+    loop = compiled_loop()
+    laws = (controller.step_kernel.dispatcher, reference.step_kernel.dispatcher,
+            sensors.step_kernel.dispatcher, engine.step_kernel.dispatcher,
+            engine.observe_kernel.dispatcher)  # fmt: skip
     wall0 = time.perf_counter()
-    for k in range(N):
-        t = t_k[k]
-        po = plant.compute_contact(q)  # contact at t_k
-        if online:
-            f_true = float(np.dot(po.force, po.force) ** 0.5)
-            f_m = f_true if sensor is None else sensor.measure(f_true, T)
-            pr = reference.record()
-            extra["depth_d"][k] = pr["depth_d"]
-            extra["stiffness_estimate"][k] = pr["stiffness_estimate"]
-            extra["f_measured"][k] = f_m
-            qd_k, vd_k = reference.step(t, f_m, po.depth, T)
-        else:
-            qd_k, vd_k = q_d[k], v_d[k]
-        out = controller.compute_torque(q, v, qd_k, vd_k, T)
-        st = controller.record()
-        rec.append_sample(t, q, v, qd_k, vd_k, out, po, f_nd[k], x_cd[k], plant, st)
-        for s in range(n_sub):
-            q, v = step(plant, t + s * h, q, v, out.tau, h)
-        if not (np.isfinite(q).all() and np.isfinite(v).all()):
-            raise SimulationError(
-                f"the state became non-finite at t = {t + T:.4f} s; lower the gains or the "
-                "physics step"
-            )
-        if progress is not None and k % report_every == 0:
-            progress(k / N)
+    done = 0
+    bounds = np.linspace(0, N, min(chunks, N) + 1).astype(int)
+    for k0, k1 in itertools.pairwise(bounds):
+        done = loop(*laws, controller.params, controller.state, reference.params,
+                    reference.state, rows, sensors.params, sensors.state, noise,
+                    engine.params, engine.state, engine.workspace, T, h, n_sub, vmax,
+                    int(k0), int(k1), rec_obs, rec_ref, rec_tau, rec_c, rec_r, rec_s,
+                    status)  # fmt: skip
+        if status[0] != 0:
+            break
+        if progress is not None:
+            progress(k1 / N)
     wall = time.perf_counter() - wall0
-    if progress is not None:
-        progress(1.0)
-    record = rec.finish(
-        {"mode": "sampled", "wall_time": wall, "duration": duration, "control_rate": control_rate,
-         "physics_dt": h, "integrator": integrator, "backend": "python"}
+    code = int(status[0])
+    m = done if code else N
+    signals, units = {}, {}
+    for part, flat in ((controller, rec_c), (reference, rec_r), (sensors, rec_s)):
+        s, u = _prefixed(part, flat[:m])
+        signals.update(s)
+        units.update(u)
+    simulated = float(status[1]) if code else duration
+    info = {"mode": "sampled", "wall_time": wall, "duration": simulated,
+            "control_rate": control_rate, "physics_dt": h,
+            "integrator": getattr(engine, "integrator", None),
+            "backend": "compiled", "dynamics": dynamics.backend()}  # fmt: skip
+    info.update(reference.info())
+    return build_record(
+        t_k[:m], rec_obs[:m], rec_ref[:m], rec_tau[:m], n, coordinate_index, signals, units,
+        info, status="diverged" if code else "ok",
+        reason=STATUS_REASONS.get(code) if code else None,
+        stop_time=float(status[1]) if code else None,
     )  # fmt: skip
-    if online:
-        record.extra.update(extra)
-        record.info["damped_steps"] = reference.damped_steps
-        record.info["first_damped_time"] = reference.first_damped_time
-    return record
-
-
-def _simulate_kernel(plant, controller, q_d, v_d, f_nd, x_cd, T, n_sub, integrator, q, v,
-                     duration, control_rate, progress) -> RunRecord:  # fmt: skip
-    """The same loop through the compiled kernel; builds the same record."""
-    t_k = np.arange(q_d.shape[0]) * T
-    wall0 = time.perf_counter()
-    rec, _, _, bad = compiled.run_kernel(plant, controller, q_d, v_d, T, n_sub, integrator, q, v)
-    if bad >= 0:
-        raise SimulationError(
-            f"the state became non-finite at t = {(bad + 1) * T:.4f} s; lower the gains or the "
-            "physics step"
-        )
-    force = rec["contact_force"]
-    x_c = plant.contact.surface.compute_coordinates_array(rec["position"])
-    record = RunRecord(
-        t=t_k, q=rec["q"], qdot=rec["qdot"], q_d=q_d, qdot_d=v_d, tau=rec["tau"], u=rec["u"],
-        f_n=np.sqrt(np.einsum("ij,ij->i", force, force)), f_nd=f_nd, delta=rec["delta"],
-        x_c=x_c[:, plant.coordinate_index], x_cd=x_cd, beta_hat=rec["beta_hat"],
-        d_hat=rec["d_hat"], epsilon=rec["epsilon"], extra={"contact_force": force},
-        info={"mode": "sampled", "duration": duration, "control_rate": control_rate,
-              "physics_dt": T / n_sub, "integrator": integrator, "backend": "compiled"},
-    )  # fmt: skip
-    record.info["wall_time"] = time.perf_counter() - wall0
-    if progress is not None:
-        progress(1.0)
-    return record

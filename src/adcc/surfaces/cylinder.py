@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import numpy as np
 
-from adcc.surfaces.surface import Surface, _as_direction, _as_point, _as_positive, _cross, _xyz
+from adcc.surfaces.kernels import CYLINDER
+from adcc.surfaces.surface import (
+    Surface,
+    _as_direction,
+    _as_point,
+    _as_positive,
+    _frozen_params,
+)
 
 __all__ = ["Cylinder"]
 
@@ -31,6 +37,9 @@ class Cylinder(Surface):
     ``point - R·e1``), where ``x_c1`` jumps by ``2πR``. The chart maps back correctly only for
     ``δ < R``.
 
+    Kernel parameters (:meth:`kernel_params`):
+    ``[2, point(3), axis(3), e1(3), e2(3), radius, 0, 0]``.
+
     Args:
         point: A point of the axis in world frame, shape (3,) [m]; origin of ``s``.
         axis: Axis direction, shape (3,) [-]; normalised here, must be nonzero and finite.
@@ -50,69 +59,14 @@ class Cylinder(Surface):
         ref = np.array([0.0, 0.0, 1.0]) if abs(u[2]) <= 0.9 else np.array([1.0, 0.0, 0.0])
         e1 = ref - float(ref @ u) * u
         e1 /= np.linalg.norm(e1)
-        e2 = _cross(u, e1)
+        e2 = np.cross(u, e1)
         e1.setflags(write=False)
         e2.setflags(write=False)
         self.e1 = e1
         self.e2 = e2
-        self._p = self.point.tolist()
-        self._u = u.tolist()
-        self._e1 = e1.tolist()
-        self._e2 = e2.tolist()
-
-    def _radial(self, r: np.ndarray) -> tuple[float, float, float, float]:
-        """Axial position ``s`` [m] and radial vector ``v`` [m] of ``r`` as floats."""
-        x, y, z = _xyz(r)
-        px, py, pz = self._p
-        ux, uy, uz = self._u
-        wx = x - px
-        wy = y - py
-        wz = z - pz
-        s = wx * ux + wy * uy + wz * uz
-        return s, wx - s * ux, wy - s * uy, wz - s * uz
-
-    def compute_depth_and_normal(self, r: np.ndarray) -> tuple[float, np.ndarray]:
-        """Depth ``R - ρ`` [m] and radial outward normal (3,) [-] of the point ``r`` (3,) [m]."""
-        _, vx, vy, vz = self._radial(r)
-        rho = math.sqrt(vx * vx + vy * vy + vz * vz)
-        if rho == 0.0:
-            return self.radius, np.array(self._e1)
-        inv = 1.0 / rho
-        return self.radius - rho, np.array([vx * inv, vy * inv, vz * inv])
-
-    def compute_depth(self, r: np.ndarray) -> float:
-        """Contact depth ``R - ρ`` [m] of the point ``r`` (shape (3,) [m])."""
-        _, vx, vy, vz = self._radial(r)
-        return self.radius - math.sqrt(vx * vx + vy * vy + vz * vz)
-
-    def compute_coordinates(self, r: np.ndarray) -> np.ndarray:
-        """Coordinates ``(R·θ, s)``, shape (2,) [m] (see class docstring)."""
-        s, vx, vy, vz = self._radial(r)
-        a1, b1, c1 = self._e1
-        a2, b2, c2 = self._e2
-        theta = math.atan2(a2 * vx + b2 * vy + c2 * vz, a1 * vx + b1 * vy + c1 * vz)
-        return np.array([self.radius * theta, s])
-
-    def compute_coordinates_array(self, r: np.ndarray) -> np.ndarray:
-        """Coordinates of many points, r (N, 3) [m] -> (N, 2) [m]."""
-        d = np.asarray(r, dtype=float) - self.point
-        s = d @ self.axis
-        v = d - s[:, None] * self.axis
-        theta = np.arctan2(v @ np.asarray(self._e2), v @ np.asarray(self._e1))
-        return np.column_stack([self.radius * theta, s])
-
-    def _evaluate_chart(
-        self, x_c: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        R = self.radius
-        theta = float(x_c[0]) / R
-        st, ct = math.sin(theta), math.cos(theta)
-        n = ct * self.e1 + st * self.e2
-        dn_dtheta = ct * self.e2 - st * self.e1  # = ∂p/∂x_c1 (p = point + s·axis + R·n)
-        p = self.point + float(x_c[1]) * self.axis + R * n
-        dp = np.column_stack((dn_dtheta, self.axis))
-        dn = np.column_stack((dn_dtheta / R, np.zeros(3)))
-        return p, n, dp, dn
+        self._sp = _frozen_params(
+            [CYLINDER, *self.point.tolist(), *u.tolist(), *e1.tolist(), *e2.tolist(), self.radius]
+        )
 
     def params(self) -> dict[str, Any]:
         """Constructor parameters: ``{"point": [3], "axis": [3], "radius": float}``."""

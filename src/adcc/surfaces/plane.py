@@ -6,7 +6,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from adcc.surfaces.surface import Surface, _as_direction, _as_point, _cross, _xyz
+from adcc.surfaces.kernels import PLANE
+from adcc.surfaces.surface import Surface, _as_direction, _as_point, _frozen_params
 
 __all__ = ["Plane"]
 
@@ -31,6 +32,9 @@ class Plane(Surface):
 
     The frame ``(t1, t2, n_out)`` is the same at every point.
 
+    Kernel parameters (:meth:`kernel_params`):
+    ``[0, point(3), normal(3), t1(3), t2(3), 0, 0, 0]``.
+
     Args:
         point: A point of the plane in world frame, shape (3,) [m]; origin of the coordinates.
         normal: Outward normal (pointing out of the material), shape (3,) [-]; normalised
@@ -49,65 +53,14 @@ class Plane(Surface):
         ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) <= 0.9 else np.array([0.0, 1.0, 0.0])
         t1 = ref - float(ref @ n) * n
         t1 /= np.linalg.norm(t1)
-        t2 = _cross(n, t1)
+        t2 = np.cross(n, t1)
+        t1.setflags(write=False)
+        t2.setflags(write=False)
         self.t1 = t1
         self.t2 = t2
-        frame = np.column_stack((t1, t2, n))
-        for a in (t1, t2, frame):
-            a.setflags(write=False)
-        self._frame = frame
-        # Float caches for the hot path.
-        self._n = n.tolist()
-        self._t1 = t1.tolist()
-        self._t2 = t2.tolist()
-        self._offset = float(n @ self.point)  # δ = offset - n·r
-        self._t1p = float(t1 @ self.point)
-        self._t2p = float(t2 @ self.point)
-        self._dp = np.column_stack((t1, t2))
-        self._dn = np.zeros((3, 2))
-        for a in (self._dp, self._dn):
-            a.setflags(write=False)
-
-    def compute_depth_and_normal(self, r: np.ndarray) -> tuple[float, np.ndarray]:
-        """Depth and outward normal (see :meth:`Surface.compute_depth_and_normal`).
-
-        Args:
-            r: Point in world frame, shape (3,) [m].
-
-        Returns:
-            ``(δ [m], n_out)``; ``n_out`` is the plane's shared read-only normal array.
-        """
-        x, y, z = _xyz(r)
-        nx, ny, nz = self._n
-        return self._offset - (nx * x + ny * y + nz * z), self.normal
-
-    def compute_depth(self, r: np.ndarray) -> float:
-        """Contact depth δ [m] of the point ``r`` (shape (3,) [m]); > 0 inside."""
-        x, y, z = _xyz(r)
-        nx, ny, nz = self._n
-        return self._offset - (nx * x + ny * y + nz * z)
-
-    def compute_coordinates(self, r: np.ndarray) -> np.ndarray:
-        """Coordinates ``((r - point)·t1, (r - point)·t2)``, shape (2,) [m]."""
-        x, y, z = _xyz(r)
-        a, b, c = self._t1
-        d, e, f = self._t2
-        return np.array([a * x + b * y + c * z - self._t1p, d * x + e * y + f * z - self._t2p])
-
-    def compute_coordinates_array(self, r: np.ndarray) -> np.ndarray:
-        """Coordinates of many points, r (N, 3) [m] -> (N, 2) [m]."""
-        d = np.asarray(r, dtype=float) - self.point
-        return np.column_stack([d @ np.asarray(self._t1), d @ np.asarray(self._t2)])
-
-    def compute_frame(self, x_c: np.ndarray) -> np.ndarray:
-        """Constant frame with columns ``(t1, t2, n_out)``, shape (3, 3) [-]."""
-        return self._frame.copy()
-
-    def _evaluate_chart(
-        self, x_c: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        p = self.point + x_c[0] * self.t1 + x_c[1] * self.t2
-        return p, self.normal, self._dp, self._dn
+        self._sp = _frozen_params(
+            [PLANE, *self.point.tolist(), *n.tolist(), *t1.tolist(), *t2.tolist()]
+        )
 
     def params(self) -> dict[str, Any]:
         """Constructor parameters: ``{"point": [3 floats], "normal": [3 floats]}``."""

@@ -15,6 +15,9 @@ identify the point ``p(x_c) - δ·n_out(x_c)`` of space (:meth:`Surface.compute_
 the coordinates of a point are those of its nearest surface point and do not change when the
 point moves along the normal. Charts of curved surfaces are valid only for ``δ`` below the
 radius of curvature and away from their singular set (documented per shape).
+
+The math of every shape is written once, as compiled kernels over a fixed-length parameter
+vector (:mod:`adcc.surfaces.kernels`); the methods of :class:`Surface` call them.
 """
 
 from __future__ import annotations
@@ -26,6 +29,16 @@ from typing import Any, ClassVar
 import numpy as np
 
 from adcc.exceptions import ConfigError
+from adcc.surfaces.kernels import (
+    SP_SIZE,
+    coordinates_array,
+    surface_chart,
+    surface_coordinates,
+    surface_depth_normal,
+    surface_frame,
+    surface_point,
+    surface_point_velocity,
+)
 
 __all__ = ["Surface"]
 
@@ -101,36 +114,52 @@ def _as_positive(value: Any, field: str) -> float:
     return x
 
 
-def _xyz(r: Any) -> list[float]:
-    """Return the three components of a point as Python floats (cheap for ndarrays)."""
-    try:
-        return r.tolist()
-    except AttributeError:
-        return [float(v) for v in r]
+def _as_vector(value: Any, size: int) -> np.ndarray:
+    """Argument of a kernel call: a float64 array of shape (size,) (no copy if it is one).
+
+    Raises:
+        ValueError: If the value does not have shape (size,).
+    """
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (size,):
+        raise ValueError(f"expected an array of shape ({size},), got shape {arr.shape}")
+    return arr
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (much cheaper than ``np.cross`` for single vectors)."""
-    a0, a1, a2 = a.tolist()
-    b0, b1, b2 = b.tolist()
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+def _frozen_params(values: list[float]) -> np.ndarray:
+    """A read-only float64 kernel parameter vector of length SP_SIZE, zero-padded."""
+    sp = np.zeros(SP_SIZE)
+    sp[: len(values)] = values
+    sp.setflags(write=False)
+    return sp
 
 
 class Surface(ABC):
     """Abstract smooth contact surface φ(r) = δ with a 2-D coordinate chart.
 
-    Subclasses implement :meth:`compute_depth_and_normal`, :meth:`compute_coordinates`,
-    :meth:`_evaluate_chart` and :meth:`params`; the remaining methods are derived from them
-    (subclasses may override them for speed).
+    All the math lives in the compiled kernels of :mod:`adcc.surfaces.kernels`, dispatched on
+    the shape id of the parameter vector :meth:`kernel_params`; the methods below call them.
+    Subclasses validate their constructor arguments, store the parameter vector in
+    ``self._sp`` (built with the layout documented in :mod:`adcc.surfaces.kernels`) and
+    implement :meth:`params`. Surfaces are immutable: do not reassign their attributes.
 
     Attributes:
         name: Registry name of the shape ("plane", "sphere", "cylinder").
     """
 
     name: ClassVar[str] = ""
+    _sp: np.ndarray
+
+    def kernel_params(self) -> np.ndarray:
+        """Parameter vector of the compiled kernels (layout in :mod:`adcc.surfaces.kernels`).
+
+        Returns:
+            The surface's cached read-only float64 array of shape (16,); entry 0 is the shape
+            id (0 plane, 1 sphere, 2 cylinder).
+        """
+        return self._sp
 
     # ------------------------------------------------------------------ implicit side
-    @abstractmethod
     def compute_depth_and_normal(self, r: np.ndarray) -> tuple[float, np.ndarray]:
         """Depth and outward normal in one call (hot path of the contact model).
 
@@ -142,6 +171,8 @@ class Surface(ABC):
             normal, shape (3,) [-]. The normal array may be shared and read-only: copy it
             before modifying it.
         """
+        n = np.empty(3)
+        return surface_depth_normal(self._sp, _as_vector(r, 3), n), n
 
     def compute_depth(self, r: np.ndarray) -> float:
         """Contact depth δ = φ(r).
@@ -152,7 +183,7 @@ class Surface(ABC):
         Returns:
             δ [m], positive inside the material (penetration), negative outside.
         """
-        return self.compute_depth_and_normal(r)[0]
+        return surface_depth_normal(self._sp, _as_vector(r, 3), np.empty(3))
 
     def compute_normal(self, r: np.ndarray) -> np.ndarray:
         """Outward unit normal at the surface point nearest ``r``.
@@ -163,9 +194,10 @@ class Surface(ABC):
         Returns:
             n_out = -∇δ/‖∇δ‖, a new unit vector of shape (3,) [-].
         """
-        return np.array(self.compute_depth_and_normal(r)[1], dtype=float)
+        n = np.empty(3)
+        surface_depth_normal(self._sp, _as_vector(r, 3), n)
+        return n
 
-    @abstractmethod
     def compute_coordinates(self, r: np.ndarray) -> np.ndarray:
         """Surface coordinates of the surface point nearest ``r``.
 
@@ -175,14 +207,20 @@ class Surface(ABC):
         Returns:
             x_c, shape (2,) [m]. Invariant under motion of ``r`` along the normal.
         """
+        xc = np.empty(2)
+        surface_coordinates(self._sp, _as_vector(r, 3), xc)
+        return xc
 
     def compute_coordinates_array(self, r: np.ndarray) -> np.ndarray:
         """Surface coordinates of many points: r (N, 3) [m] -> (N, 2) [m] (vectorized)."""
-        r = np.asarray(r, dtype=float)
-        return np.array([self.compute_coordinates(p) for p in r]).reshape(len(r), 2)
+        r = np.ascontiguousarray(r, dtype=np.float64)
+        if r.ndim != 2 or r.shape[1] != 3:
+            raise ValueError(f"expected points of shape (N, 3), got shape {r.shape}")
+        out = np.empty((r.shape[0], 2))
+        coordinates_array(self._sp, r, out)
+        return out
 
     # ------------------------------------------------------------------ chart side
-    @abstractmethod
     def _evaluate_chart(
         self, x_c: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -195,6 +233,12 @@ class Surface(ABC):
             ``(p, n_out, dp_dxc, dn_dxc)``: surface point (3,) [m], outward unit normal (3,)
             [-], Jacobian ∂p/∂x_c (3, 2) [-] and Jacobian ∂n_out/∂x_c (3, 2) [1/m].
         """
+        p = np.empty(3)
+        n = np.empty(3)
+        dp = np.empty((3, 2))
+        dn = np.empty((3, 2))
+        surface_chart(self._sp, _as_vector(x_c, 2), p, n, dp, dn)
+        return p, n, dp, dn
 
     def compute_point(self, x_c: np.ndarray, depth: float = 0.0) -> np.ndarray:
         """Inverse of (:meth:`compute_coordinates`, :meth:`compute_depth`).
@@ -206,8 +250,9 @@ class Surface(ABC):
         Returns:
             The point ``p(x_c) - depth·n_out(x_c)`` in world frame, shape (3,) [m].
         """
-        p, n, _, _ = self._evaluate_chart(np.asarray(x_c, dtype=float))
-        return p - float(depth) * n
+        p = np.empty(3)
+        surface_point(self._sp, _as_vector(x_c, 2), float(depth), p)
+        return p
 
     def compute_frame(self, x_c: np.ndarray) -> np.ndarray:
         """Orthonormal right-handed contact frame at the surface point of ``x_c``.
@@ -219,11 +264,9 @@ class Surface(ABC):
             Rotation matrix of shape (3, 3) [-] with columns ``(t1, t2, n_out)``, where
             ``t1 = ∂p/∂x_c1`` normalised and ``t2 = n_out × t1``.
         """
-        _, n, dp, _ = self._evaluate_chart(np.asarray(x_c, dtype=float))
-        t1 = dp[:, 0] - float(dp[:, 0] @ n) * n
-        t1 = t1 / math.sqrt(float(t1 @ t1))
-        t2 = _cross(n, t1)
-        return np.column_stack((t1, t2, n))
+        R = np.empty((3, 3))
+        surface_frame(self._sp, _as_vector(x_c, 2), R)
+        return R
 
     def compute_point_velocity(
         self, x_c: np.ndarray, x_c_dot: np.ndarray, depth: float, depth_dot: float
@@ -239,9 +282,12 @@ class Surface(ABC):
         Returns:
             ``(∂p/∂x_c - δ·∂n_out/∂x_c)·ẋ_c - δ̇·n_out``, shape (3,) [m/s].
         """
-        _, n, dp, dn = self._evaluate_chart(np.asarray(x_c, dtype=float))
-        x_c_dot = np.asarray(x_c_dot, dtype=float)
-        return (dp - float(depth) * dn) @ x_c_dot - float(depth_dot) * n
+        v = np.empty(3)
+        surface_point_velocity(
+            self._sp, _as_vector(x_c, 2), _as_vector(x_c_dot, 2), float(depth),
+            float(depth_dot), v,
+        )  # fmt: skip
+        return v
 
     # ------------------------------------------------------------------ records
     @abstractmethod

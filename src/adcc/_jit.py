@@ -1,0 +1,92 @@
+"""Conventions of adcc's fast path: every law is a plain function compiled with numba.
+
+Each law (controller, surface, contact, sensor, generator, planner step, integrator) is written
+once, as a function over float64 arrays and scalars that numba compiles. The Python classes
+call that same compiled function, and the sampled loop (:mod:`adcc.sim.loop`) calls it
+through numba's first-class function types, so the loop is compiled once, cached on disk, and
+serves every controller.
+
+* :func:`jit` compiles lazily with ``cache=True`` and ``error_model="numpy"`` (a division by
+  zero gives inf or nan, which the loop reports as divergence, instead of raising).
+* ``F8`` is the type of a contiguous 1-D float64 array, ``F8_2D`` of a C-contiguous 2-D one.
+"""
+
+from __future__ import annotations
+
+import numba
+from numba import types
+
+#: Contiguous 1-D float64 array.
+F8 = types.float64[::1]
+#: C-contiguous 2-D float64 array.
+F8_2D = types.float64[:, ::1]
+#: Pointer to float64 (arguments of the Pinocchio shim).
+F8P = types.CPointer(types.float64)
+
+_OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
+
+
+def inline(func):
+    """``jit`` for a small helper of a hot path: inlined into its compiled callers.
+
+    numba keeps a call between two compiled functions, with reference counting of every array
+    argument; for the few-line helpers that the loop calls thousands of times per second
+    (the integrator stages, the contact law, one joint's servo) that costs more than the
+    helper itself, so they are inlined at numba's IR level (still callable from Python).
+    """
+    return numba.njit(inline="always", **_OPTIONS)(func)
+
+
+def jit(*args, **kwargs):
+    """``numba.njit`` with adcc's options (cached, numpy error model).
+
+    Used bare (``@jit``: lazy, compiled for the argument types of the first call) or with a
+    signature (``@jit(sig)``: compiled eagerly, usable as a first-class function of that type).
+    """
+    if len(args) == 1 and callable(args[0]) and not kwargs:
+        return numba.njit(**_OPTIONS)(args[0])
+    opts = dict(_OPTIONS)
+    opts.update(kwargs)
+    return numba.njit(*args, **opts)
+
+
+class Kernel:
+    """A law compiled for one fixed signature, on first use (not at import).
+
+    The compiled dispatcher (:attr:`dispatcher`) is a first-class function of that signature:
+    the compiled loop receives it as an argument, and Python code calls it directly. Compiling
+    on first use keeps ``import adcc`` and ``adcc validate`` free of numba's start-up cost.
+
+    Args:
+        signature: The numba signature.
+        func: The law, numba-compatible Python.
+    """
+
+    def __init__(self, signature, func):
+        self.signature = signature
+        self.py_func = func
+        self.__name__ = func.__name__
+        self.__doc__ = func.__doc__
+        self.__module__ = func.__module__
+        self.__qualname__ = func.__qualname__
+        self.__wrapped__ = func
+        self._dispatcher = None
+
+    @property
+    def dispatcher(self):
+        """The compiled function (compiled or loaded from the cache on first access)."""
+        if self._dispatcher is None:
+            self._dispatcher = jit(self.signature)(self.py_func)
+        return self._dispatcher
+
+    def __call__(self, *args):
+        return self.dispatcher(*args)
+
+
+def kernel(signature):
+    """Decorator: a :class:`Kernel` of ``signature``."""
+
+    def wrap(func):
+        return Kernel(signature, func)
+
+    return wrap

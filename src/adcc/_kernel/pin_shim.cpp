@@ -1,0 +1,193 @@
+// adcc Pinocchio shim: a tiny plain-C API over Pinocchio's C++ for numba-compiled code.
+//
+// numba declares these functions as ExternalFunction symbols (adcc/engines/dynamics.py), so
+// the numba functions that call them are cached on disk. When this shim is not built, the same
+// symbols are provided by ctypes callbacks written with Pinocchio's Python bindings.
+//
+// Conventions:
+//   * a handle is a `long long` holding a pointer to a Shim (model, data, tool frame, buffers);
+//   * all arrays are float64, matrices ROW-MAJOR, vectors of length n = model.nv (= model.nq);
+//   * functions return 0 on success, nonzero on failure, with the message available from
+//     adcc_pin_last_error() (thread-local);
+//   * no heap allocation per call: inputs are mapped (Eigen::Map), outputs are copied from
+//     buffers owned by the handle.
+#include <pinocchio/config.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/spatial.hpp>
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/serialization.hpp>
+
+#include <exception>
+#include <string>
+
+namespace pin = pinocchio;
+using Eigen::Index;
+using Eigen::VectorXd;
+typedef Eigen::Ref<const VectorXd> CRef;
+typedef Eigen::Map<const VectorXd> CVec;
+typedef Eigen::Map<VectorXd> Vec;
+typedef Eigen::Matrix<double, 3, 3, Eigen::RowMajor> Mat3R;
+typedef Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> Mat6xR;
+typedef Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> MatXR;
+
+static thread_local std::string g_err;
+
+namespace {
+
+struct Shim {
+  pin::Model model;
+  pin::Data data;
+  pin::FrameIndex fid;
+  pin::Data::Matrix6x J;  // column-major work buffer of computeFrameJacobian
+  Index n;
+  Shim(const pin::Model & m, pin::FrameIndex f) : model(m), data(m), fid(f), J(6, m.nv), n(m.nv) {
+    J.setZero();  // columns outside the tool's support are never written
+  }
+};
+
+inline Shim * get(long long h) {
+  if (h == 0) g_err = "null Pinocchio shim handle";
+  return reinterpret_cast<Shim *>(h);
+}
+
+inline void write_placement(const pin::SE3 & M, double * p, double * R) {
+  Eigen::Map<Eigen::Vector3d> pm(p);
+  Eigen::Map<Mat3R> Rm(R);
+  pm = M.translation();
+  Rm = M.rotation();
+}
+
+}  // namespace
+
+// Runs the statement block given as argument, converting exceptions into a nonzero return.
+#define ADCC_GUARD(...)                   \
+  try {                                   \
+    __VA_ARGS__                           \
+    return 0;                             \
+  } catch (const std::exception & e) {    \
+    g_err = e.what();                     \
+    return 2;                             \
+  } catch (...) {                         \
+    g_err = "unknown C++ exception";      \
+    return 2;                             \
+  }
+
+extern "C" {
+
+const char * adcc_pin_version(void) { return PINOCCHIO_VERSION; }
+
+const char * adcc_pin_last_error(void) { return g_err.c_str(); }
+
+long long adcc_pin_create(const char * buf, long long len, long long tool_frame) {
+  try {
+    pin::Model m;
+    m.loadFromString(std::string(buf, (size_t)len));
+    if (m.nq != m.nv) {
+      g_err = "nq != nv: only models whose configuration is their velocity are supported";
+      return 0;
+    }
+    if (tool_frame < 0 || (size_t)tool_frame >= m.frames.size()) {
+      g_err = "tool frame id " + std::to_string(tool_frame) + " out of range [0, " +
+              std::to_string(m.frames.size()) + ")";
+      return 0;
+    }
+    return reinterpret_cast<long long>(new Shim(m, (pin::FrameIndex)tool_frame));
+  } catch (const std::exception & e) {
+    g_err = e.what();
+    return 0;
+  } catch (...) {
+    g_err = "unknown C++ exception";
+    return 0;
+  }
+}
+
+void adcc_pin_destroy(long long h) { delete reinterpret_cast<Shim *>(h); }
+
+long long adcc_pin_nv(long long h) {
+  Shim * S = get(h);
+  return S ? (long long)S->n : -1;
+}
+
+long long adcc_pin_tool_kinematics(long long h, const double * q, double * p, double * R,
+                                   double * J) {
+  Shim * S = get(h);
+  if (!S) return 1;
+  ADCC_GUARD({
+    // also updates data.oMf[fid] (the frame placement the Jacobian is aligned with)
+    pin::computeFrameJacobian(S->model, S->data, CVec(q, S->n), S->fid, pin::LOCAL_WORLD_ALIGNED,
+                              S->J);
+    write_placement(S->data.oMf[S->fid], p, R);
+    Eigen::Map<Mat6xR> Jm(J, 6, S->n);
+    Jm = S->J;
+  })
+}
+
+long long adcc_pin_tool_pose(long long h, const double * q, double * p, double * R) {
+  Shim * S = get(h);
+  if (!S) return 1;
+  ADCC_GUARD({
+    pin::forwardKinematics(S->model, S->data, CRef(CVec(q, S->n)));
+    write_placement(pin::updateFramePlacement(S->model, S->data, S->fid), p, R);
+  })
+}
+
+long long adcc_pin_aba(long long h, const double * q, const double * v, const double * tau,
+                       double * qdd) {
+  Shim * S = get(h);
+  if (!S) return 1;
+  ADCC_GUARD({
+    const Index n = S->n;
+    Vec out(qdd, n);
+    // WORLD: ~10% faster than the default LOCAL, same result to round-off; the Python
+    // fallback uses the same convention (_ABA_CONVENTION in adcc/engines/dynamics.py)
+    out = pin::aba(S->model, S->data, CRef(CVec(q, n)), CRef(CVec(v, n)), CRef(CVec(tau, n)),
+                   pin::Convention::WORLD);
+  })
+}
+
+long long adcc_pin_rnea(long long h, const double * q, const double * v, const double * a,
+                        double * tau) {
+  Shim * S = get(h);
+  if (!S) return 1;
+  ADCC_GUARD({
+    const Index n = S->n;
+    Vec out(tau, n);
+    out = pin::rnea(S->model, S->data, CRef(CVec(q, n)), CRef(CVec(v, n)), CRef(CVec(a, n)));
+  })
+}
+
+long long adcc_pin_gravity(long long h, const double * q, double * g) {
+  Shim * S = get(h);
+  if (!S) return 1;
+  ADCC_GUARD({
+    Vec out(g, S->n);
+    out = pin::computeGeneralizedGravity(S->model, S->data, CRef(CVec(q, S->n)));
+  })
+}
+
+long long adcc_pin_crba(long long h, const double * q, double * M) {
+  Shim * S = get(h);
+  if (!S) return 1;
+  ADCC_GUARD({
+    const Index n = S->n;
+    pin::crba(S->model, S->data, CRef(CVec(q, n)));  // fills the upper triangle of data.M
+    Eigen::Map<MatXR> out(M, n, n);
+    out.triangularView<Eigen::Upper>() = S->data.M.triangularView<Eigen::Upper>();
+    out.triangularView<Eigen::StrictlyLower>() = S->data.M.transpose();
+  })
+}
+
+long long adcc_pin_log3(const double * R, double * w) {
+  ADCC_GUARD({
+    // pinocchio::log3 of a row-major map would build a row-major 3-vector: copy (on the stack)
+    const Eigen::Matrix3d Rc = Eigen::Map<const Mat3R>(R);
+    Eigen::Map<Eigen::Vector3d> wm(w);
+    wm = pin::log3(Rc);
+  })
+}
+
+}  // extern "C"

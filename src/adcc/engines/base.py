@@ -1,0 +1,82 @@
+"""The plant behind one boundary: an Engine integrates the arm in contact with its surface.
+
+The loop knows an engine only through this interface and its two compiled laws (signatures
+ENGINE_STEP, ENGINE_OBSERVE and, for the continuous mode, ENGINE_ACCELERATION of
+:mod:`adcc.signatures`): parameters :attr:`Engine.params`,
+state :attr:`Engine.state` = [q (n), q̇ (n)], workspace :attr:`Engine.workspace`. Pinocchio is
+the engine today (:class:`adcc.engines.pinocchio_engine.PinocchioEngine`); another engine
+(e.g. MuJoCo) provides the same and needs no change to the loop.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+
+from adcc._jit import Kernel
+from adcc.types import Observation, observation_size, unpack_observation
+
+
+class Engine(ABC):
+    """A simulated plant: reset, step under a held torque, observe.
+
+    Attributes:
+        name: Registry name of the engine (``simulation.engine``).
+        step_kernel, observe_kernel: The compiled laws.
+        n: Number of joints.
+        params, state, workspace: Flat float64 arrays of the compiled laws.
+    """
+
+    name: ClassVar[str] = "engine"
+    step_kernel: ClassVar[Kernel]
+    observe_kernel: ClassVar[Kernel]
+    acceleration_kernel: ClassVar[Kernel]
+
+    n: int
+    params: np.ndarray
+    state: np.ndarray
+    workspace: np.ndarray
+
+    def reset(self, q, qdot=None) -> None:
+        """Put the plant at joint positions q [rad] and velocities q̇ [rad/s] (default 0)."""
+        n = self.n
+        self.state = np.zeros(2 * n)
+        self.state[:n] = np.asarray(q, dtype=float)
+        if qdot is not None:
+            self.state[n:] = np.asarray(qdot, dtype=float)
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint positions (n,) [rad] (a copy)."""
+        return self.state[: self.n].copy()
+
+    @property
+    def qdot(self) -> np.ndarray:
+        """Joint velocities (n,) [rad/s] (a copy)."""
+        return self.state[self.n :].copy()
+
+    def step(self, tau, n_substeps: int, h: float, t: float = 0.0) -> int:
+        """Integrate n_substeps steps of h [s] from time t [s] under the held torque τ [N·m].
+
+        Returns:
+            0, or the engine's nonzero failure code.
+        """
+        tau = np.ascontiguousarray(tau, dtype=np.float64)
+        return int(self.step_kernel(self.params, self.state, self.workspace, tau, float(t),
+                                    float(h), int(n_substeps)))  # fmt: skip
+
+    def observe(self, t: float = 0.0) -> Observation:
+        """The true :class:`Observation` at the current state (time t [s])."""
+        obs = np.zeros(observation_size(self.n))
+        self.observe_kernel(self.params, self.state, self.workspace, float(t), obs)
+        return unpack_observation(obs, self.n)
+
+    @abstractmethod
+    def acceleration(self, t: float, q, qdot, tau) -> np.ndarray:
+        """q̈ (n,) [rad/s²] at (t, q, q̇) under τ (the state is not changed)."""
+
+    def describe(self) -> dict:
+        """What the outputs say about this engine."""
+        return {"engine": self.name}

@@ -1,0 +1,592 @@
+"""Pinocchio from numba: forward dynamics and tool kinematics through a tiny C shim.
+
+Numba code calls Pinocchio's C++ through the plain-C functions of
+``src/adcc/_kernel/pin_shim.cpp``, declared here as :class:`numba.types.ExternalFunction`
+symbols (``adcc_pin_*``). Because they are resolved by name when the compiled code is linked,
+the numba functions that call them are cached on disk (``cache=True``) and the same cached code
+runs on either backend:
+
+* ``"shim"``: the shim was built at install time for the Pinocchio that is imported; its
+  library is loaded into LLVM's symbol search (``llvmlite.binding.load_library_permanently``).
+* ``"python"``: no usable shim (no C++ compiler at install time, another Pinocchio version, or
+  ``ADCC_DYNAMICS=python``): the same symbols are ctypes callbacks written with Pinocchio's
+  Python bindings (``llvmlite.binding.add_symbol``). Slower, same results.
+
+:func:`backend` and :func:`fallback_reason` tell which one is in use. The choice is made once,
+on import. ``ADCC_DYNAMICS`` may be ``python`` (force the fallback), ``shim`` (fail on import
+if the shim cannot be used) or unset / ``auto``.
+
+Conventions of every function (numba declarations ``pin_*`` and array wrappers):
+
+* A handle (int64, from :func:`create`) owns a copy of the model, its ``pin.Data``, the tool
+  frame and work buffers. Calls on one handle are not thread-safe: one handle per thread.
+* Arrays are float64, C-contiguous; matrices are row-major. Vectors have n = ``model.nv``
+  (= ``model.nq``) entries.
+* Return value: :data:`OK` (0) on success, else :data:`BAD_HANDLE`, :data:`FAILED` (message in
+  :func:`last_error`) or, from the array wrappers, :data:`BAD_ARGUMENTS` (an array of the
+  wrong size or not contiguous; nothing was computed).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+import threading
+
+import numpy as np
+import pinocchio as pin
+from llvmlite import binding as llvm
+from numba import types
+
+from adcc._jit import F8P, jit
+from adcc.exceptions import ModelError
+
+__all__ = [
+    "BAD_ARGUMENTS",
+    "BAD_HANDLE",
+    "FAILED",
+    "OK",
+    "aba",
+    "backend",
+    "crba",
+    "create",
+    "destroy",
+    "fallback_reason",
+    "gravity",
+    "last_error",
+    "log3",
+    "nv",
+    "pin_aba",
+    "pin_crba",
+    "pin_gravity",
+    "pin_log3",
+    "pin_nv",
+    "pin_rnea",
+    "pin_tool_kinematics",
+    "pin_tool_pose",
+    "rnea",
+    "tool_kinematics",
+    "tool_pose",
+]
+
+#: Success.
+OK = 0
+#: The handle is 0 or unknown.
+BAD_HANDLE = 1
+#: Pinocchio raised (message in :func:`last_error`).
+FAILED = 2
+#: An array wrapper got an array of the wrong size or not C-contiguous (nothing computed).
+BAD_ARGUMENTS = 3
+
+_I8 = types.int64
+#: Symbol name -> numba signature of the functions that numba code calls.
+SIGNATURES = {
+    "adcc_pin_nv": _I8(_I8),
+    "adcc_pin_tool_kinematics": _I8(_I8, F8P, F8P, F8P, F8P),
+    "adcc_pin_tool_pose": _I8(_I8, F8P, F8P, F8P),
+    "adcc_pin_aba": _I8(_I8, F8P, F8P, F8P, F8P),
+    "adcc_pin_rnea": _I8(_I8, F8P, F8P, F8P, F8P),
+    "adcc_pin_gravity": _I8(_I8, F8P, F8P),
+    "adcc_pin_crba": _I8(_I8, F8P, F8P),
+    "adcc_pin_log3": _I8(F8P, F8P),
+}
+
+#: ``pin_nv(h) -> n`` (-1 for a bad handle).
+pin_nv = types.ExternalFunction("adcc_pin_nv", SIGNATURES["adcc_pin_nv"])
+#: ``pin_tool_kinematics(h, q, p, R, J)``: forward kinematics, tool placement p (3) [m],
+#: R (3×3), and tool Jacobian J (6×n, rows [v; ω], LOCAL_WORLD_ALIGNED).
+pin_tool_kinematics = types.ExternalFunction(
+    "adcc_pin_tool_kinematics", SIGNATURES["adcc_pin_tool_kinematics"]
+)
+#: ``pin_tool_pose(h, q, p, R)``: tool placement only.
+pin_tool_pose = types.ExternalFunction("adcc_pin_tool_pose", SIGNATURES["adcc_pin_tool_pose"])
+#: ``pin_aba(h, q, v, tau, qdd)``: forward dynamics (ABA).
+pin_aba = types.ExternalFunction("adcc_pin_aba", SIGNATURES["adcc_pin_aba"])
+#: ``pin_rnea(h, q, v, a, tau)``: inverse dynamics (RNEA).
+pin_rnea = types.ExternalFunction("adcc_pin_rnea", SIGNATURES["adcc_pin_rnea"])
+#: ``pin_gravity(h, q, g)``: generalized gravity g(q).
+pin_gravity = types.ExternalFunction("adcc_pin_gravity", SIGNATURES["adcc_pin_gravity"])
+#: ``pin_crba(h, q, M)``: joint-space inertia M(q) (n×n, both triangles).
+pin_crba = types.ExternalFunction("adcc_pin_crba", SIGNATURES["adcc_pin_crba"])
+#: ``pin_log3(R, w)``: w = log3(R) (R row-major 3×3, w (3)).
+pin_log3 = types.ExternalFunction("adcc_pin_log3", SIGNATURES["adcc_pin_log3"])
+
+_NO_SHIM = "the Pinocchio shim was not built (no C++ compiler at install time)"
+
+
+# --------------------------------------------------------------------------------------------
+# The shim backend
+# --------------------------------------------------------------------------------------------
+
+
+def _shim_path() -> str | None:
+    here = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "_kernel")
+    paths = sorted(glob.glob(os.path.join(here, "_pin_shim*.so")))
+    paths += sorted(glob.glob(os.path.join(here, "_pin_shim*.pyd")))
+    return paths[0] if paths else None
+
+
+def _load_pinocchio_globally() -> None:
+    """Make libpinocchio_default visible where the shim's rpath does not reach it (editable
+    installs): load it globally from the pin wheel first."""
+    pin_lib = glob.glob(
+        os.path.join(os.path.dirname(pin.__file__), *[".."] * 4, "lib", "libpinocchio_default.so*")
+    )
+    for p in sorted(pin_lib):
+        try:
+            ctypes.CDLL(p, mode=ctypes.RTLD_GLOBAL)
+            return
+        except OSError:
+            pass
+
+
+class _ShimBackend:
+    """Handles are pointers to the shim's C++ struct; Python calls go through ctypes."""
+
+    name = "shim"
+    reason = ""
+
+    def __init__(self, path: str):
+        self.path = path
+        _load_pinocchio_globally()
+        lib = ctypes.CDLL(path)
+        lib.adcc_pin_version.restype = ctypes.c_char_p
+        lib.adcc_pin_version.argtypes = []
+        self.built_for = lib.adcc_pin_version().decode()
+        lib.adcc_pin_last_error.restype = ctypes.c_char_p
+        lib.adcc_pin_last_error.argtypes = []
+        lib.adcc_pin_create.restype = ctypes.c_longlong
+        lib.adcc_pin_create.argtypes = [ctypes.c_char_p, ctypes.c_longlong, ctypes.c_longlong]
+        lib.adcc_pin_destroy.restype = None
+        lib.adcc_pin_destroy.argtypes = [ctypes.c_longlong]
+        lib.adcc_pin_nv.restype = ctypes.c_longlong
+        lib.adcc_pin_nv.argtypes = [ctypes.c_longlong]
+        self.lib = lib
+        self.live: set[int] = set()
+
+    def install(self) -> None:
+        llvm.load_library_permanently(self.path)
+
+    def create(self, model: pin.Model, tool_frame_id: int) -> int:
+        buf = model.saveToString().encode()
+        h = int(self.lib.adcc_pin_create(buf, len(buf), tool_frame_id))
+        if not h:
+            raise ModelError(f"Pinocchio shim: {self.last_error()}")
+        self.live.add(h)
+        return h
+
+    def destroy(self, handle: int) -> None:
+        if handle in self.live:
+            self.live.discard(handle)
+            self.lib.adcc_pin_destroy(handle)
+
+    def nv(self, handle: int) -> int:
+        return int(self.lib.adcc_pin_nv(handle)) if handle in self.live else -1
+
+    def last_error(self) -> str:
+        return self.lib.adcc_pin_last_error().decode()
+
+
+# --------------------------------------------------------------------------------------------
+# The Python fallback: the same symbols as ctypes callbacks over Pinocchio's Python bindings
+# --------------------------------------------------------------------------------------------
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: Convention of ABA: must be the one of adcc_pin_aba in pin_shim.cpp (same round-off).
+_ABA_CONVENTION = pin.Convention.WORLD
+_VIEW_CACHE_SIZE = 4096
+
+
+class _BadHandle(Exception):
+    pass
+
+
+class _Entry:
+    """What a fallback handle indexes: a model, its data and the tool frame."""
+
+    __slots__ = ("data", "fid", "model", "n")
+
+    def __init__(self, model: pin.Model, fid: int):
+        self.model = model
+        self.data = model.createData()
+        self.fid = fid
+        self.n = int(model.nv)
+
+
+class _PythonBackend:
+    """Handles index :attr:`registry`; the symbols are ctypes callbacks (kept in
+    :data:`_CALLBACKS`)."""
+
+    name = "python"
+
+    def __init__(self, reason: str):
+        self.reason = reason
+        self.registry: dict[int, _Entry] = {}
+        self.next_handle = 1
+        self.errors = threading.local()
+        self.views: dict[tuple[int, int], np.ndarray] = {}
+
+    # -- Python API --------------------------------------------------------------------------
+
+    def create(self, model: pin.Model, tool_frame_id: int) -> int:
+        if model.nq != model.nv:
+            raise ModelError(
+                "Pinocchio shim: nq != nv: only models whose configuration is their velocity "
+                "are supported"
+            )
+        if not 0 <= tool_frame_id < len(model.frames):
+            raise ModelError(
+                f"Pinocchio shim: tool frame id {tool_frame_id} out of range "
+                f"[0, {len(model.frames)})"
+            )
+        h = self.next_handle
+        self.next_handle += 1
+        self.registry[h] = _Entry(model.copy(), tool_frame_id)
+        return h
+
+    def destroy(self, handle: int) -> None:
+        self.registry.pop(handle, None)
+
+    def nv(self, handle: int) -> int:
+        e = self.registry.get(handle)
+        return -1 if e is None else e.n
+
+    def last_error(self) -> str:
+        return getattr(self.errors, "msg", "")
+
+    # -- callbacks ---------------------------------------------------------------------------
+
+    def _entry(self, h: int) -> _Entry:
+        e = self.registry.get(h)
+        if e is None:
+            raise _BadHandle(f"unknown Pinocchio handle {h}")
+        return e
+
+    def _view(self, addr: int | None, n: int) -> np.ndarray:
+        """The n float64 at address addr as an ndarray (cached: loops reuse their buffers).
+
+        A view only depends on (address, length), so reusing it for a later buffer at the same
+        address is exact.
+        """
+        key = (addr, n)
+        a = self.views.get(key)
+        if a is None:
+            if not addr:
+                raise ValueError("null array pointer")
+            if len(self.views) >= _VIEW_CACHE_SIZE:
+                self.views.clear()
+            a = np.frombuffer((ctypes.c_double * n).from_address(addr), dtype=np.float64)
+            self.views[key] = a
+        return a
+
+    def _guard(self, fn):
+        errors = self.errors
+
+        def cb(*args):
+            try:
+                fn(*args)
+                return OK
+            except _BadHandle as err:
+                errors.msg = str(err)
+                return BAD_HANDLE
+            except Exception as err:
+                errors.msg = f"{type(err).__name__}: {err}"
+                return FAILED
+
+        return cb
+
+    def _nv(self, h):
+        e = self.registry.get(h)
+        return -1 if e is None else e.n
+
+    def _tool_kinematics(self, h, q, p, R, J):
+        e = self._entry(h)
+        n, view = e.n, self._view
+        jac = pin.computeFrameJacobian(e.model, e.data, view(q, n), e.fid, _LWA)
+        M = e.data.oMf[e.fid]
+        view(p, 3)[:] = M.translation
+        view(R, 9).reshape(3, 3)[:] = M.rotation
+        view(J, 6 * n).reshape(6, n)[:] = jac
+
+    def _tool_pose(self, h, q, p, R):
+        e = self._entry(h)
+        pin.forwardKinematics(e.model, e.data, self._view(q, e.n))
+        M = pin.updateFramePlacement(e.model, e.data, e.fid)
+        self._view(p, 3)[:] = M.translation
+        self._view(R, 9).reshape(3, 3)[:] = M.rotation
+
+    def _aba(self, h, q, v, tau, qdd):
+        e = self._entry(h)
+        n, view = e.n, self._view
+        view(qdd, n)[:] = pin.aba(
+            e.model, e.data, view(q, n), view(v, n), view(tau, n), _ABA_CONVENTION
+        )
+
+    def _rnea(self, h, q, v, a, tau):
+        e = self._entry(h)
+        n, view = e.n, self._view
+        view(tau, n)[:] = pin.rnea(e.model, e.data, view(q, n), view(v, n), view(a, n))
+
+    def _gravity(self, h, q, g):
+        e = self._entry(h)
+        n = e.n
+        self._view(g, n)[:] = pin.computeGeneralizedGravity(e.model, e.data, self._view(q, n))
+
+    def _crba(self, h, q, M):
+        e = self._entry(h)
+        n = e.n
+        m = pin.crba(e.model, e.data, self._view(q, n))
+        out = self._view(M, n * n).reshape(n, n)
+        out[:] = np.triu(m)
+        out += np.triu(m, 1).T
+
+    def _log3(self, R, w):
+        self._view(w, 3)[:] = pin.log3(self._view(R, 9).reshape(3, 3))
+
+    def install(self) -> list:
+        """Register the callbacks under the shim's symbol names; returns them (keep alive)."""
+        i8, vp = ctypes.c_int64, ctypes.c_void_p
+        impl = {
+            "adcc_pin_tool_kinematics": (self._guard(self._tool_kinematics), 4),
+            "adcc_pin_tool_pose": (self._guard(self._tool_pose), 3),
+            "adcc_pin_aba": (self._guard(self._aba), 4),
+            "adcc_pin_rnea": (self._guard(self._rnea), 4),
+            "adcc_pin_gravity": (self._guard(self._gravity), 2),
+            "adcc_pin_crba": (self._guard(self._crba), 2),
+        }
+        keep = [ctypes.CFUNCTYPE(i8, i8)(self._nv)]
+        llvm.add_symbol("adcc_pin_nv", ctypes.cast(keep[0], vp).value)
+        for name, (fn, n_ptr) in impl.items():
+            cb = ctypes.CFUNCTYPE(i8, i8, *[vp] * n_ptr)(fn)
+            keep.append(cb)
+            llvm.add_symbol(name, ctypes.cast(cb, vp).value)
+        cb = ctypes.CFUNCTYPE(i8, vp, vp)(self._guard(self._log3))
+        keep.append(cb)
+        llvm.add_symbol("adcc_pin_log3", ctypes.cast(cb, vp).value)
+        return keep
+
+
+# --------------------------------------------------------------------------------------------
+# Choice of the backend (once per process, on import)
+# --------------------------------------------------------------------------------------------
+
+
+def _choose():
+    mode = os.environ.get("ADCC_DYNAMICS", "").strip().lower()
+    if mode not in ("", "auto", "shim", "python"):
+        raise ValueError(f"ADCC_DYNAMICS={mode!r}: expected 'auto', 'shim' or 'python'")
+    if mode == "python":
+        reason = "ADCC_DYNAMICS=python is set"
+    else:
+        path = _shim_path()
+        reason = _NO_SHIM
+        if path is not None:
+            try:
+                shim = _ShimBackend(path)
+            except (OSError, AttributeError) as err:
+                reason = f"the Pinocchio shim could not be loaded ({err})"
+            else:
+                if shim.built_for == pin.__version__:
+                    shim.install()
+                    return shim
+                reason = (
+                    f"the Pinocchio shim was built for Pinocchio {shim.built_for}, "
+                    f"{pin.__version__} is imported"
+                )
+        if mode == "shim":
+            raise ImportError(f"ADCC_DYNAMICS=shim but {reason}")
+    fallback = _PythonBackend(reason)
+    _CALLBACKS.extend(fallback.install())
+    return fallback
+
+
+# Idempotent: a re-import (importlib.reload) keeps the backend, its handles and its callbacks.
+#: The ctypes callbacks of the Python fallback (kept alive: LLVM holds their addresses).
+_CALLBACKS: list = globals().get("_CALLBACKS", [])
+_BACKEND = globals().get("_BACKEND") or _choose()
+
+
+def backend() -> str:
+    """``"shim"`` (Pinocchio's C++ through the compiled shim) or ``"python"`` (fallback)."""
+    return _BACKEND.name
+
+
+def fallback_reason() -> str:
+    """Why the Python fallback is in use; ``""`` with the shim."""
+    return _BACKEND.reason
+
+
+def create(model: pin.Model, tool_frame_id: int) -> int:
+    """A handle on a copy of ``model`` with its data and the tool frame.
+
+    Args:
+        model: The arm's model (nq = nv, e.g. revolute joints; payload included).
+        tool_frame_id: Index of the tool frame in ``model.frames``.
+
+    Returns:
+        The handle (nonzero int64), to pass to the ``pin_*`` functions and wrappers; release it
+        with :func:`destroy`.
+
+    Raises:
+        ModelError: The model is not supported or the frame does not exist.
+    """
+    if not isinstance(model, pin.Model):
+        raise TypeError(f"expected a pinocchio.Model, got {type(model).__name__}")
+    return _BACKEND.create(model, int(tool_frame_id))
+
+
+def destroy(handle: int) -> None:
+    """Release a handle from :func:`create` (unknown or already released handles: no-op)."""
+    _BACKEND.destroy(int(handle))
+
+
+def nv(handle: int) -> int:
+    """The number n of joint velocities of a handle's model (-1 for an unknown handle)."""
+    return _BACKEND.nv(int(handle))
+
+
+def last_error() -> str:
+    """The message of the last failure (``FAILED`` / ``BAD_HANDLE``) in this thread."""
+    return _BACKEND.last_error()
+
+
+# --------------------------------------------------------------------------------------------
+# Array-level wrappers (numba; callable from numba code and from Python)
+# --------------------------------------------------------------------------------------------
+
+
+@jit
+def _fits(a, size):
+    return a.flags.c_contiguous and a.size == size
+
+
+@jit
+def tool_kinematics(h, q, p, R, J):
+    """Tool placement and Jacobian at q (forward kinematics included).
+
+    Args:
+        h: Handle from :func:`create`.
+        q: Joint positions (n,) [rad].
+        p: Output: tool position (3,) [m], world frame.
+        R: Output: tool orientation (3, 3) (or (9,), row-major), world frame.
+        J: Output: tool Jacobian (6, n) (or (6n,), row-major), rows [v; ω] in
+            LOCAL_WORLD_ALIGNED: [m/rad] on top, [1] below.
+
+    Returns:
+        OK (0) or an error code.
+    """
+    n = q.size
+    if not (_fits(q, n) and _fits(p, 3) and _fits(R, 9) and _fits(J, 6 * n)):
+        return BAD_ARGUMENTS
+    return pin_tool_kinematics(h, q.ctypes, p.ctypes, R.ctypes, J.ctypes)
+
+
+@jit
+def tool_pose(h, q, p, R):
+    """Tool placement at q (forward kinematics included; cheaper than :func:`tool_kinematics`).
+
+    Args:
+        h: Handle from :func:`create`.
+        q: Joint positions (n,) [rad].
+        p: Output: tool position (3,) [m].
+        R: Output: tool orientation (3, 3) (or (9,), row-major).
+
+    Returns:
+        OK (0) or an error code.
+    """
+    if not (_fits(q, q.size) and _fits(p, 3) and _fits(R, 9)):
+        return BAD_ARGUMENTS
+    return pin_tool_pose(h, q.ctypes, p.ctypes, R.ctypes)
+
+
+@jit
+def aba(h, q, v, tau, qdd):
+    """Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (Pinocchio's ABA).
+
+    Args:
+        h: Handle from :func:`create`.
+        q: Joint positions (n,) [rad].
+        v: Joint velocities (n,) [rad/s].
+        tau: Joint torques (n,) [N·m].
+        qdd: Output: joint accelerations (n,) [rad/s²].
+
+    Returns:
+        OK (0) or an error code.
+    """
+    n = q.size
+    if not (_fits(q, n) and _fits(v, n) and _fits(tau, n) and _fits(qdd, n)):
+        return BAD_ARGUMENTS
+    return pin_aba(h, q.ctypes, v.ctypes, tau.ctypes, qdd.ctypes)
+
+
+@jit
+def rnea(h, q, v, a, tau):
+    """Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (Pinocchio's RNEA).
+
+    Args:
+        h: Handle from :func:`create`.
+        q: Joint positions (n,) [rad].
+        v: Joint velocities (n,) [rad/s].
+        a: Joint accelerations (n,) [rad/s²].
+        tau: Output: joint torques (n,) [N·m].
+
+    Returns:
+        OK (0) or an error code.
+    """
+    n = q.size
+    if not (_fits(q, n) and _fits(v, n) and _fits(a, n) and _fits(tau, n)):
+        return BAD_ARGUMENTS
+    return pin_rnea(h, q.ctypes, v.ctypes, a.ctypes, tau.ctypes)
+
+
+@jit
+def gravity(h, q, g):
+    """Generalized gravity g(q).
+
+    Args:
+        h: Handle from :func:`create`.
+        q: Joint positions (n,) [rad].
+        g: Output: gravity torques (n,) [N·m].
+
+    Returns:
+        OK (0) or an error code.
+    """
+    n = q.size
+    if not (_fits(q, n) and _fits(g, n)):
+        return BAD_ARGUMENTS
+    return pin_gravity(h, q.ctypes, g.ctypes)
+
+
+@jit
+def crba(h, q, M):
+    """Joint-space inertia matrix M(q) (Pinocchio's CRBA), both triangles filled.
+
+    Args:
+        h: Handle from :func:`create`.
+        q: Joint positions (n,) [rad].
+        M: Output: inertia matrix (n, n) [kg·m²] (C-contiguous).
+
+    Returns:
+        OK (0) or an error code.
+    """
+    n = q.size
+    if not (_fits(q, n) and _fits(M, n * n)):
+        return BAD_ARGUMENTS
+    return pin_crba(h, q.ctypes, M.ctypes)
+
+
+@jit
+def log3(R, w):
+    """Rotation vector w = log3(R) (Pinocchio's log3).
+
+    Args:
+        R: Rotation matrix (3, 3) (or (9,), row-major).
+        w: Output: rotation vector (3,) [rad], ‖w‖ ∈ [0, π].
+
+    Returns:
+        OK (0) or an error code.
+    """
+    if not (_fits(R, 9) and _fits(w, 3)):
+        return BAD_ARGUMENTS
+    return pin_log3(R.ctypes, w.ctypes)

@@ -1,0 +1,186 @@
+"""The Pinocchio engine: the arm (2.1) with the compliant contact (2.4) and the disturbance (2.2).
+
+M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f(q) + d(t, q, q̇)        (2.1)
+
+with f the unilateral contact force of (2.4) on the tool (our sign convention: f = k_f δ n_out,
+see :mod:`adcc.contact`). The rigid-body algorithms are Pinocchio's (ABA and frame kinematics,
+called from compiled code through :mod:`adcc.engines.dynamics`); contact, disturbance and the
+integrators are the compiled laws of :mod:`adcc.contact`, :mod:`adcc.sim.disturbance` and
+:mod:`adcc.sim.integrators`. The engine knows everything about the plant; no controller
+imports it.
+
+Parameters ``p``::
+
+    0 n  1 handle (int64 bits)  2 integrator id  3:19 surface (16)  19:26 stiffness (7)
+    26: d¹ (n), d² (n), d³ (n)
+
+Workspace ``w``: p (3), R (9), J (6n), f (3), x_c (2), τ_total (n), then the integrator's 8n.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from adcc._jit import inline, kernel
+from adcc.contact import ContactModel, contact_force
+from adcc.engines import dynamics
+from adcc.engines.base import Engine
+from adcc.engines.dynamics import pin_aba, pin_tool_kinematics, pin_tool_pose
+from adcc.exceptions import ConfigError
+from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
+from adcc.sim.disturbance import InputDisturbance, compute_disturbance
+from adcc.sim.integrators import (
+    INTEGRATORS,
+    euler_finish,
+    rk4_finish,
+    rk4_point,
+    rk4_slot,
+    stage_point,
+    workspace_size,
+)
+from adcc.surfaces.kernels import surface_frame
+from adcc.types import obs_depth, obs_fn, obs_force, obs_frame, obs_position, obs_xc
+
+_SP = 3
+_KP = 19
+_D = 26
+
+
+@inline
+def _handle(p):
+    return p[1:2].view(np.int64)[0]
+
+
+@inline
+def pin_acceleration(p, q, v, tau, t, w, qdd):
+    """q̈ of (2.1) at (q, q̇) under τ: contact force on the tool, disturbance, then ABA.
+
+    Args:
+        p: Engine parameters.
+        q, v: Joint positions [rad] and velocities [rad/s] (n,).
+        tau: Actuator torque (n,) [N·m].
+        t: Time [s] (the disturbance class (2.2) used here does not depend on it).
+        w: Engine workspace.
+        qdd: Output (n,) [rad/s²].
+    """
+    n = int(p[0])
+    h = _handle(p)
+    pos = w[0:3]
+    jac = w[12 : 12 + 6 * n]
+    f = w[12 + 6 * n : 15 + 6 * n]
+    xc = w[15 + 6 * n : 17 + 6 * n]
+    tt = w[17 + 6 * n : 17 + 7 * n]
+    pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
+    contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
+    d1 = p[_D : _D + n]
+    d2 = p[_D + n : _D + 2 * n]
+    d3 = p[_D + 2 * n : _D + 3 * n]
+    for i in range(n):
+        jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
+        tt[i] = tau[i] + jtf + compute_disturbance(d1, d2, d3, q, v, i)
+    pin_aba(h, q.ctypes, v.ctypes, tt.ctypes, qdd.ctypes)
+
+
+@kernel(ENGINE_STEP)
+def pin_engine_step(p, x, w, tau, t, h, n_sub):
+    """Integrate the plant over n_sub steps of h under the held τ (signature ENGINE_STEP)."""
+    n = int(p[0])
+    iw = w[17 + 7 * n :]
+    q = x[:n]
+    v = x[n : 2 * n]
+    rk4 = int(p[2]) == 0
+    for k in range(n_sub):
+        tk = t + k * h
+        if rk4:
+            for stage in range(4):
+                dt = rk4_point(stage, h, q, v, iw)
+                qs, vs = stage_point(iw, n)
+                pin_acceleration(p, qs, vs, tau, tk + dt, w, rk4_slot(stage, iw, n))
+            rk4_finish(h, q, v, iw)
+        else:
+            a = rk4_slot(0, iw, n)
+            pin_acceleration(p, q, v, tau, tk, w, a)
+            euler_finish(h, q, v, a)
+    return 0
+
+
+@kernel(ENGINE_OBSERVE)
+def pin_engine_observe(p, x, w, t, obs):
+    """The true Observation at x (signature ENGINE_OBSERVE)."""
+    n = int(p[0])
+    h = _handle(p)
+    obs[0] = t
+    for i in range(2 * n):
+        obs[1 + i] = x[i]
+    pos = obs[obs_position(n) : obs_position(n) + 3]
+    pin_tool_pose(h, x[:n].ctypes, pos.ctypes, w[3:12].ctypes)
+    f = obs[obs_force(n) : obs_force(n) + 3]
+    xc = obs[obs_xc(n) : obs_xc(n) + 2]
+    depth = contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
+    obs[obs_fn(n)] = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    obs[obs_depth(n)] = depth
+    surface_frame(p[_SP:_KP], xc, obs[obs_frame(n) : obs_frame(n) + 9].reshape((3, 3)))
+    return 0
+
+
+@kernel(ENGINE_ACCELERATION)
+def pin_engine_acceleration(p, q, v, tau, t, w, qdd):
+    """q̈ at (q, q̇) under τ (signature ENGINE_ACCELERATION)."""
+    pin_acceleration(p, q, v, tau, t, w, qdd)
+    return 0
+
+
+class PinocchioEngine(Engine):
+    """The arm on Pinocchio in contact with a compliant surface.
+
+    Args:
+        robot: The plant's arm (payload included in its model).
+        contact: Surface and stiffness (constant or a patch).
+        disturbance: Input disturbance d; None for none.
+        integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
+    """
+
+    name = "pinocchio"
+    step_kernel = pin_engine_step
+    observe_kernel = pin_engine_observe
+    acceleration_kernel = pin_engine_acceleration
+
+    def __init__(self, robot, contact: ContactModel, disturbance=None, integrator: str = "rk4"):
+        if integrator not in INTEGRATORS:
+            raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
+        self.robot = robot
+        self.contact = contact
+        self.n = robot.nq
+        self.disturbance = disturbance or InputDisturbance(self.n)
+        self.integrator = integrator
+        self._handle = dynamics.create(robot.model, int(robot.tool_frame_id))
+        sp, kp = contact.kernel_params()
+        head = np.array([float(self.n), 0.0, float(INTEGRATORS[integrator])])
+        head[1:2] = np.array([self._handle], dtype=np.int64).view(np.float64)
+        self.params = np.ascontiguousarray(
+            np.concatenate([head, sp, kp, self.disturbance.kernel_params()]), dtype=np.float64
+        )
+        self.workspace = np.zeros(17 + 7 * self.n + workspace_size(self.n))
+        self.reset(robot.q_rest)
+
+    def __del__(self):
+        h = getattr(self, "_handle", None)
+        if h:
+            try:
+                dynamics.destroy(h)
+            except Exception:  # pragma: no cover - interpreter shutdown
+                pass
+            self._handle = None
+
+    def acceleration(self, t: float, q, qdot, tau) -> np.ndarray:
+        """q̈ (n,) [rad/s²] at (t, q, q̇) under τ (the state is not changed)."""
+        qdd = np.zeros(self.n)
+        self.acceleration_kernel(
+            self.params, np.ascontiguousarray(q, dtype=np.float64),
+            np.ascontiguousarray(qdot, dtype=np.float64),
+            np.ascontiguousarray(tau, dtype=np.float64), float(t), self.workspace, qdd,
+        )  # fmt: skip
+        return qdd
+
+    def describe(self) -> dict:
+        return {"engine": self.name, "dynamics": dynamics.backend()}

@@ -1,0 +1,78 @@
+"""A planned reference, followed as it was planned (known stiffness, (3.1)–(3.2)).
+
+Rows: ``[q_d (n), q̇_d (n), x_cd (2), f_nd, δ_d]``, i.e. the Reference itself, from the
+planned trajectory (cubic Hermite through the planning samples) and the task's profiles; the
+compiled law copies the row. No state, no signals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from adcc._jit import kernel
+from adcc.planning.base import ReferenceSource
+from adcc.planning.reference import ReferenceTrajectory
+from adcc.signatures import REFERENCE_STEP
+
+
+@kernel(REFERENCE_STEP)
+def table_step(p, s, obs, row, t, dt, ref, sig):
+    """The Reference is the precomputed row (signature REFERENCE_STEP)."""
+    for i in range(ref.size):
+        ref[i] = row[i]
+    return 0
+
+
+class PlannedReference(ReferenceSource):
+    """Follows a :class:`ReferenceTrajectory` planned before the run.
+
+    Args:
+        trajectory: The planned joint reference (and its task values at the planning knots).
+        force: Wanted force profile f_nd(t).
+        path: Wanted path x_cd(t).
+        target: The tool target (maps the path's coordinates to both surface coordinates).
+    """
+
+    namespace = "planner"
+    step_kernel = table_step
+    open_loop = True
+
+    def __init__(self, trajectory: ReferenceTrajectory, force, path, target):
+        self.trajectory = trajectory
+        self.force = force
+        self.path = path
+        self.target = target
+        self.n = trajectory.q_d.shape[1]
+        self.params = np.zeros(1)
+        self.reset()
+
+    @property
+    def q_initial(self) -> np.ndarray:
+        """q_d(t0) [rad]."""
+        return self.trajectory.q_d[0].copy()
+
+    def compute_continuous(self, t: float, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The Reference at one instant t [s] (the row itself: no state, no kernel call).
+
+        The solver asks for it at every right-hand side evaluation, so the scalar profile
+        methods are used here rather than the vectorized path.
+        """
+        tr = self.trajectory
+        q_d, v_d = tr.interpolate(t)
+        full = np.zeros(2)
+        full[self.target.coordinate_index] = self.path.compute(t)
+        depth = float(np.interp(t, tr.t, tr.depth_d))
+        row = np.concatenate([q_d, v_d, full, [self.force.compute(t), depth]])
+        return row, np.zeros(0)
+
+    def compute_rows(self, t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        q_d, v_d = self.trajectory.resample(t)
+        x_c = self.path.compute_array(t)
+        full = np.zeros((t.size, 2))
+        full[:, self.target.coordinate_index] = x_c
+        f_nd = self.force.compute_array(t)
+        depth = np.interp(t, self.trajectory.t, self.trajectory.depth_d)
+        return np.ascontiguousarray(
+            np.column_stack([q_d, v_d, full, f_nd, depth]), dtype=np.float64
+        )

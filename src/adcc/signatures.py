@@ -1,0 +1,73 @@
+"""Signatures of the compiled laws that the loop calls (numba first-class function types).
+
+Every part of a run hands the loop its law as a compiled function of one of these types, with
+its parameters ``p`` (constant during a run) and its state ``s`` (updated in place) as flat
+float64 arrays whose layout only that part knows. Return value: 0 on success, a nonzero code
+that the loop reports as the reason it stopped.
+
+* controller step ``(p, s, obs, ref, dt, tau, sig) -> int``: τ for the coming period from the
+  sensed Observation and the Reference (layouts in :mod:`adcc.types`), then advance ``s`` by
+  ``dt`` [s]; its own signals into ``sig``.
+* controller output ``(p, s, obs, ref, tau, sig) -> int``: τ at the current state, ``s``
+  unchanged (continuous mode).
+* controller derivative ``(p, s, obs, ref, ds) -> int``: ṡ (continuous mode).
+* reference step ``(p, s, obs, row, t, dt, ref, sig) -> int``: the Reference at t from the
+  sensed Observation and ``row``, the open-loop task values at t precomputed by the source
+  (e.g. f_nd, x_cd); then advance its own state by dt.
+* sensor ``(p, s, obs_true, noise, dt, obs_sensed, sig) -> int``: what the sensors report;
+  ``noise`` holds this sample's standard-normal draws (drawn beforehand from the scenario's
+  seeded generator).
+* engine step ``(p, x, w, tau, t, h, n_sub) -> int``: integrate the plant state x = [q, q̇, …]
+  over n_sub steps of h [s] under the held torque; ``w`` is the engine's workspace.
+* engine observe ``(p, x, w, t, obs) -> int``: the true Observation at the state x.
+* engine acceleration ``(p, q, v, tau, t, w, qdd) -> int``: q̈ at (q, q̇) under τ
+  (continuous mode).
+"""
+
+from __future__ import annotations
+
+from numba import types
+
+from adcc._jit import F8, F8_2D
+
+_i8 = types.int64
+_f8 = types.float64
+
+CONTROL_STEP = _i8(F8, F8, F8, F8, _f8, F8, F8)
+CONTROL_OUTPUT = _i8(F8, F8, F8, F8, F8, F8)
+CONTROL_DERIVATIVE = _i8(F8, F8, F8, F8, F8)
+REFERENCE_STEP = _i8(F8, F8, F8, F8, _f8, _f8, F8, F8)
+SENSE = _i8(F8, F8, F8, F8, _f8, F8, F8)
+ENGINE_STEP = _i8(F8, F8, F8, F8, _f8, _f8, _i8)
+ENGINE_OBSERVE = _i8(F8, F8, F8, _f8, F8)
+ENGINE_ACCELERATION = _i8(F8, F8, F8, F8, _f8, F8, F8)
+
+#: The loop's own signature (see :func:`adcc.sim.loop.run_loop`).
+LOOP = _i8(
+    types.FunctionType(CONTROL_STEP),
+    types.FunctionType(REFERENCE_STEP),
+    types.FunctionType(SENSE),
+    types.FunctionType(ENGINE_STEP),
+    types.FunctionType(ENGINE_OBSERVE),
+    F8, F8,  # controller p, s
+    F8, F8, F8_2D,  # reference p, s, rows (N, m)
+    F8, F8, F8_2D,  # sensor p, s, noise (N, m)
+    F8, F8, F8,  # engine p, x, w
+    _f8, _f8, _i8, F8,  # T, h, n_sub, v_max (n,)
+    _i8, _i8,  # k0, k1
+    F8_2D, F8_2D, F8_2D, F8_2D, F8_2D, F8_2D,  # records: obs, ref, tau, controller, ref, sensor
+    F8,  # status [code, time]
+)  # fmt: skip
+
+#: The continuous mode's right-hand side and Jacobian (see :mod:`adcc.sim.closed_loop`).
+CLOSED_LOOP = _i8(
+    types.FunctionType(ENGINE_OBSERVE),
+    types.FunctionType(ENGINE_ACCELERATION),
+    types.FunctionType(CONTROL_OUTPUT),
+    types.FunctionType(CONTROL_DERIVATIVE),
+    F8, F8, F8,  # engine p, x (work copy), w
+    F8, F8,  # controller p, s (work copy)
+    F8, F8,  # the Reference, held; a buffer for the controller's signals
+    _f8, F8,  # t, y = [q, q̇, controller state]
+    F8_2D,  # output: (1, m) ẏ, or (m, m) ∂ẏ/∂y
+)  # fmt: skip

@@ -1,0 +1,121 @@
+"""The sampled loop, compiled once for every controller, reference source, sensor and engine.
+
+Per control period T: the engine reports the true Observation at t_k, the sensors turn it into
+the sensed one, the reference source gives the Reference, the controller the torque τ_k, which
+the engine holds while it integrates n_sub steps of h = T / n_sub. Every part is a compiled law
+passed in as a first-class function (:mod:`adcc.signatures`), so this function is compiled
+once, cached on disk, and a new controller needs no change here.
+
+The loop stops early, and says why in ``status``, when a part returns a nonzero code, the state
+becomes non-finite, or a joint speed exceeds its bound ``v_max`` (a runaway).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from adcc._jit import jit
+from adcc.signatures import LOOP
+from adcc.types import observation_size, reference_size
+
+#: Why a run stopped (``status[0]``); 0 = it did not.
+STATUS_REASONS = {
+    1: "the state became non-finite",
+    2: "a joint speed ran away (beyond its bound)",
+    3: "the controller returned a non-finite torque",
+    4: "the reference became non-finite",
+    5: "the controller failed",
+    6: "the reference source failed",
+    7: "the sensor failed",
+    8: "the engine failed",
+}
+
+
+@jit
+def _finite(a):
+    for i in range(a.size):
+        if not np.isfinite(a[i]):
+            return False
+    return True
+
+
+def run_loop(
+    control_step, reference_step, sense, engine_step, engine_observe,
+    cp, cs, rp, rs, rows, sp, ss, noise, ep, ex, ew,
+    T, h, n_sub, v_max, k0, k1,
+    rec_obs, rec_ref, rec_tau, rec_c, rec_r, rec_s, status,
+):  # fmt: skip
+    """Run control periods k0 … k1−1; returns the number of periods recorded.
+
+    Args:
+        control_step, reference_step, sense, engine_step, engine_observe: The compiled laws.
+        cp, cs: Controller parameters and state.
+        rp, rs, rows: Reference source parameters, state, and its precomputed rows (N, m).
+        sp, ss, noise: Sensor parameters, state, and its pre-drawn noise (N, m).
+        ep, ex, ew: Engine parameters, state [q, q̇], workspace.
+        T: Control period [s]; h: physics step [s]; n_sub: physics steps per period.
+        v_max: Bound on |q̇_i| (n,) [rad/s] beyond which the run is stopped as a runaway.
+        k0, k1: Periods to run.
+        rec_obs, rec_ref, rec_tau: (N, ·) records of the true Observation, the Reference, τ.
+        rec_c, rec_r, rec_s: (N, ·) records of the parts' own signals.
+        status: (2,) output: [reason code (0: none), time [s]].
+    """
+    n = int(ep[0])
+    obs_true = np.empty(observation_size(n))
+    obs = np.empty(observation_size(n))
+    ref = np.empty(reference_size(n))
+    tau = np.empty(n)
+    for k in range(k0, k1):
+        t = k * T
+        if engine_observe(ep, ex, ew, t, obs_true) != 0:
+            status[0] = 8
+            status[1] = t
+            return k
+        if sense(sp, ss, obs_true, noise[k], T, obs, rec_s[k]) != 0:
+            status[0] = 7
+            status[1] = t
+            return k
+        if reference_step(rp, rs, obs, rows[k], t, T, ref, rec_r[k]) != 0:
+            status[0] = 6
+            status[1] = t
+            return k
+        if control_step(cp, cs, obs, ref, T, tau, rec_c[k]) != 0:
+            status[0] = 5
+            status[1] = t
+            return k
+        rec_obs[k, :] = obs_true
+        rec_ref[k, :] = ref
+        rec_tau[k, :] = tau
+        if not _finite(ref):
+            status[0] = 4
+            status[1] = t
+            return k + 1
+        if not _finite(tau):
+            status[0] = 3
+            status[1] = t
+            return k + 1
+        if engine_step(ep, ex, ew, tau, t, h, n_sub) != 0:
+            status[0] = 8
+            status[1] = t + T
+            return k + 1
+        if not _finite(ex):
+            status[0] = 1
+            status[1] = t + T
+            return k + 1
+        for i in range(n):
+            if abs(ex[n + i]) > v_max[i]:
+                status[0] = 2
+                status[1] = t + T
+                return k + 1
+    return k1
+
+
+_compiled = None
+
+
+def compiled_loop():
+    """The compiled :func:`run_loop` (compiled, or loaded from the cache, on first use)."""
+    global _compiled
+    if _compiled is None:
+        _compiled = jit(LOOP)(run_loop)
+    return _compiled

@@ -1,0 +1,177 @@
+"""The values that flow between the parts of a run: Observation, Reference, Command.
+
+Each has a typed, frozen Python form (NamedTuple) and a flat float64 layout that the compiled
+loop passes between the compiled laws. The layouts are fixed by the number of joints n:
+
+Observation, size ``2n + 20``::
+
+    [t | q (n) | q̇ (n) | f (3) | f_n | R_s (9, row-major) | x_c (2) | δ | p (3)]
+
+Reference, size ``2n + 4``::
+
+    [q_d (n) | q̇_d (n) | x_cd (2) | f_nd | δ_d]
+
+A controller gets the Observation as its sensors report it and the Reference, and returns τ
+(and its own named signals, recorded under its namespace).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from adcc._jit import jit
+
+
+class Observation(NamedTuple):
+    """What the controller's sensors report at one control instant.
+
+    Attributes:
+        t: Time [s].
+        q: Joint positions, shape (n,) [rad].
+        qdot: Joint velocities, shape (n,) [rad/s].
+        force: Measured contact force on the tool, world frame, shape (3,) [N].
+        f_n: Measured normal force magnitude [N].
+        frame: Surface frame at the tool, columns (t1, t2, n_out), shape (3, 3) [-].
+        x_c: Surface coordinates of the tool, shape (2,) [m].
+        depth: Contact depth δ from the kinematics and the known surface geometry [m].
+        position: Tool position, world frame, shape (3,) [m].
+    """
+
+    t: float
+    q: np.ndarray
+    qdot: np.ndarray
+    force: np.ndarray
+    f_n: float
+    frame: np.ndarray
+    x_c: np.ndarray
+    depth: float
+    position: np.ndarray
+
+
+class Reference(NamedTuple):
+    """What the servos should follow at one control instant.
+
+    Attributes:
+        q_d: Desired joint positions, shape (n,) [rad].
+        qdot_d: Desired joint velocities, shape (n,) [rad/s].
+        x_cd: Desired surface coordinates, shape (2,) [m] (planar arms: the unused one is 0).
+        f_nd: Wanted normal force [N].
+        depth_d: Desired (scheduled) depth δ_d [m].
+    """
+
+    q_d: np.ndarray
+    qdot_d: np.ndarray
+    x_cd: np.ndarray
+    f_nd: float
+    depth_d: float
+
+
+class Command(NamedTuple):
+    """What a controller returns.
+
+    Attributes:
+        tau: Joint torques, shape (n,) [N·m].
+        signals: The controller's own signals by name (e.g. ``"beta_hat"``), unprefixed.
+    """
+
+    tau: np.ndarray
+    signals: dict
+
+
+@jit
+def observation_size(n):
+    """Length of the flat Observation of an n-joint arm."""
+    return 2 * n + 20
+
+
+@jit
+def reference_size(n):
+    """Length of the flat Reference of an n-joint arm."""
+    return 2 * n + 4
+
+
+# offsets of the flat Observation (functions of n, usable in compiled code)
+@jit
+def obs_force(n):
+    """Offset of f (3) in the flat Observation."""
+    return 1 + 2 * n
+
+
+@jit
+def obs_fn(n):
+    """Offset of f_n in the flat Observation."""
+    return 4 + 2 * n
+
+
+@jit
+def obs_frame(n):
+    """Offset of R_s (9) in the flat Observation."""
+    return 5 + 2 * n
+
+
+@jit
+def obs_xc(n):
+    """Offset of x_c (2) in the flat Observation."""
+    return 14 + 2 * n
+
+
+@jit
+def obs_depth(n):
+    """Offset of δ in the flat Observation."""
+    return 16 + 2 * n
+
+
+@jit
+def obs_position(n):
+    """Offset of p (3) in the flat Observation."""
+    return 17 + 2 * n
+
+
+def pack_observation(o: Observation) -> np.ndarray:
+    """Flat layout of an :class:`Observation`."""
+    return np.concatenate(
+        [[o.t], o.q, o.qdot, o.force, [o.f_n], np.asarray(o.frame).ravel(), o.x_c, [o.depth],
+         o.position]
+    ).astype(np.float64)  # fmt: skip
+
+
+def unpack_observation(x: np.ndarray, n: int) -> Observation:
+    """:class:`Observation` of a flat layout (copies)."""
+    x = np.array(x, dtype=float)
+    return Observation(
+        t=float(x[0]), q=x[1 : 1 + n], qdot=x[1 + n : 1 + 2 * n], force=x[1 + 2 * n : 4 + 2 * n],
+        f_n=float(x[4 + 2 * n]), frame=x[5 + 2 * n : 14 + 2 * n].reshape(3, 3),
+        x_c=x[14 + 2 * n : 16 + 2 * n], depth=float(x[16 + 2 * n]), position=x[17 + 2 * n :],
+    )  # fmt: skip
+
+
+def make_observation(t, q, qdot, force=None, frame=None, x_c=None, depth=0.0, position=None):
+    """An :class:`Observation` with defaults for what a joint-space test does not need."""
+    f = np.zeros(3) if force is None else np.asarray(force, float)
+    return Observation(
+        t=float(t), q=np.asarray(q, float), qdot=np.asarray(qdot, float), force=f,
+        f_n=float(np.linalg.norm(f)), frame=np.eye(3) if frame is None else np.asarray(frame),
+        x_c=np.zeros(2) if x_c is None else np.asarray(x_c, float), depth=float(depth),
+        position=np.zeros(3) if position is None else np.asarray(position, float),
+    )  # fmt: skip
+
+
+def pack_reference(r: Reference) -> np.ndarray:
+    """Flat layout of a :class:`Reference`."""
+    return np.concatenate([r.q_d, r.qdot_d, r.x_cd, [r.f_nd, r.depth_d]]).astype(np.float64)
+
+
+def unpack_reference(x: np.ndarray, n: int) -> Reference:
+    """:class:`Reference` of a flat layout (copies)."""
+    x = np.array(x, dtype=float)
+    return Reference(q_d=x[:n], qdot_d=x[n : 2 * n], x_cd=x[2 * n : 2 * n + 2],
+                     f_nd=float(x[2 * n + 2]), depth_d=float(x[2 * n + 3]))  # fmt: skip
+
+
+def make_reference(q_d, qdot_d, x_cd=None, f_nd=0.0, depth_d=0.0) -> Reference:
+    """A :class:`Reference` with defaults for what a joint-space test does not need."""
+    return Reference(q_d=np.asarray(q_d, float), qdot_d=np.asarray(qdot_d, float),
+                     x_cd=np.zeros(2) if x_cd is None else np.asarray(x_cd, float),
+                     f_nd=float(f_nd), depth_d=float(depth_d))  # fmt: skip

@@ -1,0 +1,213 @@
+"""The dynamics backend (adcc.engines.dynamics) computes what Pinocchio's Python API computes.
+
+Both backends are checked: the compiled shim (this dev install builds it) in this process, and
+the Python fallback (ctypes callbacks under the same symbols) in a subprocess with
+``ADCC_DYNAMICS=python``. The same numba code, cached on disk, runs on both.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from adcc.engines import dynamics
+from adcc.exceptions import ModelError
+from adcc.robots import load_robot
+
+ROBOTS = ("ur5", "panda", "planar2")
+TOL = 1e-10
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
+    """Largest |wrapper - Pinocchio| of every wrapper on ``name`` at random states."""
+    robot = load_robot(name)
+    model, fid, n = robot.model, robot.tool_frame_id, robot.nq
+    data = model.createData()
+    rng = np.random.default_rng(seed)
+    h = dynamics.create(model, fid)
+    err = dict.fromkeys(
+        ("aba", "rnea", "gravity", "crba", "p", "R", "J", "pose_p", "pose_R", "log3"), 0.0
+    )
+
+    def upd(key, a, b):
+        err[key] = max(err[key], float(np.max(np.abs(np.asarray(a) - np.asarray(b)))))
+
+    try:
+        for _ in range(3):
+            q = rng.uniform(-np.pi, np.pi, n)
+            v = rng.uniform(-2.0, 2.0, n)
+            tau = rng.uniform(-10.0, 10.0, n)
+            a = rng.uniform(-5.0, 5.0, n)
+            out = np.full(n, np.nan)
+            assert dynamics.aba(h, q, v, tau, out) == dynamics.OK
+            upd("aba", out, pin.aba(model, data, q, v, tau))
+            assert dynamics.rnea(h, q, v, a, out) == dynamics.OK
+            upd("rnea", out, pin.rnea(model, data, q, v, a))
+            assert dynamics.gravity(h, q, out) == dynamics.OK
+            upd("gravity", out, pin.computeGeneralizedGravity(model, data, q))
+            M = np.full((n, n), np.nan)
+            assert dynamics.crba(h, q, M) == dynamics.OK
+            m = pin.crba(model, data, q)
+            upd("crba", M, np.triu(m) + np.triu(m, 1).T)
+
+            p, R, J = np.full(3, np.nan), np.full((3, 3), np.nan), np.full((6, n), np.nan)
+            assert dynamics.tool_kinematics(h, q, p, R, J) == dynamics.OK
+            jac = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+            upd("J", J, jac)
+            upd("p", p, data.oMf[fid].translation)
+            upd("R", R, data.oMf[fid].rotation)
+            p[:], R[:] = np.nan, np.nan
+            assert dynamics.tool_pose(h, q, p, R) == dynamics.OK
+            pin.forwardKinematics(model, data, q)
+            pose = pin.updateFramePlacement(model, data, fid)
+            upd("pose_p", p, pose.translation)
+            upd("pose_R", R, pose.rotation)
+
+            # log3: the tool orientation, a random rotation and one near π
+            axis = rng.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            for rot in (R.copy(), pin.exp3(rng.normal(size=3)), pin.exp3((np.pi - 1e-7) * axis)):
+                w = np.full(3, np.nan)
+                assert dynamics.log3(np.ascontiguousarray(rot), w) == dynamics.OK
+                upd("log3", w, pin.log3(rot))
+    finally:
+        dynamics.destroy(h)
+    return err
+
+
+def report() -> dict:
+    """Backend, differences on every robot and the error paths (also run in a subprocess)."""
+    h = 0  # with the shim, a released handle is a dangling pointer: only 0 is safe
+    if dynamics.backend() == "python":
+        robot = load_robot("planar2")
+        h = dynamics.create(robot.model, robot.tool_frame_id)
+        dynamics.destroy(h)
+    bad = dynamics.aba(h, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2))
+    return {
+        "backend": dynamics.backend(),
+        "reason": dynamics.fallback_reason(),
+        "diff": {name: robot_differences(name) for name in ROBOTS},
+        "released_handle": int(bad),
+        "released_error": dynamics.last_error() if bad == dynamics.BAD_HANDLE else "",
+    }
+
+
+def _check(rep: dict) -> None:
+    for name in ROBOTS:
+        worst = max(rep["diff"][name].values())
+        assert worst < TOL, (name, rep["diff"][name])
+
+
+@pytest.mark.skipif(
+    bool(os.environ.get("ADCC_NO_KERNEL")), reason="shim disabled by ADCC_NO_KERNEL"
+)
+def test_shim_is_used():
+    """The dev install builds the shim (CI must not silently fall back to Python)."""
+    assert dynamics.backend() == "shim", dynamics.fallback_reason()
+    assert dynamics.fallback_reason() == ""
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_wrappers_agree_with_pinocchio(name):
+    err = robot_differences(name)
+    assert max(err.values()) < TOL, err
+
+
+def test_python_fallback_agrees():
+    """With ADCC_DYNAMICS=python the same cached numba wrappers run on ctypes callbacks."""
+    env = dict(os.environ, ADCC_DYNAMICS="python")
+    code = f"import json, runpy; print(json.dumps(runpy.run_path({__file__!r})['report']()))"
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    rep = json.loads(out.stdout.strip().splitlines()[-1])
+    assert rep["backend"] == "python"
+    assert "ADCC_DYNAMICS=python" in rep["reason"]
+    _check(rep)
+    assert rep["released_handle"] == dynamics.BAD_HANDLE
+    assert "handle" in rep["released_error"]
+
+
+def test_bad_arguments_and_handles():
+    robot = load_robot("planar2")
+    h = dynamics.create(robot.model, robot.tool_frame_id)
+    try:
+        assert dynamics.nv(h) == 2
+        z = np.zeros(2)
+        assert dynamics.aba(h, z, z, np.zeros(3), np.zeros(2)) == dynamics.BAD_ARGUMENTS
+        assert dynamics.aba(h, z, z, z, np.zeros(4)[::2]) == dynamics.BAD_ARGUMENTS
+        J = np.zeros((6, 3))
+        assert dynamics.tool_kinematics(h, z, np.zeros(3), np.eye(3), J) == dynamics.BAD_ARGUMENTS
+        assert dynamics.crba(h, z, np.zeros((3, 3))) == dynamics.BAD_ARGUMENTS
+        assert dynamics.log3(np.eye(3), np.zeros(2)) == dynamics.BAD_ARGUMENTS
+        assert dynamics.aba(0, z, z, z, z.copy()) == dynamics.BAD_HANDLE
+        assert "handle" in dynamics.last_error()
+    finally:
+        dynamics.destroy(h)
+    dynamics.destroy(h)  # released twice: no-op
+    assert dynamics.nv(h) == -1
+    with pytest.raises(ModelError, match="tool frame id"):
+        dynamics.create(robot.model, len(robot.model.frames))
+    with pytest.raises(TypeError):
+        dynamics.create("planar2", 0)
+
+
+def test_numba_caller_is_cached_and_runs_on_both_backends(tmp_path):
+    """A cache=True numba function calling ``pin_aba`` compiles once (shim), then the cached
+    code loads and runs on the Python fallback with the same result."""
+    (tmp_path / "user_law.py").write_text(
+        textwrap.dedent(
+            """
+            from adcc._jit import jit
+            from adcc.engines.dynamics import pin_aba
+
+            @jit
+            def accel(h, q, v, tau, qdd):
+                return pin_aba(h, q.ctypes, v.ctypes, tau.ctypes, qdd.ctypes)
+            """
+        )
+    )
+    code = textwrap.dedent(
+        """
+        import json, sys
+        import numpy as np
+        sys.path.insert(0, sys.argv[1])
+        import user_law
+        from adcc.engines import dynamics
+        from adcc.robots import load_robot
+        r = load_robot("ur5")
+        h = dynamics.create(r.model, r.tool_frame_id)
+        q, v, tau = np.linspace(-1, 1, 6), np.linspace(1, -1, 6), np.linspace(-3, 3, 6)
+        qdd = np.zeros(6)
+        rc = user_law.accel(h, q, v, tau, qdd)
+        st = user_law.accel.stats
+        print(json.dumps({"backend": dynamics.backend(), "rc": int(rc), "qdd": qdd.tolist(),
+                          "hits": sum(st.cache_hits.values()),
+                          "misses": sum(st.cache_misses.values())}))
+        """
+    )
+
+    def run(mode):
+        env = dict(os.environ, ADCC_DYNAMICS=mode)
+        out = subprocess.run(
+            [sys.executable, "-c", code, str(tmp_path)],
+            env=env, capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+        assert out.returncode == 0, out.stderr
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    first = run("auto")
+    second = run("python")
+    assert first["rc"] == second["rc"] == dynamics.OK
+    assert first["misses"] >= 1 and first["hits"] == 0
+    assert second["backend"] == "python" and second["hits"] >= 1 and second["misses"] == 0
+    np.testing.assert_allclose(second["qdd"], first["qdd"], rtol=0, atol=TOL)

@@ -1,0 +1,600 @@
+"""The compiled loop (adcc.sim.loop) and the engine against references written in this file.
+
+The references do not share code with what they check: the plant (2.1) is written here with
+Pinocchio's Python API (``pin.aba``, ``computeFrameJacobian``) and the surface's own depth and
+normal (themselves checked against closed forms), integrated by a hand-written RK4, and driven
+by a plain Python loop. The controller under test is only ever called through its public
+``compute``; a controller written here shows that the loop serves any controller.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from adcc._jit import jit, kernel
+from adcc.controllers import CONTROLLERS, Controller
+from adcc.engines.pinocchio_engine import PinocchioEngine
+from adcc.run import run_setup
+from adcc.scenario import build_setup, merge_updates, parse_scenario
+from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+from adcc.sim.continuous import simulate_continuous
+from adcc.sim.disturbance import InputDisturbance
+from adcc.sim.loop import STATUS_REASONS, compiled_loop
+from adcc.sim.sampled import simulate_sampled
+from adcc.types import Observation
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+PLANAR2 = "planar2-line-known-stiffness"
+UR5 = "ur5-plane-known-stiffness"
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def scenario(name: str, **updates):
+    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    return parse_scenario(merge_updates(data, copy.deepcopy(updates)))
+
+
+def setup_of(name: str, **updates):
+    return build_setup(scenario(name, **updates))
+
+
+def closed_form_contact(surface, p) -> tuple[float, np.ndarray]:
+    """(δ, n_out) of a plane or a sphere from their textbook formulas."""
+    prm = surface.params()
+    if surface.name == "plane":
+        n_out = np.asarray(prm["normal"], float)
+        n_out = n_out / np.linalg.norm(n_out)
+        return float((np.asarray(prm["point"], float) - p) @ n_out), n_out
+    assert surface.name == "sphere", surface.name
+    d = p - np.asarray(prm["center"], float)
+    r = np.linalg.norm(d)
+    return float(prm["radius"] - r), d / r
+
+
+class PythonPlant:
+    """(2.1) in plain Python: M q̈ + C q̇ + g = τ + J_pᵀ f + d, f = k_f max(δ, 0) n_out.
+
+    Pinocchio's Python bindings for the rigid body (its own Data, not the engine's), the
+    surface's depth / normal / chart methods for the contact, the scenario's numbers for the
+    stiffness and the disturbance.
+    """
+
+    def __init__(self, setup):
+        scn = setup.scenario
+        self.robot = setup.robot
+        self.model = setup.robot.model
+        self.data = self.model.createData()
+        self.fid = setup.robot.tool_frame_id
+        self.n = n = setup.robot.nq
+        self.surface = setup.surface
+        assert isinstance(setup.contact.stiffness, float)
+        self.k_f = float(scn.surface.stiffness)
+        d = scn.plant.disturbance
+
+        def per_joint(x):
+            return np.broadcast_to(np.asarray(0.0 if x is None else x, float), (n,)).copy()
+
+        self.d1 = per_joint(d.constant)
+        self.d2 = per_joint(d.position)
+        self.d3 = per_joint(d.velocity)
+
+    def tool(self, q):
+        """Tool position (3,) and translational Jacobian J_p (3, n), LOCAL_WORLD_ALIGNED."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.fid, LWA)
+        return self.data.oMf[self.fid].translation.copy(), J[:3].copy()
+
+    def contact(self, p):
+        """(f (3,), δ): the force of the surface on the tool, k_f δ n_out if δ > 0."""
+        depth = self.surface.compute_depth(p)
+        if depth <= 0:
+            return np.zeros(3), depth
+        return self.k_f * depth * self.surface.compute_normal(p), depth
+
+    def disturbance(self, q, v):
+        return self.d1 + self.d2 * q + self.d3 * v
+
+    def acceleration(self, q, v, tau):
+        p, J_p = self.tool(q)
+        f, _ = self.contact(p)
+        return pin.aba(self.model, self.data, q, v, tau + J_p.T @ f + self.disturbance(q, v))
+
+    def rk4(self, q, v, tau, h):
+        """One classical RK4 step of (q, q̇) under the held τ."""
+        a1 = self.acceleration(q, v, tau)
+        v2 = v + 0.5 * h * a1
+        a2 = self.acceleration(q + 0.5 * h * v, v2, tau)
+        v3 = v + 0.5 * h * a2
+        a3 = self.acceleration(q + 0.5 * h * v2, v3, tau)
+        v4 = v + h * a3
+        a4 = self.acceleration(q + h * v3, v4, tau)
+        return (q + h / 6 * (v + 2 * v2 + 2 * v3 + v4),
+                v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4))  # fmt: skip
+
+    def euler(self, q, v, tau, h):
+        """One semi-implicit Euler step."""
+        v = v + h * self.acceleration(q, v, tau)
+        return q + h * v, v
+
+    def observe(self, t, q, v) -> Observation:
+        p, _ = self.tool(q)
+        f, depth = self.contact(p)
+        x_c = self.surface.compute_coordinates(p)
+        return Observation(t=float(t), q=q.copy(), qdot=v.copy(), force=f,
+                           f_n=float(np.linalg.norm(f)), frame=self.surface.compute_frame(x_c),
+                           x_c=x_c, depth=float(depth), position=p)  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------
+# (a) The engine is (2.1) on Pinocchio
+# --------------------------------------------------------------------------------------------
+
+ARMS = {"ur5": "ur5-plane-known-stiffness", "panda": "panda-sphere-known-stiffness"}
+
+
+@pytest.fixture(scope="module", params=sorted(ARMS))
+def arm(request):
+    """A shipped scenario's setup of ur5 / panda with a per-joint disturbance (2.2)."""
+    n = 6 if request.param == "ur5" else 7
+    dist = {"constant": np.linspace(0.3, -0.2, n).tolist(),
+            "position": np.linspace(-0.1, 0.15, n).tolist(),
+            "velocity": np.linspace(0.05, -0.04, n).tolist()}  # fmt: skip
+    setup = setup_of(ARMS[request.param], task={"duration": 0.1}, plant={"disturbance": dist})
+    assert setup.robot.nq == n
+    return setup
+
+
+def random_states(setup, count: int, seed: int = 3):
+    """(t, q, q̇, τ) near the planned start: in contact and out of it."""
+    rng = np.random.default_rng(seed)
+    n = setup.robot.nq
+    for _ in range(count):
+        yield (rng.uniform(0.0, 1.0), setup.q0 + rng.uniform(-0.01, 0.01, n),
+               rng.uniform(-1.0, 1.0, n), rng.uniform(-5.0, 5.0, n))  # fmt: skip
+
+
+def test_engine_acceleration_is_pinocchio_aba(arm):
+    """q̈ = ABA(q, q̇, τ + J_pᵀ f + d), in and out of contact, with the disturbance; 1e-9."""
+    plant = PythonPlant(arm)
+    engine = arm.engine
+    model, data = plant.model, plant.data
+    engine.reset(arm.q0)
+    state = engine.state.copy()
+    seen = {True: 0, False: 0}
+    for t, q, v, tau in random_states(arm, 30):
+        p, J_p = plant.tool(q)
+        f, depth = plant.contact(p)
+        # the surface's methods are the textbook geometry
+        depth_cf, n_cf = closed_form_contact(arm.surface, p)
+        assert depth == pytest.approx(depth_cf, abs=1e-12)
+        np.testing.assert_allclose(arm.surface.compute_normal(p), n_cf, rtol=0, atol=1e-12)
+        d = plant.disturbance(q, v)
+        want = pin.aba(model, data, q, v, tau + J_p.T @ f + d)
+        got = engine.acceleration(t, q, v, tau)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+        seen[depth > 0] += 1
+        # each term matters at this tolerance: a missing force or disturbance would show
+        assert np.abs(want - pin.aba(model, data, q, v, tau + J_p.T @ f)).max() > 1e-3
+        if depth > 0:
+            assert np.linalg.norm(f) > 0.5
+            assert np.abs(want - pin.aba(model, data, q, v, tau + d)).max() > 1e-3
+    assert seen[True] >= 5 and seen[False] >= 5, seen
+    np.testing.assert_array_equal(engine.state, state)  # acceleration leaves the state alone
+
+
+def test_engine_observation_is_the_kinematics_and_the_surface(arm):
+    plant = PythonPlant(arm)
+    engine = arm.engine
+    for t, q, v, _ in random_states(arm, 10, seed=5):
+        engine.reset(q, v)
+        got, want = engine.observe(t), plant.observe(t, q, v)
+        assert got.t == t
+        np.testing.assert_array_equal(got.q, q)
+        np.testing.assert_array_equal(got.qdot, v)
+        for name in ("position", "force", "x_c", "frame"):
+            np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=0,
+                                       atol=1e-9, err_msg=name)  # fmt: skip
+        assert got.f_n == pytest.approx(want.f_n, abs=1e-9)
+        assert got.depth == pytest.approx(want.depth, abs=1e-12)
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+def test_engine_step_integrates_that_acceleration(arm, integrator):
+    """engine.step(τ, n, h) is n RK4 (or semi-implicit Euler) steps of the same q̈."""
+    plant = PythonPlant(arm)
+    d = arm.scenario.plant.disturbance
+    engine = PinocchioEngine(arm.robot, arm.contact,
+                             InputDisturbance(arm.robot.nq, d.constant, d.position, d.velocity),
+                             integrator=integrator)  # fmt: skip
+    step = plant.rk4 if integrator == "rk4" else plant.euler
+    h, n_sub = 2.5e-4, 4
+    for t, q, v, tau in random_states(arm, 4, seed=11):
+        engine.reset(q, v)
+        assert engine.step(tau, n_sub, h, t) == 0
+        for _ in range(n_sub):
+            q, v = step(q, v, tau, h)
+        np.testing.assert_allclose(engine.q, q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(engine.qdot, v, rtol=0, atol=1e-9)
+
+
+# --------------------------------------------------------------------------------------------
+# (b) The sampled loop is the plain loop
+# --------------------------------------------------------------------------------------------
+
+
+def test_sampled_run_is_a_plain_python_loop():
+    """planar2, 0.3 s: per period observe → reference → controller.compute → hold τ over the
+    physics substeps (RK4 around pin.aba); q, q̇ and τ agree with the compiled loop to 1e-9."""
+    setup = setup_of(PLANAR2, task={"duration": 0.3})
+    sim = setup.scenario.simulation
+    assert setup.sensors.ideal  # what the controller sees is the truth
+    record = run_setup(setup).record
+    assert record.status == "ok", record.reason
+
+    plant = PythonPlant(setup)
+    T = 1.0 / sim.control_rate
+    n_sub = round(T / sim.physics_dt)
+    h = T / n_sub
+    N = round(setup.scenario.task.duration / T)
+    assert n_sub == 4 and N == 300
+    setup.controller.reset()
+    setup.reference.reset()
+    q, v = setup.q0.copy(), np.zeros(plant.n)
+    Q, V, TAU, FN, BETA = [], [], [], [], []
+    for k in range(N):
+        t = k * T
+        obs = plant.observe(t, q, v)
+        ref = setup.reference.step(t, obs, T)
+        cmd = setup.controller.compute(obs, ref, T)
+        Q.append(q)
+        V.append(v)
+        TAU.append(cmd.tau)
+        FN.append(obs.f_n)
+        BETA.append(cmd.signals["beta_hat"])
+        for _ in range(n_sub):
+            q, v = plant.rk4(q, v, cmd.tau, h)
+
+    np.testing.assert_allclose(record.t, np.arange(N) * T, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(record.q, np.array(Q), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(record.qdot, np.array(V), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(record.tau, np.array(TAU), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(record.f_n, np.array(FN), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(record.signal("adaptive.beta_hat"), np.array(BETA), rtol=0,
+                               atol=1e-9)  # fmt: skip
+    # a run that does something: it presses and moves
+    assert record.f_n.max() > 1.0 and np.ptp(record.q, axis=0).min() > 1e-3
+
+
+# --------------------------------------------------------------------------------------------
+# (c) The continuous mode is the T → 0 limit of the sampled mode
+# --------------------------------------------------------------------------------------------
+
+C_DURATION = 0.5  # [s]
+C_AFTER = 0.1  # [s]: the landing transient (f_n overshoots to ~17 N) is left out
+#: |f_n,sampled − f_n,continuous| / f_nd after C_AFTER at 1 kHz. The zero-order hold delays τ
+#: by T/2 on average, a first-order error in T; measured 1.6 % (0.033 N) at 1 kHz, 0.017 N
+#: at 2 kHz, halving again at 4 and 8 kHz.
+C_BOUND = 0.02
+
+
+@pytest.fixture(scope="module")
+def ur5_sampled():
+    """UR5, 0.5 s, the sampled law with its gains fixed (so the rate changes only the
+    discretization): (gain overrides, record at 1 kHz, record at 2 kHz)."""
+    base = setup_of(UR5, task={"duration": C_DURATION}, controller={"law": "sampled"})
+    gains = {k: v for k, v in base.gains.items() if k not in ("rough_inertia", "rated_torque")}
+    fixed = {"task": {"duration": C_DURATION}, "controller": {"law": "sampled", "gains": gains}}
+    s1 = run_setup(base).record
+    s2 = run_setup(setup_of(UR5, **fixed, simulation={"control_rate": 2000.0,
+                                                      "physics_dt": 5e-4})).record  # fmt: skip
+    assert s1.status == s2.status == "ok"
+    return fixed, base.controller.params, s1, s2
+
+
+@pytest.mark.parametrize("chunks", [1, None], ids=["one-chunk", "default-chunks"])
+def test_continuous_mode_agrees_with_sampled_mode(ur5_sampled, chunks):
+    """Same law and gains; continuous (Radau) vs sampled at 1 kHz: |Δf_n| ≤ 2 % f_nd after
+    0.1 s, and the difference halves from 1 kHz to 2 kHz (first order in T)."""
+    fixed, params, s1, s2 = ur5_sampled
+    setup = setup_of(UR5, **fixed, simulation={"mode": "continuous", "control_rate": 1000.0})
+    np.testing.assert_array_equal(setup.controller.params, params)  # the same law
+    sim = setup.scenario.simulation
+    c = simulate_continuous(
+        setup.engine, setup.controller, setup.reference, C_DURATION, sim.control_rate,
+        setup.q0, setup.coordinate_index, method=sim.solver, rtol=sim.rtol, atol=sim.atol,
+        **({} if chunks is None else {"chunks": chunks}),
+    )  # fmt: skip
+    assert c.status == "ok", c.reason
+    np.testing.assert_allclose(c.t, s1.t, rtol=0, atol=1e-12)
+    after = c.t >= C_AFTER
+    err1 = np.abs(s1.f_n - c.f_n)[after]
+    err2 = np.abs(s2.f_n[::2] - c.f_n)[after]
+    assert (err1 <= C_BOUND * c.f_nd[after]).all(), (err1 / c.f_nd[after]).max()
+    assert 0.35 < err2.max() / err1.max() < 0.65, (err1.max(), err2.max())
+
+
+def test_continuous_record_does_not_depend_on_chunks():
+    """Cutting the solve into chunks (for progress reports) must not change the solution.
+
+    Regression: each chunk once restarted at its end time from the state of the last recorded
+    sample before it, losing up to a record period per chunk (0.34 N of f_n on the UR5 run of
+    the test above, 10 % of f_nd, that did not shrink with T).
+    """
+    setup = setup_of(PLANAR2, task={"duration": 0.2}, controller={"type": "pd"},
+                     simulation={"mode": "continuous", "control_rate": 200.0})  # fmt: skip
+    runs = [simulate_continuous(setup.engine, setup.controller, setup.reference, 0.2, 200.0,
+                                setup.q0, setup.coordinate_index, rtol=1e-9, atol=1e-11,
+                                chunks=c) for c in (1, 8)]  # fmt: skip
+    np.testing.assert_allclose(runs[1].q, runs[0].q, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("name", "updates", "samples"),
+    [
+        (PLANAR2, {"task": {"duration": 0.01}}, 2),
+        ("planar2-line-unknown-stiffness",
+         {"task": {"duration": 0.2}, "sensors": {"force": {"noise_std": 0.0, "cutoff_hz": None}}},
+         40),
+    ],
+    ids=["two-samples", "online-planner"],
+)  # fmt: skip
+def test_continuous_mode_records_any_run(name, updates, samples):
+    """A run of fewer samples than ODE states, and one whose reference has a state (the online
+    planner's), are recorded like any other."""
+    setup = setup_of(name, **updates, simulation={"mode": "continuous", "control_rate": 200.0})
+    record = run_setup(setup).record
+    assert record.status == "ok", record.reason
+    assert record.t.size == samples
+    assert all(np.isfinite(a).all() for a in record.arrays().values())
+    assert record.f_n[-1] > 0
+
+
+# --------------------------------------------------------------------------------------------
+# (d) The loop serves a controller it has never seen
+# --------------------------------------------------------------------------------------------
+
+
+@jit
+def _pidff_torque(p, s, obs, ref, tau, sig):
+    """τ_i = −K_P e1 − K_D e2 − K_I ∫e1 + b_i (a constant feedforward, no gravity model)."""
+    n = int(p[0])
+    for i in range(n):
+        e1 = obs[1 + i] - ref[i]
+        e2 = obs[1 + n + i] - ref[n + i]
+        tau[i] = -p[1 + i] * e1 - p[1 + n + i] * e2 - p[1 + 2 * n + i] * s[i] + p[1 + 3 * n + i]
+        if sig.size > 0:
+            sig[i] = e1
+            sig[n + i] = s[i]
+
+
+@kernel(CONTROL_OUTPUT)
+def pidff_output(p, s, obs, ref, tau, sig):
+    _pidff_torque(p, s, obs, ref, tau, sig)
+    return 0
+
+
+@kernel(CONTROL_STEP)
+def pidff_step(p, s, obs, ref, dt, tau, sig):
+    _pidff_torque(p, s, obs, ref, tau, sig)
+    n = int(p[0])
+    for i in range(n):
+        s[i] = s[i] + dt * (obs[1 + i] - ref[i])
+    return 0
+
+
+@kernel(CONTROL_DERIVATIVE)
+def pidff_derivative(p, s, obs, ref, ds):
+    n = int(p[0])
+    for i in range(n):
+        ds[i] = obs[1 + i] - ref[i]
+    return 0
+
+
+class FeedforwardPID(Controller):
+    """A controller that adcc does not ship: PID with a constant feedforward, with a state
+    (∫e1) and signals (e1 and ∫e1 at the instant)."""
+
+    name = "test_feedforward_pid"
+    namespace = "pidff"
+    model_knowledge = "nothing"
+    signal_units: ClassVar[dict[str, str]] = {"e1": "rad", "integral": "rad·s"}
+    step_kernel = pidff_step
+    output_kernel = pidff_output
+    derivative_kernel = pidff_derivative
+    gain_names = ("kp", "kd")
+
+    def __init__(self, kp, kd, ki, bias):
+        self.kp, self.kd, self.ki, self.bias = (np.asarray(x, float) for x in (kp, kd, ki, bias))
+        super().__init__(self.kp.size)
+
+    @classmethod
+    def from_gains(cls, gains):
+        return cls(gains.kp, gains.kd, 2.0 * gains.kp, np.full(gains.n, 0.3))
+
+    def compute_params(self):
+        return np.concatenate([[float(self.n)], self.kp, self.kd, self.ki, self.bias])
+
+    def compute_initial_state(self):
+        return np.zeros(self.n)
+
+    def signal_shapes(self):
+        return {"e1": (self.n,), "integral": (self.n,)}
+
+
+def _pidff_expected(record, ctrl: FeedforwardPID, T: float | None):
+    """τ of the law from the record's q, q_d, q̇, q̇_d (∫e1 by its Euler sum, or as recorded)."""
+    e1 = record.q - record.q_d
+    e2 = record.qdot - record.qdot_d
+    if T is None:
+        integral = record.signal("pidff.integral")
+    else:
+        integral = np.vstack([np.zeros((1, ctrl.n)), np.cumsum(T * e1, axis=0)[:-1]])
+    return e1, integral, -ctrl.kp * e1 - ctrl.kd * e2 - ctrl.ki * integral + ctrl.bias
+
+
+def test_new_controller_runs_through_the_unchanged_loop():
+    setup = setup_of(PLANAR2, task={"duration": 0.3})
+    sim = setup.scenario.simulation
+    ctrl = FeedforwardPID(setup.gains["kp"], setup.gains["kd"], [400.0, 40.0], [0.5, -0.3])
+    loop = compiled_loop()
+    record = simulate_sampled(setup.engine, ctrl, setup.reference, setup.sensors,
+                              setup.scenario.task.duration, sim.control_rate, sim.physics_dt,
+                              setup.q0, setup.coordinate_index)  # fmt: skip
+    assert compiled_loop() is loop and len(loop.signatures) == 1  # no new specialization
+    assert record.status == "ok", record.reason
+    N = round(setup.scenario.task.duration * sim.control_rate)
+    assert record.t.size == N
+    e1, integral, tau = _pidff_expected(record, ctrl, 1.0 / sim.control_rate)
+    np.testing.assert_allclose(record.tau, tau, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(record.signal("pidff.e1"), e1, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(record.signal("pidff.integral"), integral, rtol=0, atol=1e-12)
+    assert record.units["pidff.integral"] == "rad·s"
+    assert not any(k.startswith("adaptive.") for k in record.signals)
+    assert np.abs(integral[-1]).max() > 0  # the state was used
+    assert np.isfinite(record.q).all() and np.abs(record.q - record.q_d).max() < 0.05
+
+
+@pytest.mark.parametrize("mode", ["sampled", "continuous"])
+def test_new_controller_from_the_registry(monkeypatch, mode):
+    """Registered under a new type name, it runs from a scenario file in both modes."""
+    monkeypatch.setitem(CONTROLLERS, FeedforwardPID.name, FeedforwardPID)
+    setup = setup_of(PLANAR2, task={"duration": 0.2},
+                     controller={"type": FeedforwardPID.name, "gains": {"kp": [3000.0, 300.0]}},
+                     simulation={"mode": mode, "control_rate": 1000.0})  # fmt: skip
+    ctrl = setup.controller
+    assert isinstance(ctrl, FeedforwardPID)
+    np.testing.assert_array_equal(ctrl.kp, [3000.0, 300.0])
+    result = run_setup(setup)
+    record = result.record
+    assert record.status == "ok", record.reason
+    assert record.info["mode"] == mode and record.t.size == 200
+    assert all(np.isfinite(a).all() for a in record.arrays().values())
+    # continuous: τ is the law at the recorded state; sampled: also the Euler sum of ∫e1
+    T = 1e-3 if mode == "sampled" else None
+    _, _, tau = _pidff_expected(record, ctrl, T)
+    np.testing.assert_allclose(record.tau, tau, rtol=0, atol=1e-9)
+    assert result.metrics["max_torque"] == pytest.approx(np.abs(record.tau).max())
+
+
+# --------------------------------------------------------------------------------------------
+# (e) Determinism, (f) divergence
+# --------------------------------------------------------------------------------------------
+
+
+def _assert_identical(a, b):
+    arrays_a, arrays_b = a.arrays(), b.arrays()
+    assert arrays_a.keys() == arrays_b.keys()
+    for key, arr in arrays_a.items():
+        np.testing.assert_array_equal(arr, arrays_b[key], err_msg=key)
+        assert arr.dtype == arrays_b[key].dtype, key
+    assert (a.status, a.reason, a.stop_time) == (b.status, b.reason, b.stop_time)
+    assert a.units == b.units
+    drop = ("wall_time",)
+    assert {k: v for k, v in a.info.items() if k not in drop} == {
+        k: v for k, v in b.info.items() if k not in drop
+    }
+
+
+def test_runs_are_bit_identical():
+    """The same setup twice, and a setup rebuilt from the same scenario: identical records,
+    with a noisy filtered force sensor and the online planner (states in every part)."""
+    scn = scenario("planar2-line-unknown-stiffness", task={"duration": 0.3})
+    setup = build_setup(scn)
+    first = run_setup(setup).record
+    second = run_setup(setup).record
+    third = run_setup(build_setup(scn)).record
+    assert first.status == "ok", first.reason
+    # the randomness and the parts' states are really exercised
+    assert np.abs(first.signal("sensor.f_n") - first.f_n).max() > 1e-3
+    assert np.ptp(first.signal("generator.depth_d")) > 0
+    _assert_identical(first, second)
+    _assert_identical(first, third)
+
+
+DIVERGING = {
+    "task": {"duration": 1.0},
+    "controller": {"type": "pd", "gains": {"kp": 3.0e3, "kd": 30.0}},
+    "simulation": {"integrator": "euler", "control_rate": 100.0, "physics_dt": 0.01},
+}
+
+
+@pytest.mark.parametrize(
+    ("v_max", "reason"),
+    [(None, STATUS_REASONS[2]), (np.inf, STATUS_REASONS[1])],
+    ids=["runaway", "non-finite"],
+)
+def test_divergence_is_a_result(v_max, reason):
+    """PD gains 60× (joint 1) and 600× (joint 2) the default design at 100 Hz, far beyond what a
+    10 ms semi-implicit Euler step holds: the run stops with status "diverged", the reason and
+    the time, and the record ends there, finite. v_max = inf lets it run on to inf / NaN."""
+    setup = setup_of(PLANAR2, **DIVERGING)
+    sim = setup.scenario.simulation
+    T = 1.0 / sim.control_rate
+    runs = [simulate_sampled(setup.engine, setup.controller, setup.reference, setup.sensors,
+                             1.0, sim.control_rate, sim.physics_dt, setup.q0,
+                             setup.coordinate_index,
+                             v_max=None if v_max is None else np.full(2, v_max))
+            for _ in range(2)]  # fmt: skip
+    r = runs[0]
+    assert r.status == "diverged"
+    assert r.reason == reason
+    assert r.stop_time is not None and 0.0 < r.stop_time < 1.0
+    m = r.t.size
+    assert 3 <= m < 100
+    # the last period recorded is the one whose step went bad
+    assert r.t[-1] + T == pytest.approx(r.stop_time, abs=1e-12)
+    for key, arr in r.arrays().items():
+        assert arr.shape[0] == m, key
+        assert np.isfinite(arr).all(), key
+    assert np.abs(r.qdot).max() > 1.0  # it was on its way out
+    _assert_identical(r, runs[1])  # and diverges the same way every time
+
+
+def test_divergence_through_run_setup():
+    result = run_setup(setup_of(PLANAR2, **DIVERGING))
+    r = result.record
+    assert r.status == "diverged" and r.reason in STATUS_REASONS.values()
+    assert r.t[-1] < r.stop_time < 1.0
+    assert np.isfinite(result.metrics["max_torque"])
+
+
+_FALLBACK_RUN = """
+import json, sys
+import numpy as np
+from adcc.engines import dynamics
+from adcc.run import run_setup
+from adcc.scenario import build_setup, merge_updates, parse_scenario
+import yaml
+data = yaml.safe_load(open(sys.argv[1]).read())
+merge_updates(data, {"task": {"duration": 0.2}})
+res = run_setup(build_setup(parse_scenario(data)))
+print(json.dumps({"backend": dynamics.backend(), "dynamics": res.record.info["dynamics"],
+                  "q": res.record.q.tolist(), "tau": res.record.tau.tolist()}))
+"""
+
+
+def test_the_same_loop_runs_on_the_python_dynamics_fallback(tmp_path):
+    """Without the shim (no compiler at install time) the same compiled loop runs on
+    Pinocchio's Python bindings, says so, and gives the same run."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    path = SCENARIOS / f"{PLANAR2}.yaml"
+    env = dict(os.environ, ADCC_DYNAMICS="python")
+    out = subprocess.run([sys.executable, "-c", _FALLBACK_RUN, str(path)], env=env,
+                         capture_output=True, text=True, timeout=300, check=True)  # fmt: skip
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["backend"] == "python" and got["dynamics"] == "python"
+    res = run_setup(setup_of(PLANAR2, task={"duration": 0.2}))
+    assert res.record.info["dynamics"] == "shim"
+    np.testing.assert_allclose(np.array(got["q"]), res.record.q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.array(got["tau"]), res.record.tau, rtol=0, atol=1e-6)
