@@ -106,6 +106,14 @@ def _cmd_run(args) -> int:
     _check_out(out)
     result = run_setup(setup, _Progress(f"adcc run {name}", not args.quiet))
     write_results(result, out, plots=not args.no_plots)
+    if result.record.info.get("dynamics") == "python":
+        from adcc.engines import dynamics
+
+        sys.stderr.write(
+            "adcc: warning: Pinocchio is called through its Python bindings "
+            f"({dynamics.fallback_reason()}); the run is slower than with the compiled shim "
+            "(reinstall with a C++ compiler: pip install .)\n"
+        )
     damped = result.record.info.get("damped_steps")
     if damped:
         sys.stderr.write(

@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from adcc._jit import jit
+from adcc._jit import inline
 
 
 class Observation(NamedTuple):
@@ -80,50 +80,50 @@ class Command(NamedTuple):
     signals: dict
 
 
-@jit
+@inline
 def observation_size(n):
     """Length of the flat Observation of an n-joint arm."""
     return 2 * n + 20
 
 
-@jit
+@inline
 def reference_size(n):
     """Length of the flat Reference of an n-joint arm."""
     return 2 * n + 4
 
 
 # offsets of the flat Observation (functions of n, usable in compiled code)
-@jit
+@inline
 def obs_force(n):
     """Offset of f (3) in the flat Observation."""
     return 1 + 2 * n
 
 
-@jit
+@inline
 def obs_fn(n):
     """Offset of f_n in the flat Observation."""
     return 4 + 2 * n
 
 
-@jit
+@inline
 def obs_frame(n):
     """Offset of R_s (9) in the flat Observation."""
     return 5 + 2 * n
 
 
-@jit
+@inline
 def obs_xc(n):
     """Offset of x_c (2) in the flat Observation."""
     return 14 + 2 * n
 
 
-@jit
+@inline
 def obs_depth(n):
     """Offset of δ in the flat Observation."""
     return 16 + 2 * n
 
 
-@jit
+@inline
 def obs_position(n):
     """Offset of p (3) in the flat Observation."""
     return 17 + 2 * n

@@ -26,14 +26,14 @@ import math
 
 import numpy as np
 
-from adcc._jit import jit
+from adcc._jit import inline
 
 JOINT_PARAMS = 27
 JOINT_STATE = 8
 JOINT_OUTPUT = 5
 
 
-@jit
+@inline
 def compute_sliding_variable(e1, e2, gamma, integral, integral_rate):
     """z = e1 + γ e2 + κ_I ∫e1 dt [rad].
 
@@ -52,7 +52,7 @@ def compute_sliding_variable(e1, e2, gamma, integral, integral_rate):
     return e1 + gamma * e2 + integral_rate * integral
 
 
-@jit
+@inline
 def compute_rho(beta_hat, d_hat, q_d, v_d, q, v):
     """Compensation magnitude ρ̂_i = β̂_iᵀ w(ξ_d,i) + d̂_iᵀ φ_i [N·m], eq. (3.13).
 
@@ -69,7 +69,7 @@ def compute_rho(beta_hat, d_hat, q_d, v_d, q, v):
             + (beta_hat[2] * abs(v_d) + d_hat[2] * abs(v)))  # fmt: skip
 
 
-@jit
+@inline
 def compute_effective_epsilon(epsilon, rho, gain_limit):
     """Boundary-layer parameter actually used: ε_eff = max(ε_i, ρ̂_i² / k_max,i) [N·m·rad].
 
@@ -81,7 +81,7 @@ def compute_effective_epsilon(epsilon, rho, gain_limit):
     return max(epsilon, rho * rho / gain_limit)
 
 
-@jit
+@inline
 def compute_compensation(z, rho, epsilon):
     """Smoothed sliding compensation u_i, eq. (3.13) with the sign corrected [N·m].
 
@@ -96,7 +96,7 @@ def compute_compensation(z, rho, epsilon):
     return -rho * rho * z / max(epsilon, rho * abs(z))
 
 
-@jit
+@inline
 def compute_projection(estimate, rate, upper):
     """Projection of an adaptive law onto the interval [0, upper].
 
@@ -108,7 +108,7 @@ def compute_projection(estimate, rate, upper):
     return rate
 
 
-@jit
+@inline
 def compute_integral_rate(integral, e1, integral_rate, limit):
     """d/dt ∫e1 with anti-windup: zero when |κ_I ∫e1| is at ``limit`` [rad] and e1 pushes out."""
     a = integral_rate * integral
@@ -117,7 +117,7 @@ def compute_integral_rate(integral, e1, integral_rate, limit):
     return e1
 
 
-@jit
+@inline
 def clip_integral(integral, integral_rate, limit):
     """∫e1 clipped so that |κ_I ∫e1| ≤ limit (after an Euler step that overshot it)."""
     if integral_rate <= 0:
@@ -126,7 +126,7 @@ def clip_integral(integral, integral_rate, limit):
     return min(max(integral, -bound), bound)
 
 
-@jit
+@inline
 def joint_output(jp, js, q, v, q_d, v_d, out):
     """One joint's torque at its current state (3.5), (3.13); the state is not changed.
 
@@ -150,7 +150,7 @@ def joint_output(jp, js, q, v, q_d, v_d, out):
     out[4] = eps
 
 
-@jit
+@inline
 def joint_rates(jp, js, q, v, q_d, v_d, z, ds):
     """Time derivative of one joint's state: (3.15), (3.16), (3.14) and the integral.
 
@@ -186,7 +186,7 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, ds):
     ds[7] = compute_integral_rate(js[7], q - q_d, jp[25], jp[26])
 
 
-@jit
+@inline
 def joint_step(jp, js, q, v, q_d, v_d, dt, out, ds):
     """One sampled control period of one joint: the torque to hold, then advance the state.
 

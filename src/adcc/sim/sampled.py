@@ -41,7 +41,7 @@ def simulate_sampled(
     v0: np.ndarray | None = None,
     v_max: np.ndarray | None = None,
     progress: Callable[[float], None] | None = None,
-    chunks: int = 50,
+    chunks: int | None = None,
 ) -> RunRecord:
     """Run the sampled loop for ``duration`` seconds.
 
@@ -60,7 +60,10 @@ def simulate_sampled(
         v_max: Joint speeds (n,) [rad/s] beyond which the run is stopped as diverged
             (default 100 rad/s: no arm moves that fast).
         progress: Called with the completed fraction between chunks.
-        chunks: Number of chunks the run is cut into for progress reports.
+        chunks: Number of chunks the run is cut into for progress reports (default: 1 without
+            a progress callback, else 10). Each call of the compiled loop from Python costs
+            about 0.2 ms (numba resolves the five first-class functions), so a few chunks are
+            cheap and many are not.
 
     Returns:
         The record at the control instants t_k = k T; ``status`` is ``"diverged"`` (with the
@@ -92,6 +95,8 @@ def simulate_sampled(
             engine.observe_kernel.dispatcher)  # fmt: skip
     wall0 = time.perf_counter()
     done = 0
+    if chunks is None:
+        chunks = 1 if progress is None else 10
     bounds = np.linspace(0, N, min(chunks, N) + 1).astype(int)
     for k0, k1 in itertools.pairwise(bounds):
         done = loop(*laws, controller.params, controller.state, reference.params,

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 
-from adcc._jit import jit
+from adcc._jit import inline, jit
 
 __all__ = [
     "CYLINDER",
@@ -74,7 +74,7 @@ _NAN = math.nan
 # Per shape: scalars in, tuples out (no array views, so they inline cheaply into any caller).
 
 
-@jit
+@inline
 def plane_depth_normal(sp, x, y, z):
     """Plane depth ``δ = (point - r)·n_out`` [m] and the (constant) normal."""
     nx = sp[4]
@@ -83,7 +83,7 @@ def plane_depth_normal(sp, x, y, z):
     return (sp[1] - x) * nx + (sp[2] - y) * ny + (sp[3] - z) * nz, nx, ny, nz
 
 
-@jit
+@inline
 def plane_coordinates(sp, x, y, z):
     """Plane coordinates ``((r - point)·t1, (r - point)·t2)`` [m]."""
     dx = x - sp[1]
@@ -108,7 +108,7 @@ def plane_chart(sp, a, b):
 # ---------------------------------------------------------------------------------- sphere
 
 
-@jit
+@inline
 def sphere_depth_normal(sp, x, y, z):
     """Sphere depth ``R - ‖r - c‖`` [m] and normal ``(r - c)/‖r - c‖`` (``+z`` at the centre)."""
     dx = x - sp[1]
@@ -121,7 +121,7 @@ def sphere_depth_normal(sp, x, y, z):
     return sp[4] - dist, dx * inv, dy * inv, dz * inv
 
 
-@jit
+@inline
 def sphere_coordinates(sp, x, y, z):
     """Sphere arc-length coordinates ``(R·a, R·b)`` [m] (``(0, 0)`` at the centre)."""
     dx = x - sp[1]
@@ -154,7 +154,7 @@ def sphere_chart(sp, xc1, xc2):
 # ---------------------------------------------------------------------------------- cylinder
 
 
-@jit
+@inline
 def _cylinder_radial(sp, x, y, z):
     """Axial position ``s`` [m] and radial vector ``v`` [m] of ``r``: ``(s, vx, vy, vz)``."""
     wx = x - sp[1]
@@ -167,7 +167,7 @@ def _cylinder_radial(sp, x, y, z):
     return s, wx - s * ux, wy - s * uy, wz - s * uz
 
 
-@jit
+@inline
 def cylinder_depth_normal(sp, x, y, z):
     """Cylinder depth ``R - ρ`` [m] and radial normal ``v/‖v‖`` (``e1`` on the axis)."""
     _, vx, vy, vz = _cylinder_radial(sp, x, y, z)
@@ -178,7 +178,7 @@ def cylinder_depth_normal(sp, x, y, z):
     return sp[13] - rho, vx * inv, vy * inv, vz * inv
 
 
-@jit
+@inline
 def cylinder_coordinates(sp, x, y, z):
     """Cylinder coordinates ``(R·θ, s)`` [m] with ``θ = atan2(v·e2, v·e1)``."""
     s, vx, vy, vz = _cylinder_radial(sp, x, y, z)
@@ -210,7 +210,7 @@ def cylinder_chart(sp, xc1, s):
 # ---------------------------------------------------------------------------------- dispatch
 
 
-@jit
+@inline
 def _depth_normal(sp, x, y, z):
     """``(δ, n_x, n_y, n_z)`` of any shape (NaN for an unknown shape id)."""
     kind = sp[0]
@@ -223,7 +223,7 @@ def _depth_normal(sp, x, y, z):
     return _NAN, _NAN, _NAN, _NAN
 
 
-@jit
+@inline
 def _coordinates(sp, x, y, z):
     """``(x_c1, x_c2)`` of any shape (NaN for an unknown shape id)."""
     kind = sp[0]
@@ -250,7 +250,7 @@ def _chart(sp, xc1, xc2):
     return v, v, v, v, v, v
 
 
-@jit
+@inline
 def surface_depth_normal(sp, r, n_out):
     """Contact depth and outward unit normal (:meth:`Surface.compute_depth_and_normal`).
 
@@ -266,7 +266,7 @@ def surface_depth_normal(sp, r, n_out):
     return depth
 
 
-@jit
+@inline
 def surface_coordinates(sp, r, xc_out):
     """Surface coordinates of the surface point nearest ``r`` (:meth:`compute_coordinates`).
 

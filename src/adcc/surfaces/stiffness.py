@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from adcc._jit import jit
+from adcc._jit import inline
 from adcc.exceptions import ConfigError
 
 __all__ = ["KP_SIZE", "PatchStiffness", "constant_stiffness_params", "stiffness_at"]
@@ -28,7 +28,7 @@ __all__ = ["KP_SIZE", "PatchStiffness", "constant_stiffness_params", "stiffness_
 KP_SIZE = 7
 
 
-@jit
+@inline
 def stiffness_at(kp, xc):
     """Contact stiffness k_f at surface coordinates ``x_c``.
 
