@@ -30,6 +30,8 @@ RUN_KEYS = ("status", "scenario", "adcc_version", "mode", "controller", "model_k
             "engine", "backend", "dynamics")  # fmt: skip
 #: Gains that make the planar2 run blow up within a few control periods.
 DIVERGING_GAINS = {"kp": 1.0e9, "kd": 1.0e3}
+#: Without actuator limits (with them, the drives' saturation keeps such gains finite).
+NO_LIMITS = {"actuators": {"torque_limit": None}}
 
 
 def call(argv: list[str]) -> tuple[int, str, str]:
@@ -518,7 +520,8 @@ def diverged_run(tmp_path_factory):
     """A planar2 run with absurd gains: (exit code, stdout, stderr, out dir, duration)."""
     root = tmp_path_factory.mktemp("diverged_run")
     duration = 0.1
-    data = short_scenario(PLANAR2, {"controller.gains": DIVERGING_GAINS}, duration=duration)
+    data = short_scenario(PLANAR2, {"controller.gains": DIVERGING_GAINS, **NO_LIMITS},
+                          duration=duration)  # fmt: skip
     out = root / "out"
     rc, stdout, stderr = call(["run", str(write_yaml(root / "div.yaml", data)), "--out",
                                str(out), "--quiet"])  # fmt: skip
@@ -568,7 +571,8 @@ def test_diverged_run_timeseries_ends_at_the_stop(diverged_run):
 
 
 def test_diverged_run_without_quiet_ends_with_the_one_line(make_scenario, tmp_path):
-    scenario = make_scenario(edits={"controller.gains": DIVERGING_GAINS}, duration=0.1)
+    scenario = make_scenario(edits={"controller.gains": DIVERGING_GAINS, **NO_LIMITS},
+                             duration=0.1)  # fmt: skip
     rc, _, stderr = call(["run", str(scenario), "--out", str(tmp_path / "o"), "--no-plots"])
     assert rc == 3
     assert "Traceback" not in stderr

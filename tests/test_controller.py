@@ -49,8 +49,9 @@ projection = np.vectorize(law.compute_projection, otypes=[float])
 sliding_variable = np.vectorize(law.compute_sliding_variable, otypes=[float])
 
 
-def _gains6(law_name: str = "sampled") -> AdaptiveGains:
-    return default_gains(ROUGH6, RATED6, PERIOD, law=law_name)
+def _gains6(law_name: str = "sampled", torque_limit=None) -> AdaptiveGains:
+    """The default design of the rough 6-joint arm; τ_max = the rated torques by default."""
+    return default_gains(ROUGH6, RATED6, PERIOD, law=law_name, torque_limit=torque_limit)
 
 
 def _random_signals(rng: np.random.Generator, n: int, scale: float = 0.2):
@@ -102,13 +103,14 @@ def _joint_params(**kw) -> np.ndarray:
         "gain_limit": np.inf,
         "integral_rate": 0.0,
         "integral_limit": np.inf,
+        "torque_limit": np.inf,
     } | kw
     return law.pack_joint_params(g)
 
 
-def _joint_rates(jp, js, q, v, q_d, v_d, z):
+def _joint_rates(jp, js, q, v, q_d, v_d, z, saturated=False):
     ds = np.full(law.JOINT_STATE, np.nan)
-    law.joint_rates(jp, np.ascontiguousarray(js, dtype=float), q, v, q_d, v_d, z, ds)
+    law.joint_rates(jp, np.ascontiguousarray(js, dtype=float), q, v, q_d, v_d, z, saturated, ds)
     return ds
 
 
@@ -128,12 +130,15 @@ def _reference_compensation(z, rho, eps):
 def _reference_step(g: AdaptiveGains, state, q, v, q_d, v_d, dt):
     """One sampled step of the whole controller, joint by joint, in plain Python floats.
 
-    Returns (tau, new_state) with state = (beta_hat (n, 3), d_hat (n, 3), epsilon (n,),
-    integral (n,)); the integral sliding variable z = e1 + γ e2 + κ_I ∫e1 with anti-windup.
+    Returns (tau, new_state, saturated) with state = (beta_hat (n, 3), d_hat (n, 3),
+    epsilon (n,), integral (n,)); the integral sliding variable z = e1 + γ e2 + κ_I ∫e1 with
+    anti-windup. A joint whose law asks for more than τ_max applies ±τ_max and integrates
+    neither its estimates nor ∫e1 in that step (ε decays all the same).
     """
     beta, dhat, eps, integ = (np.array(a, dtype=float) for a in state)
     n = g.n
     tau = np.empty(n)
+    saturated = np.zeros(n, dtype=bool)
     nb, nd, ne, ni = beta.copy(), dhat.copy(), eps.copy(), integ.copy()
     for i in range(n):
         e1, e2 = q[i] - q_d[i], v[i] - v_d[i]
@@ -146,10 +151,15 @@ def _reference_step(g: AdaptiveGains, state, q, v, q_d, v_d, dt):
             u = -rho * rho * z / eps_eff
         else:
             u = -rho * math.copysign(1.0, z)
-        tau[i] = u - g.kp[i] * e1 - g.kd[i] * e2
+        wanted = u - g.kp[i] * e1 - g.kd[i] * e2
+        limit = g.torque_limit[i]
+        saturated[i] = abs(wanted) > limit
+        tau[i] = math.copysign(limit, wanted) if saturated[i] else wanted
+        hold = 0.0 if saturated[i] else 1.0  # conditional integration
         for k in range(3):
             rb = g.gain_beta[i, k] * abs(z) * w[k] - g.sigma[i] * (beta[i, k] - g.beta0[i, k])
             rd = g.gain_d[i, k] * abs(z) * phi[k] - g.sigma[i] * (dhat[i, k] - g.d0[i, k])
+            rb, rd = hold * rb, hold * rd
             if (beta[i, k] <= 0 and rb < 0) or (beta[i, k] >= g.upper_beta[i, k] and rb > 0):
                 rb = 0.0
             if (dhat[i, k] <= 0 and rd < 0) or (dhat[i, k] >= g.upper_d[i, k] and rd > 0):
@@ -159,11 +169,11 @@ def _reference_step(g: AdaptiveGains, state, q, v, q_d, v_d, dt):
         ne[i] = eps[i] * math.exp(-g.epsilon_decay[i] * dt)
         a = g.integral_rate[i] * integ[i]
         windup = (a >= g.integral_limit[i] and e1 > 0) or (a <= -g.integral_limit[i] and e1 < 0)
-        ni[i] = integ[i] + dt * (0.0 if windup else e1)
+        ni[i] = integ[i] + dt * (0.0 if windup or saturated[i] else e1)
         if g.integral_rate[i] > 0:  # clipped to |κ_I ∫e1| ≤ limit after the step
             b = g.integral_limit[i] / g.integral_rate[i]
             ni[i] = min(max(ni[i], -b), b)
-    return tau, (nb, nd, ne, ni)
+    return tau, (nb, nd, ne, ni), saturated
 
 
 # --------------------------------------------------------------------- compensation (3.13)
@@ -363,36 +373,44 @@ def test_projection_zeroes_only_rates_that_leave_the_box():
 # --------------------------------------------------------------------- the controller
 
 
-def test_controller_step_matches_independent_reference():
-    """Torque (3.5) and the Euler/exact state update, against a per-joint reference."""
-    for law_name in ("paper", "sampled"):
-        g = _gains6(law_name)
-        rng = np.random.default_rng(10)
-        ctrl = AdaptiveDecentralizedController(g)
-        state = (g.beta0, g.d0, g.epsilon0, np.zeros(g.n))
-        for _ in range(60):
-            q, v, q_d, v_d = _random_signals(rng, g.n)
-            dt = rng.uniform(0.5e-3, 2e-3)
-            tau_ref, state = _reference_step(g, state, q, v, q_d, v_d, dt)
-            ctrl_integral_before = ctrl.integral.copy()
-            out = _step(ctrl, q, v, q_d, v_d, dt)
-            sig = out.signals
-            np.testing.assert_allclose(out.tau, tau_ref, rtol=1e-12, atol=1e-12)
-            z_ref = (q - q_d) + g.gamma * (v - v_d) + g.integral_rate * ctrl_integral_before
-            np.testing.assert_allclose(sig["z"], z_ref, rtol=1e-12, atol=1e-15)
-            np.testing.assert_allclose(
-                out.tau, sig["u"] - g.kp * (q - q_d) - g.kd * (v - v_d), rtol=1e-14, atol=1e-12
-            )
-            np.testing.assert_allclose(ctrl.beta_hat, state[0], rtol=1e-12, atol=1e-12)
-            np.testing.assert_allclose(ctrl.d_hat, state[1], rtol=1e-12, atol=1e-12)
-            np.testing.assert_allclose(ctrl.epsilon, state[2], rtol=1e-12, atol=0)
-            np.testing.assert_allclose(ctrl.integral, state[3], rtol=1e-12, atol=1e-15)
-            # The recorded estimates are those after the step.
-            np.testing.assert_array_equal(sig["beta_hat"], ctrl.beta_hat)
-            np.testing.assert_array_equal(sig["d_hat"], ctrl.d_hat)
-        assert np.any(ctrl.beta_hat > g.beta0)  # the estimates did adapt
-        if law_name == "sampled":
-            assert np.any(g.integral_rate > 0) and np.any(ctrl.integral != 0)
+@pytest.mark.parametrize("law_name", ["paper", "sampled"])
+@pytest.mark.parametrize("limit", ["none", "rated"])
+def test_controller_step_matches_independent_reference(law_name, limit):
+    """Torque (3.5) and the Euler/exact state update, against a per-joint reference; with
+    τ_max = the rated torques some joints saturate (clipped τ, estimates and ∫e1 held)."""
+    g = _gains6(law_name, torque_limit=np.inf if limit == "none" else None)
+    rng = np.random.default_rng(10)
+    ctrl = AdaptiveDecentralizedController(g)
+    state = (g.beta0, g.d0, g.epsilon0, np.zeros(g.n))
+    saturations = np.zeros(g.n, dtype=int)
+    for _ in range(60):
+        q, v, q_d, v_d = _random_signals(rng, g.n)
+        dt = rng.uniform(0.5e-3, 2e-3)
+        tau_ref, state, saturated = _reference_step(g, state, q, v, q_d, v_d, dt)
+        saturations += saturated
+        ctrl_integral_before = ctrl.integral.copy()
+        out = _step(ctrl, q, v, q_d, v_d, dt)
+        sig = out.signals
+        np.testing.assert_allclose(out.tau, tau_ref, rtol=1e-12, atol=1e-12)
+        z_ref = (q - q_d) + g.gamma * (v - v_d) + g.integral_rate * ctrl_integral_before
+        np.testing.assert_allclose(sig["z"], z_ref, rtol=1e-12, atol=1e-15)
+        wanted = sig["u"] - g.kp * (q - q_d) - g.kd * (v - v_d)
+        np.testing.assert_allclose(out.tau, np.clip(wanted, -g.torque_limit, g.torque_limit),
+                                   rtol=1e-14, atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(ctrl.beta_hat, state[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ctrl.d_hat, state[1], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ctrl.epsilon, state[2], rtol=1e-12, atol=0)
+        np.testing.assert_allclose(ctrl.integral, state[3], rtol=1e-12, atol=1e-15)
+        # The recorded estimates are those after the step.
+        np.testing.assert_array_equal(sig["beta_hat"], ctrl.beta_hat)
+        np.testing.assert_array_equal(sig["d_hat"], ctrl.d_hat)
+    assert np.any(ctrl.beta_hat > g.beta0)  # the estimates did adapt
+    if law_name == "sampled":
+        assert np.any(g.integral_rate > 0) and np.any(ctrl.integral != 0)
+    if limit == "none":
+        assert not saturations.any()
+    else:  # both branches exercised (measured: 40–55 of 60 steps on joints 1–5)
+        assert (saturations >= 10).sum() >= 3 and np.all(saturations < 60), saturations.tolist()
 
 
 def _independent_params(g: AdaptiveGains) -> np.ndarray:
@@ -402,7 +420,7 @@ def _independent_params(g: AdaptiveGains) -> np.ndarray:
         rows.append(np.r_[g.kp[i], g.kd[i], g.gamma, g.gain_beta[i], g.gain_d[i],
                           g.epsilon_decay[i], g.epsilon0[i], g.beta0[i], g.d0[i], g.sigma[i],
                           g.upper_beta[i], g.upper_d[i], g.gain_limit[i], g.integral_rate[i],
-                          g.integral_limit[i]])  # fmt: skip
+                          g.integral_limit[i], g.torque_limit[i]])  # fmt: skip
     return np.concatenate(rows)
 
 
@@ -437,8 +455,11 @@ def test_controller_holds_no_model():
 
 @pytest.mark.parametrize("law_name", ["paper", "sampled"])
 def test_controller_is_decentralized(law_name):
-    """τ_i and joint i's states depend on q_i, q̇_i, q_d,i, q̇_d,i only (bit for bit)."""
-    g = _gains6(law_name)
+    """τ_i and joint i's states depend on q_i, q̇_i, q_d,i, q̇_d,i only (bit for bit).
+
+    Without a torque limit, so that every perturbation moves τ_i (a saturated joint's τ_i is
+    ±τ_max whatever its signals; the saturated case is in test_actuators.py)."""
+    g = _gains6(law_name, torque_limit=np.inf)
     n = g.n
     rng = np.random.default_rng(12)
     ctrl = AdaptiveDecentralizedController(g)
@@ -569,9 +590,9 @@ def test_state_round_trip_and_layout():
     np.testing.assert_allclose(
         sig["u"], _reference_compensation(sig["z"], sig["rho"], sig["epsilon"]), rtol=1e-13
     )
-    np.testing.assert_allclose(
-        out.tau, sig["u"] - g.kp * (q - q_d) - g.kd * (v - v_d), rtol=1e-14, atol=1e-12
-    )
+    wanted = sig["u"] - g.kp * (q - q_d) - g.kd * (v - v_d)
+    np.testing.assert_allclose(out.tau, np.clip(wanted, -g.torque_limit, g.torque_limit),
+                               rtol=1e-14, atol=1e-12)  # fmt: skip
     np.testing.assert_array_equal(sig["beta_hat"], B)
     np.testing.assert_array_equal(sig["d_hat"], D)
     ctrl.reset()
@@ -582,7 +603,8 @@ def test_state_round_trip_and_layout():
 
 @pytest.mark.parametrize("law_name", ["paper", "sampled"])
 def test_state_derivative_matches_the_sampled_update(law_name):
-    g = _gains6(law_name)
+    """Unsaturated (τ_max = inf); the held rates of a saturated joint: test_actuators.py."""
+    g = _gains6(law_name, torque_limit=np.inf)
     n = g.n
     rng = np.random.default_rng(17)
     ctrl = AdaptiveDecentralizedController(g)

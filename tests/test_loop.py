@@ -63,7 +63,8 @@ class PythonPlant:
 
     Pinocchio's Python bindings for the rigid body (its own Data, not the engine's), the
     surface's depth / normal / chart methods for the contact, the scenario's numbers for the
-    stiffness and the disturbance.
+    stiffness, the disturbance and the drives' limits (``actuators``: ``urdf`` = the robot's
+    rated torques).
     """
 
     def __init__(self, setup):
@@ -84,6 +85,18 @@ class PythonPlant:
         self.d1 = per_joint(d.constant)
         self.d2 = per_joint(d.position)
         self.d3 = per_joint(d.velocity)
+        act = scn.actuators
+        limit = setup.robot.rated_torque if act.torque_limit == "urdf" else act.torque_limit
+        self.torque_limit = per_joint(np.inf if limit is None else limit)
+        rate = act.torque_rate_limit
+        self.torque_rate_limit = per_joint(np.inf if rate is None else rate)
+
+    def drive(self, tau, previous, T):
+        """The torque the drives apply over a period T for the command τ: |Δτ| ≤ τ̇_max T from
+        the torque applied over the last period, then |τ| ≤ τ_max."""
+        step = self.torque_rate_limit * T
+        return np.clip(np.clip(tau, previous - step, previous + step), -self.torque_limit,
+                       self.torque_limit)  # fmt: skip
 
     def tool(self, q):
         """Tool position (3,) and translational Jacobian J_p (3, n), LOCAL_WORLD_ALIGNED."""
@@ -123,13 +136,16 @@ class PythonPlant:
         v = v + h * self.acceleration(q, v, tau)
         return q + h * v, v
 
-    def observe(self, t, q, v) -> Observation:
+    def observe(self, t, q, v, torque=None) -> Observation:
+        """The Observation; ``torque``: what the drives applied over the last period."""
         p, _ = self.tool(q)
         f, depth = self.contact(p)
         x_c = self.surface.compute_coordinates(p)
+        torque = np.zeros(self.n) if torque is None else np.asarray(torque, float).copy()
         return Observation(t=float(t), q=q.copy(), qdot=v.copy(), force=f,
                            f_n=float(np.linalg.norm(f)), frame=self.surface.compute_frame(x_c),
-                           x_c=x_c, depth=float(depth), position=p)  # fmt: skip
+                           x_c=x_c, depth=float(depth), position=p,
+                           torque=torque)  # fmt: skip
 
 
 # --------------------------------------------------------------------------------------------
@@ -198,6 +214,7 @@ def test_engine_observation_is_the_kinematics_and_the_surface(arm):
         assert got.t == t
         np.testing.assert_array_equal(got.q, q)
         np.testing.assert_array_equal(got.qdot, v)
+        np.testing.assert_array_equal(got.torque, np.zeros(plant.n))  # nothing applied yet
         for name in ("position", "force", "x_c", "frame"):
             np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=0,
                                        atol=1e-9, err_msg=name)  # fmt: skip
@@ -222,6 +239,8 @@ def test_engine_step_integrates_that_acceleration(arm, integrator):
             q, v = step(q, v, tau, h)
         np.testing.assert_allclose(engine.q, q, rtol=0, atol=1e-12)
         np.testing.assert_allclose(engine.qdot, v, rtol=0, atol=1e-9)
+        # no actuator limits given: the drives applied τ as commanded, and report it
+        np.testing.assert_array_equal(engine.observe(t).torque, tau)
 
 
 # --------------------------------------------------------------------------------------------
@@ -230,8 +249,9 @@ def test_engine_step_integrates_that_acceleration(arm, integrator):
 
 
 def test_sampled_run_is_a_plain_python_loop():
-    """planar2, 0.3 s: per period observe → reference → controller.compute → hold τ over the
-    physics substeps (RK4 around pin.aba); q, q̇ and τ agree with the compiled loop to 1e-9."""
+    """planar2, 0.3 s: per period observe → reference → controller.compute → the drives'
+    limits → hold the applied τ over the physics substeps (RK4 around pin.aba); q, q̇, τ and
+    the applied τ agree with the compiled loop to 1e-9."""
     setup = setup_of(PLANAR2, task={"duration": 0.3})
     sim = setup.scenario.simulation
     assert setup.sensors.ideal  # what the controller sees is the truth
@@ -246,25 +266,28 @@ def test_sampled_run_is_a_plain_python_loop():
     assert n_sub == 4 and N == 300
     setup.controller.reset()
     setup.reference.reset()
-    q, v = setup.q0.copy(), np.zeros(plant.n)
-    Q, V, TAU, FN, BETA = [], [], [], [], []
+    q, v, applied = setup.q0.copy(), np.zeros(plant.n), np.zeros(plant.n)
+    Q, V, TAU, APPLIED, FN, BETA = [], [], [], [], [], []
     for k in range(N):
         t = k * T
-        obs = plant.observe(t, q, v)
+        obs = plant.observe(t, q, v, applied)
         ref = setup.reference.step(t, obs, T)
         cmd = setup.controller.compute(obs, ref, T)
+        applied = plant.drive(cmd.tau, applied, T)
         Q.append(q)
         V.append(v)
         TAU.append(cmd.tau)
+        APPLIED.append(applied)
         FN.append(obs.f_n)
         BETA.append(cmd.signals["beta_hat"])
         for _ in range(n_sub):
-            q, v = plant.rk4(q, v, cmd.tau, h)
+            q, v = plant.rk4(q, v, applied, h)
 
     np.testing.assert_allclose(record.t, np.arange(N) * T, rtol=0, atol=1e-15)
     np.testing.assert_allclose(record.q, np.array(Q), rtol=0, atol=1e-9)
     np.testing.assert_allclose(record.qdot, np.array(V), rtol=0, atol=1e-9)
     np.testing.assert_allclose(record.tau, np.array(TAU), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(record.tau_applied, np.array(APPLIED), rtol=0, atol=1e-9)
     np.testing.assert_allclose(record.f_n, np.array(FN), rtol=0, atol=1e-9)
     np.testing.assert_allclose(record.signal("adaptive.beta_hat"), np.array(BETA), rtol=0,
                                atol=1e-9)  # fmt: skip
@@ -520,6 +543,7 @@ def test_runs_are_bit_identical():
 
 DIVERGING = {
     "task": {"duration": 1.0},
+    "actuators": {"torque_limit": None},  # with the rated torques it saturates instead
     "controller": {"type": "pd", "gains": {"kp": 3.0e3, "kd": 30.0}},
     "simulation": {"integrator": "euler", "control_rate": 100.0, "physics_dt": 0.01},
 }

@@ -41,11 +41,15 @@ def make_record(**overrides) -> RunRecord:
     e1[100:, 1] = 0.02
     tau = np.column_stack([10.0 * np.sin(7.0 * t), 30.0 * np.cos(3.0 * t)])
     tau[77, 1] = -42.5
+    tau_applied = tau.copy()  # the drives fell short at k = 77 (τ limit) and 150 … 160 (rate)
+    tau_applied[77, 1] = -30.0
+    tau_applied[150:161, 0] *= 0.5
     delta = np.full(N, 1.0e-3)
     delta[10:15] = -1.0e-4
     delta[30] = 0.0  # δ = 0 is no contact
     fields = dict(
         t=t, q=q_d + e1, qdot=np.zeros((N, n)), q_d=q_d, qdot_d=np.zeros((N, n)), tau=tau,
+        tau_applied=tau_applied,
         f_n=f_nd + force_error(), f_nd=f_nd, delta=delta, x_c=x_c, x_cd=x_cd,
         contact_force=np.zeros((N, 3)), position=np.zeros((N, 3)), depth_d=delta.copy(),
         signals={"adaptive.u": np.zeros((N, n)), "adaptive.beta_hat": np.zeros((N, n, 3)),
@@ -142,7 +146,13 @@ def test_joint_rms_error(metrics):
 
 
 def test_max_torque_is_max_abs_over_joints_and_time(metrics):
-    assert metrics["max_torque"] == 42.5
+    assert metrics["max_torque"] == 42.5  # of the command, not of the applied torque (30 N·m)
+
+
+def test_saturation_time_counts_samples_where_a_drive_fell_short(metrics):
+    assert metrics["saturation_time"] == pytest.approx(12 * T, rel=1e-12)
+    r = make_record()
+    assert compute_metrics(make_record(tau_applied=r.tau.copy()))["saturation_time"] == 0.0
 
 
 def test_contact_lost_time_counts_non_positive_depth(metrics):

@@ -411,7 +411,8 @@ def test_unknown_controller_type_is_named():
 
 
 def test_a_diverging_run_is_a_result_not_an_exception(tmp_path):
-    data = short_scenario(PLANAR2, {"controller.gains": {"kp": 1e9, "kd": 1e3}}, duration=0.1)
+    data = short_scenario(PLANAR2, {"controller.gains": {"kp": 1e9, "kd": 1e3},
+                                    "actuators": {"torque_limit": None}}, duration=0.1)  # fmt: skip
     result = run_setup(build_setup(parse_scenario(data)))
     rec = result.record
     assert rec.status == "diverged"
@@ -442,3 +443,78 @@ def test_exponent_without_sign_is_a_number_and_reads_back_as_one(tmp_path):
     assert written["surface"]["stiffness_patch"]["stiffness"] == 3000.0
     again = build_setup(load_scenario(tmp_path / "out" / "scenario.yaml"))
     assert again.contact.stiffness.stiffness == 3000.0
+
+
+# ------------------------------------------------------------------- model-free tuning
+
+
+class _ModelRead(AssertionError):
+    pass
+
+
+@pytest.fixture
+def no_model(monkeypatch):
+    """Every way to read the arm's dynamic model from Python raises (the plant's own engine,
+    compiled, is the only thing that may use it: it is the arm)."""
+    import pinocchio as pin
+
+    from adcc.robots import Robot
+
+    def refuse(*args, **kwargs):
+        raise _ModelRead("the dynamic model was read")
+
+    for name in ("mass_matrix", "coriolis_matrix", "gravity", "nonlinear_effects",
+                 "forward_dynamics"):  # fmt: skip
+        monkeypatch.setattr(Robot, name, refuse)
+    for name in ("crba", "computeMinverse", "rnea", "aba", "nonLinearEffects",
+                 "computeGeneralizedGravity", "computeCoriolisMatrix"):  # fmt: skip
+        monkeypatch.setattr(pin, name, refuse)
+
+
+@pytest.mark.parametrize("name", ["planar2-line-known-stiffness", "ur5-plane-known-stiffness",
+                                  "panda-sphere-unknown-stiffness"])  # fmt: skip
+def test_default_gain_design_never_reads_the_model(no_model, name):
+    """The default design uses what each drive measures on its own (its response to a torque
+    pulse), the rated torques and the control period; a run with it works."""
+    from conftest import SCENARIO_DIR
+
+    data = short_scenario(name.removesuffix(".yaml"), duration=0.2)
+    setup = build_setup(parse_scenario(data))
+    result = run_setup(setup)
+    assert result.record.status == "ok"
+    assert np.isfinite(result.record.tau).all()
+    assert (SCENARIO_DIR / f"{name}.yaml").is_file()
+
+
+def test_rough_inertia_model_reads_the_model_and_says_so(no_model):
+    data = short_scenario(PLANAR2, {"controller.gains.rough_inertia": "model"}, duration=0.1)
+    with pytest.raises(_ModelRead):
+        build_setup(parse_scenario(data))
+
+
+def test_identified_inertia_is_the_locked_joint_inertia_of_the_real_arm():
+    """Each drive's measurement equals M_ii(q0) of the plant, payload included (an
+    independent reference: Pinocchio's CRBA on the plant model)."""
+    from adcc.controllers.identification import identify_joints
+
+    setup = build_setup(parse_scenario(short_scenario("ur5-plane-known-stiffness", duration=0.1)))
+    measured = identify_joints(setup.robot, setup.q0, 1e-3)
+    M = setup.robot.mass_matrix(setup.q0)
+    np.testing.assert_allclose(measured.inertia, np.diag(M), rtol=2e-3)
+    np.testing.assert_allclose(measured.static_torque, setup.robot.gravity(setup.q0), atol=2e-2)
+    no_payload = build_setup(parse_scenario(short_scenario(
+        "ur5-plane-known-stiffness", {"robot.payload": 0.0}, duration=0.1)))  # fmt: skip
+    lighter = identify_joints(no_payload.robot, setup.q0, 1e-3)
+    assert lighter.inertia[1] < measured.inertia[1]  # the payload is felt
+
+
+def test_metrics_say_how_the_gains_were_tuned(tmp_path):
+    import json
+
+    for value, want in ((None, "identified by the drives"), ("model", "model (diag M(q0))"),
+                        ([2.0, 0.3], "user's guess")):  # fmt: skip
+        edits = {} if value is None else {"controller.gains.rough_inertia": value}
+        result = run_setup(build_setup(parse_scenario(short_scenario(PLANAR2, edits, 0.05))))
+        out = tmp_path / str(want).replace(" ", "_")
+        write_results(result, out, plots=False)
+        assert json.loads((out / "metrics.json").read_text())["tuning"] == want

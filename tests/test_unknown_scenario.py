@@ -80,7 +80,7 @@ def test_shipped_unknown_scenario_validates_and_builds_its_generator_and_sensor(
     assert isinstance(planner, UnknownStiffnessPlanner)
     gen_file = data["controller"].get("generator") or {}
     gen = planner.generator
-    assert gen.variant == gen_file.get("variant", "paper")
+    assert gen.variant == gen_file.get("variant", "estimated_stiffness")
     assert gen.lambda_f == float(gen_file.get("lambda_f", 1.0))  # YAML 1.1 reads 1.0e4 as str
     period = 1.0 / float(data.get("simulation", {}).get("control_rate", 1000.0))
     assert gen.gain == pytest.approx(float(gen_file.get("gain", default_gain(gen.variant, period))))

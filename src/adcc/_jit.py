@@ -6,6 +6,8 @@ call that same compiled function, and the sampled loop (:mod:`adcc.sim.loop`) ca
 through numba's first-class function types, so the loop is compiled once, cached on disk, and
 serves every controller.
 
+* The compiled code is cached on disk in a folder keyed by the content of adcc's sources
+  (:func:`_cache_dir`), so a run after an install or an edit never uses stale code.
 * :func:`jit` compiles lazily with ``cache=True`` and ``error_model="numpy"`` (a division by
   zero gives inf or nan, which the loop reports as divergence, instead of raising).
 * ``F8`` is the type of a contiguous 1-D float64 array, ``F8_2D`` of a C-contiguous 2-D one.
@@ -13,8 +15,51 @@ serves every controller.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
+from pathlib import Path
+
 import numba
 from numba import types
+
+
+def _cache_dir() -> Path:
+    """Where numba caches adcc's compiled laws: one folder per content of adcc's sources.
+
+    numba keys a cached function by its own file only, while a compiled law carries the code
+    of every law it calls (and inlines): a change to one file would leave stale machine code
+    in the others' caches. A folder named after a hash of all of adcc's sources (and numba's
+    version) cannot hold stale code. ``ADCC_CACHE_DIR`` chooses the parent folder (default
+    ``$XDG_CACHE_HOME/adcc`` or ``~/.cache/adcc``); older folders are removed.
+    """
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha1(numba.__version__.encode())
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    parent = os.environ.get("ADCC_CACHE_DIR")
+    if not parent:
+        xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        parent = os.path.join(xdg, "adcc")
+    folder = Path(parent) / f"numba-{digest.hexdigest()[:16]}"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        old = sorted(Path(parent).glob("numba-*"), key=lambda p: p.stat().st_mtime)
+        for stale in [p for p in old if p != folder][:-2]:  # keep the two most recent others
+            shutil.rmtree(stale, ignore_errors=True)
+    except OSError:  # not writable: numba then caches beside the sources, or not at all
+        return folder
+    return folder
+
+
+numba.config.CACHE_DIR = str(_cache_dir())
+
+
+def cache_is_cold() -> bool:
+    """True if no compiled law is cached yet for these sources (the next run compiles)."""
+    return not any(Path(numba.config.CACHE_DIR).rglob("*.nbi"))
+
 
 #: Contiguous 1-D float64 array.
 F8 = types.float64[::1]

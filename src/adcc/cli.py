@@ -97,9 +97,12 @@ def _check_out(out: Path) -> None:
 
 
 def _cmd_run(args) -> int:
+    from adcc._jit import cache_is_cold
     from adcc.run import run_setup, write_results
     from adcc.scenario import validate_file
 
+    if cache_is_cold() and not args.quiet:
+        sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
     setup = validate_file(args.scenario)
     name = setup.scenario.name
     out = Path(args.out) if args.out else Path("runs") / name
@@ -130,12 +133,25 @@ def _cmd_run(args) -> int:
             f"up to then are in {out}/ (lower the gains or the physics step)\n"
         )
         return EXIT_DIVERGED
+    if m.get("saturation_time", 0.0) > 0.0:
+        sys.stderr.write(
+            f"adcc: warning: the drives' torque limits were reached for "
+            f"{m['saturation_time']:.3g} s (max commanded torque {m['max_torque']:.4g} N·m); "
+            "the plant received the limited torque\n"
+        )
     print(
         f"{name}: force final error {m['force_final_error']:.4g} N "
         f"(rms {m['force_rms_error']:.4g} N, settling {m['force_settling_time']:.3g} s), "
-        f"position final error {m['position_final_error'] * 1e3:.4g} mm, "
+        f"peak {m['force_peak']:.4g} N, position final error "
+        f"{m['position_final_error'] * 1e3:.4g} mm, "
         f"real-time factor {m['realtime_factor']:.3g}"
     )
+    if "force_residual_predicted" in m:
+        print(
+            f"  the paper's generator (3.33) leaves a steady force error "
+            f"f_nd·λ_f/(λ_f + κ_f·k_f) = {m['force_residual_predicted']:.4g} N by design "
+            "(controller.generator.variant: estimated_stiffness or integral removes it)"
+        )
     print(f"wrote {out}/")
     return EXIT_OK
 

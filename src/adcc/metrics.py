@@ -10,7 +10,10 @@ Names are a public contract:
 * ``position_rms_error`` [m], ``position_final_error`` [m]: RMS over the run and mean over the
   last 10 % of ‖x_c − x_cd‖ (complementary position, surface coordinates).
 * ``joint_rms_error`` [rad]: RMS over time of ‖q − q_d‖.
-* ``max_torque`` [N·m]: max |τ_i| over joints and time.
+* ``force_peak`` [N]: the largest normal force of the run (first contact, a spike).
+* ``max_torque`` [N·m]: max |τ_i| of the commanded torque over joints and time.
+* ``saturation_time`` [s]: total time during which some drive applied less than commanded
+  (its torque or rate limit was reached).
 * ``contact_lost_time`` [s]: total time with δ ≤ 0 (no contact).
 * ``wall_time`` [s]: wall-clock time of the simulation loop.
 * ``realtime_factor``: simulated time / wall time.
@@ -30,7 +33,9 @@ METRIC_NAMES = (
     "position_rms_error",
     "position_final_error",
     "joint_rms_error",
+    "force_peak",
     "max_torque",
+    "saturation_time",
     "contact_lost_time",
     "wall_time",
     "realtime_factor",
@@ -55,6 +60,12 @@ def compute_settling_time(t: np.ndarray, error: np.ndarray, band: np.ndarray) ->
     return float(t[last + 1])
 
 
+def _saturated(record: RunRecord) -> np.ndarray:
+    """(N,) True where some drive applied a torque other than the commanded one."""
+    gap = np.abs(record.tau - record.tau_applied)
+    return (gap > 1e-9 * (1.0 + np.abs(record.tau))).any(axis=1)
+
+
 def compute_metrics(record: RunRecord) -> dict[str, float]:
     """All metrics of a record (see the module docstring)."""
     t = record.t
@@ -74,7 +85,9 @@ def compute_metrics(record: RunRecord) -> dict[str, float]:
         "position_rms_error": float(np.sqrt(np.mean(ep**2))),
         "position_final_error": float(np.mean(ep[tail])),
         "joint_rms_error": float(np.sqrt(np.mean(ej**2))),
+        "force_peak": float(np.max(record.f_n)),
         "max_torque": float(np.max(np.abs(record.tau))),
+        "saturation_time": float(np.count_nonzero(_saturated(record)) * dt),
         "contact_lost_time": float(np.count_nonzero(record.delta <= 0.0) * dt),
         "wall_time": wall,
         "realtime_factor": float(duration / wall) if wall > 0 else float("nan"),

@@ -83,6 +83,11 @@ def plot_run(result, folder: str | Path) -> list[str]:
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     _line(a1, t, r.f_nd, "k--", lw=1.5, label="wanted $f_{nd}$")
     _line(a1, t, r.f_n, "C0", lw=1.2, label="contact $f_n$")
+    residual = result.metrics.get("force_residual_predicted")
+    if residual is not None and r.f_nd[-1] > 0:  # the paper's generator: its steady state
+        ratio = 1.0 - residual / r.f_nd[-1]  # κ_f k_f / (λ_f + κ_f k_f)
+        _line(a1, t, ratio * r.f_nd, "C2:", lw=1.2,
+              label=f"paper's predicted steady force ({ratio:.3g}·$f_{{nd}}$)")  # fmt: skip
     a1.set_ylabel("normal force [N]")
     a1.set_title(f"{name}: contact force")
     a1.legend(loc="best")

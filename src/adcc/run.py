@@ -20,7 +20,14 @@ import numpy as np
 from adcc.exceptions import ConfigError
 from adcc.metrics import compute_metrics
 from adcc.planning import predicted_residual
-from adcc.scenario import RunSetup, Scenario, build_setup, load_scenario
+from adcc.scenario import (
+    TUNING_SOURCES,
+    RunSetup,
+    Scenario,
+    build_setup,
+    load_scenario,
+    tuning_source,
+)
 from adcc.sim.record import RunRecord
 
 
@@ -135,6 +142,7 @@ def describe_run(result: RunResult) -> dict:
         "mode": rec.info.get("mode"),
         "controller": result.setup.controller.name,
         "model_knowledge": result.setup.controller.model_knowledge,
+        "tuning": TUNING_SOURCES[tuning_source(result.setup.scenario)],
         "engine": result.setup.engine.name,
         "backend": rec.info.get("backend"),
         "dynamics": rec.info.get("dynamics"),

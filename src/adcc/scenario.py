@@ -111,7 +111,10 @@ class GainsSpec(_Strict):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=True)
 
-    rough_inertia: list[float] | float | None = None
+    #: m̄_i [kg·m²]: a guess (one number or one per joint), ``identify`` (the default: each
+    #: drive measures it, :mod:`adcc.controllers.identification`) or ``model`` (diag M(q0)
+    #: of the arm's model without payload, rounded up: reads the model, asked for by name).
+    rough_inertia: list[float] | float | Literal["identify", "model"] | None = None
     rated_torque: list[float] | float | None = None
     kp: list[float] | float | None = None
     kd: list[float] | float | None = None
@@ -135,7 +138,8 @@ class GeneratorSpec(_Strict):
 
     lambda_f: float = Field(1.0, ge=0.0)
     gain: float | None = Field(None, gt=0.0)
-    variant: Literal["paper", "integral", "estimated_stiffness"] = "paper"
+    #: The default leaves no residual force error; ``paper`` is (3.33) as printed, for study.
+    variant: Literal["paper", "integral", "estimated_stiffness"] = "estimated_stiffness"
     max_depth: float = Field(0.02, gt=0.0)
     stiffness_guess: float = Field(1.0e4, gt=0.0)
     estimator_time: float = Field(0.2, gt=0.0)
@@ -174,6 +178,19 @@ class DisturbanceSpec(_Strict):
     velocity: list[float] | float | None = None
 
 
+class ActuatorsSpec(_Strict):
+    """``actuators``: the drives' limits; the plant receives the limited torque.
+
+    ``torque_limit``: ``urdf`` (the URDF's effort limits, the registry's stated limits for the
+    planar arms), one number or one per joint [N·m], or null for none; ``torque_rate_limit``:
+    null (none), one number or one per joint [N·m/s] (sampled mode).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=True)
+    torque_limit: Literal["urdf"] | list[float] | float | None = "urdf"
+    torque_rate_limit: list[float] | float | None = None
+
+
 class PlantSpec(_Strict):
     """``plant``: what acts on the arm besides the controller."""
 
@@ -187,7 +204,7 @@ class SimulationSpec(_Strict):
     control_rate: float = Field(1000.0, gt=0.0)
     physics_dt: float | None = Field(None, gt=0.0)
     integrator: Literal["rk4", "euler"] = "rk4"
-    backend: Literal["auto", "compiled"] = "auto"
+    backend: str = "auto"
     engine: str = "pinocchio"
     planning_rate: float = Field(200.0, gt=0.0)
     solver: Literal["Radau", "BDF", "LSODA"] = "Radau"
@@ -206,6 +223,7 @@ class Scenario(_Strict):
     controller: ControllerSpec = ControllerSpec()
     sensors: SensorsSpec = SensorsSpec()
     plant: PlantSpec = PlantSpec()
+    actuators: ActuatorsSpec = ActuatorsSpec()
     simulation: SimulationSpec = SimulationSpec()
 
 
@@ -367,6 +385,49 @@ def _per_joint(name: str, value, n: int) -> np.ndarray:
 _DESIGN_KEYS = ("rough_inertia", "rated_torque")
 
 
+def build_torque_limit(scn: Scenario, robot: Robot) -> np.ndarray:
+    """τ_max (n,) [N·m] of the drives from ``actuators.torque_limit`` (inf: no limit)."""
+    value = scn.actuators.torque_limit
+    if value == "urdf":
+        return np.asarray(robot.rated_torque, dtype=float).copy()
+    if value is None:
+        return np.full(robot.nq, np.inf)
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(robot.nq, float(arr))
+    if arr.shape != (robot.nq,) or np.isnan(arr).any() or (arr <= 0).any():
+        raise ConfigError("actuators.torque_limit", value,
+                          f"'urdf', null, or a number or {robot.nq} numbers > 0 [N·m]")  # fmt: skip
+    return arr
+
+
+#: Where the rough inertia of the gain design came from (``metrics.json`` ``tuning``).
+TUNING_SOURCES = {"identify": "identified by the drives", "model": "model (diag M(q0))",
+                  "guess": "user's guess"}  # fmt: skip
+
+
+def tuning_source(scn: Scenario) -> str:
+    """``identify``, ``model`` or ``guess``: what the gain design was given."""
+    value = scn.controller.gains.rough_inertia
+    return "identify" if value is None else value if isinstance(value, str) else "guess"
+
+
+def build_rough_inertia(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
+    """m̄ (n,) [kg·m²] of the gain design: measured by the drives, a guess, or the model.
+
+    Only ``rough_inertia: model`` reads a mass matrix, and it is asked for by name.
+    """
+    source = tuning_source(scn)
+    if source == "identify":
+        from adcc.controllers.identification import identify_joints
+
+        measured = identify_joints(robot, q0, 1.0 / scn.simulation.control_rate)
+        return round_up_inertia(measured.inertia, significant=2)
+    if source == "model":
+        return round_up_inertia(np.diag(nominal.mass_matrix(q0)))
+    return _per_joint("rough_inertia", scn.controller.gains.rough_inertia, robot.nq)
+
+
 def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
     """Gains: defaults from rough inertia, rated torque and control period, then overrides.
 
@@ -379,13 +440,11 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
     if law == "auto":
         law = "sampled" if scn.simulation.mode == "sampled" else "paper"
     n = robot.nq
-    if g.rough_inertia is None:
-        rough = round_up_inertia(np.diag(nominal.mass_matrix(q0)))
-    else:
-        rough = _per_joint("rough_inertia", g.rough_inertia, n)
+    rough = build_rough_inertia(scn, robot, nominal, q0)
     rated = _per_joint("rated_torque", robot.rated_torque if g.rated_torque is None
                        else g.rated_torque, n)  # fmt: skip
-    base = default_gains(rough, rated, 1.0 / scn.simulation.control_rate, law=law)
+    base = default_gains(rough, rated, 1.0 / scn.simulation.control_rate, law=law,
+                         torque_limit=build_torque_limit(scn, robot))  # fmt: skip
     overrides = {
         k: v for k, v in g.model_dump().items() if v is not None and k not in _DESIGN_KEYS
     }  # fmt: skip
@@ -400,7 +459,8 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
 
 def _gains_used(gains: AdaptiveGains, rough, rated) -> dict:
     out = {"rough_inertia": rough, "rated_torque": rated}
-    out.update({f: getattr(gains, f) for f in gains.__dataclass_fields__})
+    # τ_max comes from ``actuators`` (the drive's rating), not from the gains
+    out.update({f: getattr(gains, f) for f in gains.__dataclass_fields__ if f != "torque_limit"})
     return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in out.items()}
 
 
@@ -465,6 +525,10 @@ def build_setup(scn: Scenario) -> RunSetup:
                           f"at least 2 control periods ({2 / sim.control_rate:g} s)")  # fmt: skip
     if sim.mode == "sampled":
         compute_n_steps(1.0 / sim.control_rate, sim.physics_dt or 1.0 / sim.control_rate)
+    if sim.backend not in ("auto", "compiled"):
+        raise ConfigError("simulation.backend", sim.backend, "'auto' or 'compiled'",
+                          hint="there is one compiled loop now; ADCC_DYNAMICS=python runs it on "
+                          "Pinocchio's Python bindings")  # fmt: skip
     if sim.engine not in ENGINES:
         raise ConfigError("simulation.engine", sim.engine, f"one of {sorted(ENGINES)}")
     q_init = None
@@ -478,7 +542,8 @@ def build_setup(scn: Scenario) -> RunSetup:
         if ctrl.generator is not None:
             raise ConfigError("controller.generator", ctrl.generator.model_dump(),
                               "no generator with controller.stiffness: known")  # fmt: skip
-        planner = KnownStiffnessPlanner(robot, contact, force, path, q_start=q_init,
+        # the planners use kinematics only, of the arm as the user knows it (no payload)
+        planner = KnownStiffnessPlanner(nominal, contact, force, path, q_start=q_init,
                                         rate=sim.planning_rate)  # fmt: skip
         trajectory = planner.compute_reference(scn.task.duration)
         reference = PlannedReference(trajectory, force, path, planner.target)
@@ -487,7 +552,8 @@ def build_setup(scn: Scenario) -> RunSetup:
         if gen_spec["gain"] is None:
             gen_spec["gain"] = default_gain(gen_spec["variant"], 1.0 / sim.control_rate)
         generator = MotionModificationGenerator(**gen_spec)
-        planner = UnknownStiffnessPlanner(robot, surface, force, path, generator, q_start=q_init)
+        planner = UnknownStiffnessPlanner(nominal, surface, force, path, generator,
+                                          q_start=q_init)  # fmt: skip
         reference = planner
     q0 = reference.q_initial.copy() if q_init is None else q_init
     if sim.mode == "continuous" and not force_sensor.ideal:
@@ -499,7 +565,13 @@ def build_setup(scn: Scenario) -> RunSetup:
     controller, gains = build_controller(scn, robot, nominal, q0)
     d = scn.plant.disturbance
     disturbance = InputDisturbance(n, d.constant, d.position, d.velocity)
-    engine = ENGINES[sim.engine](robot, contact, disturbance, integrator=sim.integrator)
+    rate_limit = scn.actuators.torque_rate_limit
+    if rate_limit is not None and sim.mode == "continuous":
+        raise ConfigError("actuators.torque_rate_limit", rate_limit, "null in continuous mode",
+                          hint="a rate limit acts per control period (sampled mode)")  # fmt: skip
+    engine = ENGINES[sim.engine](robot, contact, disturbance, integrator=sim.integrator,
+                                 torque_limit=build_torque_limit(scn, robot),
+                                 torque_rate_limit=rate_limit)  # fmt: skip
     sensors = SensorSuite(n, force_sensor)
     return RunSetup(scn, robot, surface, contact, force, path, reference, controller, engine,
                     sensors, q0, planner.target.coordinate_index, gains, rng)  # fmt: skip

@@ -3,9 +3,12 @@
 Each has a typed, frozen Python form (NamedTuple) and a flat float64 layout that the compiled
 loop passes between the compiled laws. The layouts are fixed by the number of joints n:
 
-Observation, size ``2n + 20``::
+Observation, size ``3n + 20``::
 
-    [t | q (n) | q̇ (n) | f (3) | f_n | R_s (9, row-major) | x_c (2) | δ | p (3)]
+    [t | q (n) | q̇ (n) | f (3) | f_n | R_s (9, row-major) | x_c (2) | δ | p (3) | τ_m (n)]
+
+where τ_m is the torque each drive measures it applied over the last period (after its
+actuator's limits).
 
 Reference, size ``2n + 4``::
 
@@ -37,6 +40,8 @@ class Observation(NamedTuple):
         x_c: Surface coordinates of the tool, shape (2,) [m].
         depth: Contact depth δ from the kinematics and the known surface geometry [m].
         position: Tool position, world frame, shape (3,) [m].
+        torque: Torque each drive applied over the last period, as it measures it (after the
+            actuator's limits), shape (n,) [N·m].
     """
 
     t: float
@@ -48,6 +53,7 @@ class Observation(NamedTuple):
     x_c: np.ndarray
     depth: float
     position: np.ndarray
+    torque: np.ndarray
 
 
 class Reference(NamedTuple):
@@ -83,7 +89,7 @@ class Command(NamedTuple):
 @inline
 def observation_size(n):
     """Length of the flat Observation of an n-joint arm."""
-    return 2 * n + 20
+    return 3 * n + 20
 
 
 @inline
@@ -129,11 +135,17 @@ def obs_position(n):
     return 17 + 2 * n
 
 
+@inline
+def obs_torque(n):
+    """Offset of τ_m (n) in the flat Observation."""
+    return 20 + 2 * n
+
+
 def pack_observation(o: Observation) -> np.ndarray:
     """Flat layout of an :class:`Observation`."""
     return np.concatenate(
         [[o.t], o.q, o.qdot, o.force, [o.f_n], np.asarray(o.frame).ravel(), o.x_c, [o.depth],
-         o.position]
+         o.position, o.torque]
     ).astype(np.float64)  # fmt: skip
 
 
@@ -143,11 +155,13 @@ def unpack_observation(x: np.ndarray, n: int) -> Observation:
     return Observation(
         t=float(x[0]), q=x[1 : 1 + n], qdot=x[1 + n : 1 + 2 * n], force=x[1 + 2 * n : 4 + 2 * n],
         f_n=float(x[4 + 2 * n]), frame=x[5 + 2 * n : 14 + 2 * n].reshape(3, 3),
-        x_c=x[14 + 2 * n : 16 + 2 * n], depth=float(x[16 + 2 * n]), position=x[17 + 2 * n :],
+        x_c=x[14 + 2 * n : 16 + 2 * n], depth=float(x[16 + 2 * n]),
+        position=x[17 + 2 * n : 20 + 2 * n], torque=x[20 + 2 * n : 20 + 3 * n],
     )  # fmt: skip
 
 
-def make_observation(t, q, qdot, force=None, frame=None, x_c=None, depth=0.0, position=None):
+def make_observation(t, q, qdot, force=None, frame=None, x_c=None, depth=0.0, position=None,
+                     torque=None):  # fmt: skip
     """An :class:`Observation` with defaults for what a joint-space test does not need."""
     f = np.zeros(3) if force is None else np.asarray(force, float)
     return Observation(
@@ -155,6 +169,7 @@ def make_observation(t, q, qdot, force=None, frame=None, x_c=None, depth=0.0, po
         f_n=float(np.linalg.norm(f)), frame=np.eye(3) if frame is None else np.asarray(frame),
         x_c=np.zeros(2) if x_c is None else np.asarray(x_c, float), depth=float(depth),
         position=np.zeros(3) if position is None else np.asarray(position, float),
+        torque=np.zeros(np.size(q)) if torque is None else np.asarray(torque, float),
     )  # fmt: skip
 
 

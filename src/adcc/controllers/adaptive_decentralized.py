@@ -7,7 +7,7 @@ Decentralized: the n-joint law is a loop of n joint servos
 (:func:`adcc.controllers.adaptive_law.joint_step`), each reading its own joint's signals, gains
 and states only. No model parameter enters.
 
-Parameters ``p``: ``[n, jp_0 (27), …, jp_{n−1} (27)]``; state ``s``: ``[js_0 (8), …]``
+Parameters ``p``: ``[n, jp_0 (28), …, jp_{n−1} (28)]``; state ``s``: ``[js_0 (8), …]``
 (layouts in :mod:`adcc.controllers.adaptive_law`). Signals: ``u, z, rho, epsilon`` (n,) and
 ``beta_hat, d_hat`` (n, 3), the estimates after the step.
 """
@@ -80,7 +80,7 @@ def adaptive_derivative(p, s, obs, ref, ds):
         js = s[JS * i : JS * (i + 1)]
         q, v, qd, vd = obs[1 + i], obs[1 + n + i], ref[i], ref[n + i]
         law.joint_output(jp, js, q, v, qd, vd, out)
-        law.joint_rates(jp, js, q, v, qd, vd, out[2], ds[JS * i : JS * (i + 1)])
+        law.joint_rates(jp, js, q, v, qd, vd, out[2], out[5] > 0.0, ds[JS * i : JS * (i + 1)])
     return 0
 
 

@@ -12,12 +12,18 @@ Per-joint gains ``jp`` (:data:`JOINT_PARAMS` entries)::
 
     0 kp  1 kd  2 γ  3:6 Γ (β̂)  6:9 Γ̄ (d̂)  9 g (ε decay)  10 ε(t0)  11:14 β̂(t0)  14:17 d̂(t0)
     17 σ  18:21 upper β̂  21:24 upper d̂  24 k_max (gain limit)  25 κ_I  26 anti-windup limit
+    27 τ_max (the drive's torque limit)
 
 Per-joint state ``js`` (:data:`JOINT_STATE` entries)::
 
     0:3 β̂_i  3:6 d̂_i  6 ε_i  7 ∫e1 dt
 
-Per-joint output (:data:`JOINT_OUTPUT` entries): ``τ_i, u_i, z_i, ρ̂_i, ε_eff,i``.
+Per-joint output (:data:`JOINT_OUTPUT` entries): ``τ_i, u_i, z_i, ρ̂_i, ε_eff,i, saturated``.
+
+Saturation: a drive cannot apply more than its rated torque τ_max. When the law asks for more,
+the servo applies ±τ_max and does not integrate its estimates or ∫e1 in that period
+(conditional integration, the classic anti-windup of PID drives, Åström & Hägglund 2006 §3.5);
+ε keeps decaying. τ_max = inf is the paper's law.
 """
 
 from __future__ import annotations
@@ -28,9 +34,9 @@ import numpy as np
 
 from adcc._jit import inline
 
-JOINT_PARAMS = 27
+JOINT_PARAMS = 28
 JOINT_STATE = 8
-JOINT_OUTPUT = 5
+JOINT_OUTPUT = 6
 
 
 @inline
@@ -131,11 +137,12 @@ def joint_output(jp, js, q, v, q_d, v_d, out):
     """One joint's torque at its current state (3.5), (3.13); the state is not changed.
 
     Args:
-        jp: The joint's gains (27,).
+        jp: The joint's gains (28,).
         js: The joint's state (8,).
         q, v: Measured position [rad] and velocity [rad/s].
         q_d, v_d: Desired position [rad] and velocity [rad/s].
-        out: (5,) output: τ_i [N·m], u_i [N·m], z_i [rad], ρ̂_i [N·m], ε_eff,i [N·m·rad].
+        out: (6,) output: τ_i [N·m] (within ±τ_max), u_i [N·m], z_i [rad], ρ̂_i [N·m],
+            ε_eff,i [N·m·rad], 1.0 if the law asked for more than τ_max (else 0.0).
     """
     e1 = q - q_d
     e2 = v - v_d
@@ -143,7 +150,10 @@ def joint_output(jp, js, q, v, q_d, v_d, out):
     rho = compute_rho(js[0:3], js[3:6], q_d, v_d, q, v)
     eps = compute_effective_epsilon(js[6], rho, jp[24])
     u = compute_compensation(z, rho, eps)
-    out[0] = u - jp[0] * e1 - jp[1] * e2
+    tau = u - jp[0] * e1 - jp[1] * e2
+    limit = jp[27]
+    out[5] = 1.0 if abs(tau) > limit else 0.0
+    out[0] = min(max(tau, -limit), limit)
     out[1] = u
     out[2] = z
     out[3] = rho
@@ -151,19 +161,27 @@ def joint_output(jp, js, q, v, q_d, v_d, out):
 
 
 @inline
-def joint_rates(jp, js, q, v, q_d, v_d, z, ds):
+def joint_rates(jp, js, q, v, q_d, v_d, z, saturated, ds):
     """Time derivative of one joint's state: (3.15), (3.16), (3.14) and the integral.
 
     β̂̇_i = Γ_i |z_i| w(ξ_d,i) − σ_i (β̂_i − β̂_i,0),  d̂̇_i = Γ̄_i |z_i| φ_i − σ_i (d̂_i − d̂_i,0),
     each component projected onto [0, upper] (σ = 0 and upper = inf give the paper's law);
-    ε̇_i = −g_i ε_i; d/dt ∫e1 with anti-windup.
+    ε̇_i = −g_i ε_i; d/dt ∫e1 with anti-windup. While the drive saturates, the estimates and
+    ∫e1 are held (conditional integration).
 
     Args:
         jp, js: The joint's gains and state.
         q, v, q_d, v_d: The joint's signals.
         z: Its sliding variable (from :func:`joint_output`).
+        saturated: Whether the law asked for more than τ_max (from :func:`joint_output`).
         ds: (8,) output, laid out like the state.
     """
+    ds[6] = -jp[9] * js[6]
+    if saturated:
+        for j in range(6):
+            ds[j] = 0.0
+        ds[7] = 0.0
+        return
     az = abs(z)
     sigma = jp[17]
     w1 = abs(q_d)
@@ -182,7 +200,6 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, ds):
     ds[3] = compute_projection(js[3], rd0, jp[21])
     ds[4] = compute_projection(js[4], rd1, jp[22])
     ds[5] = compute_projection(js[5], rd2, jp[23])
-    ds[6] = -jp[9] * js[6]
     ds[7] = compute_integral_rate(js[7], q - q_d, jp[25], jp[26])
 
 
@@ -197,11 +214,11 @@ def joint_step(jp, js, q, v, q_d, v_d, dt, out, ds):
         jp, js: The joint's gains and state (updated in place).
         q, v, q_d, v_d: The joint's signals.
         dt: Control period [s].
-        out: (5,) output as in :func:`joint_output`.
+        out: (6,) output as in :func:`joint_output`.
         ds: (8,) workspace (receives the state derivative).
     """
     joint_output(jp, js, q, v, q_d, v_d, out)
-    joint_rates(jp, js, q, v, q_d, v_d, out[2], ds)
+    joint_rates(jp, js, q, v, q_d, v_d, out[2], out[5] > 0.0, ds)
     for j in range(3):
         js[j] = min(max(js[j] + dt * ds[j], 0.0), jp[18 + j])
         js[3 + j] = min(max(js[3 + j] + dt * ds[3 + j], 0.0), jp[21 + j])
@@ -210,7 +227,7 @@ def joint_step(jp, js, q, v, q_d, v_d, dt, out, ds):
 
 
 def pack_joint_params(g: dict) -> np.ndarray:
-    """The (27,) gain vector of one joint from :meth:`AdaptiveGains.for_joint`'s dict."""
+    """The (28,) gain vector of one joint from :meth:`AdaptiveGains.for_joint`'s dict."""
     jp = np.empty(JOINT_PARAMS)
     jp[0], jp[1], jp[2] = g["kp"], g["kd"], g["gamma"]
     jp[3:6], jp[6:9] = g["gain_beta"], g["gain_d"]
@@ -219,6 +236,7 @@ def pack_joint_params(g: dict) -> np.ndarray:
     jp[17] = g["sigma"]
     jp[18:21], jp[21:24] = g["upper_beta"], g["upper_d"]
     jp[24], jp[25], jp[26] = g["gain_limit"], g["integral_rate"], g["integral_limit"]
+    jp[27] = g.get("torque_limit", np.inf)
     return jp
 
 

@@ -82,6 +82,8 @@ class AdaptiveGains:
         integral_rate: κ_I,i of the integral sliding variable z = e1 + γ e2 + κ_I ∫e1, shape
             (n,) [1/s]; 0 = the paper's z (N6).
         integral_limit: Anti-windup bound on |κ_I,i ∫e1|, shape (n,) [rad]; inf = none.
+        torque_limit: τ_max,i, the torque the drive can apply, shape (n,) [N·m]; the servo
+            applies at most that and holds its integrators while it saturates; inf = none.
     """
 
     kp: np.ndarray
@@ -99,6 +101,7 @@ class AdaptiveGains:
     gain_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
     integral_rate: np.ndarray = field(default=None)  # type: ignore[assignment]
     integral_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
+    torque_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
 
     def __post_init__(self):
         n = np.size(self.kp)
@@ -128,6 +131,8 @@ class AdaptiveGains:
         put(self, "integral_rate", _vec("integral_rate", ir, n, positive=False))
         il = inf if self.integral_limit is None else self.integral_limit
         put(self, "integral_limit", _vec("integral_limit", il, n, allow_inf=True))
+        tl = inf if self.torque_limit is None else self.torque_limit
+        put(self, "torque_limit", _vec("torque_limit", tl, n, allow_inf=True))
         if (self.beta0 > self.upper_beta).any() or (self.d0 > self.upper_d).any():
             raise ConfigError(
                 "controller.gains.beta0", self.beta0.tolist(), "initial estimates within bounds"
@@ -156,6 +161,7 @@ class AdaptiveGains:
             "gain_limit": float(self.gain_limit[i]),
             "integral_rate": float(self.integral_rate[i]),
             "integral_limit": float(self.integral_limit[i]),
+            "torque_limit": float(self.torque_limit[i]),
         }
 
 
@@ -182,6 +188,7 @@ def default_gains(
     control_period: float,
     law: str = "sampled",
     rules: GainRules | None = None,
+    torque_limit=None,
 ) -> AdaptiveGains:
     """Default gains from rough inertias, rated torques and the control period.
 
@@ -193,6 +200,7 @@ def default_gains(
             ``"sampled"`` (boundary-layer floor, σ-modification, projection, integral sliding
             variable; the default for sampled loops).
         rules: Factors of the rules; defaults of :class:`GainRules`.
+        torque_limit: τ_max,i of the drives (n,) [N·m]; default: the rated torques.
 
     Returns:
         The gains.
@@ -224,17 +232,17 @@ def default_gains(
         gain_limit=k_max if sampled else None,
         integral_rate=rules.integral_factor * omega if sampled else None,
         integral_limit=tr / k_max if sampled else None,
+        torque_limit=tr if torque_limit is None else torque_limit,
     )
 
 
-def round_up_inertia(diagonal) -> np.ndarray:
-    """Round inertias up to one significant figure, with a floor of 1e-3 kg·m².
+def round_up_inertia(diagonal, significant: int = 1) -> np.ndarray:
+    """Round inertias up to ``significant`` figures, with a floor of 1e-3 kg·m².
 
-    This is how the registry robots get their "rough inertia": the diagonal of M at the
-    initial posture of the nominal arm (no payload), rounded up, i.e. what a user would read
-    off a datasheet. The controller itself never sees M.
+    What a drive reports of what it measured (two figures, :mod:`identification`), or what a
+    user reads off a datasheet (one figure, the ``rough_inertia: model`` option).
     """
     d = np.maximum(np.asarray(diagonal, dtype=float), 1.0e-3)
-    exp = np.floor(np.log10(d))
+    exp = np.floor(np.log10(d)) - (significant - 1)
     scale = 10.0**exp
-    return np.ceil(d / scale - 1e-9) * scale
+    return np.round(np.ceil(d / scale - 1e-9) * scale, 12)

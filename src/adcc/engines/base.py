@@ -39,13 +39,21 @@ class Engine(ABC):
     state: np.ndarray
     workspace: np.ndarray
 
+    @property
+    def state_size(self) -> int:
+        """Length of the state: [q (n), q̇ (n), then the engine's own (e.g. the actuators')]."""
+        return 2 * self.n
+
     def reset(self, q, qdot=None) -> None:
-        """Put the plant at joint positions q [rad] and velocities q̇ [rad/s] (default 0)."""
+        """Put the plant at joint positions q [rad] and velocities q̇ [rad/s] (default 0).
+
+        The engine's own states (e.g. the torque the actuators applied last) start at zero.
+        """
         n = self.n
-        self.state = np.zeros(2 * n)
+        self.state = np.zeros(self.state_size)
         self.state[:n] = np.asarray(q, dtype=float)
         if qdot is not None:
-            self.state[n:] = np.asarray(qdot, dtype=float)
+            self.state[n : 2 * n] = np.asarray(qdot, dtype=float)
 
     @property
     def q(self) -> np.ndarray:
@@ -55,7 +63,7 @@ class Engine(ABC):
     @property
     def qdot(self) -> np.ndarray:
         """Joint velocities (n,) [rad/s] (a copy)."""
-        return self.state[self.n :].copy()
+        return self.state[self.n : 2 * self.n].copy()
 
     def step(self, tau, n_substeps: int, h: float, t: float = 0.0) -> int:
         """Integrate n_substeps steps of h [s] from time t [s] under the held torque τ [N·m].
@@ -72,6 +80,16 @@ class Engine(ABC):
         obs = np.zeros(observation_size(self.n))
         self.observe_kernel(self.params, self.state, self.workspace, float(t), obs)
         return unpack_observation(obs, self.n)
+
+    def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:
+        """The torque the drives apply for a command τ [N·m] (default: no actuator limits).
+
+        Args:
+            tau: Commanded torque (n,) [N·m].
+            previous: Torque applied over the last period (n,) (for a rate limit).
+            period: The period the command is held [s]; 0: no rate limit.
+        """
+        return np.array(tau, dtype=float)
 
     @abstractmethod
     def acceleration(self, t: float, q, qdot, tau) -> np.ndarray:

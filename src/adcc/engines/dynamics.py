@@ -298,7 +298,10 @@ class _PythonBackend:
 
     def _nv(self, h):
         e = self.registry.get(h)
-        return -1 if e is None else e.n
+        if e is None:
+            self.errors.msg = f"unknown Pinocchio handle {h}"
+            return -1
+        return e.n
 
     def _tool_kinematics(self, h, q, p, R, J):
         e = self._entry(h)
@@ -307,7 +310,7 @@ class _PythonBackend:
         M = e.data.oMf[e.fid]
         view(p, 3)[:] = M.translation
         view(R, 9).reshape(3, 3)[:] = M.rotation
-        view(J, 6 * n).reshape(6, n)[:] = jac
+        view(J, 6 * n).reshape(6, n)[:] = np.asarray(jac).reshape(6, n)
 
     def _tool_pose(self, h, q, p, R):
         e = self._entry(h)
@@ -436,6 +439,61 @@ def create(model: pin.Model, tool_frame_id: int) -> int:
     return _BACKEND.create(model, int(tool_frame_id))
 
 
+class Handle:
+    """An owned handle from :func:`create`: released when the owner goes away.
+
+    Parts that keep a handle in their compiled parameters hold one of these. A deep copy
+    makes a new handle on the same model (a bit-copied pointer would be freed twice); pickling
+    is refused, since a handle does not exist in another process (rebuild the part there).
+
+    Args:
+        model: The arm's model.
+        tool_frame_id: Index of the tool frame.
+    """
+
+    def __init__(self, model: pin.Model, tool_frame_id: int):
+        self.model = model
+        self.tool_frame_id = int(tool_frame_id)
+        self.value = create(model, self.tool_frame_id)
+
+    def __int__(self) -> int:
+        return self.value
+
+    def as_float(self) -> float:
+        """The handle's bits as one float64 (how parameter vectors carry it)."""
+        return float(np.array([self.value], dtype=np.int64).view(np.float64)[0])
+
+    def __deepcopy__(self, memo) -> Handle:
+        return Handle(self.model, self.tool_frame_id)
+
+    def __reduce__(self):
+        raise TypeError(
+            "a Pinocchio handle cannot be pickled: build the part (engine, planner) in the "
+            "process that runs it"
+        )
+
+    def __del__(self):
+        value = getattr(self, "value", 0)
+        if value:
+            try:
+                destroy(value)
+            except Exception:  # pragma: no cover - interpreter shutdown
+                pass
+            self.value = 0
+
+
+def copy_fields(obj, memo):
+    """A deep copy of ``obj`` field by field (for parts that rebind a handle after copying)."""
+    import copy
+
+    cls = type(obj)
+    new = cls.__new__(cls)
+    memo[id(obj)] = new
+    for key, value in obj.__dict__.items():
+        setattr(new, key, copy.deepcopy(value, memo))
+    return new
+
+
 def destroy(handle: int) -> None:
     """Release a handle from :func:`create` (unknown or already released handles: no-op)."""
     _BACKEND.destroy(int(handle))
@@ -462,6 +520,17 @@ def _fits(a, size):
 
 
 @jit
+def _joints(h, q):
+    """OK if q has one entry per joint of the handle's model and is contiguous; else why not."""
+    n = pin_nv(h)
+    if n < 0:
+        return BAD_HANDLE
+    if q.flags.c_contiguous and q.size == n:
+        return OK
+    return BAD_ARGUMENTS
+
+
+@jit
 def tool_kinematics(h, q, p, R, J):
     """Tool placement and Jacobian at q (forward kinematics included).
 
@@ -477,7 +546,10 @@ def tool_kinematics(h, q, p, R, J):
         OK (0) or an error code.
     """
     n = q.size
-    if not (_fits(q, n) and _fits(p, 3) and _fits(R, 9) and _fits(J, 6 * n)):
+    code = _joints(h, q)
+    if code != OK:
+        return code
+    if not (_fits(p, 3) and _fits(R, 9) and _fits(J, 6 * n)):
         return BAD_ARGUMENTS
     return pin_tool_kinematics(h, q.ctypes, p.ctypes, R.ctypes, J.ctypes)
 
@@ -495,7 +567,10 @@ def tool_pose(h, q, p, R):
     Returns:
         OK (0) or an error code.
     """
-    if not (_fits(q, q.size) and _fits(p, 3) and _fits(R, 9)):
+    code = _joints(h, q)
+    if code != OK:
+        return code
+    if not (_fits(p, 3) and _fits(R, 9)):
         return BAD_ARGUMENTS
     return pin_tool_pose(h, q.ctypes, p.ctypes, R.ctypes)
 
@@ -515,7 +590,10 @@ def aba(h, q, v, tau, qdd):
         OK (0) or an error code.
     """
     n = q.size
-    if not (_fits(q, n) and _fits(v, n) and _fits(tau, n) and _fits(qdd, n)):
+    code = _joints(h, q)
+    if code != OK:
+        return code
+    if not (_fits(v, n) and _fits(tau, n) and _fits(qdd, n)):
         return BAD_ARGUMENTS
     return pin_aba(h, q.ctypes, v.ctypes, tau.ctypes, qdd.ctypes)
 
@@ -535,7 +613,10 @@ def rnea(h, q, v, a, tau):
         OK (0) or an error code.
     """
     n = q.size
-    if not (_fits(q, n) and _fits(v, n) and _fits(a, n) and _fits(tau, n)):
+    code = _joints(h, q)
+    if code != OK:
+        return code
+    if not (_fits(v, n) and _fits(a, n) and _fits(tau, n)):
         return BAD_ARGUMENTS
     return pin_rnea(h, q.ctypes, v.ctypes, a.ctypes, tau.ctypes)
 
@@ -553,7 +634,10 @@ def gravity(h, q, g):
         OK (0) or an error code.
     """
     n = q.size
-    if not (_fits(q, n) and _fits(g, n)):
+    code = _joints(h, q)
+    if code != OK:
+        return code
+    if not (_fits(g, n)):
         return BAD_ARGUMENTS
     return pin_gravity(h, q.ctypes, g.ctypes)
 
@@ -571,7 +655,10 @@ def crba(h, q, M):
         OK (0) or an error code.
     """
     n = q.size
-    if not (_fits(q, n) and _fits(M, n * n)):
+    code = _joints(h, q)
+    if code != OK:
+        return code
+    if not (_fits(M, n * n)):
         return BAD_ARGUMENTS
     return pin_crba(h, q.ctypes, M.ctypes)
 

@@ -9,19 +9,26 @@ integrators are the compiled laws of :mod:`adcc.contact`, :mod:`adcc.sim.disturb
 :mod:`adcc.sim.integrators`. The engine knows everything about the plant; no controller
 imports it.
 
+The actuators are part of the plant: each drive applies the commanded torque limited to
+±τ_max,i and, in sampled mode, changed by at most τ̇_max,i·T per control period T; the plant
+integrates the applied torque and the Observation reports it (a drive measures its own torque).
+
 Parameters ``p``::
 
     0 n  1 handle (int64 bits)  2 integrator id  3:19 surface (16)  19:26 stiffness (7)
-    26: d¹ (n), d² (n), d³ (n)
+    26: d¹ (n), d² (n), d³ (n), τ_max (n) [N·m], τ̇_max (n) [N·m/s] (inf: no limit)
 
-Workspace ``w``: p (3), R (9), J (6n), f (3), x_c (2), τ_total (n), then the integrator's 8n.
+State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
+
+Workspace ``w``: p (3), R (9), J (6n), f (3), x_c (2), τ_total (n), τ_applied (n), then the
+integrator's 9n.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from adcc._jit import inline, kernel
+from adcc._jit import inline, jit, kernel
 from adcc.contact import ContactModel, contact_force
 from adcc.engines import dynamics
 from adcc.engines.base import Engine
@@ -39,7 +46,15 @@ from adcc.sim.integrators import (
     workspace_size,
 )
 from adcc.surfaces.kernels import surface_frame
-from adcc.types import obs_depth, obs_fn, obs_force, obs_frame, obs_position, obs_xc
+from adcc.types import (
+    obs_depth,
+    obs_fn,
+    obs_force,
+    obs_frame,
+    obs_position,
+    obs_torque,
+    obs_xc,
+)
 
 _SP = 3
 _KP = 19
@@ -62,6 +77,9 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
         t: Time [s] (the disturbance class (2.2) used here does not depend on it).
         w: Engine workspace.
         qdd: Output (n,) [rad/s²].
+
+    Returns:
+        0, or the dynamics' nonzero code (a Pinocchio call failed).
     """
     n = int(p[0])
     h = _handle(p)
@@ -70,7 +88,7 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
     f = w[12 + 6 * n : 15 + 6 * n]
     xc = w[15 + 6 * n : 17 + 6 * n]
     tt = w[17 + 6 * n : 17 + 7 * n]
-    pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
+    code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
     d1 = p[_D : _D + n]
     d2 = p[_D + n : _D + 2 * n]
@@ -78,16 +96,41 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
     for i in range(n):
         jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
         tt[i] = tau[i] + jtf + compute_disturbance(d1, d2, d3, q, v, i)
-    pin_aba(h, q.ctypes, v.ctypes, tt.ctypes, qdd.ctypes)
+    return code | pin_aba(h, q.ctypes, v.ctypes, tt.ctypes, qdd.ctypes)
+
+
+@inline
+def apply_actuator_limits(p, tau, previous, period, out):
+    """The torque the drives apply for a commanded τ: rate limit, then magnitude limit.
+
+    Args:
+        p: Engine parameters (τ_max, τ̇_max at the end).
+        tau: Commanded torque (n,) [N·m].
+        previous: Torque applied over the last period (n,) [N·m].
+        period: Period over which the command is held [s]; 0 = no rate limit (continuous).
+        out: Output (n,) [N·m].
+    """
+    n = int(p[0])
+    tmax = p[_D + 3 * n : _D + 4 * n]
+    rmax = p[_D + 4 * n : _D + 5 * n]
+    for i in range(n):
+        u = tau[i]
+        if period > 0.0:
+            step = rmax[i] * period
+            u = min(max(u, previous[i] - step), previous[i] + step)
+        out[i] = min(max(u, -tmax[i]), tmax[i])
 
 
 @kernel(ENGINE_STEP)
 def pin_engine_step(p, x, w, tau, t, h, n_sub):
     """Integrate the plant over n_sub steps of h under the held τ (signature ENGINE_STEP)."""
     n = int(p[0])
-    iw = w[17 + 7 * n :]
+    iw = w[17 + 8 * n :]
     q = x[:n]
     v = x[n : 2 * n]
+    applied = x[2 * n : 3 * n]
+    apply_actuator_limits(p, tau, applied, h * n_sub, applied)
+    tau = applied
     rk4 = int(p[2]) == 0
     for k in range(n_sub):
         tk = t + k * h
@@ -95,11 +138,13 @@ def pin_engine_step(p, x, w, tau, t, h, n_sub):
             for stage in range(4):
                 dt = rk4_point(stage, h, q, v, iw)
                 qs, vs = stage_point(iw, n)
-                pin_acceleration(p, qs, vs, tau, tk + dt, w, rk4_slot(stage, iw, n))
+                if pin_acceleration(p, qs, vs, tau, tk + dt, w, rk4_slot(stage, iw, n)) != 0:
+                    return 8
             rk4_finish(h, q, v, iw)
         else:
             a = rk4_slot(0, iw, n)
-            pin_acceleration(p, q, v, tau, tk, w, a)
+            if pin_acceleration(p, q, v, tau, tk, w, a) != 0:
+                return 8
             euler_finish(h, q, v, a)
     return 0
 
@@ -113,21 +158,44 @@ def pin_engine_observe(p, x, w, t, obs):
     for i in range(2 * n):
         obs[1 + i] = x[i]
     pos = obs[obs_position(n) : obs_position(n) + 3]
-    pin_tool_pose(h, x[:n].ctypes, pos.ctypes, w[3:12].ctypes)
+    if pin_tool_pose(h, x[:n].ctypes, pos.ctypes, w[3:12].ctypes) != 0:
+        return 8
     f = obs[obs_force(n) : obs_force(n) + 3]
     xc = obs[obs_xc(n) : obs_xc(n) + 2]
     depth = contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
     obs[obs_fn(n)] = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
     obs[obs_depth(n)] = depth
     surface_frame(p[_SP:_KP], xc, obs[obs_frame(n) : obs_frame(n) + 9].reshape((3, 3)))
+    k = obs_torque(n)
+    for i in range(n):
+        obs[k + i] = x[2 * n + i]
     return 0
 
 
 @kernel(ENGINE_ACCELERATION)
 def pin_engine_acceleration(p, q, v, tau, t, w, qdd):
-    """q̈ at (q, q̇) under τ (signature ENGINE_ACCELERATION)."""
-    pin_acceleration(p, q, v, tau, t, w, qdd)
-    return 0
+    """q̈ at (q, q̇) under the commanded τ, limited to ±τ_max (signature ENGINE_ACCELERATION)."""
+    n = int(p[0])
+    applied = w[17 + 7 * n : 17 + 8 * n]
+    apply_actuator_limits(p, tau, applied, 0.0, applied)
+    return pin_acceleration(p, q, v, applied, t, w, qdd)
+
+
+def _limits(field: str, value, n: int) -> np.ndarray:
+    """(n,) positive limits from None (no limit: inf), a number or n numbers."""
+    if value is None:
+        return np.full(n, np.inf)
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or np.isnan(arr).any() or (arr <= 0).any():
+        raise ConfigError(field, np.asarray(value).tolist(), f"a number or {n} numbers > 0")
+    return arr
+
+
+@jit
+def _applied(p, tau, previous, period, out):
+    apply_actuator_limits(p, tau, previous, period, out)
 
 
 class PinocchioEngine(Engine):
@@ -138,6 +206,8 @@ class PinocchioEngine(Engine):
         contact: Surface and stiffness (constant or a patch).
         disturbance: Input disturbance d; None for none.
         integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
+        torque_limit: τ_max (n,) [N·m] of the drives; None: no limit.
+        torque_rate_limit: τ̇_max (n,) [N·m/s]; None: no limit.
     """
 
     name = "pinocchio"
@@ -145,7 +215,8 @@ class PinocchioEngine(Engine):
     observe_kernel = pin_engine_observe
     acceleration_kernel = pin_engine_acceleration
 
-    def __init__(self, robot, contact: ContactModel, disturbance=None, integrator: str = "rk4"):
+    def __init__(self, robot, contact: ContactModel, disturbance=None, integrator: str = "rk4",
+                 torque_limit=None, torque_rate_limit=None):  # fmt: skip
         if integrator not in INTEGRATORS:
             raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
         self.robot = robot
@@ -153,27 +224,34 @@ class PinocchioEngine(Engine):
         self.n = robot.nq
         self.disturbance = disturbance or InputDisturbance(self.n)
         self.integrator = integrator
-        self._handle = dynamics.create(robot.model, int(robot.tool_frame_id))
+        self._handle = dynamics.Handle(robot.model, int(robot.tool_frame_id))
         sp, kp = contact.kernel_params()
         head = np.array([float(self.n), 0.0, float(INTEGRATORS[integrator])])
-        head[1:2] = np.array([self._handle], dtype=np.int64).view(np.float64)
+        head[1] = self._handle.as_float()
+        self.torque_limit = _limits("actuators.torque_limit", torque_limit, self.n)
+        self.torque_rate_limit = _limits("actuators.torque_rate_limit", torque_rate_limit, self.n)
         self.params = np.ascontiguousarray(
-            np.concatenate([head, sp, kp, self.disturbance.kernel_params()]), dtype=np.float64
-        )
-        self.workspace = np.zeros(17 + 7 * self.n + workspace_size(self.n))
+            np.concatenate([head, sp, kp, self.disturbance.kernel_params(), self.torque_limit,
+                            self.torque_rate_limit]), dtype=np.float64,
+        )  # fmt: skip
+        self.workspace = np.zeros(17 + 8 * self.n + workspace_size(self.n))
         self.reset(robot.q_rest)
 
-    def __del__(self):
-        h = getattr(self, "_handle", None)
-        if h:
-            try:
-                dynamics.destroy(h)
-            except Exception:  # pragma: no cover - interpreter shutdown
-                pass
-            self._handle = None
+    def __deepcopy__(self, memo):
+        """A copy with its own Pinocchio handle, rebound in its parameters."""
+        new = dynamics.copy_fields(self, memo)
+        new.params[1] = new._handle.as_float()
+        return new
+
+    def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:
+        out = np.zeros(self.n)
+        prev = np.zeros(self.n) if previous is None else np.asarray(previous, dtype=float)
+        _applied(self.params, np.ascontiguousarray(tau, dtype=float),
+                 np.ascontiguousarray(prev), float(period), out)  # fmt: skip
+        return out
 
     def acceleration(self, t: float, q, qdot, tau) -> np.ndarray:
-        """q̈ (n,) [rad/s²] at (t, q, q̇) under τ (the state is not changed)."""
+        """q̈ (n,) [rad/s²] at (t, q, q̇) under τ, after the actuator limits (state unchanged)."""
         qdd = np.zeros(self.n)
         self.acceleration_kernel(
             self.params, np.ascontiguousarray(q, dtype=np.float64),
@@ -181,6 +259,11 @@ class PinocchioEngine(Engine):
             np.ascontiguousarray(tau, dtype=np.float64), float(t), self.workspace, qdd,
         )  # fmt: skip
         return qdd
+
+    @property
+    def state_size(self) -> int:
+        """[q, q̇, τ applied]: 3n."""
+        return 3 * self.n
 
     def describe(self) -> dict:
         return {"engine": self.name, "dynamics": dynamics.backend()}

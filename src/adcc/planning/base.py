@@ -70,6 +70,18 @@ class ReferenceSource(Part, ABC):
         self.step_kernel(self.params, self.state, obs, row, float(t), 0.0, ref, sig)
         return ref, np.zeros(self.state.size)
 
+    def compute_signals(self, t: float, obs: np.ndarray) -> np.ndarray:
+        """The source's own signals at t [s] for the flat Observation, its state unchanged.
+
+        (What the continuous mode records: the compiled law evaluated with dt = 0 on a copy
+        of the state.)
+        """
+        row = np.ascontiguousarray(self.compute_rows(np.array([float(t)]))[0])
+        ref = np.zeros(reference_size(self.n))
+        sig = np.zeros(self.signal_size)
+        self.step_kernel(self.params, self.state.copy(), obs, row, float(t), 0.0, ref, sig)
+        return sig
+
     def info(self) -> dict:
         """Scalars worth reporting after a run (e.g. singular-configuration events)."""
         return {}

@@ -260,7 +260,7 @@ class MotionModificationGenerator:
 
     def __init__(
         self,
-        variant: str = "paper",
+        variant: str = "estimated_stiffness",
         lambda_f: float = 1.0,
         gain: float | None = None,
         max_depth: float = 0.02,

@@ -179,23 +179,14 @@ class InverseKinematics:
         self.damping = damping
         self.null_gain = null_gain
         self.min_singular_value = min_singular_value
-        self._handle: int | None = None
+        self._handle: dynamics.Handle | None = None
 
     @property
     def handle(self) -> int:
         """The dynamics handle of the arm's kinematic model (created on first use)."""
         if self._handle is None:
-            self._handle = dynamics.create(self.robot.model, int(self.robot.tool_frame_id))
-        return self._handle
-
-    def __del__(self):
-        h = getattr(self, "_handle", None)
-        if h:
-            try:
-                dynamics.destroy(h)
-            except Exception:  # pragma: no cover - interpreter shutdown
-                pass
-            self._handle = None
+            self._handle = dynamics.Handle(self.robot.model, int(self.robot.tool_frame_id))
+        return self._handle.value
 
     def compute_error(self, q, p_d, R_d) -> tuple[np.ndarray, np.ndarray]:
         """Task error (m,) and task Jacobian (m, n) at q."""

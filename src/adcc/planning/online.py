@@ -58,7 +58,7 @@ import numpy as np
 
 from adcc._jit import jit, kernel
 from adcc.engines import dynamics
-from adcc.engines.dynamics import pin_log3, pin_tool_kinematics
+from adcc.engines.dynamics import copy_fields, pin_log3, pin_tool_kinematics
 from adcc.exceptions import PlanningError
 from adcc.planning.base import ReferenceSource
 from adcc.planning.generator import (
@@ -377,24 +377,20 @@ class UnknownStiffnessPlanner(ReferenceSource):
         self.target = ToolTarget(surface, robot.planar, reference_axis=R0[:, 0])
         p, R = self.target.compute_pose(path.compute(0.0), 0.0, 0.0)
         self.q_initial = self.ik.solve(p, R, q_guess, 0.0)  # q_d(t0) = Ψ⁻¹(x_d(t0))
-        self._handle = dynamics.create(robot.model, int(robot.tool_frame_id))
         self.params = self._build_params()
         self.reset()
 
-    def __del__(self):
-        h = getattr(self, "_handle", None)
-        if h:
-            try:
-                dynamics.destroy(h)
-            except Exception:  # pragma: no cover - interpreter shutdown
-                pass
-            self._handle = None
+    def __deepcopy__(self, memo):
+        """A copy with its own kinematics handle (the IK's), rebound in its parameters."""
+        new = copy_fields(self, memo)
+        new.params[_HANDLE : _HANDLE + 1] = np.array([new.ik.handle], np.int64).view(np.float64)
+        return new
 
     def _build_params(self) -> np.ndarray:
         n = self.n
         p = np.zeros(P_HEAD + n)
         p[_N] = n
-        p[_HANDLE : _HANDLE + 1] = np.array([self._handle], dtype=np.int64).view(np.float64)
+        p[_HANDLE : _HANDLE + 1] = np.array([self.ik.handle], dtype=np.int64).view(np.float64)
         rows = self.ik.rows
         p[_M] = rows.size
         p[_REDUNDANT] = 1.0 if self.ik.redundant else 0.0

@@ -20,9 +20,12 @@ from collections.abc import Callable
 import numpy as np
 
 from adcc._jit import kernel
+from adcc.engines import dynamics
+from adcc.exceptions import AdccError
 from adcc.signatures import CONTROL_DERIVATIVE
 from adcc.sim.closed_loop import compiled_closed_loop
 from adcc.sim.record import RunRecord, build_record
+from adcc.sim.sampled import check_sizes, prefixed_signals
 from adcc.types import observation_size, reference_size
 
 
@@ -62,6 +65,7 @@ def simulate_continuous(
     """
     from scipy.integrate import solve_ivp
 
+    check_sizes(engine, controller, reference)
     n = engine.n
     controller.reset()
     reference.reset()
@@ -85,7 +89,7 @@ def simulate_continuous(
 
     def evaluate(t, y):
         """Observation, Reference and torque at (t, y), for the record and the reference."""
-        engine.state[:] = y[: 2 * n]
+        engine.state[: 2 * n] = y[: 2 * n]
         controller.state[:] = y[2 * n : m]
         reference.state[:] = y[m:]
         engine.observe_kernel(engine.params, engine.state, engine.workspace, float(t), obs)
@@ -99,7 +103,7 @@ def simulate_continuous(
     def rhs(t, y):
         counts["rhs"] += 1
         ref, dr = evaluate(t, y)
-        engine.acceleration_kernel(engine.params, engine.state[:n], engine.state[n:], tau,
+        engine.acceleration_kernel(engine.params, engine.state[:n], engine.state[n : 2 * n], tau,
                                    float(t), engine.workspace, qdd)  # fmt: skip
         if controller.derivative_kernel is not None:
             controller.derivative_kernel(controller.params, controller.state, obs, ref, ds)
@@ -128,7 +132,7 @@ def simulate_continuous(
         try:
             sol = solve_ivp(rhs, (ta, tb), y, method=method, t_eval=te, rtol=rtol, atol=atol,
                             max_step=max_step, jac=jac if use_jac else None)  # fmt: skip
-        except (ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
+        except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
             reason, stop = f"the {method} solver failed: {err}", float(ta)
             break
         k = min(sol.t.size, sel.size)
@@ -159,22 +163,28 @@ def simulate_continuous(
     rec_obs = np.zeros((n_rec, observation_size(n)))
     rec_ref = np.zeros((n_rec, reference_size(n)))
     rec_tau = np.zeros((n_rec, n))
+    rec_applied = np.zeros((n_rec, n))
     rec_c = np.zeros((n_rec, controller.signal_size))
+    rec_r = np.zeros((n_rec, reference.signal_size))
     for k in range(n_rec):
         ref, _ = evaluate(t_rec[k], Y[k])
         rec_obs[k], rec_ref[k], rec_tau[k], rec_c[k] = obs, ref, tau, sig
-    signals = {f"{controller.namespace}.{k}": v
-               for k, v in controller.split_signals(rec_c).items()}  # fmt: skip
-    units = {f"{controller.namespace}.{k}": controller.signal_units.get(k, "")
-             for k in controller.signal_shapes()}  # fmt: skip
+        rec_applied[k] = engine.compute_applied_torque(tau)
+        if reference.signal_size:
+            rec_r[k] = reference.compute_signals(t_rec[k], obs)
+    signals, units = {}, {}
+    for part, flat in ((controller, rec_c), (reference, rec_r)):
+        sig, unit = prefixed_signals(part, flat)
+        signals.update(sig)
+        units.update(unit)
     if progress is not None and reason is None:
         progress(1.0)
     simulated = float(t_rec[-1]) if reason and n_rec else duration
     info = {"mode": "continuous", "wall_time": wall, "duration": simulated, "method": method,
             "rhs_evaluations": counts["rhs"], "jacobian_evaluations": counts["jac"],
             "compiled_jacobian": use_jac, "record_rate": record_rate,
-            "backend": "compiled laws, scipy solver"}  # fmt: skip
+            "backend": "compiled laws, scipy solver", "dynamics": dynamics.backend()}  # fmt: skip
     info.update(reference.info())
-    return build_record(t_rec, rec_obs, rec_ref, rec_tau, n, coordinate_index, signals, units,
-                        info, status="diverged" if reason else "ok", reason=reason,
-                        stop_time=stop)  # fmt: skip
+    return build_record(t_rec, rec_obs, rec_ref, rec_tau, rec_applied, n, coordinate_index,
+                        signals, units, info, status="diverged" if reason else "ok",
+                        reason=reason, stop_time=stop)  # fmt: skip

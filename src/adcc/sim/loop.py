@@ -32,6 +32,12 @@ STATUS_REASONS = {
 
 
 @jit
+def _reason(code, default):
+    """A part's own code when it names a reason of :data:`STATUS_REASONS`, else the part's."""
+    return code if 1 <= code <= 8 else default
+
+
+@jit
 def _finite(a):
     for i in range(a.size):
         if not np.isfinite(a[i]):
@@ -61,26 +67,29 @@ def run_loop(
         status: (2,) output: [reason code (0: none), time [s]].
     """
     n = int(ep[0])
-    obs_true = np.empty(observation_size(n))
-    obs = np.empty(observation_size(n))
-    ref = np.empty(reference_size(n))
-    tau = np.empty(n)
+    obs_true = np.zeros(observation_size(n))
+    obs = np.zeros(observation_size(n))
+    ref = np.zeros(reference_size(n))
+    tau = np.zeros(n)
     for k in range(k0, k1):
         t = k * T
-        if engine_observe(ep, ex, ew, t, obs_true) != 0:
-            status[0] = 8
-            status[1] = t
-            return k
-        if sense(sp, ss, obs_true, noise[k], T, obs, rec_s[k]) != 0:
-            status[0] = 7
-            status[1] = t
-            return k
-        if reference_step(rp, rs, obs, rows[k], t, T, ref, rec_r[k]) != 0:
-            status[0] = 6
-            status[1] = t
-            return k
-        if control_step(cp, cs, obs, ref, T, tau, rec_c[k]) != 0:
-            status[0] = 5
+        code = engine_observe(ep, ex, ew, t, obs_true)
+        if code == 0:
+            code = sense(sp, ss, obs_true, noise[k], T, obs, rec_s[k])
+            if code != 0:
+                code = _reason(code, 7)
+        else:
+            code = _reason(code, 8)
+        if code == 0:
+            code = reference_step(rp, rs, obs, rows[k], t, T, ref, rec_r[k])
+            if code != 0:
+                code = _reason(code, 6)
+        if code == 0:
+            code = control_step(cp, cs, obs, ref, T, tau, rec_c[k])
+            if code != 0:
+                code = _reason(code, 5)
+        if code != 0:
+            status[0] = code
             status[1] = t
             return k
         rec_obs[k, :] = obs_true
@@ -94,8 +103,9 @@ def run_loop(
             status[0] = 3
             status[1] = t
             return k + 1
-        if engine_step(ep, ex, ew, tau, t, h, n_sub) != 0:
-            status[0] = 8
+        code = engine_step(ep, ex, ew, tau, t, h, n_sub)
+        if code != 0:
+            status[0] = _reason(code, 8)
             status[1] = t + T
             return k + 1
         if not _finite(ex):

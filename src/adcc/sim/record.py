@@ -19,6 +19,7 @@ SIGNALS = {
     "q_d": ("(N, n)", "rad", "desired joint positions"),
     "qdot_d": ("(N, n)", "rad/s", "desired joint velocities q̇_d"),
     "tau": ("(N, n)", "N·m", "commanded torque τ"),
+    "tau_applied": ("(N, n)", "N·m", "torque the drives applied (after the actuator limits)"),
     "f_n": ("(N,)", "N", "normal contact force magnitude k_f·max(δ, 0)"),
     "f_nd": ("(N,)", "N", "wanted normal force"),
     "delta": ("(N,)", "m", "contact depth δ (negative: no contact)"),
@@ -49,6 +50,7 @@ class RunRecord:
     q_d: np.ndarray
     qdot_d: np.ndarray
     tau: np.ndarray
+    tau_applied: np.ndarray
     f_n: np.ndarray
     f_nd: np.ndarray
     delta: np.ndarray
@@ -83,13 +85,14 @@ class RunRecord:
         return self.signals.get(name)
 
 
-def build_record(t, obs, ref, tau, n, coordinate_index, signals, units, info, status="ok",
-                 reason=None, stop_time=None) -> RunRecord:  # fmt: skip
+def build_record(t, obs, ref, tau, tau_applied, n, coordinate_index, signals, units, info,
+                 status="ok", reason=None, stop_time=None) -> RunRecord:  # fmt: skip
     """A :class:`RunRecord` from the flat records of the loop (layouts of :mod:`adcc.types`).
 
     Args:
-        t: (N,) [s]. obs: (N, 2n+20) true Observations. ref: (N, 2n+4) References.
-        tau: (N, n) [N·m]. n: joints. coordinate_index: which surface coordinates form x_c.
+        t: (N,) [s]. obs: (N, 3n+20) true Observations. ref: (N, 2n+4) References.
+        tau: (N, n) commanded [N·m]. tau_applied: (N, n) applied by the drives [N·m].
+        n: joints. coordinate_index: which surface coordinates form x_c.
         signals, units: The parts' namespaced signals and their units.
         info: Scalars. status, reason, stop_time: How the run ended.
     """
@@ -97,6 +100,7 @@ def build_record(t, obs, ref, tau, n, coordinate_index, signals, units, info, st
     return RunRecord(
         t=t, q=obs[:, 1 : 1 + n].copy(), qdot=obs[:, 1 + n : 1 + 2 * n].copy(),
         q_d=ref[:, :n].copy(), qdot_d=ref[:, n : 2 * n].copy(), tau=tau.copy(),
+        tau_applied=np.asarray(tau_applied, dtype=float).reshape(tau.shape).copy(),
         f_n=obs[:, 4 + 2 * n].copy(), f_nd=ref[:, 2 * n + 2].copy(),
         delta=obs[:, 16 + 2 * n].copy(), x_c=obs[:, 14 + 2 * n + ci].copy(),
         x_cd=ref[:, 2 * n + ci].copy(), contact_force=obs[:, 1 + 2 * n : 4 + 2 * n].copy(),

@@ -16,13 +16,27 @@ from collections.abc import Callable
 import numpy as np
 
 from adcc.engines import dynamics
+from adcc.exceptions import ConfigError
 from adcc.sim.integrators import compute_n_steps
 from adcc.sim.loop import STATUS_REASONS, compiled_loop
 from adcc.sim.record import RunRecord, build_record
 from adcc.types import observation_size, reference_size
 
 
-def _prefixed(part, flat) -> tuple[dict, dict]:
+def check_sizes(engine, *parts) -> None:
+    """Refuse parts built for another number of joints than the engine's arm.
+
+    The compiled laws index their arrays by n without bounds checks, so a mismatch must stop
+    here.
+    """
+    for part in parts:
+        if part.n != engine.n:
+            raise ConfigError(type(part).__name__, f"{part.n} joints",
+                              f"{engine.n} joints, as the engine's arm")  # fmt: skip
+
+
+def prefixed_signals(part, flat) -> tuple[dict, dict]:
+    """A part's signals and units under its namespace (``namespace.name``)."""
     sig = {f"{part.namespace}.{k}": v for k, v in part.split_signals(flat).items()}
     units = {f"{part.namespace}.{k}": part.signal_units.get(k, "") for k in part.signal_shapes()}
     return sig, units
@@ -69,6 +83,7 @@ def simulate_sampled(
         The record at the control instants t_k = k T; ``status`` is ``"diverged"`` (with the
         reason and the time) if the loop stopped early.
     """
+    check_sizes(engine, controller, reference, sensors)
     T = 1.0 / control_rate
     n_sub = compute_n_steps(T, physics_dt)
     h = T / n_sub
@@ -111,9 +126,14 @@ def simulate_sampled(
     wall = time.perf_counter() - wall0
     code = int(status[0])
     m = done if code else N
+    # the torque the drives applied in period k is what they report at k + 1
+    last = np.zeros(observation_size(n))
+    engine.observe_kernel(engine.params, engine.state, engine.workspace, float(m * T), last)
+    k_tau = observation_size(n) - n
+    applied = np.vstack([rec_obs[1:m, k_tau:], last[None, k_tau:]])
     signals, units = {}, {}
     for part, flat in ((controller, rec_c), (reference, rec_r), (sensors, rec_s)):
-        s, u = _prefixed(part, flat[:m])
+        s, u = prefixed_signals(part, flat[:m])
         signals.update(s)
         units.update(u)
     simulated = float(status[1]) if code else duration
@@ -123,8 +143,8 @@ def simulate_sampled(
             "backend": "compiled", "dynamics": dynamics.backend()}  # fmt: skip
     info.update(reference.info())
     return build_record(
-        t_k[:m], rec_obs[:m], rec_ref[:m], rec_tau[:m], n, coordinate_index, signals, units,
-        info, status="diverged" if code else "ok",
+        t_k[:m], rec_obs[:m], rec_ref[:m], rec_tau[:m], applied, n, coordinate_index, signals,
+        units, info, status="diverged" if code else "ok",
         reason=STATUS_REASONS.get(code) if code else None,
         stop_time=float(status[1]) if code else None,
     )  # fmt: skip
