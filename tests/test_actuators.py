@@ -355,7 +355,8 @@ def test_saturated_servo_rates_are_zero_but_epsilon(law_name):
     for saturated, want in ((True, np.r_[np.zeros(6), -jp[9] * js[6], 0.0]),
                             (False, xdot_free[0])):  # fmt: skip
         ds = np.full(law.JOINT_STATE, np.nan)
-        law.joint_rates(jp, js, q[0], v[0], q_d[0], v_d[0], out.signals["z"][0], saturated, ds)
+        law.joint_rates(jp, js, q[0], v[0], q_d[0], v_d[0], out.signals["z"][0],
+                        out.signals["rho"][0], saturated, ds)  # fmt: skip
         np.testing.assert_array_equal(ds, want)
 
 

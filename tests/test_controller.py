@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+import yaml
 
 from adcc.controllers import (
     AdaptiveDecentralizedController,
@@ -108,9 +109,10 @@ def _joint_params(**kw) -> np.ndarray:
     return law.pack_joint_params(g)
 
 
-def _joint_rates(jp, js, q, v, q_d, v_d, z, saturated=False):
+def _joint_rates(jp, js, q, v, q_d, v_d, z, saturated=False, rho=0.0):
     ds = np.full(law.JOINT_STATE, np.nan)
-    law.joint_rates(jp, np.ascontiguousarray(js, dtype=float), q, v, q_d, v_d, z, saturated, ds)
+    law.joint_rates(jp, np.ascontiguousarray(js, dtype=float), q, v, q_d, v_d, z, rho, saturated,
+                    ds)  # fmt: skip
     return ds
 
 
@@ -156,9 +158,11 @@ def _reference_step(g: AdaptiveGains, state, q, v, q_d, v_d, dt):
         saturated[i] = abs(wanted) > limit
         tau[i] = math.copysign(limit, wanted) if saturated[i] else wanted
         hold = 0.0 if saturated[i] else 1.0  # conditional integration
+        # the adaptation is driven by the distance of z outside the floored layer ρ̂/k_max
+        drive = max(abs(z) - rho / g.gain_limit[i], 0.0)
         for k in range(3):
-            rb = g.gain_beta[i, k] * abs(z) * w[k] - g.sigma[i] * (beta[i, k] - g.beta0[i, k])
-            rd = g.gain_d[i, k] * abs(z) * phi[k] - g.sigma[i] * (dhat[i, k] - g.d0[i, k])
+            rb = g.gain_beta[i, k] * drive * w[k] - g.sigma[i] * (beta[i, k] - g.beta0[i, k])
+            rd = g.gain_d[i, k] * drive * phi[k] - g.sigma[i] * (dhat[i, k] - g.d0[i, k])
             rb, rd = hold * rb, hold * rd
             if (beta[i, k] <= 0 and rb < 0) or (beta[i, k] >= g.upper_beta[i, k] and rb > 0):
                 rb = 0.0
@@ -499,12 +503,12 @@ def test_vectorized_controller_equals_independent_joint_servos(law_name):
         tau_s = [s.compute_torque(q[i], v[i], q_d[i], v_d[i], dt) for i, s in enumerate(servos)]
         np.testing.assert_allclose(tau, tau_s, rtol=1e-12, atol=1e-12)
         hit_bound |= bool(np.any(ctrl.beta_hat >= g.upper_beta))
+    assert not hit_bound  # (the projection is exercised below, with the paper's drive |z|)
     for i, s in enumerate(servos):
         np.testing.assert_allclose(s.beta_hat, ctrl.beta_hat[i], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(s.d_hat, ctrl.d_hat[i], rtol=1e-12, atol=1e-12)
         assert s.epsilon == pytest.approx(ctrl.epsilon[i], rel=1e-12)
         assert s.integral == pytest.approx(ctrl.integral[i], rel=1e-12, abs=1e-15)
-    assert hit_bound == (law_name == "sampled")  # the projection was exercised
 
 
 def test_sampled_update_decays_epsilon_exactly():
@@ -528,7 +532,7 @@ def test_sampled_update_decays_epsilon_exactly():
 def test_sampled_update_keeps_estimates_in_their_box_with_huge_rates():
     base = _gains6()
     fields = {f: getattr(base, f) for f in AdaptiveGains.__dataclass_fields__}
-    fields.update(gain_beta=1e9, gain_d=1e9)
+    fields.update(gain_beta=1e9, gain_d=1e9, gain_limit=np.inf)  # drive |z|: reach the bound
     g = AdaptiveGains(**fields)
     ctrl = AdaptiveDecentralizedController(g)
     rng = np.random.default_rng(15)
@@ -628,13 +632,18 @@ def test_state_derivative_matches_the_sampled_update(law_name):
         np.testing.assert_allclose(xj[:, 6], -g.epsilon_decay * E, rtol=1e-15)
         np.testing.assert_allclose(xj[:, 7], signals[0] - signals[2], rtol=1e-15)  # e1
     if law_name == "sampled":
-        # At the upper bound an increasing rate is projected to zero (the Euler step agrees).
+        # At the upper bound an increasing rate is projected to zero (the Euler step agrees);
+        # without the layer (k_max = inf) the drive is |z|, so some rates push outwards.
+        fields = {f: getattr(g, f) for f in AdaptiveGains.__dataclass_fields__}
+        g = AdaptiveGains(**{**fields, "gain_limit": np.inf})
+        ctrl = AdaptiveDecentralizedController(g)
         ctrl.set_state(_flat_state(g.upper_beta, g.upper_d, g.epsilon0, np.zeros(n)))
         q, v, q_d, v_d = signals = _random_signals(rng, n)
         q[:2], v[:2] = q_d[:2], v_d[:2]  # z = 0: only the leakage acts, inwards
         out = _output(ctrl, *signals)
         xj = _derivative(ctrl, *signals).reshape(n, 8)
-        az = np.abs(out.signals["z"])[:, None]
+        z_out = np.abs(out.signals["z"]) - out.signals["rho"] / g.gain_limit
+        az = np.maximum(z_out, 0.0)[:, None]
         assert np.all(az[:2] == 0.0)
         w = np.column_stack([np.ones(n), np.abs(q_d), np.abs(v_d)])
         phi = np.column_stack([np.ones(n), np.abs(q), np.abs(v)])
@@ -880,3 +889,37 @@ def test_default_gains_make_p_and_q_positive_definite(robot_name):
             )
             worst[key] = min(worst[key], lam_min)
     assert all(np.isfinite(list(worst.values())))
+
+
+def test_adaptation_stops_inside_the_floored_boundary_layer():
+    """|z| ≤ ρ̂/k_max: only the leakage acts; outside, the drive is |z| − ρ̂/k_max (S&L §7.3)."""
+    g = default_gains(ROUGH6, RATED6, PERIOD)
+    jp = law.pack_joint_params(g.for_joint(1))
+    js = np.array([5.0, 1.0, 0.5, 4.0, 0.5, 0.2, 0.3, 0.0])
+    rho = law.compute_rho(js[0:3], js[3:6], 0.2, 0.1, 0.21, 0.05)
+    layer = rho / g.gain_limit[1]
+    inside = _joint_rates(jp, js, 0.21, 0.05, 0.2, 0.1, 0.5 * layer, rho=rho)
+    leak = -g.sigma[1] * (js[0:3] - g.beta0[1])
+    np.testing.assert_allclose(inside[0:3], leak, rtol=1e-14)
+    outside = _joint_rates(jp, js, 0.21, 0.05, 0.2, 0.1, 3.0 * layer, rho=rho)
+    w = np.array([1.0, 0.2, 0.1])
+    np.testing.assert_allclose(outside[0:3], g.gain_beta[1] * 2.0 * layer * w + leak, rtol=1e-12)
+    assert law.compute_adaptation_drive(0.3, 2.0, np.inf) == 0.3  # the paper's law: |z|
+
+
+def test_estimates_settle_inside_their_bounds_in_a_long_run():
+    """40 s of the shipped UR5 scenario: no estimate component ends on its projection bound and
+    the estimates are constant at the end (they adapt, then stop)."""
+    from adcc.run import run_setup
+
+    data = yaml.safe_load((SCENARIO_DIR / "ur5-plane-known-stiffness.yaml").read_text())
+    data["task"]["duration"] = 40.0
+    setup = build_setup(parse_scenario(data))
+    rec = run_setup(setup).record
+    g = setup.controller.gains
+    beta = rec.signals["adaptive.beta_hat"]
+    d_hat = rec.signals["adaptive.d_hat"]
+    assert (beta[-1] < g.upper_beta * 0.99).all() and (d_hat[-1] < g.upper_d * 0.99).all()
+    assert beta[-1].max() > 0.1  # it did adapt
+    last_second = beta[-1000:]
+    assert np.abs(last_second - last_second[-1]).max() < 0.02 * beta[-1].max()

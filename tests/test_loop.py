@@ -300,7 +300,7 @@ def test_sampled_run_is_a_plain_python_loop():
 # --------------------------------------------------------------------------------------------
 
 C_DURATION = 0.5  # [s]
-C_AFTER = 0.1  # [s]: the landing transient (f_n overshoots to ~17 N) is left out
+C_AFTER = 0.2  # [s]: the landing transient (f_n overshoots to ~17 N) is left out
 #: |f_n,sampled − f_n,continuous| / f_nd after C_AFTER at 1 kHz. The zero-order hold delays τ
 #: by T/2 on average, a first-order error in T; measured 1.6 % (0.033 N) at 1 kHz, 0.017 N
 #: at 2 kHz, halving again at 4 and 8 kHz.

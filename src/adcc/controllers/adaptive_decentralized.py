@@ -80,7 +80,8 @@ def adaptive_derivative(p, s, obs, ref, ds):
         js = s[JS * i : JS * (i + 1)]
         q, v, qd, vd = obs[1 + i], obs[1 + n + i], ref[i], ref[n + i]
         law.joint_output(jp, js, q, v, qd, vd, out)
-        law.joint_rates(jp, js, q, v, qd, vd, out[2], out[5] > 0.0, ds[JS * i : JS * (i + 1)])
+        law.joint_rates(jp, js, q, v, qd, vd, out[2], out[3], out[5] > 0.0,
+                        ds[JS * i : JS * (i + 1)])  # fmt: skip
     return 0
 
 

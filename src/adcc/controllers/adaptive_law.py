@@ -103,6 +103,18 @@ def compute_compensation(z, rho, epsilon):
 
 
 @inline
+def compute_adaptation_drive(z, rho, gain_limit):
+    """|z|_Φ = max(|z| − Φ, 0) with Φ = ρ̂ / k_max: how far z is outside the floored layer [rad].
+
+    With the boundary-layer floor, holding a static load needs |z| up to Φ = ρ̂/k_max (inside
+    the layer u = −k_max z); an adaptation driven by |z| then grows for ever. Driving it by the
+    distance outside the layer (Slotine & Li 1991, §7.3; Slotine & Coetsee 1986) stops it once
+    the state is inside. k_max = inf (the paper's law) gives Φ = 0: the paper's |z|.
+    """
+    return max(abs(z) - rho / gain_limit, 0.0)
+
+
+@inline
 def compute_projection(estimate, rate, upper):
     """Projection of an adaptive law onto the interval [0, upper].
 
@@ -161,11 +173,13 @@ def joint_output(jp, js, q, v, q_d, v_d, out):
 
 
 @inline
-def joint_rates(jp, js, q, v, q_d, v_d, z, saturated, ds):
+def joint_rates(jp, js, q, v, q_d, v_d, z, rho, saturated, ds):
     """Time derivative of one joint's state: (3.15), (3.16), (3.14) and the integral.
 
-    β̂̇_i = Γ_i |z_i| w(ξ_d,i) − σ_i (β̂_i − β̂_i,0),  d̂̇_i = Γ̄_i |z_i| φ_i − σ_i (d̂_i − d̂_i,0),
-    each component projected onto [0, upper] (σ = 0 and upper = inf give the paper's law);
+    β̂̇_i = Γ_i |z_i|_Φ w(ξ_d,i) − σ_i (β̂_i − β̂_i,0),  d̂̇_i = Γ̄_i |z_i|_Φ φ_i − σ_i (d̂_i − d̂_i,0),
+    with |z|_Φ the distance outside the floored boundary layer
+    (:func:`compute_adaptation_drive`), each component projected onto [0, upper] (σ = 0,
+    k_max = inf and upper = inf give the paper's law);
     ε̇_i = −g_i ε_i; d/dt ∫e1 with anti-windup. While the drive saturates, the estimates and
     ∫e1 are held (conditional integration).
 
@@ -173,6 +187,7 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, saturated, ds):
         jp, js: The joint's gains and state.
         q, v, q_d, v_d: The joint's signals.
         z: Its sliding variable (from :func:`joint_output`).
+        rho: Its compensation magnitude ρ̂_i (from :func:`joint_output`).
         saturated: Whether the law asked for more than τ_max (from :func:`joint_output`).
         ds: (8,) output, laid out like the state.
     """
@@ -182,7 +197,7 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, saturated, ds):
             ds[j] = 0.0
         ds[7] = 0.0
         return
-    az = abs(z)
+    az = compute_adaptation_drive(z, rho, jp[24])
     sigma = jp[17]
     w1 = abs(q_d)
     w2 = abs(v_d)
@@ -218,7 +233,7 @@ def joint_step(jp, js, q, v, q_d, v_d, dt, out, ds):
         ds: (8,) workspace (receives the state derivative).
     """
     joint_output(jp, js, q, v, q_d, v_d, out)
-    joint_rates(jp, js, q, v, q_d, v_d, out[2], out[5] > 0.0, ds)
+    joint_rates(jp, js, q, v, q_d, v_d, out[2], out[3], out[5] > 0.0, ds)
     for j in range(3):
         js[j] = min(max(js[j] + dt * ds[j], 0.0), jp[18 + j])
         js[3 + j] = min(max(js[3 + j] + dt * ds[3 + j], 0.0), jp[21 + j])
