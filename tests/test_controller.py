@@ -923,3 +923,26 @@ def test_estimates_settle_inside_their_bounds_in_a_long_run():
     assert beta[-1].max() > 0.1  # it did adapt
     last_second = beta[-1000:]
     assert np.abs(last_second - last_second[-1]).max() < 0.02 * beta[-1].max()
+
+
+def test_adaptation_recovers_from_a_payload_pickup_that_frozen_estimates_cannot():
+    """The ablation of docs/adaptation.md, short: after the load change, the adaptive servo
+    brings the force back; the same servo with its learned estimates frozen does not."""
+    from adcc.run import run_setup
+    from adcc.scenario import load_yaml, merge_updates
+
+    text = (SCENARIO_DIR / "ur5-plane-payload-pickup.yaml").read_text()
+    adaptive = run_setup(build_setup(parse_scenario(load_yaml(text)))).record
+    k = int(np.searchsorted(adaptive.t, 3.9))
+    learned = {"beta0": adaptive.signals["adaptive.beta_hat"][k].tolist(),
+               "d0": adaptive.signals["adaptive.d_hat"][k].tolist()}  # fmt: skip
+    data = merge_updates(load_yaml(text), {"controller": {"adaptation": "off", "gains": learned}})
+    frozen = run_setup(build_setup(parse_scenario(data))).record
+    tail = adaptive.t >= 7.2
+    err_a = np.abs(adaptive.f_n - adaptive.f_nd)[tail].mean()
+    err_f = np.abs(frozen.f_n - frozen.f_nd)[tail].mean()
+    before = (adaptive.t > 3.0) & (adaptive.t < 4.0)
+    assert np.abs(frozen.f_n - adaptive.f_n)[before].max() < 0.2  # same until the pickup
+    assert err_a < 0.02 * 10.0 and err_f > 10.0 * err_a
+    np.testing.assert_array_equal(frozen.signals["adaptive.beta_hat"][-1],
+                                  np.asarray(learned["beta0"]))  # fmt: skip

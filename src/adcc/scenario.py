@@ -151,6 +151,9 @@ class ControllerSpec(_Strict):
     type: str = "adaptive_decentralized"
     stiffness: Literal["known", "unknown"] = "known"
     law: Literal["auto", "paper", "sampled"] = "auto"
+    #: ``off``: the same gains with the estimates frozen at their initial values (Γ = Γ̄ = 0,
+    #: σ = 0), to see what adaptation changes.
+    adaptation: Literal["on", "off"] = "on"
     gains: GainsSpec = GainsSpec()
     generator: GeneratorSpec | None = None
 
@@ -191,10 +194,19 @@ class ActuatorsSpec(_Strict):
     torque_rate_limit: list[float] | float | None = None
 
 
+class PayloadChangeSpec(_Strict):
+    """One entry of ``plant.payload_changes``: from ``time`` [s] on, the payload is ``payload``
+    [kg] (a part picked up or put down)."""
+
+    time: float = Field(ge=0.0)
+    payload: float = Field(ge=0.0)
+
+
 class PlantSpec(_Strict):
     """``plant``: what acts on the arm besides the controller."""
 
     disturbance: DisturbanceSpec = DisturbanceSpec()
+    payload_changes: list[PayloadChangeSpec] = []
 
 
 class SimulationSpec(_Strict):
@@ -454,6 +466,8 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
             overrides[key] = _per_joint(key, overrides[key], n)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(overrides)
+    if scn.controller.adaptation == "off":
+        fields.update(gain_beta=0.0, gain_d=0.0, sigma=0.0)
     return AdaptiveGains(**fields), rough, rated
 
 
@@ -477,6 +491,9 @@ def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray
     g = scn.controller.gains
     cls = CONTROLLERS[kind]
     names = cls.gain_names
+    if names is not None and scn.controller.adaptation != "on":
+        raise ConfigError("controller.adaptation", scn.controller.adaptation,
+                          f"'on' for controller.type {kind} (it does not adapt)")  # fmt: skip
     if names is not None:
         for key, value in g.model_dump().items():
             if value is not None and key not in (*_DESIGN_KEYS, *names):
@@ -569,9 +586,11 @@ def build_setup(scn: Scenario) -> RunSetup:
     if rate_limit is not None and sim.mode == "continuous":
         raise ConfigError("actuators.torque_rate_limit", rate_limit, "null in continuous mode",
                           hint="a rate limit acts per control period (sampled mode)")  # fmt: skip
+    changes = [(c.time, build_robot(scn.robot, payload=c.payload))
+               for c in scn.plant.payload_changes]  # fmt: skip
     engine = ENGINES[sim.engine](robot, contact, disturbance, integrator=sim.integrator,
                                  torque_limit=build_torque_limit(scn, robot),
-                                 torque_rate_limit=rate_limit)  # fmt: skip
+                                 torque_rate_limit=rate_limit, changes=changes)  # fmt: skip
     sensors = SensorSuite(n, force_sensor)
     return RunSetup(scn, robot, surface, contact, force, path, reference, controller, engine,
                     sensors, q0, planner.target.coordinate_index, gains, rng)  # fmt: skip

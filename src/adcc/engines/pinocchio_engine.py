@@ -16,7 +16,9 @@ integrates the applied torque and the Observation reports it (a drive measures i
 Parameters ``p``::
 
     0 n  1 handle (int64 bits)  2 integrator id  3:19 surface (16)  19:26 stiffness (7)
-    26: d¹ (n), d² (n), d³ (n), τ_max (n) [N·m], τ̇_max (n) [N·m/s] (inf: no limit)
+    26: d¹ (n), d² (n), d³ (n), τ_max (n) [N·m], τ̇_max (n) [N·m/s] (inf: no limit),
+    then K, the times t_1 < … < t_K [s] at which the payload changes, and the K handles of the
+    arm with the new payloads (int64 bits)
 
 State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
 
@@ -25,6 +27,8 @@ integrator's 9n.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 
@@ -67,6 +71,19 @@ def _handle(p):
 
 
 @inline
+def _dynamics_handle(p, t):
+    """The handle of the arm as it is at t [s] (after the payload changes up to t)."""
+    n = int(p[0])
+    k0 = _D + 5 * n
+    count = int(p[k0])
+    h = p[1:2].view(np.int64)[0]
+    for k in range(count):
+        if t >= p[k0 + 1 + k]:
+            h = p[k0 + 1 + count + k : k0 + 2 + count + k].view(np.int64)[0]
+    return h
+
+
+@inline
 def pin_acceleration(p, q, v, tau, t, w, qdd):
     """q̈ of (2.1) at (q, q̇) under τ: contact force on the tool, disturbance, then ABA.
 
@@ -82,7 +99,7 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
         0, or the dynamics' nonzero code (a Pinocchio call failed).
     """
     n = int(p[0])
-    h = _handle(p)
+    h = _dynamics_handle(p, t)
     pos = w[0:3]
     jac = w[12 : 12 + 6 * n]
     f = w[12 + 6 * n : 15 + 6 * n]
@@ -208,6 +225,8 @@ class PinocchioEngine(Engine):
         integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
         torque_limit: τ_max (n,) [N·m] of the drives; None: no limit.
         torque_rate_limit: τ̇_max (n,) [N·m/s]; None: no limit.
+        changes: ``[(t_k [s], robot_k), ...]``, increasing t_k: from t_k on the plant is
+            ``robot_k`` (the same arm with another payload: a payload picked up or put down).
     """
 
     name = "pinocchio"
@@ -216,7 +235,7 @@ class PinocchioEngine(Engine):
     acceleration_kernel = pin_engine_acceleration
 
     def __init__(self, robot, contact: ContactModel, disturbance=None, integrator: str = "rk4",
-                 torque_limit=None, torque_rate_limit=None):  # fmt: skip
+                 torque_limit=None, torque_rate_limit=None, changes=()):  # fmt: skip
         if integrator not in INTEGRATORS:
             raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
         self.robot = robot
@@ -230,9 +249,17 @@ class PinocchioEngine(Engine):
         head[1] = self._handle.as_float()
         self.torque_limit = _limits("actuators.torque_limit", torque_limit, self.n)
         self.torque_rate_limit = _limits("actuators.torque_rate_limit", torque_rate_limit, self.n)
+        times = [float(t) for t, _ in changes]
+        if any(b <= a for a, b in itertools.pairwise(times)) or any(
+            not np.isfinite(t) for t in times
+        ):
+            raise ConfigError("plant.payload_changes", times, "increasing finite times [s]")
+        self._changes = [dynamics.Handle(r.model, int(r.tool_frame_id)) for _, r in changes]
+        tail = np.concatenate([[float(len(times))], times,
+                               [h.as_float() for h in self._changes]])  # fmt: skip
         self.params = np.ascontiguousarray(
             np.concatenate([head, sp, kp, self.disturbance.kernel_params(), self.torque_limit,
-                            self.torque_rate_limit]), dtype=np.float64,
+                            self.torque_rate_limit, tail]), dtype=np.float64,
         )  # fmt: skip
         self.workspace = np.zeros(17 + 8 * self.n + workspace_size(self.n))
         self.reset(robot.q_rest)
@@ -241,6 +268,9 @@ class PinocchioEngine(Engine):
         """A copy with its own Pinocchio handle, rebound in its parameters."""
         new = dynamics.copy_fields(self, memo)
         new.params[1] = new._handle.as_float()
+        k0 = _D + 5 * self.n + 1 + len(self._changes)
+        for k, h in enumerate(new._changes):
+            new.params[k0 + k] = h.as_float()
         return new
 
     def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:
