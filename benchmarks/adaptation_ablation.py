@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     learned = {"beta0": rec.signals["adaptive.beta_hat"][k].tolist(),
                "d0": rec.signals["adaptive.d_hat"][k].tolist()}  # fmt: skip
     runs["frozen"] = run_setup(build_setup(_scenario(
-        controller={"adaptation": "off", "gains": learned})))  # fmt: skip
+        controller={"adaptation": "off", "gains": learned, "start": "zero"})))  # fmt: skip
     runs["off"] = run_setup(build_setup(_scenario(controller={"adaptation": "off"})))
     runs["no integral"] = run_setup(build_setup(_scenario(
         controller={"gains": {"integral_rate": 0.0}})))  # fmt: skip

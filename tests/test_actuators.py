@@ -208,8 +208,10 @@ def test_default_limits_are_the_rated_torques():
 
 @pytest.fixture(scope="module")
 def weak_runs():
-    """planar2, 1 s, τ_max = 5 N·m (the arm needs ~20 N·m at joint 1): PD and adaptive."""
-    return {c: run_setup(setup_of(task={"duration": 1.0}, controller={"type": c},
+    """planar2, 1 s, τ_max = 5 N·m (the arm needs ~20 N·m at joint 1): PD and adaptive, both
+    starting from zero torque (the arm sags, so the adaptive servo is driven)."""
+    return {c: run_setup(setup_of(task={"duration": 1.0},
+                                  controller={"type": c} | ({"start": "zero"} if c != "pd" else {}),
                                   actuators={"torque_limit": 5.0})).record
             for c in ("pd", "adaptive_decentralized")}  # fmt: skip
 
@@ -361,13 +363,13 @@ def test_saturated_servo_rates_are_zero_but_epsilon(law_name):
 
 
 def test_servo_torque_limit_layout():
-    """τ_max is the 28th joint gain, and the sixth joint output flags saturation."""
-    assert law.JOINT_PARAMS == 28 and law.JOINT_OUTPUT == 6
+    """τ_max is the 28th joint gain (∫e1(t0) the 29th), and the sixth output flags saturation."""
+    assert law.JOINT_PARAMS == 29 and law.JOINT_OUTPUT == 6
     ctrl, _ = _controllers("sampled")
     p = ctrl.params
-    assert p.size == 1 + 2 * 28
-    np.testing.assert_array_equal(p[1 + 27 :: 28], [10.0, 10.0])
-    jp, js = p[1:29], np.ascontiguousarray(ctrl.get_state()[:8])
+    assert p.size == 1 + 2 * 29
+    np.testing.assert_array_equal(p[1 + 27 :: 29], [10.0, 10.0])
+    jp, js = p[1:30], np.ascontiguousarray(ctrl.get_state()[:8])
     out = np.full(law.JOINT_OUTPUT, np.nan)
     for e1, flag in ((0.3, 1.0), (-0.3, 1.0), (1e-4, 0.0)):
         law.joint_output(jp, js, 0.2 + e1, 0.0, 0.2, 0.0, out)

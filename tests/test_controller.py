@@ -424,7 +424,7 @@ def _independent_params(g: AdaptiveGains) -> np.ndarray:
         rows.append(np.r_[g.kp[i], g.kd[i], g.gamma, g.gain_beta[i], g.gain_d[i],
                           g.epsilon_decay[i], g.epsilon0[i], g.beta0[i], g.d0[i], g.sigma[i],
                           g.upper_beta[i], g.upper_d[i], g.gain_limit[i], g.integral_rate[i],
-                          g.integral_limit[i], g.torque_limit[i]])  # fmt: skip
+                          g.integral_limit[i], g.torque_limit[i], g.integral0[i]])  # fmt: skip
     return np.concatenate(rows)
 
 
@@ -936,7 +936,8 @@ def test_adaptation_recovers_from_a_payload_pickup_that_frozen_estimates_cannot(
     k = int(np.searchsorted(adaptive.t, 3.9))
     learned = {"beta0": adaptive.signals["adaptive.beta_hat"][k].tolist(),
                "d0": adaptive.signals["adaptive.d_hat"][k].tolist()}  # fmt: skip
-    data = merge_updates(load_yaml(text), {"controller": {"adaptation": "off", "gains": learned}})
+    data = merge_updates(load_yaml(text), {"controller": {"adaptation": "off", "gains": learned,
+                                                          "start": "zero"}})  # fmt: skip
     frozen = run_setup(build_setup(parse_scenario(data))).record
     tail = adaptive.t >= 7.2
     err_a = np.abs(adaptive.f_n - adaptive.f_nd)[tail].mean()

@@ -228,7 +228,10 @@ def test_gain_override_list_and_several_gains():
 
 
 def test_rough_inertia_and_rated_torque_feed_the_default_rules():
-    edits = {"controller.gains": {"rough_inertia": [2.0, 0.5], "rated_torque": [40.0, 8.0]}}
+    edits = {
+        "controller.gains": {"rough_inertia": [2.0, 0.5], "rated_torque": [40.0, 8.0]},
+        "controller.start": "zero",
+    }  # (the bumpless start only sets initial states)
     g = gains_of(minimal_scenario(**edits))
     expected = default_gains([2.0, 0.5], [40.0, 8.0], 1.0e-3, law="sampled")
     assert_gains_equal(g, expected)
@@ -518,3 +521,29 @@ def test_metrics_say_how_the_gains_were_tuned(tmp_path):
         out = tmp_path / str(want).replace(" ", "_")
         write_results(result, out, plots=False)
         assert json.loads((out / "metrics.json").read_text())["tuning"] == want
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
+def test_first_contact_is_gentle_in_every_shipped_scenario(path):
+    """The force never exceeds 1.25 × the largest wanted force + 1 N (before any load change):
+    the servos start from the torque their drives hold (the bumpless start)."""
+    data = load_shipped(path.stem)
+    changes = data.get("plant", {}).get("payload_changes", [])
+    data["task"]["duration"] = min([c["time"] for c in changes] + [data["task"]["duration"]])
+    rec = run_setup(build_setup(parse_scenario(data))).record
+    assert rec.f_n.max() <= 1.25 * rec.f_nd.max() + 1.0, (rec.f_n.max(), rec.f_nd.max())
+
+
+def test_the_bumpless_start_applies_the_holding_torque_at_t0():
+    """At t0 (e = 0) the first torque is the holding torque each drive measured at q0 (against
+    an independent g(q0) − J_pᵀ f(q0) − d(q0, 0) from Pinocchio's Python API); zero start: 0."""
+    setup = build_setup(parse_scenario(short_scenario(PLANAR2, duration=0.01)))
+    rec = run_setup(setup).record
+    q0, robot = setup.q0, setup.robot
+    force, _ = setup.contact.compute_force(robot.tool_pose(q0)[0])
+    hold = (robot.gravity(q0) - robot.tool_jacobian(q0)[:3].T @ force
+            - setup.engine.disturbance.compute(0.0, q0, np.zeros(robot.nq)))  # fmt: skip
+    assert np.abs(force).max() > 1.0  # it starts in contact: the contact force matters
+    np.testing.assert_allclose(rec.tau[0], hold, rtol=1e-9, atol=1e-9)
+    zero = build_setup(parse_scenario(short_scenario(PLANAR2, {"controller.start": "zero"}, 0.01)))
+    np.testing.assert_allclose(run_setup(zero).record.tau[0], 0.0, atol=1e-12)

@@ -21,6 +21,7 @@ from adcc.controllers import (
     CONTROLLERS,
     AdaptiveGains,
     Controller,
+    bumpless_start,
     default_gains,
     round_up_inertia,
 )
@@ -131,6 +132,7 @@ class GainsSpec(_Strict):
     gain_limit: list[float] | float | None = None
     integral_rate: list[float] | float | None = None
     integral_limit: list[float] | float | None = None
+    integral0: list[float] | float | None = None
 
 
 class GeneratorSpec(_Strict):
@@ -154,6 +156,9 @@ class ControllerSpec(_Strict):
     #: ``off``: the same gains with the estimates frozen at their initial values (Γ = Γ̄ = 0,
     #: σ = 0), to see what adaptation changes.
     adaptation: Literal["on", "off"] = "on"
+    #: ``bumpless``: each servo starts from the torque its drive measured it holds at q0
+    #: (docs/derivation.md §8); ``zero``: from zero torque (the arm sags at the start).
+    start: Literal["bumpless", "zero"] = "bumpless"
     gains: GainsSpec = GainsSpec()
     generator: GeneratorSpec | None = None
 
@@ -424,24 +429,25 @@ def tuning_source(scn: Scenario) -> str:
     return "identify" if value is None else value if isinstance(value, str) else "guess"
 
 
-def build_rough_inertia(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
+def build_rough_inertia(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, measured):
     """m̄ (n,) [kg·m²] of the gain design: measured by the drives, a guess, or the model.
 
     Only ``rough_inertia: model`` reads a mass matrix, and it is asked for by name.
     """
     source = tuning_source(scn)
     if source == "identify":
-        from adcc.controllers.identification import identify_joints
-
-        measured = identify_joints(robot, q0, 1.0 / scn.simulation.control_rate)
         return round_up_inertia(measured.inertia, significant=2)
     if source == "model":
         return round_up_inertia(np.diag(nominal.mass_matrix(q0)))
     return _per_joint("rough_inertia", scn.controller.gains.rough_inertia, robot.nq)
 
 
-def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
+def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None):
     """Gains: defaults from rough inertia, rated torque and control period, then overrides.
+
+    Args:
+        holding: The torque (n,) [N·m] the drives measure they hold at q0 (the bumpless start);
+            None: the static torque they measured in free space.
 
     Returns:
         (the :class:`AdaptiveGains`, the rough inertias (n,) [kg·m²], the rated torques (n,)
@@ -452,7 +458,11 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
     if law == "auto":
         law = "sampled" if scn.simulation.mode == "sampled" else "paper"
     n = robot.nq
-    rough = build_rough_inertia(scn, robot, nominal, q0)
+    from adcc.controllers.identification import identify_joints
+
+    # what the drives measure on their own before the task (inertia, holding torque)
+    measured = identify_joints(robot, q0, 1.0 / scn.simulation.control_rate)
+    rough = build_rough_inertia(scn, robot, nominal, q0, measured)
     rated = _per_joint("rated_torque", robot.rated_torque if g.rated_torque is None
                        else g.rated_torque, n)  # fmt: skip
     base = default_gains(rough, rated, 1.0 / scn.simulation.control_rate, law=law,
@@ -461,14 +471,17 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
         k: v for k, v in g.model_dump().items() if v is not None and k not in _DESIGN_KEYS
     }  # fmt: skip
     for key in ("kp", "kd", "epsilon_decay", "epsilon0", "sigma", "gain_limit", "integral_rate",
-                "integral_limit"):  # fmt: skip
+                "integral_limit", "integral0"):  # fmt: skip
         if key in overrides:
             overrides[key] = _per_joint(key, overrides[key], n)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(overrides)
     if scn.controller.adaptation == "off":
         fields.update(gain_beta=0.0, gain_d=0.0, sigma=0.0)
-    return AdaptiveGains(**fields), rough, rated
+    gains = AdaptiveGains(**fields)
+    if scn.controller.start == "bumpless":
+        gains = bumpless_start(gains, measured.static_torque if holding is None else holding)
+    return gains, rough, rated
 
 
 def _gains_used(gains: AdaptiveGains, rough, rated) -> dict:
@@ -478,7 +491,7 @@ def _gains_used(gains: AdaptiveGains, rough, rated) -> dict:
     return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in out.items()}
 
 
-def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray):
+def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None):
     """The controller of ``controller.type`` from the registry, and its gains as used.
 
     Raises:
@@ -487,7 +500,7 @@ def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray
     kind = scn.controller.type
     if kind not in CONTROLLERS:
         raise ConfigError("controller.type", kind, f"one of {sorted(CONTROLLERS)}")
-    gains, rough, rated = build_gains(scn, robot, nominal, q0)
+    gains, rough, rated = build_gains(scn, robot, nominal, q0, holding)
     g = scn.controller.gains
     cls = CONTROLLERS[kind]
     names = cls.gain_names
@@ -579,7 +592,6 @@ def build_setup(scn: Scenario) -> RunSetup:
             "an ideal sensor in continuous mode",
             hint="noise, bias, filter and delay are sampled-mode effects",
         )  # fmt: skip
-    controller, gains = build_controller(scn, robot, nominal, q0)
     d = scn.plant.disturbance
     disturbance = InputDisturbance(n, d.constant, d.position, d.velocity)
     rate_limit = scn.actuators.torque_rate_limit
@@ -591,6 +603,8 @@ def build_setup(scn: Scenario) -> RunSetup:
     engine = ENGINES[sim.engine](robot, contact, disturbance, integrator=sim.integrator,
                                  torque_limit=build_torque_limit(scn, robot),
                                  torque_rate_limit=rate_limit, changes=changes)  # fmt: skip
+    # the drives measure the torque they hold when their brakes release at q0
+    controller, gains = build_controller(scn, robot, nominal, q0, engine.holding_torque(q0))
     sensors = SensorSuite(n, force_sensor)
     return RunSetup(scn, robot, surface, contact, force, path, reference, controller, engine,
                     sensors, q0, planner.target.coordinate_index, gains, rng)  # fmt: skip

@@ -5,7 +5,13 @@ from adcc.controllers.adaptive_decentralized import (
     AdaptiveJointServo,
 )
 from adcc.controllers.controller import Controller
-from adcc.controllers.gains import AdaptiveGains, GainRules, default_gains, round_up_inertia
+from adcc.controllers.gains import (
+    AdaptiveGains,
+    GainRules,
+    bumpless_start,
+    default_gains,
+    round_up_inertia,
+)
 from adcc.controllers.pd import PDController
 
 #: Controller types by the name used in scenario files (``controller.type``).
@@ -21,6 +27,7 @@ __all__ = [
     "Controller",
     "GainRules",
     "PDController",
+    "bumpless_start",
     "default_gains",
     "round_up_inertia",
 ]

@@ -12,7 +12,7 @@ Per-joint gains ``jp`` (:data:`JOINT_PARAMS` entries)::
 
     0 kp  1 kd  2 γ  3:6 Γ (β̂)  6:9 Γ̄ (d̂)  9 g (ε decay)  10 ε(t0)  11:14 β̂(t0)  14:17 d̂(t0)
     17 σ  18:21 upper β̂  21:24 upper d̂  24 k_max (gain limit)  25 κ_I  26 anti-windup limit
-    27 τ_max (the drive's torque limit)
+    27 τ_max (the drive's torque limit)  28 ∫e1(t0) (the bumpless start)
 
 Per-joint state ``js`` (:data:`JOINT_STATE` entries)::
 
@@ -34,7 +34,7 @@ import numpy as np
 
 from adcc._jit import inline
 
-JOINT_PARAMS = 28
+JOINT_PARAMS = 29
 JOINT_STATE = 8
 JOINT_OUTPUT = 6
 
@@ -149,7 +149,7 @@ def joint_output(jp, js, q, v, q_d, v_d, out):
     """One joint's torque at its current state (3.5), (3.13); the state is not changed.
 
     Args:
-        jp: The joint's gains (28,).
+        jp: The joint's gains (29,).
         js: The joint's state (8,).
         q, v: Measured position [rad] and velocity [rad/s].
         q_d, v_d: Desired position [rad] and velocity [rad/s].
@@ -242,7 +242,7 @@ def joint_step(jp, js, q, v, q_d, v_d, dt, out, ds):
 
 
 def pack_joint_params(g: dict) -> np.ndarray:
-    """The (28,) gain vector of one joint from :meth:`AdaptiveGains.for_joint`'s dict."""
+    """The (29,) gain vector of one joint from :meth:`AdaptiveGains.for_joint`'s dict."""
     jp = np.empty(JOINT_PARAMS)
     jp[0], jp[1], jp[2] = g["kp"], g["kd"], g["gamma"]
     jp[3:6], jp[6:9] = g["gain_beta"], g["gain_d"]
@@ -252,13 +252,15 @@ def pack_joint_params(g: dict) -> np.ndarray:
     jp[18:21], jp[21:24] = g["upper_beta"], g["upper_d"]
     jp[24], jp[25], jp[26] = g["gain_limit"], g["integral_rate"], g["integral_limit"]
     jp[27] = g.get("torque_limit", np.inf)
+    jp[28] = g.get("integral0", 0.0)
     return jp
 
 
 def initial_joint_state(jp: np.ndarray) -> np.ndarray:
-    """The (8,) state of one joint at t0: β̂(t0), d̂(t0), ε(t0), ∫e1 = 0."""
+    """The (8,) state of one joint at t0: β̂(t0), d̂(t0), ε(t0), ∫e1(t0)."""
     js = np.zeros(JOINT_STATE)
     js[0:3] = jp[11:14]
     js[3:6] = jp[14:17]
     js[6] = jp[10]
+    js[7] = jp[28]
     return js

@@ -84,6 +84,8 @@ class AdaptiveGains:
         integral_limit: Anti-windup bound on |κ_I,i ∫e1|, shape (n,) [rad]; inf = none.
         torque_limit: τ_max,i, the torque the drive can apply, shape (n,) [N·m]; the servo
             applies at most that and holds its integrators while it saturates; inf = none.
+        integral0: ∫e1(t0), shape (n,) [rad·s]; with β̂(t0) it sets the torque the servo
+            applies at t0 (the bumpless start, :func:`bumpless_start`); 0 = none.
     """
 
     kp: np.ndarray
@@ -102,6 +104,7 @@ class AdaptiveGains:
     integral_rate: np.ndarray = field(default=None)  # type: ignore[assignment]
     integral_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
     torque_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
+    integral0: np.ndarray = field(default=None)  # type: ignore[assignment]
 
     def __post_init__(self):
         n = np.size(self.kp)
@@ -133,6 +136,10 @@ class AdaptiveGains:
         put(self, "integral_limit", _vec("integral_limit", il, n, allow_inf=True))
         tl = inf if self.torque_limit is None else self.torque_limit
         put(self, "torque_limit", _vec("torque_limit", tl, n, allow_inf=True))
+        i0 = np.zeros(n) if self.integral0 is None else np.asarray(self.integral0, dtype=float)
+        if i0.shape != (n,) or not np.isfinite(i0).all():
+            raise ConfigError("controller.gains.integral0", self.integral0, f"{n} finite numbers")
+        put(self, "integral0", i0)
         if (self.beta0 > self.upper_beta).any() or (self.d0 > self.upper_d).any():
             raise ConfigError(
                 "controller.gains.beta0", self.beta0.tolist(), "initial estimates within bounds"
@@ -162,6 +169,7 @@ class AdaptiveGains:
             "integral_rate": float(self.integral_rate[i]),
             "integral_limit": float(self.integral_limit[i]),
             "torque_limit": float(self.torque_limit[i]),
+            "integral0": float(self.integral0[i]),
         }
 
 
@@ -234,6 +242,39 @@ def default_gains(
         integral_limit=tr / k_max if sampled else None,
         torque_limit=tr if torque_limit is None else torque_limit,
     )
+
+
+def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
+    """The gains with initial states that make each servo apply its drive's holding torque.
+
+    Industrial drives start from the torque they already produce (brake release with the
+    holding torque measured, or an integrator preset: Åström & Hägglund, *Advanced PID
+    Control*, ch. 3, "bumpless transfer"). Here each drive's measured holding torque τ_h,i
+    (:meth:`adcc.engines.base.Engine.holding_torque`) sets
+    β̂_i,1(t0) = max(|τ_h,i|, √(ε_i(t0) k_max,i)), so that ρ̂_i(t0) ≥ |τ_h,i| (the state starts
+    inside the boundary layer, where adaptation rests) and the floor ε_eff = ρ̂²/k_max is active
+    (the layer gain is k_max whatever ε(t) does later), and ∫e1(t0) = −τ_h,i / (k_max,i κ_I,i),
+    so that at e = 0 the compensation is u_i = −k_max,i κ_I,i ∫e1 = τ_h,i: the first torque
+    holds the arm where it is. Only for the law with the floor and the integral sliding variable
+    (k_max finite, κ_I > 0); other gains are returned unchanged.
+
+    Args:
+        gains: The gains (their β̂(t0) and ∫e1(t0) are replaced).
+        holding_torque: τ_h (n,) [N·m], what each drive measured it holds at t0.
+    """
+    tau = np.asarray(holding_torque, dtype=float)
+    if not ((gains.integral_rate > 0).all() and np.isfinite(gains.gain_limit).all()):
+        return gains
+    beta0 = gains.beta0.copy()
+    floor = np.sqrt(gains.epsilon0 * gains.gain_limit)  # ρ̂ from which ε_eff = ρ̂²/k_max
+    beta0[:, 0] = np.minimum(np.maximum.reduce([beta0[:, 0], np.abs(tau), floor]),
+                             gains.upper_beta[:, 0])  # fmt: skip
+    integral0 = -tau / (gains.gain_limit * gains.integral_rate)
+    bound = gains.integral_limit / gains.integral_rate
+    integral0 = np.clip(integral0, -bound, bound)
+    fields = {f: getattr(gains, f) for f in gains.__dataclass_fields__}
+    fields.update(beta0=beta0, integral0=integral0)
+    return AdaptiveGains(**fields)
 
 
 def round_up_inertia(diagonal, significant: int = 1) -> np.ndarray:

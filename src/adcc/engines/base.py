@@ -81,6 +81,10 @@ class Engine(ABC):
         self.observe_kernel(self.params, self.state, self.workspace, float(t), obs)
         return unpack_observation(obs, self.n)
 
+    def holding_torque(self, q) -> np.ndarray:
+        """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,)."""
+        raise NotImplementedError(f"{type(self).__name__} does not report its holding torque")
+
     def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:
         """The torque the drives apply for a command τ [N·m] (default: no actuator limits).
 

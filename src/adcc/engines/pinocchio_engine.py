@@ -36,7 +36,7 @@ from adcc._jit import inline, jit, kernel
 from adcc.contact import ContactModel, contact_force
 from adcc.engines import dynamics
 from adcc.engines.base import Engine
-from adcc.engines.dynamics import pin_aba, pin_tool_kinematics, pin_tool_pose
+from adcc.engines.dynamics import pin_aba, pin_rnea, pin_tool_kinematics, pin_tool_pose
 from adcc.exceptions import ConfigError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
 from adcc.sim.disturbance import InputDisturbance, compute_disturbance
@@ -211,6 +211,28 @@ def _limits(field: str, value, n: int) -> np.ndarray:
 
 
 @jit
+def _holding_torque(p, q, w, out):
+    """τ that holds the arm at rest at q: g(q) − J_pᵀ f(q) − d(q, 0) (what a drive measures)."""
+    n = int(p[0])
+    h = _handle(p)
+    zero = np.zeros(n)
+    pos = w[0:3]
+    jac = w[12 : 12 + 6 * n]
+    f = w[12 + 6 * n : 15 + 6 * n]
+    xc = w[15 + 6 * n : 17 + 6 * n]
+    code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
+    contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
+    code |= pin_rnea(h, q.ctypes, zero.ctypes, zero.ctypes, out.ctypes)
+    d1 = p[_D : _D + n]
+    d2 = p[_D + n : _D + 2 * n]
+    d3 = p[_D + 2 * n : _D + 3 * n]
+    for i in range(n):
+        jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
+        out[i] = out[i] - jtf - compute_disturbance(d1, d2, d3, q, zero, i)
+    return code
+
+
+@jit
 def _applied(p, tau, previous, period, out):
     apply_actuator_limits(p, tau, previous, period, out)
 
@@ -272,6 +294,16 @@ class PinocchioEngine(Engine):
         for k, h in enumerate(new._changes):
             new.params[k0 + k] = h.as_float()
         return new
+
+    def holding_torque(self, q) -> np.ndarray:
+        """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,).
+
+        What the drives measure when their brakes release at the start (the plant reports it:
+        g(q) − J_pᵀ f(q) − d(q, 0) of the real arm, contact and disturbance included).
+        """
+        out = np.zeros(self.n)
+        _holding_torque(self.params, np.ascontiguousarray(q, dtype=float), self.workspace, out)
+        return out
 
     def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:
         out = np.zeros(self.n)
