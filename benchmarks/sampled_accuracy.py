@@ -45,7 +45,7 @@ def steady_force_error(k_f: float, rate: float, duration: float, integral: bool)
               "path": {"profile": "hold", "at": [0.05]}},
         plant={"disturbance": {"constant": 0.0, "position": 0.0, "velocity": 0.0}},
         simulation={"mode": "sampled", "control_rate": rate, "physics_dt": 1.0 / rate},
-        controller={"gains": gains},
+        controller={"gains": gains, "start": "zero"},  # the law converges on its own
     )  # fmt: skip
     return run_setup(build_setup(scn)).metrics["force_final_error"]
 
