@@ -547,3 +547,24 @@ def test_the_bumpless_start_applies_the_holding_torque_at_t0():
     np.testing.assert_allclose(rec.tau[0], hold, rtol=1e-9, atol=1e-9)
     zero = build_setup(parse_scenario(short_scenario(PLANAR2, {"controller.start": "zero"}, 0.01)))
     np.testing.assert_allclose(run_setup(zero).record.tau[0], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["ur5-plane-known-stiffness", "planar2-line-known-stiffness",
+                                  "panda-sphere-known-stiffness"])  # fmt: skip
+@pytest.mark.parametrize("guess", ["x0.1", "x10", "flat"])
+def test_a_rough_guess_of_the_inertia_gives_a_stable_bounded_run(name, guess):
+    """Guesses off by ×0.1 or ×10 on every joint, or one number for all joints (which the former
+    design turned into a divergence within 40 ms): the run stays in contact, bounded, within the
+    drives' ratings. (Accuracy over 5 s: docs/derivation.md §8.)"""
+    from adcc.controllers.identification import identify_joints
+
+    base = build_setup(parse_scenario(short_scenario(name, duration=0.05)))
+    true = identify_joints(base.robot, base.q0, 1e-3).inertia
+    value = {"x0.1": 0.1 * true, "x10": 10.0 * true, "flat": np.ones_like(true)}[guess]
+    data = short_scenario(name, {"controller.gains.rough_inertia": value.tolist()}, 1.5)
+    result = run_setup(build_setup(parse_scenario(data)))
+    rec = result.record
+    assert rec.status == "ok", rec.reason
+    assert result.metrics["contact_lost_time"] <= 1e-3
+    assert (np.abs(rec.tau) <= result.setup.robot.rated_torque).all()
+    assert (np.abs(rec.qdot) <= result.setup.robot.velocity_limit).all()  # what the arm can do

@@ -95,7 +95,7 @@ def test_force_outputs_finite_positive_and_vectorised(name):
     values = f.compute_array(t)
     assert values.shape == t.shape
     assert np.all(np.isfinite(values))
-    assert np.all(values > 0.0)
+    assert np.all(values >= 0.0)
     scalar = np.array([f.compute(ti) for ti in t])
     np.testing.assert_allclose(values, scalar, rtol=0, atol=1e-12)
     deriv = np.array([f.compute_derivative(ti) for ti in t])
@@ -294,15 +294,14 @@ def test_hold_path():
 # Validation
 # --------------------------------------------------------------------------------------
 BAD_CASES = [
-    (lambda: ConstantForce(0.0), "task.force.value"),
     (lambda: ConstantForce(-1.0), "task.force.value"),
     (lambda: ConstantForce(float("nan")), "task.force.value"),
     (lambda: ConstantForce("5"), "task.force.value"),
-    (lambda: RampForce(0.0, 5.0, 1.0), "task.force.start"),
+    (lambda: RampForce(-0.1, 5.0, 1.0), "task.force.start"),
     (lambda: RampForce(1.0, -5.0, 1.0), "task.force.end"),
     (lambda: RampForce(1.0, 5.0, 0.0), "task.force.duration"),
     (lambda: RampForce(1.0, 5.0, float("inf")), "task.force.duration"),
-    (lambda: SineForce(5.0, 5.0, 1.0), "task.force.amplitude"),
+    (lambda: SineForce(5.0, 5.1, 1.0), "task.force.amplitude"),
     (lambda: SineForce(5.0, -6.0, 1.0), "task.force.amplitude"),
     (lambda: SineForce(-5.0, 1.0, 1.0), "task.force.mean"),
     (lambda: SineForce(5.0, 1.0, 0.0), "task.force.period"),
@@ -311,7 +310,7 @@ BAD_CASES = [
     (lambda: StepsForce([], []), "task.force.times"),
     (lambda: StepsForce([0.0, 1.0, 1.0], [5.0, 6.0, 7.0]), "task.force.times"),
     (lambda: StepsForce([0.0, 2.0, 1.0], [5.0, 6.0, 7.0]), "task.force.times"),
-    (lambda: StepsForce([0.0, 1.0], [5.0, 0.0]), "task.force.values"),
+    (lambda: StepsForce([0.0, 1.0], [5.0, -1.0]), "task.force.values"),
     (lambda: StepsForce([0.0, 1.0], [5.0, float("nan")]), "task.force.values"),
     (lambda: StepsForce([0.0, 1.0], [5.0, 6.0], smoothing=0.0), "task.force.smoothing"),
     (lambda: StepsForce([0.0, 1.0, 1.5], [5.0, 6.0, 7.0], smoothing=0.5), "task.force.smoothing"),
@@ -387,3 +386,14 @@ def test_registry_unknown_name_lists_choices():
         make_path("spiral", 1.0)
     for name in PATHS:
         assert name in str(info.value)
+
+
+def test_a_force_may_start_at_and_pass_through_zero():
+    """The tool may start touching the surface and ramp up, or let go to 0 and come back."""
+    ramp = RampForce(0.0, 10.0, 1.0)
+    assert ramp.compute(0.0) == 0.0 and ramp.compute(2.0) == 10.0
+    steps = StepsForce([0.0, 1.0, 2.0], [5.0, 0.0, 5.0], smoothing=0.2)
+    assert steps.compute(1.5) == 0.0 and steps.compute(3.0) == 5.0
+    sine = SineForce(5.0, 5.0, 1.0)
+    assert sine.compute_array(np.linspace(0, 1, 101)).min() >= -1e-12
+    assert ConstantForce(0.0).compute(1.0) == 0.0

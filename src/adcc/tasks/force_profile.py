@@ -2,9 +2,9 @@
 
 Assumption A3 of the paper asks the wanted normal force to be bounded and at least C² in
 time. Every profile here satisfies it: constant, sine and quintic-smoothstep transitions
-(ramp, steps). Every profile is strictly positive wherever it is defined, because the tool
-must keep pushing on the surface; the constructors raise :class:`~adcc.exceptions.ConfigError`
-otherwise.
+(ramp, steps). Every profile is non-negative wherever it is defined: the tool pushes on the
+surface, or (at 0) just touches it, so a task may start from zero force and pass through it;
+the constructors raise :class:`~adcc.exceptions.ConfigError` for a negative (pulling) force.
 
 All evaluations are vectorised: :meth:`ForceProfile.compute_array` accepts an array of times
 of any shape and returns an array of the same shape.
@@ -73,12 +73,13 @@ def _as_positive(field: str, value: object, unit: str) -> float:
 
 
 def _as_force(field: str, value: object) -> float:
-    """Return ``value`` as a pushing force (finite, > 0 [N]) or raise ConfigError."""
+    """Return ``value`` as a pushing force (finite, >= 0 [N]) or raise ConfigError."""
     out = _as_float(field, value)
-    if out <= 0.0:
+    if out < 0.0:
         raise ConfigError(
-            field, value, "a finite force > 0 [N]", hint="the tool must push on the surface"
-        )
+            field, value, "a finite force >= 0 [N]",
+            hint="the tool pushes on the surface; it cannot pull",
+        )  # fmt: skip
     return out
 
 
@@ -124,7 +125,7 @@ class ForceProfile(ABC):
             t: Time [s].
 
         Returns:
-            f_nd(t) [N], > 0.
+            f_nd(t) [N], >= 0.
         """
         return float(self._values(np.asarray(t, dtype=float)))
 
@@ -177,7 +178,7 @@ class ConstantForce(ForceProfile):
     """Constant wanted normal force f_nd(t) = value.
 
     Args:
-        value: Force [N], finite and > 0.
+        value: Force [N], finite and >= 0.
 
     Raises:
         ConfigError: ``task.force.value`` is not a finite number > 0.
@@ -207,7 +208,7 @@ class RampForce(ForceProfile):
     derivatives vanish at t = 0 and t = duration. For t < 0 it holds ``start``.
 
     Args:
-        start: Force at t ≤ 0 [N], > 0.
+        start: Force at t ≤ 0 [N], >= 0.
         end: Force at t ≥ duration [N], > 0.
         duration: Length of the transition [s], > 0.
 
@@ -240,7 +241,7 @@ class SineForce(ForceProfile):
     """Sinusoidal force f_nd(t) = mean + amplitude·sin(2πt/period).
 
     Args:
-        mean: Mean force [N]; ``mean − |amplitude|`` must be > 0 so the force stays > 0.
+        mean: Mean force [N]; ``mean − |amplitude|`` must be >= 0 so the force stays >= 0.
         amplitude: Amplitude [N] (a negative value flips the phase).
         period: Period [s], > 0.
 
@@ -252,11 +253,11 @@ class SineForce(ForceProfile):
         self.mean = _as_force(f"{_FIELD}.mean", mean)
         self.amplitude = _as_float(f"{_FIELD}.amplitude", amplitude)
         self.period = _as_positive(f"{_FIELD}.period", period, "s")
-        if self.mean - abs(self.amplitude) <= 0.0:
+        if self.mean - abs(self.amplitude) < 0.0:
             raise ConfigError(
                 f"{_FIELD}.amplitude",
                 amplitude,
-                f"|amplitude| < mean = {self.mean!r} [N]",
+                f"|amplitude| <= mean = {self.mean!r} [N]",
                 hint="the force must stay > 0 (the tool must push)",
             )
         self._omega = 2.0 * math.pi / self.period
@@ -297,7 +298,7 @@ class StepsForce(ForceProfile):
 
     Args:
         times: Start times of the levels [s], finite and strictly increasing.
-        values: Force levels [N], each > 0, same length as ``times`` (at least 1).
+        values: Force levels [N], each >= 0, same length as ``times`` (at least 1).
         smoothing: Duration of each transition [s], > 0 and smaller than every gap
             ``times[k+1] − times[k]``.
 
@@ -318,12 +319,12 @@ class StepsForce(ForceProfile):
             )
         if np.any(np.diff(times_arr) <= 0.0):
             raise ConfigError(f"{_FIELD}.times", times, "strictly increasing times [s]")
-        if np.any(values_arr <= 0.0):
+        if np.any(values_arr < 0.0):
             raise ConfigError(
                 f"{_FIELD}.values",
                 values,
-                "forces > 0 [N]",
-                hint="the tool must push on the surface",
+                "forces >= 0 [N]",
+                hint="the tool pushes on the surface; it cannot pull",
             )
         self.smoothing = _as_positive(f"{_FIELD}.smoothing", smoothing, "s")
         if times_arr.size > 1:
