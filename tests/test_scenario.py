@@ -580,3 +580,34 @@ def test_the_panda_presses_on_a_plane_at_several_contact_points(point):
     assert result.metrics["contact_lost_time"] == 0.0
     assert result.metrics["force_peak"] <= 1.25 * 8.0 + 1.0
     assert abs(result.record.f_n[-1] - result.record.f_nd[-1]) < 0.5
+
+
+def test_an_approach_from_free_space_touches_down_gently():
+    """task.approach: the tool starts height above the first contact point, at rest, and
+    descends; the force then ramps from 0 without a peak and contact is kept after landing."""
+    edits = {
+        "task.approach": {"height": 0.02, "speed": 0.05},
+        "task.force": {"profile": "ramp", "start": 0.0, "end": 10.0, "duration": 1.0},
+    }
+    data = short_scenario("ur5-plane-known-stiffness", edits, duration=2.0)
+    setup = build_setup(parse_scenario(data))
+    assert setup.duration == pytest.approx(2.0 + 0.02 / 0.05)
+    result = run_setup(setup)
+    rec = result.record
+    assert rec.delta[0] == pytest.approx(-0.02, abs=1e-6)  # above the surface, in free space
+    assert (rec.f_n[rec.t < 0.35] == 0.0).all()  # no force during the descent
+    touch = rec.t[np.argmax(rec.delta > 0.0)]
+    assert 0.3 <= touch < 0.4 + 0.25  # lands at the end of the descent (within the servo lag)
+    pushing = rec.f_nd >= 1.0  # once the wanted force is more than a touch, contact is kept
+    assert pushing.any() and (rec.delta[pushing] > 0.0).all()
+    assert result.metrics["contact_lost_time"] < 0.25  # while the wanted force is ~0
+    assert result.metrics["force_peak"] <= 1.25 * 10.0 + 1.0
+    assert abs(rec.f_n[-1] - rec.f_nd[-1]) < 0.5
+
+
+def test_an_approach_with_unknown_stiffness_is_refused():
+    data = short_scenario("planar2-line-unknown-stiffness",
+                          {"task.approach": {"height": 0.01, "speed": 0.05}})  # fmt: skip
+    with pytest.raises(ConfigError) as info:
+        build_setup(parse_scenario(data))
+    assert info.value.field == "task.approach"

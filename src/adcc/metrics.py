@@ -14,7 +14,8 @@ Names are a public contract:
 * ``max_torque`` [N·m]: max |τ_i| of the commanded torque over joints and time.
 * ``saturation_time`` [s]: total time during which some drive applied less than commanded
   (its torque or rate limit was reached).
-* ``contact_lost_time`` [s]: total time with δ ≤ 0 (no contact).
+* ``contact_lost_time`` [s]: total time with δ ≤ 0 (no contact), after the approach from
+  free space if the task has one (``info["approach_time"]``).
 * ``wall_time`` [s]: wall-clock time of the simulation loop.
 * ``realtime_factor``: simulated time / wall time.
 """
@@ -88,7 +89,10 @@ def compute_metrics(record: RunRecord) -> dict[str, float]:
         "force_peak": float(np.max(record.f_n)),
         "max_torque": float(np.max(np.abs(record.tau))),
         "saturation_time": float(np.count_nonzero(_saturated(record)) * dt),
-        "contact_lost_time": float(np.count_nonzero(record.delta <= 0.0) * dt),
+        "contact_lost_time": float(
+            np.count_nonzero((record.delta <= 0.0) & (t >= record.info.get("approach_time", 0.0)))
+            * dt
+        ),
         "wall_time": wall,
         "realtime_factor": float(duration / wall) if wall > 0 else float("nan"),
     }

@@ -56,7 +56,7 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
     sim = scn.simulation
     common = dict(
         engine=setup.engine, controller=setup.controller, reference=setup.reference,
-        duration=scn.task.duration, q0=setup.q0, coordinate_index=setup.coordinate_index,
+        duration=setup.duration, q0=setup.q0, coordinate_index=setup.coordinate_index,
         v_max=None, progress=progress,
     )  # fmt: skip
     if sim.mode == "sampled":
@@ -75,6 +75,7 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
             record_rate=sim.control_rate, method=sim.solver, rtol=sim.rtol, atol=sim.atol,
             **common,
         )  # fmt: skip
+    record.info["approach_time"] = setup.duration - scn.task.duration
     metrics = compute_metrics(record)
     residual = predicted_force_residual(setup)
     if residual is not None:
@@ -97,7 +98,7 @@ def predicted_force_residual(setup: RunSetup) -> float | None:
         return None
     if gen.variant != "paper" or callable(setup.contact.stiffness):
         return None
-    f_end = setup.force.compute(scn.task.duration)
+    f_end = setup.force.compute(setup.duration)
     return abs(predicted_residual(f_end, gen.lambda_f, gen.gain, float(setup.contact.stiffness)))
 
 

@@ -44,6 +44,7 @@ from adcc.sim.integrators import compute_n_steps
 from adcc.surfaces import PatchStiffness, Surface, make_surface
 from adcc.tasks import ForceProfile, make_force_profile, make_path
 from adcc.tasks import Path as TaskPath
+from adcc.tasks.approach import Approach, DelayedForce, DelayedPath
 
 
 class _Loader(yaml.SafeLoader):
@@ -95,12 +96,22 @@ class ProfileSpec(BaseModel):
     profile: str
 
 
+class ApproachSpec(_Strict):
+    """``task.approach``: start ``height`` [m] above the first contact point and descend at a
+    mean ``speed`` [m/s] before the task (:mod:`adcc.tasks.approach`)."""
+
+    height: float = Field(gt=0.0)
+    speed: float = Field(gt=0.0)
+
+
 class TaskSpec(_Strict):
-    """``task``: duration [s], wanted force [N], wanted path in surface coordinates [m]."""
+    """``task``: duration [s], wanted force [N], wanted path in surface coordinates [m], and
+    an optional approach from free space (its time comes before ``duration``)."""
 
     duration: float = Field(gt=0.0)
     force: ProfileSpec
     path: ProfileSpec
+    approach: ApproachSpec | None = None
 
 
 class GainsSpec(_Strict):
@@ -323,6 +334,7 @@ class RunSetup:
         gains: The controller's gains as used (names → values), also written to the run
             folder's scenario.yaml.
         rng: The run's seeded random generator.
+        duration: Simulated time [s]: the approach (if any), then ``task.duration``.
     """
 
     scenario: Scenario
@@ -339,6 +351,7 @@ class RunSetup:
     coordinate_index: np.ndarray
     gains: dict
     rng: np.random.Generator
+    duration: float = 0.0
 
     @property
     def sensor(self) -> ForceSensor:
@@ -567,6 +580,17 @@ def build_setup(scn: Scenario) -> RunSetup:
         if q_init.shape != (n,):
             raise ConfigError("robot.initial_q", scn.robot.initial_q, f"a list of {n} angles")
     ctrl = scn.controller
+    approach = None
+    duration = scn.task.duration
+    if scn.task.approach is not None:
+        if ctrl.stiffness != "known":
+            raise ConfigError("task.approach", scn.task.approach.model_dump(),
+                              "no approach with controller.stiffness: unknown (not yet)",
+                              hint="the generator starts at the surface")  # fmt: skip
+        approach = Approach(scn.task.approach.height, scn.task.approach.speed)
+        force = DelayedForce(force, approach.duration)
+        path = DelayedPath(path, approach.duration)
+        duration = approach.duration + scn.task.duration
     force_sensor = ForceSensor(**scn.sensors.force.model_dump(), rng=rng)
     if ctrl.stiffness == "known":
         if ctrl.generator is not None:
@@ -574,8 +598,8 @@ def build_setup(scn: Scenario) -> RunSetup:
                               "no generator with controller.stiffness: known")  # fmt: skip
         # the planners use kinematics only, of the arm as the user knows it (no payload)
         planner = KnownStiffnessPlanner(nominal, contact, force, path, q_start=q_init,
-                                        rate=sim.planning_rate)  # fmt: skip
-        trajectory = planner.compute_reference(scn.task.duration)
+                                        rate=sim.planning_rate, approach=approach)  # fmt: skip
+        trajectory = planner.compute_reference(duration)
         reference = PlannedReference(trajectory, force, path, planner.target)
     else:
         gen_spec = (ctrl.generator or GeneratorSpec()).model_dump()
@@ -607,7 +631,8 @@ def build_setup(scn: Scenario) -> RunSetup:
     controller, gains = build_controller(scn, robot, nominal, q0, engine.holding_torque(q0))
     sensors = SensorSuite(n, force_sensor)
     return RunSetup(scn, robot, surface, contact, force, path, reference, controller, engine,
-                    sensors, q0, planner.target.coordinate_index, gains, rng)  # fmt: skip
+                    sensors, q0, planner.target.coordinate_index, gains, rng,
+                    duration)  # fmt: skip
 
 
 def validate_file(path: str | Path) -> RunSetup:

@@ -26,9 +26,9 @@ PLAN_OK, PLAN_UNREACHABLE, PLAN_SINGULAR, PLAN_LIMITS, PLAN_JUMP, PLAN_AXIS = ra
 
 
 @jit
-def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, q_start, q_rest, redundant, lower,
-                 upper, tolerance, max_iterations, damping, null_gain, min_singular_value,
-                 q_out, v_out, depth_out, p_out, info):  # fmt: skip
+def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q_start,
+                 q_rest, redundant, lower, upper, tolerance, max_iterations, damping, null_gain,
+                 min_singular_value, q_out, v_out, depth_out, p_out, info):  # fmt: skip
     """(3.1)–(3.2) at every planning sample: δ*_d = f_nd / k_f, the tool target, IK, q̇_d.
 
     Args:
@@ -36,6 +36,8 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, q_start, q_rest, redu
         tp: Tool-target parameters (:class:`ToolTarget`), kp: stiffness parameters.
         xc, xc_dot: (N, 2) both surface coordinates of the path and their rates.
         f_nd, f_dot: (N,) wanted force [N] and its rate [N/s].
+        offset, offset_dot: (N,) a depth offset [m] and its rate [m/s] added to δ*_d (the
+            approach from above the surface; zeros without one).
         q_start: IK guess for the first sample; later samples start from the previous one.
         q_rest, redundant, lower, upper, tolerance, max_iterations, damping, null_gain,
         min_singular_value: As in :class:`InverseKinematics`.
@@ -51,8 +53,8 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, q_start, q_rest, redu
     tw = np.empty(6)
     for k in range(N):
         kf = stiffness_at(kp, xc[k])
-        dd = f_nd[k] / kf
-        dd_dot = f_dot[k] / kf
+        dd = f_nd[k] / kf + offset[k]
+        dd_dot = f_dot[k] / kf + offset_dot[k]
         p = p_out[k]
         if target_pose_twist(tp, xc[k], xc_dot[k], dd, dd_dot, work, p, R, tw) != 0:
             info[0], info[1] = PLAN_AXIS, k
@@ -106,12 +108,15 @@ class KnownStiffnessPlanner:
         path: Path,
         q_start=None,
         rate: float = 200.0,
+        approach=None,
     ):
         self.robot = robot
         self.contact = contact
         self.force = force
         self.path = path
         self.rate = float(rate)
+        #: The approach from above the surface (:class:`adcc.tasks.approach.Approach`), or None.
+        self.approach = approach
         self.q_start = np.array(robot.q_rest if q_start is None else q_start, float)
         self.ik = InverseKinematics(robot, rest_posture=robot.q_rest)
         _, R0 = robot.tool_pose(self.q_start)
@@ -141,6 +146,10 @@ class KnownStiffnessPlanner:
         full_dot[:, self.target.coordinate_index] = x_dot
         f_nd = np.ascontiguousarray(self.force.compute_array(times), dtype=float)
         f_dot = np.ascontiguousarray(self.force.compute_derivative_array(times), dtype=float)
+        offset, offset_dot = np.zeros(n_samples), np.zeros(n_samples)
+        if self.approach is not None:
+            offset, offset_dot = (np.ascontiguousarray(a, dtype=float)
+                                  for a in self.approach.compute_offset_array(times))  # fmt: skip
         q_d = np.zeros((n_samples, n))
         v_d = np.zeros((n_samples, n))
         depth = np.zeros(n_samples)
@@ -149,7 +158,8 @@ class KnownStiffnessPlanner:
         ik, r = self.ik, self.robot
         _, kp = self.contact.kernel_params()
         plan_samples(ik.handle, ik.rows, self.target.kernel_params(), kp, full, full_dot, f_nd,
-                     f_dot, np.ascontiguousarray(self.q_start, dtype=float), ik.q_rest,
+                     f_dot, offset, offset_dot, np.ascontiguousarray(self.q_start, dtype=float),
+                     ik.q_rest,
                      ik.redundant, np.ascontiguousarray(r.lower), np.ascontiguousarray(r.upper),
                      ik.tolerance, ik.max_iterations, ik.damping, ik.null_gain,
                      ik.min_singular_value, q_d, v_d, depth, p_d, info)  # fmt: skip
