@@ -5,7 +5,9 @@ Runs the shipped scenario ``ur5-plane-payload-pickup`` (8 s, the payload changes
 * ``adaptive``: the default sampled law;
 * ``frozen``: the same gains, adaptation off, the estimates frozen at the values the adaptive
   run had learned just before the pickup (t = 3.9 s): what adaptation adds after learning;
-* ``off``: adaptation off from the start (estimates 0: u = 0, a joint PD);
+* ``off``: adaptation off, the estimates frozen at their (bumpless) initial values;
+* ``off, beta1 = rated``: adaptation off, β̂_1 frozen at each drive's rated torque (a fixed,
+  generous compensation ceiling);
 * ``no integral``: the adaptive law without the integral sliding variable (κ_I = 0).
 
 Prints a Markdown table (force error before the pickup, peak and final error after it, final
@@ -47,6 +49,10 @@ def main(argv=None) -> int:
     runs["frozen"] = run_setup(build_setup(_scenario(
         controller={"adaptation": "off", "gains": learned, "start": "zero"})))  # fmt: skip
     runs["off"] = run_setup(build_setup(_scenario(controller={"adaptation": "off"})))
+    rated = runs["adaptive"].setup.robot.rated_torque
+    high = {"beta0": [[float(r), 0.0, 0.0] for r in rated]}
+    runs["off, beta1 = rated"] = run_setup(build_setup(_scenario(
+        controller={"adaptation": "off", "gains": high, "start": "zero"})))  # fmt: skip
     runs["no integral"] = run_setup(build_setup(_scenario(
         controller={"gains": {"integral_rate": 0.0}})))  # fmt: skip
     print(f"UR5, known stiffness, payload 0.5 → {PAYLOAD:g} kg at t = {PICKUP:g} s "

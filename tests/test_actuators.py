@@ -34,7 +34,10 @@ UR5 = "ur5-plane-known-stiffness"
 
 
 def setup_of(name: str = PLANAR2, **updates):
+    """A shipped scenario with updates; the drives start from zero torque (``start: zero``)
+    unless the updates say otherwise, so that the engine's applied torque starts at 0."""
     data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    merge_updates(data, {"controller": {"start": "zero"}})
     return build_setup(parse_scenario(merge_updates(data, copy.deepcopy(updates))))
 
 

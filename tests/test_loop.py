@@ -162,7 +162,8 @@ def arm(request):
     dist = {"constant": np.linspace(0.3, -0.2, n).tolist(),
             "position": np.linspace(-0.1, 0.15, n).tolist(),
             "velocity": np.linspace(0.05, -0.04, n).tolist()}  # fmt: skip
-    setup = setup_of(ARMS[request.param], task={"duration": 0.1}, plant={"disturbance": dist})
+    setup = setup_of(ARMS[request.param], task={"duration": 0.1}, plant={"disturbance": dist},
+                     controller={"start": "zero"})  # fmt: skip
     assert setup.robot.nq == n
     return setup
 
@@ -361,7 +362,9 @@ def test_continuous_record_does_not_depend_on_chunks():
 @pytest.mark.parametrize(
     ("name", "updates", "samples"),
     [
-        (PLANAR2, {"task": {"duration": 0.01}}, 2),
+        # (without drive limits: a saturating servo switches, which Radau cannot step over at
+        # the 5 ms design period of this case; that run ends as "diverged", not as a crash)
+        (PLANAR2, {"task": {"duration": 0.01}, "actuators": {"torque_limit": None}}, 2),
         ("planar2-line-unknown-stiffness",
          {"task": {"duration": 0.2}, "sensors": {"force": {"noise_std": 0.0, "cutoff_hz": None}}},
          40),

@@ -12,8 +12,8 @@ Names are a public contract:
 * ``joint_rms_error`` [rad]: RMS over time of ‖q − q_d‖.
 * ``force_peak`` [N]: the largest normal force of the run (first contact, a spike).
 * ``max_torque`` [N·m]: max |τ_i| of the commanded torque over joints and time.
-* ``saturation_time`` [s]: total time during which some drive applied less than commanded
-  (its torque or rate limit was reached).
+* ``saturation_time`` [s]: total time during which some drive was at its torque limit, or
+  applied another torque than commanded (its rate limit).
 * ``contact_lost_time`` [s]: total time with δ ≤ 0 (no contact), after the approach from
   free space if the task has one (``info["approach_time"]``).
 * ``wall_time`` [s]: wall-clock time of the simulation loop.
@@ -62,9 +62,18 @@ def compute_settling_time(t: np.ndarray, error: np.ndarray, band: np.ndarray) ->
 
 
 def _saturated(record: RunRecord) -> np.ndarray:
-    """(N,) True where some drive applied a torque other than the commanded one."""
+    """(N,) True where some drive was at its limit or applied another torque than commanded.
+
+    A servo that knows its drive's limit (the adaptive one) clips its own command, so the
+    command alone does not show saturation; the limit reached does.
+    """
     gap = np.abs(record.tau - record.tau_applied)
-    return (gap > 1e-9 * (1.0 + np.abs(record.tau))).any(axis=1)
+    off = (gap > 1e-9 * (1.0 + np.abs(record.tau))).any(axis=1)
+    limit = record.info.get("torque_limit")
+    if limit is None:
+        return off
+    at_limit = np.abs(record.tau_applied) >= np.asarray(limit, dtype=float) * (1.0 - 1e-9)
+    return off | at_limit.any(axis=1)
 
 
 def compute_metrics(record: RunRecord) -> dict[str, float]:

@@ -144,6 +144,9 @@ def describe_run(result: RunResult) -> dict:
         "controller": result.setup.controller.name,
         "model_knowledge": result.setup.controller.model_knowledge,
         "tuning": TUNING_SOURCES[tuning_source(result.setup.scenario)],
+        "start": "bumpless"
+        if getattr(result.setup.engine, "initial_torque", None) is not None
+        else "zero",
         "engine": result.setup.engine.name,
         "backend": rec.info.get("backend"),
         "dynamics": rec.info.get("dynamics"),

@@ -459,8 +459,8 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
     """Gains: defaults from rough inertia, rated torque and control period, then overrides.
 
     Args:
-        holding: The torque (n,) [N·m] the drives measure they hold at q0 (the bumpless start);
-            None: the static torque they measured in free space.
+        holding: The torque (n,) [N·m] the drives measure they hold at q0 when their brakes
+            release (the bumpless start); None: the static torque of their pulse experiment.
 
     Returns:
         (the :class:`AdaptiveGains`, the rough inertias (n,) [kg·m²], the rated torques (n,)
@@ -480,6 +480,8 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
                        else g.rated_torque, n)  # fmt: skip
     base = default_gains(rough, rated, 1.0 / scn.simulation.control_rate, law=law,
                          torque_limit=build_torque_limit(scn, robot))  # fmt: skip
+    if scn.controller.start == "bumpless":  # before the overrides: a user's beta0 wins
+        base = bumpless_start(base, measured.static_torque if holding is None else holding)
     overrides = {
         k: v for k, v in g.model_dump().items() if v is not None and k not in _DESIGN_KEYS
     }  # fmt: skip
@@ -491,10 +493,7 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
     fields.update(overrides)
     if scn.controller.adaptation == "off":
         fields.update(gain_beta=0.0, gain_d=0.0, sigma=0.0)
-    gains = AdaptiveGains(**fields)
-    if scn.controller.start == "bumpless":
-        gains = bumpless_start(gains, measured.static_torque if holding is None else holding)
-    return gains, rough, rated
+    return AdaptiveGains(**fields), rough, rated
 
 
 def _gains_used(gains: AdaptiveGains, rough, rated) -> dict:
@@ -627,8 +626,11 @@ def build_setup(scn: Scenario) -> RunSetup:
     engine = ENGINES[sim.engine](robot, contact, disturbance, integrator=sim.integrator,
                                  torque_limit=build_torque_limit(scn, robot),
                                  torque_rate_limit=rate_limit, changes=changes)  # fmt: skip
-    # the drives measure the torque they hold when their brakes release at q0
+    # the drives measure the torque they hold when their brakes release at q0 (in contact)
     controller, gains = build_controller(scn, robot, nominal, q0, engine.holding_torque(q0))
+    if scn.controller.start == "bumpless" and "integral0" in gains:
+        # the drives already hold the arm at t0 (this matters with a rate limit)
+        engine.initial_torque = controller.compute_initial_torque()
     sensors = SensorSuite(n, force_sensor)
     return RunSetup(scn, robot, surface, contact, force, path, reference, controller, engine,
                     sensors, q0, planner.target.coordinate_index, gains, rng,

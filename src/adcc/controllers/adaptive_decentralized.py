@@ -128,6 +128,17 @@ class AdaptiveDecentralizedController(Controller):
         return {"u": (n,), "z": (n,), "rho": (n,), "epsilon": (n,), "beta_hat": (n, 3),
                 "d_hat": (n, 3)}  # fmt: skip
 
+    def compute_initial_torque(self) -> np.ndarray:
+        """τ at t0 with e = 0: u from the initial states (the bumpless start) [N·m]."""
+        out = np.zeros(law.JOINT_OUTPUT)
+        tau = np.zeros(self.n)
+        state = self.compute_initial_state()
+        for i in range(self.n):
+            jp = self.params[1 + JP * i : 1 + JP * (i + 1)]
+            law.joint_output(jp, state[JS * i : JS * (i + 1)], 0.0, 0.0, 0.0, 0.0, out)
+            tau[i] = out[0]
+        return tau
+
     def _joint_states(self) -> np.ndarray:
         return self.state.reshape(self.n, JS)
 

@@ -128,6 +128,10 @@ class Controller(Part, ABC):
             self.derivative_kernel(self.params, self.state, obs, ref, ds)
         return ds
 
+    def compute_initial_torque(self) -> np.ndarray:
+        """τ at t0 with zero errors (the torque a bumpless start applies; default 0) [N·m]."""
+        return np.zeros(self.n)
+
     def get_state(self) -> np.ndarray:
         """Copy of the flat state."""
         return self.state.copy()

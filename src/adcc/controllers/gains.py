@@ -250,7 +250,7 @@ def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
     Industrial drives start from the torque they already produce (brake release with the
     holding torque measured, or an integrator preset: Åström & Hägglund, *Advanced PID
     Control*, ch. 3, "bumpless transfer"). Here each drive's measured holding torque τ_h,i
-    (:meth:`adcc.engines.base.Engine.holding_torque`) sets
+    (the static torque of :mod:`adcc.controllers.identification`) sets
     β̂_i,1(t0) = max(|τ_h,i|, √(ε_i(t0) k_max,i)), so that ρ̂_i(t0) ≥ |τ_h,i| (the state starts
     inside the boundary layer, where adaptation rests) and the floor ε_eff = ρ̂²/k_max is active
     (the layer gain is k_max whatever ε(t) does later), and ∫e1(t0) = −τ_h,i / (k_max,i κ_I,i),

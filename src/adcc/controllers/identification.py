@@ -11,6 +11,13 @@ so fitting q_i(t) = q_i(0) + ½ a± t² to its own samples gives a±, and
 
     m_i = 2A / (a+ − a−),   τ_g,i = −m_i (a+ + a−) / 2.
 
+Then the brakes release: every drive holds its τ_g and drive i repeats its pulses. With the
+other joints free its joint starts with q̈_i = (M⁻¹)_ii (±A), so the same fit gives
+1/(M⁻¹)_ii, the inertia its servo drives when the arm gives way (up to 10× smaller than M_ii
+on the Panda's first joints at some postures). The gain design uses M_ii: with it the Lyapunov
+condition γK_D > M of derivation §8 holds; the ratio of the two measures the coupling that
+the sampled loop's condition (S8) needs small.
+
 Nothing here reads the arm's model: the pulses are applied to the plant (the engine with the
 other joints locked, in free space), and the estimate uses only joint i's torque and position,
 which is what a drive measures. m_i is the inertia of joint i with the others locked, i.e. the
@@ -33,13 +40,18 @@ class JointIdentification(NamedTuple):
     """What the drives measured.
 
     Attributes:
-        inertia: m_i, the inertia each joint moves with the others locked, (n,) [kg·m²].
+        inertia: m_i, the inertia each joint moves with the others locked, (n,) [kg·m²]:
+            M_ii(q0), what the gain design uses.
+        effective_inertia: The inertia each joint moves when the others are free and hold
+            their static torque, (n,) [kg·m²]: 1/(M⁻¹)_ii(q0), smaller where the coupled arm
+            gives way (a measure of the coupling of derivation §8).
         static_torque: τ_g,i, the static load each drive holds at q0, (n,) [N·m].
         amplitude: A, the pulse each drive applied, (n,) [N·m].
         duration: Length of each pulse [s].
     """
 
     inertia: np.ndarray
+    effective_inertia: np.ndarray
     static_torque: np.ndarray
     amplitude: np.ndarray
     duration: float
@@ -110,4 +122,21 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
             )  # fmt: skip
         inertia[i] = 2.0 * amp[i] / gap
         static[i] = -inertia[i] * 0.5 * (acc[0] + acc[1])
-    return JointIdentification(inertia, static, amp, steps * control_period)
+    # Second pass, brakes released: every drive holds its static torque, drive i adds ±A.
+    # Its joint then accelerates by (M⁻¹)_ii (±A) at first: the inertia its servo drives.
+    engine = PinocchioEngine(robot, free_space)
+    effective = np.zeros(n)
+    for i in range(n):
+        acc = []
+        for sign in (1.0, -1.0):
+            engine.reset(q0)
+            tau = static.copy()
+            tau[i] += sign * amp[i]
+            q = np.empty(steps)
+            for k in range(steps):
+                engine.step(tau, 1, control_period, k * control_period)
+                q[k] = engine.q[i]
+            acc.append(_fit_acceleration(t, q, q0[i]))
+        gap = acc[0] - acc[1]
+        effective[i] = 2.0 * amp[i] / gap if np.isfinite(gap) and gap > 0 else inertia[i]
+    return JointIdentification(inertia, effective, static, amp, steps * control_period)

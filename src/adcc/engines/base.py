@@ -47,10 +47,15 @@ class Engine(ABC):
     def reset(self, q, qdot=None) -> None:
         """Put the plant at joint positions q [rad] and velocities q̇ [rad/s] (default 0).
 
-        The engine's own states (e.g. the torque the actuators applied last) start at zero.
+        The engine's own states start at zero, except the torque the actuators applied last,
+        which is :attr:`initial_torque` when set (the drives already hold the arm: a bumpless
+        start).
         """
         n = self.n
         self.state = np.zeros(self.state_size)
+        initial = getattr(self, "initial_torque", None)
+        if initial is not None and self.state_size >= 3 * n:
+            self.state[2 * n : 3 * n] = np.asarray(initial, dtype=float)
         self.state[:n] = np.asarray(q, dtype=float)
         if qdot is not None:
             self.state[n : 2 * n] = np.asarray(qdot, dtype=float)
@@ -82,7 +87,11 @@ class Engine(ABC):
         return unpack_observation(obs, self.n)
 
     def holding_torque(self, q) -> np.ndarray:
-        """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,)."""
+        """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,).
+
+        What a drive measures when its brake releases under a holding loop at q (the plant
+        reports it); engines that cannot report it raise.
+        """
         raise NotImplementedError(f"{type(self).__name__} does not report its holding torque")
 
     def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:

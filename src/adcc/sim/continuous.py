@@ -135,14 +135,16 @@ def simulate_continuous(
         except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
             reason, stop = f"the {method} solver failed: {err}", float(ta)
             break
-        k = min(sol.t.size, sel.size)
+        sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
+        k = min(sol_t.size, sel.size)
         if k:
-            ys.append(sol.y[:, :k].T)
-            ts.append(sol.t[:k])
+            ys.append(sol_y.reshape(y.size, -1)[:, :k].T)
+            ts.append(sol_t[:k])
         if not sol.success:
-            reason, stop = f"the {method} solver failed: {sol.message}", float(sol.t[-1])
+            reason = f"the {method} solver failed: {sol.message}"
+            stop = float(sol_t[-1]) if sol_t.size else float(ta)
             break
-        y = sol.y[:, -1]
+        y = sol_y.reshape(y.size, -1)[:, -1]
         if not np.isfinite(y).all():
             reason, stop = "the state became non-finite", float(tb)
             break
@@ -185,6 +187,9 @@ def simulate_continuous(
             "compiled_jacobian": use_jac, "record_rate": record_rate,
             "backend": "compiled laws, scipy solver", "dynamics": dynamics.backend()}  # fmt: skip
     info.update(reference.info())
+    limit = getattr(engine, "torque_limit", None)
+    if limit is not None:
+        info["torque_limit"] = np.asarray(limit, dtype=float).tolist()
     return build_record(t_rec, rec_obs, rec_ref, rec_tau, rec_applied, n, coordinate_index,
                         signals, units, info, status="diverged" if reason else "ok",
                         reason=reason, stop_time=stop)  # fmt: skip

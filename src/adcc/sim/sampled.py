@@ -142,6 +142,9 @@ def simulate_sampled(
             "integrator": getattr(engine, "integrator", None),
             "backend": "compiled", "dynamics": dynamics.backend()}  # fmt: skip
     info.update(reference.info())
+    limit = getattr(engine, "torque_limit", None)
+    if limit is not None:
+        info["torque_limit"] = np.asarray(limit, dtype=float).tolist()
     return build_record(
         t_k[:m], rec_obs[:m], rec_ref[:m], rec_tau[:m], applied, n, coordinate_index, signals,
         units, info, status="diverged" if code else "ok",
