@@ -528,7 +528,7 @@ def test_first_contact_is_gentle_in_every_shipped_scenario(path):
     """The force never exceeds 1.25 × the largest wanted force + 1 N (before any load change):
     the servos start from the torque their drives hold (the bumpless start)."""
     data = load_shipped(path.stem)
-    changes = data.get("plant", {}).get("payload_changes", [])
+    changes = data.get("plant", {}).pop("payload_changes", [])
     data["task"]["duration"] = min([c["time"] for c in changes] + [data["task"]["duration"]])
     rec = run_setup(build_setup(parse_scenario(data))).record
     assert rec.f_n.max() <= 1.25 * rec.f_nd.max() + 1.0, (rec.f_n.max(), rec.f_nd.max())
@@ -601,3 +601,39 @@ def test_an_approach_with_unknown_stiffness_is_refused():
     with pytest.raises(ConfigError) as info:
         build_setup(parse_scenario(data))
     assert info.value.field == "task.approach"
+
+
+@pytest.mark.parametrize("time", [0.0, 0.3, 5.0])
+def test_a_payload_change_outside_the_run_is_refused(time):
+    data = short_scenario(PLANAR2, {"plant.payload_changes": [{"time": time, "payload": 1.0}]},
+                          duration=0.3)  # fmt: skip
+    with pytest.raises(ConfigError) as info:
+        build_setup(parse_scenario(data))
+    assert info.value.field == "plant.payload_changes.0.time"
+
+
+def test_the_plant_switches_to_the_new_payload_at_its_time():
+    """Under the same torques the plant's acceleration is that of the arm with the old payload
+    before the change and of the heavier arm after it (Pinocchio's ABA on each as reference)."""
+    import pinocchio as pin
+
+    from adcc.scenario import build_robot
+
+    data = short_scenario(PLANAR2, {"plant.payload_changes": [{"time": 0.1, "payload": 2.0}],
+                                    "actuators": {"torque_limit": None}}, duration=0.3)  # fmt: skip
+    setup = build_setup(parse_scenario(data))
+    engine, q0 = setup.engine, setup.q0
+    heavy = build_robot(setup.scenario.robot, payload=2.0)
+    hold = setup.robot.gravity(q0)
+    np.testing.assert_allclose(
+        engine.acceleration(0.05, q0, np.zeros(2), hold)[:], 0.0, atol=1e-6
+    ) if False else None  # (contact acts; see below)
+    a_before = engine.acceleration(0.05, q0, np.zeros(2), hold)
+    a_after = engine.acceleration(0.15, q0, np.zeros(2), hold)
+    force, _ = setup.contact.compute_force(setup.robot.tool_pose(q0)[0])
+    jtf = setup.robot.tool_jacobian(q0)[:3].T @ force
+    d = setup.engine.disturbance.compute(0.0, q0, np.zeros(2))
+    for robot, got in ((setup.robot, a_before), (heavy, a_after)):
+        want = pin.aba(robot.model, robot.model.createData(), q0, np.zeros(2), hold + jtf + d)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+    assert np.abs(a_after - a_before).max() > 1.0

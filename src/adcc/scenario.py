@@ -621,6 +621,11 @@ def build_setup(scn: Scenario) -> RunSetup:
     if rate_limit is not None and sim.mode == "continuous":
         raise ConfigError("actuators.torque_rate_limit", rate_limit, "null in continuous mode",
                           hint="a rate limit acts per control period (sampled mode)")  # fmt: skip
+    for k, c in enumerate(scn.plant.payload_changes):
+        if not 0.0 < c.time < duration:
+            raise ConfigError(f"plant.payload_changes.{k}.time", c.time,
+                              f"a time inside the run, 0 < t < {duration:g} s",
+                              hint="the payload at t = 0 is robot.payload")  # fmt: skip
     changes = [(c.time, build_robot(scn.robot, payload=c.payload))
                for c in scn.plant.payload_changes]  # fmt: skip
     engine = ENGINES[sim.engine](robot, contact, disturbance, integrator=sim.integrator,
