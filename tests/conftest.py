@@ -64,3 +64,12 @@ def make_scenario(tmp_path):
         return write_yaml(tmp_path / filename, short_scenario(base, edits, duration))
 
     return _make
+
+
+def allocates(dispatcher, sig) -> bool:
+    """True if a fresh (uncached) compile of the kernel for ``sig`` calls numba's allocator."""
+    import numba
+
+    fresh = numba.njit(sig, cache=False, error_model="numpy")(dispatcher.py_func)
+    ir = fresh.inspect_llvm(sig.args)
+    return "NRT_MemInfo_alloc" in ir or "NRT_Allocate" in ir

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -26,6 +25,7 @@ from adcc.planning.generator import (
     predicted_residual,
 )
 from adcc.surfaces import PatchStiffness
+from conftest import allocates
 
 DT = 1.0e-3  # [s]
 F_ND = 10.0  # [N]
@@ -530,13 +530,6 @@ def test_generator_configuration_is_read_only():
         gen.gain = 1.0
 
 
-def _allocates(dispatcher, sig) -> bool:
-    """True if a fresh (uncached) compile of the kernel for ``sig`` calls numba's allocator."""
-    fresh = numba.njit(sig, cache=False, error_model="numpy")(dispatcher.py_func)
-    ir = fresh.inspect_llvm(sig.args)
-    return "NRT_MemInfo_alloc" in ir or "NRT_Allocate" in ir
-
-
 @pytest.mark.parametrize(
     ("kernel", "sig"),
     [
@@ -549,7 +542,7 @@ def _allocates(dispatcher, sig) -> bool:
     ],
 )
 def test_generator_kernels_are_allocation_free_and_python_uses_the_documented_types(kernel, sig):
-    assert not _allocates(kernel, sig)
+    assert not allocates(kernel, sig)
     gen = MotionModificationGenerator("estimated_stiffness", lambda_f=1)
     gen.update_estimate(3, 1, 1)  # ints from Python still reach the float64 specialization
     gen.advance(gen.compute_rate(10, 3), 1)

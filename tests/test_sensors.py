@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 from collections import deque
 
-import numba
 import numpy as np
 import pytest
 
@@ -26,6 +25,7 @@ from adcc.sensors.force_sensor import (
     SENSOR_CUTOFF_HZ,
     SENSOR_HAS_Y,
 )
+from conftest import allocates
 
 DT = 1.0e-3  # [s], the control period of the shipped scenarios
 
@@ -350,13 +350,6 @@ def test_configuration_is_read_only():
         sensor.bias = 0.2
 
 
-def _allocates(dispatcher, sig) -> bool:
-    """True if a fresh (uncached) compile of the kernel for ``sig`` calls numba's allocator."""
-    fresh = numba.njit(sig, cache=False, error_model="numpy")(dispatcher.py_func)
-    ir = fresh.inspect_llvm(sig.args)
-    return "NRT_MemInfo_alloc" in ir or "NRT_Allocate" in ir
-
-
 @pytest.mark.parametrize(
     ("kernel", "sig"),
     [
@@ -365,7 +358,7 @@ def _allocates(dispatcher, sig) -> bool:
     ],
 )
 def test_kernels_are_allocation_free_and_python_uses_the_documented_types(kernel, sig):
-    assert not _allocates(kernel, sig)
+    assert not allocates(kernel, sig)
     sensor = ForceSensor(noise_std=0.1, cutoff_hz=20.0, delay_steps=2)
     sensor.measure(1, 1)  # ints from Python still reach the float64 specialization
     sensor.reset()
