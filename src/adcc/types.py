@@ -149,15 +149,28 @@ def pack_observation(o: Observation) -> np.ndarray:
     ).astype(np.float64)  # fmt: skip
 
 
+def observation_fields(n: int) -> dict[str, slice | int]:
+    """Where each field of :class:`Observation` sits in the flat layout of an n-joint arm.
+
+    Slices for vectors, ints for scalars; built from the offsets the compiled laws use.
+    """
+    return {
+        "t": 0, "q": slice(1, 1 + n), "qdot": slice(1 + n, 1 + 2 * n),
+        "force": slice(obs_force(n), obs_force(n) + 3), "f_n": obs_fn(n),
+        "frame": slice(obs_frame(n), obs_frame(n) + 9), "x_c": slice(obs_xc(n), obs_xc(n) + 2),
+        "depth": obs_depth(n), "position": slice(obs_position(n), obs_position(n) + 3),
+        "torque": slice(obs_torque(n), obs_torque(n) + n),
+    }  # fmt: skip
+
+
 def unpack_observation(x: np.ndarray, n: int) -> Observation:
     """:class:`Observation` of a flat layout (copies)."""
     x = np.array(x, dtype=float)
-    return Observation(
-        t=float(x[0]), q=x[1 : 1 + n], qdot=x[1 + n : 1 + 2 * n], force=x[1 + 2 * n : 4 + 2 * n],
-        f_n=float(x[4 + 2 * n]), frame=x[5 + 2 * n : 14 + 2 * n].reshape(3, 3),
-        x_c=x[14 + 2 * n : 16 + 2 * n], depth=float(x[16 + 2 * n]),
-        position=x[17 + 2 * n : 20 + 2 * n], torque=x[20 + 2 * n : 20 + 3 * n],
-    )  # fmt: skip
+    values = {k: x[where] for k, where in observation_fields(n).items()}
+    for key in ("t", "f_n", "depth"):
+        values[key] = float(values[key])
+    values["frame"] = values["frame"].reshape(3, 3)
+    return Observation(**values)
 
 
 def make_observation(t, q, qdot, force=None, frame=None, x_c=None, depth=0.0, position=None,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcc._jit import jit
+from adcc._jit import Kernel, jit
 from adcc.signatures import CLOSED_LOOP
 from adcc.types import observation_size
 
@@ -66,12 +66,9 @@ def closed_loop(observe, accel, output, derivative, ep, ex, ew, cp, cs, ref, sig
     return 0
 
 
-_compiled = None
+_KERNEL = Kernel(CLOSED_LOOP, closed_loop)
 
 
 def compiled_closed_loop():
     """The compiled :func:`closed_loop` (compiled, or loaded from the cache, on first use)."""
-    global _compiled
-    if _compiled is None:
-        _compiled = jit(CLOSED_LOOP)(closed_loop)
-    return _compiled
+    return _KERNEL.dispatcher

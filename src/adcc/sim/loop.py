@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcc._jit import jit
+from adcc._jit import Kernel, jit
 from adcc.signatures import LOOP
 from adcc.types import observation_size, reference_size
 
@@ -120,12 +120,9 @@ def run_loop(
     return k1
 
 
-_compiled = None
+_KERNEL = Kernel(LOOP, run_loop)
 
 
 def compiled_loop():
     """The compiled :func:`run_loop` (compiled, or loaded from the cache, on first use)."""
-    global _compiled
-    if _compiled is None:
-        _compiled = jit(LOOP)(run_loop)
-    return _compiled
+    return _KERNEL.dispatcher

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from adcc.types import observation_fields
+
 #: Core signals (the contract of ``timeseries.npz``): shape, unit, meaning.
 SIGNALS = {
     "t": ("(N,)", "s", "time"),
@@ -97,14 +99,16 @@ def build_record(t, obs, ref, tau, tau_applied, n, coordinate_index, signals, un
         info: Scalars. status, reason, stop_time: How the run ended.
     """
     ci = np.asarray(coordinate_index)
+    o = observation_fields(n)
+    xc = np.arange(o["x_c"].start, o["x_c"].stop)[ci]
     return RunRecord(
-        t=t, q=obs[:, 1 : 1 + n].copy(), qdot=obs[:, 1 + n : 1 + 2 * n].copy(),
+        t=t, q=obs[:, o["q"]].copy(), qdot=obs[:, o["qdot"]].copy(),
         q_d=ref[:, :n].copy(), qdot_d=ref[:, n : 2 * n].copy(), tau=tau.copy(),
         tau_applied=np.asarray(tau_applied, dtype=float).reshape(tau.shape).copy(),
-        f_n=obs[:, 4 + 2 * n].copy(), f_nd=ref[:, 2 * n + 2].copy(),
-        delta=obs[:, 16 + 2 * n].copy(), x_c=obs[:, 14 + 2 * n + ci].copy(),
-        x_cd=ref[:, 2 * n + ci].copy(), contact_force=obs[:, 1 + 2 * n : 4 + 2 * n].copy(),
-        position=obs[:, 17 + 2 * n : 20 + 2 * n].copy(), depth_d=ref[:, 2 * n + 3].copy(),
+        f_n=obs[:, o["f_n"]].copy(), f_nd=ref[:, 2 * n + 2].copy(),
+        delta=obs[:, o["depth"]].copy(), x_c=obs[:, xc].copy(),
+        x_cd=ref[:, 2 * n + ci].copy(), contact_force=obs[:, o["force"]].copy(),
+        position=obs[:, o["position"]].copy(), depth_d=ref[:, 2 * n + 3].copy(),
         signals=signals, units=units, info=info, status=status, reason=reason,
         stop_time=stop_time,
     )  # fmt: skip

@@ -20,7 +20,7 @@ from adcc.exceptions import ConfigError
 from adcc.sim.integrators import compute_n_steps
 from adcc.sim.loop import STATUS_REASONS, compiled_loop
 from adcc.sim.record import RunRecord, build_record
-from adcc.types import observation_size, reference_size
+from adcc.types import observation_fields, observation_size, reference_size
 
 
 def check_sizes(engine, *parts) -> None:
@@ -129,8 +129,8 @@ def simulate_sampled(
     # the torque the drives applied in period k is what they report at k + 1
     last = np.zeros(observation_size(n))
     engine.observe_kernel(engine.params, engine.state, engine.workspace, float(m * T), last)
-    k_tau = observation_size(n) - n
-    applied = np.vstack([rec_obs[1:m, k_tau:], last[None, k_tau:]])
+    torque = observation_fields(n)["torque"]
+    applied = np.vstack([rec_obs[1:m, torque], last[None, torque]])
     signals, units = {}, {}
     for part, flat in ((controller, rec_c), (reference, rec_r), (sensors, rec_s)):
         s, u = prefixed_signals(part, flat[:m])
