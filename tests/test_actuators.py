@@ -387,7 +387,8 @@ def test_servo_torque_limit_layout():
 #: PD gains far beyond what a 10 ms semi-implicit Euler step holds (as in test_loop.py).
 ABSURD_PD = {
     "task": {"duration": 1.0},
-    "controller": {"type": "pd", "gains": {"kp": 3.0e3, "kd": 30.0}},
+    # the coupling check would refuse these gains (rightly): run them to see the limits act
+    "controller": {"type": "pd", "gains": {"kp": 3.0e3, "kd": 30.0}, "coupling_check": "off"},
     "simulation": {"integrator": "euler", "control_rate": 100.0, "physics_dt": 0.01},
 }
 

@@ -6,6 +6,7 @@ import contextlib
 import io
 import json
 import math
+import re
 import zipfile
 
 import numpy as np
@@ -30,8 +31,9 @@ RUN_KEYS = ("status", "scenario", "adcc_version", "mode", "controller", "model_k
             "engine", "backend", "dynamics")  # fmt: skip
 #: Gains that make the planar2 run blow up within a few control periods.
 DIVERGING_GAINS = {"kp": 1.0e9, "kd": 1.0e3}
-#: Without actuator limits (with them, the drives' saturation keeps such gains finite).
-NO_LIMITS = {"actuators": {"torque_limit": None}}
+#: Without actuator limits (with them, the drives' saturation keeps such gains finite), and
+#: without the coupling check (it refuses such gains before the run).
+NO_LIMITS = {"actuators": {"torque_limit": None}, "controller.coupling_check": "off"}
 
 
 def call(argv: list[str]) -> tuple[int, str, str]:
@@ -70,9 +72,12 @@ def test_validate_shipped_scenarios(path, capsys):
     cap = capsys.readouterr()
     assert cap.err == ""
     lines = cap.out.splitlines()
-    assert len(lines) == 1
+    assert len(lines) == 2
     assert str(path) in lines[0] and "ok" in lines[0]
     assert yaml.safe_load(path.read_text())["name"] in lines[0]
+    # the coupling check of the planned postures (derivation §8): (S8) and (S3) hold
+    nu, ratio = (float(x) for x in re.findall(r"\(?([0-9.]+) \(needs < [12]\)", lines[1]))
+    assert lines[1].startswith("coupling") and 0.1 < nu < 2.0 and 0.1 < ratio < 1.0, lines[1]
 
 
 # --------------------------------------------------------------------------------- run

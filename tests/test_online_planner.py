@@ -231,7 +231,7 @@ def test_compiled_step_matches_a_python_rederivation(arm, ur5, panda):
             robot, planner.target.surface, planner.force, planner.path,
             planner.target.coordinate_index, axis, planner.generator, q_d, gen_state, t, DT,
             f_m, depth_m, planner.clik_gain, planner.null_gain, planner.singular_value,
-            planner.ik.rows, robot.q_rest,
+            planner.ik.rows, planner.ik.q_rest,
         )  # fmt: skip
         assert not damped
         got = np.concatenate([ref.q_d, ref.qdot_d, ref.x_cd, [ref.f_nd, ref.depth_d]])

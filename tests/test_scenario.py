@@ -11,7 +11,7 @@ from pydantic import BaseModel
 
 import adcc.plots
 from adcc.controllers import AdaptiveDecentralizedController, PDController, default_gains
-from adcc.exceptions import ConfigError
+from adcc.exceptions import ConfigError, PlanningError
 from adcc.run import run_scenario, run_setup, write_results
 from adcc.scenario import (
     Scenario,
@@ -415,6 +415,7 @@ def test_unknown_controller_type_is_named():
 
 def test_a_diverging_run_is_a_result_not_an_exception(tmp_path):
     data = short_scenario(PLANAR2, {"controller.gains": {"kp": 1e9, "kd": 1e3},
+                                    "controller.coupling_check": "off",
                                     "actuators": {"torque_limit": None}}, duration=0.1)  # fmt: skip
     result = run_setup(build_setup(parse_scenario(data)))
     rec = result.record
@@ -478,10 +479,13 @@ def no_model(monkeypatch):
                                   "panda-sphere-unknown-stiffness"])  # fmt: skip
 def test_default_gain_design_never_reads_the_model(no_model, name):
     """The default design uses what each drive measures on its own (its response to a torque
-    pulse), the rated torques and the control period; a run with it works."""
+    pulse), the rated torques and the control period; a run with it works. The simulator's
+    coupling check (adcc.coupling) reads the plant's mass matrix on purpose, outside the
+    controller: it is turned off here, and the design does not change with it."""
     from conftest import SCENARIO_DIR
 
-    data = short_scenario(name.removesuffix(".yaml"), duration=0.2)
+    data = short_scenario(name.removesuffix(".yaml"), {"controller.coupling_check": "off"},
+                          duration=0.2)  # fmt: skip
     setup = build_setup(parse_scenario(data))
     result = run_setup(setup)
     assert result.record.status == "ok"
@@ -555,14 +559,19 @@ def test_the_bumpless_start_applies_the_holding_torque_at_t0():
 def test_a_rough_guess_of_the_inertia_gives_a_stable_bounded_run(name, guess):
     """Guesses off by ×0.1 or ×10 on every joint, or one number for all joints (which the former
     design turned into a divergence within 40 ms): the run stays in contact, bounded, within the
-    drives' ratings. (Accuracy over 5 s: docs/derivation.md §8.)"""
+    drives' ratings. (Accuracy over 5 s: docs/derivation.md §8.) The coupling check's (S8)
+    says whether the servos chatter: where it fails (×10, and one flat number on the UR5 and
+    Panda, whose wrists are 60× lighter) the torque jumps between the limits from one control
+    period to the next, and the run is refused by default, naming the joints and the value."""
     from adcc.controllers.identification import identify_joints
 
     base = build_setup(parse_scenario(short_scenario(name, duration=0.05)))
     true = identify_joints(base.robot, base.q0, 1e-3).inertia
     value = {"x0.1": 0.1 * true, "x10": 10.0 * true, "flat": np.ones_like(true)}[guess]
-    data = short_scenario(name, {"controller.gains.rough_inertia": value.tolist()}, 1.5)
-    result = run_setup(build_setup(parse_scenario(data)))
+    edits = {"controller.gains.rough_inertia": value.tolist()}
+    setup = build_setup(parse_scenario(short_scenario(
+        name, {**edits, "controller.coupling_check": "warn"}, 1.5)))  # fmt: skip
+    result = run_setup(setup)
     rec = result.record
     assert rec.status == "ok", rec.reason
     # a servo ten times too soft may lift off for a few ms at the start, when the contact
@@ -570,6 +579,14 @@ def test_a_rough_guess_of_the_inertia_gives_a_stable_bounded_run(name, guess):
     assert result.metrics["contact_lost_time"] <= 0.05
     assert (np.abs(rec.tau) <= result.setup.robot.rated_torque).all()
     assert (np.abs(rec.qdot) <= result.setup.robot.velocity_limit).all()  # what the arm can do
+    steps = np.abs(np.diff(rec.tau, axis=0))[rec.t.size // 2 :].max()  # [N·m per period]
+    if setup.coupling.holds:
+        assert steps < 0.05, (setup.coupling, steps)
+    else:
+        assert steps > 1.0, (setup.coupling, steps)
+        with pytest.raises(PlanningError, match=r"lambda_max\(M\^-1 C\) = [0-9.]+ .* joints"):
+            build_setup(parse_scenario(short_scenario(name, edits, 1.5)))
+    assert setup.coupling.holds == (guess == "x0.1" or (guess == "flat" and "planar2" in name))
 
 
 def test_an_approach_from_free_space_touches_down_gently():

@@ -117,6 +117,9 @@ def _cmd_run(args) -> int:
             f"({dynamics.fallback_reason()}); the run is slower than with the compiled shim "
             "(reinstall with a C++ compiler: pip install .)\n"
         )
+    coupling = setup.coupling
+    if coupling is not None and not coupling.proof_holds:
+        sys.stderr.write(f"adcc: warning: coupling check: {coupling.describe()}\n")
     damped = result.record.info.get("damped_steps")
     if damped:
         sys.stderr.write(
@@ -165,6 +168,15 @@ def _cmd_validate(args) -> int:
         f"{args.scenario}: ok ({s.name}: robot {setup.robot.name}, {setup.robot.nq} joints, "
         f"surface {s.surface.shape}, {s.task.duration:g} s, {s.simulation.mode} mode)"
     )
+    c = setup.coupling
+    if c is not None:
+        print(
+            f"coupling (derivation §8, {c.postures} planned postures): sampled damping "
+            f"{c.damping:.3g} (needs < 2), lambda_max(M (gamma K_D)^-1) "
+            f"{c.lyapunov_ratio:.3g} (needs < 1), mu {c.mu_min:.3g}..{c.mu_max:.3g}"
+        )
+        if not c.proof_holds:
+            sys.stderr.write(f"adcc: warning: coupling check: {c.describe()}\n")
     return EXIT_OK
 
 

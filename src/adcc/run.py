@@ -151,6 +151,8 @@ def describe_run(result: RunResult) -> dict:
         "backend": rec.info.get("backend"),
         "dynamics": rec.info.get("dynamics"),
     }
+    if result.setup.coupling is not None:  # the simulator's check, with the plant's model
+        out["coupling"] = result.setup.coupling.as_dict()
     if rec.status != "ok":
         out["reason"] = rec.reason
         out["stop_time"] = rec.stop_time

@@ -25,9 +25,10 @@ from adcc.controllers import (
     default_gains,
     round_up_inertia,
 )
+from adcc.coupling import CouplingCheck, check_coupling
 from adcc.engines.base import Engine
 from adcc.engines.registry import ENGINES
-from adcc.exceptions import AdccError, ConfigError
+from adcc.exceptions import AdccError, ConfigError, PlanningError
 from adcc.planning import (
     KnownStiffnessPlanner,
     MotionModificationGenerator,
@@ -72,13 +73,19 @@ class _Strict(BaseModel):
 
 
 class RobotSpec(_Strict):
-    """``robot``: a registry model or a URDF with a tool frame; payload [kg]; initial_q [rad]."""
+    """``robot``: a registry model or a URDF with a tool frame; payload [kg]; initial_q [rad].
+
+    ``posture``: how a redundant arm's start posture is chosen when ``initial_q`` is not given:
+    ``coupling`` (on its self-motion, the posture the per-joint gains hold best:
+    :mod:`adcc.planning.posture`) or ``rest`` (the IK solution nearest the rest posture).
+    """
 
     model: str | None = None
     urdf: str | None = None
     tool_frame: str | None = None
     payload: float = Field(0.0, ge=0.0)
     initial_q: list[float] | None = None
+    posture: Literal["coupling", "rest"] = "coupling"
 
 
 class SurfaceSpec(BaseModel):
@@ -170,6 +177,10 @@ class ControllerSpec(_Strict):
     #: ``bumpless``: each servo starts from the torque its drive measured it holds at q0
     #: (docs/derivation.md §8); ``zero``: from zero torque (the arm sags at the start).
     start: Literal["bumpless", "zero"] = "bumpless"
+    #: What to do when the sampled-damping condition (S8) of docs/derivation.md §8 fails at a
+    #: planned posture (:mod:`adcc.coupling`): ``refuse`` (a one-line error before the run),
+    #: ``warn`` (run, and say so), ``off`` (do not check). (S3) failing only warns.
+    coupling_check: Literal["refuse", "warn", "off"] = "refuse"
     gains: GainsSpec = GainsSpec()
     generator: GeneratorSpec | None = None
 
@@ -335,6 +346,8 @@ class RunSetup:
             folder's scenario.yaml.
         rng: The run's seeded random generator.
         duration: Simulated time [s]: the approach (if any), then ``task.duration``.
+        coupling: The coupling check of the planned postures (:mod:`adcc.coupling`), or None
+            (``controller.coupling_check: off``, or a controller without a per-joint design).
     """
 
     scenario: Scenario
@@ -352,6 +365,7 @@ class RunSetup:
     gains: dict
     rng: np.random.Generator
     duration: float = 0.0
+    coupling: CouplingCheck | None = None
 
     @property
     def sensor(self) -> ForceSensor:
@@ -597,18 +611,22 @@ def build_setup(scn: Scenario) -> RunSetup:
                               "no generator with controller.stiffness: known")  # fmt: skip
         # the planners use kinematics only, of the arm as the user knows it (no payload)
         planner = KnownStiffnessPlanner(nominal, contact, force, path, q_start=q_init,
-                                        rate=sim.planning_rate, approach=approach)  # fmt: skip
+                                        rate=sim.planning_rate, approach=approach,
+                                        posture=scn.robot.posture)  # fmt: skip
         trajectory = planner.compute_reference(duration)
         reference = PlannedReference(trajectory, force, path, planner.target)
+        planned = (trajectory.t, trajectory.q_d)
     else:
         gen_spec = (ctrl.generator or GeneratorSpec()).model_dump()
         if gen_spec["gain"] is None:
             gen_spec["gain"] = default_gain(gen_spec["variant"], 1.0 / sim.control_rate)
         generator = MotionModificationGenerator(**gen_spec)
         planner = UnknownStiffnessPlanner(nominal, surface, force, path, generator,
-                                          q_start=q_init)  # fmt: skip
+                                          q_start=q_init, posture=scn.robot.posture)  # fmt: skip
         reference = planner
     q0 = reference.q_initial.copy() if q_init is None else q_init
+    if ctrl.stiffness != "known":
+        planned = (np.zeros(1), q0[None, :])  # the online planner's later postures are unknown
     if sim.mode == "continuous" and not force_sensor.ideal:
         raise ConfigError(
             "sensors.force", scn.sensors.force.model_dump(),
@@ -633,13 +651,24 @@ def build_setup(scn: Scenario) -> RunSetup:
                                  torque_rate_limit=rate_limit, changes=changes)  # fmt: skip
     # the drives measure the torque they hold when their brakes release at q0 (in contact)
     controller, gains = build_controller(scn, robot, nominal, q0, engine.holding_torque(q0))
+    coupling = None
+    if ctrl.coupling_check != "off":
+        times, postures = planned
+        coupling = check_coupling(robot, times, postures, gains, 1.0 / sim.control_rate,
+                                  stride=max(1, len(times) // 200))  # fmt: skip
+        if coupling is not None and not coupling.holds and ctrl.coupling_check == "refuse":
+            raise PlanningError(
+                f"coupling check: {coupling.describe()}; move the contact point, choose "
+                "another posture (robot.posture: coupling, or robot.initial_q), or set "
+                "controller.coupling_check: warn to run anyway"
+            )
     if scn.controller.start == "bumpless" and "integral0" in gains:
         # the drives already hold the arm at t0 (this matters with a rate limit)
         engine.initial_torque = controller.compute_initial_torque()
     sensors = SensorSuite(n, force_sensor)
     return RunSetup(scn, robot, surface, contact, force, path, reference, controller, engine,
                     sensors, q0, planner.target.coordinate_index, gains, rng,
-                    duration)  # fmt: skip
+                    duration, coupling)  # fmt: skip
 
 
 def validate_file(path: str | Path) -> RunSetup:

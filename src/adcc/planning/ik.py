@@ -77,12 +77,14 @@ def damped_pseudo_inverse(J, lam2):
 
 
 @jit
-def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, tolerance, max_iterations, damping,
-             null_gain):  # fmt: skip
+def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, max_iterations,
+             damping, null_gain):  # fmt: skip
     """Newton / damped least squares on the task error, warm-started at q (updated in place).
 
     Δq = J⁺ e (+ (I − J⁺J) k_null (q_rest − q) for redundant arms), with a trust region of
-    0.5 rad per iteration.
+    0.5 rad per iteration. A redundant arm's iterate is kept inside the joint limits
+    [lower, upper] (n,) [rad] (its null space can find a feasible solution); a non-redundant
+    arm's solution is unique on its branch, and the caller reports a limit it violates.
 
     Returns:
         (status, final task-error norm, smallest singular value of the task Jacobian).
@@ -109,6 +111,8 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, tolerance, max_iterations,
             dq *= 0.5 / step
         for i in range(n):
             q[i] += dq[i]
+            if redundant:
+                q[i] = min(max(q[i], lower[i]), upper[i])
     return IK_UNREACHABLE, enorm, 0.0
 
 
@@ -174,6 +178,8 @@ class InverseKinematics:
             )
         self.redundant = robot.nq > self.m
         self.q_rest = np.array(robot.q_rest if rest_posture is None else rest_posture, float)
+        self.lower = np.ascontiguousarray(robot.lower, dtype=float)
+        self.upper = np.ascontiguousarray(robot.upper, dtype=float)
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.damping = damping
@@ -214,8 +220,8 @@ class InverseKinematics:
         p_d = np.ascontiguousarray(p_d, dtype=float)
         status, enorm, s_min = ik_solve(
             self.handle, self.rows, p_d, np.ascontiguousarray(R_d, dtype=float), q,
-            self.q_rest, self.redundant, self.tolerance, self.max_iterations, self.damping,
-            self.null_gain,
+            self.q_rest, self.redundant, self.lower, self.upper, self.tolerance,
+            self.max_iterations, self.damping, self.null_gain,
         )  # fmt: skip
         if status != IK_OK:
             raise PlanningError(
@@ -242,8 +248,8 @@ class InverseKinematics:
     def compute_velocity(self, q, twist) -> np.ndarray:
         """q̇_d = J_x⁺(q_d) ẋ_d (n,) [rad/s] from the desired tool twist (6,) [m/s, rad/s].
 
-        For redundant arms this is the minimum-norm rate; the null-space drift of q_d(t) is
-        second order in the posture error and is neglected (docs/derivation.md).
+        For redundant arms this is the minimum-norm rate; the planner adds the null-space
+        drift of q_d(t) (:func:`adcc.planning.known_stiffness.add_null_space_rates`).
         """
         out = np.empty(self.robot.nq)
         ik_velocity(self.handle, self.rows, np.ascontiguousarray(q, dtype=float),

@@ -13,8 +13,16 @@ import numpy as np
 
 from adcc._jit import jit
 from adcc.contact import ContactModel
+from adcc.engines.dynamics import tool_kinematics
 from adcc.exceptions import PlanningError
-from adcc.planning.ik import IK_OK, InverseKinematics, ik_solve, ik_velocity
+from adcc.planning.ik import (
+    IK_OK,
+    InverseKinematics,
+    damped_pseudo_inverse,
+    ik_solve,
+    ik_velocity,
+)
+from adcc.planning.posture import choose_posture
 from adcc.planning.reference import ReferenceTrajectory
 from adcc.planning.targets import TW_SHAPE, ToolTarget, target_pose_twist
 from adcc.robots import Robot
@@ -59,8 +67,9 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
         if target_pose_twist(tp, xc[k], xc_dot[k], dd, dd_dot, work, p, R, tw) != 0:
             info[0], info[1] = PLAN_AXIS, k
             return PLAN_AXIS
-        status, enorm, s_min = ik_solve(h, rows, p, R, q, q_rest, redundant, tolerance,
-                                        max_iterations, damping, null_gain)  # fmt: skip
+        status, enorm, s_min = ik_solve(h, rows, p, R, q, q_rest, redundant, lower, upper,
+                                        tolerance, max_iterations, damping,
+                                        null_gain)  # fmt: skip
         info[1], info[2], info[3] = k, enorm, s_min
         if status != IK_OK:
             info[0] = PLAN_UNREACHABLE
@@ -87,6 +96,38 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
     return PLAN_OK
 
 
+@jit
+def add_null_space_rates(h, rows, q_d, v_d, dt):
+    """q̇_d += (I − J⁺J) q̇_fd: the self-motion rate that the minimum-norm J⁺ẋ_d leaves out.
+
+    A redundant arm's q_d(t) keeps the posture error's null-space component at zero,
+    Nᵀ(q_rest − q_d) = 0, so Nq̇_d = Ṅ(q_rest − q_d): first order in the posture error, not
+    zero. Its null-space part is taken from central differences of the planned q_d (one-sided
+    at the ends; O(dt²)), the task part stays the exact J⁺ẋ_d, so that the cubic Hermite
+    interpolation through (q_d, q̇_d) is consistent.
+
+    Args:
+        h, rows: Dynamics handle and task rows of the arm.
+        q_d: (N, n) planned positions [rad]; v_d: (N, n) their rates [rad/s], updated.
+        dt: Planning period [s].
+    """
+    N, n = q_d.shape
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    J6 = np.empty((6, n))
+    m = rows.size
+    J = np.empty((m, n))
+    for k in range(N):
+        tool_kinematics(h, q_d[k], p, R, J6)
+        for a in range(m):
+            for j in range(n):
+                J[a, j] = J6[rows[a], j]
+        lo, hi = max(k - 1, 0), min(k + 1, N - 1)
+        fd = (q_d[hi] - q_d[lo]) / ((hi - lo) * dt)
+        Jp = damped_pseudo_inverse(J, 1e-16)
+        v_d[k] += fd - Jp @ (J @ fd)
+
+
 class KnownStiffnessPlanner:
     """Plans q_d, q̇_d from the wanted force and path when k_f is known.
 
@@ -98,6 +139,10 @@ class KnownStiffnessPlanner:
         q_start: Initial guess of the first IK solve (n,) [rad]; default the rest posture.
         rate: Planning rate [Hz]: IK is solved on this grid and q_d is interpolated between
             samples by cubic Hermite splines through (q_d, q̇_d).
+        approach: The approach from above the surface, or None.
+        posture: ``"coupling"``: a redundant arm's start posture is chosen on its self-motion
+            (:mod:`adcc.planning.posture`) unless ``q_start`` is given; ``"rest"``: the IK
+            solution nearest the rest posture.
     """
 
     def __init__(
@@ -109,6 +154,7 @@ class KnownStiffnessPlanner:
         q_start=None,
         rate: float = 200.0,
         approach=None,
+        posture: str = "coupling",
     ):
         self.robot = robot
         self.contact = contact
@@ -119,6 +165,9 @@ class KnownStiffnessPlanner:
         self.approach = approach
         self.q_start = np.array(robot.q_rest if q_start is None else q_start, float)
         self.ik = InverseKinematics(robot, rest_posture=robot.q_rest)
+        #: Choose the start posture on the self-motion (:mod:`adcc.planning.posture`) when the
+        #: user gave none.
+        self.choose_posture = posture == "coupling" and q_start is None
         _, R0 = robot.tool_pose(self.q_start)
         self.target = ToolTarget(contact.surface, robot.planar, reference_axis=R0[:, 0])
 
@@ -132,9 +181,24 @@ class KnownStiffnessPlanner:
     def compute_reference(self, duration: float) -> ReferenceTrajectory:
         """Samples of the reference on [0, duration] at ``rate``.
 
+        For a redundant arm whose start posture the user did not give, the plan is made twice:
+        the first sample's posture is moved along its self-motion to the one the gains can hold
+        best (:func:`~adcc.planning.posture.choose_posture`), and that posture becomes the rest
+        posture of the null-space term for the whole path.
+
         Raises:
             PlanningError: a target is unreachable, singular or beyond the joint limits.
         """
+        trajectory = self._plan(duration)
+        if self.choose_posture and self.ik.redundant:
+            chosen = choose_posture(self.ik, trajectory.q_d[0])
+            self.ik.q_rest = chosen
+            self.q_start = chosen.copy()
+            self.choose_posture = False
+            trajectory = self._plan(duration)
+        return trajectory
+
+    def _plan(self, duration: float) -> ReferenceTrajectory:
         n_samples = int(np.ceil(duration * self.rate - 1e-9)) + 1
         times = np.linspace(0.0, (n_samples - 1) / self.rate, n_samples)
         n = self.robot.nq
@@ -166,6 +230,8 @@ class KnownStiffnessPlanner:
         code, k = int(info[0]), int(info[1])
         if code != PLAN_OK:
             raise PlanningError(self._explain(code, times[k], p_d[k], info))
+        if ik.redundant and n_samples > 1:
+            add_null_space_rates(ik.handle, ik.rows, q_d, v_d, 1.0 / self.rate)
         return ReferenceTrajectory(t=times, q_d=q_d, v_d=v_d, x_cd=x_cd, f_nd=f_nd,
                                    depth_d=depth, p_d=p_d)  # fmt: skip
 

@@ -71,6 +71,7 @@ from adcc.planning.generator import (
     generator_update_estimate,
 )
 from adcc.planning.ik import InverseKinematics
+from adcc.planning.posture import choose_posture
 from adcc.planning.targets import TP_SIZE, TW_SHAPE, ToolTarget, target_pose_twist
 from adcc.robots import Robot
 from adcc.signatures import REFERENCE_STEP
@@ -335,6 +336,9 @@ class UnknownStiffnessPlanner(ReferenceSource):
         q_start: Initial guess for q_d(t0) = Ψ⁻¹(x_d(t0)); default the rest posture.
         clik_gain: K_c [1/s] of the task-error feedback.
         null_gain: k_null [1/s] of the posture term (redundant arms).
+        posture: ``"coupling"``: a redundant arm's q_d(t0) is chosen on its self-motion
+            (:mod:`adcc.planning.posture`) and kept as the null-space rest posture, unless
+            ``q_start`` is given; ``"rest"``: the solution nearest the rest posture.
         singular_value: Threshold σ̄ on the smallest singular value of J_x below which the
             pseudo-inverse is damped.
 
@@ -362,6 +366,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
         clik_gain: float = 50.0,
         null_gain: float = 1.0,
         singular_value: float = 1.0e-2,
+        posture: str = "coupling",
     ):
         self.robot = robot
         self.force = force
@@ -377,6 +382,9 @@ class UnknownStiffnessPlanner(ReferenceSource):
         self.target = ToolTarget(surface, robot.planar, reference_axis=R0[:, 0])
         p, R = self.target.compute_pose(path.compute(0.0), 0.0, 0.0)
         self.q_initial = self.ik.solve(p, R, q_guess, 0.0)  # q_d(t0) = Ψ⁻¹(x_d(t0))
+        if posture == "coupling" and q_start is None:  # adcc.planning.posture
+            self.q_initial = choose_posture(self.ik, self.q_initial)
+            self.ik.q_rest = self.q_initial.copy()
         self.params = self._build_params()
         self.reset()
 
