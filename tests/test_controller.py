@@ -947,3 +947,24 @@ def test_adaptation_recovers_from_a_payload_pickup_that_frozen_estimates_cannot(
     assert err_a < 0.02 * 10.0 and err_f > 10.0 * err_a
     np.testing.assert_array_equal(frozen.signals["adaptive.beta_hat"][-1],
                                   np.asarray(learned["beta0"]))  # fmt: skip
+
+
+def test_adaptation_follows_a_load_that_moves_with_the_posture():
+    """ur5-plane-long-stroke (docs/adaptation.md): along a 40 cm stroke the gravity load grows;
+    the adaptive servo ends within 0.6 N of 10 N, the same servo with adaptation off 6 N off,
+    and a fixed generous ceiling (β̂₁ = rated, adaptation off) does as well as adaptation."""
+    from adcc.run import run_setup
+    from adcc.scenario import load_yaml, merge_updates
+
+    text = (SCENARIO_DIR / "ur5-plane-long-stroke.yaml").read_text()
+    adaptive = run_setup(build_setup(parse_scenario(load_yaml(text))))
+    off = run_setup(build_setup(parse_scenario(merge_updates(
+        load_yaml(text), {"controller": {"adaptation": "off"}}))))  # fmt: skip
+    rated = adaptive.setup.robot.rated_torque
+    ceiling = run_setup(build_setup(parse_scenario(merge_updates(load_yaml(text), {"controller": {
+        "adaptation": "off", "start": "zero",
+        "gains": {"beta0": [[float(r), 0.0, 0.0] for r in rated]}}}))))  # fmt: skip
+    a, o, c = (r.metrics["force_final_error"] for r in (adaptive, off, ceiling))
+    assert a < 0.6 and o > 5.0 and abs(c - a) < 0.1 * a, (a, o, c)
+    beta = adaptive.record.signals["adaptive.beta_hat"]
+    assert beta[-1].sum() > beta[0].sum() + 2.0  # [N·m] the estimates rose with the load

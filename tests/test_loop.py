@@ -21,6 +21,7 @@ import yaml
 from adcc._jit import jit, kernel
 from adcc.controllers import CONTROLLERS, Controller
 from adcc.engines.pinocchio_engine import PinocchioEngine
+from adcc.exceptions import ConfigError
 from adcc.run import run_setup
 from adcc.scenario import build_setup, merge_updates, parse_scenario
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
@@ -203,6 +204,27 @@ def test_engine_acceleration_is_pinocchio_aba(arm):
             assert np.abs(want - pin.aba(model, data, q, v, tau + d)).max() > 1e-3
     assert seen[True] >= 5 and seen[False] >= 5, seen
     np.testing.assert_array_equal(engine.state, state)  # acceleration leaves the state alone
+
+
+def test_the_sine_disturbance_is_a_time_varying_input_torque():
+    """plant.disturbance.sine: q̈(t) = ABA(q, q̇, τ + J_pᵀ f + a sin(2π t / P)) at several t
+    (the sine written out here, against Pinocchio's Python ABA), zero at t = 0."""
+    a, period = [0.0, 3.0, -2.0, 1.0, 0.5, 0.0], [1.0, 0.5, 2.0, 1.0, 0.25, 1.0]
+    sine = {"constant": 0.0, "position": 0.0, "velocity": 0.0,
+            "sine": {"amplitude": a, "period": period}}  # fmt: skip
+    setup = setup_of(ARMS["ur5"], task={"duration": 0.1}, plant={"disturbance": sine})
+    plant = PythonPlant(setup)
+    q, v, tau = setup.q0 + 0.01, np.full(6, 0.2), np.linspace(-5.0, 5.0, 6)
+    p, J_p = plant.tool(q)
+    f, _ = plant.contact(p)
+    for t in (0.0, 0.07, 0.3, 0.61):
+        d = np.asarray(a) * np.sin(2.0 * np.pi * t / np.asarray(period))
+        want = pin.aba(plant.model, plant.data, q, v, tau + J_p.T @ f + d)
+        np.testing.assert_allclose(setup.engine.acceleration(t, q, v, tau), want, rtol=1e-9,
+                                   atol=1e-9)  # fmt: skip
+        assert t == 0.0 or np.abs(d).max() > 0.5
+    with pytest.raises(ConfigError, match=r"sine\.period"):
+        setup_of(ARMS["ur5"], plant={"disturbance": {"sine": {"amplitude": 1.0, "period": 0.0}}})
 
 
 def test_engine_observation_is_the_kinematics_and_the_surface(arm):

@@ -529,7 +529,7 @@ def test_metrics_say_how_the_gains_were_tuned(tmp_path):
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
 def test_first_contact_is_gentle_in_every_shipped_scenario(path):
-    """The force never exceeds 1.25 × the largest wanted force + 1 N (before any load change):
+    """The force never exceeds 1.25 × the largest wanted force + 1 N (before any payload change):
     the servos start from the torque their drives hold (the bumpless start)."""
     data = load_shipped(path.stem)
     changes = data.get("plant", {}).pop("payload_changes", [])

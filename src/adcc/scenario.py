@@ -200,12 +200,20 @@ class SensorsSpec(_Strict):
     force: ForceSensorSpec = ForceSensorSpec()
 
 
+class SineSpec(_Strict):
+    """``plant.disturbance.sine``: a(t) = amplitude sin(2π t / period) per joint."""
+
+    amplitude: list[float] | float
+    period: list[float] | float
+
+
 class DisturbanceSpec(_Strict):
-    """``plant.disturbance``: d¹, d², d³ of (2.2) per joint."""
+    """``plant.disturbance``: d¹, d², d³ of (2.2) per joint, and a time-varying sine."""
 
     constant: list[float] | float | None = None
     position: list[float] | float | None = None
     velocity: list[float] | float | None = None
+    sine: SineSpec | None = None
 
 
 class ActuatorsSpec(_Strict):
@@ -634,7 +642,9 @@ def build_setup(scn: Scenario) -> RunSetup:
             hint="noise, bias, filter and delay are sampled-mode effects",
         )  # fmt: skip
     d = scn.plant.disturbance
-    disturbance = InputDisturbance(n, d.constant, d.position, d.velocity)
+    disturbance = InputDisturbance(n, d.constant, d.position, d.velocity,
+                                   d.sine.amplitude if d.sine else None,
+                                   d.sine.period if d.sine else None)  # fmt: skip
     rate_limit = scn.actuators.torque_rate_limit
     if rate_limit is not None and sim.mode == "continuous":
         raise ConfigError("actuators.torque_rate_limit", rate_limit, "null in continuous mode",

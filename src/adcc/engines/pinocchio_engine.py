@@ -74,7 +74,7 @@ def _handle(p):
 def _dynamics_handle(p, t):
     """The handle of the arm as it is at t [s] (after the payload changes up to t)."""
     n = int(p[0])
-    k0 = _D + 5 * n
+    k0 = _D + 7 * n
     count = int(p[k0])
     h = p[1:2].view(np.int64)[0]
     for k in range(count):
@@ -91,7 +91,7 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
         p: Engine parameters.
         q, v: Joint positions [rad] and velocities [rad/s] (n,).
         tau: Actuator torque (n,) [N·m].
-        t: Time [s] (the disturbance class (2.2) used here does not depend on it).
+        t: Time [s] (the disturbance's sine, the payload changes).
         w: Engine workspace.
         qdd: Output (n,) [rad/s²].
 
@@ -107,12 +107,10 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
     tt = w[17 + 6 * n : 17 + 7 * n]
     code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
-    d1 = p[_D : _D + n]
-    d2 = p[_D + n : _D + 2 * n]
-    d3 = p[_D + 2 * n : _D + 3 * n]
+    dp = p[_D : _D + 5 * n]
     for i in range(n):
         jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
-        tt[i] = tau[i] + jtf + compute_disturbance(d1, d2, d3, q, v, i)
+        tt[i] = tau[i] + jtf + compute_disturbance(dp, n, t, q, v, i)
     return code | pin_aba(h, q.ctypes, v.ctypes, tt.ctypes, qdd.ctypes)
 
 
@@ -128,8 +126,8 @@ def apply_actuator_limits(p, tau, previous, period, out):
         out: Output (n,) [N·m].
     """
     n = int(p[0])
-    tmax = p[_D + 3 * n : _D + 4 * n]
-    rmax = p[_D + 4 * n : _D + 5 * n]
+    tmax = p[_D + 5 * n : _D + 6 * n]
+    rmax = p[_D + 6 * n : _D + 7 * n]
     for i in range(n):
         u = tau[i]
         if period > 0.0:
@@ -223,12 +221,10 @@ def _holding_torque(p, q, w, out):
     code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
     code |= pin_rnea(h, q.ctypes, zero.ctypes, zero.ctypes, out.ctypes)
-    d1 = p[_D : _D + n]
-    d2 = p[_D + n : _D + 2 * n]
-    d3 = p[_D + 2 * n : _D + 3 * n]
+    dp = p[_D : _D + 5 * n]
     for i in range(n):
         jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
-        out[i] = out[i] - jtf - compute_disturbance(d1, d2, d3, q, zero, i)
+        out[i] = out[i] - jtf - compute_disturbance(dp, n, 0.0, q, zero, i)
     return code
 
 
@@ -290,7 +286,7 @@ class PinocchioEngine(Engine):
         """A copy with its own Pinocchio handle, rebound in its parameters."""
         new = dynamics.copy_fields(self, memo)
         new.params[1] = new._handle.as_float()
-        k0 = _D + 5 * self.n + 1 + len(self._changes)
+        k0 = _D + 7 * self.n + 1 + len(self._changes)
         for k, h in enumerate(new._changes):
             new.params[k0 + k] = h.as_float()
         return new
