@@ -366,18 +366,47 @@ def test_saturated_servo_rates_are_zero_but_epsilon(law_name):
 
 
 def test_servo_torque_limit_layout():
-    """τ_max is the 28th joint gain (∫e1(t0) the 29th), and the sixth output flags saturation."""
-    assert law.JOINT_PARAMS == 29 and law.JOINT_OUTPUT == 6
+    """τ_max is the 28th joint gain (∫e1(t0) the 29th, Δτ_max the 30th), and the sixth output
+    flags saturation."""
+    assert law.JOINT_PARAMS == 30 and law.JOINT_OUTPUT == 6
     ctrl, _ = _controllers("sampled")
     p = ctrl.params
-    assert p.size == 1 + 2 * 29
-    np.testing.assert_array_equal(p[1 + 27 :: 29], [10.0, 10.0])
-    jp, js = p[1:30], np.ascontiguousarray(ctrl.get_state()[:8])
+    assert p.size == 1 + 2 * 30
+    np.testing.assert_array_equal(p[1 + 27 :: 30], [10.0, 10.0])
+    np.testing.assert_array_equal(p[1 + 29 :: 30], [np.inf, np.inf])
+    jp, js = p[1:31], np.ascontiguousarray(ctrl.get_state()[:8])
     out = np.full(law.JOINT_OUTPUT, np.nan)
     for e1, flag in ((0.3, 1.0), (-0.3, 1.0), (1e-4, 0.0)):
-        law.joint_output(jp, js, 0.2 + e1, 0.0, 0.2, 0.0, out)
+        law.joint_output(jp, js, 0.2 + e1, 0.0, 0.2, 0.0, 0.0, out)
         assert out[5] == flag and abs(out[0]) <= 10.0
         assert (abs(out[0]) == 10.0) == (flag == 1.0)
+
+
+def test_a_rate_limited_drive_holds_the_servo_integrators():
+    """Δτ_max: the law's torque more than Δτ_max away from the one the drive applied last
+    period is flagged (the drive will not apply it) and the estimates and ∫e1 are held; within
+    Δτ_max it is not. In a run with actuators.torque_rate_limit, wherever the drive limited the
+    command the estimates did not move in that period."""
+    ctrl, _ = _controllers("sampled")
+    jp = ctrl.params[1:31].copy()
+    jp[29] = 0.5  # [N·m per period]
+    js = np.ascontiguousarray(ctrl.get_state()[:8])
+    out = np.full(law.JOINT_OUTPUT, np.nan)
+    law.joint_output(jp, js, 0.2 + 1e-3, 0.0, 0.2, 0.0, 0.0, out)
+    tau = out[0]
+    assert abs(tau) > 0.5 and out[5] == 1.0  # from 0 N·m applied, more than one step away
+    for applied, flag in ((tau, 0.0), (tau - 0.4, 0.0), (tau - 0.6, 1.0), (tau + 0.6, 1.0)):
+        law.joint_output(jp, js, 0.2 + 1e-3, 0.0, 0.2, 0.0, applied, out)
+        assert out[5] == flag, (applied, tau)
+    setup = setup_of(task={"duration": 0.5}, controller={"start": "zero"},
+                     actuators={"torque_rate_limit": 500.0})  # fmt: skip
+    np.testing.assert_allclose(setup.controller.gains.torque_step_limit, 0.5)
+    rec = run_setup(setup).record
+    limited = np.abs(rec.tau - rec.tau_applied) > 1e-9  # (N, n): the drive limited joint i
+    beta = rec.signals["adaptive.beta_hat"]  # the states after each period's step
+    moved = np.abs(np.diff(beta, axis=0)).max(axis=2) > 0  # (N − 1, n): in periods 1 … N − 1
+    assert limited.sum() >= 5 and (moved & ~limited[1:]).sum() >= 5
+    assert not (limited[1:] & moved).any()
 
 
 # --------------------------------------------------------------------------------------------

@@ -424,7 +424,8 @@ def _independent_params(g: AdaptiveGains) -> np.ndarray:
         rows.append(np.r_[g.kp[i], g.kd[i], g.gamma, g.gain_beta[i], g.gain_d[i],
                           g.epsilon_decay[i], g.epsilon0[i], g.beta0[i], g.d0[i], g.sigma[i],
                           g.upper_beta[i], g.upper_d[i], g.gain_limit[i], g.integral_rate[i],
-                          g.integral_limit[i], g.torque_limit[i], g.integral0[i]])  # fmt: skip
+                          g.integral_limit[i], g.torque_limit[i], g.integral0[i],
+                          g.torque_step_limit[i]])  # fmt: skip
     return np.concatenate(rows)
 
 
@@ -487,6 +488,42 @@ def test_controller_is_decentralized(law_name):
                 assert np.array_equal(other.epsilon[keep], base.epsilon[keep])
                 assert np.array_equal(other.integral[keep], base.integral[keep])
         ctrl = base
+
+
+def test_the_drive_torque_a_rate_limited_servo_reads_is_its_own():
+    """With a rate limit each servo reads τ_m,i, the torque its own drive applied: moving
+    another joint's τ_m,j changes nothing of joint i; moving its own decides whether it holds
+    its integrators (the law's torque is the same either way)."""
+    g = _gains6(torque_limit=np.inf)
+    fields = {f: getattr(g, f) for f in AdaptiveGains.__dataclass_fields__}
+    g = AdaptiveGains(**(fields | {"torque_step_limit": np.full(g.n, 0.5)}))
+    n, rng = g.n, np.random.default_rng(21)
+    ctrl = AdaptiveDecentralizedController(g)
+    for _ in range(15):
+        _step(ctrl, *_random_signals(rng, n, scale=0.01), PERIOD)
+    q, v, q_d, v_d = _random_signals(rng, n, scale=0.01)
+    ref = make_reference(q_d, v_d)
+    probe = copy.deepcopy(ctrl)
+    tau = probe.compute_output(make_observation(0.0, q, v), ref).tau
+    for j in range(n):
+        results = []
+        for offset in (0.0, 2.0):  # the drive applied the law's torque / 2 N·m away from it
+            applied = tau.copy()
+            applied[j] += offset
+            other = copy.deepcopy(ctrl)
+            out = other.compute(make_observation(0.0, q, v, torque=applied), ref, PERIOD)
+            results.append((out.tau, other.get_state().reshape(n, -1)))
+        (tau_a, state_a), (tau_b, state_b) = results
+        np.testing.assert_array_equal(tau_a, tau_b)
+        keep = np.arange(n) != j
+        np.testing.assert_array_equal(state_a[keep], state_b[keep])
+        before = ctrl.get_state().reshape(n, -1)[j]
+        np.testing.assert_array_equal(
+            state_b[j, [0, 1, 2, 3, 4, 5, 7]], before[[0, 1, 2, 3, 4, 5, 7]]
+        )  # held
+        assert not np.array_equal(
+            state_a[j, [0, 1, 2, 3, 4, 5, 7]], before[[0, 1, 2, 3, 4, 5, 7]]
+        )  # integrated
 
 
 @pytest.mark.parametrize("law_name", ["paper", "sampled"])

@@ -513,6 +513,11 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
             overrides[key] = _per_joint(key, overrides[key], n)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(overrides)
+    rate_limit = scn.actuators.torque_rate_limit
+    if rate_limit is not None:  # the drive's rating: the most its torque moves in one period
+        # (the engine, built first, has checked the values)
+        fields["torque_step_limit"] = (np.broadcast_to(np.asarray(rate_limit, float), (n,))
+                                       / scn.simulation.control_rate)  # fmt: skip
     if scn.controller.adaptation == "off":
         fields.update(gain_beta=0.0, gain_d=0.0, sigma=0.0)
     return AdaptiveGains(**fields), rough, rated
@@ -520,8 +525,9 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
 
 def _gains_used(gains: AdaptiveGains, rough, rated) -> dict:
     out = {"rough_inertia": rough, "rated_torque": rated}
-    # τ_max comes from ``actuators`` (the drive's rating), not from the gains
-    out.update({f: getattr(gains, f) for f in gains.__dataclass_fields__ if f != "torque_limit"})
+    # τ_max and Δτ_max come from ``actuators`` (the drive's rating), not from the gains
+    out.update({f: getattr(gains, f) for f in gains.__dataclass_fields__
+                if f not in ("torque_limit", "torque_step_limit")})  # fmt: skip
     return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in out.items()}
 
 

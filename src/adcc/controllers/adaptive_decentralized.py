@@ -23,6 +23,7 @@ from adcc.controllers import adaptive_law as law
 from adcc.controllers.controller import Controller
 from adcc.controllers.gains import AdaptiveGains
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+from adcc.types import obs_torque
 
 JP = law.JOINT_PARAMS
 JS = law.JOINT_STATE
@@ -43,12 +44,14 @@ def _put_signals(sig, i, n, out, js):
 def adaptive_step(p, s, obs, ref, dt, tau, sig):
     """Sampled step of the n joint servos (signature CONTROL_STEP)."""
     n = int(p[0])
+    m = obs_torque(n)
     out = np.empty(law.JOINT_OUTPUT)
     ds = np.empty(JS)
     for i in range(n):
         jp = p[1 + JP * i : 1 + JP * (i + 1)]
         js = s[JS * i : JS * (i + 1)]
-        law.joint_step(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], dt, out, ds)
+        law.joint_step(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], obs[m + i], dt,
+                       out, ds)  # fmt: skip
         tau[i] = out[0]
         if sig.size > 0:
             _put_signals(sig, i, n, out, js)
@@ -59,11 +62,12 @@ def adaptive_step(p, s, obs, ref, dt, tau, sig):
 def adaptive_output(p, s, obs, ref, tau, sig):
     """Torque at the current state (signature CONTROL_OUTPUT)."""
     n = int(p[0])
+    m = obs_torque(n)
     out = np.empty(law.JOINT_OUTPUT)
     for i in range(n):
         jp = p[1 + JP * i : 1 + JP * (i + 1)]
         js = s[JS * i : JS * (i + 1)]
-        law.joint_output(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], out)
+        law.joint_output(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], obs[m + i], out)
         tau[i] = out[0]
         if sig.size > 0:
             _put_signals(sig, i, n, out, js)
@@ -74,12 +78,13 @@ def adaptive_output(p, s, obs, ref, tau, sig):
 def adaptive_derivative(p, s, obs, ref, ds):
     """State derivative (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
+    m = obs_torque(n)
     out = np.empty(law.JOINT_OUTPUT)
     for i in range(n):
         jp = p[1 + JP * i : 1 + JP * (i + 1)]
         js = s[JS * i : JS * (i + 1)]
         q, v, qd, vd = obs[1 + i], obs[1 + n + i], ref[i], ref[n + i]
-        law.joint_output(jp, js, q, v, qd, vd, out)
+        law.joint_output(jp, js, q, v, qd, vd, obs[m + i], out)
         law.joint_rates(jp, js, q, v, qd, vd, out[2], out[3], out[5] > 0.0,
                         ds[JS * i : JS * (i + 1)])  # fmt: skip
     return 0
@@ -135,7 +140,7 @@ class AdaptiveDecentralizedController(Controller):
         state = self.compute_initial_state()
         for i in range(self.n):
             jp = self.params[1 + JP * i : 1 + JP * (i + 1)]
-            law.joint_output(jp, state[JS * i : JS * (i + 1)], 0.0, 0.0, 0.0, 0.0, out)
+            law.joint_output(jp, state[JS * i : JS * (i + 1)], 0.0, 0.0, 0.0, 0.0, 0.0, out)
             tau[i] = out[0]
         return tau
 
@@ -172,7 +177,8 @@ class AdaptiveJointServo:
 
     Args:
         kp, kd, gamma, gain_beta, gain_d, epsilon_decay, epsilon0, beta0, d0, sigma,
-        upper_beta, upper_d, gain_limit, integral_rate, integral_limit: As in
+        upper_beta, upper_d, gain_limit, integral_rate, integral_limit, torque_limit,
+        torque_step_limit, integral0: As in
             :class:`AdaptiveGains`, for one joint (see :meth:`AdaptiveGains.for_joint`).
     """
 
@@ -209,8 +215,13 @@ class AdaptiveJointServo:
         """∫e1 dt [rad·s]."""
         return float(self.state[7])
 
-    def compute_torque(self, q: float, v: float, q_d: float, v_d: float, dt: float) -> float:
-        """Torque [N·m] of this joint for the next period dt [s]; advances the joint's states."""
+    def compute_torque(self, q: float, v: float, q_d: float, v_d: float, dt: float,
+                       tau_applied: float = 0.0) -> float:  # fmt: skip
+        """Torque [N·m] of this joint for the next period dt [s]; advances the joint's states.
+
+        ``tau_applied`` [N·m] is the torque the drive reports it applied over the last period;
+        only a rate limit (``torque_step_limit``) reads it.
+        """
         law.joint_step(self.params, self.state, float(q), float(v), float(q_d), float(v_d),
-                       float(dt), self._out, self._ds)  # fmt: skip
+                       float(tau_applied), float(dt), self._out, self._ds)  # fmt: skip
         return float(self._out[0])

@@ -13,6 +13,7 @@ Per-joint gains ``jp`` (:data:`JOINT_PARAMS` entries)::
     0 kp  1 kd  2 γ  3:6 Γ (β̂)  6:9 Γ̄ (d̂)  9 g (ε decay)  10 ε(t0)  11:14 β̂(t0)  14:17 d̂(t0)
     17 σ  18:21 upper β̂  21:24 upper d̂  24 k_max (gain limit)  25 κ_I  26 anti-windup limit
     27 τ_max (the drive's torque limit)  28 ∫e1(t0) (the bumpless start)
+    29 Δτ_max (the most the drive's torque can change in one control period: its rate limit)
 
 Per-joint state ``js`` (:data:`JOINT_STATE` entries)::
 
@@ -20,10 +21,13 @@ Per-joint state ``js`` (:data:`JOINT_STATE` entries)::
 
 Per-joint output (:data:`JOINT_OUTPUT` entries): ``τ_i, u_i, z_i, ρ̂_i, ε_eff,i, saturated``.
 
-Saturation: a drive cannot apply more than its rated torque τ_max. When the law asks for more,
-the servo applies ±τ_max and does not integrate its estimates or ∫e1 in that period
-(conditional integration, the classic anti-windup of PID drives, Åström & Hägglund 2006 §3.5);
-ε keeps decaying. τ_max = inf is the paper's law.
+Saturation: a drive cannot apply more than its rated torque τ_max, nor change its torque by
+more than Δτ_max in one period. When the law asks for more than τ_max, or for a torque more
+than Δτ_max away from the one the drive applied over the last period (τ_m,i, which the drive
+reports), the servo does not integrate its estimates or ∫e1 in that period (conditional
+integration, the classic anti-windup of PID drives, Åström & Hägglund 2006 §3.5); it applies
+±τ_max at most (the drive limits the rate); ε keeps decaying. τ_max = Δτ_max = inf is the
+paper's law.
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ import numpy as np
 
 from adcc._jit import inline
 
-JOINT_PARAMS = 29
+JOINT_PARAMS = 30
 JOINT_STATE = 8
 JOINT_OUTPUT = 6
 
@@ -145,16 +149,19 @@ def clip_integral(integral, integral_rate, limit):
 
 
 @inline
-def joint_output(jp, js, q, v, q_d, v_d, out):
+def joint_output(jp, js, q, v, q_d, v_d, tau_applied, out):
     """One joint's torque at its current state (3.5), (3.13); the state is not changed.
 
     Args:
-        jp: The joint's gains (29,).
+        jp: The joint's gains (30,).
         js: The joint's state (8,).
         q, v: Measured position [rad] and velocity [rad/s].
         q_d, v_d: Desired position [rad] and velocity [rad/s].
+        tau_applied: The torque the drive applied over the last period [N·m] (what it
+            reports; only its rate limit reads it).
         out: (6,) output: τ_i [N·m] (within ±τ_max), u_i [N·m], z_i [rad], ρ̂_i [N·m],
-            ε_eff,i [N·m·rad], 1.0 if the law asked for more than τ_max (else 0.0).
+            ε_eff,i [N·m·rad], 1.0 if the drive will not apply it (more than τ_max, or more
+            than Δτ_max away from τ_applied), else 0.0.
     """
     e1 = q - q_d
     e2 = v - v_d
@@ -164,8 +171,8 @@ def joint_output(jp, js, q, v, q_d, v_d, out):
     u = compute_compensation(z, rho, eps)
     tau = u - jp[0] * e1 - jp[1] * e2
     limit = jp[27]
-    out[5] = 1.0 if abs(tau) > limit else 0.0
     out[0] = min(max(tau, -limit), limit)
+    out[5] = 1.0 if abs(tau) > limit or abs(out[0] - tau_applied) > jp[29] else 0.0
     out[1] = u
     out[2] = z
     out[3] = rho
@@ -188,7 +195,7 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, rho, saturated, ds):
         q, v, q_d, v_d: The joint's signals.
         z: Its sliding variable (from :func:`joint_output`).
         rho: Its compensation magnitude ρ̂_i (from :func:`joint_output`).
-        saturated: Whether the law asked for more than τ_max (from :func:`joint_output`).
+        saturated: Whether the drive will not apply the law's torque (:func:`joint_output`).
         ds: (8,) output, laid out like the state.
     """
     ds[6] = -jp[9] * js[6]
@@ -219,7 +226,7 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, rho, saturated, ds):
 
 
 @inline
-def joint_step(jp, js, q, v, q_d, v_d, dt, out, ds):
+def joint_step(jp, js, q, v, q_d, v_d, tau_applied, dt, out, ds):
     """One sampled control period of one joint: the torque to hold, then advance the state.
 
     β̂, d̂ and ∫e1 take an explicit-Euler step of dt [s] and are clipped to their bounds (which
@@ -228,11 +235,12 @@ def joint_step(jp, js, q, v, q_d, v_d, dt, out, ds):
     Args:
         jp, js: The joint's gains and state (updated in place).
         q, v, q_d, v_d: The joint's signals.
+        tau_applied: The torque the drive applied over the last period [N·m].
         dt: Control period [s].
         out: (6,) output as in :func:`joint_output`.
         ds: (8,) workspace (receives the state derivative).
     """
-    joint_output(jp, js, q, v, q_d, v_d, out)
+    joint_output(jp, js, q, v, q_d, v_d, tau_applied, out)
     joint_rates(jp, js, q, v, q_d, v_d, out[2], out[3], out[5] > 0.0, ds)
     for j in range(3):
         js[j] = min(max(js[j] + dt * ds[j], 0.0), jp[18 + j])
@@ -253,6 +261,7 @@ def pack_joint_params(g: dict) -> np.ndarray:
     jp[24], jp[25], jp[26] = g["gain_limit"], g["integral_rate"], g["integral_limit"]
     jp[27] = g.get("torque_limit", np.inf)
     jp[28] = g.get("integral0", 0.0)
+    jp[29] = g.get("torque_step_limit", np.inf)
     return jp
 
 

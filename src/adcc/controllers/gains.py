@@ -84,6 +84,9 @@ class AdaptiveGains:
         integral_limit: Anti-windup bound on |κ_I,i ∫e1|, shape (n,) [rad]; inf = none.
         torque_limit: τ_max,i, the torque the drive can apply, shape (n,) [N·m]; the servo
             applies at most that and holds its integrators while it saturates; inf = none.
+        torque_step_limit: Δτ_max,i, the most the drive's torque can change in one control
+            period (its rate limit × T), shape (n,) [N·m]; while the law asks for a larger
+            change the servo holds its integrators; inf = none.
         integral0: ∫e1(t0), shape (n,) [rad·s]; with β̂(t0) it sets the torque the servo
             applies at t0 (the bumpless start, :func:`bumpless_start`); 0 = none.
     """
@@ -105,6 +108,7 @@ class AdaptiveGains:
     integral_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
     torque_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
     integral0: np.ndarray = field(default=None)  # type: ignore[assignment]
+    torque_step_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
 
     def __post_init__(self):
         n = np.size(self.kp)
@@ -136,6 +140,8 @@ class AdaptiveGains:
         put(self, "integral_limit", _vec("integral_limit", il, n, allow_inf=True))
         tl = inf if self.torque_limit is None else self.torque_limit
         put(self, "torque_limit", _vec("torque_limit", tl, n, allow_inf=True))
+        sl = inf if self.torque_step_limit is None else self.torque_step_limit
+        put(self, "torque_step_limit", _vec("torque_step_limit", sl, n, allow_inf=True))
         i0 = np.zeros(n) if self.integral0 is None else np.asarray(self.integral0, dtype=float)
         if i0.shape != (n,) or not np.isfinite(i0).all():
             raise ConfigError("controller.gains.integral0", self.integral0, f"{n} finite numbers")
@@ -170,6 +176,7 @@ class AdaptiveGains:
             "integral_limit": float(self.integral_limit[i]),
             "torque_limit": float(self.torque_limit[i]),
             "integral0": float(self.integral0[i]),
+            "torque_step_limit": float(self.torque_step_limit[i]),
         }
 
 
