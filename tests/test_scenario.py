@@ -22,7 +22,15 @@ from adcc.scenario import (
     parse_scenario,
     validate_file,
 )
-from conftest import PLANAR2, SHIPPED, apply_edits, load_shipped, short_scenario, write_yaml
+from conftest import (
+    DELETE,
+    PLANAR2,
+    SHIPPED,
+    apply_edits,
+    load_shipped,
+    short_scenario,
+    write_yaml,
+)
 
 GAIN_FIELDS = (
     "kp", "kd", "gamma", "gain_beta", "gain_d", "epsilon_decay", "epsilon0", "beta0", "d0",
@@ -589,20 +597,26 @@ def test_a_rough_guess_of_the_inertia_gives_a_stable_bounded_run(name, guess):
     assert setup.coupling.holds == (guess == "x0.1" or (guess == "flat" and "planar2" in name))
 
 
-def test_an_approach_from_free_space_touches_down_gently():
+@pytest.mark.parametrize("name", ["ur5-plane-known-stiffness", "ur5-plane-unknown-stiffness",
+                                  "panda-plane-unknown-stiffness"])  # fmt: skip
+def test_an_approach_from_free_space_touches_down_gently(name):
     """task.approach: the tool starts height above the first contact point, at rest, and
-    descends; the force then ramps from 0 without a peak and contact is kept after landing."""
+    descends; the force then ramps from 0 without a peak and contact is kept after landing.
+    With unknown stiffness the descent is an offset on the generator's depth, which stays at
+    0 in free space (f_nd = 0, no contact) and then takes over."""
     edits = {
         "task.approach": {"height": 0.02, "speed": 0.05},
         "task.force": {"profile": "ramp", "start": 0.0, "end": 10.0, "duration": 1.0},
     }
-    data = short_scenario("ur5-plane-known-stiffness", edits, duration=2.0)
+    if name == "ur5-plane-unknown-stiffness":  # its soft patch is another test's business
+        edits["surface.stiffness_patch"] = DELETE
+    data = short_scenario(name, edits, duration=2.0)
     setup = build_setup(parse_scenario(data))
     assert setup.duration == pytest.approx(2.0 + 0.02 / 0.05)
     result = run_setup(setup)
     rec = result.record
     assert rec.delta[0] == pytest.approx(-0.02, abs=1e-6)  # above the surface, in free space
-    assert (rec.f_n[rec.t < 0.35] == 0.0).all()  # no force during the descent
+    assert (rec.f_n[rec.t < 0.3] == 0.0).all()  # no force during the descent
     touch = rec.t[np.argmax(rec.delta > 0.0)]
     assert 0.3 <= touch < 0.4 + 0.25  # lands at the end of the descent (within the servo lag)
     pushing = rec.f_nd >= 1.0  # once the wanted force is more than a touch, contact is kept
@@ -610,14 +624,10 @@ def test_an_approach_from_free_space_touches_down_gently():
     assert result.metrics["contact_lost_time"] < 0.25  # while the wanted force is ~0
     assert result.metrics["force_peak"] <= 1.25 * 10.0 + 1.0
     assert abs(rec.f_n[-1] - rec.f_nd[-1]) < 0.5
-
-
-def test_an_approach_with_unknown_stiffness_is_refused():
-    data = short_scenario("planar2-line-unknown-stiffness",
-                          {"task.approach": {"height": 0.01, "speed": 0.05}})  # fmt: skip
-    with pytest.raises(ConfigError) as info:
-        build_setup(parse_scenario(data))
-    assert info.value.field == "task.approach"
+    if "unknown" in name:
+        depth_d = rec.signals["generator.depth_d"]  # the generator's own state
+        assert np.abs(depth_d[rec.t < 0.3]).max() < 1e-5  # [m] moved by the sensor noise only
+        assert rec.depth_d[0] == pytest.approx(-0.02)  # the reference's depth: the offset
 
 
 @pytest.mark.parametrize("time", [0.0, 0.3, 5.0])

@@ -610,10 +610,6 @@ def build_setup(scn: Scenario) -> RunSetup:
     approach = None
     duration = scn.task.duration
     if scn.task.approach is not None:
-        if ctrl.stiffness != "known":
-            raise ConfigError("task.approach", scn.task.approach.model_dump(),
-                              "no approach with controller.stiffness: unknown (not yet)",
-                              hint="the generator starts at the surface")  # fmt: skip
         approach = Approach(scn.task.approach.height, scn.task.approach.speed)
         force = DelayedForce(force, approach.duration)
         path = DelayedPath(path, approach.duration)
@@ -636,7 +632,8 @@ def build_setup(scn: Scenario) -> RunSetup:
             gen_spec["gain"] = default_gain(gen_spec["variant"], 1.0 / sim.control_rate)
         generator = MotionModificationGenerator(**gen_spec)
         planner = UnknownStiffnessPlanner(nominal, surface, force, path, generator,
-                                          q_start=q_init, posture=scn.robot.posture)  # fmt: skip
+                                          q_start=q_init, posture=scn.robot.posture,
+                                          approach=approach)  # fmt: skip
         reference = planner
     q0 = reference.q_initial.copy() if q_init is None else q_init
     if ctrl.stiffness != "known":

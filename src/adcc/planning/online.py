@@ -19,9 +19,14 @@ The planner is a :class:`~adcc.planning.base.ReferenceSource` whose compiled law
 :func:`online_step` (signature REFERENCE_STEP) the sampled loop calls; the Python methods call
 the same compiled functions. Only the initial inverse kinematics q_d(t0) runs in Python.
 
-Rows (:meth:`UnknownStiffnessPlanner.compute_rows`), :data:`ROW_SIZE` = 5 per instant::
+Rows (:meth:`UnknownStiffnessPlanner.compute_rows`), :data:`ROW_SIZE` = 7 per instant::
 
-    [f_nd [N] | x_cd (2, both surface coordinates) [m] | ẋ_cd (2) [m/s]]
+    [f_nd [N] | x_cd (2, both surface coordinates) [m] | ẋ_cd (2) [m/s] | depth offset [m] |
+     its rate [m/s]]
+
+The depth offset is the approach from free space (``task.approach``: −height → 0 before the
+task, zero without one); the target depth is δ_d + offset, the generator's δ_d alone is its
+state (with f_nd = 0 and no contact during the descent it stays at 0).
 
 Parameters ``p`` (:data:`P_HEAD` + n)::
 
@@ -116,7 +121,7 @@ P_GENERATOR = _GP
 #: Length of the parameter vector without q_rest (which adds n).
 P_HEAD = _QREST
 #: Length of a row of :meth:`UnknownStiffnessPlanner.compute_rows`.
-ROW_SIZE = 5
+ROW_SIZE = 7
 
 #: Return code: the reference became non-finite (the loop's reason 4).
 CODE_NON_FINITE = 4
@@ -175,10 +180,11 @@ def online_rates(p, s, q_d, row, t, f_m, out):
         p: Planner parameters (module layout).
         s: Planner state (module layout); its two event entries are updated.
         q_d: Joint reference at which the rates are evaluated, shape (n,) [rad].
-        row: Task values at t, ``[f_nd, x_cd (2), ẋ_cd (2)]``.
+        row: Task values at t, ``[f_nd, x_cd (2), ẋ_cd (2), offset, offset rate]``.
         t: Time [s] (recorded for the first damped step).
         f_m: Measured normal force [N].
-        out: Output, ``[q̇_d (n) [rad/s], δ̇_d [m/s]]``, shape (n + 1,).
+        out: Output, ``[q̇_d (n) [rad/s], δ̇_d [m/s]]``, shape (n + 1,) (δ̇_d: the generator's
+            rate, without the offset's).
 
     Returns:
         0, or :data:`CODE_FAILED` (target undefined or kinematics failed).
@@ -206,7 +212,7 @@ def online_rates(p, s, q_d, row, t, f_m, out):
     A = w[45 + 13 * n : 45 + 13 * n + m * m]  # J_x J_xᵀ (+ λ²I), row-major
     L = w[45 + 13 * n + m * m :]  # its Cholesky factor
     # x_d and ẋ_d: pose and twist of the target at (x_cd, δ_d), rates (ẋ_cd, δ̇_d)
-    code = target_pose_twist(p[_TP:_GP], row[1:3], row[3:5], gs[0], rate,
+    code = target_pose_twist(p[_TP:_GP], row[1:3], row[3:5], gs[0] + row[5], rate + row[6],
                              w2[:, : TW_SHAPE[1]], p_d, R_d, tw)  # fmt: skip
     if code != 0:
         return CODE_FAILED
@@ -311,7 +317,7 @@ def online_step(p, s, obs, row, t, dt, ref, sig):
     ref[2 * n] = row[1]
     ref[2 * n + 1] = row[2]
     ref[2 * n + 2] = row[0]
-    ref[2 * n + 3] = gs[0]  # δ_d before it advances
+    ref[2 * n + 3] = gs[0] + row[5]  # δ_d (+ the approach offset) before it advances
     finite = True
     for i in range(n):
         s[i] += dt * out[i]
@@ -341,6 +347,8 @@ class UnknownStiffnessPlanner(ReferenceSource):
             ``q_start`` is given; ``"rest"``: the solution nearest the rest posture.
         singular_value: Threshold σ̄ on the smallest singular value of J_x below which the
             pseudo-inverse is damped.
+        approach: The approach from above the surface (:class:`adcc.tasks.approach.Approach`),
+            or None; ``force`` and ``path`` are then the delayed ones.
 
     Attributes:
         robot: The arm.
@@ -367,8 +375,10 @@ class UnknownStiffnessPlanner(ReferenceSource):
         null_gain: float = 1.0,
         singular_value: float = 1.0e-2,
         posture: str = "coupling",
+        approach=None,
     ):
         self.robot = robot
+        self.approach = approach
         self.force = force
         self.path = path
         self.generator = generator
@@ -380,7 +390,8 @@ class UnknownStiffnessPlanner(ReferenceSource):
         q_guess = np.array(robot.q_rest if q_start is None else q_start, float)
         _, R0 = robot.tool_pose(q_guess)
         self.target = ToolTarget(surface, robot.planar, reference_axis=R0[:, 0])
-        p, R = self.target.compute_pose(path.compute(0.0), 0.0, 0.0)
+        offset0 = 0.0 if approach is None else -approach.height
+        p, R = self.target.compute_pose(path.compute(0.0), offset0, 0.0)
         self.q_initial = self.ik.solve(p, R, q_guess, 0.0)  # q_d(t0) = Ψ⁻¹(x_d(t0))
         if posture == "coupling" and q_start is None:  # adcc.planning.posture
             self.q_initial = choose_posture(self.ik, self.q_initial)
@@ -418,13 +429,15 @@ class UnknownStiffnessPlanner(ReferenceSource):
         return {"depth_d": (), "stiffness_estimate": ()}
 
     def compute_rows(self, t: np.ndarray) -> np.ndarray:
-        """``[f_nd, x_cd (2), ẋ_cd (2)]`` at the times t [s], shape (len(t), 5)."""
+        """``[f_nd, x_cd (2), ẋ_cd (2), offset, offset rate]`` at the times t [s], (len(t), 7)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         rows = np.zeros((t.size, ROW_SIZE))
         idx = self.target.coordinate_index
         rows[:, 0] = self.force.compute_array(t)
         rows[:, 1 + idx] = self.path.compute_array(t)
         rows[:, 3 + idx] = self.path.compute_velocity_array(t)
+        if self.approach is not None:
+            rows[:, 5], rows[:, 6] = self.approach.compute_offset_array(t)
         return rows
 
     def compute_initial_state(self) -> np.ndarray:
@@ -459,7 +472,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
         if code == CODE_NON_FINITE:
             raise PlanningError(f"t = {t:.4f} s: the online reference became non-finite")
         if not self.target.planar:  # raises with the target's message if the target failed
-            self.target.compute_pose(row[1:3], self.generator.depth, t)
+            self.target.compute_pose(row[1:3], self.generator.depth + row[5], t)
         raise PlanningError(f"t = {t:.4f} s: the planner's kinematics failed "
                             f"({dynamics.last_error()})")  # fmt: skip
 
@@ -550,7 +563,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
         f_m, depth = float(obs[obs_fn(n)]), float(obs[obs_depth(n)])
         deriv, q_d, v_d = self.compute_state_derivative(t, f_m, depth)
         row = self.compute_rows(np.array([float(t)]))[0]
-        ref = np.concatenate([q_d, v_d, row[1:3], [row[0], self.generator.depth]])
+        ref = np.concatenate([q_d, v_d, row[1:3], [row[0], self.generator.depth + row[5]]])
         dr = np.zeros(self.state.size)
         dr[: n + GENERATOR_N_STATE] = deriv
         return ref, dr
