@@ -1,6 +1,6 @@
 """How the default design fares with a user's inertia guess instead of the drives' measurement.
 
-For three shipped scenarios (5 s each), the measured inertias are replaced by guesses: scaled
+For four shipped scenarios (5 s each), the measured inertias are replaced by guesses: scaled
 on every joint, one number for all joints, or scaled per joint by 10^U(−1, 1) (three seeded
 draws). Each cell gives the final force error [N] and, where the coupling check's (S8) fails
 (sampled damping ν = T λ_max(M⁻¹C) ≥ 2, docs/derivation.md §8), "ν = …, chatters": such runs
@@ -21,6 +21,7 @@ from adcc.run import run_setup
 from adcc.scenario import build_setup
 
 SCENARIOS = {"UR5": "ur5-plane-known-stiffness", "planar2": "planar2-line-known-stiffness",
+             "planar3": "planar3-line-known-stiffness",
              "Panda": "panda-sphere-known-stiffness"}  # fmt: skip
 
 

@@ -562,6 +562,7 @@ def test_the_bumpless_start_applies_the_holding_torque_at_t0():
 
 
 @pytest.mark.parametrize("name", ["ur5-plane-known-stiffness", "planar2-line-known-stiffness",
+                                  "planar3-line-known-stiffness",
                                   "panda-sphere-known-stiffness"])  # fmt: skip
 @pytest.mark.parametrize("guess", ["x0.1", "x10", "flat"])
 def test_a_rough_guess_of_the_inertia_gives_a_stable_bounded_run(name, guess):
