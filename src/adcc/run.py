@@ -131,6 +131,16 @@ def _json_default(obj):
     raise TypeError(type(obj).__name__)
 
 
+def _controller_model(setup) -> str:
+    """What model the controller was handed (``controller.model``), in words."""
+    name = getattr(setup.controller, "model_name", None)
+    if name is None:
+        return "none"
+    if name == "exact":
+        return "exact (the plant's parameters at t0, payload included)"
+    return f"nominal (no payload, link masses ×{setup.scenario.controller.model_mass_scale:g})"
+
+
 def describe_run(result: RunResult) -> dict:
     """What ``metrics.json`` says about the run itself: version, controller, engine, backend."""
     from adcc import __version__
@@ -143,6 +153,7 @@ def describe_run(result: RunResult) -> dict:
         "mode": rec.info.get("mode"),
         "controller": result.setup.controller.name,
         "model_knowledge": result.setup.controller.model_knowledge,
+        "controller_model": _controller_model(result.setup),
         "tuning": TUNING_SOURCES[tuning_source(result.setup.scenario)],
         "start": "bumpless"
         if getattr(result.setup.engine, "initial_torque", None) is not None

@@ -21,6 +21,7 @@ from adcc.controllers import (
     CONTROLLERS,
     AdaptiveGains,
     Controller,
+    ControllerDesign,
     bumpless_start,
     default_gains,
     round_up_inertia,
@@ -37,7 +38,7 @@ from adcc.planning import (
 )
 from adcc.planning.base import ReferenceSource
 from adcc.planning.offline import PlannedReference
-from adcc.robots import Robot, load_robot, load_urdf, robot_names
+from adcc.robots import Robot, load_robot, load_urdf, robot_names, scale_masses
 from adcc.sensors import ForceSensor
 from adcc.sensors.suite import SensorSuite
 from adcc.sim.disturbance import InputDisturbance
@@ -181,6 +182,12 @@ class ControllerSpec(_Strict):
     #: planned posture (:mod:`adcc.coupling`): ``refuse`` (a one-line error before the run),
     #: ``warn`` (run, and say so), ``off`` (do not check). (S3) failing only warns.
     coupling_check: Literal["refuse", "warn", "off"] = "refuse"
+    #: The model a centralized controller is handed (``needs_model``): ``nominal`` (default:
+    #: the arm without payload, link masses and inertias scaled by ``model_mass_scale``) or
+    #: ``exact`` (the plant's parameters at t0, payload included). Refused for the per-joint
+    #: controllers, which have none.
+    model: Literal["exact", "nominal"] | None = None
+    model_mass_scale: float = Field(0.9, gt=0.0, allow_inf_nan=False)
     gains: GainsSpec = GainsSpec()
     generator: GeneratorSpec | None = None
 
@@ -557,7 +564,30 @@ def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray
     used = _gains_used(gains, rough.tolist(), rated.tolist())
     if names is not None:
         used = {k: v for k, v in used.items() if k in (*_DESIGN_KEYS, *names)}
-    return cls.from_gains(gains), used
+    ctrl = scn.controller
+    model, model_name = None, None
+    if cls.needs_model:
+        model_name = ctrl.model or "nominal"
+        if model_name == "exact":  # a model of its own with the plant's parameters
+            model = build_robot(scn.robot)
+        else:
+            model = scale_masses(nominal, ctrl.model_mass_scale)
+    elif ctrl.model is not None:
+        raise ConfigError("controller.model", ctrl.model,
+                          f"no model for controller.type {kind} (it uses none)",
+                          hint="only the centralized controllers take one")  # fmt: skip
+    if ctrl.stiffness == "known":
+        stiffness, known = float(scn.surface.stiffness), True
+    else:
+        stiffness, known = float((ctrl.generator or GeneratorSpec()).stiffness_guess), False
+    design = ControllerDesign(gains=gains, rough_inertia=rough, rated_torque=rated,
+                              control_period=1.0 / scn.simulation.control_rate,
+                              stiffness=stiffness, stiffness_known=known,
+                              q0=np.asarray(q0, float), model=model,
+                              model_name=model_name)  # fmt: skip
+    controller = cls.from_design(design)
+    controller.model_name = model_name
+    return controller, used
 
 
 def build_setup(scn: Scenario) -> RunSetup:

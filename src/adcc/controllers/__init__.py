@@ -4,7 +4,10 @@ from adcc.controllers.adaptive_decentralized import (
     AdaptiveDecentralizedController,
     AdaptiveJointServo,
 )
+from adcc.controllers.admittance import AdmittanceController
+from adcc.controllers.computed_torque import ComputedTorqueController
 from adcc.controllers.controller import Controller
+from adcc.controllers.design import ControllerDesign
 from adcc.controllers.gains import (
     AdaptiveGains,
     GainRules,
@@ -12,11 +15,28 @@ from adcc.controllers.gains import (
     default_gains,
     round_up_inertia,
 )
+from adcc.controllers.hybrid import HybridController
+from adcc.controllers.impedance import ImpedanceController
+from adcc.controllers.model_based import ModelBasedController
+from adcc.controllers.parallel import ParallelController
 from adcc.controllers.pd import PDController
+from adcc.controllers.pd_gravity import PDGravityController
+from adcc.controllers.pid import PIDController
 
 #: Controller types by the name used in scenario files (``controller.type``).
 CONTROLLERS: dict[str, type[Controller]] = {
-    cls.name: cls for cls in (AdaptiveDecentralizedController, PDController)
+    cls.name: cls
+    for cls in (
+        AdaptiveDecentralizedController,
+        PIDController,
+        PDController,
+        PDGravityController,
+        ComputedTorqueController,
+        ImpedanceController,
+        HybridController,
+        ParallelController,
+        AdmittanceController,
+    )
 }
 
 __all__ = [
@@ -24,9 +44,18 @@ __all__ = [
     "AdaptiveDecentralizedController",
     "AdaptiveGains",
     "AdaptiveJointServo",
+    "AdmittanceController",
+    "ComputedTorqueController",
     "Controller",
+    "ControllerDesign",
     "GainRules",
+    "HybridController",
+    "ImpedanceController",
+    "ModelBasedController",
     "PDController",
+    "PDGravityController",
+    "PIDController",
+    "ParallelController",
     "bumpless_start",
     "default_gains",
     "round_up_inertia",

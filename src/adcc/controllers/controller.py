@@ -64,6 +64,8 @@ class Controller(Part, ABC):
     #: Names of the gains this controller takes from ``controller.gains`` (None: all of
     #: :class:`~adcc.controllers.gains.AdaptiveGains`).
     gain_names: ClassVar[tuple[str, ...] | None] = None
+    #: Whether the controller is handed its own model of the arm (``controller.model``).
+    needs_model: ClassVar[bool] = False
 
     def __init__(self, n: int):
         self.n = int(n)
@@ -76,6 +78,15 @@ class Controller(Part, ABC):
     def from_gains(cls, gains) -> Controller:
         """The controller built from the default gain design (:func:`default_gains`)."""
         return cls(gains)
+
+    @classmethod
+    def from_design(cls, design) -> Controller:
+        """The controller of the default design (a :class:`ControllerDesign`).
+
+        Per-joint controllers use the per-joint gains only (:meth:`from_gains`); model-based
+        ones override this to use their model.
+        """
+        return cls.from_gains(design.gains)
 
     @abstractmethod
     def compute_params(self) -> np.ndarray:

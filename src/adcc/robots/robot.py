@@ -365,3 +365,22 @@ class Robot:
             jac = pin.computeFrameJacobian(self.model, self.data, q, self.tool_frame_id, _LWA)
         # computeFrameJacobian also updates data.oMf[tool]; its translation is a view: copy it.
         return self.data.oMf[self.tool_frame_id].translation.copy(), jac
+
+
+def scale_masses(robot: Robot, factor: float) -> Robot:
+    """A copy of ``robot`` whose link masses and inertias are scaled by ``factor`` (> 0).
+
+    The centres of mass and the kinematics are kept: the "nominal" model a centralized
+    controller is given (``controller.model: nominal``), a stated error of the link masses.
+    """
+    import copy
+
+    new = copy.copy(robot)
+    new.model = robot.model.copy()
+    for j in range(1, new.model.njoints):
+        inertia = new.model.inertias[j]
+        new.model.inertias[j] = pin.Inertia(inertia.mass * factor, inertia.lever,
+                                            inertia.inertia * factor)  # fmt: skip
+    new.data = new.model.createData()
+    new._tau_buf = np.zeros(robot.nq)
+    return new
