@@ -34,6 +34,6 @@ class Part:
         lead = flat.shape[:-1]
         for key, shape in self.signal_shapes().items():
             m = math.prod(shape)
-            out[key] = flat[..., k : k + m].reshape(*lead, *shape).copy()
+            out[key] = flat[..., k : k + m].reshape(lead + tuple(shape)).copy()
             k += m
         return out

@@ -1,0 +1,166 @@
+"""The controllers the paper argues against (issue 8): accuracy, exactness, what they know.
+
+References: the static equilibrium of a joint PD (with and without gravity compensation) solved
+here with SciPy on Pinocchio's Python API; computed torque with the exact model is exact
+(closed-loop error dynamics ë + K_D ė + K_P e = 0 once the contact force is fed forward).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import scipy.optimize
+
+from adcc.controllers import CONTROLLERS
+from adcc.run import run_setup
+from adcc.scenario import build_setup, parse_scenario
+from adcc.types import make_observation, make_reference
+from conftest import short_scenario
+
+#: The registry names issue 8 fixes that exist so far (a contract).
+NAMES = ("adaptive_decentralized", "pid", "pd", "pd_gravity", "computed_torque", "impedance",
+         "hybrid", "parallel", "admittance")  # fmt: skip
+#: Final force error bound [N] on the shipped planar2 / UR5 known-stiffness scenarios (10 N
+#: wanted; payload and disturbance in the plant, exact model for the model-based ones):
+#: docs/controllers.md. PD and PD + gravity are checked against their static equilibrium.
+FORCE_BOUND = {"adaptive_decentralized": 0.3, "pid": 0.3, "computed_torque": 0.5,
+               "impedance": 0.5, "hybrid": 0.05, "parallel": 0.05, "admittance": 0.05}  # fmt: skip
+SCENARIOS = ("planar2-line-known-stiffness", "ur5-plane-known-stiffness")
+
+
+def setup_for(name: str, controller: str, edits: dict | None = None, duration: float = 5.0):
+    edits = {"controller.type": controller, **(edits or {})}
+    if CONTROLLERS[controller].needs_model:
+        edits.setdefault("controller.model", "exact")
+    return build_setup(parse_scenario(short_scenario(name, edits, duration)))
+
+
+def test_the_registry_has_the_names_of_the_issue():
+    assert set(NAMES) <= set(CONTROLLERS)
+    for name, cls in CONTROLLERS.items():
+        assert cls.name == name
+        assert cls.model_knowledge in ("nothing", "gravity", "full model",
+                                       "gravity + force sensor")  # fmt: skip
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+@pytest.mark.parametrize("controller", sorted(FORCE_BOUND))
+def test_each_controller_reaches_its_stated_accuracy(scenario, controller):
+    """In contact throughout, within the ratings, force and position at the end."""
+    result = run_setup(setup_for(scenario, controller))
+    m = result.metrics
+    assert result.record.status == "ok", result.record.reason
+    assert m["contact_lost_time"] == 0.0 and m["saturation_time"] == 0.0
+    assert m["force_final_error"] < FORCE_BOUND[controller], m["force_final_error"]
+    assert m["position_final_error"] < 1e-3, m["position_final_error"]  # [m]
+    assert m["force_peak"] <= 1.25 * 10.0 + 1.0
+
+
+@pytest.mark.parametrize("controller", ["computed_torque", "impedance"])
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_with_the_exact_model_and_no_disturbance_the_laws_are_exact(scenario, controller):
+    """Exact inverse dynamics (computed torque) or exact gravity and a spring whose rest point
+    holds f_nd (impedance) at the planned depth: the force ends on f_nd within 1 mN."""
+    edits = {"plant.disturbance": {"constant": 0.0, "position": 0.0, "velocity": 0.0}}
+    result = run_setup(setup_for(scenario, controller, edits))
+    rec = result.record
+    assert abs(rec.f_n[-1] - rec.f_nd[-1]) < 1e-3
+    assert result.metrics["position_final_error"] < 1e-5
+
+
+def _static_force(setup, with_gravity: bool) -> float:
+    """The normal force at the static equilibrium of the joint PD (+ ĝ = g) at the final q_d,
+    solved here: K_P (q_d − q) [+ g(q)] + J_pᵀ f(q) + d(q) − g(q) = 0."""
+    robot, contact = setup.robot, setup.contact
+    model, data = robot.model, robot.model.createData()
+    g = setup.controller.params
+    n = robot.nq
+    kp = g[9 : 9 + n] if with_gravity else g[1 : 1 + n]
+    dist = setup.engine.disturbance
+    q_d = setup.reference.trajectory.q_d[-1]
+
+    def residual(q):
+        pin.framesForwardKinematics(model, data, q)
+        J = pin.computeFrameJacobian(model, data, q, robot.tool_frame_id,
+                                     pin.LOCAL_WORLD_ALIGNED)[:3]  # fmt: skip
+        f, _ = contact.compute_force(data.oMf[robot.tool_frame_id].translation)
+        grav = pin.computeGeneralizedGravity(model, data, q)
+        tau = kp * (q_d - q) + (grav if with_gravity else 0.0)
+        return tau + J.T @ f + dist.compute(0.0, q, np.zeros(n)) - grav
+
+    q = scipy.optimize.fsolve(residual, q_d, xtol=1e-13)
+    assert np.abs(residual(q)).max() < 1e-8
+    pin.framesForwardKinematics(model, data, q)
+    f, _ = contact.compute_force(data.oMf[robot.tool_frame_id].translation)
+    return float(np.linalg.norm(f))
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+@pytest.mark.parametrize("controller", ["pd", "pd_gravity"])
+def test_a_joint_pd_ends_at_its_static_equilibrium(scenario, controller):
+    """A PD (+ gravity) has no force loop: its final force is that of its static equilibrium,
+    far from f_nd (PD: gravity and the contact force are held by position errors; PD + g: the
+    contact force is), which the run reproduces within 1 %."""
+    setup = setup_for(scenario, controller, duration=8.0)
+    rec = run_setup(setup).record
+    want = _static_force(setup, controller == "pd_gravity")
+    assert rec.f_n[-1] == pytest.approx(want, rel=1e-2)
+    assert abs(want - 10.0) > 2.0  # the error is the law's, not the simulation's
+
+
+def test_per_joint_controllers_have_no_model_and_model_based_ones_their_own():
+    """needs_model false: no model is built or handed over (a model field is refused);
+    true: a Robot of its own, nominal by default (no payload, masses ×0.9), never the plant."""
+    for name, cls in CONTROLLERS.items():
+        setup = setup_for(SCENARIOS[0], name, duration=0.05)
+        ctrl = setup.controller
+        if not cls.needs_model:
+            assert not hasattr(ctrl, "robot") and ctrl.model_name is None
+            continue
+        assert ctrl.robot is not setup.robot and ctrl.model_name == "exact"
+        nominal = build_setup(parse_scenario(short_scenario(
+            SCENARIOS[0], {"controller.type": name}, 0.05))).controller  # fmt: skip
+        assert nominal.model_name == "nominal"
+        m_plant = sum(i.mass for i in setup.robot.model.inertias)
+        m_nominal = sum(i.mass for i in nominal.robot.model.inertias)
+        assert m_nominal == pytest.approx(0.9 * (m_plant - setup.robot.payload), rel=1e-12)
+
+
+def test_a_model_for_a_per_joint_controller_is_refused():
+    from adcc.exceptions import ConfigError
+
+    data = short_scenario(SCENARIOS[0], {"controller.model": "exact"}, 0.05)
+    with pytest.raises(ConfigError, match=r"controller\.model"):
+        build_setup(parse_scenario(data))
+
+
+@pytest.mark.parametrize("name", [n for n, c in CONTROLLERS.items() if c.needs_model])
+def test_a_copy_of_a_model_based_controller_has_its_own_model_and_the_same_law(name):
+    setup = setup_for(SCENARIOS[1], name, duration=0.05)
+    ctrl = setup.controller
+    twin = copy.deepcopy(ctrl)
+    assert twin.params[1] != ctrl.params[1]  # a handle of its own
+    rng = np.random.default_rng(3)
+    q = setup.q0 + 0.01 * rng.standard_normal(setup.robot.nq)
+    obs = make_observation(0.0, q, np.zeros(setup.robot.nq), frame=np.eye(3))
+    ref = make_reference(setup.q0, np.zeros(setup.robot.nq))
+    np.testing.assert_array_equal(ctrl.compute_output(obs, ref).tau,
+                                  twin.compute_output(obs, ref).tau)  # fmt: skip
+    del ctrl
+    assert np.isfinite(twin.compute_output(obs, ref).tau).all()
+
+
+@pytest.mark.parametrize("controller", ["hybrid", "parallel", "admittance", "pd_gravity"])
+def test_the_baselines_run_in_continuous_mode(controller):
+    """The stateful laws' derivative kernels: a continuous run of planar2 ends near f_nd."""
+    edits = {"simulation.mode": "continuous", "controller.type": controller,
+             "controller.model": "exact", "actuators.torque_rate_limit": None}  # fmt: skip
+    data = short_scenario(SCENARIOS[0], edits, 2.0)
+    data["simulation"].pop("physics_dt", None)
+    result = run_setup(build_setup(parse_scenario(data)))
+    assert result.record.status == "ok", result.record.reason
+    if controller != "pd_gravity":
+        assert result.metrics["force_final_error"] < 0.2
