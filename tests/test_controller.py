@@ -945,19 +945,27 @@ def test_adaptation_stops_inside_the_floored_boundary_layer():
 
 
 def test_estimates_settle_inside_their_bounds_in_a_long_run():
-    """40 s of the shipped UR5 scenario: no estimate component ends on its projection bound and
-    the estimates are constant at the end (they adapt, then stop)."""
+    """40 s of the shipped UR5 scenario under its constant load. Started bumplessly, the
+    servos already hold what they must: the estimates do not move at all (adaptation has nothing
+    to learn; docs/adaptation.md). Started from zero torque and zero estimates, they rise and
+    stop: constant at the end, none on its projection bound."""
     from adcc.run import run_setup
 
     data = yaml.safe_load((SCENARIO_DIR / "ur5-plane-known-stiffness.yaml").read_text())
     data["task"]["duration"] = 40.0
+    setup = build_setup(parse_scenario(data))
+    beta = run_setup(setup).record.signals["adaptive.beta_hat"]
+    np.testing.assert_array_equal(beta[-1], beta[0])
+    data["controller"]["start"] = "zero"
     setup = build_setup(parse_scenario(data))
     rec = run_setup(setup).record
     g = setup.controller.gains
     beta = rec.signals["adaptive.beta_hat"]
     d_hat = rec.signals["adaptive.d_hat"]
     assert (beta[-1] < g.upper_beta * 0.99).all() and (d_hat[-1] < g.upper_d * 0.99).all()
-    assert beta[-1].max() > 0.1  # it did adapt
+    # from 0 they rise (shoulder and elbow to a few N·m: the layer's ceiling; the integral
+    # term carries the static load, docs/adaptation.md)
+    assert np.abs(beta[0]).max() == 0.0 and (beta[-1][:, 0] > 1.0).sum() >= 2
     last_second = beta[-1000:]
     assert np.abs(last_second - last_second[-1]).max() < 0.02 * beta[-1].max()
 

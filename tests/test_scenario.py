@@ -665,3 +665,15 @@ def test_the_plant_switches_to_the_new_payload_at_its_time():
         want = pin.aba(robot.model, robot.model.createData(), q0, np.zeros(2), hold + jtf + d)
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
     assert np.abs(a_after - a_before).max() > 1.0
+
+
+def test_metrics_say_whether_the_start_was_bumpless():
+    """``start`` in metrics.json: bumpless for the sampled law (its integral is preset), zero
+    for ``controller.start: zero`` and for the pure law of continuous mode (no integral)."""
+    from adcc.run import describe_run
+
+    continuous = {"simulation.mode": "continuous", "simulation.physics_dt": DELETE}
+    cases = (({}, "bumpless"), ({"controller.start": "zero"}, "zero"), (continuous, "zero"))
+    for edits, want in cases:
+        result = run_setup(build_setup(parse_scenario(short_scenario(PLANAR2, edits, 0.02))))
+        assert describe_run(result)["start"] == want, edits

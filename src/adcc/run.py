@@ -131,6 +131,13 @@ def _json_default(obj):
     raise TypeError(type(obj).__name__)
 
 
+def _start(setup) -> str:
+    """``bumpless`` if the servos started from their drives' holding torque, else ``zero``
+    (``controller.start: zero``, or a law without the integral to preset: the pure law)."""
+    initial = getattr(setup.engine, "initial_torque", None)
+    return "bumpless" if initial is not None and np.any(np.asarray(initial) != 0.0) else "zero"
+
+
 def _controller_model(setup) -> str:
     """What model the controller was handed (``controller.model``), in words."""
     name = getattr(setup.controller, "model_name", None)
@@ -155,9 +162,7 @@ def describe_run(result: RunResult) -> dict:
         "model_knowledge": result.setup.controller.model_knowledge,
         "controller_model": _controller_model(result.setup),
         "tuning": TUNING_SOURCES[tuning_source(result.setup.scenario)],
-        "start": "bumpless"
-        if getattr(result.setup.engine, "initial_torque", None) is not None
-        else "zero",
+        "start": _start(result.setup),
         "engine": result.setup.engine.name,
         "backend": rec.info.get("backend"),
         "dynamics": rec.info.get("dynamics"),
