@@ -463,7 +463,9 @@ def pd_run(tmp_path_factory):
 def test_pd_run_writes_no_adaptive_estimates(pd_run):
     rc, stdout, stderr, out = pd_run
     assert rc == 0, stderr
-    assert stderr == ""
+    # a PD without gravity compensation presses far harder than wanted: the one warning
+    assert [ln for ln in stderr.splitlines() if "peaked" not in ln] == [], stderr
+    assert "peaked" in stderr
     assert "force final error" in stdout
     assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
     for name in FIGURES:
@@ -584,3 +586,19 @@ def test_diverged_run_without_quiet_ends_with_the_one_line(make_scenario, tmp_pa
     lines = stderr.splitlines()
     assert lines[-1].startswith("adcc: diverged:")
     assert sum(line.startswith("adcc: diverged:") for line in lines) == 1
+
+
+def test_a_hard_first_contact_is_reported(make_scenario):
+    """A fast approach (0.5 m/s mean) hits the surface harder than 1.25 f_max + 1 N: the run
+    still ends normally, and a warning line says when the force peaked and how high."""
+    path = make_scenario(edits={"task.approach": {"height": 0.02, "speed": 0.5},
+                                "task.force": {"profile": "ramp", "start": 0.0, "end": 10.0,
+                                               "duration": 0.5}}, duration=1.0)  # fmt: skip
+    rc, _, stderr = call(["run", str(path), "--out", str(path.parent / "out"), "--quiet",
+                               "--no-plots"])  # fmt: skip
+    assert rc == 0, stderr
+    lines = [ln for ln in stderr.splitlines() if "peaked" in ln]
+    assert len(lines) == 1 and "above 1.25 × the largest wanted force (10 N)" in lines[0]
+    peak = float(lines[0].split("peaked at ")[1].split(" N")[0])
+    metrics = json.loads((path.parent / "out" / "metrics.json").read_text())
+    assert peak == pytest.approx(metrics["force_peak"], rel=1e-3) and peak > 13.5

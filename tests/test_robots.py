@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -448,3 +449,33 @@ def test_returned_arrays_are_not_overwritten(robot):
     robot.tool_position_and_jacobian(q2)
     for a, b in zip(first, saved, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_urdf_chain_with_parallel_axes_runs_as_a_planar_arm(urdf_path, tmp_path):
+    """robot.planar: true plans a user's planar URDF chain like planar2 (x and z), and the run
+    reaches the wanted force; without it the scenario is refused with a hint (it used to be
+    planned as a spatial arm and its IK failed); a spatial URDF with planar: true is refused."""
+    import yaml
+
+    from adcc.exceptions import ConfigError
+    from adcc.run import run_setup
+    from adcc.scenario import build_setup, parse_scenario
+
+    data = yaml.safe_load((Path(__file__).parent.parent / "scenarios"
+                           / "planar2-line-known-stiffness.yaml").read_text())  # fmt: skip
+    data["robot"] = {"urdf": str(urdf_path), "tool_frame": "tip", "payload": 0.5,
+                     "planar": True}  # fmt: skip
+    data["task"]["duration"] = 3.0
+    data["plant"] = {}
+    setup = build_setup(parse_scenario(data))
+    assert setup.robot.planar and setup.robot.orientation_dim == 0
+    result = run_setup(setup)
+    assert result.record.status == "ok"
+    assert result.metrics["force_final_error"] < 0.2
+    data["robot"]["planar"] = False
+    with pytest.raises(ConfigError, match=r"robot\.planar"):
+        build_setup(parse_scenario(data))
+    from adcc.robots.registry import UR5_URDF, find_example_robot_data_file
+
+    with pytest.raises(ConfigError, match="shoulder_pan_joint"):
+        load_urdf(find_example_robot_data_file(UR5_URDF), "tool0", planar=True)

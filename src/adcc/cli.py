@@ -1,9 +1,11 @@
-"""Command-line interface: ``adcc run | validate | robots | study residual``.
+"""Command-line interface: ``adcc run | validate | robots | compare | study residual``.
 
 Bad input (any :class:`adcc.AdccError`) prints one line ``adcc: error: …`` on stderr and exits
 with code 2, without a traceback and without writing into the output folder. A run that
 diverges is a result: its folder is written (``"status": "diverged"`` in metrics.json), one
-line ``adcc: diverged: …`` is printed and the exit code is 3.
+line ``adcc: diverged: …`` is printed and the exit code is 3. ``adcc compare`` exits 0 when
+the comparison is written, even if some controllers were refused or diverged (their rows say
+so).
 """
 
 from __future__ import annotations
@@ -41,6 +43,19 @@ def build_parser() -> argparse.ArgumentParser:
     p_val.add_argument("scenario", help="scenario YAML file")
 
     sub.add_parser("robots", help="list the robot models of the registry")
+
+    p_cmp = sub.add_parser(
+        "compare",
+        help="run a scenario once per controller; write comparison.csv, .md and overlay figures",
+    )
+    p_cmp.add_argument("scenario", help="scenario YAML file")
+    p_cmp.add_argument(
+        "--controllers", required=True,
+        help="controller types separated by commas, e.g. adaptive_decentralized,pd",
+    )  # fmt: skip
+    p_cmp.add_argument("--out", help="output folder (default runs/<scenario name>-compare/)")
+    p_cmp.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p_cmp.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
     p_study = sub.add_parser("study", help="run a scenario over a grid of parameters")
     study_sub = p_study.add_subparsers(dest="study", required=True)
@@ -136,6 +151,16 @@ def _cmd_run(args) -> int:
             f"up to then are in {out}/ (lower the gains or the physics step)\n"
         )
         return EXIT_DIVERGED
+    import numpy as np
+
+    wanted = float(np.max(rec.f_nd)) if rec.f_nd.size else 0.0
+    if m.get("force_peak", 0.0) > 1.25 * wanted + 1.0:
+        k = int(np.argmax(rec.f_n))
+        sys.stderr.write(
+            f"adcc: warning: the normal force peaked at {m['force_peak']:.4g} N at t = "
+            f"{rec.t[k]:.3f} s, above 1.25 × the largest wanted force ({wanted:.4g} N) + 1 N "
+            "(a hard first contact: a slower task.approach, or a load change)\n"
+        )
     if m.get("saturation_time", 0.0) > 0.0:
         sys.stderr.write(
             f"adcc: warning: the drives' torque limits were reached for "
@@ -188,6 +213,44 @@ def _cmd_robots(args) -> int:
     return EXIT_OK
 
 
+def _cmd_compare(args) -> int:
+    from adcc._jit import cache_is_cold
+    from adcc.compare import format_row, parse_controllers, run_comparison, write_comparison
+    from adcc.exceptions import ConfigError
+    from adcc.scenario import load_scenario
+
+    names = parse_controllers(args.controllers)
+    scn = load_scenario(args.scenario)
+    out = Path(args.out) if args.out else Path("runs") / f"{scn.name}-compare"
+    _check_out(out)
+    if cache_is_cold() and not args.quiet:
+        sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
+
+    def progress(row, done: int, total: int) -> None:
+        if not args.quiet:
+            sys.stderr.write(f"adcc compare {scn.name} [{done}/{total}] {format_row(row)}\n")
+            sys.stderr.flush()
+
+    study = run_comparison(scn, names, progress)
+    if all(row.status == "refused" for row in study.rows):  # nothing ran: bad input
+        first = study.rows[0]
+        raise ConfigError("--controllers", args.controllers,
+                          "at least one controller that this scenario can be built for",
+                          hint=f"{first.controller}: {first.message}")  # fmt: skip
+    write_comparison(study, out, plots=not args.no_plots)
+    if any(row.result is not None and row.result.record.info.get("dynamics") == "python"
+           for row in study.rows):  # fmt: skip
+        from adcc.engines import dynamics
+
+        sys.stderr.write(
+            "adcc: warning: Pinocchio is called through its Python bindings "
+            f"({dynamics.fallback_reason()}); the runs and the step costs of model-based "
+            "controllers are slower than with the compiled shim\n"
+        )
+    print(f"wrote {out}/")
+    return EXIT_OK
+
+
 def _cmd_study(args) -> int:
     from adcc.scenario import load_scenario
     from adcc.studies.residual import run_residual_study, write_residual_study
@@ -220,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = {"run": _cmd_run, "validate": _cmd_validate, "robots": _cmd_robots,
-               "study": _cmd_study}[args.command]  # fmt: skip
+               "compare": _cmd_compare, "study": _cmd_study}[args.command]  # fmt: skip
     try:
         return handler(args)
     except AdccError as err:

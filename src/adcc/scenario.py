@@ -39,6 +39,7 @@ from adcc.planning import (
 from adcc.planning.base import ReferenceSource
 from adcc.planning.offline import PlannedReference
 from adcc.robots import Robot, load_robot, load_urdf, robot_names, scale_masses
+from adcc.robots.registry import joint_axes
 from adcc.sensors import ForceSensor
 from adcc.sensors.suite import SensorSuite
 from adcc.sim.disturbance import InputDisturbance
@@ -87,6 +88,8 @@ class RobotSpec(_Strict):
     payload: float = Field(0.0, ge=0.0)
     initial_q: list[float] | None = None
     posture: Literal["coupling", "rest"] = "coupling"
+    #: A URDF chain whose joint axes are all along world y runs as a planar arm (x–z plane).
+    planar: bool = False
 
 
 class SurfaceSpec(BaseModel):
@@ -400,10 +403,23 @@ def build_robot(spec: RobotSpec, payload: float | None = None) -> Robot:
             raise ConfigError("robot.model", spec.model, f"one of {robot_names()}")
         if spec.tool_frame is not None:
             raise ConfigError("robot.tool_frame", spec.tool_frame, "only with robot.urdf")
+        if spec.planar:
+            raise ConfigError(
+                "robot.planar",
+                True,
+                "only with robot.urdf",
+                hint="the registry's arms say themselves whether they are planar",
+            )
         return load_robot(spec.model, payload=m)
     if not spec.tool_frame:
         raise ConfigError("robot.tool_frame", None, "a frame name of the URDF")
-    return load_urdf(spec.urdf, spec.tool_frame, payload=m)
+    robot = load_urdf(spec.urdf, spec.tool_frame, payload=m, planar=spec.planar)
+    axes = joint_axes(robot.model)
+    if not spec.planar and robot.nq < 6 and np.all(np.abs(np.abs(axes[:, 1]) - 1.0) < 1e-9):
+        raise ConfigError("robot.planar", False,
+                          "true for this URDF: all its joint axes are parallel to world y",
+                          hint="a planar chain cannot be planned as a spatial arm")  # fmt: skip
+    return robot
 
 
 def build_stiffness(scn: Scenario, robot: Robot):

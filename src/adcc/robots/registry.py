@@ -156,10 +156,14 @@ def load_urdf(
     payload: float = 0.0,
     locked_joints: dict[str, float] | None = None,
     name: str | None = None,
+    planar: bool = False,
 ) -> Robot:
     """Load a fixed-base, all-revolute arm from a URDF file.
 
     Rated torques, velocity limits and joint limits come from the URDF ``<limit>`` tags.
+    With ``planar`` the arm moves in the world x–z plane: every joint axis must be parallel to
+    world y (checked at q = 0); the task is then x, z (and, with 3 or more joints, the tool's
+    angle about y), as for the registry's planar arms.
 
     Args:
         path: URDF file.
@@ -168,6 +172,7 @@ def load_urdf(
         locked_joints: Joints to lock, name -> value ([rad] or [m]); they are removed with
             ``pin.buildReducedModel`` (e.g. gripper fingers or continuous joints).
         name: Robot name; default: the file stem.
+        planar: Plan and control the arm as a planar arm (``robot.planar``).
 
     Returns:
         The :class:`Robot`.
@@ -182,13 +187,33 @@ def load_urdf(
     model = _parse_urdf(p)
     model = _lock_joints(model, dict(locked_joints or {}), f"URDF {str(p)!r}")
     stem = p.stem
-    return Robot(
+    robot = Robot(
         model,
         tool_frame,
         name=name if name is not None else stem,
         description=f"user URDF {p.name} ({model.nv} joints, tool frame {tool_frame})",
         payload=payload,
+        planar=planar,
+        orientation_dim=(1 if model.nv >= 3 else 0) if planar else None,
     )
+    if planar:
+        axes = joint_axes(model)
+        off = np.abs(np.abs(axes[:, 1]) - 1.0)
+        if (off > 1e-9).any():
+            k = int(np.argmax(off))
+            raise ConfigError("robot.planar", True, "joint axes all along world y at q = 0",
+                              hint=f"joint {robot.joint_names[k]!r} turns about "
+                              f"{np.round(axes[k], 6).tolist()}")  # fmt: skip
+    return robot
+
+
+def joint_axes(model: pin.Model) -> np.ndarray:
+    """The world-frame rotation axis (3,) of every revolute joint at q = 0, shape (n, 3)."""
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q)
+    J = pin.getJointJacobian(model, data, model.njoints - 1, pin.LOCAL_WORLD_ALIGNED)
+    return np.ascontiguousarray(J[3:].T)  # column k: joint k's axis (the angular part)
 
 
 def _ur5(payload: float = 0.0) -> Robot:

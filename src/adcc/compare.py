@@ -1,0 +1,588 @@
+"""``adcc compare``: one scenario run once per controller, side by side.
+
+For each controller named (a ``controller.type`` of :data:`adcc.controllers.CONTROLLERS`) the
+scenario is run with that type, on the same robot, surface, task, disturbance and seed:
+
+* ``controller.gains`` holds the gains of the scenario's own type; for another type only the
+  design keys (:data:`DESIGN_GAINS`: the rough inertia and the rated torque, which every
+  controller's default design reads) are kept, so that each controller runs on its own default
+  gains from the same information. The scenario's own type keeps all its gains.
+* a controller setting that the chosen type refuses (``controller.adaptation``, ``start``,
+  ``law``, ``model``: :data:`RESETTABLE`) is put back to its default for that type, and the
+  row says so.
+* a setup that cannot be built (any :class:`~adcc.exceptions.AdccError`) is a row with status
+  ``refused`` and the message; a run that stops early is a row ``diverged`` with its reason;
+  the other controllers still run.
+
+Each row holds every metric of :func:`adcc.metrics.compute_metrics`, what the controller needs
+to know (``model_knowledge``) and ``step_cost_us``, the median compute time [µs] of one step
+of its compiled law (:func:`measure_step_cost`). :func:`write_comparison` writes
+``comparison.csv``, ``comparison.md`` and the overlay figures (:data:`FIGURES`) into a folder,
+replacing an earlier comparison there as a whole.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from time import perf_counter
+
+import numpy as np
+from numba import types
+
+from adcc._jit import F8, Kernel
+from adcc.exceptions import AdccError, ConfigError, SimulationError
+from adcc.metrics import METRIC_NAMES
+from adcc.signatures import CONTROL_STEP
+from adcc.types import Observation, Reference, pack_observation, pack_reference
+
+#: Statuses of a row.
+STATUSES = ("ok", "diverged", "refused")
+#: Columns of ``comparison.csv``, in this order (a public contract).
+COLUMNS = ("controller", "status", "message", *METRIC_NAMES, "model_knowledge", "step_cost_us")
+#: Columns of the table in ``comparison.md``.
+TABLE_COLUMNS = (
+    "controller",
+    "status",
+    "model_knowledge",
+    "force_final_error",
+    "force_rms_error",
+    "force_peak",
+    "position_final_error",
+    "max_torque",
+    "saturation_time",
+    "contact_lost_time",
+    "step_cost_us",
+)
+#: Units of the numeric columns (headers of ``comparison.md``).
+UNITS = {
+    "force_rms_error": "N", "force_final_error": "N", "force_max_error": "N",
+    "force_settling_time": "s", "position_rms_error": "m", "position_final_error": "m",
+    "joint_rms_error": "rad", "force_peak": "N", "max_torque": "N·m", "saturation_time": "s",
+    "contact_lost_time": "s", "wall_time": "s", "realtime_factor": "-", "step_cost_us": "µs",
+}  # fmt: skip
+#: The data files of a comparison folder.
+DATA_FILES = ("comparison.csv", "comparison.md")
+#: The overlay figures of a comparison folder (not written with ``plots=False``).
+FIGURES = ("compare-force.png", "compare-position.png", "compare-torque.png")
+#: Gains of ``controller.gains`` kept for every controller (they feed every default design).
+DESIGN_GAINS = ("rough_inertia", "rated_torque")
+#: Settings of ``controller`` put back to their default for a type that refuses them (e.g.
+#: ``adaptation: off`` for a controller that does not adapt, ``model: exact`` for one that has
+#: no model).
+RESETTABLE = ("adaptation", "start", "law", "model")
+
+#: Calls per timed batch, at least; a batch is lengthened until it takes
+#: :data:`MIN_BATCH_TIME`.
+STEP_CALLS = 200
+#: Timed batches (the median is reported).
+STEP_BATCHES = 21
+#: Shortest timed batch [s]: calling compiled code from Python costs ~40 µs, which a batch
+#: this long makes small (and which is measured and subtracted besides).
+MIN_BATCH_TIME = 1.0e-3
+#: Most calls per batch.
+MAX_STEP_CALLS = 1 << 22
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    """One controller's line of the comparison.
+
+    Attributes:
+        controller: The controller type (registry name).
+        status: ``ok``, ``diverged`` or ``refused`` (:data:`STATUSES`).
+        message: Why a row is refused or diverged; for an ok row, what was changed in the
+            scenario for this type (empty if nothing).
+        metrics: The metrics of :func:`adcc.metrics.compute_metrics` (empty when refused;
+            of the series up to the stop when diverged).
+        model_knowledge: What the controller needs to know (its class attribute).
+        step_cost_us: Median compute time of one control step of its compiled law [µs]
+            (NaN when refused).
+        result: The run (:class:`adcc.run.RunResult`), None when refused.
+    """
+
+    controller: str
+    status: str
+    message: str
+    metrics: dict[str, float]
+    model_knowledge: str
+    step_cost_us: float
+    result: object | None = field(default=None, repr=False, compare=False)
+
+    def values(self) -> dict[str, object]:
+        """The row by column of :data:`COLUMNS` (None where a value does not apply)."""
+        out: dict[str, object] = {"controller": self.controller, "status": self.status,
+                                  "message": self.message}  # fmt: skip
+        for name in METRIC_NAMES:
+            out[name] = self.metrics.get(name)
+        out["model_knowledge"] = self.model_knowledge
+        out["step_cost_us"] = None if self.status == "refused" else self.step_cost_us
+        return out
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """The result of :func:`run_comparison`.
+
+    Attributes:
+        scenario: Name of the scenario.
+        description: One line about the scenario (robot, surface, duration, mode).
+        rows: One row per controller, in the order asked for.
+    """
+
+    scenario: str
+    description: str
+    rows: tuple[ComparisonRow, ...]
+
+
+def parse_controllers(text: str) -> list[str]:
+    """The controller names of ``--controllers a,b,c``, checked against the registry.
+
+    Args:
+        text: Names separated by commas (blanks around a name are ignored).
+
+    Raises:
+        ConfigError: an empty list, an empty or repeated name, or a name that is not a
+            ``controller.type`` of :data:`adcc.controllers.CONTROLLERS`.
+    """
+    from adcc.controllers import CONTROLLERS
+
+    known = sorted(CONTROLLERS)
+    names = [s.strip() for s in str(text).split(",")]
+    if not any(names):
+        raise ConfigError("--controllers", text, f"a comma-separated list of {known}")
+    for name in names:
+        if name not in CONTROLLERS:
+            raise ConfigError("--controllers", text, f"names of {known} separated by commas",
+                              hint=f"{name!r} is not a controller type")  # fmt: skip
+    if len(set(names)) != len(names):
+        raise ConfigError("--controllers", text, "each controller once")
+    return names
+
+
+def scenario_for(scn, kind: str) -> tuple[dict, str]:
+    """The scenario's mapping with ``controller.type: kind``, and a note of what changed.
+
+    For another type than the scenario's own, the gains other than :data:`DESIGN_GAINS` are
+    dropped (they are the gains of the scenario's own type).
+
+    Args:
+        scn: The scenario (:class:`~adcc.scenario.Scenario`).
+        kind: The controller type to run it with.
+    """
+    data = scn.model_dump()
+    ctrl = data["controller"]
+    note = []
+    if kind != scn.controller.type:
+        gains = ctrl.get("gains") or {}
+        dropped = [k for k, v in gains.items() if v is not None and k not in DESIGN_GAINS]
+        ctrl["gains"] = {k: v for k, v in gains.items() if v is not None and k in DESIGN_GAINS}
+        if dropped:
+            note.append(f"controller.gains {', '.join(dropped)} of {scn.controller.type} "
+                        "not used")  # fmt: skip
+    ctrl["type"] = kind
+    return data, "; ".join(note)
+
+
+def build_for(scn, kind: str):
+    """The :class:`~adcc.scenario.RunSetup` of ``scn`` run with ``controller.type: kind``.
+
+    A setting of :data:`RESETTABLE` that ``kind`` refuses is put back to its default and the
+    setup built again (only for another type than the scenario's own).
+
+    Args:
+        scn: The scenario (:class:`~adcc.scenario.Scenario`).
+        kind: The controller type to run it with.
+
+    Returns:
+        (the setup, a note of what was changed in the scenario, or "").
+
+    Raises:
+        AdccError: the setup cannot be built for this type.
+    """
+    from adcc.scenario import build_setup, parse_scenario
+
+    data, note = scenario_for(scn, kind)
+    notes = [note] if note else []
+    defaults = type(scn.controller).model_fields
+    while True:
+        try:
+            return build_setup(parse_scenario(data)), "; ".join(notes)
+        except ConfigError as err:
+            key = str(err.field).removeprefix("controller.")
+            if (kind == scn.controller.type or key not in RESETTABLE or key not in defaults
+                    or data["controller"].get(key) == defaults[key].default):  # fmt: skip
+                raise
+            old, default = data["controller"][key], defaults[key].default
+            data["controller"][key] = default
+            notes.append(f"controller.{key}: {old!r} refused by {kind}, ran with the default"
+                         + ("" if default is None else f" {default!r}"))  # fmt: skip
+        except (TypeError, ValueError) as err:  # last-resort guard, as adcc validate's
+            raise ConfigError("scenario", scn.name, f"valid values for {kind} ({err})") from None
+
+
+def _repeat_step(step, p, s, obs, ref, dt, tau, sig, count):
+    """Call the control step ``count`` times; returns the OR of its return codes."""
+    code = 0
+    for _ in range(count):
+        code |= step(p, s, obs, ref, dt, tau, sig)
+    return code
+
+
+#: The step law passed as a first-class function (as the loop receives it): one indirect call
+#: per step, the same for every controller, nothing inlined or hoisted out of the loop.
+_REPEAT = Kernel(
+    types.int64(types.FunctionType(CONTROL_STEP), F8, F8, F8, F8, types.float64, F8, F8,
+                types.int64),
+    _repeat_step,
+)  # fmt: skip
+
+
+def sample_inputs(setup, record, k: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Flat Observation and Reference of a record's instant ``k`` (default: the middle).
+
+    The surface frame and both surface coordinates are recomputed from the recorded tool
+    position; the drives' measured torque is the torque applied over the period before.
+
+    Args:
+        setup: The run's setup (its surface and surface coordinates).
+        record: The run's :class:`~adcc.sim.record.RunRecord` (at least one instant).
+        k: The instant's index.
+    """
+    N = record.t.size
+    k = N // 2 if k is None else int(k)
+    pos = np.asarray(record.position[k], dtype=float)
+    x_c = setup.surface.compute_coordinates(pos)
+    obs = Observation(
+        t=float(record.t[k]), q=record.q[k], qdot=record.qdot[k],
+        force=record.contact_force[k], f_n=float(record.f_n[k]),
+        frame=setup.surface.compute_frame(x_c), x_c=x_c, depth=float(record.delta[k]),
+        position=pos, torque=record.tau_applied[max(k - 1, 0)],
+    )  # fmt: skip
+    x_cd = np.zeros(2)
+    x_cd[np.asarray(setup.coordinate_index)] = record.x_cd[k]
+    ref = Reference(q_d=record.q_d[k], qdot_d=record.qdot_d[k], x_cd=x_cd,
+                    f_nd=float(record.f_nd[k]), depth_d=float(record.depth_d[k]))  # fmt: skip
+    return pack_observation(obs), pack_reference(ref)
+
+
+def measure_step_cost(
+    controller,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    dt: float,
+    batches: int = STEP_BATCHES,
+    calls: int = STEP_CALLS,
+    min_batch_time: float = MIN_BATCH_TIME,
+) -> float:
+    """Median compute time of one control step of ``controller``'s compiled law [µs].
+
+    A compiled function calls the law (:attr:`~adcc.controllers.Controller.step_kernel`,
+    through numba's first-class function type, as the loop does) on a copy of the controller,
+    reset to its initial state before each batch, with the same Observation and Reference
+    every call. Each batch has at least ``calls`` calls and lasts at least ``min_batch_time``
+    [s]; the time of an empty batch (the cost of calling compiled code from Python) is
+    measured just before each batch and subtracted. No Python runs between two steps.
+
+    Args:
+        controller: The controller (not changed).
+        obs: Flat Observation (:func:`adcc.types.pack_observation`).
+        ref: Flat Reference (:func:`adcc.types.pack_reference`).
+        dt: Control period passed to the law [s].
+        batches: Number of timed batches.
+        calls: Fewest calls per batch.
+        min_batch_time: Shortest batch [s].
+    """
+    c = copy.deepcopy(controller)
+    c.reset()
+    s = c.state
+    s0 = s.copy()
+    p = c.params
+    obs = np.ascontiguousarray(obs, dtype=np.float64)
+    ref = np.ascontiguousarray(ref, dtype=np.float64)
+    tau = np.zeros(c.n)
+    sig = np.zeros(c.signal_size)
+    run = _REPEAT.dispatcher
+    step = c.step_kernel.dispatcher
+    dt = float(dt)
+    count = max(int(calls), 1)
+    run(step, p, s, obs, ref, dt, tau, sig, count)  # warm-up (and compile on first use)
+    while count < MAX_STEP_CALLS:
+        s[:] = s0
+        t0 = perf_counter()
+        run(step, p, s, obs, ref, dt, tau, sig, count)
+        if perf_counter() - t0 >= min_batch_time:
+            break
+        count *= 2
+    net, gross = [], []
+    for _ in range(max(int(batches), 1)):
+        s[:] = s0
+        t0 = perf_counter()
+        run(step, p, s, obs, ref, dt, tau, sig, 0)
+        t1 = perf_counter()
+        run(step, p, s, obs, ref, dt, tau, sig, count)
+        t2 = perf_counter()
+        net.append((t2 - t1) - (t1 - t0))
+        gross.append(t2 - t1)
+    per_call = float(np.median(net)) / count
+    if not per_call > 0.0:  # the law is too cheap to tell from the noise of the call cost
+        per_call = float(np.median(gross)) / count
+    return per_call * 1e6
+
+
+def _row_for(scn, kind: str) -> ComparisonRow:
+    """Build, run and time one controller."""
+    from adcc.controllers import CONTROLLERS
+    from adcc.run import run_setup
+
+    knowledge = str(CONTROLLERS[kind].model_knowledge)
+    try:
+        setup, note = build_for(scn, kind)
+    except AdccError as err:
+        return ComparisonRow(kind, "refused", str(err), {}, knowledge, math.nan)
+    knowledge = str(setup.controller.model_knowledge)
+    try:
+        result = run_setup(setup)
+    except SimulationError as err:
+        return ComparisonRow(kind, "diverged", str(err), {}, knowledge, math.nan)
+    rec = result.record
+    cost = math.nan
+    if rec.t.size > 0:
+        obs, ref = sample_inputs(setup, rec)
+        cost = measure_step_cost(setup.controller, obs, ref, 1.0 / scn.simulation.control_rate)
+    metrics = {k: float(result.metrics[k]) for k in METRIC_NAMES if k in result.metrics}
+    if rec.status != "ok":
+        message = f"{rec.reason} at t = {rec.stop_time:.4f} s"
+        return ComparisonRow(kind, "diverged", message, metrics, knowledge, cost, result)
+    return ComparisonRow(kind, "ok", note, metrics, knowledge, cost, result)
+
+
+def describe_scenario(scn) -> str:
+    """One line about a scenario: robot, surface, stiffness knowledge, duration, mode."""
+    robot = scn.robot.model or Path(scn.robot.urdf or "?").name
+    return (f"robot {robot}, surface {scn.surface.shape}, {scn.controller.stiffness} "
+            f"stiffness, {scn.task.duration:g} s, {scn.simulation.mode} mode at "
+            f"{scn.simulation.control_rate:g} Hz, seed {scn.seed}")  # fmt: skip
+
+
+def run_comparison(
+    scn,
+    controllers: list[str],
+    progress: Callable[[ComparisonRow, int, int], None] | None = None,
+) -> Comparison:
+    """Run the scenario once per controller.
+
+    Args:
+        scn: The scenario (:class:`~adcc.scenario.Scenario`).
+        controllers: Registry names (checked here too, see :func:`parse_controllers`).
+        progress: Called after each controller with (its row, rows done, rows total).
+
+    Raises:
+        ConfigError: a name that is not a controller type, or no names.
+    """
+    names = parse_controllers(",".join(controllers))
+    rows = []
+    for i, kind in enumerate(names):
+        row = _row_for(scn, kind)
+        rows.append(row)
+        if progress is not None:
+            progress(row, i + 1, len(names))
+    return Comparison(scn.name, describe_scenario(scn), tuple(rows))
+
+
+def format_row(row: ComparisonRow) -> str:
+    """One line about a row (what ``adcc compare`` prints as it goes)."""
+    if row.status == "refused":
+        return f"{row.controller}: refused: {row.message}"
+    m = row.metrics
+    cost = f"step {row.step_cost_us:.3g} µs"
+    if row.status == "diverged":
+        return f"{row.controller}: diverged: {row.message} ({cost})"
+    text = (f"{row.controller}: ok, force final error {m['force_final_error']:.4g} N "
+            f"(rms {m['force_rms_error']:.4g} N, peak {m['force_peak']:.4g} N), position final "
+            f"error {m['position_final_error'] * 1e3:.4g} mm, max torque "
+            f"{m['max_torque']:.4g} N·m, {cost}")  # fmt: skip
+    return text + (f" ({row.message})" if row.message else "")
+
+
+def _csv_cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, str):
+        return value
+    return repr(float(value))  # shortest text that reads back to the same float
+
+
+def _md_number(value) -> str:
+    return "—" if value is None or not math.isfinite(value) else f"{value:.4g}"
+
+
+def _md_text(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def write_csv(comparison: Comparison, path: Path) -> None:
+    """``comparison.csv``: a header of :data:`COLUMNS`, then one line per controller."""
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(COLUMNS)
+        for row in comparison.rows:
+            values = row.values()
+            w.writerow([_csv_cell(values[c]) for c in COLUMNS])
+
+
+def write_markdown(comparison: Comparison, path: Path) -> None:
+    """``comparison.md``: the table of :data:`TABLE_COLUMNS` (4 significant digits)."""
+    head = [f"{c} [{UNITS[c]}]" if c in UNITS else c for c in TABLE_COLUMNS]
+    lines = [
+        f"# Controllers compared: {comparison.scenario}",
+        "",
+        f"{comparison.description}; one run per controller (`adcc compare`).",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    notes = []
+    for row in comparison.rows:
+        values = row.values()
+        cells = []
+        for c in TABLE_COLUMNS:
+            if c == "status":
+                ok = row.status == "ok"
+                cells.append(row.status if ok else f"{row.status}: {_md_text(row.message)}")
+            elif c in ("controller", "model_knowledge"):
+                cells.append(_md_text(values[c]))
+            elif c == "step_cost_us" or row.status == "ok":
+                cells.append(_md_number(values[c]))
+            else:  # the metrics of a run that stopped early describe no finished task
+                cells.append("—")
+        lines.append("| " + " | ".join(cells) + " |")
+        if row.status == "ok" and row.message:
+            notes.append(f"* {row.controller}: {row.message}")
+    lines += [
+        "",
+        "Errors: final = mean over the last 10 % of the run, position error ‖x_c − x_cd‖ on "
+        "the surface; max_torque: the largest commanded |τ_i|; step_cost_us: median compute "
+        "time of one control step of the controller's compiled law on this machine. All "
+        "metrics (and the full messages) are in comparison.csv.",
+    ]
+    if notes:
+        lines += ["", "Changed in the scenario for a controller:", "", *notes]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
+    """Overlay figures of every controller that ran (:data:`FIGURES`); returns their names.
+
+    A diverged run is drawn up to its stop (a dotted vertical line marks it); the vertical
+    range then follows the runs that finished, so that a blow-up does not flatten them.
+
+    Args:
+        comparison: The comparison.
+        folder: Where to write the PNG files.
+    """
+    from adcc.plots import _pyplot, _save, envelope
+
+    plt = _pyplot()
+    folder = Path(folder)
+    ran = [(i, row) for i, row in enumerate(comparison.rows) if row.result is not None
+           and row.result.record.t.size > 0]  # fmt: skip
+    if not ran:
+        return []
+
+    def rated(row):
+        setup = row.result.setup
+        value = setup.gains.get("rated_torque", setup.robot.rated_torque)
+        return np.asarray(value, dtype=float)
+
+    series = {
+        "compare-force.png": (lambda r: r.f_n, "normal force $f_n$ [N]", "normal force"),
+        "compare-position.png": (
+            lambda r: np.linalg.norm(r.x_c - r.x_cd, axis=1) * 1e3,
+            r"position error $\|x_c - x_{cd}\|$ [mm]", "position error on the surface",
+        ),
+        "compare-torque.png": (
+            None, r"$\max_i |\tau_i| / \tau_{rated,i}$ [-]", "largest joint torque / rated",
+        ),
+    }  # fmt: skip
+    names = []
+    for name in FIGURES:
+        get, ylabel, title = series[name]
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        ok_lo, ok_hi = math.inf, -math.inf
+        clipped = False
+        for i, row in ran:
+            r = row.result.record
+            y = np.max(np.abs(r.tau) / rated(row), axis=1) if get is None else get(r)
+            label = row.controller
+            stop = float(r.t[-1] if r.stop_time is None else r.stop_time)
+            if row.status != "ok":
+                label += f" (diverged at t = {stop:.4f} s)"
+            ax.plot(*envelope(r.t, y), color=f"C{i % 10}", lw=1.1, label=label)
+            if row.status == "ok":
+                ok_lo, ok_hi = min(ok_lo, float(np.min(y))), max(ok_hi, float(np.max(y)))
+            else:
+                ax.axvline(stop, color=f"C{i % 10}", ls=":", lw=1.0)
+                clipped = True
+        if name == "compare-force.png":
+            r = max((row.result.record for _, row in ran), key=lambda rec: rec.t.size)
+            ax.plot(*envelope(r.t, r.f_nd), "k--", lw=1.5, label="wanted $f_{nd}$")
+            ok_lo, ok_hi = min(ok_lo, float(np.min(r.f_nd))), max(ok_hi, float(np.max(r.f_nd)))
+        if name == "compare-torque.png":
+            ax.axhline(1.0, color="k", ls="--", lw=1.0, label="rated torque")
+            ok_lo, ok_hi = min(ok_lo, 0.0), max(ok_hi, 1.0)
+        if clipped and ok_hi > ok_lo:
+            pad = 0.1 * (ok_hi - ok_lo)
+            ax.set_ylim(ok_lo - pad, ok_hi + pad)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{comparison.scenario}: {title}")
+        ax.legend(loc="best", fontsize=8)
+        ax.grid(True, alpha=0.3)
+        names.append(_save(fig, folder, name))
+    return names
+
+
+def write_comparison(comparison: Comparison, out_dir: str | Path, plots: bool = True) -> list[Path]:
+    """Write ``comparison.csv``, ``comparison.md`` and (``plots``) the figures into a folder.
+
+    Everything is written into a temporary folder beside ``out_dir`` first and then moved in
+    with :func:`os.replace`; the files of an earlier comparison that this one does not write
+    (the figures after ``plots=False``) are removed, so the folder holds one comparison.
+
+    Args:
+        comparison: The comparison (:func:`run_comparison`).
+        out_dir: The output folder (created if needed).
+        plots: Write the figures of :data:`FIGURES`.
+
+    Returns:
+        The paths written.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ConfigError("--out", str(out), "a folder (an existing file is in the way)")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
+    try:
+        write_csv(comparison, tmp / "comparison.csv")
+        write_markdown(comparison, tmp / "comparison.md")
+        names = list(DATA_FILES)
+        if plots:
+            names += plot_comparison(comparison, tmp)
+        out.mkdir(parents=True, exist_ok=True)
+        written = []
+        for name in names:
+            os.replace(tmp / name, out / name)
+            written.append(out / name)
+        for stale in set(FIGURES) - set(names):
+            (out / stale).unlink(missing_ok=True)
+        return written
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
