@@ -164,3 +164,22 @@ def test_the_baselines_run_in_continuous_mode(controller):
     assert result.record.status == "ok", result.record.reason
     if controller != "pd_gravity":
         assert result.metrics["force_final_error"] < 0.2
+
+
+ALL_ARMS = ("planar2-line-known-stiffness", "planar3-line-known-stiffness",
+            "ur5-plane-known-stiffness", "panda-plane-known-stiffness")  # fmt: skip
+
+
+@pytest.mark.parametrize("scenario", ALL_ARMS)
+@pytest.mark.parametrize("controller", sorted(CONTROLLERS))
+def test_every_default_design_holds_every_arm_of_the_registry(scenario, controller):
+    """Each controller's default gains (nominal model for the model-based ones) on each arm of
+    the registry: the run stays in contact, within the drives' ratings and without torque
+    chatter (per-period torque steps below 0.5 N·m in the second half)."""
+    data = short_scenario(scenario, {"controller.type": controller}, 3.0)
+    result = run_setup(build_setup(parse_scenario(data)))
+    rec, m = result.record, result.metrics
+    assert rec.status == "ok", rec.reason
+    assert m["contact_lost_time"] == 0.0 and m["saturation_time"] == 0.0
+    assert (np.abs(rec.tau) <= result.setup.robot.rated_torque).all()
+    assert np.abs(np.diff(rec.tau, axis=0))[rec.t.size // 2 :].max() < 0.5
