@@ -183,3 +183,40 @@ def test_every_default_design_holds_every_arm_of_the_registry(scenario, controll
     assert m["contact_lost_time"] == 0.0 and m["saturation_time"] == 0.0
     assert (np.abs(rec.tau) <= result.setup.robot.rated_torque).all()
     assert np.abs(np.diff(rec.tau, axis=0))[rec.t.size // 2 :].max() < 0.5
+
+
+def test_the_disturbance_observer_holds_each_joint_and_helps_where_adaptation_cannot():
+    """dob_decentralized (the paper's servo + a per-joint DOB): at rest at the end of a
+    constant-load run each observer's d̂_i equals −τ_i, the torque its drive holds (m̄ q̈ = τ + d
+    with q̈ = 0); on the sine-disturbance scenario, where adaptation does not help
+    (docs/adaptation.md), the observer cuts the final force error by more than 4× (5 s)."""
+    setup = setup_for("ur5-plane-known-stiffness", "dob_decentralized")
+    rec = run_setup(setup).record
+    d_hat = rec.signals["dob.disturbance_estimate"]
+    np.testing.assert_allclose(d_hat[-1], -rec.tau_applied[-1], atol=0.02 * 150.0 / 100)
+    errors = {c: run_setup(setup_for("ur5-plane-sine-disturbance", c)).metrics["force_final_error"]
+              for c in ("adaptive_decentralized", "dob_decentralized")}  # fmt: skip
+    assert errors["dob_decentralized"] < 0.25 * errors["adaptive_decentralized"], errors
+
+
+def test_the_disturbance_observer_is_decentralized():
+    """τ_i and joint i's states depend only on joint i's signals, and on its own drive's τ_m,i."""
+    setup = setup_for("ur5-plane-known-stiffness", "dob_decentralized", duration=0.05)
+    ctrl = setup.controller
+    n = setup.robot.nq
+    rng = np.random.default_rng(5)
+    q, v = setup.q0 + 0.01 * rng.standard_normal(n), 0.1 * rng.standard_normal(n)
+    torque = rng.uniform(-5.0, 5.0, n)
+    ref = make_reference(setup.q0, np.zeros(n))
+    base = copy.deepcopy(ctrl)
+    tau = base.compute(make_observation(0.0, q, v, torque=torque), ref, 1e-3).tau
+    for j in range(n):
+        for which in range(3):
+            qq, vv, tt = q.copy(), v.copy(), torque.copy()
+            (qq, vv, tt)[which][j] += 0.05
+            other = copy.deepcopy(ctrl)
+            tau_p = other.compute(make_observation(0.0, qq, vv, torque=tt), ref, 1e-3).tau
+            keep = np.arange(n) != j
+            np.testing.assert_array_equal(tau_p[keep], tau[keep])
+            assert tau_p[j] != tau[j] or which == 2  # τ_m,j acts through the observer's state
+            np.testing.assert_array_equal(other.state[-n:][keep], base.state[-n:][keep])

@@ -600,7 +600,9 @@ def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray
                               control_period=1.0 / scn.simulation.control_rate,
                               stiffness=stiffness, stiffness_known=known,
                               q0=np.asarray(q0, float), model=model,
-                              model_name=model_name)  # fmt: skip
+                              model_name=model_name,
+                              holding_torque=None if holding is None else np.asarray(holding),
+                              )  # fmt: skip
     controller = cls.from_design(design)
     controller.model_name = model_name
     return controller, used

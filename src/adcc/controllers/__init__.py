@@ -8,6 +8,7 @@ from adcc.controllers.admittance import AdmittanceController
 from adcc.controllers.computed_torque import ComputedTorqueController
 from adcc.controllers.controller import Controller
 from adcc.controllers.design import ControllerDesign
+from adcc.controllers.dob import DOBDecentralizedController
 from adcc.controllers.gains import (
     AdaptiveGains,
     GainRules,
@@ -36,6 +37,7 @@ CONTROLLERS: dict[str, type[Controller]] = {
         HybridController,
         ParallelController,
         AdmittanceController,
+        DOBDecentralizedController,
     )
 }
 
@@ -48,6 +50,7 @@ __all__ = [
     "ComputedTorqueController",
     "Controller",
     "ControllerDesign",
+    "DOBDecentralizedController",
     "GainRules",
     "HybridController",
     "ImpedanceController",

@@ -33,6 +33,8 @@ class ControllerDesign:
         model: The controller's own model of the arm (a :class:`~adcc.robots.Robot`), for a
             controller whose ``needs_model`` is true; None otherwise.
         model_name: ``"exact"`` or ``"nominal"`` (what ``model`` is), or None.
+        holding_torque: The torque (n,) [N·m] each drive measured it holds at q0 (the bumpless
+            start), or None.
     """
 
     gains: AdaptiveGains
@@ -44,3 +46,4 @@ class ControllerDesign:
     q0: np.ndarray
     model: object = None
     model_name: str | None = None
+    holding_torque: np.ndarray | None = None

@@ -1,0 +1,176 @@
+"""``dob_decentralized``: the paper's servo with a per-joint disturbance observer.
+
+Each joint treats everything but its own inertia as a disturbance, m̄_i q̈_i = τ_i + d_i
+(gravity, coupling, contact, friction, the plant's disturbance), and estimates it from its own
+encoder and the torque its drive reports it applied (Ohnishi, Shibata & Murakami 1996):
+
+    d̂_i = z_i + L m̄_i q̇_i,     ż_i = −L z_i − L (L m̄_i q̇_i + τ_m,i),
+
+so that d/dt d̂_i = L (d_i − d̂_i): a first-order low-pass of d_i with bandwidth L. The torque is
+τ_i = τ_servo,i − d̂_i, with τ_servo,i the paper's servo ((3.5), (3.13)–(3.16), the sampled
+remedies of derivation §6) acting on what the observer leaves; the total is limited to ±τ_max.
+This is the structure of Yang, Fukushima & Qin (IEEE TCST 20(5), 2012): a disturbance observer
+plus an adaptive robust sliding term; here the sliding term is the paper's own, so it is also
+"the paper's servo with a disturbance observer" — still decentralized and model-free (m̄_i is
+the drive's identified inertia).
+
+Design: L = ω (the servo's bandwidth, 0.05/T: the observer does not outrun the loop it serves;
+a faster observer with m̄_i = M_ii against the coupled inertia is not covered by any check
+here). Bumpless start: d̂_i(t0) = −τ_h,i (the holding torque the drive measured: at rest
+d_i = −τ_i), and the servo starts from zero (∫e1(t0) = 0, ρ̂ at its floor), so that the first
+torque is τ_h. The servo's anti-windup looks at its own part; with a rate limit it is told the
+servo's share of the applied torque (τ_m,i + d̂_i).
+
+Parameters: those of :class:`AdaptiveDecentralizedController`, then ``m̄ (n), L (n)``; state:
+the servo's (8 per joint), then ``z (n)``; signals: the servo's and ``disturbance_estimate``
+(n) [N·m].
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from adcc._jit import jit, kernel
+from adcc.controllers import adaptive_law as law
+from adcc.controllers.adaptive_decentralized import (
+    JP,
+    JS,
+    AdaptiveDecentralizedController,
+    _put_signals,
+)
+from adcc.controllers.gains import AdaptiveGains
+from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+from adcc.types import obs_torque
+
+
+@jit
+def _observer(p, s, obs, i, n):
+    """(d̂_i [N·m], ż_i) of joint i from its state, its q̇_i and its drive's τ_m,i."""
+    k = 1 + JP * n
+    mbar = p[k + i]
+    gain = p[k + n + i]
+    z = s[JS * n + i]
+    v = obs[1 + n + i]
+    d_hat = z + gain * mbar * v
+    rate = -gain * z - gain * (gain * mbar * v + obs[obs_torque(n) + i])
+    return d_hat, rate
+
+
+@kernel(CONTROL_STEP)
+def dob_step(p, s, obs, ref, dt, tau, sig):
+    """Sampled step (signature CONTROL_STEP)."""
+    n = int(p[0])
+    m = obs_torque(n)
+    out = np.empty(law.JOINT_OUTPUT)
+    ds = np.empty(JS)
+    for i in range(n):
+        jp = p[1 + JP * i : 1 + JP * (i + 1)]
+        js = s[JS * i : JS * (i + 1)]
+        d_hat, rate = _observer(p, s, obs, i, n)
+        law.joint_step(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i],
+                       obs[m + i] + d_hat, dt, out, ds)  # fmt: skip
+        limit = jp[27]
+        tau[i] = min(max(out[0] - d_hat, -limit), limit)
+        s[JS * n + i] += dt * rate
+        if sig.size > 0:
+            _put_signals(sig, i, n, out, js)
+            sig[10 * n + i] = d_hat
+    return 0
+
+
+@kernel(CONTROL_OUTPUT)
+def dob_output(p, s, obs, ref, tau, sig):
+    """Torque at the current state (signature CONTROL_OUTPUT)."""
+    n = int(p[0])
+    m = obs_torque(n)
+    out = np.empty(law.JOINT_OUTPUT)
+    for i in range(n):
+        jp = p[1 + JP * i : 1 + JP * (i + 1)]
+        js = s[JS * i : JS * (i + 1)]
+        d_hat, _ = _observer(p, s, obs, i, n)
+        law.joint_output(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i],
+                         obs[m + i] + d_hat, out)  # fmt: skip
+        limit = jp[27]
+        tau[i] = min(max(out[0] - d_hat, -limit), limit)
+        if sig.size > 0:
+            _put_signals(sig, i, n, out, js)
+            sig[10 * n + i] = d_hat
+    return 0
+
+
+@kernel(CONTROL_DERIVATIVE)
+def dob_derivative(p, s, obs, ref, ds):
+    """State derivative (signature CONTROL_DERIVATIVE)."""
+    n = int(p[0])
+    m = obs_torque(n)
+    out = np.empty(law.JOINT_OUTPUT)
+    for i in range(n):
+        jp = p[1 + JP * i : 1 + JP * (i + 1)]
+        js = s[JS * i : JS * (i + 1)]
+        q, v, qd, vd = obs[1 + i], obs[1 + n + i], ref[i], ref[n + i]
+        d_hat, rate = _observer(p, s, obs, i, n)
+        law.joint_output(jp, js, q, v, qd, vd, obs[m + i] + d_hat, out)
+        law.joint_rates(jp, js, q, v, qd, vd, out[2], out[3], out[5] > 0.0,
+                        ds[JS * i : JS * (i + 1)])  # fmt: skip
+        ds[JS * n + i] = rate
+    return 0
+
+
+class DOBDecentralizedController(AdaptiveDecentralizedController):
+    """The paper's servo plus a per-joint disturbance observer (module docstring).
+
+    Args:
+        gains: The servo's gains.
+        inertia: m̄ (n,) [kg·m²] of the observers (the drives' identified inertias).
+        bandwidth: L (n,) [1/s].
+        disturbance0: d̂(t0) (n,) [N·m] (the bumpless start: −τ_h).
+    """
+
+    name = "dob_decentralized"
+    namespace = "dob"
+    step_kernel = dob_step
+    output_kernel = dob_output
+    derivative_kernel = dob_derivative
+    signal_units: ClassVar[dict[str, str]] = {
+        **AdaptiveDecentralizedController.signal_units,
+        "disturbance_estimate": "N·m",
+    }
+
+    @classmethod
+    def from_design(cls, design) -> DOBDecentralizedController:
+        """The per-joint design's gains, L = ω, the observer started on the holding torque."""
+        g = design.gains
+        n = g.n
+        fields = {f: getattr(g, f) for f in AdaptiveGains.__dataclass_fields__}
+        beta0 = g.beta0.copy()
+        if np.isfinite(g.gain_limit).all():  # the floor only: the observer holds the load
+            beta0[:, 0] = np.minimum(np.sqrt(g.epsilon0 * g.gain_limit), g.upper_beta[:, 0])
+        fields.update(beta0=beta0, integral0=np.zeros(n))
+        hold = np.zeros(n) if design.holding_torque is None else design.holding_torque
+        omega = 0.05 / design.control_period
+        return cls(AdaptiveGains(**fields), design.rough_inertia, np.full(n, omega), -hold)
+
+    def __init__(self, gains: AdaptiveGains, inertia, bandwidth, disturbance0):
+        self.observer_inertia = np.asarray(inertia, dtype=float)
+        self.observer_bandwidth = np.asarray(bandwidth, dtype=float)
+        self.disturbance0 = np.asarray(disturbance0, dtype=float)
+        super().__init__(gains)
+
+    def compute_params(self) -> np.ndarray:
+        return np.concatenate([super().compute_params(), self.observer_inertia,
+                               self.observer_bandwidth])  # fmt: skip
+
+    def compute_initial_state(self) -> np.ndarray:
+        return np.concatenate([super().compute_initial_state(), self.disturbance0])  # q̇ = 0
+
+    def signal_shapes(self) -> dict[str, tuple[int, ...]]:
+        return {**super().signal_shapes(), "disturbance_estimate": (self.n,)}
+
+    def compute_initial_torque(self) -> np.ndarray:
+        """τ at t0 with e = 0 and q̇ = 0: the servo's part minus d̂(t0) [N·m]."""
+        return super().compute_initial_torque() - self.disturbance0
+
+    def _joint_states(self) -> np.ndarray:
+        return self.state[: JS * self.n].reshape(self.n, JS)
