@@ -42,8 +42,19 @@ def apply_edits(data: dict, edits: dict | None) -> dict:
 
 
 def short_scenario(base: str = PLANAR2, edits: dict | None = None, duration: float = 0.3) -> dict:
-    """A shipped scenario shortened to ``duration`` seconds, then edited."""
-    return apply_edits(load_shipped(base), {"task.duration": duration, **(edits or {})})
+    """A shipped scenario shortened to ``duration`` seconds, then edited.
+
+    A ``line`` path is shortened with the task, at the shipped speed (10 cm in 50 ms would be
+    a run no arm could make, which adcc.plausibility reports).
+    """
+    data = load_shipped(base)
+    task = data["task"]
+    path = task.get("path", {})
+    if path.get("profile") == "line" and duration < task["duration"]:
+        scale = duration / task["duration"]
+        path["end"] = [a + scale * (b - a) for a, b in zip(path["start"], path["end"],
+                                                          strict=True)]  # fmt: skip
+    return apply_edits(data, {"task.duration": duration, **(edits or {})})
 
 
 def write_yaml(path: Path, data) -> Path:

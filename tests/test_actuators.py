@@ -494,8 +494,7 @@ def test_bad_actuators_are_one_line_config_errors(edits, field, needles, tmp_pat
     data = merge_updates(short_scenario(PLANAR2, duration=0.1), copy.deepcopy(edits))
     with pytest.raises(ConfigError) as info:
         build_setup(parse_scenario(data))
-    # a value of the wrong type is named by pydantic's union member after the field
-    # (``actuators.torque_limit.literal['urdf']``), like every union field of the scenario
+    # the field is the user's key path (no pydantic union member such as ``literal['urdf']``)
     assert info.value.field.startswith(field)
     message = str(info.value)
     assert "\n" not in message and message.startswith(field)

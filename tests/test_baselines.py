@@ -22,7 +22,7 @@ from conftest import short_scenario
 
 #: The registry names issue 8 fixes that exist so far (a contract).
 NAMES = ("adaptive_decentralized", "pid", "pd", "pd_gravity", "computed_torque", "impedance",
-         "hybrid", "parallel", "admittance")  # fmt: skip
+         "hybrid", "parallel", "admittance", "adaptive_position", "dob_decentralized")  # fmt: skip
 #: Final force error bound [N] on the shipped planar2 / UR5 known-stiffness scenarios (10 N
 #: wanted; payload and disturbance in the plant, exact model for the model-based ones):
 #: docs/controllers.md. PD and PD + gravity are checked against their static equilibrium.
@@ -180,9 +180,13 @@ def test_every_default_design_holds_every_arm_of_the_registry(scenario, controll
     result = run_setup(build_setup(parse_scenario(data)))
     rec, m = result.record, result.metrics
     assert rec.status == "ok", rec.reason
-    assert m["contact_lost_time"] == 0.0 and m["saturation_time"] == 0.0
+    assert m["saturation_time"] == 0.0
     assert (np.abs(rec.tau) <= result.setup.robot.rated_torque).all()
     assert np.abs(np.diff(rec.tau, axis=0))[rec.t.size // 2 :].max() < 0.5
+    if CONTROLLERS[controller].uses_contact:
+        assert m["contact_lost_time"] == 0.0
+    else:  # a position servo planned without the contact holds the tool on the surface
+        assert m["force_final_error"] > 0.5 * rec.f_nd[-1]
 
 
 def test_the_disturbance_observer_holds_each_joint_and_helps_where_adaptation_cannot():
@@ -220,3 +224,18 @@ def test_the_disturbance_observer_is_decentralized():
             np.testing.assert_array_equal(tau_p[keep], tau[keep])
             assert tau_p[j] != tau[j] or which == 2  # τ_m,j acts through the observer's state
             np.testing.assert_array_equal(other.state[-n:][keep], base.state[-n:][keep])
+
+
+def test_a_position_servo_is_planned_without_the_contact_and_refused_without_k_f():
+    """adaptive_position: its reference keeps the tool on the surface (δ_d = 0) while f_nd is
+    the task's; with unknown stiffness it is refused (no force loop, no generator)."""
+    from adcc.exceptions import ConfigError
+
+    setup = setup_for("ur5-plane-known-stiffness", "adaptive_position", duration=0.5)
+    np.testing.assert_array_equal(setup.reference.trajectory.depth_d, 0.0)
+    rows = setup.reference.compute_rows(np.array([0.5]))
+    assert rows[0, -2] == pytest.approx(setup.force.compute(0.5))  # f_nd of the task
+    data = short_scenario("ur5-plane-unknown-stiffness", {"controller.type": "adaptive_position"},
+                          0.5)  # fmt: skip
+    with pytest.raises(ConfigError, match="pure position servo"):
+        build_setup(parse_scenario(data))

@@ -461,11 +461,13 @@ def pd_run(tmp_path_factory):
 
 
 def test_pd_run_writes_no_adaptive_estimates(pd_run):
+    """A PD without gravity compensation presses far harder than wanted: the run is written,
+    with a warning about the peak and one line saying why it is implausible (exit code 4)."""
     rc, stdout, stderr, out = pd_run
-    assert rc == 0, stderr
-    # a PD without gravity compensation presses far harder than wanted: the one warning
-    assert [ln for ln in stderr.splitlines() if "peaked" not in ln] == [], stderr
-    assert "peaked" in stderr
+    assert rc == 4, stderr
+    lines = stderr.splitlines()
+    assert len(lines) == 2 and "peaked" in lines[0], stderr
+    assert lines[1].startswith("adcc: implausible: planar2-line-known-stiffness: the force ends")
     assert "force final error" in stdout
     assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
     for name in FIGURES:
@@ -475,7 +477,9 @@ def test_pd_run_writes_no_adaptive_estimates(pd_run):
 def test_pd_run_outputs(pd_run):
     _, _, _, out = pd_run
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["status"] == "ok"
+    assert metrics["status"] == "implausible"
+    assert len(metrics["implausible_reasons"]) == 1
+    assert metrics["force_final_error"] > 3.0  # more than the wanted force (3.1 N) at the end
     assert metrics["controller"] == "pd"
     for name in METRIC_NAMES:
         assert math.isfinite(metrics[name]), name
@@ -496,7 +500,7 @@ def test_switching_controller_removes_the_stale_estimates_figure(make_scenario, 
     assert main(["run", str(adaptive), "--out", str(out), "--quiet"]) == 0
     assert (out / "adaptive_estimates.png").exists()
     pd = make_scenario(edits={"controller.type": "pd"}, duration=0.05, filename="pd.yaml")
-    assert main(["run", str(pd), "--out", str(out), "--quiet"]) == 0
+    assert main(["run", str(pd), "--out", str(out), "--quiet"]) in (0, 4)  # 4: implausible
     assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
 
 

@@ -28,7 +28,9 @@ from conftest import PLANAR2, short_scenario, write_yaml
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 DURATION = 0.3  # [s]
 #: The controllers every test compares (both exist from the start of the registry).
-PAIR = ("adaptive_decentralized", "pd")
+PAIR = ("adaptive_decentralized", "pid")
+#: Statuses of a run that went to its end (a PD is "implausible": it misses the force).
+FINISHED = ("ok", "implausible")
 #: Gains that make planar2 blow up within a few periods, without the drives' limits and the
 #: coupling check (as in tests/test_cli.py).
 DIVERGING = {"controller.type": "pd", "controller.gains": {"kp": 1.0e9, "kd": 1.0e3},
@@ -209,7 +211,7 @@ def test_refused_row_and_controllers_taken_from_the_registry(tmp_path, monkeypat
     assert refused["model_knowledge"] == "full model"
     assert all(refused[k] == "" for k in (*METRIC_NAMES, "step_cost_us"))
     # the same law under another name: the same run
-    assert pd["status"] == again["status"] == "ok"
+    assert pd["status"] == again["status"] and pd["status"] in FINISHED
     for key in METRIC_NAMES:
         if key not in TIMING:
             assert pd[key] == again[key], key
@@ -223,12 +225,12 @@ def test_adaptation_off_is_reset_for_a_type_that_refuses_it(tmp_path):
                                     "controller.gains": {"gamma": 0.05}}, duration=0.1)  # fmt: skip
     path = write_yaml(tmp_path / "s.yaml", data)
     out = tmp_path / "out"
-    rc, _, stderr = call(["compare", str(path), "--controllers", ",".join(PAIR), "--out",
-                          str(out), "--no-plots", "--quiet"])  # fmt: skip
+    rc, _, stderr = call(["compare", str(path), "--controllers", "adaptive_decentralized,pd",
+                          "--out", str(out), "--no-plots", "--quiet"])  # fmt: skip
     assert rc == 0, stderr
     own, pd = read_csv(out)
     assert own["status"] == "ok" and own["message"] == ""
-    assert pd["status"] == "ok"
+    assert pd["status"] in FINISHED
     assert "controller.adaptation: 'off' refused by pd, ran with the default 'on'" in pd["message"]
     assert "gamma" in pd["message"]
 
@@ -245,7 +247,7 @@ def test_a_model_is_dropped_for_a_type_without_one(tmp_path):
                           "--quiet"])  # fmt: skip
     assert rc == 0, stderr
     own, pd = read_csv(out)
-    assert own["status"] == pd["status"] == "ok", (own, pd)
+    assert own["status"] == "ok" and pd["status"] in FINISHED, (own, pd)
     assert own["message"] == ""
     assert pd["message"].endswith("controller.model: 'exact' refused by pd, ran with the default")
 

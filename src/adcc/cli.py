@@ -1,17 +1,20 @@
-"""Command-line interface: ``adcc run | validate | robots | compare | study residual``.
+"""Command-line interface: ``adcc run | validate | robots | compare | sweep | study residual``.
 
 Bad input (any :class:`adcc.AdccError`) prints one line ``adcc: error: …`` on stderr and exits
-with code 2, without a traceback and without writing into the output folder. A run that
-diverges is a result: its folder is written (``"status": "diverged"`` in metrics.json), one
-line ``adcc: diverged: …`` is printed and the exit code is 3. ``adcc compare`` exits 0 when
-the comparison is written, even if some controllers were refused or diverged (their rows say
-so).
+with code 2, without a traceback and without writing into the output folder. A run that diverges
+is a result: its folder is written (``"status": "diverged"`` in metrics.json), one line ``adcc:
+diverged: …`` is printed and the exit code is 3. A run that finishes but that a real arm could
+not have made (:mod:`adcc.plausibility`) is written with ``"status": "implausible"``, one line
+``adcc: implausible: …`` per reason, exit code 4. ``adcc compare`` exits 0 when the comparison
+is written, even if some controllers were refused or diverged (their rows say so). ``adcc
+sweep`` exits 0 when the sweep is done and its summaries are written, whatever the runs'
+statuses (failed runs are rows); interrupted (Ctrl-C) it exits 130, and the same command resumes
+it.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -22,6 +25,8 @@ from adcc.exceptions import AdccError
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
+EXIT_IMPLAUSIBLE = 4
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--out", help="output folder (default runs/<scenario name>/)")
     p_run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p_run.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p_run.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                       help="override a scenario field, e.g. --set task.duration=2.0 (the "
+                       "value is read as YAML; repeatable)")  # fmt: skip
 
     p_val = sub.add_parser("validate", help="check a scenario file without running it")
     p_val.add_argument("scenario", help="scenario YAML file")
@@ -56,6 +64,22 @@ def build_parser() -> argparse.ArgumentParser:
     p_cmp.add_argument("--out", help="output folder (default runs/<scenario name>-compare/)")
     p_cmp.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p_cmp.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+    p_sw = sub.add_parser(
+        "sweep",
+        help="run a scenario over a grid and random draws; write results.parquet, summaries",
+    )
+    p_sw.add_argument("sweep", help="sweep YAML file (base, grid, random, controllers)")
+    p_sw.add_argument("--out", help="output folder (default runs/<sweep file name>/)")
+    p_sw.add_argument("--workers", help="local worker processes (default: the cores; with "
+                      "--scheduler local, the LocalCluster's workers)")  # fmt: skip
+    p_sw.add_argument("--scheduler", metavar="ADDRESS|local",
+                      help="run on a Dask cluster: a scheduler's address, or local to start a "
+                      "LocalCluster")  # fmt: skip
+    p_sw.add_argument("--keep-timeseries", action="store_true",
+                      help="keep each run's time series (series/<point_id>.npz)")  # fmt: skip
+    p_sw.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p_sw.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
     p_study = sub.add_parser("study", help="run a scenario over a grid of parameters")
     study_sub = p_study.add_subparsers(dest="study", required=True)
@@ -99,16 +123,11 @@ class _Progress:
 
 
 def _check_out(out: Path) -> None:
-    """Refuse an output folder that cannot be created, before any time is spent."""
-    from adcc.exceptions import ConfigError
+    """Refuse an output folder that cannot take a result, before any time is spent (a folder is
+    made where it would be written, and removed: :func:`adcc.run.check_out_dir`)."""
+    from adcc.run import check_out_dir
 
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", str(out), "a folder (an existing file is in the way)")
-    parent = out.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise ConfigError("--out", str(out), "a folder that can be created and written")
+    check_out_dir(out)
 
 
 def _cmd_run(args) -> int:
@@ -118,7 +137,8 @@ def _cmd_run(args) -> int:
 
     if cache_is_cold() and not args.quiet:
         sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
-    setup = validate_file(args.scenario)
+    setup = _setup_with_overrides(args.scenario, args.set) if args.set else \
+        validate_file(args.scenario)  # fmt: skip
     name = setup.scenario.name
     out = Path(args.out) if args.out else Path("runs") / name
     _check_out(out)
@@ -156,10 +176,16 @@ def _cmd_run(args) -> int:
     wanted = float(np.max(rec.f_nd)) if rec.f_nd.size else 0.0
     if m.get("force_peak", 0.0) > 1.25 * wanted + 1.0:
         k = int(np.argmax(rec.f_n))
+        first = rec.t[k] < float(rec.info.get("approach_time", 0.0)) + 0.5
+        cause = (
+            "a hard first contact: a slower task.approach"
+            if first
+            else "the controller does not hold the wanted force, or the load changed"
+        )
         sys.stderr.write(
             f"adcc: warning: the normal force peaked at {m['force_peak']:.4g} N at t = "
             f"{rec.t[k]:.3f} s, above 1.25 × the largest wanted force ({wanted:.4g} N) + 1 N "
-            "(a hard first contact: a slower task.approach, or a load change)\n"
+            f"({cause})\n"
         )
     if m.get("saturation_time", 0.0) > 0.0:
         sys.stderr.write(
@@ -181,7 +207,42 @@ def _cmd_run(args) -> int:
             "(controller.generator.variant: estimated_stiffness or integral removes it)"
         )
     print(f"wrote {out}/")
+    if result.implausible:
+        for reason in result.implausible:
+            sys.stderr.write(f"adcc: implausible: {name}: {reason}\n")
+        return EXIT_IMPLAUSIBLE
     return EXIT_OK
+
+
+def _setup_with_overrides(path: str, assignments: list[str]):
+    """The setup of a scenario file with ``--set dotted.field=value`` overrides applied.
+
+    Raises:
+        ConfigError: a bad assignment, file or field (before anything is simulated).
+    """
+    import yaml
+
+    from adcc.exceptions import ConfigError
+    from adcc.scenario import build_setup, load_yaml, parse_scenario
+    from adcc.sweep.spec import apply_overrides, parse_assignment
+
+    overrides = dict(parse_assignment(text) for text in assignments)  # the last one wins
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("scenario", str(p), "an existing YAML file")
+    try:
+        data = load_yaml(p.read_text())
+    except yaml.YAMLError:
+        raise ConfigError("scenario", str(p), "valid YAML") from None
+    if not isinstance(data, dict):
+        raise ConfigError("scenario", type(data).__name__, "a mapping of fields")
+    scn = parse_scenario(apply_overrides(data, overrides))
+    try:
+        return build_setup(scn)
+    except AdccError:
+        raise
+    except (TypeError, ValueError) as err:  # pragma: no cover - last-resort guard
+        raise ConfigError("scenario", str(path), f"valid values ({err})") from None
 
 
 def _cmd_validate(args) -> int:
@@ -251,6 +312,83 @@ def _cmd_compare(args) -> int:
     return EXIT_OK
 
 
+def _parse_workers(text: str | None) -> int | None:
+    from adcc.exceptions import ConfigError
+
+    if text is None:
+        return None
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ConfigError("--workers", text, "an integer >= 1")
+    return n
+
+
+def _cmd_sweep(args) -> int:
+    import contextlib
+
+    from adcc._jit import cache_is_cold
+    from adcc.exceptions import ConfigError
+    from adcc.sweep import check_builds, expand, load_sweep, run_sweep
+    from adcc.sweep.execute import SweepProgress, dask_client, default_workers
+
+    workers = _parse_workers(args.workers)
+    if workers is not None and args.scheduler not in (None, "local"):
+        raise ConfigError("--workers", args.workers, "no --workers with a scheduler's address",
+                          hint="the cluster has its own workers")  # fmt: skip
+    spec = load_sweep(args.sweep)
+    runs = expand(spec)  # every point validated before anything runs
+    check_builds(runs)  # and the first one of each controller built
+    out = Path(args.out) if args.out else Path("runs") / spec.name
+    _check_out(out)
+    points = len({r.point for r in runs})
+    where = (f"Dask scheduler {args.scheduler}" if args.scheduler not in (None, "local") else
+             f"{workers or default_workers()} "
+             + ("Dask LocalCluster workers" if args.scheduler else "local workers"))  # fmt: skip
+    if not args.quiet:
+        per = f" × {len(spec.controllers)} controllers" if spec.controllers else ""
+        sys.stderr.write(f"adcc sweep {spec.name}: {len(runs)} runs ({points} points{per}) on "
+                         f"{where}\n")  # fmt: skip
+        if cache_is_cold():
+            sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
+
+    def progress(done: int, total: int) -> SweepProgress:
+        if done and not args.quiet:
+            sys.stderr.write(f"adcc sweep {spec.name}: {done} of {total} runs done already "
+                             f"(in {out}/), resuming\n")  # fmt: skip
+        return SweepProgress(f"adcc sweep {spec.name}", total, done, enabled=not args.quiet)
+
+    ctx = dask_client(args.scheduler, workers) if args.scheduler else contextlib.nullcontext()
+    try:
+        with ctx as client:
+            result = run_sweep(spec, out, workers=workers, client=client,
+                               keep_series=args.keep_timeseries, plots=not args.no_plots,
+                               progress=progress, runs=runs)  # fmt: skip
+    except KeyboardInterrupt:
+        sys.stderr.write(f"adcc: interrupted: the finished runs are kept in {out}/; the same "
+                         "command resumes the sweep\n")  # fmt: skip
+        return EXIT_INTERRUPTED
+    table = result.table
+    for ctrl in dict.fromkeys(table["controller"]):
+        part = table[table["controller"] == ctrl]
+        ok = part[part["status"] == "ok"]["force_rms_error"].dropna()
+        counts = ", ".join(f"{n} {s}" for s, n in part["status"].value_counts().items())
+        line = f"{ctrl}: {len(part)} runs ({counts})"
+        if len(ok):
+            line += (f"; force_rms_error median {ok.median():.4g} N, "
+                     f"worst {ok.max():.4g} N")  # fmt: skip
+        print(line)
+    failed = int((table["status"] != "ok").sum())
+    if failed:
+        sys.stderr.write(f"adcc: warning: {failed} of {len(table)} runs did not end ok (their "
+                         f"rows say why; summary.md lists them)\n")  # fmt: skip
+    names = ", ".join(p.name for p in result.written)
+    print(f"wrote {out}/ (results.parquet, {names})")
+    return EXIT_OK
+
+
 def _cmd_study(args) -> int:
     from adcc.scenario import load_scenario
     from adcc.studies.residual import run_residual_study, write_residual_study
@@ -283,7 +421,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = {"run": _cmd_run, "validate": _cmd_validate, "robots": _cmd_robots,
-               "compare": _cmd_compare, "study": _cmd_study}[args.command]  # fmt: skip
+               "compare": _cmd_compare, "sweep": _cmd_sweep,
+               "study": _cmd_study}[args.command]  # fmt: skip
     try:
         return handler(args)
     except AdccError as err:
@@ -291,6 +430,17 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     except OSError as err:  # a file or folder the user named cannot be read or written
         sys.stderr.write(f"adcc: error: {err.filename or ''}: {err.strerror or err}\n")
+        return EXIT_USAGE
+    except KeyboardInterrupt:  # Ctrl-C: one line, no traceback
+        if sys.stderr.isatty():
+            sys.stderr.write("\n")  # after a progress line rewritten in place
+        sys.stderr.write("adcc: interrupted: an output folder is replaced only by a complete "
+                         "result; an earlier one is kept as it was\n")  # fmt: skip
+        return EXIT_INTERRUPTED
+    except MemoryError:  # a last resort: the sizes a run allocates are capped when validated
+        sys.stderr.write("adcc: error: memory: got a run larger than this machine's memory, "
+                         "expected a shorter run or lower rates (task.duration, "
+                         "simulation.control_rate)\n")  # fmt: skip
         return EXIT_USAGE
 
 

@@ -44,7 +44,9 @@ from adcc.signatures import CONTROL_STEP
 from adcc.types import Observation, Reference, pack_observation, pack_reference
 
 #: Statuses of a row.
-STATUSES = ("ok", "diverged", "refused")
+STATUSES = ("ok", "implausible", "diverged", "refused")
+#: Statuses of a run that went to its end (its metrics describe the whole task).
+FINISHED = ("ok", "implausible")
 #: Columns of ``comparison.csv``, in this order (a public contract).
 COLUMNS = ("controller", "status", "message", *METRIC_NAMES, "model_knowledge", "step_cost_us")
 #: Columns of the table in ``comparison.md``.
@@ -97,7 +99,8 @@ class ComparisonRow:
 
     Attributes:
         controller: The controller type (registry name).
-        status: ``ok``, ``diverged`` or ``refused`` (:data:`STATUSES`).
+        status: ``ok``, ``implausible`` (finished, but not what a real arm could do:
+            :mod:`adcc.plausibility`), ``diverged`` or ``refused`` (:data:`STATUSES`).
         message: Why a row is refused or diverged; for an ok row, what was changed in the
             scenario for this type (empty if nothing).
         metrics: The metrics of :func:`adcc.metrics.compute_metrics` (empty when refused;
@@ -361,6 +364,9 @@ def _row_for(scn, kind: str) -> ComparisonRow:
     if rec.status != "ok":
         message = f"{rec.reason} at t = {rec.stop_time:.4f} s"
         return ComparisonRow(kind, "diverged", message, metrics, knowledge, cost, result)
+    if result.implausible:  # finished, but not what a real arm could do (adcc.plausibility)
+        message = "; ".join(filter(None, [*result.implausible, note]))
+        return ComparisonRow(kind, "implausible", message, metrics, knowledge, cost, result)
     return ComparisonRow(kind, "ok", note, metrics, knowledge, cost, result)
 
 
@@ -459,7 +465,7 @@ def write_markdown(comparison: Comparison, path: Path) -> None:
                 cells.append(row.status if ok else f"{row.status}: {_md_text(row.message)}")
             elif c in ("controller", "model_knowledge"):
                 cells.append(_md_text(values[c]))
-            elif c == "step_cost_us" or row.status == "ok":
+            elif c == "step_cost_us" or row.status in FINISHED:
                 cells.append(_md_number(values[c]))
             else:  # the metrics of a run that stopped early describe no finished task
                 cells.append("—")
@@ -523,10 +529,10 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
             y = np.max(np.abs(r.tau) / rated(row), axis=1) if get is None else get(r)
             label = row.controller
             stop = float(r.t[-1] if r.stop_time is None else r.stop_time)
-            if row.status != "ok":
+            if row.status not in FINISHED:
                 label += f" (diverged at t = {stop:.4f} s)"
             ax.plot(*envelope(r.t, y), color=f"C{i % 10}", lw=1.1, label=label)
-            if row.status == "ok":
+            if row.status in FINISHED:
                 ok_lo, ok_hi = min(ok_lo, float(np.min(y))), max(ok_hi, float(np.max(y)))
             else:
                 ax.axvline(stop, color=f"C{i % 10}", ls=":", lw=1.0)

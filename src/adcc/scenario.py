@@ -7,10 +7,13 @@ dotted field name and the bad value, so that the CLI can print it on one line.
 
 from __future__ import annotations
 
+import copy
 import re
+import types
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 import numpy as np
 import yaml
@@ -29,7 +32,15 @@ from adcc.controllers import (
 from adcc.coupling import CouplingCheck, check_coupling
 from adcc.engines.base import Engine
 from adcc.engines.registry import ENGINES
-from adcc.exceptions import AdccError, ConfigError, PlanningError
+from adcc.exceptions import (
+    AdccError,
+    ConfigError,
+    FieldModelError,
+    FieldPlanningError,
+    ModelError,
+    PlanningError,
+    Said,
+)
 from adcc.planning import (
     KnownStiffnessPlanner,
     MotionModificationGenerator,
@@ -39,7 +50,7 @@ from adcc.planning import (
 from adcc.planning.base import ReferenceSource
 from adcc.planning.offline import PlannedReference
 from adcc.robots import Robot, load_robot, load_urdf, robot_names, scale_masses
-from adcc.robots.registry import joint_axes
+from adcc.robots.registry import _parse_urdf, joint_axes
 from adcc.sensors import ForceSensor
 from adcc.sensors.suite import SensorSuite
 from adcc.sim.disturbance import InputDisturbance
@@ -49,25 +60,138 @@ from adcc.tasks import ForceProfile, make_force_profile, make_path
 from adcc.tasks import Path as TaskPath
 from adcc.tasks.approach import Approach, DelayedForce, DelayedPath
 
+#: The largest scenario file adcc reads [bytes] (a scenario is a few kB).
+MAX_FILE_BYTES = 1_000_000
+#: The most values (mappings, lists, scalars) a YAML text may hold, each use of an alias
+#: counted again: an alias bomb expands a few lines into billions.
+MAX_VALUES = 100_000
+#: The deepest nesting of mappings and lists in a YAML text.
+MAX_DEPTH = 50
+#: The most samples a run may allocate: control periods of the run (its time series) and
+#: postures planned before it (``simulation.planning_rate``); about 2 kB each at most.
+MAX_SAMPLES = 1_000_000
+#: The most physics steps per control period (``simulation.physics_dt``).
+MAX_SUBSTEPS = 10_000
 
-class _Loader(yaml.SafeLoader):
-    """Safe YAML loader that reads ``1.0e1`` and ``3e3`` as numbers (YAML 1.2 floats).
+_YAML_BASE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when installed: faster
 
-    PyYAML follows YAML 1.1, where an exponent needs a sign (``1.0e+1``) and ``3.0e3`` is a
-    string; a scenario's numbers are numbers wherever they are written.
+
+class _Loader(_YAML_BASE):
+    """Safe YAML loader with the scalars of YAML 1.2 (core schema): no tag runs code.
+
+    PyYAML follows YAML 1.1, where an exponent needs a sign (``3.0e3`` is a string),
+    ``on``/``off``/``yes``/``no`` are booleans (``controller.adaptation: off`` would be
+    False), ``010`` is octal and ``2024-01-01`` a date. Here numbers are numbers wherever they
+    are written (``1.0e1``, ``3e3``, ``.inf``), only ``true``/``false`` are booleans, and every
+    other word is text.
     """
 
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
+_Loader.yaml_implicit_resolvers = {}
+for _tag, _pattern, _first in (
+    ("bool", r"true|True|TRUE|false|False|FALSE", "tTfF"),
+    ("int", r"[-+]?[0-9][0-9_]*|0o[0-7]+|0x[0-9a-fA-F]+", "-+0123456789"),
+    ("float", r"[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)(?:[eE][-+]?[0-9]+)?"
+              r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN)", "-+0123456789."),
+    ("null", r"~|null|Null|NULL|", ["~", "n", "N", ""]),
+    ("merge", r"<<", "<"),
+):  # fmt: skip
+    _Loader.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}", re.compile(f"^(?:{_pattern})$"),
+                                  list(_first))  # fmt: skip
 
 
-def load_yaml(text: str):
-    """Parse YAML text with the scenario loader (safe: no tag runs code)."""
-    return yaml.load(text, Loader=_Loader)
+def _construct_int(loader, node) -> int:
+    text = loader.construct_scalar(node).replace("_", "")
+    if text[:2] in ("0o", "0x"):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text)  # 010 is ten, as in YAML 1.2
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+def _dotted(path: tuple, indices: bool = True) -> str:
+    """``("controller", "gains", "kp")`` → ``controller.gains.kp`` (list indices kept or not)."""
+    return ".".join(str(p) for p in path if indices or not isinstance(p, int))
+
+
+def _check_nodes(root: yaml.Node, source: str) -> None:
+    """Refuse a YAML node graph that is not a plain tree of reasonable size.
+
+    Raises:
+        ConfigError: a key given twice in one mapping (YAML keeps the last one silently),
+            more than :data:`MAX_VALUES` values once aliases are expanded, an alias that
+            contains itself, nesting deeper than :data:`MAX_DEPTH`.
+    """
+    count = 0
+    stack: list = [(root, ())]
+    open_ids: set[int] = set()  # the collections on the path being walked (a cycle: again)
+    while stack:
+        node, path = stack.pop()
+        if node is None:  # the end of a collection
+            open_ids.discard(path)
+            continue
+        count += 1
+        if count > MAX_VALUES:
+            raise ConfigError(_dotted(path, indices=False) or "scenario",
+                              Said(f"more than {MAX_VALUES} values once its aliases are "
+                                   "expanded"),
+                              f"at most {MAX_VALUES} values in a scenario",
+                              hint=f"in {source}; a YAML alias (*name) repeats its anchor's "
+                              "value each time it is used")  # fmt: skip
+        if isinstance(node, yaml.ScalarNode):
+            continue
+        line = node.start_mark.line + 1
+        if id(node) in open_ids:
+            raise ConfigError(_dotted(path, indices=False) or "scenario",
+                              Said(f"an alias inside the value it names (line {line})"),
+                              "a value that does not contain itself")  # fmt: skip
+        if len(path) > MAX_DEPTH:
+            raise ConfigError(_dotted(path[:MAX_DEPTH], indices=False) or "scenario",
+                              Said(f"lists or mappings nested {len(path)} deep (line {line})"),
+                              f"at most {MAX_DEPTH} levels")  # fmt: skip
+        open_ids.add(id(node))
+        stack.append((None, id(node)))
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((child, (*path, k)) for k, child in reversed(list(enumerate(node.value))))
+            continue
+        seen: dict[str, int] = {}
+        for key, child in node.value:
+            name = key.value if isinstance(key, yaml.ScalarNode) else "?"
+            if isinstance(key, yaml.ScalarNode) and key.tag != "tag:yaml.org,2002:merge":
+                if name in seen:
+                    raise ConfigError(_dotted((*path, name)),
+                                      Said(f"a second value on line {key.start_mark.line + 1}"),
+                                      "each key once in a mapping",
+                                      hint=f"the first is on line {seen[name]}; YAML would "
+                                      "keep the last one silently")  # fmt: skip
+                seen[name] = key.start_mark.line + 1
+            stack.append((child, (*path, name)))
+
+
+def load_yaml(text: str, source: str = "the YAML text"):
+    """Parse YAML text with the scenario loader (safe: no tag runs code; YAML 1.2 scalars).
+
+    Args:
+        text: The YAML text.
+        source: What the text is, for messages (e.g. the file name).
+
+    Raises:
+        yaml.YAMLError: the text is not YAML (the error's marks say where).
+        ConfigError: a key given twice in a mapping, too many values (an alias bomb), an
+            alias that contains itself, too deep a nesting (:func:`_check_nodes`).
+    """
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_nodes(node, source)
+        return loader.construct_document(node)
+    except RecursionError:  # the pure-Python parser on deep nesting (libyaml refuses it)
+        raise ConfigError("scenario", source, f"at most {MAX_DEPTH} levels of nesting") from None
+    finally:
+        loader.dispose()
 
 
 class _Strict(BaseModel):
@@ -210,11 +334,15 @@ class SensorsSpec(_Strict):
     force: ForceSensorSpec = ForceSensorSpec()
 
 
+#: A number > 0 (an item of a per-joint list too).
+_Positive = Annotated[float, Field(gt=0.0)]
+
+
 class SineSpec(_Strict):
     """``plant.disturbance.sine``: a(t) = amplitude sin(2π t / period) per joint."""
 
     amplitude: list[float] | float
-    period: list[float] | float
+    period: list[_Positive] | _Positive
 
 
 class DisturbanceSpec(_Strict):
@@ -272,8 +400,9 @@ class SimulationSpec(_Strict):
 class Scenario(_Strict):
     """A whole scenario file."""
 
-    name: str = Field(min_length=1)
-    seed: int = 0
+    #: A name, not a path: the default output folder is ``runs/<name>/``.
+    name: str = Field(min_length=1, max_length=100, pattern=r"^\w[\w.+=@-]*$")
+    seed: int = Field(0, ge=0)
     robot: RobotSpec
     surface: SurfaceSpec
     task: TaskSpec
@@ -284,16 +413,308 @@ class Scenario(_Strict):
     simulation: SimulationSpec = SimulationSpec()
 
 
-def _format_validation_error(err: ValidationError) -> ConfigError:
+# ------------------------------------------------------------------ messages of the schema
+
+#: What is valid, in words, where the type alone does not say it well (dotted field names).
+_EXPECTED = {
+    "name": "a name: letters, digits and . _ - + = @, at most 100 characters (not a path)",
+    "controller.gains.rough_inertia": "'identify', 'model', or a number > 0 or a list of "
+                                      "numbers > 0, one per joint [kg·m²]",
+    "actuators.torque_limit": "'urdf', null, or a number > 0 or a list of numbers > 0, one per "
+                              "joint [N·m]",
+    "actuators.torque_rate_limit": "null, or a number > 0 or a list of numbers > 0, one per "
+                                   "joint [N·m/s]",
+}  # fmt: skip
+#: The free-form gains (per joint: 3 numbers each, or one number for all).
+_FREE_GAINS = "a number, or per joint a list of numbers (3 each)"
+
+
+def _strip_optional(ann):
+    if get_origin(ann) in (Union, types.UnionType):
+        members = [a for a in get_args(ann) if a is not type(None)]
+        if len(members) == 1:
+            return members[0]
+    return ann
+
+
+def _is_model(ann) -> bool:
+    return isinstance(ann, type) and issubclass(ann, BaseModel)
+
+
+def _flatten_annotated(ann, metadata=()):
+    """(the type, its constraints) of an ``Annotated[...]`` (or of a plain type)."""
+    if get_origin(ann) is Annotated:
+        base, *extra = get_args(ann)
+        flat = list(metadata)
+        for m in extra:
+            flat.extend(getattr(m, "metadata", None) or [m])  # Field(gt=0) or annotated_types
+        return _flatten_annotated(base, flat)
+    return ann, list(metadata)
+
+
+def _bounds(metadata) -> str:
+    parts = []
+    for m in metadata:
+        for attr, sign in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            bound = getattr(m, attr, None)
+            if isinstance(bound, int | float):
+                parts.append(f"{sign} {bound:g}")
+    return (" " + " and ".join(parts)) if parts else ""
+
+
+def _members(ann) -> list:
+    if get_origin(ann) in (Union, types.UnionType):
+        return [a for a in get_args(ann) if a is not type(None)]
+    return [ann]
+
+
+def _describe(ann, metadata=(), plural: bool = False) -> str:
+    """What a value of type ``ann`` is, in words: ``a number > 0``, ``'known' or 'unknown'``."""
+    ann, metadata = _flatten_annotated(ann, metadata)
+    if ann is Any:
+        return "numbers" if plural else _FREE_GAINS
+    members = _members(ann)
+    if len(members) == 1 and members[0] is not ann:  # X | None: X (null is leaving it out)
+        return _describe(members[0], metadata, plural)
+    if len(members) > 1:
+        words = [_describe(m, metadata) for m in members]
+        numbers = [m for m in members if _flatten_annotated(m)[0] in (float, int)]
+        lists = [m for m in members if get_origin(_flatten_annotated(m)[0]) is list]
+        if numbers and lists and len(members) == 2:
+            return f"{_describe(numbers[0], metadata)} or {_describe(lists[0], metadata)}, one " \
+                   "per joint"  # fmt: skip
+        return ", ".join(words[:-1]) + " or " + words[-1]
+    if ann is type(None):
+        return "null"
+    if ann is bool:
+        return "true or false"
+    if ann is float:
+        return ("numbers" if plural else "a number") + _bounds(metadata)
+    if ann is int:
+        return ("integers" if plural else "an integer") + _bounds(metadata)
+    if ann is str:
+        return "texts" if plural else "a text"
+    if get_origin(ann) is Literal:
+        values = [repr(v) for v in get_args(ann)]
+        return values[0] if len(values) == 1 else ", ".join(values[:-1]) + " or " + values[-1]
+    if get_origin(ann) is list:
+        return "a list of " + _describe(get_args(ann)[0], plural=True)
+    if _is_model(ann):
+        fields = ", ".join(ann.model_fields)
+        return f"mappings {{{fields}}}" if plural else f"a mapping {{{fields}}}"
+    return getattr(ann, "__name__", str(ann))  # pragma: no cover - every field type is above
+
+
+def _numbers_only(ann) -> bool:
+    """True if every value the type takes is a number or a list of numbers (no words)."""
+    ann = _flatten_annotated(ann)[0]
+    out = []
+    for m in _members(ann):
+        m = _flatten_annotated(m)[0]
+        if get_origin(m) is list:
+            m = _flatten_annotated(get_args(m)[0])[0]
+        out.append(m in (float, int))
+    return bool(out) and all(out)
+
+
+def _takes_bool(ann) -> bool:
+    return any(_flatten_annotated(m)[0] is bool for m in _members(_flatten_annotated(ann)[0]))
+
+
+def _field_of(loc) -> tuple[tuple, Any]:
+    """The scenario field that a location (pydantic's, or a path in the data) is in.
+
+    Returns:
+        (its path: the mapping keys down to the field, with the index of an item of a list of
+        mappings such as ``plant.payload_changes.0.time``; its ``FieldInfo``, or None if the
+        location is not a field of the schema).
+    """
+    model, path, info = Scenario, [], None
+    items = list(loc)
+    while items and model is not None:
+        key = items.pop(0)
+        if not (isinstance(key, str) and key in model.model_fields):
+            return tuple(path), None
+        info = model.model_fields[key]
+        path.append(key)
+        ann = _strip_optional(info.annotation)
+        model = None
+        if _is_model(ann):
+            model = ann
+        elif get_origin(ann) is list and _is_model(get_args(ann)[0]) and items \
+                and isinstance(items[0], int):  # fmt: skip
+            path.append(items.pop(0))
+            model, info = get_args(ann)[0], None
+    return tuple(path), info
+
+
+def _expected(path: tuple, info) -> str:
+    name = _dotted(path, indices=False)
+    if name in _EXPECTED:
+        return _EXPECTED[name]
+    return _describe(info.annotation, info.metadata)
+
+
+def _value_at(data, path: tuple, default=None):
+    node = data
+    for key in path:
+        try:
+            node = node[key]
+        except (KeyError, IndexError, TypeError):
+            return default
+    return node
+
+
+def _model_at(path: tuple):
+    """The schema's model of the mapping at ``path`` (list indices skipped), or None."""
+    model = Scenario
+    for key in path:
+        if isinstance(key, int):
+            continue
+        info = model.model_fields.get(key) if isinstance(key, str) else None
+        if info is None:
+            return None
+        ann = _strip_optional(info.annotation)
+        if get_origin(ann) is list:
+            ann = get_args(ann)[0]
+        if not _is_model(ann):
+            return None
+        model = ann
+    return model
+
+
+def _field_names(path: tuple) -> str:
+    """``unknown keys are errors; the fields of robot are model, urdf, ...`` (at ``path``)."""
+    model = _model_at(path)
+    if model is None:  # pragma: no cover - pydantic reports unknown keys of models only
+        return "unknown keys are errors"
+    where = _dotted(path) or "a scenario"
+    return f"unknown keys are errors; the fields of {where} are {', '.join(model.model_fields)}"
+
+
+def _format_validation_error(err: ValidationError, data: Any = None) -> ConfigError:
+    """The first error of pydantic as a :class:`ConfigError` in the user's words.
+
+    The field is the user's dotted key path (pydantic's union tags such as ``list[float]`` or
+    ``literal['urdf']`` are not fields), the value is what the user wrote there, and
+    "expected" says what is valid (every option of a union, the bounds of a number).
+    """
     first = err.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"])
-    value = first.get("input")
-    msg = first["msg"]
-    if first["type"] == "extra_forbidden":
-        return ConfigError(loc, value, "no such field", hint="unknown keys are errors")
-    if first["type"] == "missing":
-        return ConfigError(loc, None, "a value", hint="this field is required")
-    return ConfigError(loc, value, msg[0].lower() + msg[1:])
+    loc = tuple(first["loc"])
+    kind = first["type"]
+    if kind in ("extra_forbidden", "invalid_key"):
+        path = tuple(p for p in loc if not (isinstance(p, str) and "[" in p))
+        value = first.get("input")
+        if kind == "invalid_key":
+            value = Said(f"the key {value!r}")
+        return ConfigError(_dotted(path), value, "no such field", hint=_field_names(path[:-1]))
+    path, info = _field_of(loc)
+    if info is None:  # pragma: no cover - every location pydantic reports is a field
+        msg = re.sub(r"^Input should be ", "", first["msg"])
+        return ConfigError(_dotted(loc), first.get("input"), msg[0].lower() + msg[1:])
+    field = _dotted(path)
+    expected = _expected(path, info)
+    if kind == "missing":
+        return ConfigError(field, Said("nothing"), expected, hint="this field is required")
+    value = _value_at(data, path, first.get("input")) if data is not None else first.get("input")
+    hint = None
+    if any(e["type"] == "finite_number" and _field_of(e["loc"])[0] == path for e in err.errors()):
+        hint = "finite: not .nan or .inf"
+    elif isinstance(value, str) and _numbers_only(info.annotation):
+        hint = _text_hint(value)
+    return ConfigError(field, value, expected, hint=hint)
+
+
+def _text_hint(text: str) -> str | None:
+    """Advice for text written where a number is meant."""
+    if re.fullmatch(r"\s*[-+]?\d+,\d*\s*", text):
+        return "the decimal mark is a point: 0.5"
+    try:
+        float(text)
+    except ValueError:
+        if re.match(r"\s*[-+]?\.?\d", text):
+            return "write the number alone: units are SI and implied"
+        return None
+    return "a number in quotes is text: write it without quotes"
+
+
+#: A number as YAML 1.2 writes it (``1.0e4``, ``3e3``, ``-2``): text of this form where a number
+#: is meant is that number (PyYAML's ``safe_load`` reads ``1.0e4`` as text).
+_NUMBER = re.compile(
+    r"[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)"
+)
+
+
+def _numbers_in(value):
+    """``value`` with every text written as a number (:data:`_NUMBER`) read as that number."""
+    if isinstance(value, str) and _NUMBER.fullmatch(value.strip()):
+        text = value.strip().replace("_", "")
+        return float(text) if re.search(r"[.eEnN]", text) else int(text)
+    if isinstance(value, list):
+        return [_numbers_in(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _numbers_in(v) for k, v in value.items()}
+    return value
+
+
+def _checked_values(data: dict) -> dict:
+    """A copy of ``data`` ready for the schema: booleans where numbers are meant are refused
+    (pydantic would read ``true`` as 1), and in the free-form values (a surface's and a
+    profile's parameters, the matrix gains) a number written as text (``'1.0e4'``) is read as
+    that number, as the schema's own number fields read it. Unknown keys are left to the
+    schema (its error says so).
+    """
+    data = copy.deepcopy(data)
+    stack: list = [(data, (), Scenario)]
+    while stack:
+        value, path, model = stack.pop()
+        if not isinstance(value, dict):
+            continue
+        for key, item in value.items():
+            where = (*path, key)
+            info = model.model_fields.get(key) if isinstance(key, str) else None
+            if info is None:
+                if model.model_config.get("extra") == "allow":
+                    _check_free(where, item, "numbers")
+                    value[key] = _numbers_in(item)
+                continue
+            ann = _strip_optional(info.annotation)
+            if _is_model(ann):
+                stack.append((item, where, ann))
+            elif get_origin(ann) is list and _is_model(get_args(ann)[0]):
+                if isinstance(item, list):
+                    stack.extend((x, (*where, k), get_args(ann)[0]) for k, x in enumerate(item))
+            elif ann is Any:
+                _check_free(where, item, _FREE_GAINS)
+                value[key] = _numbers_in(item)
+            elif not _takes_bool(ann):
+                _check_leaf(where, item, info)
+    return data
+
+
+def _scalars(value):
+    """The scalars inside nested lists and mappings (the node check bounds their number)."""
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, dict):
+            stack.extend(v.values())
+        elif isinstance(v, list | tuple):
+            stack.extend(v)
+        else:
+            yield v
+
+
+def _check_free(path: tuple, value, expected: str) -> None:
+    if any(isinstance(v, bool) for v in _scalars(value)):
+        raise ConfigError(_dotted(path), value, expected, hint="true and false are not numbers")
+
+
+def _check_leaf(path: tuple, value, info) -> None:
+    scalars = list(_scalars(value)) if isinstance(value, list | dict) else [value]
+    if any(isinstance(v, bool) for v in scalars):
+        hint = "true and false are not numbers" if _numbers_only(info.annotation) else None
+        raise ConfigError(_dotted(path), value, _expected(path, info), hint=hint)
 
 
 def merge_updates(data: dict, updates: dict) -> dict:
@@ -314,31 +735,86 @@ def parse_scenario(data: Any) -> Scenario:
     """Validate a mapping (parsed YAML) into a :class:`Scenario`.
 
     Raises:
-        ConfigError: naming the first bad field and its value.
+        ConfigError: naming the first bad field, echoing what was written there and saying
+            what is valid. Booleans are refused where numbers are meant.
     """
     if not isinstance(data, dict):
         raise ConfigError("scenario", type(data).__name__, "a mapping of fields")
     try:
-        return Scenario.model_validate(data)
+        scn = Scenario.model_validate(_checked_values(data))
     except ValidationError as err:
-        raise _format_validation_error(err) from None
+        raise _format_validation_error(err, data) from None
+    _check_gains(scn.controller.gains, data)
+    _check_sizes(scn, data)
+    return scn
+
+
+def _decode(raw: bytes, source: str) -> str:
+    """The text of a scenario file's bytes: UTF-8 (a byte order mark is skipped)."""
+    for bom, encoding in ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"),
+                          (b"\xff\xfe", "UTF-16"), (b"\xfe\xff", "UTF-16")):  # fmt: skip
+        if raw.startswith(bom):
+            raise ConfigError("scenario", source, "a UTF-8 text file",
+                              hint=f"this one is {encoding}: save it as UTF-8")  # fmt: skip
+    if b"\x00" in raw:
+        line = raw[: raw.index(b"\x00")].count(b"\n") + 1
+        raise ConfigError("scenario", source, "a UTF-8 text file",
+                          hint=f"a NUL byte on line {line}: UTF-16 or not a text file; save it "
+                          "as UTF-8")  # fmt: skip
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = raw[: err.start].count(b"\n") + 1
+        raise ConfigError("scenario", source, "a UTF-8 text file",
+                          hint=f"byte 0x{raw[err.start]:02x} on line {line} is not UTF-8; save "
+                          "the file as UTF-8") from None  # fmt: skip
+
+
+def read_scenario_text(path: str | Path) -> str:
+    """The text of a scenario (or sweep) file, checked before it is parsed.
+
+    Raises:
+        ConfigError: the file is missing or not a file, larger than :data:`MAX_FILE_BYTES`, or
+            not UTF-8 text (UTF-16, NUL bytes, bytes that are not UTF-8).
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("scenario", str(p), "an existing YAML file")
+    try:
+        with p.open("rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as err:
+        raise ConfigError("scenario", str(p), "a file that can be read",
+                          hint=err.strerror or str(err)) from None  # fmt: skip
+    if len(raw) > MAX_FILE_BYTES:
+        size = max(p.stat().st_size, len(raw))
+        raise ConfigError("scenario", str(p), f"a scenario file of at most "
+                          f"{MAX_FILE_BYTES / 1e6:g} MB", hint=f"this one has "
+                          f"{size / 1e6:.3g} MB")  # fmt: skip
+    return _decode(raw, str(p))
+
+
+def _yaml_problem(err: yaml.YAMLError) -> str:
+    """``parse error at line 3: mapping values are not allowed here`` for a YAML error."""
+    mark = getattr(err, "problem_mark", None) or getattr(err, "context_mark", None)
+    where = f"line {mark.line + 1}" if mark is not None else "?"
+    problem = getattr(err, "problem", None) or getattr(err, "reason", None) or ""
+    problem = " ".join(str(problem).split())[:100]
+    return f"parse error at {where}" + (f": {problem}" if problem else "")
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a YAML scenario file.
 
     Raises:
-        ConfigError: the file is missing, not YAML, or has a bad field.
+        ConfigError: the file is missing, too large, not UTF-8 or not YAML
+            (:func:`read_scenario_text`, :func:`load_yaml`), or has a bad field.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError("scenario", str(p), "an existing YAML file")
+    text = read_scenario_text(path)
     try:
-        data = load_yaml(p.read_text())
+        data = load_yaml(text, source=str(path))
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "?"
-        raise ConfigError("scenario", str(p), f"valid YAML (parse error at {where})") from None
+        raise ConfigError("scenario", str(path), f"valid YAML ({_yaml_problem(err)})") from None
     return parse_scenario(data)
 
 
@@ -396,7 +872,7 @@ def build_robot(spec: RobotSpec, payload: float | None = None) -> Robot:
     m = spec.payload if payload is None else payload
     if (spec.model is None) == (spec.urdf is None):
         raise ConfigError(
-            "robot", spec.model or spec.urdf, "exactly one of robot.model or robot.urdf"
+            "robot", spec.model_dump(exclude_unset=True), "exactly one of robot.model or robot.urdf"
         )
     if spec.model is not None:
         if spec.model not in robot_names():
@@ -413,13 +889,131 @@ def build_robot(spec: RobotSpec, payload: float | None = None) -> Robot:
         return load_robot(spec.model, payload=m)
     if not spec.tool_frame:
         raise ConfigError("robot.tool_frame", None, "a frame name of the URDF")
-    robot = load_urdf(spec.urdf, spec.tool_frame, payload=m, planar=spec.planar)
+    try:
+        robot = load_urdf(spec.urdf, spec.tool_frame, payload=m, planar=spec.planar)
+    except ModelError as err:
+        raise _urdf_error(spec, err) from None
     axes = joint_axes(robot.model)
     if not spec.planar and robot.nq < 6 and np.all(np.abs(np.abs(axes[:, 1]) - 1.0) < 1e-9):
         raise ConfigError("robot.planar", False,
                           "true for this URDF: all its joint axes are parallel to world y",
                           hint="a planar chain cannot be planned as a spatial arm")  # fmt: skip
     return robot
+
+
+def _urdf_error(spec: RobotSpec, err: ModelError) -> FieldModelError:
+    """The field behind a URDF that cannot be loaded: ``robot.urdf`` or ``robot.tool_frame``."""
+    path = Path(spec.urdf).expanduser()
+    if not path.is_file():
+        hint = None if path.is_absolute() else f"a relative path is read from {Path.cwd()}"
+        return FieldModelError("robot.urdf", spec.urdf, "an existing URDF file", hint=hint)
+    try:
+        model = _parse_urdf(path)
+    except ModelError as parse:
+        return FieldModelError("robot.urdf", spec.urdf, "a URDF file that parses",
+                               hint=str(parse))  # fmt: skip
+    if not model.existFrame(spec.tool_frame):
+        frames = [f.name for f in model.frames if f.name != "universe"]
+        shown = ", ".join(frames[:12]) + (", ..." if len(frames) > 12 else "")
+        return FieldModelError("robot.tool_frame", spec.tool_frame,
+                               f"a frame of the URDF: {shown}")  # fmt: skip
+    return FieldModelError("robot.urdf", spec.urdf,
+                           "the URDF of a fixed-base arm of revolute joints with <limit> tags",
+                           hint=str(err))  # fmt: skip
+
+
+@contextmanager
+def _planning_fields(scn: Scenario, approach: Approach | None):
+    """Name the field behind a planning error: ``task.approach.height`` when the descent
+    fails, ``task.path`` when a point of the task does, the robot when the task needs more
+    joints than the arm has."""
+    try:
+        yield
+    except FieldPlanningError:
+        raise
+    except PlanningError as err:
+        text = str(err)
+        match = re.match(r"t = ([-+0-9.eE]+) s: ", text)
+        if match is None:
+            field = "robot.urdf" if scn.robot.urdf else "robot.model"
+            value = scn.robot.urdf or scn.robot.model
+            raise FieldPlanningError(field, value, "an arm that can follow the task",
+                                     hint=text) from None  # fmt: skip
+        if approach is not None and float(match.group(1)) < approach.duration:
+            raise FieldPlanningError("task.approach.height", scn.task.approach.height,
+                                     "a start height the arm can reach above the path's first "
+                                     "point", hint=text) from None  # fmt: skip
+        raise FieldPlanningError("task.path", scn.task.path.model_dump(),
+                                 "a path on the surface that the arm can reach and follow",
+                                 hint=text) from None  # fmt: skip
+
+
+def _check_sizes(scn: Scenario, data: dict | None = None) -> None:
+    """Refuse a run that would allocate more than :data:`MAX_SAMPLES` samples or take more
+    than :data:`MAX_SUBSTEPS` physics steps per control period, naming the field to change
+    (and echoing what ``data``, the parsed YAML if at hand, says there)."""
+
+    def refuse(field: str, value, expected: str, hint: str) -> ConfigError:
+        if data is not None:
+            value = _value_at(data, tuple(field.split(".")), value)
+        return ConfigError(field, value, expected, hint=hint)
+
+    sim, task = scn.simulation, scn.task
+    approach = task.approach.height / task.approach.speed if task.approach else 0.0
+    total = approach + task.duration
+    rate = sim.control_rate
+    why = f"a run records at most {MAX_SAMPLES} samples, one per control period"
+    if total * rate > MAX_SAMPLES:
+        if rate / 1000.0 > total / 10.0:  # the rate is the odd one out
+            raise refuse(
+                "simulation.control_rate",
+                rate,
+                f"at most {MAX_SAMPLES / total:.4g} Hz for a run of {total:.4g} s",
+                why,
+            )
+        if approach > task.duration:
+            slowest = task.approach.height * rate / MAX_SAMPLES
+            raise refuse(
+                "task.approach.speed",
+                task.approach.speed,
+                f"at least {slowest:.4g} m/s at simulation.control_rate = {rate:g} Hz "
+                f"(the approach lasts {approach:.4g} s)",
+                why,
+            )
+        raise refuse(
+            "task.duration",
+            task.duration,
+            f"at most {MAX_SAMPLES / rate - approach:.4g}"
+            f" s at simulation.control_rate = {rate:g} Hz",
+            why,
+        )
+    plan_rate = sim.planning_rate
+    if scn.controller.stiffness == "known" and total * plan_rate > MAX_SAMPLES:
+        why = f"the plan holds at most {MAX_SAMPLES} postures"
+        if plan_rate / 200.0 > total / 10.0:
+            raise refuse(
+                "simulation.planning_rate",
+                plan_rate,
+                f"at most {MAX_SAMPLES / total:.4g} Hz for a run of {total:.4g} s",
+                why,
+            )
+        raise refuse(
+            "task.duration",
+            task.duration,
+            f"at most "
+            f"{MAX_SAMPLES / plan_rate - approach:.4g} s at simulation.planning_rate = "
+            f"{plan_rate:g} Hz",
+            why,
+        )
+    dt = sim.physics_dt
+    if sim.mode == "sampled" and dt is not None and 1.0 / (rate * dt) > MAX_SUBSTEPS * 1.000001:
+        raise refuse(
+            "simulation.physics_dt",
+            dt,
+            f"at least {1.0 / (rate * MAX_SUBSTEPS):.4g} s "
+            f"at simulation.control_rate = {rate:g} Hz",
+            f"at most {MAX_SUBSTEPS} physics steps per control period",
+        )
 
 
 def build_stiffness(scn: Scenario, robot: Robot):
@@ -446,14 +1040,37 @@ def build_stiffness(scn: Scenario, robot: Robot):
     return PatchStiffness(stiffness, center, **values)
 
 
-def _per_joint(name: str, value, n: int) -> np.ndarray:
+def _per_joint(name: str, value, n: int, positive: bool = False) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
         raise ConfigError(f"controller.gains.{name}", value,
                           f"a number or a list of {n} numbers (one per joint)")  # fmt: skip
+    if positive and not (np.isfinite(arr).all() and (arr > 0).all()):
+        raise ConfigError(f"controller.gains.{name}", value,
+                          f"a number > 0 or a list of {n} numbers > 0 (one per joint)")  # fmt: skip
     return arr
+
+
+def _check_gains(gains: GainsSpec, data: dict | None = None) -> None:
+    """Refuse NaN in any gain (``.inf`` is allowed: no limit), and a design gain that is not
+    > 0, echoing what was written (``data``: the parsed YAML, if at hand)."""
+    for key, value in gains.model_dump().items():
+        if value is None or (isinstance(value, str) and key == "rough_inertia"):  # a word
+            continue
+        path = ("controller", "gains", key)
+        value = _value_at(data, path, value) if data is not None else value
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(_dotted(path), value,
+                              _expected(path, GainsSpec.model_fields[key])) from None  # fmt: skip
+        if np.isnan(arr).any():
+            raise ConfigError(_dotted(path), value, _expected(path, GainsSpec.model_fields[key]),
+                              hint=".nan is not a gain (.inf is: no limit)")  # fmt: skip
+        if key in _DESIGN_KEYS and not (np.isfinite(arr).all() and (arr > 0).all()):
+            raise ConfigError(_dotted(path), value, _expected(path, GainsSpec.model_fields[key]))
 
 
 #: Gains every controller accepts (they tune the default design).
@@ -497,7 +1114,8 @@ def build_rough_inertia(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndar
         return round_up_inertia(measured.inertia, significant=2)
     if source == "model":
         return round_up_inertia(np.diag(nominal.mass_matrix(q0)))
-    return _per_joint("rough_inertia", scn.controller.gains.rough_inertia, robot.nq)
+    return _per_joint("rough_inertia", scn.controller.gains.rough_inertia, robot.nq,
+                      positive=True)  # fmt: skip
 
 
 def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None):
@@ -522,7 +1140,7 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
     measured = identify_joints(robot, q0, 1.0 / scn.simulation.control_rate)
     rough = build_rough_inertia(scn, robot, nominal, q0, measured)
     rated = _per_joint("rated_torque", robot.rated_torque if g.rated_torque is None
-                       else g.rated_torque, n)  # fmt: skip
+                       else g.rated_torque, n, positive=True)  # fmt: skip
     base = default_gains(rough, rated, 1.0 / scn.simulation.control_rate, law=law,
                          torque_limit=build_torque_limit(scn, robot))  # fmt: skip
     if scn.controller.start == "bumpless":  # before the overrides: a user's beta0 wins
@@ -608,14 +1226,22 @@ def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray
     return controller, used
 
 
+#: The force profile a pure position servo is planned with (the tool on the surface).
+_NO_FORCE = make_force_profile("constant", value=0.0)
+
+
 def build_setup(scn: Scenario) -> RunSetup:
     """Build robot, surface, task, reference source, controller, sensors and engine.
 
     The reference is planned here, so an unreachable target is reported before simulating.
 
     Raises:
-        AdccError: a bad field (ConfigError), model (ModelError) or target (PlanningError).
+        AdccError: a bad field (ConfigError), model (ModelError) or target (PlanningError);
+            a model or planning error names the field behind it too (``FieldModelError``,
+            ``FieldPlanningError``).
     """
+    _check_sizes(scn)
+    _check_gains(scn.controller.gains)
     rng = np.random.default_rng(scn.seed)
     robot = build_robot(scn.robot)
     nominal = build_robot(scn.robot, payload=0.0)
@@ -655,6 +1281,8 @@ def build_setup(scn: Scenario) -> RunSetup:
         if q_init.shape != (n,):
             raise ConfigError("robot.initial_q", scn.robot.initial_q, f"a list of {n} angles")
     ctrl = scn.controller
+    if ctrl.type not in CONTROLLERS:
+        raise ConfigError("controller.type", ctrl.type, f"one of {sorted(CONTROLLERS)}")
     approach = None
     duration = scn.task.duration
     if scn.task.approach is not None:
@@ -665,30 +1293,42 @@ def build_setup(scn: Scenario) -> RunSetup:
     force_sensor = ForceSensor(**scn.sensors.force.model_dump(), rng=rng)
     if ctrl.stiffness == "known":
         if ctrl.generator is not None:
-            raise ConfigError("controller.generator", ctrl.generator.model_dump(),
+            raise ConfigError("controller.generator", ctrl.generator.model_dump(exclude_unset=True),
                               "no generator with controller.stiffness: known")  # fmt: skip
-        # the planners use kinematics only, of the arm as the user knows it (no payload)
-        planner = KnownStiffnessPlanner(nominal, contact, force, path, q_start=q_init,
-                                        rate=sim.planning_rate, approach=approach,
-                                        posture=scn.robot.posture)  # fmt: skip
-        trajectory = planner.compute_reference(duration)
+        # the planners use kinematics only, of the arm as the user knows it (no payload); a
+        # pure position servo's plan keeps the tool on the surface (no contact depth)
+        planned_force = force if CONTROLLERS[ctrl.type].uses_contact else _NO_FORCE
+        with _planning_fields(scn, approach):
+            planner = KnownStiffnessPlanner(nominal, contact, planned_force, path,
+                                            q_start=q_init, rate=sim.planning_rate,
+                                            approach=approach,
+                                            posture=scn.robot.posture)  # fmt: skip
+            trajectory = planner.compute_reference(duration)
         reference = PlannedReference(trajectory, force, path, planner.target)
         planned = (trajectory.t, trajectory.q_d)
     else:
+        if not CONTROLLERS[ctrl.type].uses_contact:
+            raise ConfigError(
+                "controller.type", ctrl.type,
+                "a controller with a force loop or contact planning with "
+                "controller.stiffness: unknown",
+                hint="a pure position servo has no way to reach the force",
+            )  # fmt: skip
         gen_spec = (ctrl.generator or GeneratorSpec()).model_dump()
         if gen_spec["gain"] is None:
             gen_spec["gain"] = default_gain(gen_spec["variant"], 1.0 / sim.control_rate)
         generator = MotionModificationGenerator(**gen_spec)
-        planner = UnknownStiffnessPlanner(nominal, surface, force, path, generator,
-                                          q_start=q_init, posture=scn.robot.posture,
-                                          approach=approach)  # fmt: skip
+        with _planning_fields(scn, approach):
+            planner = UnknownStiffnessPlanner(nominal, surface, force, path, generator,
+                                              q_start=q_init, posture=scn.robot.posture,
+                                              approach=approach)  # fmt: skip
         reference = planner
     q0 = reference.q_initial.copy() if q_init is None else q_init
     if ctrl.stiffness != "known":
         planned = (np.zeros(1), q0[None, :])  # the online planner's later postures are unknown
     if sim.mode == "continuous" and not force_sensor.ideal:
         raise ConfigError(
-            "sensors.force", scn.sensors.force.model_dump(),
+            "sensors.force", scn.sensors.force.model_dump(exclude_unset=True),
             "an ideal sensor in continuous mode",
             hint="noise, bias, filter and delay are sampled-mode effects",
         )  # fmt: skip
@@ -718,11 +1358,13 @@ def build_setup(scn: Scenario) -> RunSetup:
         coupling = check_coupling(robot, times, postures, gains, 1.0 / sim.control_rate,
                                   stride=max(1, len(times) // 200))  # fmt: skip
         if coupling is not None and not coupling.holds and ctrl.coupling_check == "refuse":
-            raise PlanningError(
-                f"coupling check: {coupling.describe()}; move the contact point, choose "
+            raise FieldPlanningError(
+                "controller.coupling_check", ctrl.coupling_check,
+                "gains and postures that pass the coupling check (docs/derivation.md §8)",
+                hint=f"coupling check: {coupling.describe()}; move the contact point, choose "
                 "another posture (robot.posture: coupling, or robot.initial_q), or set "
-                "controller.coupling_check: warn to run anyway"
-            )
+                "controller.coupling_check: warn to run anyway",
+            )  # fmt: skip
     if scn.controller.start == "bumpless" and "integral0" in gains:
         # the drives already hold the arm at t0 (this matters with a rate limit)
         engine.initial_torque = controller.compute_initial_torque()

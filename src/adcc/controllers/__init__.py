@@ -4,6 +4,7 @@ from adcc.controllers.adaptive_decentralized import (
     AdaptiveDecentralizedController,
     AdaptiveJointServo,
 )
+from adcc.controllers.adaptive_position import AdaptivePositionController
 from adcc.controllers.admittance import AdmittanceController
 from adcc.controllers.computed_torque import ComputedTorqueController
 from adcc.controllers.controller import Controller
@@ -38,6 +39,7 @@ CONTROLLERS: dict[str, type[Controller]] = {
         ParallelController,
         AdmittanceController,
         DOBDecentralizedController,
+        AdaptivePositionController,
     )
 }
 
@@ -46,6 +48,7 @@ __all__ = [
     "AdaptiveDecentralizedController",
     "AdaptiveGains",
     "AdaptiveJointServo",
+    "AdaptivePositionController",
     "AdmittanceController",
     "ComputedTorqueController",
     "Controller",

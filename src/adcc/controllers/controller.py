@@ -66,6 +66,9 @@ class Controller(Part, ABC):
     gain_names: ClassVar[tuple[str, ...] | None] = None
     #: Whether the controller is handed its own model of the arm (``controller.model``).
     needs_model: ClassVar[bool] = False
+    #: Whether its reference is planned with the contact (the depth f_nd/k_f of (3.1)); a pure
+    #: position servo's is not (``adaptive_position``).
+    uses_contact: ClassVar[bool] = True
 
     def __init__(self, n: int):
         self.n = int(n)

@@ -67,6 +67,7 @@ from adcc.engines.dynamics import copy_fields, pin_log3, pin_tool_kinematics
 from adcc.exceptions import PlanningError
 from adcc.planning.base import ReferenceSource
 from adcc.planning.generator import (
+    GEN_MAX_DEPTH,
     GENERATOR_N_PARAMS,
     GENERATOR_N_STATE,
     MotionModificationGenerator,
@@ -475,6 +476,20 @@ class UnknownStiffnessPlanner(ReferenceSource):
             self.target.compute_pose(row[1:3], self.generator.depth + row[5], t)
         raise PlanningError(f"t = {t:.4f} s: the planner's kinematics failed "
                             f"({dynamics.last_error()})")  # fmt: skip
+
+    def check_plausibility(self, record) -> list[str]:
+        """The generator's depth at its guard ``max_depth`` at the end of the run."""
+        depth = record.signals.get("generator.depth_d")
+        if depth is None or depth.size == 0:
+            return []
+        guard = float(self.generator.kernel_params()[GEN_MAX_DEPTH])
+        if abs(float(depth[-1])) >= 0.999 * guard:
+            return [
+                f"the generator's depth ends at its guard max_depth = {guard:.4g} m (the "
+                "surface is much softer than its guess or out of reach, or contact is "
+                "lost: raise controller.generator.max_depth or check the surface)"
+            ]
+        return []
 
     def info(self) -> dict:
         """``{"damped_steps": int, "first_damped_time": float | None}``."""

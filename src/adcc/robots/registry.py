@@ -17,8 +17,10 @@ from __future__ import annotations
 import functools
 import importlib.metadata
 import os
+import re
 import site
 import sys
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -97,14 +99,45 @@ def find_example_robot_data_file(relative: str) -> Path:
     )
 
 
+def _parse_reason(log: str, exc: Exception) -> str:
+    """Why a URDF did not parse, in one short line: urdfdom's first ``Error:`` line (tinyxml's
+    codes in words), else Pinocchio's message."""
+    for line in log.splitlines():
+        line = line.strip()
+        if not line.startswith("Error:"):
+            continue
+        text = " ".join(line[len("Error:") :].split())
+        xml = re.match(r"Error=XML_ERROR_(\w+) ErrorID=\d+ \(0x[0-9a-f]+\) Line number=(\d+)"
+                       r"(?:: (.*))?", text)  # fmt: skip
+        if xml:
+            what = xml.group(1).lower().replace("_", " ")
+            text = f"line {xml.group(2)}: {what}" + (f" ({xml.group(3)})" if xml.group(3) else "")
+        return text[:160]
+    return " ".join(str(exc).split())[:160]
+
+
 @functools.lru_cache(maxsize=32)
 def _parse_urdf_cached(path: str, mtime_ns: int) -> pin.Model:
-    """Parse a URDF into a Pinocchio model (cached on path and modification time)."""
+    """Parse a URDF into a Pinocchio model (cached on path and modification time).
+
+    What urdfdom and tinyxml print on a bad file (on file descriptor 2, from C++) is caught
+    and becomes the error's reason, so the user sees one line.
+    """
     del mtime_ns  # part of the cache key only
-    try:
-        return pin.buildModelFromUrdf(path)
-    except Exception as exc:  # pinocchio raises ValueError/RuntimeError on bad files
-        raise ModelError(f"cannot parse URDF {path!r}: {exc}") from exc
+    with tempfile.TemporaryFile() as log:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(log.fileno(), 2)
+        try:
+            return pin.buildModelFromUrdf(path)
+        except Exception as exc:  # pinocchio raises ValueError/RuntimeError on bad files
+            os.dup2(saved, 2)
+            log.seek(0)
+            reason = _parse_reason(log.read().decode("utf-8", "replace"), exc)
+            raise ModelError(f"cannot parse URDF {path!r}: {reason}") from exc
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
 
 
 def _parse_urdf(path: Path) -> pin.Model:

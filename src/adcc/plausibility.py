@@ -1,0 +1,80 @@
+"""Plausibility of a finished run: what a real arm could not have done (issue 9, item 6).
+
+A run that stays finite can still be meaningless. After a run that did not diverge,
+:func:`check_plausibility` lists what breaks the physics of a real arm or the point of the
+task; any reason makes the run's status ``"implausible"`` (``metrics.json``: ``status`` and
+``implausible_reasons``; ``adcc run`` prints a warning line per reason and exits 4):
+
+* a joint moved faster than the URDF's velocity limit;
+* a drive was asked for more than its rated torque for more than :data:`TORQUE_SHARE` of the
+  run (with limits on, the plant got the limited torque; with ``torque_limit: null`` it got
+  it all);
+* contact was lost for more than :data:`CONTACT_SHARE` of the task (after an approach);
+* the force ends further from the wanted force than the wanted force itself (last 10 %);
+* a part says its own state is at a guard (the reference source's
+  :meth:`~adcc.planning.base.ReferenceSource.check_plausibility`: the generator's depth at
+  ``max_depth``).
+
+Each reason says what was measured and names the likely cause.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Share of the run for which a commanded torque beyond the rating is implausible.
+TORQUE_SHARE = 0.2
+#: Share of the task for which lost contact is implausible.
+CONTACT_SHARE = 0.5
+
+
+def check_plausibility(setup, record, metrics: dict) -> list[str]:
+    """The reasons why a finished run is implausible (empty: plausible).
+
+    Args:
+        setup: The run's :class:`~adcc.scenario.RunSetup`.
+        record: Its :class:`~adcc.sim.record.RunRecord` (status ``ok``).
+        metrics: Its metrics (:func:`adcc.metrics.compute_metrics`).
+    """
+    reasons: list[str] = []
+    robot = setup.robot
+    t = record.t
+    if t.size < 2:
+        return reasons
+    dt = float(t[1] - t[0])
+    speed = np.abs(record.qdot).max(axis=0)
+    over = speed / robot.velocity_limit
+    if (over > 1.0 + 1e-9).any():
+        k = int(np.argmax(over))
+        reasons.append(
+            f"joint {robot.joint_names[k]} moved at {speed[k]:.4g} rad/s, beyond its limit "
+            f"{robot.velocity_limit[k]:.4g} rad/s (the gains or the physics step are too large "
+            "for this arm, or the task asks for more than it can do)"
+        )
+    beyond = (np.abs(record.tau) > robot.rated_torque * (1.0 + 1e-9)).any(axis=1)
+    time_beyond = float(np.count_nonzero(beyond)) * dt
+    if time_beyond > TORQUE_SHARE * float(t[-1] + dt):
+        k = int(np.argmax(np.abs(record.tau).max(axis=0) / robot.rated_torque))
+        reasons.append(
+            f"the drives were asked for more than their rated torque for {time_beyond:.3g} s "
+            f"of {t[-1] + dt:.3g} s (joint {robot.joint_names[k]} up to "
+            f"{np.abs(record.tau[:, k]).max():.4g} N·m, rated {robot.rated_torque[k]:.4g} N·m): "
+            "the gains or the task ask more than the drives can give"
+        )
+    task = float(setup.scenario.task.duration)
+    lost = float(metrics.get("contact_lost_time", 0.0))
+    if lost > CONTACT_SHARE * task:
+        reasons.append(
+            f"contact was lost for {lost:.3g} s of the {task:.3g} s task (the wanted force is "
+            "too small for the servos, the path leaves the surface, or the arm bounces)"
+        )
+    wanted = float(np.mean(record.f_nd[-max(1, t.size // 10) :]))
+    error = float(metrics.get("force_final_error", 0.0))
+    if wanted > 0.0 and error > wanted:
+        reasons.append(
+            f"the force ends {error:.4g} N off the wanted {wanted:.4g} N (the controller has "
+            "no force loop and its model or plan is wrong, or the stiffness is far from what "
+            "the plan assumed)"
+        )
+    reasons += list(setup.reference.check_plausibility(record))
+    return reasons

@@ -1,0 +1,104 @@
+"""``adcc sweep``: a scenario over a grid and Monte Carlo draws, resumable, on all cores.
+
+* :mod:`adcc.sweep.spec`: the sweep file, dotted-field overrides (``--set``), the points and
+  their stable ids; every point validated before any run.
+* :mod:`adcc.sweep.execute`: one run in a worker, the local process pool, Dask, progress.
+* :mod:`adcc.sweep.store`: the journal of finished runs and ``results.parquet``.
+* :mod:`adcc.sweep.summary`: ``summary.csv``, ``summary.md`` and the figures.
+
+Library use::
+
+    from adcc.sweep import load_sweep, run_sweep
+    table = run_sweep("study.yaml", "runs/study", workers=2)   # a pandas DataFrame
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from adcc.sweep.spec import (
+    SweepRun,
+    SweepSpec,
+    apply_overrides,
+    check_builds,
+    expand,
+    load_sweep,
+    parse_assignment,
+    parse_sweep,
+    run_id,
+    set_field,
+)
+from adcc.sweep.store import RESULTS, STATUSES, TIMING_COLUMNS, read_table
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    Attributes:
+        table: The results table (pandas DataFrame, as in ``results.parquet``).
+        ran: Runs that were run now (the others were in the journal already).
+        written: Paths of the summary files and figures.
+    """
+
+    table: object
+    ran: int
+    written: list[Path]
+
+
+def run_sweep(
+    sweep: SweepSpec | str | Path,
+    out: str | Path,
+    workers: int | None = None,
+    client=None,
+    keep_series: bool = False,
+    plots: bool = True,
+    progress=None,
+    runs: list[SweepRun] | None = None,
+) -> SweepResult:
+    """Run a sweep (what the folder's journal does not hold yet) and write its summaries.
+
+    Args:
+        sweep: A sweep file or its :class:`SweepSpec`.
+        out: The output folder.
+        workers: Local worker processes (default: the cores); ignored with ``client``.
+        client: A ``distributed.Client``: run on its cluster instead of the local pool.
+        keep_series: Keep each run's time series (``series/<point_id>.npz``).
+        plots: Write the figures.
+        progress: Called with (runs done before, total); returns a
+            :class:`~adcc.sweep.execute.SweepProgress`.
+        runs: The expanded runs (default: :func:`expand` of the spec).
+
+    Raises:
+        ConfigError: a bad sweep file or point (before anything is run or written).
+    """
+    from adcc.sweep.execute import execute
+    from adcc.sweep.summary import write_summary
+
+    spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
+    runs = expand(spec) if runs is None else runs
+    table, ran = execute(runs, Path(out), spec.fields, bool(spec.draws), workers=workers,
+                         client=client, keep_series=keep_series, progress=progress)  # fmt: skip
+    written = write_summary(table, spec, out, plots=plots)
+    return SweepResult(table, ran, written)
+
+
+__all__ = [
+    "RESULTS",
+    "STATUSES",
+    "TIMING_COLUMNS",
+    "SweepResult",
+    "SweepRun",
+    "SweepSpec",
+    "apply_overrides",
+    "check_builds",
+    "expand",
+    "load_sweep",
+    "parse_assignment",
+    "parse_sweep",
+    "read_table",
+    "run_id",
+    "run_sweep",
+    "set_field",
+]

@@ -1,0 +1,479 @@
+"""Running a sweep: one run in a worker (:func:`run_task`), the local pool, Dask, progress.
+
+A worker is a long-lived process: it compiles (or loads from the disk cache) the laws once and
+then builds and runs one scenario after another. What goes to a worker is a plain mapping (the
+point's scenario and its controller), never a built setup: a Pinocchio model cannot be pickled,
+and a worker on another machine builds its own.
+
+* The local pool (:func:`run_local`) starts ``workers`` processes (``spawn``) that each take one
+  run at a time through a pipe, so the parent knows which run a worker holds: a worker that
+  dies (a crash, the kernel's OOM killer) is replaced, and the run it held gets a row
+  ``error`` (after a second try if that worker had not finished a run yet); the other runs go
+  on. If workers die before any run has finished, the pool stops with a
+  :class:`~adcc.exceptions.SimulationError` (they cannot start). A worker whose parent is gone
+  exits after its current run.
+* Dask (:func:`run_dask`): the same tasks go to a ``distributed.Client`` (an address, or a
+  ``LocalCluster`` started for the sweep); a task that kills its workers ends as a row
+  ``error`` (Dask's ``KilledWorker``).
+
+When no compiled law is cached yet, the first run goes alone, so that one worker compiles and
+the others load the laws from the cache instead of compiling them all at once.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import signal
+import sys
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from time import perf_counter
+
+from adcc.exceptions import SimulationError
+from adcc.sweep.spec import SweepRun
+from adcc.sweep.store import SERIES, Journal, atomic_write_bytes, build_table, write_table
+
+#: Environment of the workers: one BLAS/OpenMP thread each (the pool is the parallelism).
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: Seconds between two writes of results.parquet while a sweep runs.
+TABLE_EVERY = 60.0
+#: Worker deaths before any run finished after which the local pool gives up (an environment
+#: where the workers cannot start, e.g. a ``__main__`` that ``spawn`` cannot import).
+START_FAILURES = 3
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def task_of(run: SweepRun, keep_series: bool = False) -> dict:
+    """What a worker receives for a run (plain Python, picklable)."""
+    return {"point_id": run.run_id, "controller": run.controller, "scenario": run.scenario,
+            "keep_series": bool(keep_series)}  # fmt: skip
+
+
+def failed_row(task: dict, status: str, message: str) -> dict:
+    """A row for a run that produced no metrics."""
+    return {"point_id": task["point_id"], "controller": task["controller"], "status": status,
+            "message": message, "metrics": {}, "build_time": math.nan}  # fmt: skip
+
+
+def run_task(task: dict) -> dict:
+    """Build and run one sweep run in this process; a failure is a row, never an exception.
+
+    Args:
+        task: From :func:`task_of`.
+
+    Returns:
+        ``point_id``, ``controller``, ``status`` (:data:`adcc.sweep.store.STATUSES`, or the
+        record's own status), ``message``, ``metrics`` (name → value), ``build_time`` [s], and
+        with ``keep_series`` the run's ``series`` (name → array) and ``units``.
+    """
+    from adcc.compare import build_for
+    from adcc.exceptions import AdccError
+    from adcc.run import run_setup
+    from adcc.scenario import parse_scenario
+
+    t0 = perf_counter()
+    try:
+        setup, note = build_for(parse_scenario(task["scenario"]), task["controller"])
+    except AdccError as err:
+        return failed_row(task, "refused", str(err))
+    except Exception as err:  # an unexpected failure of one run must not end the sweep
+        return failed_row(task, "error", f"{type(err).__name__} while building: {err}")
+    build_time = perf_counter() - t0
+    try:
+        result = run_setup(setup)
+    except Exception as err:
+        row = failed_row(task, "error", f"{type(err).__name__} while running: {err}")
+        row["build_time"] = build_time
+        return row
+    rec = result.record
+    status = getattr(result, "status", rec.status)  # ok, diverged, implausible (if checked)
+    message = note
+    if rec.status != "ok":
+        message = f"{rec.reason} at t = {rec.stop_time:.4g} s" + (f"; {note}" if note else "")
+    elif getattr(result, "implausible", ()):
+        message = "; ".join([*result.implausible, *([note] if note else [])])
+    row = {"point_id": task["point_id"], "controller": task["controller"],
+           "status": status, "message": message,
+           "metrics": {k: float(v) for k, v in result.metrics.items()},
+           "build_time": build_time}  # fmt: skip
+    if task.get("keep_series"):
+        row["series"] = rec.arrays()
+        row["units"] = rec.all_units()
+    return row
+
+
+# ------------------------------------------------------------------------------ local pool
+
+
+def _worker_main(conn) -> None:
+    """A local worker: run the tasks that come through ``conn`` until it closes."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C does
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):  # the parent is gone
+            return
+        if task is None:
+            return
+        row = run_task(task)
+        try:
+            conn.send(row)
+        except (BrokenPipeError, OSError):  # pragma: no cover - the parent died meanwhile
+            return
+
+
+class _Worker:
+    def __init__(self, ctx):
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.proc.start()
+        child.close()
+        self.task: dict | None = None
+        self.finished = 0
+
+    def give(self, task: dict) -> None:
+        self.task = task
+        self.conn.send(task)
+
+    def stop(self) -> None:
+        with contextlib.suppress(OSError):
+            self.conn.send(None)
+        self.proc.join(timeout=5)
+        if self.proc.is_alive():  # pragma: no cover - a worker stuck in a run
+            self.proc.terminate()
+            self.proc.join(timeout=5)
+        self.conn.close()
+
+
+@contextlib.contextmanager
+def _worker_env():
+    old = {k: os.environ.get(k) for k in WORKER_ENV}
+    os.environ.update(WORKER_ENV)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def run_local(tasks: list[dict], workers: int, warm_first: bool = False) -> Iterator[dict]:
+    """Run tasks on a pool of ``workers`` local processes; yields rows as runs finish.
+
+    Args:
+        tasks: From :func:`task_of`.
+        workers: Number of processes (at most one per task).
+        warm_first: Run the first task alone (an empty compile cache: one worker compiles).
+    """
+    import multiprocessing
+    from multiprocessing.connection import wait
+
+    if not tasks:
+        return
+    ctx = multiprocessing.get_context("spawn")
+    queue = deque(tasks)
+    pool: list[_Worker] = []
+    with _worker_env():
+        pool = [_Worker(ctx) for _ in range(max(1, min(workers, len(tasks))))]
+    try:
+        hold = warm_first
+        finished = 0  # runs finished by any worker
+        tries: dict[str, int] = {}  # workers that died holding a run, by point id
+
+        def feed():
+            for w in pool:
+                if w.task is None and queue and not (hold and any(x.task for x in pool)):
+                    w.give(queue.popleft())
+
+        feed()
+        while any(w.task is not None for w in pool):
+            busy = [w for w in pool if w.task is not None]
+            ready = wait([w.conn for w in busy] + [w.proc.sentinel for w in busy])
+            for w in busy:
+                if w.conn in ready or w.proc.sentinel in ready:
+                    try:
+                        row = w.conn.recv() if w.conn.poll() else None
+                    except (EOFError, OSError):
+                        row = None
+                    if row is None:  # the worker died holding this task
+                        w.proc.join(timeout=1)
+                        task, code = w.task, w.proc.exitcode
+                        w.conn.close()
+                        with _worker_env():
+                            pool[pool.index(w)] = _Worker(ctx)
+                        tries[task["point_id"]] = tries.get(task["point_id"], 0) + 1
+                        if not finished:  # no worker has finished a run: they cannot start?
+                            if sum(tries.values()) >= START_FAILURES:
+                                raise SimulationError(
+                                    f"the local worker processes die before finishing any run "
+                                    f"(exit code {code}); run the sweep from a script file or "
+                                    "the adcc command, or use --scheduler"
+                                )  # fmt: skip
+                            queue.appendleft(task)
+                            continue
+                        if tries[task["point_id"]] < 2 and w.finished == 0:
+                            queue.appendleft(task)  # a fresh worker: give the run a second try
+                            continue
+                        row = failed_row(task, "error", f"the worker process died (exit code "
+                                         f"{code}) during this run")  # fmt: skip
+                    else:
+                        w.task = None
+                        w.finished += 1
+                        finished += 1
+                    hold = False
+                    yield row
+            feed()
+    finally:
+        for w in pool:
+            if w.task is not None:  # interrupted: do not wait for its run
+                w.proc.terminate()
+            w.stop()
+
+
+# ------------------------------------------------------------------------------ Dask
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str, workers: int | None):
+    """A ``distributed.Client``: to the scheduler at ``scheduler``, or to a ``LocalCluster`` of
+    ``workers`` processes (one thread each) when ``scheduler`` is ``local``.
+
+    Raises:
+        ConfigError: Dask is not installed, or no scheduler answers at the address.
+    """
+    import logging
+
+    from adcc.exceptions import ConfigError
+
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - a dependency
+        raise ConfigError("--scheduler", scheduler, "Dask's distributed installed",
+                          hint="pip install 'dask[distributed]'") from None  # fmt: skip
+    if scheduler == "local":
+        with _worker_env():
+            cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
+                                   processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)  # fmt: skip
+        try:
+            with Client(cluster) as client:
+                yield client
+        finally:
+            cluster.close()
+        return
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as err:
+        raise ConfigError("--scheduler", scheduler, "local or the address of a running Dask "
+                          "scheduler (tcp://host:8786)", hint=str(err)) from None  # fmt: skip
+    try:
+        yield client
+    finally:
+        client.close()
+
+
+def run_dask(tasks: list[dict], client, warm_first: bool = False) -> Iterator[dict]:
+    """Run tasks on a Dask cluster; yields rows as runs finish."""
+    from distributed import as_completed
+
+    if not tasks:
+        return
+    rest = list(tasks)
+    if warm_first:
+        first = rest.pop(0)
+        yield _dask_result(client.submit(run_task, first, pure=False), first)
+    futures = {client.submit(run_task, t, key=f"adcc-run-{t['point_id']}-{os.getpid()}"): t
+               for t in rest}  # fmt: skip
+    try:
+        for fut in as_completed(list(futures)):
+            yield _dask_result(fut, futures[fut])
+            fut.release()
+    finally:
+        for fut in futures:
+            if not fut.done():
+                fut.cancel()
+
+
+def _dask_result(fut, task: dict) -> dict:
+    try:
+        return fut.result()
+    except Exception as err:  # KilledWorker, a lost connection...
+        return failed_row(task, "error", f"{type(err).__name__} on the cluster: {err}")
+
+
+# ------------------------------------------------------------------------------ progress
+
+
+class SweepProgress:
+    """Progress of a sweep on stderr: a tqdm bar on a terminal, plain lines in a log.
+
+    Args:
+        label: Shown before the counts.
+        total: Runs of the sweep.
+        done: Runs already done (a resumed sweep).
+        enabled: False: nothing is printed.
+        stream: Where to write (default stderr).
+    """
+
+    def __init__(self, label: str, total: int, done: int = 0, enabled: bool = True,
+                 stream=None):  # fmt: skip
+        self.label, self.total, self.done = label, total, done
+        self.start_done = done
+        self.failed = 0
+        self.enabled = enabled
+        self.stream = stream or sys.stderr
+        self.t0 = time.perf_counter()
+        self.last_line = -math.inf
+        self.t_first: float | None = None
+        self.done_first = done
+        self.bar = None
+        if enabled and getattr(self.stream, "isatty", lambda: False)():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=done, desc=label, unit="run",
+                            file=self.stream, dynamic_ncols=True)  # fmt: skip
+
+    def update(self, row: dict) -> None:
+        """One run finished."""
+        self.done += 1
+        self.failed += row.get("status") != "ok"
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.set_postfix(failed=self.failed, refresh=False)
+            self.bar.update(1)
+            return
+        now = time.perf_counter()
+        if self.t_first is None:  # the rate is measured from the first run on (not compiling)
+            self.t_first, self.done_first = now, self.done
+        step = max(1, math.ceil(self.total / 20))  # a line every 5 %, or every 30 s
+        if self.done == self.total or self.done % step == 0 or now - self.last_line > 30:
+            self.last_line = now
+            elapsed = now - self.t0
+            ran = self.done - self.done_first
+            left = (self.total - self.done) * (now - self.t_first) / ran if ran else math.nan
+            self.stream.write(f"{self.label}: {self.done}/{self.total} runs done "
+                              f"({self.failed} failed), {elapsed:.0f} s, "
+                              f"about {_duration(left)} left\n")  # fmt: skip
+            self.stream.flush()
+
+    def close(self) -> None:
+        """End the bar."""
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+# ------------------------------------------------------------------------------ the sweep
+
+
+def save_series(out: Path, row: dict) -> None:
+    """Write a run's series (``series/<point_id>.npz``, atomically) and ``series/units.json``."""
+    import json
+
+    import numpy as np
+
+    folder = Path(out) / SERIES
+    folder.mkdir(exist_ok=True)
+    buf = io.BytesIO()
+    np.savez(buf, **row.pop("series"))
+    atomic_write_bytes(folder / f"{row['point_id']}.npz", buf.getvalue())
+    units = row.pop("units", None)
+    if units is not None and not (folder / "units.json").exists():
+        text = json.dumps(units, indent=2, ensure_ascii=False) + "\n"
+        atomic_write_bytes(folder / "units.json", text.encode())
+
+
+def execute(
+    runs: list[SweepRun],
+    out: Path,
+    fields: list[str],
+    random: bool,
+    workers: int | None = None,
+    client=None,
+    keep_series: bool = False,
+    progress: Callable[[int, int], SweepProgress] | None = None,
+):
+    """Run what the journal in ``out`` does not hold yet, journal each run, write the table.
+
+    Args:
+        runs: Every run of the sweep (:func:`adcc.sweep.spec.expand`).
+        out: The output folder (created).
+        fields: The swept fields (table columns).
+        random: Whether the sweep has random draws (a ``sample`` column).
+        workers: Local processes (default: the cores); ignored with ``client``.
+        client: A ``distributed.Client``: the runs go to its cluster instead.
+        keep_series: Keep each run's time series (``series/<point_id>.npz``).
+        progress: Called with (runs done before, total) to make the progress reporter.
+
+    Returns:
+        (the results table, the number of runs that were run now).
+    """
+    from adcc._jit import cache_is_cold
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    journal = Journal(out)
+    ids = {r.run_id for r in runs}
+    rows = {k: v for k, v in journal.load().items() if k in ids}
+    if keep_series:  # a run journaled without its series (an earlier sweep without the flag)
+        have = {p.stem for p in (out / SERIES).glob("*.npz")} if (out / SERIES).is_dir() else set()
+        rows = {k: v for k, v in rows.items() if k in have}
+    by_id = {r.run_id: r for r in runs}
+    if rows:  # a resumed sweep: the table of what is done, at once
+        write_table(build_table(runs, rows, fields, random), out)
+    todo = [task_of(r, keep_series) for r in runs if r.run_id not in rows]
+    reporter = progress(len(rows), len(runs)) if progress else None
+    warm = bool(todo) and cache_is_cold()
+    stream = run_dask(todo, client, warm) if client is not None else \
+        run_local(todo, workers or default_workers(), warm)  # fmt: skip
+    last_table = time.perf_counter()
+    try:
+        for row in stream:
+            run = by_id[row["point_id"]]
+            if "series" in row:
+                save_series(out, row)
+            row.update(point=run.point, sample=run.sample, params=run.params)
+            journal.add(row)
+            rows[run.run_id] = row
+            if reporter is not None:
+                reporter.update(row)
+            if time.perf_counter() - last_table > TABLE_EVERY:
+                write_table(build_table(runs, rows, fields, random), out)
+                last_table = time.perf_counter()
+    finally:
+        if reporter is not None:
+            reporter.close()
+        with contextlib.suppress(Exception):
+            close = getattr(stream, "close", None)
+            if close is not None:
+                close()
+        if len(rows) < len(runs):  # interrupted: what is done is in the table
+            write_table(build_table(runs, rows, fields, random), out)
+    table = build_table(runs, rows, fields, random)
+    write_table(table, out)
+    journal.prune(ids)
+    return table, len(todo)

@@ -1,0 +1,354 @@
+"""Summaries of a sweep: ``summary.csv``, ``summary.md`` and the figures.
+
+Statistics are over the runs with status ``ok`` of each controller (a diverged run's metrics
+describe a run cut short): the median, the 95th percentile (``numpy.percentile``, linear
+interpolation) and the worst value, the largest for every metric but ``realtime_factor``,
+where it is the smallest. NaN values are left out. The counts of each status are in both files.
+
+Figures (PNG, ``plots=True``):
+
+* ``sweep-vs-<field>.png`` for each swept field with two or more values: every metric against
+  that field, one colour per controller (dots: the runs; line: the median per grid value);
+* ``sweep-heatmap.png`` for a grid of exactly two fields: the median of the headline metrics
+  (:data:`HEADLINE`) over each grid cell, one column per controller;
+* ``sweep-distributions.png`` with random draws: the empirical distribution (CDF) of every
+  metric, one line per controller.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from adcc.sweep.store import STATUSES
+
+#: Metrics where larger is better (their worst value is the smallest).
+HIGHER_IS_BETTER = ("realtime_factor",)
+#: The metrics of the heat map.
+HEADLINE = ("force_rms_error", "force_final_error", "force_peak", "position_rms_error")
+#: Statistics of each metric, in the column order of ``summary.csv``.
+STATS = ("median", "p95", "worst")
+#: Figure names of a sweep folder start with this (earlier ones are replaced as a set).
+FIGURE_PREFIX = "sweep-"
+
+
+def metric_names(table) -> list[str]:
+    """The metric columns of a results table (between ``message`` and ``build_time``)."""
+    cols = list(table.columns)
+    return cols[cols.index("message") + 1 : cols.index("build_time")]
+
+
+def statistics(values, metric: str) -> dict[str, float]:
+    """Median, 95th percentile and worst of one metric's values (NaN left out)."""
+    x = np.asarray(values, dtype=float)
+    x = x[~np.isnan(x)]
+    if x.size == 0:
+        return dict.fromkeys(STATS, math.nan)
+    worst = float(np.min(x)) if metric in HIGHER_IS_BETTER else float(np.max(x))
+    return {"median": float(np.median(x)), "p95": float(np.percentile(x, 95)), "worst": worst}
+
+
+def controllers_of(table) -> list[str]:
+    """The controllers of a table in their order of first appearance."""
+    return list(dict.fromkeys(table["controller"]))
+
+
+def summarize(table):
+    """The summary table (pandas DataFrame): one row per controller, the counts of each
+    status (``runs``, ``ok``, ``diverged``, ``refused``, ``error``, and any other status a run
+    reported), then ``<metric>_median``, ``<metric>_p95``, ``<metric>_worst`` of each metric."""
+    import pandas as pd
+
+    metrics = metric_names(table)
+    statuses = [*STATUSES, *sorted(set(table["status"]) - set(STATUSES))]
+    rows = []
+    for ctrl in controllers_of(table):
+        part = table[table["controller"] == ctrl]
+        row: dict[str, object] = {"controller": ctrl, "runs": len(part)}
+        for s in statuses:
+            row[s] = int((part["status"] == s).sum())
+        ok = part[part["status"] == "ok"]
+        for m in metrics:
+            for stat, value in statistics(ok[m].to_numpy(), m).items():
+                row[f"{m}_{stat}"] = value
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _num(value: float) -> str:
+    return "—" if value is None or not math.isfinite(value) else f"{value:.4g}"
+
+
+def _md_text(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def write_csv(summary, path: Path) -> None:
+    """``summary.csv``: the summary table, numbers with 6 significant digits."""
+    summary.to_csv(path, index=False, float_format="%.6g")
+
+
+def write_markdown(table, summary, spec, path: Path, failures: int = 10) -> None:
+    """``summary.md``: what was swept, the counts, the statistics, the first failures."""
+    from adcc.compare import UNITS
+
+    metrics = metric_names(table)
+    ctrls = list(summary["controller"])
+    statuses = [c for c in summary.columns[2:] if not any(c.startswith(f"{m}_") for m in metrics)]
+    lines = [f"# Sweep {spec.name}", "",
+             f"Base scenario `{spec.base_path.name}`; {len(table)} runs."]  # fmt: skip
+    if spec.grid:
+        lines.append("")
+        lines.append("Grid: " + "; ".join(f"`{k}` ∈ {v}" for k, v in spec.grid.items()) + ".")
+    if spec.draws:
+        lines.append("")
+        lines.append(
+            f"Random draws ({spec.samples} samples per grid point, seed {spec.seed}): "
+            + "; ".join(f"`{d.field}` ~ {d.describe()}" for d in spec.draws)
+            + "."
+        )
+    lines += ["", "## Runs by status", "",
+              "| controller | runs | " + " | ".join(statuses) + " |",
+              "|---|" + "---|" * (len(statuses) + 1)]  # fmt: skip
+    for _, row in summary.iterrows():
+        cells = [str(int(row["runs"])), *[str(int(row[s])) for s in statuses]]
+        lines.append(f"| {row['controller']} | " + " | ".join(cells) + " |")
+    lines += ["", "## Metrics over the ok runs: median / 95th percentile / worst", "",
+              "Worst is the largest value (for `realtime_factor`, the smallest). Runs that did not "
+              "end ok (the counts above) are left out: a controller with many of them is worse "
+              "than its numbers here.", "",
+              "| metric | " + " | ".join(ctrls) + " |", "|---|" + "---|" * len(ctrls)]  # fmt: skip
+    for m in metrics:
+        unit = UNITS.get(m)
+        name = f"{m} [{unit}]" if unit else m
+        cells = [" / ".join(_num(row[f"{m}_{s}"]) for s in STATS) for _, row in summary.iterrows()]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    bad = table[table["status"] != "ok"]
+    if len(bad):
+        lines += ["", f"## Failed runs ({len(bad)}; the first {min(failures, len(bad))})", "",
+                  "| point_id | point | controller | status | message |",
+                  "|---|---|---|---|---|"]  # fmt: skip
+        for _, row in bad.head(failures).iterrows():
+            lines.append(f"| {row['point_id']} | {row['point']} | {row['controller']} | "
+                         f"{row['status']} | {_md_text(row['message'])} |")  # fmt: skip
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+# ------------------------------------------------------------------------------ figures
+
+
+def figure_name(field: str) -> str:
+    """``sweep-vs-<field>.png`` with characters other than letters, digits, ``.``, ``_`` and
+    ``-`` replaced by ``-``."""
+    return f"{FIGURE_PREFIX}vs-{re.sub(r'[^A-Za-z0-9._-]', '-', field)}.png"
+
+
+def _axis_values(series):
+    """(x positions, tick labels or None, log scale?) of a parameter column."""
+    values = list(series)
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+        x = np.asarray(values, dtype=float)
+        pos = x[np.isfinite(x)]
+        log = bool(pos.size and (pos > 0).all() and pos.max() / pos.min() >= 20)
+        return x, None, log
+    labels = list(dict.fromkeys(str(v) for v in values))
+    index = {lab: i for i, lab in enumerate(labels)}
+    return np.asarray([index[str(v)] for v in values], dtype=float), labels, False
+
+
+def _grid(n: int) -> tuple[int, int]:
+    cols = min(4, n)
+    return math.ceil(n / cols), cols
+
+
+def plot_versus(table, field: str, is_grid: bool, path: Path) -> None:
+    """Every metric against one swept field (ok runs), one colour per controller."""
+    import matplotlib.pyplot as plt
+
+    from adcc.compare import UNITS
+
+    metrics = metric_names(table)
+    ok = table[table["status"] == "ok"]
+    rows, cols = _grid(len(metrics))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.7 * rows), squeeze=False)
+    x_all, labels, log = _axis_values(table[field])
+    for ax, m in zip(axes.flat, metrics, strict=False):
+        for c, ctrl in enumerate(controllers_of(table)):
+            part = ok[ok["controller"] == ctrl]
+            if not len(part):
+                continue
+            x = x_all[part.index.to_numpy()]
+            y = part[m].to_numpy(dtype=float)
+            color = f"C{c}"
+            ax.plot(x, y, ".", color=color, alpha=0.35 if not is_grid else 0.6, ms=4,
+                    label=ctrl)  # fmt: skip
+            if is_grid:
+                xs = np.unique(x[np.isfinite(x)])
+                med = [np.nanmedian(y[x == v]) if np.isfinite(y[x == v]).any() else np.nan
+                       for v in xs]  # fmt: skip
+                ax.plot(xs, med, "-", color=color, lw=1.2)
+        unit = UNITS.get(m)
+        ax.set_title(f"{m} [{unit}]" if unit else m, fontsize=8)
+        ax.tick_params(labelsize=7)
+        if log:
+            ax.set_xscale("log")
+        if labels is not None:
+            ax.set_xticks(range(len(labels)), labels, rotation=30, fontsize=6)
+        ax.grid(True, alpha=0.3)
+    for ax in axes.flat[len(metrics) :]:
+        ax.axis("off")
+    handles, names = axes.flat[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, names, loc="upper right", fontsize=8)
+    fig.suptitle(f"metrics vs {field} (ok runs)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 0.9, 0.96))
+    fig.savefig(path, dpi=80, format="png")
+    plt.close(fig)
+
+
+def _label(value) -> str:
+    return f"{value:.3g}" if isinstance(value, float) else str(value)
+
+
+def plot_heatmap(table, fields: list[str], path: Path) -> None:
+    """Median of the headline metrics over each cell of a two-field grid, per controller."""
+    import matplotlib.pyplot as plt
+
+    fx, fy = fields
+    metrics = [m for m in HEADLINE if m in table.columns]
+    ctrls = controllers_of(table)
+    keys = table.assign(_x=table[fx].map(_label), _y=table[fy].map(_label))
+    ok = keys[keys["status"] == "ok"]
+    xs = list(dict.fromkeys(keys["_x"]))
+    ys = list(dict.fromkeys(keys["_y"]))
+    fig, axes = plt.subplots(len(metrics), len(ctrls), squeeze=False,
+                             figsize=(3.2 * len(ctrls) + 1, 2.6 * len(metrics)))  # fmt: skip
+    for i, m in enumerate(metrics):
+        grids = []
+        for ctrl in ctrls:
+            part = ok[ok["controller"] == ctrl]
+            z = np.full((len(ys), len(xs)), np.nan)
+            for a, xv in enumerate(xs):
+                for b, yv in enumerate(ys):
+                    cell = part[(part["_x"] == xv) & (part["_y"] == yv)][m].to_numpy(dtype=float)
+                    if np.isfinite(cell).any():
+                        z[b, a] = np.nanmedian(cell)
+            grids.append(z)
+        finite = np.concatenate([g[np.isfinite(g)] for g in grids] + [np.zeros(0)])
+        lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
+        for j, ctrl in enumerate(ctrls):
+            ax = axes[i, j]
+            im = ax.imshow(grids[j], origin="lower", aspect="auto", vmin=lo, vmax=hi,
+                           cmap="viridis")  # fmt: skip
+            ax.set_xticks(range(len(xs)), xs, fontsize=7)
+            ax.set_yticks(range(len(ys)), ys, fontsize=7)
+            if len(xs) * len(ys) <= 64:
+                for a in range(len(xs)):
+                    for b in range(len(ys)):
+                        v = grids[j][b, a]
+                        ax.text(a, b, "—" if not np.isfinite(v) else f"{v:.3g}", ha="center",
+                                va="center", fontsize=6, color="w")  # fmt: skip
+            ax.set_title(f"{ctrl}: {m}", fontsize=8)
+            ax.set_xlabel(fx, fontsize=7)
+            ax.set_ylabel(fy, fontsize=7)
+        fig.colorbar(im, ax=list(axes[i]), shrink=0.8)
+    fig.savefig(path, dpi=80, format="png")
+    plt.close(fig)
+
+
+def plot_distributions(table, path: Path) -> None:
+    """Empirical CDF of every metric over the ok runs, one line per controller."""
+    import matplotlib.pyplot as plt
+
+    from adcc.compare import UNITS
+
+    metrics = metric_names(table)
+    ok = table[table["status"] == "ok"]
+    rows, cols = _grid(len(metrics))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.7 * rows), squeeze=False)
+    for ax, m in zip(axes.flat, metrics, strict=False):
+        for c, ctrl in enumerate(controllers_of(table)):
+            runs = table[table["controller"] == ctrl]
+            y = np.sort(ok[ok["controller"] == ctrl][m].to_numpy(dtype=float))
+            y = y[np.isfinite(y)]
+            if y.size:
+                failed = int((runs["status"] != "ok").sum())
+                label = ctrl + (f" ({failed} runs not ok)" if failed else "")
+                ax.step(y, np.arange(1, y.size + 1) / y.size, where="post", color=f"C{c}",
+                        label=label)  # fmt: skip
+        unit = UNITS.get(m)
+        ax.set_title(f"{m} [{unit}]" if unit else m, fontsize=8)
+        ax.set_ylim(0, 1.02)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+    for ax in axes.flat[len(metrics) :]:
+        ax.axis("off")
+    handles, names = axes.flat[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, names, loc="upper right", fontsize=8)
+    fig.suptitle("distributions over the random draws (ok runs; fraction of runs ≤ value)",
+                 fontsize=10)  # fmt: skip
+    fig.tight_layout(rect=(0, 0, 0.86, 0.96))
+    fig.savefig(path, dpi=80, format="png")
+    plt.close(fig)
+
+
+def plot_sweep(table, spec, folder: Path) -> list[str]:
+    """Write the figures of a sweep into ``folder``; returns their names."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    table = table.reset_index(drop=True)
+    names = []
+    for name in spec.fields:
+        if table[name].nunique(dropna=False) < 2:
+            continue
+        fname = figure_name(name)
+        plot_versus(table, name, name in spec.grid, folder / fname)
+        names.append(fname)
+    wide = [f for f in spec.grid if table[f].nunique(dropna=False) >= 2]
+    if len(spec.grid) == 2 and len(wide) == 2:
+        plot_heatmap(table, list(spec.grid), folder / f"{FIGURE_PREFIX}heatmap.png")
+        names.append(f"{FIGURE_PREFIX}heatmap.png")
+    if spec.draws:
+        plot_distributions(table, folder / f"{FIGURE_PREFIX}distributions.png")
+        names.append(f"{FIGURE_PREFIX}distributions.png")
+    return names
+
+
+def write_summary(table, spec, out: str | Path, plots: bool = True) -> list[Path]:
+    """Write summary.csv, summary.md and (``plots``) the figures into ``out``.
+
+    All are written into a temporary folder first and moved in with :func:`os.replace` when
+    all succeeded; figures of an earlier sweep in ``out`` that this one does not make are
+    removed, so the folder describes one sweep.
+
+    Returns:
+        The paths written.
+    """
+    import os
+    import shutil
+    import tempfile
+
+    out = Path(out)
+    tmp = Path(tempfile.mkdtemp(prefix=".summary-", dir=out))
+    try:
+        summary = summarize(table)
+        write_csv(summary, tmp / "summary.csv")
+        write_markdown(table, summary, spec, tmp / "summary.md")
+        names = ["summary.csv", "summary.md"]
+        if plots and len(table):
+            names += plot_sweep(table, spec, tmp)
+        written = []
+        for name in names:
+            os.replace(tmp / name, out / name)
+            written.append(out / name)
+        for stale in out.glob(f"{FIGURE_PREFIX}*.png"):
+            if stale.name not in names:
+                stale.unlink(missing_ok=True)
+        return written
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)

@@ -1,0 +1,14 @@
+# a YAML alias bomb (billion laughs) in a field
+# field: controller.gains.gain_beta
+# exit: 2
+# expect: values
+name: bad-input
+seed: 0
+robot: {model: planar2, payload: 0.5}
+surface: {shape: plane, point: [0.45, 0.0, -0.45], normal: [0, 0, 1], stiffness: 1.0e4}
+task:
+  duration: 0.2
+  force: {profile: ramp, start: 2.0, end: 10.0, duration: 0.1}
+  path: {profile: line, start: [0.0], end: [0.05]}
+controller: {gains: {gain_beta: [&a [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol], &b [*a, *a, *a, *a, *a, *a, *a, *a, *a, *a], &c [*b, *b, *b, *b, *b, *b, *b, *b, *b, *b], &d [*c, *c, *c, *c, *c, *c, *c, *c, *c, *c], &e [*d, *d, *d, *d, *d, *d, *d, *d, *d, *d], &f [*e, *e, *e, *e, *e, *e, *e, *e, *e, *e], &g [*f, *f, *f, *f, *f, *f, *f, *f, *f, *f], &h [*g, *g, *g, *g, *g, *g, *g, *g, *g, *g], &i [*h, *h, *h, *h, *h, *h, *h, *h, *h, *h]]}}
+simulation: {mode: sampled, control_rate: 1000}

@@ -1,0 +1,4 @@
+# a file with comments only
+# field: scenario
+# exit: 2
+

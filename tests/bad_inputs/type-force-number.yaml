@@ -1,0 +1,13 @@
+# a number where the force profile is meant
+# field: task.force
+# exit: 2
+# expect: profile
+name: bad-input
+seed: 0
+robot: {model: planar2, payload: 0.5}
+surface: {shape: plane, point: [0.45, 0.0, -0.45], normal: [0, 0, 1], stiffness: 1.0e4}
+task:
+  duration: 0.2
+  force: 10
+  path: {profile: line, start: [0.0], end: [0.05]}
+simulation: {mode: sampled, control_rate: 1000}

@@ -1,0 +1,70 @@
+"""Plausibility of finished runs (adcc.plausibility, issue 9 item 6): a finite run that a real
+arm could not have made is ``implausible``, with reasons; the shipped scenarios are not."""
+
+from __future__ import annotations
+
+import pytest
+
+from adcc.run import describe_run, run_setup
+from adcc.scenario import build_setup, parse_scenario
+from conftest import DELETE, PLANAR2, SHIPPED, load_shipped, short_scenario
+
+
+def result_of(data):
+    return run_setup(build_setup(parse_scenario(data)))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
+def test_every_shipped_scenario_is_plausible(path):
+    result = result_of(load_shipped(path.stem))
+    assert result.status == "ok", result.implausible
+    assert "implausible_reasons" not in describe_run(result)
+
+
+def test_a_joint_faster_than_its_rating_is_implausible():
+    """10 cm in 50 ms on planar2: joint 2 turns faster than its π rad/s limit."""
+    data = short_scenario(PLANAR2, {"task.path.end": [0.1]}, 0.05)
+    result = result_of(data)
+    assert result.record.status == "ok" and result.status == "implausible"
+    assert any(r.startswith("joint joint2 moved at") and "beyond its limit 3.142" in r
+               for r in result.implausible)  # fmt: skip
+
+
+def test_a_force_further_off_than_wanted_is_implausible():
+    """A plain PD misses the contact force by more than the force itself."""
+    result = result_of(short_scenario(PLANAR2, {"controller.type": "pd"}, 3.0))
+    assert result.status == "implausible"
+    assert [r for r in result.implausible if r.startswith("the force ends")]
+    assert result.metrics["force_final_error"] > 10.0
+
+
+def test_contact_lost_for_most_of_the_task_is_implausible():
+    """The rule on the metric: lost for more than half the task (after any approach) is a
+    reason, half or less is not (no shipped arm loses contact that long, so the rule is checked
+    on a real run's record with its contact_lost_time set)."""
+    from adcc.plausibility import check_plausibility
+
+    result = result_of(short_scenario(PLANAR2, duration=1.0))
+    for lost, flagged in ((0.5, False), (0.51, True)):
+        metrics = {**result.metrics, "contact_lost_time": lost}
+        reasons = check_plausibility(result.setup, result.record, metrics)
+        assert any(r.startswith("contact was lost for") for r in reasons) == flagged
+
+
+def test_torque_beyond_the_rating_for_long_is_implausible():
+    """No torque limit and a 20 kg payload: the drives are asked for more than their rating."""
+    edits = {"robot.payload": 20.0, "actuators.torque_limit": None,
+             "controller.coupling_check": "off"}  # fmt: skip
+    result = result_of(short_scenario(PLANAR2, edits, 1.0))
+    assert any(r.startswith("the drives were asked for more than their rated torque")
+               for r in result.implausible), result.implausible  # fmt: skip
+
+
+def test_the_generator_at_its_guard_is_implausible():
+    """Unknown stiffness on a surface of 10 N/m: the scheduled depth runs into max_depth."""
+    edits = {"surface.stiffness": 10.0, "surface.stiffness_patch": DELETE}
+    result = result_of(short_scenario("ur5-plane-unknown-stiffness", edits, 4.0))
+    assert result.status == "implausible"
+    assert any("generator's depth ends at its guard max_depth = 0.02 m" in r
+               for r in result.implausible)  # fmt: skip
+    assert describe_run(result)["status"] == "implausible"

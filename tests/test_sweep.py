@@ -1,0 +1,583 @@
+"""Tests of ``adcc sweep`` and ``adcc run --set``: the sweep file, stable ids, resume (also
+after ``kill -9``), failed runs as rows, the summaries against numpy, and the Dask path.
+
+The runs are planar2 runs of 0.2 s (a few milliseconds each); the sweeps use at most two
+workers. Tables are compared without the columns that time the machine
+(:data:`adcc.sweep.TIMING_COLUMNS`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from adcc.cli import main
+from adcc.exceptions import ConfigError
+from adcc.metrics import METRIC_NAMES
+from adcc.sweep import (
+    TIMING_COLUMNS,
+    apply_overrides,
+    expand,
+    load_sweep,
+    parse_assignment,
+    read_table,
+    run_sweep,
+    set_field,
+)
+from adcc.sweep.execute import failed_row, run_task, task_of
+from adcc.sweep.spec import Draw
+from adcc.sweep.summary import HIGHER_IS_BETTER, figure_name
+from conftest import PLANAR2, REPO, short_scenario, write_yaml
+
+DURATION = 0.2  # [s]
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+#: Gains that make planar2 blow up within a few periods (tests/test_cli.py), without the
+#: drives' limits and the coupling check.
+DIVERGING = {"kp": 1.0e9, "kd": 1.0e3}
+NO_LIMITS = {"actuators": {"torque_limit": None}, "controller.coupling_check": "off"}
+#: The main sweep: 2 grid values × 2 draws × 2 controllers = 8 runs.
+MAIN = {
+    "base": "base.yaml",
+    "grid": {"surface.stiffness": [3.0e3, 1.0e4]},
+    "random": {"samples": 2, "seed": 3, "draws": {"robot.payload": {"uniform": [0.0, 1.0]}}},
+    "controllers": ["adaptive_decentralized", "pd"],
+}
+
+
+def call(argv: list[str]) -> tuple[int, str, str]:
+    """main(argv) with stdout and stderr captured."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+def make_sweep(folder: Path, sweep: dict, base: dict | None = None,
+               name: str = "sweep.yaml") -> Path:  # fmt: skip
+    """Write a base scenario (planar2, 0.2 s unless given) and a sweep file into ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    write_yaml(folder / "base.yaml", base or short_scenario(PLANAR2, duration=DURATION))
+    return write_yaml(folder / name, sweep)
+
+
+def without_timing(df: pd.DataFrame) -> pd.DataFrame:
+    return df.drop(columns=[c for c in TIMING_COLUMNS if c in df.columns])
+
+
+# ------------------------------------------------------------------------------ overrides
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "value"),
+    [
+        ("task.duration=2", "task.duration", 2),
+        ("surface.stiffness=3.0e3", "surface.stiffness", 3000.0),
+        ("actuators.torque_limit=null", "actuators.torque_limit", None),
+        ("controller.type=pd", "controller.type", "pd"),
+        ("plant.disturbance.constant=[0.1, 0.2]", "plant.disturbance.constant", [0.1, 0.2]),
+        ("task.force={profile: constant, value: 5}", "task.force",
+         {"profile": "constant", "value": 5}),
+        ("name=a=b", "name", "a=b"),
+    ],
+)  # fmt: skip
+def test_parse_assignment_reads_the_value_as_yaml(text, field, value):
+    assert parse_assignment(text) == (field, value)
+
+
+@pytest.mark.parametrize("text", ["task.duration", "task.duration=", "=3", "task..x=1",
+                                  ".a=1", "a b=1", "x=[1, 2"])  # fmt: skip
+def test_parse_assignment_refuses_malformed_text(text):
+    with pytest.raises(ConfigError) as err:
+        parse_assignment(text)
+    assert err.value.field == "--set"
+
+
+def test_set_field_merges_mappings_replaces_profiles_and_indexes_lists():
+    base = short_scenario(PLANAR2)
+    out = apply_overrides(base, {
+        "surface.point.2": -0.5,
+        "task.force": {"profile": "constant", "value": 4.0},
+        "plant.disturbance": {"constant": 0.0},
+        "controller.gains.kp": 7.0,
+        "sensors.force.noise_std": 0.1,
+    })  # fmt: skip
+    assert out["surface"]["point"] == [0.45, 0.0, -0.5]
+    assert out["task"]["force"] == {"profile": "constant", "value": 4.0}  # replaced whole
+    # merged key by key: the other disturbance terms stay
+    assert out["plant"]["disturbance"]["position"] == base["plant"]["disturbance"]["position"]
+    assert out["plant"]["disturbance"]["constant"] == 0.0
+    assert out["controller"]["gains"] == {"kp": 7.0}  # created on the way
+    assert out["sensors"] == {"force": {"noise_std": 0.1}}
+    assert base == short_scenario(PLANAR2)  # the input is not changed
+    with pytest.raises(ConfigError, match=r"an index 0\.\.2 into surface\.point"):
+        set_field(apply_overrides(base, {}), "surface.point.3", 1.0)
+    with pytest.raises(ConfigError, match=r"a field of a mapping \(task.duration is float"):
+        set_field(apply_overrides(base, {}), "task.duration.x", 1.0)
+
+
+# ------------------------------------------------------------------------------ adcc run --set
+
+
+def test_run_with_set_equals_the_edited_file(tmp_path):
+    base = write_yaml(tmp_path / "base.yaml", short_scenario(PLANAR2, duration=DURATION))
+    edited = short_scenario(PLANAR2, {"surface.stiffness": 5.0e3, "controller.type": "pd",
+                                      "task.duration": 0.25}, duration=DURATION)  # fmt: skip
+    direct = write_yaml(tmp_path / "edited.yaml", edited)
+    rc1, _, err1 = call(["run", str(base), "--set", "surface.stiffness=5.0e3", "--set",
+                         "controller.type=pd", "--set", "task.duration=0.1", "--set",
+                         "task.duration=0.25", "--out", str(tmp_path / "a"), "--no-plots",
+                         "--quiet"])  # fmt: skip
+    rc2, _, _ = call(["run", str(direct), "--out", str(tmp_path / "b"), "--no-plots", "--quiet"])
+    assert rc1 == rc2 and rc1 in (0, 4), err1  # 4: implausible (a status of its own)
+    a = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    b = json.loads((tmp_path / "b" / "metrics.json").read_text())
+    assert a["controller"] == "pd"
+    for name in set(METRIC_NAMES) - {"wall_time", "realtime_factor"}:
+        assert a[name] == b[name], name
+    used = yaml.safe_load((tmp_path / "a" / "scenario.yaml").read_text())
+    assert used["task"]["duration"] == 0.25  # the last --set of a field wins
+    assert used["surface"]["stiffness"] == 5.0e3
+    t = np.load(tmp_path / "a" / "timeseries.npz")["t"]
+    assert t.size == pytest.approx(0.25 * 1000, abs=2)
+
+
+@pytest.mark.parametrize(
+    ("assignment", "field"),
+    [("task.durration=1", "task.durration"), ("task.duration=-1", "task.duration"),
+     ("surface.point.7=0", "surface.point.7"), ("task.duration", "--set"),
+     ("robot.payload=heavy", "robot.payload")],
+)  # fmt: skip
+def test_run_set_bad_field_is_a_one_line_error_and_writes_nothing(tmp_path, assignment, field):
+    base = write_yaml(tmp_path / "base.yaml", short_scenario(PLANAR2, duration=DURATION))
+    out = tmp_path / "out"
+    rc, _, stderr = call(["run", str(base), "--set", assignment, "--out", str(out)])
+    assert rc == 2
+    assert stderr.count("\n") == 1 and stderr.startswith(f"adcc: error: {field}: got ")
+    assert "Traceback" not in stderr and not out.exists()
+
+
+# ------------------------------------------------------------------------------ sweep file
+
+
+BAD_SWEEPS = [
+    ({"base": "base.yaml", "grids": {}}, "grids"),
+    ({"grid": {"surface.stiffness": [1e4]}}, "base"),
+    ({"base": "missing.yaml"}, "base"),
+    ({"base": "base.yaml", "grid": {"surface.stiffness": 1e4}}, "grid.surface.stiffness"),
+    ({"base": "base.yaml", "grid": {"surface.stiffness": []}}, "grid.surface.stiffness"),
+    ({"base": "base.yaml", "grid": {"surface.stiffness": [1e4, 1e4]}},
+     "grid.surface.stiffness"),
+    ({"base": "base.yaml", "grid": {"surface stiffness": [1e4]}}, "grid"),
+    ({"base": "base.yaml", "grid": {"status": [1]}}, "grid.status"),
+    ({"base": "base.yaml", "random": {"samples": 0, "draws": {"robot.payload":
+                                                              {"uniform": [0, 1]}}}},
+     "random.samples"),
+    ({"base": "base.yaml", "random": {"samples": 2, "seeds": 1}}, "random.seeds"),
+    ({"base": "base.yaml", "random": {"samples": 2}}, "random.draws"),
+    ({"base": "base.yaml", "random": {"samples": 2, "draws": {"robot.payload":
+                                                              {"beta": [1, 2]}}}},
+     "random.draws.robot.payload.beta"),
+    ({"base": "base.yaml", "random": {"samples": 2, "draws": {"robot.payload":
+                                                              {"uniform": [1, 0]}}}},
+     "random.draws.robot.payload.uniform"),
+    ({"base": "base.yaml", "random": {"samples": 2, "draws": {"surface.stiffness":
+                                                              {"loguniform": [0, 1e4]}}}},
+     "random.draws.surface.stiffness.loguniform"),
+    ({"base": "base.yaml", "random": {"samples": 2, "draws": {"robot.payload":
+                                                              {"normal": [0.5, -1]}}}},
+     "random.draws.robot.payload.normal"),
+    ({"base": "base.yaml", "grid": {"robot.payload": [0.1]},
+      "random": {"samples": 2, "draws": {"robot.payload": {"uniform": [0, 1]}}}},
+     "random.draws.robot.payload"),
+    ({"base": "base.yaml", "controllers": ["adaptive_decentralized", "magic"]}, "controllers"),
+    ({"base": "base.yaml", "controllers": ["pd", "pd"]}, "controllers"),
+    ({"base": "base.yaml", "controllers": ["pd"], "grid": {"controller.type": ["pid"]}},
+     "controllers"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("sweep", "field"), BAD_SWEEPS)
+def test_bad_sweep_file_is_a_one_line_error_and_writes_nothing(tmp_path, sweep, field):
+    path = make_sweep(tmp_path, sweep)
+    out = tmp_path / "out"
+    rc, stdout, stderr = call(["sweep", str(path), "--out", str(out)])
+    assert rc == 2, stderr
+    assert stderr.count("\n") == 1 and stderr.startswith(f"adcc: error: {field}: got "), stderr
+    assert "Traceback" not in stderr and not out.exists() and stdout == ""
+
+
+@pytest.mark.parametrize(
+    ("sweep", "field", "point"),
+    [
+        ({"base": "base.yaml", "grid": {"surface.stiffness": [1e4, 3e3, -5.0]}},
+         "surface.stiffness", "sweep point 2 of 3: surface.stiffness=-5"),
+        ({"base": "base.yaml", "grid": {"task.duration": [0.2], "surface.stifness": [1e4]}},
+         "surface.stifness", "sweep point 0 of 1: task.duration=0.2, surface.stifness=10000"),
+        ({"base": "base.yaml", "controllers": ["pd", "pid"],
+          "random": {"samples": 40, "seed": 0,
+                     "draws": {"robot.payload": {"normal": [0.2, 0.3]}}}},
+         "robot.payload", "of 40: robot.payload=-"),
+    ],
+)  # fmt: skip
+def test_a_bad_point_names_the_point_and_the_field_before_any_run(tmp_path, sweep, field, point):
+    path = make_sweep(tmp_path, sweep)
+    out = tmp_path / "out"
+    rc, stdout, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "1"])
+    assert rc == 2
+    assert stderr.count("\n") == 1 and stderr.startswith(f"adcc: error: {field}: got ")
+    assert point in stderr
+    assert not out.exists() and stdout == ""
+
+
+@pytest.mark.parametrize("workers", ["0", "two", "-1"])
+def test_bad_workers_is_a_one_line_error(tmp_path, workers):
+    path = make_sweep(tmp_path, {"base": "base.yaml"})
+    rc, _, stderr = call(["sweep", str(path), "--out", str(tmp_path / "o"), "--workers", workers])
+    assert rc == 2 and stderr.startswith("adcc: error: --workers: got ")
+    rc, _, stderr = call(["sweep", str(path), "--workers", "2", "--scheduler", "tcp://h:1"])
+    assert rc == 2 and stderr.startswith("adcc: error: --workers: got ")
+
+
+# ------------------------------------------------------------------------------ points and ids
+
+
+def test_ids_are_stable_unique_and_follow_the_scenario(tmp_path):
+    path = make_sweep(tmp_path, MAIN)
+    runs = expand(load_sweep(path))
+    assert len(runs) == 8
+    assert [r.run_id for r in runs] == [r.run_id for r in expand(load_sweep(path))]
+    assert len({r.run_id for r in runs}) == 8
+    assert [(r.point, r.controller) for r in runs][:4] == [
+        (0, "adaptive_decentralized"),
+        (0, "pd"),
+        (1, "adaptive_decentralized"),
+        (1, "pd"),
+    ]
+    # the order of the grid's values does not change a point's id
+    flipped = dict(MAIN, grid={"surface.stiffness": [1.0e4, 3.0e3]})
+    other = expand(load_sweep(write_yaml(tmp_path / "flipped.yaml", flipped)))
+    assert {r.run_id for r in other} == {r.run_id for r in runs}
+    # more samples: the first ones keep their draws and ids (at each grid point)
+    more = dict(MAIN, random=dict(MAIN["random"], samples=5))
+    longer = expand(load_sweep(write_yaml(tmp_path / "more.yaml", more)))
+    assert {r.run_id for r in runs} < {r.run_id for r in longer}
+    # the base scenario is part of the id
+    base = short_scenario(PLANAR2, {"seed": 1}, duration=DURATION)
+    write_yaml(tmp_path / "base.yaml", base)
+    assert not {r.run_id for r in expand(load_sweep(path))} & {r.run_id for r in runs}
+
+
+def test_points_carry_the_values_they_say():
+    from adcc.scenario import parse_scenario
+
+    spec_dir = REPO / "scenarios"
+    draws = {
+        "robot.payload": {"uniform": [0.2, 0.4]},
+        "plant.disturbance.constant": {"normal": [0.1, 0.01]},
+    }
+    spec = load_sweep_from({"base": str(spec_dir / f"{PLANAR2}.yaml"),
+                            "grid": {"surface.stiffness": [2.0e3, 4.0e3], "seed": [5, 6]},
+                            "random": {"samples": 3, "seed": 9, "draws": draws}})  # fmt: skip
+    runs = expand(spec)
+    assert len(runs) == 2 * 2 * 3
+    for r in runs:
+        scn = parse_scenario(r.scenario)
+        assert scn.surface.stiffness == r.params["surface.stiffness"]
+        assert scn.seed == r.params["seed"]
+        assert scn.robot.payload == r.params["robot.payload"]
+        assert 0.2 <= scn.robot.payload < 0.4
+        assert scn.plant.disturbance.constant == r.params["plant.disturbance.constant"]
+    # common random numbers: sample k has the same draws at every grid point
+    by_sample = {}
+    for r in runs:
+        by_sample.setdefault(r.sample, set()).add(r.params["robot.payload"])
+    assert all(len(v) == 1 for v in by_sample.values()) and len(by_sample) == 3
+
+
+def load_sweep_from(data: dict):
+    from adcc.sweep import parse_sweep
+
+    return parse_sweep(data, REPO / "virtual-sweep.yaml")
+
+
+@pytest.mark.parametrize(("kind", "a", "b"), [("uniform", -1.0, 3.0), ("loguniform", 1e2, 1e5),
+                                              ("normal", 2.0, 0.5)])  # fmt: skip
+def test_draws_follow_their_distribution_and_their_seed(kind, a, b):
+    d = Draw("robot.payload", kind, a, b)
+    x = np.asarray(d.sample(7, 4000))
+    assert x.tolist() == d.sample(7, 4000)
+    assert x[:100].tolist() == d.sample(7, 100)  # prefix-stable
+    assert x[:100].tolist() != d.sample(8, 100)
+    assert x[:100].tolist() != Draw("surface.stiffness", kind, a, b).sample(7, 100)
+    if kind == "uniform":
+        assert a <= x.min() and x.max() < b and np.mean(x) == pytest.approx((a + b) / 2, abs=0.1)
+    elif kind == "loguniform":
+        lx = np.log(x)
+        assert a <= x.min() and x.max() < b
+        assert np.mean(lx) == pytest.approx((np.log(a) + np.log(b)) / 2, abs=0.1)
+    else:
+        assert np.mean(x) == pytest.approx(a, abs=0.05) and np.std(x) == pytest.approx(b, rel=0.05)
+
+
+# ------------------------------------------------------------------------------ the main sweep
+
+
+@pytest.fixture(scope="module")
+def main_sweep(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sweep")
+    path = make_sweep(root, MAIN)
+    out = root / "out"
+    rc, stdout, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "2"])
+    return rc, stdout, stderr, path, out
+
+
+def test_sweep_writes_one_row_per_run(main_sweep):
+    rc, stdout, stderr, path, out = main_sweep
+    assert rc == 0, stderr
+    table = read_table(out)
+    runs = expand(load_sweep(path))
+    assert list(table["point_id"]) == [r.run_id for r in runs]
+    assert list(table.columns[:5]) == ["point_id", "point", "sample", "controller",
+                                       "surface.stiffness"]  # fmt: skip
+    assert {"robot.payload", "status", "message", *METRIC_NAMES, "build_time"} <= set(table)
+    for r, (_, row) in zip(runs, table.iterrows(), strict=True):
+        assert row["controller"] == r.controller
+        assert row["surface.stiffness"] == r.params["surface.stiffness"]
+        assert row["robot.payload"] == r.params["robot.payload"]
+    assert set(table["status"]) <= {"ok", "implausible"}
+    assert (table[table["controller"] == "adaptive_decentralized"]["status"] == "ok").all()
+    assert table["force_rms_error"].notna().all() and (table["build_time"] > 0).all()
+    assert f"wrote {out}/" in stdout
+    assert "adaptive_decentralized: 4 runs" in stdout
+
+
+def test_sweep_rows_equal_single_runs(main_sweep, tmp_path):
+    """A sweep row has the metrics of ``adcc run`` on the same point."""
+    _, _, _, path, out = main_sweep
+    table = read_table(out)
+    run = expand(load_sweep(path))[3]  # point 1 under pd
+    scn = write_yaml(tmp_path / "p.yaml", run.scenario)
+    rc, _, err = call(["run", str(scn), "--set", f"controller.type={run.controller}", "--out",
+                       str(tmp_path / "r"), "--no-plots", "--quiet"])  # fmt: skip
+    assert rc in (0, 4), err
+    m = json.loads((tmp_path / "r" / "metrics.json").read_text())
+    row = table[table["point_id"] == run.run_id].iloc[0]
+    assert row["status"] == m["status"]
+    for name in set(METRIC_NAMES) - {"wall_time", "realtime_factor"}:
+        assert row[name] == m[name], name
+
+
+def test_progress_lines_in_a_log(main_sweep):
+    _, _, stderr, _, _ = main_sweep
+    lines = [line for line in stderr.splitlines() if "runs done" in line]
+    assert lines and lines[-1].startswith("adcc sweep sweep: 8/8 runs done")
+    assert "\r" not in stderr
+
+
+def test_summary_statistics_agree_with_numpy_on_the_table(main_sweep):
+    _, _, _, _, out = main_sweep
+    table = read_table(out)
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary["controller"]) == ["adaptive_decentralized", "pd"]
+    for _, srow in summary.iterrows():
+        part = table[table["controller"] == srow["controller"]]
+        assert srow["runs"] == len(part)
+        for status in ("ok", "diverged", "refused", "error"):
+            assert srow[status] == int((part["status"] == status).sum())
+        ok = part[part["status"] == "ok"]
+        for m in METRIC_NAMES:
+            x = ok[m].to_numpy(dtype=float)
+            if not x.size:
+                assert math.isnan(srow[f"{m}_median"])
+                continue
+            worst = x.min() if m in HIGHER_IS_BETTER else x.max()
+            assert srow[f"{m}_median"] == pytest.approx(np.median(x), rel=1e-5, abs=1e-12)
+            assert srow[f"{m}_p95"] == pytest.approx(np.percentile(x, 95), rel=1e-5, abs=1e-12)
+            assert srow[f"{m}_worst"] == pytest.approx(worst, rel=1e-5, abs=1e-12)
+    md = (out / "summary.md").read_text()
+    assert "| adaptive_decentralized | 4 | 4 |" in md
+    assert "`robot.payload` ~ uniform [0, 1]" in md
+
+
+def test_sweep_figures(main_sweep):
+    _, _, _, _, out = main_sweep
+    names = sorted(p.name for p in out.glob("sweep-*.png"))
+    assert names == sorted([figure_name("surface.stiffness"), figure_name("robot.payload"),
+                            "sweep-distributions.png"])  # fmt: skip
+    for name in names:
+        assert (out / name).read_bytes()[:8] == PNG_MAGIC
+
+
+def test_rerun_skips_done_runs_and_reruns_missing_ones(main_sweep, tmp_path):
+    _, _, _, path, out = main_sweep
+    copy = tmp_path / "out"
+    subprocess.run(["cp", "-r", str(out), str(copy)], check=True)
+    before = read_table(copy)
+    again = run_sweep(path, copy, workers=1, plots=False)
+    assert again.ran == 0
+    pd.testing.assert_frame_equal(again.table, before)  # nothing ran: even the timings
+    gone = list(before["point_id"][[1, 4, 6]])
+    for rid in gone:
+        (copy / ".journal" / f"{rid}.json").unlink()
+    third = run_sweep(path, copy, workers=1, plots=False)
+    assert third.ran == 3
+    after = read_table(copy)
+    pd.testing.assert_frame_equal(without_timing(after), without_timing(before))
+    kept = ~before["point_id"].isin(gone)
+    assert (after["wall_time"][kept] == before["wall_time"][kept]).all()
+
+
+def test_an_edited_sweep_in_the_same_folder_replaces_the_set(main_sweep, tmp_path):
+    _, _, _, path, out = main_sweep
+    copy = tmp_path / "out"
+    subprocess.run(["cp", "-r", str(out), str(copy)], check=True)
+    before = read_table(copy)
+    edited = dict(MAIN, grid={"surface.stiffness": [3.0e3]}, controllers=["pd"])
+    new = write_yaml(path.parent / "edited.yaml", edited)
+    result = run_sweep(new, copy, workers=1)
+    assert result.ran == 0  # its two runs were done by the first sweep
+    table = read_table(copy)
+    assert list(table["controller"]) == ["pd", "pd"]
+    assert set(table["point_id"]) < set(before["point_id"])
+    assert {p.stem for p in (copy / ".journal").glob("*.json")} == set(table["point_id"])
+    assert not (copy / figure_name("surface.stiffness")).exists()  # one value: no figure
+
+
+# ------------------------------------------------------------------------------ failures
+
+
+def test_failed_runs_are_rows_and_the_sweep_goes_on(tmp_path):
+    base = short_scenario(PLANAR2, NO_LIMITS, duration=0.1)
+    sweep = {
+        "base": "base.yaml",
+        "grid": {"controller.gains": [{}, DIVERGING], "robot.initial_q": [None, [0.1]]},
+    }
+    path = make_sweep(tmp_path, sweep, base)
+    out = tmp_path / "out"
+    rc, _, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "1",
+                          "--keep-timeseries"])  # fmt: skip
+    assert rc == 0, stderr
+    table = read_table(out)
+    assert list(table["status"]) == ["ok", "refused", "diverged", "refused"]
+    assert table["message"][1].startswith("robot.initial_q: got [0.1], expected a list of 2")
+    assert "t = " in table["message"][2]
+    assert table["force_rms_error"][[1, 3]].isna().all()
+    assert "3 of 4 runs did not end ok" in stderr
+    summary = pd.read_csv(out / "summary.csv")
+    assert summary[["runs", "ok", "diverged", "refused", "error"]].iloc[0].tolist() == \
+        [4, 1, 1, 2, 0]  # fmt: skip
+    md = (out / "summary.md").read_text()
+    assert "## Failed runs (3" in md and table["point_id"][2] in md
+    # a two-field grid: its heat map; the series of the runs that ran
+    assert (out / "sweep-heatmap.png").read_bytes()[:8] == PNG_MAGIC
+    series = sorted(p.stem for p in (out / "series").glob("*.npz"))
+    assert series == sorted(table["point_id"][[0, 2]])
+    with np.load(out / "series" / f"{table['point_id'][0]}.npz") as z:
+        assert float(np.max(z["f_n"])) == table["force_peak"][0]
+    assert "f_n" in json.loads((out / "series" / "units.json").read_text())
+
+
+def test_an_exception_in_a_run_is_a_row(monkeypatch):
+    import adcc.run
+
+    def boom(setup, progress=None):
+        raise RuntimeError("the simulator broke")
+
+    monkeypatch.setattr(adcc.run, "run_setup", boom)
+    spec = load_sweep_from({"base": str(REPO / "scenarios" / f"{PLANAR2}.yaml"),
+                            "grid": {"task.duration": [0.05]}})  # fmt: skip
+    (run,) = expand(spec)
+    row = run_task(task_of(run))
+    assert row["status"] == "error" and row["point_id"] == run.run_id
+    assert row["message"] == "RuntimeError while running: the simulator broke"
+    assert row["metrics"] == {} and row["build_time"] > 0
+    assert failed_row(task_of(run), "error", "x")["status"] == "error"
+
+
+# ------------------------------------------------------------------------------ kill -9
+
+
+def _journaled(out: Path) -> int:
+    folder = out / ".journal"
+    return len(list(folder.glob("*.json"))) if folder.is_dir() else 0
+
+
+def test_kill_9_then_the_same_command_ends_with_the_uninterrupted_table(tmp_path):
+    sweep = {
+        "base": "base.yaml",
+        "random": {
+            "samples": 40,
+            "seed": 1,
+            "draws": {
+                "robot.payload": {"uniform": [0.0, 1.0]},
+                "surface.stiffness": {"loguniform": [3.0e3, 3.0e4]},
+            },
+        },
+    }
+    path = make_sweep(tmp_path, sweep, short_scenario(PLANAR2, duration=2.0))
+    reference = run_sweep(path, tmp_path / "reference", workers=2, plots=False).table
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "adcc", "sweep", str(path), "--out", str(out),
+           "--workers", "2", "--no-plots"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while _journaled(out) < 3 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        assert proc.poll() is None, "the sweep ended before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, at once
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:  # pragma: no cover
+            os.killpg(proc.pid, signal.SIGKILL)
+    done = _journaled(out)
+    assert 3 <= done < 40
+    for entry in (out / ".journal").glob("*.json"):  # every entry is a whole row
+        assert json.loads(entry.read_text())["point_id"] == entry.stem
+    if (out / "results.parquet").exists():  # a table written before the kill is whole too
+        read_table(out)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert f"{done} of 40 runs done already" in res.stderr
+    resumed = read_table(out)
+    pd.testing.assert_frame_equal(without_timing(resumed), without_timing(reference))
+    assert not list((out / ".journal").glob(".*"))  # no temporary file left
+
+
+# ------------------------------------------------------------------------------ Dask
+
+
+def test_dask_local_cluster_gives_the_same_table(main_sweep, tmp_path):
+    from adcc.sweep.execute import dask_client
+
+    pytest.importorskip("distributed")
+    _, _, _, path, out = main_sweep
+    small = dict(MAIN, grid={"surface.stiffness": [3.0e3]})
+    spath = write_yaml(path.parent / "small.yaml", small)
+    try:
+        ctx = dask_client("local", 1)
+        client = ctx.__enter__()
+    except Exception as err:  # pragma: no cover - a sandbox without sockets
+        pytest.skip(f"Dask cannot start a LocalCluster here: {type(err).__name__}: {err}")
+    try:
+        result = run_sweep(spath, tmp_path / "dask", client=client, plots=False)
+    finally:
+        ctx.__exit__(None, None, None)
+    assert result.ran == 4
+    local = read_table(out)
+    expected = local[local["surface.stiffness"] == 3.0e3].reset_index(drop=True)
+    pd.testing.assert_frame_equal(without_timing(result.table), without_timing(expected))
