@@ -25,8 +25,11 @@ PARAMS_PER_JOINT = 5
 @inline
 def compute_disturbance(dp, n, t, q, v, i):
     """d_i(t, q, q̇) [N·m] of joint i from the block dp = [d¹, d², d³, a, ω = 2π/P] (5n,)."""
-    return (dp[i] + dp[n + i] * q[i] + dp[2 * n + i] * v[i]
-            + dp[3 * n + i] * math.sin(dp[4 * n + i] * t))  # fmt: skip
+    d = dp[i] + dp[n + i] * q[i] + dp[2 * n + i] * v[i]
+    a = dp[3 * n + i]
+    if a != 0.0:  # most runs have no sine: skip its sin()
+        d += a * math.sin(dp[4 * n + i] * t)
+    return d
 
 
 class InputDisturbance:
