@@ -11,109 +11,24 @@ Needs gravity, the Jacobian and a force sensor (``model_knowledge: gravity + for
 works in both stiffness cases (the force loop uses the measured force; k_f, known or guessed,
 only sets k_fi).
 
-Parameters and state: :func:`adcc.controllers.task_space.force_position_torque` (select = 1);
-signal ``force_command`` [N] (f_cmd).
+Parameters, state and signal: :mod:`adcc.controllers.force_position` (select = 1).
 """
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import numpy as np
 
-from adcc._jit import kernel
-from adcc.controllers.model_based import ModelBasedController
-from adcc.controllers.task_space import (
-    force_gains,
-    force_integral_rate,
-    force_position_params,
-    force_position_torque,
-    task_space_gains,
-)
-from adcc.planning.ik import task_rows
-from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
-
-SELECT = 1.0
+from adcc.controllers.force_position import ForcePositionController
 
 
-@kernel(CONTROL_OUTPUT)
-def hybrid_output(p, s, obs, ref, tau, sig):
-    """τ at the current state (signature CONTROL_OUTPUT)."""
-    code, f_cmd = force_position_torque(p, s, obs, ref, SELECT, tau)
-    if sig.size > 0:
-        sig[0] = f_cmd
-    return code
-
-
-@kernel(CONTROL_STEP)
-def hybrid_step(p, s, obs, ref, dt, tau, sig):
-    """Sampled step (signature CONTROL_STEP): the output, then ∫(f_nd − f_m) advanced by dt."""
-    code, f_cmd = force_position_torque(p, s, obs, ref, SELECT, tau)
-    if sig.size > 0:
-        sig[0] = f_cmd
-    n = int(p[0])
-    m = int(p[2])
-    gains = p[9 + 2 * m * m + 2 * n : 9 + 2 * m * m + 2 * n + 3]
-    s[0] += dt * force_integral_rate(gains, s[0], ref[2 * n + 2], obs[4 + 2 * n])
-    return code
-
-
-@kernel(CONTROL_DERIVATIVE)
-def hybrid_derivative(p, s, obs, ref, ds):
-    """d/dt of the state (signature CONTROL_DERIVATIVE)."""
-    n = int(p[0])
-    m = int(p[2])
-    gains = p[9 + 2 * m * m + 2 * n : 9 + 2 * m * m + 2 * n + 3]
-    ds[0] = force_integral_rate(gains, s[0], ref[2 * n + 2], obs[4 + 2 * n])
-    return 0
-
-
-class HybridController(ModelBasedController):
-    """Hybrid position/force control with the selection in the surface frame.
-
-    Args:
-        robot: The controller's model of the arm.
-        stiffness: K (m, m) [N/m, N/rad].
-        damping: D (m, m) [N·s/m, N·m·s/rad].
-        kp, kd: The null-space joint PD (n,) [N·m/rad], [N·m·s/rad].
-        force_gains: [k_fp [-], k_fi [1/s], limit [N]] of the force PI loop.
-    """
+class HybridController(ForcePositionController):
+    """Hybrid position/force control with the selection in the surface frame."""
 
     name = "hybrid"
     namespace = "hybrid"
-    model_knowledge = "gravity + force sensor"
-    step_kernel = hybrid_step
-    output_kernel = hybrid_output
-    derivative_kernel = hybrid_derivative
-    gain_names = ()
-    signal_units: ClassVar[dict[str, str]] = {"force_command": "N"}
+    select = 1.0
 
     @classmethod
-    def from_design(cls, design) -> HybridController:
-        """K = ω²Λ₀, D = 2ωΛ₀ at q0; the force PI of :func:`force_gains`.
-
-        k_n = 0: there is no position loop along the normal.
-        """
-        robot = design.model
-        rows = task_rows(robot)
-        K, D = task_space_gains(robot, design.q0, rows, design.control_period)
-        k_n = 0.0
-        gains = force_gains(design.stiffness, k_n, design.control_period)
-        return cls(robot, K, D, design.gains.kp, design.gains.kd, gains)
-
-    def __init__(self, robot, stiffness, damping, kp, kd, force_gains):
-        self.stiffness = np.asarray(stiffness, dtype=float)
-        self.damping = np.asarray(damping, dtype=float)
-        self.kp = np.asarray(kp, dtype=float)
-        self.kd = np.asarray(kd, dtype=float)
-        self.force_gains = np.asarray(force_gains, dtype=float)
-        super().__init__(robot)
-
-    def compute_params(self) -> np.ndarray:
-        return force_position_params(self)
-
-    def compute_initial_state(self) -> np.ndarray:
-        return np.zeros(1)
-
-    def signal_shapes(self) -> dict[str, tuple[int, ...]]:
-        return {"force_command": ()}
+    def normal_stiffness(cls, K: np.ndarray, rows: np.ndarray) -> float:
+        """k_n = 0: there is no position loop along the normal."""
+        return 0.0

@@ -10,8 +10,8 @@ with unknown stiffness the online planner's depth (generator) closes the force l
 the reference. No force is measured. Needs gravity and the Jacobian of the arm
 (``model_knowledge: gravity``); K = ω²Λ₀, D = 2ωΛ₀.
 
-Parameters: the shared head, then ``K (m·m), D (m·m), K_P (n), K_D (n)`` (the last two: the
-null-space joint PD of a redundant arm).
+Parameters: those of :func:`adcc.controllers.task_space.force_position_params` with no force
+loop (K_P, K_D: the null-space joint PD of a redundant arm).
 """
 
 from __future__ import annotations
@@ -19,39 +19,24 @@ from __future__ import annotations
 import numpy as np
 
 from adcc._jit import jit, kernel
-from adcc.controllers.model_based import P_LAW, ModelBasedController
+from adcc.controllers.model_based import ModelBasedController
 from adcc.controllers.task_space import (
-    add_null_space_pd,
-    add_wrench,
-    inward_normal,
-    matvec,
-    task_errors,
+    force_position_params,
+    force_position_torque,
     task_space_gains,
 )
+from adcc.planning.ik import task_rows
 from adcc.signatures import CONTROL_OUTPUT, CONTROL_STEP
 
 
 @jit
 def impedance_torque(p, obs, ref, tau):
-    """τ (n,) [N·m] of the law; returns the dynamics code."""
-    n = int(p[0])
-    m = int(p[2])
-    e = np.empty(m)
-    de = np.empty(m)
-    Jx = np.empty((m, n))
-    code = task_errors(p, obs, ref, e, de, Jx, tau)  # τ ← ĝ(q)
-    nr = np.empty(m)
-    inward_normal(p, obs, nr)
-    F = np.empty(m)
-    Fd = np.empty(m)
-    matvec(p[P_LAW : P_LAW + m * m], e, F)
-    matvec(p[P_LAW + m * m : P_LAW + 2 * m * m], de, Fd)
-    f_nd = ref[2 * n + 2]
-    for a in range(m):
-        F[a] += Fd[a] + f_nd * nr[a]
-    add_wrench(Jx, F, tau)
-    k = P_LAW + 2 * m * m
-    add_null_space_pd(Jx, p[k : k + n], p[k + n : k + 2 * n], obs, ref, tau)
+    """τ (n,) [N·m] of the law; returns the dynamics code.
+
+    The force/position wrench law with no force loop (k_fp = k_fi = 0, so f_cmd = f_nd) and
+    the position loop everywhere: F = K e + D ė + f_nd n_in (module docstring).
+    """
+    code, _ = force_position_torque(p, np.zeros(1), obs, ref, tau)
     return code
 
 
@@ -88,8 +73,7 @@ class ImpedanceController(ModelBasedController):
     def from_design(cls, design) -> ImpedanceController:
         """K = ω²Λ₀, D = 2ωΛ₀ at q0; the null-space PD of the per-joint design."""
         robot = design.model
-        ctrl_rows = _rows(robot)
-        K, D = task_space_gains(robot, design.q0, ctrl_rows, design.control_period)
+        K, D = task_space_gains(robot, design.q0, task_rows(robot), design.control_period)
         return cls(robot, K, D, design.gains.kp, design.gains.kd)
 
     def __init__(self, robot, stiffness, damping, kp, kd):
@@ -97,14 +81,8 @@ class ImpedanceController(ModelBasedController):
         self.damping = np.asarray(damping, dtype=float)
         self.kp = np.asarray(kp, dtype=float)
         self.kd = np.asarray(kd, dtype=float)
+        self.force_gains = np.array([0.0, 0.0, np.inf])  # no force loop: f_cmd = f_nd
         super().__init__(robot)
 
     def compute_params(self) -> np.ndarray:
-        return np.concatenate([self.compute_head(), self.stiffness.ravel(), self.damping.ravel(),
-                               self.kp, self.kd])  # fmt: skip
-
-
-def _rows(robot) -> np.ndarray:
-    from adcc.planning.ik import task_rows
-
-    return task_rows(robot)
+        return force_position_params(self, 0.0)

@@ -172,15 +172,16 @@ def force_gains(stiffness: float, normal_stiffness: float, control_period: float
 
 
 @jit
-def force_position_torque(p, s, obs, ref, select, tau):
-    """τ of the force/position laws (hybrid: select = 1, parallel: select = 0); returns
-    (code, f_cmd [N]).
+def force_position_torque(p, s, obs, ref, tau):
+    """τ of the force/position laws; returns (code, f_cmd [N]).
 
     F = S̄ (K e + D ė) + P D ė + f_cmd n_in with P = n_in n_inᵀ on the task rows and
-    S̄ = I − P (hybrid: the position loop acts on the surface only) or S̄ = I (parallel: it acts
-    everywhere and the force loop's integral dominates along the normal); τ = J_xᵀ F + ĝ(q)
-    (+ the null-space joint PD). Parameters after the head: K (m·m), D (m·m), K_P (n), K_D (n),
-    force gains [k_fp, k_fi, limit]; state [∫(f_nd − f_m) dt].
+    S̄ = I − P (select = 1, hybrid: the position loop acts on the surface only) or S̄ = I
+    (select = 0, parallel: it acts everywhere and the force loop's integral dominates along the
+    normal; with k_fp = k_fi = 0 this is the impedance law, f_cmd = f_nd); τ = J_xᵀ F + ĝ(q)
+    (+ the null-space joint PD). Parameters after the head (:func:`force_position_params`):
+    K (m·m), D (m·m), K_P (n), K_D (n), force gains [k_fp, k_fi, limit], select; state
+    [∫(f_nd − f_m) dt] (read only through k_fi: a law with k_fi = 0 may pass any value).
     """
     n = int(p[0])
     m = int(p[2])
@@ -196,7 +197,8 @@ def force_position_torque(p, s, obs, ref, select, tau):
     matvec(p[k0 : k0 + m * m], e, Fk)
     matvec(p[k0 + m * m : k0 + 2 * m * m], de, Fd)
     kj = k0 + 2 * m * m
-    gains = p[kj + 2 * n : kj + 2 * n + 3]
+    gains = force_gains_of(p)
+    select = p[kj + 2 * n + 3]
     f_cmd = force_command(gains, s[0], ref[2 * n + 2], obs[4 + 2 * n])
     pk = 0.0  # n_inᵀ (K e + D ė): the position loop's push along the normal
     pd = 0.0  # n_inᵀ D ė
@@ -211,8 +213,16 @@ def force_position_torque(p, s, obs, ref, select, tau):
     return code, f_cmd
 
 
-def force_position_params(ctrl) -> np.ndarray:
-    """The parameter vector of a force/position controller (layout of
-    :func:`force_position_torque`)."""
+@jit
+def force_gains_of(p):
+    """The slice [k_fp, k_fi, limit] of a force/position parameter vector."""
+    n = int(p[0])
+    m = int(p[2])
+    k = 9 + 2 * m * m + 2 * n
+    return p[k : k + 3]
+
+
+def force_position_params(ctrl, select: float) -> np.ndarray:
+    """The parameter vector of a force/position law (layout of :func:`force_position_torque`)."""
     return np.concatenate([ctrl.compute_head(), ctrl.stiffness.ravel(), ctrl.damping.ravel(),
-                           ctrl.kp, ctrl.kd, ctrl.force_gains])  # fmt: skip
+                           ctrl.kp, ctrl.kd, ctrl.force_gains, [select]])  # fmt: skip
