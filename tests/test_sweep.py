@@ -169,6 +169,34 @@ def test_run_set_bad_field_is_a_one_line_error_and_writes_nothing(tmp_path, assi
     assert "Traceback" not in stderr and not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("content", "what"),
+    [("name: x\n".encode("utf-16"), "UTF-8"), (b"name: \xff\xfe x\n", "UTF-8"),
+     (b"name: x\n" + b"#" * (2 * 1024 * 1024), "MB")],
+)  # fmt: skip
+def test_run_set_reads_the_file_with_the_same_checks(tmp_path, content, what):
+    """--set reads its scenario as a plain run does: size cap and UTF-8, one line, exit 2."""
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(content)
+    out = tmp_path / "out"
+    rc, _, stderr = call(["run", str(path), "--set", "task.duration=0.2", "--out", str(out)])
+    assert rc == 2, stderr
+    assert stderr.count("\n") == 1 and stderr.startswith("adcc: error: scenario: got ")
+    assert what in stderr and "Traceback" not in stderr and not out.exists()
+
+
+@pytest.mark.parametrize("target", ["sweep", "base"])
+def test_a_sweep_or_base_file_that_is_not_utf8_is_a_one_line_error(tmp_path, target):
+    path = make_sweep(tmp_path, {"base": "base.yaml", "grid": {"surface.stiffness": [1e4]}})
+    bad = path if target == "sweep" else tmp_path / "base.yaml"
+    bad.write_bytes(bad.read_text().encode("utf-16"))
+    out = tmp_path / "out"
+    rc, _, stderr = call(["sweep", str(path), "--out", str(out), "--quiet"])
+    assert rc == 2, stderr
+    assert stderr.count("\n") == 1 and stderr.startswith(f"adcc: error: {target}: got ")
+    assert "UTF-8" in stderr and not out.exists()
+
+
 # ------------------------------------------------------------------------------ sweep file
 
 
@@ -581,3 +609,40 @@ def test_dask_local_cluster_gives_the_same_table(main_sweep, tmp_path):
     local = read_table(out)
     expected = local[local["surface.stiffness"] == 3.0e3].reset_index(drop=True)
     pd.testing.assert_frame_equal(without_timing(result.table), without_timing(expected))
+
+
+# ------------------------------------------------------------------------------ residual study
+
+
+def test_residual_study_is_a_sweep_that_resumes(tmp_path):
+    """``adcc study residual`` runs its grid as a sweep: results.parquet with one row per
+    (k_f, λ_f), its force_final_bias is the study's simulated column, and a rerun in the same
+    folder runs nothing again and gives the same table."""
+    from adcc.scenario import parse_scenario
+    from adcc.studies.residual import LAMBDA_FIELD, STIFFNESS_FIELD, run_residual_study
+
+    data = short_scenario("planar2-line-unknown-stiffness", {"simulation.physics_dt": 1e-3},
+                          duration=DURATION)  # fmt: skip
+    scn = parse_scenario(data)
+    out = tmp_path / "study"
+    seen = []
+    study = run_residual_study(scn, [1e4, 1e5], [1.0, 3.0], progress=lambda d, n: seen.append(
+        (d, n)), out=out, workers=2)  # fmt: skip
+    assert seen[-1] == (4, 4)
+    table = read_table(out)
+    assert len(table) == 4 and set(table["status"]) == {"ok"}
+    for _, row in table.iterrows():
+        i = [1e4, 1e5].index(row[STIFFNESS_FIELD])
+        j = [1.0, 3.0].index(row[LAMBDA_FIELD])
+        assert study.simulated[i, j] == row["force_final_bias"]
+        # the run's own closed form (metrics.json) is the study's predicted column
+        assert abs(study.predicted[i, j]) == pytest.approx(row["force_residual_predicted"],
+                                                           rel=1e-12)  # fmt: skip
+    # a longer-stiffer grid point presses less: the sign and order of the closed form
+    assert (study.simulated < 0).all()
+    seen.clear()
+    again = run_residual_study(scn, [1e4, 1e5], [1.0, 3.0], progress=lambda d, n: seen.append(
+        (d, n)), out=out, workers=2)  # fmt: skip
+    assert seen == []  # nothing ran again
+    np.testing.assert_array_equal(again.simulated, study.simulated)
+    pd.testing.assert_frame_equal(without_timing(read_table(out)), without_timing(table))

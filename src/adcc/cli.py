@@ -94,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="λ_f values [1/s] (default 0.3 1 3)")  # fmt: skip
     p_res.add_argument("--duration", type=float, help="override task.duration [s]")
     p_res.add_argument("--out", help="output folder (default runs/<scenario name>-residual/)")
+    p_res.add_argument("--workers", help="local worker processes (default: the cores)")
     p_res.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return parser
 
@@ -133,12 +134,13 @@ def _check_out(out: Path) -> None:
 def _cmd_run(args) -> int:
     from adcc._jit import cache_is_cold
     from adcc.run import run_setup, write_results
-    from adcc.scenario import validate_file
+    from adcc.scenario import load_scenario
 
-    if cache_is_cold() and not args.quiet:
+    scn = _scenario_with_overrides(args.scenario, args.set) if args.set else \
+        load_scenario(args.scenario)  # fmt: skip
+    if cache_is_cold() and not args.quiet:  # after the schema check: a bad file says one line
         sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
-    setup = _setup_with_overrides(args.scenario, args.set) if args.set else \
-        validate_file(args.scenario)  # fmt: skip
+    setup = _build(scn, args.scenario)
     name = setup.scenario.name
     out = Path(args.out) if args.out else Path("runs") / name
     _check_out(out)
@@ -214,8 +216,8 @@ def _cmd_run(args) -> int:
     return EXIT_OK
 
 
-def _setup_with_overrides(path: str, assignments: list[str]):
-    """The setup of a scenario file with ``--set dotted.field=value`` overrides applied.
+def _scenario_with_overrides(path: str, assignments: list[str]):
+    """The scenario of a file with ``--set dotted.field=value`` overrides applied (validated).
 
     Raises:
         ConfigError: a bad assignment, file or field (before anything is simulated).
@@ -223,20 +225,26 @@ def _setup_with_overrides(path: str, assignments: list[str]):
     import yaml
 
     from adcc.exceptions import ConfigError
-    from adcc.scenario import build_setup, load_yaml, parse_scenario
+    from adcc.scenario import load_yaml, parse_scenario, read_scenario_text
     from adcc.sweep.spec import apply_overrides, parse_assignment
 
     overrides = dict(parse_assignment(text) for text in assignments)  # the last one wins
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError("scenario", str(p), "an existing YAML file")
+    text = read_scenario_text(p)  # size cap, UTF-8, as for a file without --set
     try:
-        data = load_yaml(p.read_text())
+        data = load_yaml(text, source=str(p))
     except yaml.YAMLError:
         raise ConfigError("scenario", str(p), "valid YAML") from None
     if not isinstance(data, dict):
         raise ConfigError("scenario", type(data).__name__, "a mapping of fields")
-    scn = parse_scenario(apply_overrides(data, overrides))
+    return parse_scenario(apply_overrides(data, overrides))
+
+
+def _build(scn, path):
+    """build_setup(scn), with any unexpected error as a ConfigError naming the file."""
+    from adcc.exceptions import ConfigError
+    from adcc.scenario import build_setup
+
     try:
         return build_setup(scn)
     except AdccError:
@@ -402,7 +410,9 @@ def _cmd_study(args) -> int:
             sys.stderr.write(f"adcc study residual {scn.name}: run {done}/{total}\n")
             sys.stderr.flush()
 
-    study = run_residual_study(scn, args.stiffness, args.lambda_f, args.duration, progress)
+    workers = _parse_workers(args.workers)
+    study = run_residual_study(scn, args.stiffness, args.lambda_f, args.duration, progress,
+                               out=out, workers=workers)  # fmt: skip
     write_residual_study(study, out)
     print(f"{'k_f [N/m]':>10s} {'lambda_f':>9s} {'simulated [N]':>14s} {'predicted [N]':>14s} "
           f"{'rel. error':>10s}")  # fmt: skip
@@ -412,7 +422,11 @@ def _cmd_study(args) -> int:
                 f"{k:10.4g} {lam:9.4g} {study.simulated[i, j]:14.5g} "
                 f"{study.predicted[i, j]:14.5g} {100 * study.relative_error[i, j]:9.2f}%"
             )
-    print(f"wrote {out}/ (residual.csv, residual.md, residual.png)")
+    failed = [str(x) for x in study.status.ravel() if x != "ok"]
+    if failed:
+        sys.stderr.write(f"adcc: warning: {len(failed)} of {study.status.size} runs did not end "
+                         "ok (results.parquet says why)\n")  # fmt: skip
+    print(f"wrote {out}/ (results.parquet, residual.csv, residual.md, residual.png)")
     return EXIT_OK
 
 

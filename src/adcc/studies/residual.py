@@ -1,9 +1,12 @@
-"""Study of the residual force error of Theorem 3.2 over a grid of k_f and λ_f.
+"""Study of the residual force error of Theorem 3.2 over a grid of k_f and λ_f: a sweep.
 
 For the ``paper`` generator, f_n − f_nd → −f_nd λ_f / (λ_f + κ_f k_f) when the servos track the
-scheduled depth exactly (docs/derivation.md §10). This study runs a scenario (unknown stiffness,
-``paper`` variant forced) for every (k_f, λ_f) of a grid and compares the simulated steady error
-with that closed form.
+scheduled depth exactly (docs/derivation.md §10). This study is an ``adcc sweep`` with a fixed
+grid: the scenario (unknown stiffness, ``paper`` variant forced) for every (k_f, λ_f), run on
+the sweep's worker pool with its journal (an interrupted study resumes) and its
+``results.parquet``. The simulated steady error is the run's metric ``force_final_bias`` (mean
+f_n − f_nd over the last 10 %), the closed form its ``force_residual_predicted``; the study's
+own summary is ``residual.csv``, ``residual.md`` and ``residual.png``.
 """
 
 from __future__ import annotations
@@ -22,6 +25,10 @@ from adcc.exceptions import ConfigError
 from adcc.planning import predicted_residual
 from adcc.scenario import Scenario, build_setup, parse_scenario
 
+#: The swept fields of the study (the columns of its results.parquet).
+STIFFNESS_FIELD = "surface.stiffness"
+LAMBDA_FIELD = "controller.generator.lambda_f"
+
 
 @dataclass(frozen=True)
 class ResidualStudy:
@@ -33,9 +40,12 @@ class ResidualStudy:
         lambda_f: λ_f values, shape (L,) [1/s].
         gain: κ_f [m/(N·s)].
         f_nd: Wanted force at the end of the runs [N].
-        simulated: Mean f_n − f_nd over the last 10 % of each run, shape (K, L) [N].
+        simulated: Mean f_n − f_nd over the last 10 % of each run, shape (K, L) [N] (NaN for
+            a run that did not end ok).
         predicted: Closed form −f_nd λ_f / (λ_f + κ_f k_f), shape (K, L) [N].
         mode: Simulation mode of the runs.
+        status: Status of each run (``ok``, ``diverged``, ...), shape (K, L).
+        table: The sweep's results table (pandas DataFrame, as in ``results.parquet``).
     """
 
     scenario: str
@@ -46,6 +56,8 @@ class ResidualStudy:
     simulated: np.ndarray
     predicted: np.ndarray
     mode: str
+    status: np.ndarray | None = None
+    table: object = None
 
     @property
     def relative_error(self) -> np.ndarray:
@@ -53,19 +65,43 @@ class ResidualStudy:
         return np.abs(self.simulated - self.predicted) / np.abs(self.predicted)
 
 
-def _with(scn: Scenario, k_f: float, lam: float, duration: float | None) -> Scenario:
+def _base(scn: Scenario, duration: float | None) -> dict:
+    """The study's base scenario mapping: unknown stiffness, the ``paper`` generator."""
     data = scn.model_dump()
-    data["surface"]["stiffness"] = k_f
     data["surface"].pop("stiffness_patch", None)
     gen = dict(data["controller"].get("generator") or {})
-    gen.update(lambda_f=lam, variant="paper")
+    gen.update(variant="paper")
     data["controller"]["generator"] = {k: v for k, v in gen.items() if v is not None}
     data["controller"]["stiffness"] = "unknown"
     if duration is not None:
         if not (np.isfinite(duration) and duration > 0):
             raise ConfigError("--duration", duration, "a number > 0 [s]")
         data["task"]["duration"] = duration
-    return parse_scenario(data)
+    return data
+
+
+def residual_sweep(scn: Scenario, stiffness, lambda_f, duration: float | None = None):
+    """The study as a sweep: its :class:`~adcc.sweep.SweepSpec` and its expanded runs.
+
+    Raises:
+        ConfigError: a bad grid value (``--stiffness``, ``--lambda-f``, ``--duration``) or a
+            point that is not a valid scenario.
+    """
+    from adcc.sweep import SweepSpec, expand
+
+    ks = np.asarray(stiffness, dtype=float)
+    ls = np.asarray(lambda_f, dtype=float)
+    if ks.size == 0 or (ks <= 0).any() or not np.isfinite(ks).all():
+        raise ConfigError("--stiffness", ks.tolist(), "one or more numbers > 0 [N/m]")
+    if ls.size == 0 or (ls <= 0).any() or not np.isfinite(ls).all():
+        raise ConfigError("--lambda-f", ls.tolist(), "one or more numbers > 0 [1/s]")
+    if np.unique(ks).size != ks.size or np.unique(ls).size != ls.size:
+        raise ConfigError("--stiffness/--lambda-f", [ks.tolist(), ls.tolist()],
+                          "each value once")  # fmt: skip
+    base = _base(scn, duration)
+    grid = {STIFFNESS_FIELD: [float(k) for k in ks], LAMBDA_FIELD: [float(v) for v in ls]}
+    spec = SweepSpec(Path(f"{scn.name}-residual.yaml"), Path(f"{scn.name}.yaml"), base, grid)
+    return spec, expand(spec)
 
 
 def run_residual_study(
@@ -74,48 +110,64 @@ def run_residual_study(
     lambda_f,
     duration: float | None = None,
     progress: Callable[[int, int], None] | None = None,
+    out: str | Path | None = None,
+    workers: int | None = None,
 ) -> ResidualStudy:
-    """Run the grid and return the table.
+    """Run the grid as a sweep and return the table.
 
     Args:
         scn: Base scenario (its generator gain is kept; variant forced to ``paper``).
         stiffness: k_f values [N/m].
         lambda_f: λ_f values [1/s].
         duration: Override of task.duration [s] (long enough to reach steady state).
-        progress: Called with (runs done, runs total).
+        progress: Called with (runs done, runs total) as runs finish.
+        out: The sweep's folder (journal and results.parquet; a rerun resumes). Default: a
+            temporary folder, removed at the end.
+        workers: Local worker processes (default: the cores, at most one per run).
     """
-    from adcc.run import run_setup
+    from adcc.sweep.execute import execute
 
-    ks = np.asarray(stiffness, dtype=float)
-    ls = np.asarray(lambda_f, dtype=float)
-    if ks.size == 0 or (ks <= 0).any() or not np.isfinite(ks).all():
-        raise ConfigError("--stiffness", ks.tolist(), "one or more numbers > 0 [N/m]")
-    if ls.size == 0 or (ls <= 0).any() or not np.isfinite(ls).all():
-        raise ConfigError("--lambda-f", ls.tolist(), "one or more numbers > 0 [1/s]")
-    sim = np.zeros((ks.size, ls.size))
-    pred = np.zeros_like(sim)
-    gain = f_nd = None
-    total = ks.size * ls.size
-    for i, k in enumerate(ks):
-        for j, lam in enumerate(ls):
-            try:
-                setup = build_setup(_with(scn, float(k), float(lam), duration))
-            except (TypeError, ValueError) as err:  # pragma: no cover - last-resort guard
-                if isinstance(err, ConfigError):
-                    raise
-                raise ConfigError("scenario", scn.name, f"valid values ({err})") from None
-            res = run_setup(setup)
-            r = res.record
-            tail = slice(int(0.9 * r.t.size), r.t.size)
-            sim[i, j] = float(np.mean(r.f_n[tail] - r.f_nd[tail]))
-            gen = setup.reference.generator
-            gain = gen.gain
-            f_nd = float(setup.force.compute(setup.scenario.task.duration))
-            pred[i, j] = predicted_residual(f_nd, gen.lambda_f, gen.gain, float(k))
+    spec, runs = residual_sweep(scn, stiffness, lambda_f, duration)
+    ks = np.asarray(spec.grid[STIFFNESS_FIELD])
+    ls = np.asarray(spec.grid[LAMBDA_FIELD])
+    # κ_f and f_nd at the end: the same for every point (the design does not read k_f)
+    first = build_setup(parse_scenario(runs[0].scenario))
+    gain = float(first.reference.generator.gain)
+    f_nd = float(first.force.compute(first.scenario.task.duration))
+
+    class _Count:  # the sweep's progress interface, reporting (done, total)
+        def __init__(self, done: int, total: int):
+            self.done, self.total = done, total
+
+        def update(self, row: dict) -> None:
+            self.done += 1
             if progress is not None:
-                progress(i * ls.size + j + 1, total)
-    return ResidualStudy(scn.name, ks, ls, float(gain), float(f_nd), sim, pred,
-                         scn.simulation.mode)  # fmt: skip
+                progress(self.done, self.total)
+
+        def close(self) -> None:
+            pass
+
+    tmp = None
+    if out is None:
+        tmp = Path(tempfile.mkdtemp(prefix="adcc-residual-"))
+    try:
+        table, _ = execute(runs, Path(out) if out is not None else tmp, spec.fields, False,
+                           workers=workers, progress=_Count)  # fmt: skip
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    sim = np.full((ks.size, ls.size), np.nan)
+    status = np.empty((ks.size, ls.size), dtype=object)
+    for _, row in table.iterrows():
+        i = int(np.flatnonzero(ks == row[STIFFNESS_FIELD])[0])
+        j = int(np.flatnonzero(ls == row[LAMBDA_FIELD])[0])
+        status[i, j] = row["status"]
+        if row["status"] == "ok":
+            sim[i, j] = float(row["force_final_bias"])
+    pred = np.array([[predicted_residual(f_nd, float(lam), gain, float(k)) for lam in ls]
+                     for k in ks])  # fmt: skip
+    return ResidualStudy(scn.name, ks, ls, gain, f_nd, sim, pred, scn.simulation.mode, status,
+                         table)  # fmt: skip
 
 
 def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path]:

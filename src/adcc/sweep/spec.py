@@ -287,7 +287,7 @@ def parse_sweep(data: Any, path: str | Path) -> SweepSpec:
         ConfigError: an unknown key, a bad value, or a base scenario that cannot be read.
     """
     from adcc.controllers import CONTROLLERS
-    from adcc.scenario import load_yaml
+    from adcc.scenario import load_yaml, read_scenario_text
 
     path = Path(path)
     if not isinstance(data, dict):
@@ -305,7 +305,11 @@ def parse_sweep(data: Any, path: str | Path) -> SweepSpec:
     if not base_path.is_file():
         raise ConfigError("base", base, f"an existing scenario file (looked for {base_path})")
     try:
-        base_data = load_yaml(base_path.read_text())
+        base_text = read_scenario_text(base_path)  # size cap, UTF-8
+    except ConfigError as err:  # the same checks, named for the field
+        raise ConfigError("base", base, err.expected, hint=err.hint) from None
+    try:
+        base_data = load_yaml(base_text, source=str(base_path))
     except Exception:  # yaml.YAMLError and its kin
         raise ConfigError("base", base, "a scenario file that reads as YAML") from None
     if not isinstance(base_data, dict):
@@ -357,13 +361,17 @@ def load_sweep(path: str | Path) -> SweepSpec:
     Raises:
         ConfigError: missing file, not YAML, or a bad field.
     """
-    from adcc.scenario import load_yaml
+    from adcc.scenario import load_yaml, read_scenario_text
 
     p = Path(path)
     if not p.is_file():
         raise ConfigError("sweep", str(p), "an existing YAML file")
     try:
-        data = load_yaml(p.read_text())
+        text = read_scenario_text(p)
+    except ConfigError as err:  # the same checks, named for the sweep file
+        raise ConfigError("sweep", err.value, err.expected, hint=err.hint) from None
+    try:
+        data = load_yaml(text, source=str(p))
     except Exception:  # yaml.YAMLError and its kin
         raise ConfigError("sweep", str(p), "a file that reads as YAML") from None
     return parse_sweep(data, p)
