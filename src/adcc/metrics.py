@@ -4,6 +4,8 @@ Names are a public contract:
 
 * ``force_rms_error`` [N]: RMS of f_n − f_nd over the run.
 * ``force_final_error`` [N]: mean |f_n − f_nd| over the last 10 % of the run.
+* ``force_final_bias`` [N]: mean f_n − f_nd over the last 10 % of the run (signed: the
+  residual of Theorem 3.2's generator, negative when the tool presses too little).
 * ``force_max_error`` [N]: max |f_n − f_nd|.
 * ``force_settling_time`` [s]: the first time after which |f_n − f_nd| stays within 5 % of
   f_nd (the tolerance band follows f_nd(t)); the duration of the run if it never settles.
@@ -29,6 +31,7 @@ from adcc.sim.record import RunRecord
 METRIC_NAMES = (
     "force_rms_error",
     "force_final_error",
+    "force_final_bias",
     "force_max_error",
     "force_settling_time",
     "position_rms_error",
@@ -90,6 +93,7 @@ def compute_metrics(record: RunRecord) -> dict[str, float]:
     return {
         "force_rms_error": float(np.sqrt(np.mean(ef**2))),
         "force_final_error": float(np.mean(np.abs(ef[tail]))),
+        "force_final_bias": float(np.mean(ef[tail])),
         "force_max_error": float(np.max(np.abs(ef))),
         "force_settling_time": compute_settling_time(t, ef, 0.05 * np.abs(record.f_nd)),
         "position_rms_error": float(np.sqrt(np.mean(ep**2))),
