@@ -646,3 +646,79 @@ def test_residual_study_is_a_sweep_that_resumes(tmp_path):
     assert seen == []  # nothing ran again
     np.testing.assert_array_equal(again.simulated, study.simulated)
     pd.testing.assert_frame_equal(without_timing(read_table(out)), without_timing(table))
+
+
+# ------------------------------------------------------------------------------ worker death
+
+
+def test_a_worker_killed_while_it_holds_a_run_is_replaced_and_the_run_retried(tmp_path):
+    """The local pool survives a worker killed (SIGKILL) while it holds a run: a fresh worker
+    takes the run again and every run ends as one ``ok`` row, equal to a run in this process."""
+    import multiprocessing
+    import threading
+
+    from adcc.sweep.execute import run_local
+
+    path = make_sweep(tmp_path, {"base": "base.yaml",
+                                 "grid": {"surface.stiffness": [3.0e3, 1.0e4]}})  # fmt: skip
+    tasks = [task_of(r) for r in expand(load_sweep(path))]
+    killed: list[int] = []
+
+    def kill_one() -> None:  # the first worker, while it starts up holding its run
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not killed:
+            children = multiprocessing.active_children()
+            if children:
+                time.sleep(0.3)  # it has been given its run (the pool feeds at once)
+                os.kill(children[0].pid, signal.SIGKILL)
+                killed.append(children[0].pid)
+            time.sleep(0.01)
+
+    killer = threading.Thread(target=kill_one)
+    killer.start()
+    rows = list(run_local(tasks, workers=2))
+    killer.join()
+    assert killed, "no worker was started"
+    assert sorted(r["point_id"] for r in rows) == sorted(t["point_id"] for t in tasks)
+    assert [r["status"] for r in rows] == ["ok", "ok"], [r["message"] for r in rows]
+    alone = {t["point_id"]: run_task(t) for t in tasks}
+    for r in rows:
+        assert r["metrics"]["force_rms_error"] == alone[r["point_id"]]["metrics"][
+            "force_rms_error"]  # fmt: skip
+    assert all(p.pid not in killed for p in multiprocessing.active_children())
+
+
+def test_sweep_on_a_remote_scheduler_by_its_address(main_sweep, tmp_path):
+    """``--scheduler tcp://…``: the runs go to a running Dask scheduler (here one started in
+    this process) and the table equals the local pool's."""
+    distributed = pytest.importorskip("distributed")
+    _, _, _, path, out = main_sweep
+    small = dict(MAIN, grid={"surface.stiffness": [3.0e3]})
+    spath = write_yaml(path.parent / "remote.yaml", small)
+    try:
+        cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                           protocol="tcp",
+                                           dashboard_address=None)  # fmt: skip
+    except Exception as err:  # pragma: no cover - a sandbox without sockets
+        pytest.skip(f"Dask cannot start a scheduler here: {type(err).__name__}: {err}")
+    assert cluster.scheduler_address.startswith("tcp://")
+    try:
+        rc, _, stderr = call(
+            [
+                "sweep",
+                str(spath),
+                "--scheduler",
+                cluster.scheduler_address,
+                "--out",
+                str(tmp_path / "remote"),
+                "--no-plots",
+                "--quiet",
+            ]
+        )
+    finally:
+        cluster.close()
+    assert rc == 0, stderr
+    local = read_table(out)
+    expected = local[local["surface.stiffness"] == 3.0e3].reset_index(drop=True)
+    pd.testing.assert_frame_equal(without_timing(read_table(tmp_path / "remote")),
+                                  without_timing(expected))  # fmt: skip
