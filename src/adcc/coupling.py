@@ -133,19 +133,19 @@ def check_coupling(robot, times, postures, gains: dict, control_period: float,
     idx = np.unique(np.r_[np.arange(0, len(postures), max(int(stride), 1)), len(postures) - 1])
     s = 1.0 / np.sqrt(np.asarray(gains["rough_inertia"], dtype=float))
     sc = 1.0 / np.sqrt(c)
-    nu, ratio, lo, hi, k_worst, mode = -np.inf, np.nan, np.inf, -np.inf, 0, None
-    for k in idx:
-        M = robot.mass_matrix(postures[k])
-        mu = np.linalg.eigvalsh(s[:, None] * M * s[None, :])
-        lo, hi = min(lo, mu[0]), max(hi, mu[-1])
-        # λ(M⁻¹C) = λ(C^{1/2} M⁻¹ C^{1/2}) = 1 / λ(C^{-1/2} M C^{-1/2})
-        w, v = np.linalg.eigh(sc[:, None] * M * sc[None, :])
-        if control_period / w[0] > nu:
-            nu, k_worst, mode = control_period / w[0], k, sc * v[:, 0]
-        if gkd is not None:
-            g = 1.0 / np.sqrt(gkd)
-            r = np.linalg.eigvalsh(g[:, None] * M * g[None, :])[-1]
-            ratio = r if np.isnan(ratio) else max(ratio, r)
+    # every posture at once: numpy's batched eigen-solvers, one LAPACK call per matrix
+    Ms = np.stack([robot.mass_matrix(postures[k]) for k in idx])  # (K, n, n)
+    mu = np.linalg.eigvalsh(s[:, None] * Ms * s[None, :])
+    lo, hi = mu[:, 0].min(), mu[:, -1].max()
+    # λ(M⁻¹C) = λ(C^{1/2} M⁻¹ C^{1/2}) = 1 / λ(C^{-1/2} M C^{-1/2})
+    w, v = np.linalg.eigh(sc[:, None] * Ms * sc[None, :])
+    nus = control_period / w[:, 0]
+    worst = int(np.argmax(nus))  # the first of equal maxima, as a loop over the postures
+    nu, k_worst, mode = nus[worst], idx[worst], sc * v[worst, :, 0]
+    ratio = np.nan
+    if gkd is not None:
+        g = 1.0 / np.sqrt(gkd)
+        ratio = np.linalg.eigvalsh(g[:, None] * Ms * g[None, :])[:, -1].max()
     weight = np.abs(mode) / s  # the mode's joint motion, weighted by √m̄ (its share of energy)
     joints = tuple(robot.joint_names[j] for j in np.flatnonzero(weight >= 0.5 * weight.max()))
     return CouplingCheck(float(nu), float(ratio), float(lo), float(hi), float(times[k_worst]),

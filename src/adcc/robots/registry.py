@@ -71,6 +71,20 @@ def find_example_robot_data_file(relative: str) -> Path:
         ModelError: The distribution or the file is not installed.
     """
     rel = Path(relative).as_posix().strip("/")
+    found = _locate_erd_file(rel)
+    if found is not None and found.is_file():
+        return found
+    raise ModelError(
+        f"example-robot-data file {rel!r} not found "
+        "(hint: `pip install example-robot-data`, which ships the URDF files under "
+        "site-packages/cmeel.prefix/share/example-robot-data/robots)"
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def _locate_erd_file(rel: str) -> Path | None:
+    """The file's absolute path, or None; cached: listing the distribution's ~10⁴ files costs
+    tens of milliseconds, which a sweep would pay at every point."""
     try:
         files = importlib.metadata.files(_ERD_DIST) or []
     except importlib.metadata.PackageNotFoundError:
@@ -92,11 +106,7 @@ def find_example_robot_data_file(relative: str) -> Path:
         p = Path(root) / _ERD_SUBDIR / rel
         if p.is_file():
             return p.resolve()
-    raise ModelError(
-        f"example-robot-data file {rel!r} not found "
-        "(hint: `pip install example-robot-data`, which ships the URDF files under "
-        "site-packages/cmeel.prefix/share/example-robot-data/robots)"
-    )
+    return None
 
 
 def _parse_reason(log: str, exc: Exception) -> str:
