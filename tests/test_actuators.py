@@ -366,15 +366,15 @@ def test_saturated_servo_rates_are_zero_but_epsilon(law_name):
 
 
 def test_servo_torque_limit_layout():
-    """τ_max is the 28th joint gain (∫e1(t0) the 29th, Δτ_max the 30th), and the sixth output
-    flags saturation."""
-    assert law.JOINT_PARAMS == 30 and law.JOINT_OUTPUT == 6
+    """τ_max is the 28th joint gain (∫e1(t0) the 29th, Δτ_max the 30th, the dead zone the
+    31st), and the sixth output flags saturation."""
+    assert law.JOINT_PARAMS == 31 and law.JOINT_OUTPUT == 6
     ctrl, _ = _controllers("sampled")
     p = ctrl.params
-    assert p.size == 1 + 2 * 30
-    np.testing.assert_array_equal(p[1 + 27 :: 30], [10.0, 10.0])
-    np.testing.assert_array_equal(p[1 + 29 :: 30], [np.inf, np.inf])
-    jp, js = p[1:31], np.ascontiguousarray(ctrl.get_state()[:8])
+    assert p.size == 1 + 2 * 31
+    np.testing.assert_array_equal(p[1 + 27 :: 31], [10.0, 10.0])
+    np.testing.assert_array_equal(p[1 + 29 :: 31], [np.inf, np.inf])
+    jp, js = p[1:32], np.ascontiguousarray(ctrl.get_state()[:8])
     out = np.full(law.JOINT_OUTPUT, np.nan)
     for e1, flag in ((0.3, 1.0), (-0.3, 1.0), (1e-4, 0.0)):
         law.joint_output(jp, js, 0.2 + e1, 0.0, 0.2, 0.0, 0.0, out)

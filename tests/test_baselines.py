@@ -239,3 +239,37 @@ def test_a_position_servo_is_planned_without_the_contact_and_refused_without_k_f
                           0.5)  # fmt: skip
     with pytest.raises(ConfigError, match="pure position servo"):
         build_setup(parse_scenario(data))
+
+
+# ------------------------------------------------------------------------------ contact loss
+
+
+HOLDING_LOOPS = [("hybrid", "hybrid.force_command"), ("parallel", "parallel.force_command"),
+                 ("admittance", "admittance.shift")]  # fmt: skip
+
+
+@pytest.mark.parametrize(("controller", "signal"), HOLDING_LOOPS)
+def test_force_loops_hold_without_contact_and_meet_the_far_edge_gently(controller, signal):
+    """Over a 2 cm gap (UR5, 10 N, k_f = 10⁴ N/m known) the force loops hold their integral
+    (the hybrid law holds the reference's depth too) instead of running it to its anti-windup
+    bound: the loop's state does not move while f_m ≤ 0.2 N, and the far edge is met below
+    3.5 f_nd (without the hold: hybrid 4.2 kN and implausible, parallel 158 N, admittance
+    94 N, benchmarks/practice_contact.py)."""
+    setup = setup_for("ur5-plane-known-stiffness", controller,
+                      {"surface.gaps": [{"from": 0.04, "to": 0.06}],
+                       "surface.stiffness": 1.0e4})  # fmt: skip
+    res = run_setup(setup)
+    rec, m = res.record, res.metrics
+    assert rec.status == "ok" and not res.implausible, res.implausible
+    assert m["contact_losses"] >= 1 and m["contact_lost_time"] > 0.4
+    f_m = rec.f_n  # the ideal sensor: measured = true
+    x = rec.signal(signal)
+    off = np.flatnonzero(f_m[:-1] <= 0.2)  # samples k without contact: the step k → k+1 holds
+    assert off.size > 400
+    if controller == "admittance":
+        np.testing.assert_array_equal(x[off + 1], x[off])  # δ_a held
+    else:  # f_cmd = f_nd + k_fi ∫ with f_nd constant over the gap
+        np.testing.assert_allclose(x[off + 1], x[off], atol=1e-9)
+    assert f_m.max() < 35.0, f_m.max()
+    assert m["recontact_force_peak"] < 35.0
+    assert m["force_final_error"] < 0.05

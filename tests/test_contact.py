@@ -214,19 +214,22 @@ def _force_from_nopython(sp, kp, r):
 
 def test_stiffness_parameter_vectors():
     kp = constant_stiffness_params(1234)
-    np.testing.assert_array_equal(kp, [0.0, 1234.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    assert kp.shape == (KP_SIZE,) == (7,)
+    np.testing.assert_array_equal(kp[:7], [0.0, 1234.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(kp[7:], 0.0)  # no gaps, no extent: surface everywhere
+    assert kp.shape == (KP_SIZE,) == (33,)
     assert not kp.flags.writeable
     patch = PatchStiffness(2.0e4, [0.05, -0.02], radius=0.015, stiffness=3.0e3, blend=0.01)
     kp = patch.kernel_params()
-    np.testing.assert_array_equal(kp, [1.0, 2.0e4, 0.05, -0.02, 0.015, 3.0e3, 0.01])
+    np.testing.assert_array_equal(kp[:7], [1.0, 2.0e4, 0.05, -0.02, 0.015, 3.0e3, 0.01])
+    np.testing.assert_array_equal(kp[7:], 0.0)
     assert not kp.flags.writeable
     assert patch.kernel_params() is kp
     for bad in (0.0, -1.0, float("nan"), "stiff", True):
         with pytest.raises(ConfigError) as info:
             constant_stiffness_params(bad)
         assert info.value.field == "contact.stiffness"
-    unknown = np.array([5.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    unknown = np.zeros(KP_SIZE)
+    unknown[:2] = [5.0, 1.0]
     assert math.isnan(stiffness_at(unknown, np.zeros(2)))
 
 

@@ -425,7 +425,7 @@ def _independent_params(g: AdaptiveGains) -> np.ndarray:
                           g.epsilon_decay[i], g.epsilon0[i], g.beta0[i], g.d0[i], g.sigma[i],
                           g.upper_beta[i], g.upper_d[i], g.gain_limit[i], g.integral_rate[i],
                           g.integral_limit[i], g.torque_limit[i], g.integral0[i],
-                          g.torque_step_limit[i]])  # fmt: skip
+                          g.torque_step_limit[i], g.dead_zone[i]])  # fmt: skip
     return np.concatenate(rows)
 
 
@@ -941,7 +941,7 @@ def test_adaptation_stops_inside_the_floored_boundary_layer():
     outside = _joint_rates(jp, js, 0.21, 0.05, 0.2, 0.1, 3.0 * layer, rho=rho)
     w = np.array([1.0, 0.2, 0.1])
     np.testing.assert_allclose(outside[0:3], g.gain_beta[1] * 2.0 * layer * w + leak, rtol=1e-12)
-    assert law.compute_adaptation_drive(0.3, 2.0, np.inf) == 0.3  # the paper's law: |z|
+    assert law.compute_adaptation_drive(0.3, 2.0, np.inf, 0.0) == 0.3  # the paper's law: |z|
 
 
 def test_estimates_settle_inside_their_bounds_in_a_long_run():

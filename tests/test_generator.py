@@ -361,10 +361,12 @@ def test_patch_stiffness_bad_base_raises_config_error(base):
 
 
 class _ReferenceGenerator:
-    """The Python laws before the kernels (verbatim): the reference for bit-identity."""
+    """The Python laws before the kernels (verbatim): the reference for bit-identity; since
+    the no-contact rule, a sample with f_m <= contact_force (not 0) is no contact."""
 
     def __init__(self, variant, lambda_f, gain, max_depth=0.02, stiffness_guess=1.0e4,
-                 estimator_time=0.2, min_depth=1.0e-5):  # fmt: skip
+                 estimator_time=0.2, min_depth=1.0e-5, contact_force=0.2):  # fmt: skip
+        self.contact_force = contact_force
         self.variant, self.lambda_f, self.gain = variant, lambda_f, gain
         self.max_depth, self.stiffness_guess = max_depth, stiffness_guess
         self.estimator_time, self.min_depth = estimator_time, min_depth
@@ -391,7 +393,8 @@ class _ReferenceGenerator:
         return rate
 
     def update_estimate(self, f_m, depth_measured, dt):
-        if self.variant != "estimated_stiffness" or depth_measured < self.min_depth or f_m <= 0:
+        if (self.variant != "estimated_stiffness" or depth_measured < self.min_depth
+                or f_m <= self.contact_force):  # fmt: skip
             return
         a = 1.0 - math.exp(-dt / self.estimator_time)
         self.s_fd += a * (f_m * depth_measured - self.s_fd)
@@ -404,7 +407,7 @@ class _ReferenceGenerator:
         """What UnknownStiffnessPlanner.compute_state_derivative computed inline."""
         ds = np.zeros(2)
         if (self.variant == "estimated_stiffness" and depth_measured >= self.min_depth
-                and f_m > 0):  # fmt: skip
+                and f_m > self.contact_force):  # fmt: skip
             ds = np.array([f_m * depth_measured - self.s_fd,
                            depth_measured**2 - self.s_dd]) / self.estimator_time  # fmt: skip
         return ds
@@ -503,7 +506,7 @@ def test_kernel_params_and_state_layout():
                                       estimator_time=0.1, min_depth=2e-5)  # fmt: skip
     p = gen.kernel_params()
     assert p.dtype == np.float64 and p.shape == (GENERATOR_N_PARAMS,)
-    assert list(p) == [2.0, 0.5, 20.0, 0.03, 5e3, 0.1, 2e-5]
+    assert list(p) == [2.0, 0.5, 20.0, 0.03, 5e3, 0.1, 2e-5, 0.2, 1.0]  # f_c, f_s defaults
     assert [MotionModificationGenerator(v).kernel_params()[0] for v in VARIANTS] == [0, 1, 2]
     p[1] = 99.0  # a copy
     assert gen.lambda_f == 0.5

@@ -46,9 +46,14 @@ def test_contact_lost_for_most_of_the_task_is_implausible():
 
     result = result_of(short_scenario(PLANAR2, duration=1.0))
     for lost, flagged in ((0.5, False), (0.51, True)):
-        metrics = {**result.metrics, "contact_lost_time": lost}
+        metrics = {**result.metrics, "contact_lost_time": lost,
+                   "contact_lost_unplanned_time": lost}  # fmt: skip
         reasons = check_plausibility(result.setup, result.record, metrics)
         assert any(r.startswith("contact was lost for") for r in reasons) == flagged
+    # only unplanned loss counts: a planned gap (or a wanted zero force) is not a reason
+    metrics = {**result.metrics, "contact_lost_time": 0.9, "contact_lost_unplanned_time": 0.1}
+    reasons = check_plausibility(result.setup, result.record, metrics)
+    assert not any(r.startswith("contact was lost for") for r in reasons)
 
 
 def test_torque_beyond_the_rating_for_long_is_implausible():

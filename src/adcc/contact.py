@@ -25,6 +25,7 @@ from adcc.exceptions import ConfigError
 from adcc.surfaces.kernels import surface_coordinates, surface_depth_normal
 from adcc.surfaces.stiffness import (
     PatchStiffness,
+    SurfaceRegions,
     _check_stiffness,
     constant_stiffness_params,
     stiffness_at,
@@ -33,7 +34,7 @@ from adcc.surfaces.surface import Surface, _as_vector
 
 __all__ = ["ContactModel", "ContactState", "contact_force"]
 
-Stiffness = float | PatchStiffness | Callable[[np.ndarray], float]
+Stiffness = float | PatchStiffness | SurfaceRegions | Callable[[np.ndarray], float]
 
 #: Stiffness parameters of k_f = 1: the kernel then gives δ·n_out, scaled in Python by a
 #: stiffness callable that has no kernel.
@@ -46,10 +47,10 @@ def contact_force(sp, kp, r, f_out, xc_out):
 
     Args:
         sp: Surface parameter vector, shape (16,) (:meth:`Surface.kernel_params`).
-        kp: Stiffness parameter vector, shape (7,) (:mod:`adcc.surfaces.stiffness`).
+        kp: Stiffness parameter vector, shape (33,) (:mod:`adcc.surfaces.stiffness`).
         r: Tool contact point in world frame, shape (3,) [m].
         f_out: Output, force in world frame, shape (3,) [N]: ``k_f(x_c)·δ·n_out`` if
-            ``δ > 0``, zero otherwise.
+            ``δ > 0``, zero otherwise (k_f = 0 where there is no surface: a gap).
         xc_out: Output, surface coordinates x_c of ``r``, shape (2,) [m].
 
     Returns:
@@ -94,8 +95,9 @@ class ContactModel:
 
     Args:
         surface: The contact surface.
-        stiffness: Contact stiffness k_f > 0 [N/m], a :class:`PatchStiffness`, or a function of
-            the surface coordinates ``x_c`` (shape (2,) [m]) returning k_f > 0 [N/m].
+        stiffness: Contact stiffness k_f > 0 [N/m], a :class:`PatchStiffness`, a
+            :class:`~adcc.surfaces.stiffness.SurfaceRegions` (gaps, a finite extent), or a
+            function of the surface coordinates ``x_c`` (shape (2,) [m]) returning k_f > 0 [N/m].
 
     Raises:
         ConfigError: If ``surface`` is not a :class:`Surface` or ``stiffness`` is neither a
@@ -110,7 +112,7 @@ class ContactModel:
         self.stiffness = stiffness
         self._sp = surface.kernel_params()
         self._k_fun: Callable[[np.ndarray], float] | None = None
-        if isinstance(stiffness, PatchStiffness):
+        if isinstance(stiffness, PatchStiffness | SurfaceRegions):
             self._kp = stiffness.kernel_params()
         elif callable(stiffness):
             self._kp = _UNIT_STIFFNESS
@@ -123,7 +125,7 @@ class ContactModel:
 
         Returns:
             ``(sp, kp)``: the surface parameter vector (16,) and the stiffness parameter
-            vector (7,), both read-only.
+            vector (33,), both read-only.
 
         Raises:
             ConfigError: If the stiffness is a callable other than :class:`PatchStiffness`
@@ -133,6 +135,11 @@ class ContactModel:
             raise ConfigError("contact.stiffness", self.stiffness,
                               "a number > 0 [N/m] or a PatchStiffness (compiled path)")  # fmt: skip
         return self._sp, self._kp
+
+    @property
+    def regions(self) -> SurfaceRegions | None:
+        """The gaps and extent of the surface, or None if it is everywhere."""
+        return self.stiffness if isinstance(self.stiffness, SurfaceRegions) else None
 
     def stiffness_at(self, r: np.ndarray) -> float:
         """Stiffness k_f [N/m] at the surface point nearest ``r``.

@@ -10,14 +10,23 @@ Names are a public contract:
 * ``force_settling_time`` [s]: the first time after which |f_n − f_nd| stays within 5 % of
   f_nd (the tolerance band follows f_nd(t)); the duration of the run if it never settles.
 * ``position_rms_error`` [m], ``position_final_error`` [m]: RMS over the run and mean over the
-  last 10 % of ‖x_c − x_cd‖ (complementary position, surface coordinates).
+  last 10 % of ‖x_c − x_cd‖ (complementary position, surface coordinates; a periodic
+  coordinate, the angle of a cylinder or a sphere, is differenced modulo its period 2πR, so
+  crossing the chart's seam costs nothing: ``info["chart_period"]``).
 * ``joint_rms_error`` [rad]: RMS over time of ‖q − q_d‖.
 * ``force_peak`` [N]: the largest normal force of the run (first contact, a spike).
 * ``max_torque`` [N·m]: max |τ_i| of the commanded torque over joints and time.
 * ``saturation_time`` [s]: total time during which some drive was at its torque limit, or
   applied another torque than commanded (its rate limit).
-* ``contact_lost_time`` [s]: total time with δ ≤ 0 (no contact), after the approach from
-  free space if the task has one (``info["approach_time"]``).
+* ``contact_lost_time`` [s]: total time with no contact force (δ ≤ 0, or no surface there:
+  a gap), after the approach from free space if the task has one (``info["approach_time"]``).
+* ``contact_lost_unplanned_time`` [s]: the part of it while the wanted path was on the surface
+  and a force was wanted (f_nd > 5 % of its largest value): a gap of ``surface.gaps`` or
+  ``surface.extent`` under x_cd, or a wanted zero force, is planned loss
+  (``info["surface_regions"]``, :func:`planned_no_contact`).
+* ``contact_losses``: number of times contact was lost after the approach.
+* ``recontact_force_peak`` [N]: the largest normal force within :data:`RECONTACT_WINDOW`
+  after a re-contact (0 if contact was never lost and regained).
 * ``wall_time`` [s]: wall-clock time of the simulation loop.
 * ``realtime_factor``: simulated time / wall time.
 """
@@ -41,9 +50,91 @@ METRIC_NAMES = (
     "max_torque",
     "saturation_time",
     "contact_lost_time",
+    "contact_lost_unplanned_time",
+    "contact_losses",
+    "recontact_force_peak",
     "wall_time",
     "realtime_factor",
 )
+
+
+#: Window after a re-contact in which its force peak is taken [s].
+RECONTACT_WINDOW = 0.2
+#: A wanted force below this share of its largest value counts as no force wanted.
+NO_FORCE_SHARE = 0.05
+
+
+def transition_info(setup) -> dict:
+    """What the contact metrics need of a setup: chart periods and the surface's holes.
+
+    Returns:
+        ``{"chart_period": [per x_c column, m], "surface_regions": {"gaps": [...],
+        "extent": [...] | None}, "coordinate_index": [...]}`` (plain lists, for
+        ``RunRecord.info``).
+    """
+    ci = [int(i) for i in np.atleast_1d(setup.coordinate_index)]
+    period = setup.surface.chart_period()
+    regions = getattr(setup.contact, "regions", None)
+    return {
+        "chart_period": [float(period[i]) for i in ci],
+        "coordinate_index": ci,
+        "surface_regions": None if regions is None else {
+            "gaps": [list(g) for g in regions.gaps], "extent": regions.extent},
+    }  # fmt: skip
+
+
+def wrap_difference(d: np.ndarray, period) -> np.ndarray:
+    """Coordinate differences d (N, k) [m] taken modulo each column's period (0: none)."""
+    out = np.array(d, dtype=float)
+    for j, p in enumerate(np.atleast_1d(period)[: out.shape[1]]):
+        if p > 0.0:
+            out[:, j] = (out[:, j] + 0.5 * p) % p - 0.5 * p
+    return out
+
+
+def planned_no_contact(record: RunRecord) -> np.ndarray:
+    """(N,) True where loss of contact is planned: x_cd over no surface, or no force wanted."""
+    planned = record.f_nd <= NO_FORCE_SHARE * max(float(np.max(record.f_nd)), 0.0)
+    regions = record.info.get("surface_regions")
+    if regions:
+        from adcc.surfaces.stiffness import _region_mask
+
+        full = np.zeros((record.t.size, 2))
+        ci = record.info.get("coordinate_index", list(range(record.x_cd.shape[1])))
+        full[:, ci] = record.x_cd
+        period = record.info.get("chart_period", [0.0] * len(ci))
+        for j, p in zip(ci, period, strict=False):  # as the kernels report them
+            if p > 0.0:
+                full[:, j] = (full[:, j] + 0.5 * p) % p - 0.5 * p
+        if regions.get("extent") is not None:
+            planned |= ~_region_mask(regions["extent"], full, closed=True)
+        for g in regions.get("gaps", ()):
+            planned |= _region_mask(g, full, closed=False)
+    return planned
+
+
+def _contact_transitions(record: RunRecord, after: np.ndarray, dt: float) -> dict[str, float]:
+    """contact_lost_time, its unplanned part, the number of losses and the re-contact peak."""
+    contact = (record.delta > 0.0) & (record.f_n > 0.0)  # a gap: δ > 0 but no force
+    lost = ~contact & after
+    unplanned = lost & ~planned_no_contact(record)
+    idx = np.nonzero(after)[0]
+    losses, peak = 0, 0.0
+    if idx.size > 1:
+        c = contact[idx]
+        lose = np.nonzero(c[:-1] & ~c[1:])[0]
+        losses = int(lose.size)
+        window = max(1, round(RECONTACT_WINDOW / dt)) if dt > 0 else 1
+        for k in np.nonzero(~c[:-1] & c[1:])[0] + 1:
+            if losses and lose[0] < k:  # a re-contact, not the first touch
+                i = idx[k]
+                peak = max(peak, float(np.max(record.f_n[i : i + window])))
+    return {
+        "contact_lost_time": float(np.count_nonzero(lost) * dt),
+        "contact_lost_unplanned_time": float(np.count_nonzero(unplanned) * dt),
+        "contact_losses": float(losses),
+        "recontact_force_peak": peak,
+    }
 
 
 def compute_settling_time(t: np.ndarray, error: np.ndarray, band: np.ndarray) -> float:
@@ -87,7 +178,9 @@ def compute_metrics(record: RunRecord) -> dict[str, float]:
     duration = float(record.info.get("duration", N * dt))
     tail = slice(int(np.floor(0.9 * N)), N)
     ef = record.f_n - record.f_nd
-    ep = np.linalg.norm(record.x_c - record.x_cd, axis=1)
+    ep = np.linalg.norm(
+        wrap_difference(record.x_c - record.x_cd, record.info.get("chart_period", ())), axis=1
+    )
     ej = np.linalg.norm(record.q - record.q_d, axis=1)
     wall = float(record.info.get("wall_time", float("nan")))
     return {
@@ -102,10 +195,7 @@ def compute_metrics(record: RunRecord) -> dict[str, float]:
         "force_peak": float(np.max(record.f_n)),
         "max_torque": float(np.max(np.abs(record.tau))),
         "saturation_time": float(np.count_nonzero(_saturated(record)) * dt),
-        "contact_lost_time": float(
-            np.count_nonzero((record.delta <= 0.0) & (t >= record.info.get("approach_time", 0.0)))
-            * dt
-        ),
+        **_contact_transitions(record, t >= record.info.get("approach_time", 0.0), dt),
         "wall_time": wall,
         "realtime_factor": float(duration / wall) if wall > 0 else float("nan"),
     }

@@ -9,7 +9,9 @@ task; any reason makes the run's status ``"implausible"`` (``metrics.json``: ``s
 * a drive was asked for more than its rated torque for more than :data:`TORQUE_SHARE` of the
   run (with limits on, the plant got the limited torque; with ``torque_limit: null`` it got
   it all);
-* contact was lost for more than :data:`CONTACT_SHARE` of the task (after an approach);
+* contact was lost for more than :data:`CONTACT_SHARE` of the task (after an approach),
+  counting only unplanned loss (``contact_lost_unplanned_time``: a gap of the surface under
+  the wanted path, or a wanted zero force, is planned);
 * the force ends further from the wanted force than the wanted force itself (last 10 %);
 * a part says its own state is at a guard (the reference source's
   :meth:`~adcc.planning.base.ReferenceSource.check_plausibility`: the generator's depth at
@@ -62,10 +64,11 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
             "the gains or the task ask more than the drives can give"
         )
     task = float(setup.scenario.task.duration)
-    lost = float(metrics.get("contact_lost_time", 0.0))
+    lost = float(metrics.get("contact_lost_unplanned_time", metrics.get("contact_lost_time", 0.0)))
     if lost > CONTACT_SHARE * task:
         reasons.append(
-            f"contact was lost for {lost:.3g} s of the {task:.3g} s task (the wanted force is "
+            f"contact was lost for {lost:.3g} s of the {task:.3g} s task, where the path is on "
+            "the surface and a force is wanted (the wanted force is "
             "too small for the servos, the path leaves the surface, or the arm bounces)"
         )
     wanted = float(np.mean(record.f_nd[-max(1, t.size // 10) :]))

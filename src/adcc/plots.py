@@ -98,7 +98,9 @@ def plot_run(result, folder: str | Path) -> list[str]:
     names.append(_save(fig, folder, "force.png"))
 
     fig, ax = plt.subplots(figsize=(8, 4))
-    err = r.x_c - r.x_cd
+    from adcc.metrics import wrap_difference  # a chart's seam is no error (as in the metrics)
+
+    err = wrap_difference(r.x_c - r.x_cd, r.info.get("chart_period", ()))
     for j in range(err.shape[1]):
         _line(ax, t, err[:, j] * 1e3, label=f"$x_{{c,{j + 1}}} - x_{{cd,{j + 1}}}$")
     ax.set_ylabel("complementary position error [mm]")

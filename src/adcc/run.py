@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from adcc.exceptions import ConfigError
-from adcc.metrics import compute_metrics
+from adcc.metrics import compute_metrics, transition_info
 from adcc.planning import predicted_residual
 from adcc.scenario import (
     TUNING_SOURCES,
@@ -47,6 +47,8 @@ class RunResult:
     metrics: dict[str, float]
     #: Why a finished run is implausible (:mod:`adcc.plausibility`); empty if it is not.
     implausible: tuple[str, ...] = ()
+    #: What the sensors' input guard found and did (:func:`adcc.sensors.guard.fault_events`).
+    events: tuple[dict, ...] = ()
 
     @property
     def status(self) -> str:
@@ -86,16 +88,37 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
             **common,
         )  # fmt: skip
     record.info["approach_time"] = setup.duration - scn.task.duration
+    record.info.update(transition_info(setup))  # chart periods and gaps for the metrics
     metrics = compute_metrics(record)
     residual = predicted_force_residual(setup)
     if residual is not None:
         metrics["force_residual_predicted"] = residual
+    events = tuple(run_events(setup, record))
+    metrics["fault_events"] = len(events)
     reasons = ()
     if record.status == "ok":
         from adcc.plausibility import check_plausibility
 
         reasons = tuple(check_plausibility(setup, record, metrics))
-    return RunResult(setup=setup, record=record, metrics=metrics, implausible=reasons)
+    return RunResult(setup=setup, record=record, metrics=metrics, implausible=reasons,
+                     events=events)  # fmt: skip
+
+
+def run_events(setup: RunSetup, record: RunRecord) -> list[dict]:
+    """The input guard's events of a run (``events.json``), from its recorded flags."""
+    from adcc.sensors.guard import fault_events
+
+    flags = record.signal("sensor.flags")
+    if flags is None:
+        return []
+    return fault_events(record.t, flags, record.signal("sensor.rejected"),
+                        getattr(setup.robot, "joint_names", None))  # fmt: skip
+
+
+def writes_events(result: RunResult) -> bool:
+    """``events.json`` is written when the scenario injects faults or the guard had events."""
+    faults = result.setup.scenario.faults
+    return bool(result.events or faults.force_dropout or faults.encoder_glitch)
 
 
 def predicted_force_residual(setup: RunSetup) -> float | None:
@@ -207,7 +230,9 @@ FILES_KEY = "files"
 
 
 def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) -> list[Path]:
-    """Write metrics.json, timeseries.npz, units.json, scenario.yaml and the figures.
+    """Write metrics.json, timeseries.npz, units.json, scenario.yaml, events.json (when the
+    scenario injects faults or the input guard had events: a list of {time [s], kind, sensor,
+    joint, duration [s], samples, action}) and the figures.
 
     The result replaces an earlier one as a whole set, in one step: every file is written
     into a new folder beside ``out_dir`` (``.<name>.adcc-new-…``), which then takes the old
@@ -247,6 +272,11 @@ def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) ->
             yaml.safe_dump(scenario_as_used(result), sort_keys=False)
         )
         names.append("scenario.yaml")
+        if writes_events(result):
+            (tmp / "events.json").write_text(
+                json.dumps(list(result.events), indent=2, ensure_ascii=False) + "\n"
+            )
+            names.append("events.json")
         if plots:
             from adcc.plots import plot_run
 

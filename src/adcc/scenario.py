@@ -29,6 +29,7 @@ from adcc.controllers import (
     default_gains,
     round_up_inertia,
 )
+from adcc.controllers.gains import noise_dead_zone
 from adcc.coupling import CouplingCheck, check_coupling
 from adcc.engines.base import Engine
 from adcc.engines.registry import ENGINES
@@ -52,10 +53,13 @@ from adcc.planning.offline import PlannedReference
 from adcc.robots import Robot, load_robot, load_urdf, robot_names, scale_masses
 from adcc.robots.registry import _parse_urdf, joint_axes
 from adcc.sensors import ForceSensor
+from adcc.sensors.encoders import Encoders
+from adcc.sensors.guard import EncoderGlitch, ForceDropout, Guard, fault_table
 from adcc.sensors.suite import SensorSuite
 from adcc.sim.disturbance import InputDisturbance
 from adcc.sim.integrators import compute_n_steps
 from adcc.surfaces import PatchStiffness, Surface, make_surface
+from adcc.surfaces.stiffness import SurfaceRegions
 from adcc.tasks import ForceProfile, make_force_profile, make_path
 from adcc.tasks import Path as TaskPath
 from adcc.tasks.approach import Approach, DelayedForce, DelayedPath
@@ -217,7 +221,12 @@ class RobotSpec(_Strict):
 
 
 class SurfaceSpec(BaseModel):
-    """``surface``: shape, its geometry parameters [m], and stiffness k_f [N/m]."""
+    """``surface``: shape, its geometry parameters [m], and stiffness k_f [N/m].
+
+    Optional ``gaps: [{from, to[, axis]}]`` and ``extent: {from, to[, axis]}`` in surface
+    coordinates [m] (:class:`~adcc.surfaces.stiffness.SurfaceRegions`): no surface inside a
+    gap or outside the extent (k_f = 0 there).
+    """
 
     model_config = ConfigDict(extra="allow", frozen=True, allow_inf_nan=False)
     shape: str
@@ -279,6 +288,10 @@ class GainsSpec(_Strict):
     integral_rate: list[float] | float | None = None
     integral_limit: list[float] | float | None = None
     integral0: list[float] | float | None = None
+    #: Δ_i [rad], the noise dead zone of the adaptation (docs/derivation.md §6.5, (S10)): one
+    #: number or one per joint; ``auto`` (the default, null): from each joint's own encoder
+    #: (``sensors.encoders``), 3 σ of the noise it puts on z, 0 with ideal encoders.
+    dead_zone: list[float] | float | Literal["auto"] | None = None
 
 
 class GeneratorSpec(_Strict):
@@ -291,6 +304,11 @@ class GeneratorSpec(_Strict):
     max_depth: float = Field(0.02, gt=0.0)
     stiffness_guess: float = Field(1.0e4, gt=0.0)
     estimator_time: float = Field(0.2, gt=0.0)
+    #: No-contact rule (docs/derivation.md, "the generator without contact"): a measured force
+    #: at most ``contact_force`` [N] is no contact; after a loss under a wanted force the depth
+    #: is held, at most search_force / k̂_f deeper than at the last contact (search_force [N]).
+    contact_force: float = Field(0.2, gt=0.0)
+    search_force: float = Field(1.0, ge=0.0)
 
 
 class ControllerSpec(_Strict):
@@ -320,18 +338,78 @@ class ControllerSpec(_Strict):
 
 
 class ForceSensorSpec(_Strict):
-    """``sensors.force``: the tool force sensor (unknown stiffness)."""
+    """``sensors.force``: the tool force sensor: noise [N], bias [N], low-pass cut-off [Hz],
+    delay [control samples], and its ``rate`` [Hz] (null: the control rate; else a rate that
+    divides it: a new reading every control_rate/rate samples, held in between)."""
 
     noise_std: float = Field(0.0, ge=0.0)
     bias: float = 0.0
     cutoff_hz: float | None = Field(None, gt=0.0)
     delay_steps: int = Field(0, ge=0)
+    rate: float | None = Field(None, gt=0.0)
+
+
+class EncodersSpec(_Strict):
+    """``sensors.encoders``: the joint encoders (:mod:`adcc.sensors.encoders`): ``resolution``
+    (quantization step [rad]) and ``noise_std`` [rad], one or one per joint; ``velocity``:
+    ``true`` (the drive reports q̇) or ``differenced`` ((q_k − q_{k−1})/T of the sensed
+    positions), low-pass filtered at ``velocity_cutoff_hz`` [Hz] if set."""
+
+    resolution: list[Annotated[float, Field(ge=0.0)]] | Annotated[float, Field(ge=0.0)] = 0.0
+    noise_std: list[Annotated[float, Field(ge=0.0)]] | Annotated[float, Field(ge=0.0)] = 0.0
+    velocity: Literal["true", "differenced"] = "true"
+    velocity_cutoff_hz: float | None = Field(None, gt=0.0)
 
 
 class SensorsSpec(_Strict):
-    """``sensors``: what the controller measures besides the joints."""
+    """``sensors``: what the controller measures: the tool force, the joint encoders."""
 
     force: ForceSensorSpec = ForceSensorSpec()
+    encoders: EncodersSpec = EncodersSpec()
+
+
+class ForceDropoutSpec(_Strict):
+    """One entry of ``faults.force_dropout``: from ``start`` [s] for ``duration`` [s] the force
+    sensor reads NaN (``reading: nan``) or stays frozen (``reading: frozen``)."""
+
+    start: float = Field(gt=0.0)
+    duration: float = Field(gt=0.0)
+    reading: Literal["nan", "frozen"] = "nan"
+
+
+class EncoderGlitchSpec(_Strict):
+    """One entry of ``faults.encoder_glitch``: at ``time`` [s] one sample of joint ``joint``
+    (0-based) reads ``jump`` [rad] off."""
+
+    time: float = Field(gt=0.0)
+    joint: int = Field(ge=0)
+    jump: float
+
+
+class GuardSpec(_Strict):
+    """``faults.guard``: the input guard between the sensors and the controller
+    (:mod:`adcc.sensors.guard`).
+
+    ``encoder_check``: reject impossible joint-position jumps: ``auto`` (on when the encoders
+    are not ideal or a glitch is configured: an ideal encoder cannot glitch), ``on``, ``off``;
+    ``max_joint_speed`` [rad/s] (null: the URDF's velocity limits); ``stale_after`` [s] (null:
+    three force sensor periods); ``resync_after`` [samples].
+    """
+
+    enabled: bool = True
+    encoder_check: Literal["auto", "on", "off"] = "auto"
+    max_joint_speed: list[Annotated[float, Field(gt=0.0)]] | Annotated[
+        float, Field(gt=0.0)] | None = None  # fmt: skip
+    stale_after: float | None = Field(None, gt=0.0)
+    resync_after: int = Field(5, ge=1)
+
+
+class FaultsSpec(_Strict):
+    """``faults``: sensor faults injected into a run, and the guard that handles them."""
+
+    force_dropout: list[ForceDropoutSpec] = []
+    encoder_glitch: list[EncoderGlitchSpec] = []
+    guard: GuardSpec = GuardSpec()
 
 
 #: A number > 0 (an item of a per-joint list too).
@@ -375,11 +453,30 @@ class PayloadChangeSpec(_Strict):
     payload: float = Field(ge=0.0)
 
 
+class FrictionSpec(_Strict):
+    """``plant.friction``: τ_f,i = −b_i q̇_i − f_c,i tanh(q̇_i / v_s) of each joint.
+
+    ``viscous`` b [N·m·s/rad] and ``coulomb`` f_c [N·m]: one number or one per joint, ≥ 0;
+    ``smoothing_velocity`` v_s [rad/s] > 0 (one or per joint) of the tanh.
+    """
+
+    viscous: list[Annotated[float, Field(ge=0.0)]] | Annotated[float, Field(ge=0.0)] = 0.0
+    coulomb: list[Annotated[float, Field(ge=0.0)]] | Annotated[float, Field(ge=0.0)] = 0.0
+    smoothing_velocity: list[_Positive] | _Positive = 0.01
+
+
 class PlantSpec(_Strict):
-    """``plant``: what acts on the arm besides the controller."""
+    """``plant``: what acts on the arm besides the controller.
+
+    ``link_mass_scale``: the real arm's link masses and inertias are this factor (one number or
+    one per link) times the model's (the payload is not scaled); the controllers' design
+    inputs and the nominal model stay what they were (``controller.model: exact`` sees it).
+    """
 
     disturbance: DisturbanceSpec = DisturbanceSpec()
     payload_changes: list[PayloadChangeSpec] = []
+    link_mass_scale: list[_Positive] | _Positive = 1.0
+    friction: FrictionSpec = FrictionSpec()
 
 
 class SimulationSpec(_Strict):
@@ -408,6 +505,7 @@ class Scenario(_Strict):
     task: TaskSpec
     controller: ControllerSpec = ControllerSpec()
     sensors: SensorsSpec = SensorsSpec()
+    faults: FaultsSpec = FaultsSpec()
     plant: PlantSpec = PlantSpec()
     actuators: ActuatorsSpec = ActuatorsSpec()
     simulation: SimulationSpec = SimulationSpec()
@@ -867,6 +965,40 @@ class RunSetup:
         return self.sensors.force
 
 
+def build_plant(scn: Scenario, payload: float | None = None) -> Robot:
+    """The real arm: ``robot`` with ``plant.link_mass_scale`` and ``plant.friction``.
+
+    Args:
+        scn: The scenario.
+        payload: Overrides ``robot.payload`` [kg] (a payload change).
+    """
+    from adcc.sim.disturbance import JointFriction
+
+    robot = build_robot(scn.robot, payload=payload)
+    scale = scn.plant.link_mass_scale
+    if isinstance(scale, list) or scale != 1.0:  # (a list: its length is checked)
+        robot = scale_masses(robot, scale)
+    f = scn.plant.friction
+    friction = JointFriction(robot.nq, f.viscous, f.coulomb, f.smoothing_velocity)
+    robot.friction = friction if friction.active else None
+    return robot
+
+
+def _check_friction_steps(scn: Scenario, engine, q0) -> None:
+    """Refuse a friction so stiff (small ``smoothing_velocity``) that the engine would split a
+    control period into more than :data:`MAX_SUBSTEPS` steps (its rule: (h/m) λ_f ≤ 1)."""
+    lam = getattr(engine, "friction_stiffness", lambda q: 0.0)(q0)
+    period = 1.0 / scn.simulation.control_rate
+    if scn.simulation.mode != "sampled" or lam * period <= MAX_SUBSTEPS:
+        return
+    v_s = np.asarray(scn.plant.friction.smoothing_velocity, dtype=float)
+    smallest = float(np.max(v_s)) * lam * period / MAX_SUBSTEPS
+    raise ConfigError("plant.friction.smoothing_velocity", scn.plant.friction.smoothing_velocity,
+                      f"at least about {smallest:.3g} rad/s with this friction and arm",
+                      hint=f"a smaller one needs more than {MAX_SUBSTEPS} physics steps per "
+                      "control period (the smoothed Coulomb law is stiff near q̇ = 0)")  # fmt: skip
+
+
 def build_robot(spec: RobotSpec, payload: float | None = None) -> Robot:
     """The arm of a ``robot`` spec (``payload`` overrides the spec's)."""
     m = spec.payload if payload is None else payload
@@ -1017,7 +1149,16 @@ def _check_sizes(scn: Scenario, data: dict | None = None) -> None:
 
 
 def build_stiffness(scn: Scenario, robot: Robot):
-    """k_f [N/m], or a :class:`PatchStiffness` of the surface coordinates (``stiffness_patch``)."""
+    """k_f [N/m], a :class:`PatchStiffness` of the surface coordinates (``stiffness_patch``),
+    either of them with holes (``surface.gaps``, ``surface.extent``: :class:`SurfaceRegions`)."""
+    stiffness = _build_patch(scn, robot)
+    dump = scn.surface.model_dump()
+    if dump.get("gaps") is None and dump.get("extent") is None:
+        return stiffness
+    return SurfaceRegions(stiffness, dump.get("gaps"), dump.get("extent"))
+
+
+def _build_patch(scn: Scenario, robot: Robot):
     stiffness = scn.surface.stiffness  # checked by the schema
     patch = scn.surface.model_dump().get("stiffness_patch")
     if patch is None:
@@ -1057,7 +1198,7 @@ def _check_gains(gains: GainsSpec, data: dict | None = None) -> None:
     """Refuse NaN in any gain (``.inf`` is allowed: no limit), and a design gain that is not
     > 0, echoing what was written (``data``: the parsed YAML, if at hand)."""
     for key, value in gains.model_dump().items():
-        if value is None or (isinstance(value, str) and key == "rough_inertia"):  # a word
+        if value is None or (isinstance(value, str) and key in ("rough_inertia", "dead_zone")):
             continue
         path = ("controller", "gains", key)
         value = _value_at(data, path, value) if data is not None else value
@@ -1136,17 +1277,31 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
     n = robot.nq
     from adcc.controllers.identification import identify_joints
 
-    # what the drives measure on their own before the task (inertia, holding torque)
-    measured = identify_joints(robot, q0, 1.0 / scn.simulation.control_rate)
+    # what the drives measure on their own before the task (inertia, holding torque), when
+    # the design needs it (a drive that cannot measure, e.g. through friction, says so)
+    measured = None
+    if tuning_source(scn) == "identify" or holding is None:
+        measured = identify_joints(robot, q0, 1.0 / scn.simulation.control_rate)
     rough = build_rough_inertia(scn, robot, nominal, q0, measured)
     rated = _per_joint("rated_torque", robot.rated_torque if g.rated_torque is None
                        else g.rated_torque, n, positive=True)  # fmt: skip
     base = default_gains(rough, rated, 1.0 / scn.simulation.control_rate, law=law,
                          torque_limit=build_torque_limit(scn, robot))  # fmt: skip
+    if g.dead_zone not in (None, "auto"):  # Δ (S10): before the start, which leaves headroom Δ
+        dz = _per_joint("dead_zone", g.dead_zone, n)
+    elif law == "sampled":  # each joint's own noise floor
+        enc = scn.sensors.encoders
+        dz = noise_dead_zone(base.gamma, 1.0 / scn.simulation.control_rate, enc.noise_std,
+                             enc.resolution, enc.velocity, enc.velocity_cutoff_hz)  # fmt: skip
+    else:
+        dz = 0.0
+    fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
+    base = AdaptiveGains(**(fields | {"dead_zone": np.broadcast_to(dz, (n,)).copy()}))
     if scn.controller.start == "bumpless":  # before the overrides: a user's beta0 wins
         base = bumpless_start(base, measured.static_torque if holding is None else holding)
     overrides = {
-        k: v for k, v in g.model_dump().items() if v is not None and k not in _DESIGN_KEYS
+        k: v for k, v in g.model_dump().items()
+        if v is not None and k not in (*_DESIGN_KEYS, "dead_zone")
     }  # fmt: skip
     for key in ("kp", "kd", "epsilon_decay", "epsilon0", "sigma", "gain_limit", "integral_rate",
                 "integral_limit", "integral0"):  # fmt: skip
@@ -1203,7 +1358,8 @@ def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray
     if cls.needs_model:
         model_name = ctrl.model or "nominal"
         if model_name == "exact":  # a model of its own with the plant's parameters
-            model = build_robot(scn.robot)
+            model = build_plant(scn)
+            model.friction = None  # (a rigid-body model: M, C, g; no friction law)
         else:
             model = scale_masses(nominal, ctrl.model_mass_scale)
     elif ctrl.model is not None:
@@ -1243,11 +1399,12 @@ def build_setup(scn: Scenario) -> RunSetup:
     _check_sizes(scn)
     _check_gains(scn.controller.gains)
     rng = np.random.default_rng(scn.seed)
-    robot = build_robot(scn.robot)
+    robot = build_plant(scn)
     nominal = build_robot(scn.robot, payload=0.0)
     n = robot.nq
     surf_params = {k: v for k, v in scn.surface.model_dump().items()
-                   if k not in ("shape", "stiffness", "stiffness_patch")}  # fmt: skip
+                   if k not in ("shape", "stiffness", "stiffness_patch", "gaps",
+                                "extent")}  # fmt: skip
     surface = make_surface(scn.surface.shape, **surf_params)
     contact = ContactModel(surface, build_stiffness(scn, robot))
     fp = scn.task.force.model_dump()
@@ -1263,6 +1420,8 @@ def build_setup(scn: Scenario) -> RunSetup:
             "task.path", scn.task.path.model_dump(),
             f"{want_dim} surface coordinate(s) per point for robot {robot.name!r}",
         )  # fmt: skip
+    if path.dim == 2:  # a path through the chart's singular set (a sphere's pole) is refused
+        surface.check_path(path.compute_array(np.linspace(0.0, scn.task.duration, 401)))
     sim = scn.simulation
     if scn.task.duration * sim.control_rate < 2:
         raise ConfigError("task.duration", scn.task.duration,
@@ -1290,7 +1449,7 @@ def build_setup(scn: Scenario) -> RunSetup:
         force = DelayedForce(force, approach.duration)
         path = DelayedPath(path, approach.duration)
         duration = approach.duration + scn.task.duration
-    force_sensor = ForceSensor(**scn.sensors.force.model_dump(), rng=rng)
+    force_sensor = ForceSensor(**scn.sensors.force.model_dump(exclude={"rate"}), rng=rng)
     if ctrl.stiffness == "known":
         if ctrl.generator is not None:
             raise ConfigError("controller.generator", ctrl.generator.model_dump(exclude_unset=True),
@@ -1332,6 +1491,7 @@ def build_setup(scn: Scenario) -> RunSetup:
             "an ideal sensor in continuous mode",
             hint="noise, bias, filter and delay are sampled-mode effects",
         )  # fmt: skip
+    sensors = build_sensors(scn, robot, force_sensor, duration)
     d = scn.plant.disturbance
     disturbance = InputDisturbance(n, d.constant, d.position, d.velocity,
                                    d.sine.amplitude if d.sine else None,
@@ -1345,11 +1505,12 @@ def build_setup(scn: Scenario) -> RunSetup:
             raise ConfigError(f"plant.payload_changes.{k}.time", c.time,
                               f"a time inside the run, 0 < t < {duration:g} s",
                               hint="the payload at t = 0 is robot.payload")  # fmt: skip
-    changes = [(c.time, build_robot(scn.robot, payload=c.payload))
+    changes = [(c.time, build_plant(scn, payload=c.payload))
                for c in scn.plant.payload_changes]  # fmt: skip
     engine = ENGINES[sim.engine](robot, contact, disturbance, integrator=sim.integrator,
                                  torque_limit=build_torque_limit(scn, robot),
                                  torque_rate_limit=rate_limit, changes=changes)  # fmt: skip
+    _check_friction_steps(scn, engine, q0)
     # the drives measure the torque they hold when their brakes release at q0 (in contact)
     controller, gains = build_controller(scn, robot, nominal, q0, engine.holding_torque(q0))
     coupling = None
@@ -1368,10 +1529,62 @@ def build_setup(scn: Scenario) -> RunSetup:
     if scn.controller.start == "bumpless" and "integral0" in gains:
         # the drives already hold the arm at t0 (this matters with a rate limit)
         engine.initial_torque = controller.compute_initial_torque()
-    sensors = SensorSuite(n, force_sensor)
     return RunSetup(scn, robot, surface, contact, force, path, reference, controller, engine,
                     sensors, q0, planner.target.coordinate_index, gains, rng,
                     duration, coupling)  # fmt: skip
+
+
+def build_sensors(scn: Scenario, robot: Robot, force_sensor: ForceSensor,
+                  duration: float) -> SensorSuite:  # fmt: skip
+    """The sensor suite of a scenario: ``sensors`` (force sensor, its rate, the encoders) and
+    ``faults`` (the injected faults and the input guard).
+
+    The encoders draw their noise from their own generator, seeded from the scenario's seed
+    (``default_rng([seed, 1])``), so adding encoder noise leaves the force noise unchanged.
+
+    Raises:
+        ConfigError: a field of ``sensors`` or ``faults`` that this arm or run cannot take
+            (a list of the wrong length, a force rate that does not divide the control rate, a
+            fault outside the run or on a joint the arm has not, non-ideal sensors or faults
+            in continuous mode).
+    """
+    n = robot.nq
+    sim = scn.simulation
+    dt = 1.0 / sim.control_rate
+    spec = scn.sensors
+    enc = spec.encoders
+    encoders = Encoders(n, enc.resolution, enc.noise_std, enc.velocity, enc.velocity_cutoff_hz,
+                        rng=np.random.default_rng([scn.seed, 1]))  # fmt: skip
+    faults = scn.faults
+    table = fault_table(
+        n, duration, dt,
+        [ForceDropout(d.start, d.duration, d.reading) for d in faults.force_dropout],
+        [EncoderGlitch(g.time, g.joint, g.jump) for g in faults.encoder_glitch],
+    )  # fmt: skip
+    gs = faults.guard
+    speed = robot.velocity_limit if gs.max_joint_speed is None else gs.max_joint_speed
+    if np.ndim(speed) == 1 and len(speed) != n:
+        raise ConfigError("faults.guard.max_joint_speed", gs.max_joint_speed,
+                          f"one number or a list of {n} speeds [rad/s]")  # fmt: skip
+    speed = np.broadcast_to(np.asarray(speed, dtype=float), (n,))
+    speed = np.where(np.isfinite(speed) & (speed > 0), speed, 100.0)  # no limit: the runaway's
+    check = gs.encoder_check == "on" or (
+        gs.encoder_check == "auto" and (not encoders.ideal or bool(faults.encoder_glitch))
+    )
+    guard = Guard(enabled=gs.enabled, encoder_check=check, max_joint_speed=speed,
+                  stale_after=gs.stale_after, resync_after=gs.resync_after)  # fmt: skip
+    suite = SensorSuite(n, force_sensor, encoders, dt=dt, force_rate=spec.force.rate,
+                        faults=table, guard=guard)  # fmt: skip
+    if sim.mode == "continuous" and not suite.ideal:
+        raise ConfigError(
+            "sensors" if table.size == 0 else "faults",
+            spec.model_dump(exclude_unset=True) if table.size == 0
+            else faults.model_dump(exclude_unset=True),
+            "ideal sensors and no faults in continuous mode",
+            hint="quantization, noise, differencing, sensor rates and faults are sampled-mode "
+            "effects",
+        )  # fmt: skip
+    return suite
 
 
 def validate_file(path: str | Path) -> RunSetup:

@@ -16,7 +16,9 @@ that the loop reports as the reason it stopped.
   (e.g. f_nd, x_cd); then advance its own state by dt.
 * sensor ``(p, s, obs_true, noise, dt, obs_sensed, sig) -> int``: what the sensors report;
   ``noise`` holds this sample's standard-normal draws (drawn beforehand from the scenario's
-  seeded generator).
+  seeded generator). Besides 0 it may return :data:`SENSE_HELD`: an input was flagged by the
+  input guard and ``obs_sensed`` holds last good values in its place; the loop then runs the
+  controller on it with the controller's state frozen (restored after the step).
 * engine step ``(p, x, w, tau, t, h, n_sub) -> int``: integrate the plant state x = [q, q̇, …]
   over n_sub steps of h [s] under the held torque; ``w`` is the engine's workspace.
 * engine observe ``(p, x, w, t, obs) -> int``: the true Observation at the state x.
@@ -29,6 +31,9 @@ from __future__ import annotations
 from numba import types
 
 from adcc._jit import F8, F8_2D
+
+#: What the sensor law returns when the Observation holds flagged (held) inputs.
+SENSE_HELD = -1
 
 _i8 = types.int64
 _f8 = types.float64

@@ -7,7 +7,7 @@ Decentralized: the n-joint law is a loop of n joint servos
 (:func:`adcc.controllers.adaptive_law.joint_step`), each reading its own joint's signals, gains
 and states only. No model parameter enters.
 
-Parameters ``p``: ``[n, jp_0 (28), …, jp_{n−1} (28)]``; state ``s``: ``[js_0 (8), …]``
+Parameters ``p``: ``[n, jp_0 (31), …, jp_{n−1} (31)]``; state ``s``: ``[js_0 (8), …]``
 (layouts in :mod:`adcc.controllers.adaptive_law`). Signals: ``u, z, rho, epsilon`` (n,) and
 ``beta_hat, d_hat`` (n, 3), the estimates after the step.
 """
@@ -178,7 +178,7 @@ class AdaptiveJointServo:
     Args:
         kp, kd, gamma, gain_beta, gain_d, epsilon_decay, epsilon0, beta0, d0, sigma,
         upper_beta, upper_d, gain_limit, integral_rate, integral_limit, torque_limit,
-        torque_step_limit, integral0: As in
+        torque_step_limit, integral0, dead_zone: As in
             :class:`AdaptiveGains`, for one joint (see :meth:`AdaptiveGains.for_joint`).
     """
 

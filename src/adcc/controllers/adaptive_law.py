@@ -14,6 +14,7 @@ Per-joint gains ``jp`` (:data:`JOINT_PARAMS` entries)::
     17 σ  18:21 upper β̂  21:24 upper d̂  24 k_max (gain limit)  25 κ_I  26 anti-windup limit
     27 τ_max (the drive's torque limit)  28 ∫e1(t0) (the bumpless start)
     29 Δτ_max (the most the drive's torque can change in one control period: its rate limit)
+    30 Δ (dead zone of the adaptation [rad]: the joint's own noise floor of z; 0 = none)
 
 Per-joint state ``js`` (:data:`JOINT_STATE` entries)::
 
@@ -38,7 +39,7 @@ import numpy as np
 
 from adcc._jit import inline
 
-JOINT_PARAMS = 30
+JOINT_PARAMS = 31
 JOINT_STATE = 8
 JOINT_OUTPUT = 6
 
@@ -107,15 +108,25 @@ def compute_compensation(z, rho, epsilon):
 
 
 @inline
-def compute_adaptation_drive(z, rho, gain_limit):
-    """|z|_Φ = max(|z| − Φ, 0) with Φ = ρ̂ / k_max: how far z is outside the floored layer [rad].
+def compute_adaptation_drive(z, rho, gain_limit, dead_zone):
+    """|z|_Φ,Δ = max(|z| − Φ − Δ, 0), Φ = ρ̂ / k_max: how far z is outside layer and noise [rad].
 
     With the boundary-layer floor, holding a static load needs |z| up to Φ = ρ̂/k_max (inside
     the layer u = −k_max z); an adaptation driven by |z| then grows for ever. Driving it by the
     distance outside the layer (Slotine & Li 1991, §7.3; Slotine & Coetsee 1986) stops it once
-    the state is inside. k_max = inf (the paper's law) gives Φ = 0: the paper's |z|.
+    the state is inside, (S9). The dead zone Δ (docs/derivation.md §6.5, (S10)) is the joint's
+    own noise floor of z: the drive is never negative, so measurement noise that takes |z| past
+    Φ only ever pushes the estimates up; with Δ larger than the noise, noise alone does not
+    adapt (Peterson & Narendra 1982; Ioannou & Sun 1996, §8.5.4). k_max = inf and Δ = 0 (the
+    paper's law) give the paper's |z|.
+
+    Args:
+        z: Sliding variable [rad].
+        rho: ρ̂ [N·m].
+        gain_limit: k_max [N·m/rad].
+        dead_zone: Δ [rad] (0: none).
     """
-    return max(abs(z) - rho / gain_limit, 0.0)
+    return max(abs(z) - rho / gain_limit - dead_zone, 0.0)
 
 
 @inline
@@ -153,7 +164,7 @@ def joint_output(jp, js, q, v, q_d, v_d, tau_applied, out):
     """One joint's torque at its current state (3.5), (3.13); the state is not changed.
 
     Args:
-        jp: The joint's gains (30,).
+        jp: The joint's gains (31,).
         js: The joint's state (8,).
         q, v: Measured position [rad] and velocity [rad/s].
         q_d, v_d: Desired position [rad] and velocity [rad/s].
@@ -183,10 +194,11 @@ def joint_output(jp, js, q, v, q_d, v_d, tau_applied, out):
 def joint_rates(jp, js, q, v, q_d, v_d, z, rho, saturated, ds):
     """Time derivative of one joint's state: (3.15), (3.16), (3.14) and the integral.
 
-    β̂̇_i = Γ_i |z_i|_Φ w(ξ_d,i) − σ_i (β̂_i − β̂_i,0),  d̂̇_i = Γ̄_i |z_i|_Φ φ_i − σ_i (d̂_i − d̂_i,0),
-    with |z|_Φ the distance outside the floored boundary layer
-    (:func:`compute_adaptation_drive`), each component projected onto [0, upper] (σ = 0,
-    k_max = inf and upper = inf give the paper's law);
+    β̂̇_i = Γ_i |z_i|_Φ,Δ w(ξ_d,i) − σ_i (β̂_i − β̂_i,0),
+    d̂̇_i = Γ̄_i |z_i|_Φ,Δ φ_i − σ_i (d̂_i − d̂_i,0),
+    with |z|_Φ,Δ the distance outside the floored boundary layer and the noise dead zone
+    (:func:`compute_adaptation_drive`, (S9)–(S10)), each component projected onto [0, upper]
+    (σ = 0, k_max = inf, Δ = 0 and upper = inf give the paper's law);
     ε̇_i = −g_i ε_i; d/dt ∫e1 with anti-windup. While the drive saturates, the estimates and
     ∫e1 are held (conditional integration).
 
@@ -204,7 +216,7 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, rho, saturated, ds):
             ds[j] = 0.0
         ds[7] = 0.0
         return
-    az = compute_adaptation_drive(z, rho, jp[24])
+    az = compute_adaptation_drive(z, rho, jp[24], jp[30])
     sigma = jp[17]
     w1 = abs(q_d)
     w2 = abs(v_d)
@@ -250,7 +262,7 @@ def joint_step(jp, js, q, v, q_d, v_d, tau_applied, dt, out, ds):
 
 
 def pack_joint_params(g: dict) -> np.ndarray:
-    """The (29,) gain vector of one joint from :meth:`AdaptiveGains.for_joint`'s dict."""
+    """The (31,) gain vector of one joint from :meth:`AdaptiveGains.for_joint`'s dict."""
     jp = np.empty(JOINT_PARAMS)
     jp[0], jp[1], jp[2] = g["kp"], g["kd"], g["gamma"]
     jp[3:6], jp[6:9] = g["gain_beta"], g["gain_d"]
@@ -262,6 +274,7 @@ def pack_joint_params(g: dict) -> np.ndarray:
     jp[27] = g.get("torque_limit", np.inf)
     jp[28] = g.get("integral0", 0.0)
     jp[29] = g.get("torque_step_limit", np.inf)
+    jp[30] = g.get("dead_zone", 0.0)
     return jp
 
 

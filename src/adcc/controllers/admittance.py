@@ -13,8 +13,11 @@ position controller of an industrial arm); the outer loop needs the Jacobian and
 pole at most at λ_a = ω/5 (quasi-statically f = δ_a / (1/k_f + c_n), c_n the inner loop's
 Cartesian compliance along the normal, c_min the smallest over directions at q0).
 
-Parameters: the shared head, then ``kp (n), kd (n), k_a [m/(N·s)], δ_max [m]``; state
-``[δ_a]``; signal ``shift`` [m] (δ_a).
+Without contact (f_m ≤ f_contact = 0.2 N, :data:`~adcc.controllers.task_space.CONTACT_FORCE`)
+δ_a is held: the planned reference, not the outer loop, finds the surface again after a gap.
+
+Parameters: the shared head, then ``kp (n), kd (n), k_a [m/(N·s)], δ_max [m], f_contact [N]``;
+state ``[δ_a]``; signal ``shift`` [m] (δ_a).
 """
 
 from __future__ import annotations
@@ -25,17 +28,22 @@ import numpy as np
 
 from adcc._jit import jit, kernel
 from adcc.controllers.model_based import P_LAW, ModelBasedController, model_handle
-from adcc.controllers.task_space import inward_normal
+from adcc.controllers.task_space import CONTACT_FORCE, inward_normal
 from adcc.engines.dynamics import gravity, tool_kinematics
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+from adcc.types import obs_fn
 
 
 @jit
 def shift_rate(p, s, obs, ref):
-    """δ̇_a [m/s], held at ±δ_max."""
+    """δ̇_a [m/s], held at ±δ_max, and held without contact (f_m ≤ f_contact: over a gap the
+    outer loop would otherwise run the reference to δ_max into nothing)."""
     n = int(p[0])
     k = P_LAW + 2 * n
-    rate = p[k] * (ref[2 * n + 2] - obs[4 + 2 * n])
+    f_m = obs[obs_fn(n)]
+    if f_m <= p[k + 2]:
+        return 0.0
+    rate = p[k] * (ref[2 * n + 2] - f_m)
     if (s[0] >= p[k + 1] and rate > 0.0) or (s[0] <= -p[k + 1] and rate < 0.0):
         return 0.0
     return rate
@@ -139,7 +147,7 @@ class AdmittanceController(ModelBasedController):
 
     def compute_params(self) -> np.ndarray:
         return np.concatenate([self.compute_head(), self.kp, self.kd,
-                               [self.admittance, self.max_shift]])  # fmt: skip
+                               [self.admittance, self.max_shift, CONTACT_FORCE]])  # fmt: skip
 
     def compute_initial_state(self) -> np.ndarray:
         return np.zeros(1)

@@ -27,6 +27,7 @@ from adcc.controllers.task_space import (
 )
 from adcc.planning.ik import task_rows
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+from adcc.types import obs_fn
 
 
 @kernel(CONTROL_OUTPUT)
@@ -45,7 +46,7 @@ def force_position_step(p, s, obs, ref, dt, tau, sig):
     if sig.size > 0:
         sig[0] = f_cmd
     n = int(p[0])
-    s[0] += dt * force_integral_rate(force_gains_of(p), s[0], ref[2 * n + 2], obs[4 + 2 * n])
+    s[0] += dt * force_integral_rate(force_gains_of(p), s[0], ref[2 * n + 2], obs[obs_fn(n)])
     return code
 
 
@@ -53,7 +54,7 @@ def force_position_step(p, s, obs, ref, dt, tau, sig):
 def force_position_derivative(p, s, obs, ref, ds):
     """d/dt of the state (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
-    ds[0] = force_integral_rate(force_gains_of(p), s[0], ref[2 * n + 2], obs[4 + 2 * n])
+    ds[0] = force_integral_rate(force_gains_of(p), s[0], ref[2 * n + 2], obs[obs_fn(n)])
     return 0
 
 
@@ -65,7 +66,8 @@ class ForcePositionController(ModelBasedController):
         stiffness: K (m, m) [N/m, N/rad].
         damping: D (m, m) [N·s/m, N·m·s/rad].
         kp, kd: The null-space joint PD (n,) [N·m/rad], [N·m·s/rad].
-        force_gains: [k_fp [-], k_fi [1/s], limit [N]] of the force PI loop.
+        force_gains: [k_fp [-], k_fi [1/s], limit [N], f_contact [N]] of the force PI loop
+            (:func:`~adcc.controllers.task_space.force_gains`).
     """
 
     #: 1: the position loop acts off the normal only (hybrid); 0: everywhere (parallel).

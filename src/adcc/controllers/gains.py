@@ -21,6 +21,9 @@ together with the control period T [s]. The rules (docs/derivation.md, "Default 
   component onto [0, τ_r,i]; integral sliding variable z = e1 + γ e2 + κ_I ∫e1 with
   κ_I = ``integral_factor`` · ω and anti-windup |κ_I ∫e1| ≤ τ_r,i / k_max,i (the integral then
   supplies at most the rated torque through the layer gain).
+* Noise dead zone of the adaptation (law ``sampled``): Δ_i = ``dead_zone_factor`` · σ_z,i [rad],
+  σ_z,i the standard deviation that joint i's own encoder puts on its z
+  (:func:`noise_dead_zone`, docs/derivation.md §6.5); 0 with ideal encoders.
 """
 
 from __future__ import annotations
@@ -89,6 +92,8 @@ class AdaptiveGains:
             change the servo holds its integrators; inf = none.
         integral0: ∫e1(t0), shape (n,) [rad·s]; with β̂(t0) it sets the torque the servo
             applies at t0 (the bumpless start, :func:`bumpless_start`); 0 = none.
+        dead_zone: Δ_i, shape (n,) [rad]: the adaptation is driven by how far |z_i| is outside
+            the floored layer *and* this noise floor, (S10); 0 = none (the paper's law).
     """
 
     kp: np.ndarray
@@ -109,6 +114,7 @@ class AdaptiveGains:
     torque_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
     integral0: np.ndarray = field(default=None)  # type: ignore[assignment]
     torque_step_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
+    dead_zone: np.ndarray = field(default=None)  # type: ignore[assignment]
 
     def __post_init__(self):
         n = np.size(self.kp)
@@ -146,6 +152,8 @@ class AdaptiveGains:
         if i0.shape != (n,) or not np.isfinite(i0).all():
             raise ConfigError("controller.gains.integral0", self.integral0, f"{n} finite numbers")
         put(self, "integral0", i0)
+        dz = 0.0 if self.dead_zone is None else self.dead_zone
+        put(self, "dead_zone", _vec("dead_zone", dz, n, positive=False))
         if (self.beta0 > self.upper_beta).any() or (self.d0 > self.upper_d).any():
             raise ConfigError(
                 "controller.gains.beta0", self.beta0.tolist(), "initial estimates within bounds"
@@ -177,6 +185,7 @@ class AdaptiveGains:
             "torque_limit": float(self.torque_limit[i]),
             "integral0": float(self.integral0[i]),
             "torque_step_limit": float(self.torque_step_limit[i]),
+            "dead_zone": float(self.dead_zone[i]),
         }
 
 
@@ -192,6 +201,7 @@ class GainRules:
     floor_margin: float = 0.05  # η: k_max γ T / m̄
     sigma: float = 0.05  # [1/s] leakage in the sampled law
     integral_factor: float = 0.2  # κ_I / ω in the sampled law
+    dead_zone_factor: float = 3.0  # Δ / σ_z in the sampled law (noise_dead_zone)
 
 
 LAWS = ("paper", "sampled")
@@ -258,9 +268,14 @@ def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
     holding torque measured, or an integrator preset: Åström & Hägglund, *Advanced PID
     Control*, ch. 3, "bumpless transfer"). Here each drive's measured holding torque τ_h,i
     (the static torque of :mod:`adcc.controllers.identification`) sets
-    β̂_i,1(t0) = max(|τ_h,i|, √(ε_i(t0) k_max,i)), so that ρ̂_i(t0) ≥ |τ_h,i| (the state starts
-    inside the boundary layer, where adaptation rests) and the floor ε_eff = ρ̂²/k_max is active
-    (the layer gain is k_max whatever ε(t) does later), and ∫e1(t0) = −τ_h,i / (k_max,i κ_I,i),
+    β̂_i,1(t0) = max(|τ_h,i| + h_i, √(ε_i(t0) k_max,i)), so that ρ̂_i(t0) ≥ |τ_h,i| (the state
+    starts inside the boundary layer, where adaptation rests), with a headroom
+    h_i = min(k_max,i Δ_i, ½ (τ_r,i − |τ_h,i|)): Δ_i (the noise dead zone, (S10)) between the
+    holding point z = τ_h/k_max and the layer's edge, so that noise on z neither saturates the
+    compensation nor drives the adaptation, but never more than half the room left below the
+    projection bound τ_r,i (which the estimate must stay away from); and the floor
+    ε_eff = ρ̂²/k_max is active (the layer gain is k_max whatever ε(t) does later), and
+    ∫e1(t0) = −τ_h,i / (k_max,i κ_I,i),
     so that at e = 0 the compensation is u_i = −k_max,i κ_I,i ∫e1 = τ_h,i: the first torque
     holds the arm where it is. Only for the law with the floor and the integral sliding variable
     (k_max finite, κ_I > 0); other gains are returned unchanged.
@@ -274,7 +289,10 @@ def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
         return gains
     beta0 = gains.beta0.copy()
     floor = np.sqrt(gains.epsilon0 * gains.gain_limit)  # ρ̂ from which ε_eff = ρ̂²/k_max
-    beta0[:, 0] = np.minimum(np.maximum.reduce([beta0[:, 0], np.abs(tau), floor]),
+    room = np.maximum(gains.upper_beta[:, 0] - np.abs(tau), 0.0)
+    # (T2) with the headroom k_max Δ, at most half the room left below the bound
+    hold = np.abs(tau) + np.minimum(gains.gain_limit * gains.dead_zone, 0.5 * room)
+    beta0[:, 0] = np.minimum(np.maximum.reduce([beta0[:, 0], hold, floor]),
                              gains.upper_beta[:, 0])  # fmt: skip
     integral0 = -tau / (gains.gain_limit * gains.integral_rate)
     bound = gains.integral_limit / gains.integral_rate
@@ -282,6 +300,51 @@ def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
     fields = {f: getattr(gains, f) for f in gains.__dataclass_fields__}
     fields.update(beta0=beta0, integral0=integral0)
     return AdaptiveGains(**fields)
+
+
+def noise_dead_zone(
+    gamma: float,
+    control_period: float,
+    position_noise=0.0,
+    resolution=0.0,
+    velocity: str = "true",
+    velocity_cutoff_hz: float | None = None,
+    factor: float = GainRules.dead_zone_factor,
+) -> np.ndarray:
+    """The dead zone Δ_i = factor · σ_z,i [rad] from each joint's own encoder, (S10).
+
+    A drive knows its encoder's noise floor (its datasheet, or the spread of its readings at
+    rest): σ_q,i [rad] of noise and a quantization step r_i (uniform error, r/√12). It knows how
+    it forms its velocity: the true q̇ (σ_v = 0), or differenced positions
+    v_k = (q_k − q_{k−1})/T, σ_v = √2 σ_p / T, through a first-order low-pass with
+    α = 1 − exp(−2π f_c T), which leaves σ_v = σ_p √(2α²/(2 − α)) / T. With z = e1 + γ e2 + κ_I∫e1
+    the integral averages the noise away, so σ_z ≤ σ_p + γ σ_v (the two are correlated; the sum
+    is the bound). The reference is not a joint sensor: force-sensor noise reaches z only
+    through the planner's q_d, which the generator filters (docs/adaptation.md).
+
+    Args:
+        gamma: γ [s].
+        control_period: T [s].
+        position_noise: σ_q,i [rad], one number or one per joint.
+        resolution: r_i [rad], one number or one per joint.
+        velocity: ``"true"`` or ``"differenced"``.
+        velocity_cutoff_hz: f_c [Hz] of the velocity filter; None: none.
+        factor: Δ / σ_z (3: a Gaussian z passes Δ in 0.27 % of the samples, and then by
+            little: the mean drive it leaves is 8e-4 σ_z).
+
+    Returns:
+        Δ (n,) or a scalar array [rad]; 0 where the encoder is ideal.
+    """
+    sq = np.asarray(position_noise, dtype=float)
+    r = np.asarray(resolution, dtype=float)
+    sp = np.sqrt(sq**2 + r**2 / 12.0)
+    if velocity == "differenced":
+        a = 1.0 if not velocity_cutoff_hz else 1.0 - np.exp(-2 * np.pi * velocity_cutoff_hz
+                                                            * control_period)  # fmt: skip
+        sv = sp * np.sqrt(2.0 * a * a / (2.0 - a)) / control_period
+    else:
+        sv = np.zeros_like(sp)
+    return factor * (sp + gamma * sv)
 
 
 def round_up_inertia(diagonal, significant: int = 1) -> np.ndarray:

@@ -18,6 +18,30 @@ on the Panda's first joints at some postures). The gain design uses M_ii: with i
 condition γK_D > M of derivation §8 holds; the ratio of the two measures the coupling that
 the sampled loop's condition (S8) needs small.
 
+Friction. A joint with friction τ_f = −b q̇ − f_c tanh(q̇/v_s) (``plant.friction``) biases the
+pulses above: when the two pulses move the joint in opposite directions, Coulomb friction
+opposes both and the fit gives up to m_i A/(A − f_c) (×1.2 on a UR5 wrist with f_c = 1 N·m
+against A = 1.4 N·m, where the smoothed friction has not saturated yet); when one pulse cannot
+overcome gravity and friction, the pair is off too (×1.3 on the UR5's shoulder at f_c = 9 N·m);
+viscous friction slows both. So each drive checks its first result with
+pulses centred on the static torque it just measured, three levels in each direction,
+
+    u = τ̂_g + s k A,  s = ±1,  k = 1, 2, 3     (the joint moves in direction s at each level)
+
+and fits q_i(t) = c₀ + c₁ t + ½ a t² + ⅙ j t³ (c₀, c₁ absorb the short lag while the
+smoothed Coulomb friction builds up; a is then free of viscous friction to first order). At
+every level of one direction the Coulomb friction is the same, so it cancels from the
+differences: m_i = A / |a_{s3} − a_{s2}| (averaged over s), the sum a_{+2} + a_{−2} gives
+τ_g,i free of friction too, and f̂_c = 2A − m_i (a_{+2} − a_{−2})/2 is what is left (reported
+as :attr:`JointIdentification.friction`). The levels 1–2 must give the same m_i within 3 %;
+where they do not, or the joint does not move in direction s at level 1 (f_c > A), the drive
+centres its pulses again on the static torque of levels 2–3 (when those moved) or raises A by
+half, while its largest pulse stays within half its rated torque. Where the check agrees
+with the first result (m_i within 1 %, f̂_c ≤ 0.02 A: no friction worth the name), the first
+result is kept as it is (so a run without friction is unchanged); where no level passes, the
+drive reports that it cannot measure (a ConfigError: on the UR5 from f_c ≈ 15 % of the rated
+torque). The effective inertia of the second pass is checked the same way.
+
 Nothing here reads the arm's model: the pulses are applied to the plant (the engine with the
 other joints locked, in free space), and the estimate uses only joint i's torque and position,
 which is what a drive measures. m_i is the inertia of joint i with the others locked, i.e. the
@@ -48,6 +72,8 @@ class JointIdentification(NamedTuple):
         static_torque: τ_g,i, the static load each drive holds at q0, (n,) [N·m].
         amplitude: A, the pulse each drive applied, (n,) [N·m].
         duration: Length of each pulse [s].
+        friction: f̂_c, the Coulomb friction each drive found, (n,) [N·m] (0 where its first
+            measurement needed no check: module docstring).
     """
 
     inertia: np.ndarray
@@ -55,6 +81,7 @@ class JointIdentification(NamedTuple):
     static_torque: np.ndarray
     amplitude: np.ndarray
     duration: float
+    friction: np.ndarray | None = None
 
 
 def _locked(robot, q0, joint: int):
@@ -64,11 +91,15 @@ def _locked(robot, q0, joint: int):
     model = robot.model
     lock = [j for j in range(1, model.njoints) if j != joint + 1]
     reduced = pin.buildReducedModel(model, lock, np.asarray(q0, dtype=float))
-    return Robot(reduced, robot.tool_frame, name=f"{robot.name}-joint{joint + 1}",
-                 rated_torque=[robot.rated_torque[joint]],
-                 velocity_limit=[robot.velocity_limit[joint]], lower=[robot.lower[joint]],
-                 upper=[robot.upper[joint]], q_rest=[np.clip(q0[joint], robot.lower[joint],
-                                                            robot.upper[joint])])  # fmt: skip
+    locked = Robot(reduced, robot.tool_frame, name=f"{robot.name}-joint{joint + 1}",
+                   rated_torque=[robot.rated_torque[joint]],
+                   velocity_limit=[robot.velocity_limit[joint]], lower=[robot.lower[joint]],
+                   upper=[robot.upper[joint]], q_rest=[np.clip(q0[joint], robot.lower[joint],
+                                                              robot.upper[joint])])  # fmt: skip
+    friction = getattr(robot, "friction", None)
+    if friction is not None:  # the joint keeps its own friction (the plant's)
+        locked.friction = friction.subset([joint])
+    return locked
 
 
 def _fit_acceleration(t: np.ndarray, q: np.ndarray, q_start: float) -> float:
@@ -77,19 +108,89 @@ def _fit_acceleration(t: np.ndarray, q: np.ndarray, q_start: float) -> float:
     return float(np.dot(x, q - q_start) / np.dot(x, x))
 
 
+def _fit_late_acceleration(t: np.ndarray, q: np.ndarray, q_start: float) -> float:
+    """a of q(t) = c₀ + c₁ t + ½ a t² + ⅙ j t³ fitted to the pulse's samples [rad/s²].
+
+    The free c₀, c₁ absorb the start, while the Coulomb friction still builds up through its
+    smoothing (a short lag); a is the acceleration extrapolated to t = 0 of the motion after
+    it, free of viscous friction to first order (which makes it decay: j ≈ −(b/m) a).
+    """
+    late = t > 0.1 * t[-1]
+    tl = t[late]
+    basis = np.column_stack([np.ones_like(tl), tl, 0.5 * tl * tl, tl**3 / 6.0])
+    return float(np.linalg.lstsq(basis, q[late] - q_start, rcond=None)[0][2])
+
+
+def _pulse(engine, q0, tau, joint: int, steps: int, period: float, cubic: bool) -> float:
+    """Hold τ from rest at q0 for ``steps`` periods; the fitted acceleration of ``joint``."""
+    engine.reset(q0)
+    q = np.empty(steps)
+    for k in range(steps):
+        engine.step(tau, 1, period, k * period)
+        q[k] = engine.q[joint]
+    t = np.arange(1, steps + 1) * period
+    fit = _fit_late_acceleration if cubic else _fit_acceleration
+    return fit(t, q, q0[joint])
+
+
+def _centred(pulse, centre: float, amp: float, limit: float):
+    """The three-level check around ``centre`` (module docstring).
+
+    Args:
+        pulse: u [N·m] → the fitted acceleration [rad/s²] of a pulse u from rest.
+        centre: τ̂_g [N·m].
+        amp: First level A [N·m].
+        limit: The largest pulse the drive may apply above ``centre`` [N·m].
+
+    Returns:
+        (m [kg·m²], τ_g [N·m], f̂_c [N·m]), or None where no level up to ``limit`` gives
+        consistent pulses.
+    """
+    scales = [1.0]
+    while 3.0 * scales[-1] * 1.5 * amp <= limit:
+        scales.append(1.5 * scales[-1])
+    scales.append(limit / (3.0 * amp))  # the largest check the drive may make
+    tries = 0
+    k = 0
+    while k < len(scales) and tries < 2 * len(scales) + 2:
+        tries += 1
+        a = scales[k] * amp
+        acc = {(s, j): pulse(centre + s * j * a) for s in (1.0, -1.0) for j in (1, 2, 3)}
+        moving = all(s * acc[s, 2] > 0.0 and s * acc[s, 3] > s * acc[s, 2] for s in (1.0, -1.0))
+        if not moving:
+            k += 1
+            continue
+        high = [a / (s * (acc[s, 3] - acc[s, 2])) for s in (1.0, -1.0)]
+        m = 0.5 * (high[0] + high[1])
+        static = centre - 0.5 * m * (acc[1.0, 2] + acc[-1.0, 2])
+        low = [a / (s * (acc[s, 2] - acc[s, 1])) for s in (1.0, -1.0)]
+        if (
+            all(s * acc[s, 1] > 0.0 for s in (1.0, -1.0))
+            and max(abs(lo - hi) / hi for lo, hi in zip(low, high, strict=True)) <= 0.03
+        ):
+            coulomb = 2.0 * a - 0.5 * m * (acc[1.0, 2] - acc[-1.0, 2])
+            return m, static, max(coulomb, 0.0)
+        if abs(static - centre) > 0.05 * a:  # levels 2–3 moved: centre on their static torque
+            centre = static
+        else:  # the friction is still building up at level 1 (its smoothing): larger pulses
+            k += 1
+    return None
+
+
 def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
                     duration: float = 0.02) -> JointIdentification:  # fmt: skip
     """Each drive's pulse experiment (module docstring) on the plant ``robot`` at q0.
 
     Args:
-        robot: The plant (the real arm, payload included): its joints respond to the pulses.
+        robot: The plant (the real arm, payload and friction included): its joints respond
+            to the pulses.
         q0: Start posture (n,) [rad].
         control_period: The drives' sample time T [s] (encoder samples every T).
         amplitude: Pulse A as a fraction of each joint's rated torque.
         duration: Length of each pulse [s] (short: the joint moves a few mrad).
 
     Returns:
-        The measured inertias and static loads.
+        The measured inertias, static loads and Coulomb friction.
 
     Raises:
         ConfigError: a drive could not measure its inertia (no motion, or a non-positive fit).
@@ -100,43 +201,56 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
     n = robot.nq
     steps = max(round(duration / control_period), 4)
     free_space = ContactModel(Plane([0.0, 0.0, -1.0e3], [0.0, 0.0, 1.0]), 1.0)
-    t = np.arange(1, steps + 1) * control_period
-    inertia, static = np.zeros(n), np.zeros(n)
+    inertia, static, coulomb = np.zeros(n), np.zeros(n), np.zeros(n)
     amp = amplitude * np.asarray(robot.rated_torque, dtype=float)
+    limit = 0.5 * np.asarray(robot.rated_torque, dtype=float)  # the check's largest pulse
     for i in range(n):
         engine = PinocchioEngine(_locked(robot, q0, i), free_space)
-        acc = []
-        for sign in (1.0, -1.0):
-            engine.reset([q0[i]])
-            q = np.empty(steps)
-            for k in range(steps):
-                engine.step([sign * amp[i]], 1, control_period, k * control_period)
-                q[k] = engine.q[0]
-            acc.append(_fit_acceleration(t, q, q0[i]))
+        qi = q0[i : i + 1]
+
+        def pulse(u, cubic=True, engine=engine, qi=qi):
+            return _pulse(engine, qi, [u], 0, steps, control_period, cubic)
+
+        acc = [pulse(sign * amp[i], cubic=False) for sign in (1.0, -1.0)]
         gap = acc[0] - acc[1]
-        if not (np.isfinite(gap) and gap > 0):
+        first = None
+        if np.isfinite(gap) and gap > 0:
+            first = 2.0 * amp[i] / gap, -(2.0 * amp[i] / gap) * 0.5 * (acc[0] + acc[1])
+        check = _centred(pulse, 0.0 if first is None else first[1], amp[i], limit[i])
+        if check is None:  # (never without friction on the registry's arms)
             raise ConfigError(
                 "controller.gains.rough_inertia", "identify",
-                f"a measurable response of joint {robot.joint_names[i]} to ±{amp[i]:.3g} N·m",
-                hint="give controller.gains.rough_inertia [kg·m²] instead",
+                f"a measurable, consistent response of joint {robot.joint_names[i]} to pulses "
+                f"of {amp[i]:.3g} to {limit[i]:.3g} N·m",
+                hint="friction or a stuck joint? give controller.gains.rough_inertia [kg·m²] "
+                "instead",
             )  # fmt: skip
-        inertia[i] = 2.0 * amp[i] / gap
-        static[i] = -inertia[i] * 0.5 * (acc[0] + acc[1])
+        if (
+            first is not None
+            and abs(check[0] - first[0]) <= 0.01 * check[0]
+            and (check[2] <= 0.02 * amp[i])
+        ):
+            inertia[i], static[i] = first  # no friction worth the name: the first result
+        else:
+            inertia[i], static[i], coulomb[i] = check
     # Second pass, brakes released: every drive holds its static torque, drive i adds ±A.
     # Its joint then accelerates by (M⁻¹)_ii (±A) at first: the inertia its servo drives.
     engine = PinocchioEngine(robot, free_space)
     effective = np.zeros(n)
     for i in range(n):
-        acc = []
-        for sign in (1.0, -1.0):
-            engine.reset(q0)
+
+        def pulse(u, cubic=True, i=i):
             tau = static.copy()
-            tau[i] += sign * amp[i]
-            q = np.empty(steps)
-            for k in range(steps):
-                engine.step(tau, 1, control_period, k * control_period)
-                q[k] = engine.q[i]
-            acc.append(_fit_acceleration(t, q, q0[i]))
+            tau[i] += u
+            return _pulse(engine, q0, tau, i, steps, control_period, cubic)
+
+        acc = [pulse(sign * amp[i], cubic=False) for sign in (1.0, -1.0)]
         gap = acc[0] - acc[1]
         effective[i] = 2.0 * amp[i] / gap if np.isfinite(gap) and gap > 0 else inertia[i]
-    return JointIdentification(inertia, effective, static, amp, steps * control_period)
+        if coulomb[i] > 0.0:  # friction: the two-level check around the static torque
+            check = _centred(
+                lambda u, pulse=pulse, c=static[i]: pulse(u - c), static[i], amp[i], limit[i]
+            )
+            if check is not None:
+                effective[i] = check[0]
+    return JointIdentification(inertia, effective, static, amp, steps * control_period, coulomb)

@@ -21,6 +21,7 @@ import numpy as np
 from adcc._jit import jit, kernel
 from adcc.controllers.model_based import ModelBasedController
 from adcc.controllers.task_space import (
+    CONTACT_FORCE,
     force_position_params,
     force_position_torque,
     task_space_gains,
@@ -81,7 +82,8 @@ class ImpedanceController(ModelBasedController):
         self.damping = np.asarray(damping, dtype=float)
         self.kp = np.asarray(kp, dtype=float)
         self.kd = np.asarray(kd, dtype=float)
-        self.force_gains = np.array([0.0, 0.0, np.inf])  # no force loop: f_cmd = f_nd
+        # no force loop: f_cmd = f_nd (with select = 0 the contact threshold changes nothing)
+        self.force_gains = np.array([0.0, 0.0, np.inf, CONTACT_FORCE])
         super().__init__(robot)
 
     def compute_params(self) -> np.ndarray:

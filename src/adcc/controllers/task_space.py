@@ -25,7 +25,7 @@ import numpy as np
 from adcc._jit import jit
 from adcc.controllers.model_based import model_handle
 from adcc.engines.dynamics import gravity, log3, tool_kinematics
-from adcc.types import obs_frame
+from adcc.types import obs_fn, obs_frame
 
 
 @jit
@@ -141,9 +141,18 @@ def force_command(gains, integral, f_nd, f_m):
     return f_nd + gains[0] * (f_nd - f_m) + gains[1] * integral
 
 
+#: A measured normal force at or below this [N] is "no contact" for the force loops (the
+#: threshold of the generator's ``contact_force`` default, docs/derivation.md §10.7).
+CONTACT_FORCE = 0.2
+
+
 @jit
 def force_integral_rate(gains, integral, f_nd, f_m):
-    """d/dt ∫(f_nd − f_m) [N], held where |k_fi ∫| is at ``limit`` [N] and the error pushes out."""
+    """d/dt ∫(f_nd − f_m) [N], held where |k_fi ∫| is at ``limit`` [N] and the error pushes out,
+    and held without contact (f_m ≤ gains[3] [N]: the error of a force that nothing can give
+    would wind the loop up over a gap; the reference, not the loop, finds the surface)."""
+    if f_m <= gains[3]:
+        return 0.0
     rate = f_nd - f_m
     a = gains[1] * integral
     if (a >= gains[2] and rate > 0.0) or (a <= -gains[2] and rate < 0.0):
@@ -153,7 +162,8 @@ def force_integral_rate(gains, integral, f_nd, f_m):
 
 def force_gains(stiffness: float, normal_stiffness: float, control_period: float,
                 limit: float = 100.0) -> np.ndarray:  # fmt: skip
-    """[k_fp, k_fi, limit] of the force PI loops (hybrid, parallel), docs/controllers.md.
+    """[k_fp, k_fi, limit, f_contact] of the force PI loops (hybrid, parallel),
+    docs/controllers.md.
 
     The force loop is closed through the arm and the surface: quasi-statically a wrench f_cmd
     along the normal gives f = k_f / (k_n + k_f) · f_cmd (k_n: the position loop's stiffness
@@ -166,9 +176,13 @@ def force_gains(stiffness: float, normal_stiffness: float, control_period: float
         normal_stiffness: k_n [N/m].
         control_period: T [s].
         limit: Anti-windup bound on the integral's force [N].
+
+    f_contact = :data:`CONTACT_FORCE`: at or below it the integral is held and the hybrid
+    law's position loop acts along the normal too (:func:`force_position_torque`).
     """
     lam = 0.2 * 0.05 / control_period
-    return np.array([0.0, lam * (normal_stiffness + stiffness) / stiffness, limit])
+    return np.array([0.0, lam * (normal_stiffness + stiffness) / stiffness, limit,
+                     CONTACT_FORCE])  # fmt: skip
 
 
 @jit
@@ -179,8 +193,10 @@ def force_position_torque(p, s, obs, ref, tau):
     S̄ = I − P (select = 1, hybrid: the position loop acts on the surface only) or S̄ = I
     (select = 0, parallel: it acts everywhere and the force loop's integral dominates along the
     normal; with k_fp = k_fi = 0 this is the impedance law, f_cmd = f_nd); τ = J_xᵀ F + ĝ(q)
-    (+ the null-space joint PD). Parameters after the head (:func:`force_position_params`):
-    K (m·m), D (m·m), K_P (n), K_D (n), force gains [k_fp, k_fi, limit], select; state
+    (+ the null-space joint PD). Without contact (f_m ≤ f_contact) S̄ = I whatever the
+    selection: the hybrid law holds the reference's depth across a gap instead of pushing
+    f_cmd into nothing. Parameters after the head (:func:`force_position_params`):
+    K (m·m), D (m·m), K_P (n), K_D (n), force gains [k_fp, k_fi, limit, f_contact], select; state
     [∫(f_nd − f_m) dt] (read only through k_fi: a law with k_fi = 0 may pass any value).
     """
     n = int(p[0])
@@ -198,8 +214,9 @@ def force_position_torque(p, s, obs, ref, tau):
     matvec(p[k0 + m * m : k0 + 2 * m * m], de, Fd)
     kj = k0 + 2 * m * m
     gains = force_gains_of(p)
-    select = p[kj + 2 * n + 3]
-    f_cmd = force_command(gains, s[0], ref[2 * n + 2], obs[4 + 2 * n])
+    f_m = obs[obs_fn(n)]
+    select = p[kj + 2 * n + 4] if f_m > gains[3] else 0.0
+    f_cmd = force_command(gains, s[0], ref[2 * n + 2], f_m)
     pk = 0.0  # n_inᵀ (K e + D ė): the position loop's push along the normal
     pd = 0.0  # n_inᵀ D ė
     for a in range(m):
@@ -215,11 +232,11 @@ def force_position_torque(p, s, obs, ref, tau):
 
 @jit
 def force_gains_of(p):
-    """The slice [k_fp, k_fi, limit] of a force/position parameter vector."""
+    """The slice [k_fp, k_fi, limit, f_contact] of a force/position parameter vector."""
     n = int(p[0])
     m = int(p[2])
     k = 9 + 2 * m * m + 2 * n
-    return p[k : k + 3]
+    return p[k : k + 4]
 
 
 def force_position_params(ctrl, select: float) -> np.ndarray:

@@ -1,13 +1,18 @@
-"""The Pinocchio engine: the arm (2.1) with the compliant contact (2.4) and the disturbance (2.2).
+"""The Pinocchio engine: the arm (2.1) with the compliant contact (2.4), the disturbance (2.2)
+and joint friction.
 
-M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f(q) + d(t, q, q̇)        (2.1)
+M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f(q) + d(t, q, q̇) + τ_f(q̇)        (2.1)
 
 with f the unilateral contact force of (2.4) on the tool (our sign convention: f = k_f δ n_out,
 see :mod:`adcc.contact`). The rigid-body algorithms are Pinocchio's (ABA and frame kinematics,
 called from compiled code through :mod:`adcc.engines.dynamics`); contact, disturbance and the
 integrators are the compiled laws of :mod:`adcc.contact`, :mod:`adcc.sim.disturbance` and
-:mod:`adcc.sim.integrators`. The engine knows everything about the plant; no controller
-imports it.
+:mod:`adcc.sim.integrators`. The joint friction τ_f,i = −b_i q̇_i − f_c,i tanh(q̇_i / v_s,i)
+(:class:`adcc.sim.disturbance.JointFriction`) is a stiff law near q̇ = 0: where its slope
+needs it, each physics step h is split into m equal steps so that (h/m) λ_f ≤ 1, with λ_f the
+largest eigenvalue of M⁻¹ diag(b + f_c/v_s) at the start posture times 1.5 (a margin for the
+postures the arm moves through); λ_f = 0 without friction. The engine knows everything about
+the plant; no controller imports it.
 
 The actuators are part of the plant: each drive applies the commanded torque limited to
 ±τ_max,i and, in sampled mode, changed by at most τ̇_max,i·T per control period T; the plant
@@ -15,10 +20,16 @@ integrates the applied torque and the Observation reports it (a drive measures i
 
 Parameters ``p``::
 
-    0 n  1 handle (int64 bits)  2 integrator id  3:19 surface (16)  19:26 stiffness (7)
-    26: d¹ (n), d² (n), d³ (n), τ_max (n) [N·m], τ̇_max (n) [N·m/s] (inf: no limit),
-    then K, the times t_1 < … < t_K [s] at which the payload changes, and the K handles of the
-    arm with the new payloads (int64 bits)
+    0 n  1 handle (int64 bits)  2 integrator id
+    3: surface (SP_SIZE = 16 today), then stiffness (KP_SIZE = 7), then from _D:
+    d¹ (n), d² (n), d³ (n), a (n), ω (n) (the disturbance), τ_max (n) [N·m],
+    τ̇_max (n) [N·m/s] (inf: no limit), friction b (n) [N·m·s/rad], f_c (n) [N·m], v_s (n)
+    [rad/s], λ_f (1) [1/s], then K, the times t_1 < … < t_K [s] at which the payload changes,
+    and the K handles of the arm with the new payloads (int64 bits)
+
+(offsets from :data:`adcc.surfaces.kernels.SP_SIZE`, :data:`adcc.surfaces.stiffness.KP_SIZE`,
+:data:`adcc.sim.disturbance.PARAMS_PER_JOINT` and ``FRICTION_PER_JOINT``: see the helpers
+``_tmax_at`` … ``_tail_at`` below)
 
 State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
 
@@ -29,6 +40,7 @@ integrator's 9n.
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 
@@ -39,7 +51,14 @@ from adcc.engines.base import Engine
 from adcc.engines.dynamics import pin_aba, pin_rnea, pin_tool_kinematics, pin_tool_pose
 from adcc.exceptions import ConfigError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
-from adcc.sim.disturbance import InputDisturbance, compute_disturbance
+from adcc.sim.disturbance import (
+    FRICTION_PER_JOINT,
+    PARAMS_PER_JOINT,
+    InputDisturbance,
+    JointFriction,
+    compute_disturbance,
+    compute_friction,
+)
 from adcc.sim.integrators import (
     INTEGRATORS,
     euler_finish,
@@ -49,7 +68,8 @@ from adcc.sim.integrators import (
     stage_point,
     workspace_size,
 )
-from adcc.surfaces.kernels import surface_frame
+from adcc.surfaces.kernels import SP_SIZE, surface_frame
+from adcc.surfaces.stiffness import KP_SIZE
 from adcc.types import (
     obs_depth,
     obs_fn,
@@ -61,8 +81,34 @@ from adcc.types import (
 )
 
 _SP = 3
-_KP = 19
-_D = 26
+_KP = _SP + SP_SIZE
+_D = _KP + KP_SIZE
+_PD = PARAMS_PER_JOINT
+_PF = FRICTION_PER_JOINT
+
+
+@inline
+def _tmax_at(n):
+    """Offset of τ_max in the parameters."""
+    return _D + _PD * n
+
+
+@inline
+def _friction_at(n):
+    """Offset of the friction block [b, f_c, v_s]."""
+    return _D + (_PD + 2) * n
+
+
+@inline
+def _lambda_at(n):
+    """Offset of λ_f [1/s], the friction's stiffness (0: none)."""
+    return _D + (_PD + 2 + _PF) * n
+
+
+@inline
+def _tail_at(n):
+    """Offset of K, the number of payload changes."""
+    return _lambda_at(n) + 1
 
 
 @inline
@@ -74,7 +120,7 @@ def _handle(p):
 def _dynamics_handle(p, t):
     """The handle of the arm as it is at t [s] (after the payload changes up to t)."""
     n = int(p[0])
-    k0 = _D + 7 * n
+    k0 = _tail_at(n)
     count = int(p[k0])
     h = p[1:2].view(np.int64)[0]
     for k in range(count):
@@ -85,7 +131,7 @@ def _dynamics_handle(p, t):
 
 @inline
 def pin_acceleration(p, q, v, tau, t, w, qdd):
-    """q̈ of (2.1) at (q, q̇) under τ: contact force on the tool, disturbance, then ABA.
+    """q̈ of (2.1) at (q, q̇) under τ: contact force on the tool, disturbance, friction, ABA.
 
     Args:
         p: Engine parameters.
@@ -107,10 +153,12 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
     tt = w[17 + 6 * n : 17 + 7 * n]
     code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
-    dp = p[_D : _D + 5 * n]
+    dp = p[_D : _tmax_at(n)]
+    fp = p[_friction_at(n) : _lambda_at(n)]
     for i in range(n):
         jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
-        tt[i] = tau[i] + jtf + compute_disturbance(dp, n, t, q, v, i)
+        d = compute_disturbance(dp, n, t, q, v, i) + compute_friction(fp, n, v, i)
+        tt[i] = tau[i] + jtf + d
     return code | pin_aba(h, q.ctypes, v.ctypes, tt.ctypes, qdd.ctypes)
 
 
@@ -126,8 +174,8 @@ def apply_actuator_limits(p, tau, previous, period, out):
         out: Output (n,) [N·m].
     """
     n = int(p[0])
-    tmax = p[_D + 5 * n : _D + 6 * n]
-    rmax = p[_D + 6 * n : _D + 7 * n]
+    tmax = p[_tmax_at(n) : _tmax_at(n) + n]
+    rmax = p[_tmax_at(n) + n : _friction_at(n)]
     for i in range(n):
         u = tau[i]
         if period > 0.0:
@@ -138,7 +186,11 @@ def apply_actuator_limits(p, tau, previous, period, out):
 
 @kernel(ENGINE_STEP)
 def pin_engine_step(p, x, w, tau, t, h, n_sub):
-    """Integrate the plant over n_sub steps of h under the held τ (signature ENGINE_STEP)."""
+    """Integrate the plant over n_sub steps of h under the held τ (signature ENGINE_STEP).
+
+    Each step of h is split into m = ⌈h λ_f⌉ equal steps where the friction is stiff (module
+    docstring); m = 1 without friction.
+    """
     n = int(p[0])
     iw = w[17 + 8 * n :]
     q = x[:n]
@@ -147,7 +199,9 @@ def pin_engine_step(p, x, w, tau, t, h, n_sub):
     apply_actuator_limits(p, tau, applied, h * n_sub, applied)
     tau = applied
     rk4 = int(p[2]) == 0
-    for k in range(n_sub):
+    split = max(1, math.ceil(h * p[_lambda_at(n)]))
+    h = h / split
+    for k in range(n_sub * split):
         tk = t + k * h
         if rk4:
             for stage in range(4):
@@ -221,8 +275,8 @@ def _holding_torque(p, q, w, out):
     code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
     code |= pin_rnea(h, q.ctypes, zero.ctypes, zero.ctypes, out.ctypes)
-    dp = p[_D : _D + 5 * n]
-    for i in range(n):
+    dp = p[_D : _tmax_at(n)]
+    for i in range(n):  # (friction is zero at rest)
         jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
         out[i] = out[i] - jtf - compute_disturbance(dp, n, 0.0, q, zero, i)
     return code
@@ -240,6 +294,8 @@ class PinocchioEngine(Engine):
         robot: The plant's arm (payload included in its model).
         contact: Surface and stiffness (constant or a patch).
         disturbance: Input disturbance d; None for none.
+        friction: Joint friction (:class:`~adcc.sim.disturbance.JointFriction`); None: the
+            robot's own ``friction`` attribute if it has one, else none.
         integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
         torque_limit: τ_max (n,) [N·m] of the drives; None: no limit.
         torque_rate_limit: τ̇_max (n,) [N·m/s]; None: no limit.
@@ -253,16 +309,25 @@ class PinocchioEngine(Engine):
     acceleration_kernel = pin_engine_acceleration
 
     def __init__(self, robot, contact: ContactModel, disturbance=None, integrator: str = "rk4",
-                 torque_limit=None, torque_rate_limit=None, changes=()):  # fmt: skip
+                 torque_limit=None, torque_rate_limit=None, changes=(),
+                 friction=None):  # fmt: skip
         if integrator not in INTEGRATORS:
             raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
         self.robot = robot
         self.contact = contact
         self.n = robot.nq
         self.disturbance = disturbance or InputDisturbance(self.n)
+        if friction is None:
+            friction = getattr(robot, "friction", None)
+        self.friction = friction or JointFriction(self.n)
+        if self.friction.n != self.n:
+            raise ConfigError("plant.friction", self.friction.n, f"friction for {self.n} joints")
         self.integrator = integrator
         self._handle = dynamics.Handle(robot.model, int(robot.tool_frame_id))
         sp, kp = contact.kernel_params()
+        if sp.size != SP_SIZE or kp.size != KP_SIZE:  # pragma: no cover - a layout change
+            raise ValueError(f"surface/stiffness blocks of {sp.size}/{kp.size}, expected "
+                             f"{SP_SIZE}/{KP_SIZE}")  # fmt: skip
         head = np.array([float(self.n), 0.0, float(INTEGRATORS[integrator])])
         head[1] = self._handle.as_float()
         self.torque_limit = _limits("actuators.torque_limit", torque_limit, self.n)
@@ -277,7 +342,8 @@ class PinocchioEngine(Engine):
                                [h.as_float() for h in self._changes]])  # fmt: skip
         self.params = np.ascontiguousarray(
             np.concatenate([head, sp, kp, self.disturbance.kernel_params(), self.torque_limit,
-                            self.torque_rate_limit, tail]), dtype=np.float64,
+                            self.torque_rate_limit, self.friction.kernel_params(), [0.0],
+                            tail]), dtype=np.float64,
         )  # fmt: skip
         self.workspace = np.zeros(17 + 8 * self.n + workspace_size(self.n))
         self.reset(robot.q_rest)
@@ -286,16 +352,30 @@ class PinocchioEngine(Engine):
         """A copy with its own Pinocchio handle, rebound in its parameters."""
         new = dynamics.copy_fields(self, memo)
         new.params[1] = new._handle.as_float()
-        k0 = _D + 7 * self.n + 1 + len(self._changes)
+        k0 = _tail_at(self.n) + 1 + len(self._changes)
         for k, h in enumerate(new._changes):
             new.params[k0 + k] = h.as_float()
         return new
+
+    def reset(self, q, qdot=None) -> None:
+        """Put the plant at (q, q̇) (see :meth:`Engine.reset`); λ_f is set for the posture q."""
+        super().reset(q, qdot)
+        self.params[_lambda_at(self.n)] = self.friction_stiffness(q)
+
+    def friction_stiffness(self, q) -> float:
+        """λ_f [1/s]: 1.5 λ_max(M(q)⁻¹ diag(b + f_c/v_s)) of the plant at q; 0 without friction."""
+        if not self.friction.active:
+            return 0.0
+        s = np.sqrt(self.friction.slope)
+        m = self.robot.mass_matrix(np.asarray(q, dtype=float))
+        return 1.5 * float(np.linalg.eigvalsh(s[:, None] * np.linalg.inv(m) * s[None, :])[-1])
 
     def holding_torque(self, q) -> np.ndarray:
         """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,).
 
         What the drives measure when their brakes release at the start (the plant reports it:
-        g(q) − J_pᵀ f(q) − d(q, 0) of the real arm, contact and disturbance included).
+        g(q) − J_pᵀ f(q) − d(q, 0) of the real arm, contact and disturbance included; the
+        friction is zero at rest).
         """
         out = np.zeros(self.n)
         _holding_torque(self.params, np.ascontiguousarray(q, dtype=float), self.workspace, out)

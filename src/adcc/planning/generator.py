@@ -14,6 +14,24 @@ As printed, (3.33) adds a force [N] to a depth rate [m/s]; the hidden gain is κ
 f_m is the measured normal force, δ_d(t0) = 0. Steady state of ``paper`` when the servo tracks
 δ = δ_d exactly: f_m − f_nd = −f_nd λ_f / (λ_f + κ_f k_f) (docs/derivation.md §10).
 
+No contact (all variants; docs/derivation.md, "the generator without contact"). A measured
+force f_m ≤ f_c (``contact_force``) carries no information on the depth: every depth beyond the
+surface's edge gives f_m = 0, so δ̇_d = κ_f f_nd > 0 would integrate blindly, to max_depth
+(``integral``), to κ_f f_nd / λ_f (``paper``) or, for ``estimated_stiffness``, to
+(1 + α/λ_f) f_nd / k̂_f. The rule: when contact is lost under a wanted force (f_m ≤ f_c after a
+sample with f_m > f_c, while f_nd > f_c), the generator *holds*: δ̇_d = min(δ̇_d, 0) once
+δ_d ≥ δ_c + f_s / k̂_f, with δ_c the depth at the last contact, f_s ``search_force`` and k̂_f
+the stiffness estimate (``estimated_stiffness``) or ``stiffness_guess`` (the others): the
+hold may search a depth f_s / k̂_f deeper, which costs at most about f_s at re-contact on a
+surface that goes on at the same level (f_s = 0: frozen). Contact measured again, or
+f_nd ≤ f_c (no force wanted, so a loss is planned and the generator must seek the surface
+when the force comes back), ends the hold. So across a gap δ_d stays within f_s / k̂_f of
+the depth that gave f_nd, and the re-contact force is about k_f δ_c + f_s ≈ f_nd + f_s; from
+free space and after a wanted zero force the generator seeks the surface as (3.33) does
+(the search also ends a hold that a loss of the last fraction of a newton started just as
+the wanted force came back). Samples with f_m ≤ f_c do not update k̂_f. The latch is
+updated at each control period (sampled mode); in continuous mode it stays clear.
+
 The laws are written once, as compiled kernels over float64 vectors (nopython, allocation-free,
 callable from numba code); :class:`MotionModificationGenerator` validates the configuration,
 holds the state and calls them.
@@ -31,15 +49,20 @@ idx   name                meaning
 4     ``stiffness_guess`` initial k̂_f [N/m]
 5     ``estimator_time``  time constant of the k̂_f averages [s]
 6     ``min_depth``       depth below which a sample does not update k̂_f [m]
+7     ``contact_force``   f_c: a measured force ≤ f_c is no contact [N]
+8     ``search_force``    f_s: a hold may go f_s / k̂_f deeper than δ_c [N]
 ====  ==================  =================================================================
 
 State vector ``s`` (float64, length :data:`GENERATOR_N_STATE`), held in
 :attr:`MotionModificationGenerator.state`: ``[δ_d [m], ⟨fδ⟩ [N·m], ⟨δ²⟩ [m²]]``; the
-estimate is k̂_f = ⟨fδ⟩ / ⟨δ²⟩ [N/m].
+estimate is k̂_f = ⟨fδ⟩ / ⟨δ²⟩ [N/m]. Contact latch (float64, length
+:data:`GENERATOR_N_LATCH`), :attr:`MotionModificationGenerator.latch`:
+``[holding (0/1), δ_c [m], contact at the last sample (0/1)]``.
 
 Kernels: :func:`generator_reset`, :func:`generator_rate`, :func:`generator_update_estimate`
 (sampled mode), :func:`generator_estimate_derivative` (continuous mode),
-:func:`generator_advance`, :func:`generator_stiffness_estimate`.
+:func:`generator_advance`, :func:`generator_stiffness_estimate`, :func:`generator_update_contact`,
+:func:`generator_hold`.
 """
 
 from __future__ import annotations
@@ -69,8 +92,12 @@ GEN_STIFFNESS_GUESS = 4
 GEN_ESTIMATOR_TIME = 5
 #: Index of min_depth [m].
 GEN_MIN_DEPTH = 6
+#: Index of the no-contact force threshold f_c [N].
+GEN_CONTACT_FORCE = 7
+#: Index of the search force f_s [N].
+GEN_SEARCH_FORCE = 8
 #: Length of the parameter vector.
-GENERATOR_N_PARAMS = 7
+GENERATOR_N_PARAMS = 9
 
 # -- state layout -------------------------------------------------------------------------------
 #: Index of δ_d [m] in the state vector.
@@ -81,6 +108,16 @@ GEN_S_FD = 1
 GEN_S_DD = 2
 #: Length of the state vector.
 GENERATOR_N_STATE = 3
+
+# -- contact latch layout -----------------------------------------------------------------------
+#: Index of the hold flag (1: contact lost under a wanted force).
+LATCH_HOLDING = 0
+#: Index of δ_c, the depth δ_d at the last sample in contact [m].
+LATCH_DEPTH = 1
+#: Index of the contact flag of the last sample.
+LATCH_CONTACT = 2
+#: Length of the contact latch.
+GENERATOR_N_LATCH = 3
 
 # -- kernel signatures --------------------------------------------------------------------------
 # The kernels compile lazily, on first call (importing adcc costs no compilation); these are
@@ -175,8 +212,8 @@ def generator_rate(p, s, f_nd, f_m):
 def generator_update_estimate(p, s, f_m, depth_measured, dt):
     """Exponentially weighted least squares of f = k δ over samples in contact, in place.
 
-    Only ``estimated_stiffness`` updates; samples with depth_measured < min_depth or f_m <= 0
-    are ignored.
+    Only ``estimated_stiffness`` updates; samples with depth_measured < min_depth or
+    f_m <= contact_force (no contact) are ignored.
 
     Args:
         p: Parameter vector (module layout).
@@ -185,7 +222,11 @@ def generator_update_estimate(p, s, f_m, depth_measured, dt):
         depth_measured: Depth of the tool in the surface [m].
         dt: Control period [s].
     """
-    if p[GEN_VARIANT] != _ESTIMATED or depth_measured < p[GEN_MIN_DEPTH] or f_m <= 0:
+    if (
+        p[GEN_VARIANT] != _ESTIMATED
+        or depth_measured < p[GEN_MIN_DEPTH]
+        or f_m <= p[GEN_CONTACT_FORCE]
+    ):
         return
     a = 1.0 - math.exp(-dt / p[GEN_ESTIMATOR_TIME])
     s[GEN_S_FD] += a * (f_m * depth_measured - s[GEN_S_FD])
@@ -196,7 +237,8 @@ def generator_update_estimate(p, s, f_m, depth_measured, dt):
 def generator_estimate_derivative(p, s, f_m, depth_measured, out2):
     """Continuous-mode d/dt of (⟨fδ⟩, ⟨δ²⟩) [N·m/s, m²/s], the limit of the sampled update.
 
-    Zero unless ``estimated_stiffness`` with depth_measured >= min_depth and f_m > 0.
+    Zero unless ``estimated_stiffness`` with depth_measured >= min_depth and
+    f_m > contact_force.
 
     Args:
         p: Parameter vector (module layout).
@@ -205,7 +247,11 @@ def generator_estimate_derivative(p, s, f_m, depth_measured, out2):
         depth_measured: Depth of the tool in the surface [m].
         out2: Output (2,): overwritten with the two derivatives.
     """
-    if p[GEN_VARIANT] == _ESTIMATED and depth_measured >= p[GEN_MIN_DEPTH] and f_m > 0:
+    if (
+        p[GEN_VARIANT] == _ESTIMATED
+        and depth_measured >= p[GEN_MIN_DEPTH]
+        and f_m > p[GEN_CONTACT_FORCE]
+    ):
         tau = p[GEN_ESTIMATOR_TIME]
         out2[0] = (f_m * depth_measured - s[GEN_S_FD]) / tau
         out2[1] = (depth_measured * depth_measured - s[GEN_S_DD]) / tau
@@ -233,6 +279,53 @@ def generator_advance(p, s, rate, dt):
     s[GEN_DEPTH] = depth
 
 
+@jit
+def generator_update_contact(p, s, latch, f_nd, f_m):
+    """The contact latch after a sample (module docstring, "No contact"), in place.
+
+    Args:
+        p: Parameter vector (module layout).
+        s: State vector [δ_d, ⟨fδ⟩, ⟨δ²⟩] (read only).
+        latch: Contact latch [holding, δ_c, contact], updated.
+        f_nd: Wanted normal force [N].
+        f_m: Measured normal force [N].
+    """
+    f_c = p[GEN_CONTACT_FORCE]
+    contact = f_m > f_c
+    if contact:
+        latch[LATCH_HOLDING] = 0.0
+        latch[LATCH_DEPTH] = s[GEN_DEPTH]
+    elif f_nd <= f_c:
+        latch[LATCH_HOLDING] = 0.0  # no force wanted: a loss is planned, seek when it returns
+    elif latch[LATCH_CONTACT] != 0.0:
+        latch[LATCH_HOLDING] = 1.0  # lost under a wanted force
+    latch[LATCH_CONTACT] = 1.0 if contact else 0.0
+
+
+@jit
+def generator_hold(p, s, latch, rate):
+    """δ̇_d under the no-contact rule: min(rate, 0) while holding at δ_d ≥ δ_c + f_s / k̂_f.
+
+    Args:
+        p: Parameter vector (module layout).
+        s: State vector [δ_d, ⟨fδ⟩, ⟨δ²⟩] (read only).
+        latch: Contact latch [holding, δ_c, contact] (read only).
+        rate: δ̇_d of the variant [m/s].
+
+    Returns:
+        δ̇_d [m/s].
+    """
+    if latch[LATCH_HOLDING] == 0.0 or rate <= 0.0:
+        return rate
+    if p[GEN_VARIANT] == _ESTIMATED:
+        k = generator_stiffness_estimate(p, s)
+    else:
+        k = p[GEN_STIFFNESS_GUESS]
+    if s[GEN_DEPTH] >= latch[LATCH_DEPTH] + p[GEN_SEARCH_FORCE] / k:
+        return 0.0
+    return rate
+
+
 # ------------------------------------------------------------------------------ class
 
 
@@ -253,9 +346,14 @@ class MotionModificationGenerator:
         stiffness_guess: Initial k̂_f [N/m] (``estimated_stiffness``).
         estimator_time: Time constant of the k̂_f averages [s] (``estimated_stiffness``).
         min_depth: Depth below which a sample does not update k̂_f [m].
+        contact_force: f_c: a measured force at most this is no contact [N] (above the
+            sensor's noise and bias).
+        search_force: f_s: after a loss under a wanted force, δ_d goes at most f_s / k̂_f
+            deeper than at the last contact [N] (0: it is frozen).
 
     Attributes:
         state: float64 (3,) [δ_d [m], ⟨fδ⟩ [N·m], ⟨δ²⟩ [m²]], updated in place by the methods.
+        latch: float64 (3,) [holding, δ_c [m], contact], the no-contact rule's latch.
     """
 
     def __init__(
@@ -267,6 +365,8 @@ class MotionModificationGenerator:
         stiffness_guess: float = 1.0e4,
         estimator_time: float = 0.2,
         min_depth: float = 1.0e-5,
+        contact_force: float = 0.2,
+        search_force: float = 1.0,
     ):
         if variant not in VARIANTS:
             raise ConfigError("controller.generator.variant", variant, f"one of {list(VARIANTS)}")
@@ -286,12 +386,19 @@ class MotionModificationGenerator:
         for name, val in checks:
             if not (math.isfinite(val) and val > 0):
                 raise ConfigError(f"controller.generator.{name}", val, "a number > 0")
+        if not (math.isfinite(contact_force) and contact_force > 0):
+            raise ConfigError("controller.generator.contact_force", contact_force,
+                              "a number > 0 [N]")  # fmt: skip
+        if not (math.isfinite(search_force) and search_force >= 0):
+            raise ConfigError("controller.generator.search_force", search_force,
+                              "a number >= 0 [N]")  # fmt: skip
         self._variant = variant
         self._params = np.array(
             [float(VARIANTS.index(variant)), lambda_f, gain, max_depth, stiffness_guess,
-             estimator_time, min_depth], dtype=np.float64,
+             estimator_time, min_depth, contact_force, search_force], dtype=np.float64,
         )  # fmt: skip
         self.state = np.zeros(GENERATOR_N_STATE)
+        self.latch = np.zeros(GENERATOR_N_LATCH)
         self.reset()
 
     # -- configuration (read only) ------------------------------------------------------------
@@ -375,8 +482,32 @@ class MotionModificationGenerator:
 
     # -- laws -----------------------------------------------------------------------------------
     def reset(self) -> None:
-        """δ_d = 0 (3.33) and the stiffness estimate back to its guess."""
+        """δ_d = 0 (3.33), the stiffness estimate back to its guess, the latch cleared."""
         generator_reset(self._params, self.state)
+        self.latch[:] = 0.0
+
+    @property
+    def contact_force(self) -> float:
+        """f_c [N]: a measured force at most this is no contact."""
+        return float(self._params[GEN_CONTACT_FORCE])
+
+    @property
+    def search_force(self) -> float:
+        """f_s [N]: a hold may go f_s / k̂_f deeper than at the last contact."""
+        return float(self._params[GEN_SEARCH_FORCE])
+
+    @property
+    def holding(self) -> bool:
+        """Whether the no-contact rule holds the depth (contact lost under a wanted force)."""
+        return bool(self.latch[LATCH_HOLDING] != 0.0)
+
+    def update_contact(self, f_nd: float, f_m: float) -> None:
+        """The latch after a sample with wanted force f_nd [N] and measured f_m [N]."""
+        generator_update_contact(self._params, self.state, self.latch, float(f_nd), float(f_m))
+
+    def hold(self, rate: float) -> float:
+        """δ̇_d [m/s] under the no-contact rule (:func:`generator_hold`)."""
+        return generator_hold(self._params, self.state, self.latch, float(rate))
 
     def compute_rate(self, f_nd: float, f_m: float) -> float:
         """δ̇_d [m/s] at the current state; zero where it would push |δ_d| past max_depth."""

@@ -26,7 +26,7 @@ from adcc.planning.posture import choose_posture
 from adcc.planning.reference import ReferenceTrajectory
 from adcc.planning.targets import TW_SHAPE, ToolTarget, target_pose_twist
 from adcc.robots import Robot
-from adcc.surfaces.stiffness import stiffness_at
+from adcc.surfaces.stiffness import stiffness_at, without_regions
 from adcc.tasks import ForceProfile, Path
 
 #: Why :func:`plan_samples` stopped (``info[0]``).
@@ -133,7 +133,8 @@ class KnownStiffnessPlanner:
 
     Args:
         robot: The arm (its kinematics only is used).
-        contact: The contact model; its stiffness k_f at the target point gives δ*_d.
+        contact: The contact model; its stiffness k_f at the target point gives δ*_d (its
+            gaps and extent are ignored: the plan goes on as if the surface did).
         force: Wanted normal force f_nd(t).
         path: Wanted surface path x_cd(t).
         q_start: Initial guess of the first IK solve (n,) [rad]; default the rest posture.
@@ -173,7 +174,7 @@ class KnownStiffnessPlanner:
 
     def compute_depth(self, t: float, x_c) -> tuple[float, float]:
         """δ*_d (3.1) [m] and its rate [m/s] at time t."""
-        _, kp = self.contact.kernel_params()
+        kp = without_regions(self.contact.kernel_params()[1])  # the plan ignores gaps
         xc = np.ascontiguousarray(self.target.full_coordinates(x_c), dtype=float)
         k = stiffness_at(kp, xc)
         return self.force.compute(t) / k, self.force.compute_derivative(t) / k
@@ -220,7 +221,7 @@ class KnownStiffnessPlanner:
         p_d = np.zeros((n_samples, 3))
         info = np.zeros(7)
         ik, r = self.ik, self.robot
-        _, kp = self.contact.kernel_params()
+        kp = without_regions(self.contact.kernel_params()[1])  # the plan ignores gaps
         plan_samples(ik.handle, ik.rows, self.target.kernel_params(), kp, full, full_dot, f_nd,
                      f_dot, offset, offset_dot, np.ascontiguousarray(self.q_start, dtype=float),
                      ik.q_rest,

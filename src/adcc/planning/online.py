@@ -34,12 +34,17 @@ Parameters ``p`` (:data:`P_HEAD` + n)::
     3 redundant (0/1)        4 K_c [1/s]                      5 k_null [1/s]
     6 σ̄ [-]                  7:13 task rows (m indices into [v; ω], then −1)
     13:33 tool target (20: surface (16), planar flag, reference axis a (3); targets.py)
-    33:40 generator (7, layout of adcc.planning.generator)    40:40+n q_rest [rad]
+    33:42 generator (9, layout of adcc.planning.generator)    42:42+n q_rest [rad]
 
-State ``s`` (n + 5)::
+State ``s`` (n + 8)::
 
     [q_d (n) [rad] | δ_d [m], ⟨fδ⟩ [N·m], ⟨δ²⟩ [m²] (generator) | damped steps | first
-     damped time [s] (−1 if none)]
+     damped time [s] (−1 if none) | the generator's contact latch (3): holding, δ_c [m],
+     contact]
+
+Without contact the generator holds its depth (the no-contact rule of
+:mod:`adcc.planning.generator`): the latch is updated from the sensed force at each period,
+before the rates.
 
 Signals (namespace ``generator``): ``depth_d`` [m] and ``stiffness_estimate`` [N/m], the values
 at the instant, before the estimate is updated and the state advanced.
@@ -68,12 +73,15 @@ from adcc.exceptions import PlanningError
 from adcc.planning.base import ReferenceSource
 from adcc.planning.generator import (
     GEN_MAX_DEPTH,
+    GENERATOR_N_LATCH,
     GENERATOR_N_PARAMS,
     GENERATOR_N_STATE,
     MotionModificationGenerator,
     generator_advance,
+    generator_hold,
     generator_rate,
     generator_stiffness_estimate,
+    generator_update_contact,
     generator_update_estimate,
 )
 from adcc.planning.ik import InverseKinematics
@@ -114,10 +122,12 @@ _SIGMA = 6
 _ROWS = 7
 _TP = 13
 _GP = _TP + TP_SIZE  # 33
-_QREST = _GP + GENERATOR_N_PARAMS  # 40
+_QREST = _GP + GENERATOR_N_PARAMS  # 42
+#: Offset of the generator's contact latch in the state, after q_d (n): n + _LATCH.
+_LATCH = GENERATOR_N_STATE + 2
 #: Offset of the tool target's parameters (20) in ``p``.
 P_TARGET = _TP
-#: Offset of the generator's parameters (7) in ``p``.
+#: Offset of the generator's parameters (9) in ``p``.
 P_GENERATOR = _GP
 #: Length of the parameter vector without q_rest (which adds n).
 P_HEAD = _QREST
@@ -194,7 +204,8 @@ def online_rates(p, s, q_d, row, t, f_m, out):
     m = int(p[_M])
     gp = p[_GP : _GP + GENERATOR_N_PARAMS]
     gs = s[n : n + GENERATOR_N_STATE]
-    rate = generator_rate(gp, gs, row[0], f_m)  # δ̇_d (3.33)
+    latch = s[n + _LATCH : n + _LATCH + GENERATOR_N_LATCH]
+    rate = generator_hold(gp, gs, latch, generator_rate(gp, gs, row[0], f_m))  # δ̇_d (3.33)
     # work: 2-D for the target (chart, R_d), flat for the rest (no reshape: it is not free)
     w2 = np.empty((3, TW_SHAPE[1] + 3))
     R_d = w2[:, TW_SHAPE[1] :]
@@ -308,6 +319,7 @@ def online_step(p, s, obs, row, t, dt, ref, sig):
         sig[0] = gs[0]
         sig[1] = generator_stiffness_estimate(gp, gs)
     generator_update_estimate(gp, gs, f_m, obs[obs_depth(n)], dt)
+    generator_update_contact(gp, gs, s[n + _LATCH : n + _LATCH + GENERATOR_N_LATCH], row[0], f_m)
     out = np.empty(n + 1)
     code = online_rates(p, s, s[:n], row, t, f_m, out)
     if code != 0:
@@ -404,6 +416,9 @@ class UnknownStiffnessPlanner(ReferenceSource):
         """A copy with its own kinematics handle (the IK's), rebound in its parameters."""
         new = copy_fields(self, memo)
         new.params[_HANDLE : _HANDLE + 1] = np.array([new.ik.handle], np.int64).view(np.float64)
+        n = new.n  # the generator's state and latch are views of the planner's state again
+        new.generator.state = new.state[n : n + GENERATOR_N_STATE]
+        new.generator.latch = new.state[n + _LATCH : n + _LATCH + GENERATOR_N_LATCH]
         return new
 
     def _build_params(self) -> np.ndarray:
@@ -442,14 +457,16 @@ class UnknownStiffnessPlanner(ReferenceSource):
         return rows
 
     def compute_initial_state(self) -> np.ndarray:
-        """``[q_d(t0), δ_d = 0 and the estimate at its guess, 0 damped steps, −1]``."""
-        return np.concatenate([self.q_initial, self.generator.kernel_state(), [0.0, -1.0]])
+        """``[q_d(t0), δ_d = 0 and the estimate at its guess, 0 damped steps, −1, latch 0]``."""
+        return np.concatenate([self.q_initial, self.generator.kernel_state(), [0.0, -1.0],
+                               np.zeros(GENERATOR_N_LATCH)])  # fmt: skip
 
     def reset(self) -> None:
         """q_d back to q_d(t0), δ_d to 0, the estimate to its guess, events cleared."""
         super().reset()
         n = self.n
         self.generator.state = self.state[n : n + GENERATOR_N_STATE]
+        self.generator.latch = self.state[n + _LATCH : n + _LATCH + GENERATOR_N_LATCH]
 
     def step(self, t: float, observation: Observation, dt: float) -> Reference:
         """The Reference at t [s] from the sensed Observation, then advance by dt [s].

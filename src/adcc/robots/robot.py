@@ -105,6 +105,7 @@ class Robot:
         upper (np.ndarray): (n,) upper joint limits [rad].
         q_rest (np.ndarray): (n,) default posture [rad].
         payload (float): Payload mass [kg] at the tool frame origin (plant only).
+        friction: Joint friction of the plant, or None (plant only; set by the scenario).
         description (str): One-line description.
 
     Raises:
@@ -160,6 +161,9 @@ class Robot:
             point = pin.Inertia(payload_f, np.zeros(3), np.zeros((3, 3)))
             self.model.inertias[j] = self.model.inertias[j] + frame.placement.act(point)
         self.data: pin.Data = self.model.createData()
+        #: Joint friction of the plant (:class:`adcc.sim.disturbance.JointFriction`), set by
+        #: the scenario (``plant.friction``); None: none. Plant only: no controller reads it.
+        self.friction = None
 
         n = int(self.model.nv)
         self.nq: int = n
@@ -367,20 +371,54 @@ class Robot:
         return self.data.oMf[self.tool_frame_id].translation.copy(), jac
 
 
-def scale_masses(robot: Robot, factor: float) -> Robot:
-    """A copy of ``robot`` whose link masses and inertias are scaled by ``factor`` (> 0).
+def scale_masses(robot: Robot, factor) -> Robot:
+    """A copy of ``robot`` whose link masses and inertias are scaled by ``factor``.
 
-    The centres of mass and the kinematics are kept: the "nominal" model a centralized
-    controller is given (``controller.model: nominal``), a stated error of the link masses.
+    The centres of mass and the kinematics are kept; the payload (a point mass at the tool,
+    :attr:`Robot.payload`) is not scaled: it is a part, not a link. Used for the "nominal"
+    model a centralized controller is given (``controller.model: nominal``, a stated error of
+    the link masses) and for a plant whose links are heavier or lighter than its model says
+    (``plant.link_mass_scale``).
+
+    Args:
+        robot: The arm (payload included in its model).
+        factor: One number > 0 for every link, or one per link (n,) (the body that joint i
+            moves, in configuration order).
+
+    Returns:
+        A new Robot with its own model and data.
+
+    Raises:
+        ConfigError: a factor that is not finite and > 0, or a list of the wrong length.
     """
     import copy
 
+    n = robot.nq
+    try:
+        arr = np.asarray(factor, dtype=np.float64)
+    except (TypeError, ValueError):
+        arr = np.full(1, np.nan)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)) or not np.all(arr > 0.0):
+        raise ConfigError("plant.link_mass_scale", np.asarray(factor).tolist(),
+                          f"a number > 0 or a list of {n} numbers > 0")  # fmt: skip
     new = copy.copy(robot)
     new.model = robot.model.copy()
+    payload_joint, point = -1, None
+    if robot.payload > 0.0:
+        frame = robot.model.frames[robot.tool_frame_id]
+        payload_joint = frame.parentJoint
+        point = frame.placement.act(pin.Inertia(robot.payload, np.zeros(3), np.zeros((3, 3))))
     for j in range(1, new.model.njoints):
         inertia = new.model.inertias[j]
-        new.model.inertias[j] = pin.Inertia(inertia.mass * factor, inertia.lever,
-                                            inertia.inertia * factor)  # fmt: skip
+        if j == payload_joint:  # scale the link only: take the payload off, put it back after
+            link = pin.Inertia.FromDynamicParameters(inertia.toDynamicParameters()
+                                                     - point.toDynamicParameters())  # fmt: skip
+        else:
+            link = inertia
+        scaled = pin.Inertia(link.mass * arr[j - 1], link.lever, link.inertia * arr[j - 1])
+        new.model.inertias[j] = scaled + point if j == payload_joint else scaled
     new.data = new.model.createData()
     new._tau_buf = np.zeros(robot.nq)
     return new

@@ -44,6 +44,7 @@ from numba import types
 
 from adcc._jit import F8, jit
 from adcc.exceptions import ConfigError
+from adcc.sensors.filters import low_pass
 
 # -- parameter layout ---------------------------------------------------------------------------
 #: Index of the bias [N] in the parameter vector.
@@ -116,12 +117,11 @@ def force_sensor_measure(p, s, force, noise, dt):
         x += std * noise
     cutoff = p[SENSOR_CUTOFF_HZ]
     if cutoff > 0:
-        a = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
         if s[SENSOR_HAS_Y] == 0.0:
             s[SENSOR_Y] = x
             s[SENSOR_HAS_Y] = 1.0
         else:
-            s[SENSOR_Y] = s[SENSOR_Y] + a * (x - s[SENSOR_Y])
+            s[SENSOR_Y] = low_pass(s[SENSOR_Y], x, cutoff, dt)
         x = s[SENSOR_Y]
     d = int(p[SENSOR_DELAY_STEPS])
     if d > 0:

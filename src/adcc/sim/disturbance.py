@@ -1,4 +1,4 @@
-"""Input disturbance d of (2.1), of the class bounded by (2.2).
+"""Input disturbance d of (2.1), of the class bounded by (2.2), and joint friction.
 
 d_i(t, q, q̇) = d¹_i + d²_i q_i + d³_i q̇_i + a_i sin(2π t / P_i)   [N·m]
 
@@ -7,6 +7,10 @@ of (2.2), with each joint's disturbance depending on the activity of that joint 
 paper's motivation says. Positive d³ is anti-damping, the hardest sign for the controller. The
 sine (``plant.disturbance.sine: {amplitude, period}``) is a time-varying load that no constant
 estimate can cancel: what adaptation has to follow.
+
+Joint friction (``plant.friction``, :class:`JointFriction`) is a plant law of its own,
+τ_f,i = −b_i q̇_i − f_c,i tanh(q̇_i / v_s,i): always dissipative, inside the (2.2) class
+(viscous within the d³ |q̇| bound, Coulomb within the constant d¹).
 """
 
 from __future__ import annotations
@@ -83,3 +87,77 @@ class InputDisturbance:
         dp = self.kernel_params()
         return np.array([compute_disturbance(dp, self.n, float(t), q, v, i)
                          for i in range(self.n)])  # fmt: skip
+
+
+#: Length of the friction's parameter block per joint: [b, f_c, v_s] (each n long).
+FRICTION_PER_JOINT = 3
+
+
+@inline
+def compute_friction(fp, n, v, i):
+    """τ_f,i = −b_i q̇_i − f_c,i tanh(q̇_i / v_s,i) [N·m] from fp = [b, f_c, v_s] (3n,)."""
+    f = -fp[i] * v[i]
+    c = fp[n + i]
+    if c != 0.0:
+        f -= c * math.tanh(v[i] / fp[2 * n + i])
+    return f
+
+
+class JointFriction:
+    """Joint friction of the plant: viscous and (smoothed) Coulomb, per joint.
+
+    τ_f,i(q̇_i) = −b_i q̇_i − f_c,i tanh(q̇_i / v_s,i)   [N·m]
+
+    It always dissipates (q̇_i τ_f,i ≤ 0) and vanishes at rest, so the holding torque a drive
+    measures at rest does not see it. In the terms of (2.2): |τ_f,i| ≤ f_c,i + b_i |q̇_i|, i.e.
+    viscous friction is inside the d³ q̇ bound and Coulomb friction inside the constant d¹.
+    The smoothing makes the friction a stiff law near q̇ = 0 (slope b + f_c/v_s): the engine
+    splits its physics step where that slope needs it (:attr:`slope`).
+
+    Args:
+        n: Number of joints.
+        viscous: b (n,) or one number [N·m·s/rad], ≥ 0.
+        coulomb: f_c (n,) or one number [N·m], ≥ 0.
+        smoothing_velocity: v_s (n,) or one number [rad/s], > 0.
+    """
+
+    def __init__(self, n: int, viscous=None, coulomb=None, smoothing_velocity=0.01):
+        self.n = n
+        self.viscous = self._check("viscous", viscous, "numbers >= 0 [N·m·s/rad]")
+        self.coulomb = self._check("coulomb", coulomb, "numbers >= 0 [N·m]")
+        self.smoothing_velocity = self._check("smoothing_velocity", smoothing_velocity,
+                                              "numbers > 0 [rad/s]", positive=True)  # fmt: skip
+        self.active = bool(np.any(self.viscous) or np.any(self.coulomb))
+
+    def _check(self, name, value, valid, positive=False) -> np.ndarray:
+        if value is None:
+            return np.zeros(self.n)
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            arr = np.full(self.n, float(arr))
+        bad = arr.shape != (self.n,) or not np.isfinite(arr).all()
+        if bad or (arr <= 0.0 if positive else arr < 0.0).any():
+            raise ConfigError(f"plant.friction.{name}", value,
+                              f"a number or a list of {self.n} {valid}")  # fmt: skip
+        return arr
+
+    @property
+    def slope(self) -> np.ndarray:
+        """The largest |∂τ_f,i/∂q̇_i| = b_i + f_c,i / v_s,i (at q̇_i = 0), (n,) [N·m·s/rad]."""
+        return self.viscous + self.coulomb / self.smoothing_velocity
+
+    def subset(self, joints) -> JointFriction:
+        """The friction of some joints only (e.g. one joint with the others locked)."""
+        idx = np.asarray(joints, dtype=int)
+        return JointFriction(idx.size, self.viscous[idx], self.coulomb[idx],
+                             self.smoothing_velocity[idx])  # fmt: skip
+
+    def kernel_params(self) -> np.ndarray:
+        """[b, f_c, v_s] (3n,) for :func:`compute_friction`."""
+        return np.concatenate([self.viscous, self.coulomb, self.smoothing_velocity])
+
+    def compute(self, v: np.ndarray) -> np.ndarray:
+        """τ_f(q̇), shape (n,) [N·m]."""
+        v = np.asarray(v, dtype=float)
+        fp = self.kernel_params()
+        return np.array([compute_friction(fp, self.n, v, i) for i in range(self.n)])

@@ -8,6 +8,15 @@ once, cached on disk, and a new controller needs no change here.
 
 The loop stops early, and says why in ``status``, when a part returns a nonzero code, the state
 becomes non-finite, or a joint speed exceeds its bound ``v_max`` (a runaway).
+
+When the sensors' input guard flags an input (the sensor law returns ``SENSE_HELD``: a
+non-finite or stale force, a rejected encoder sample, :mod:`adcc.sensors.guard`), the reference
+source and the controller compute the Reference and τ from the held Observation and their
+states are restored afterwards: the generator's depth, the online planner's q_d, the
+controller's estimates, integrators and filters are frozen for that period (as the paper's
+servo does while its drive saturates), whatever the parts. A reference source with a state is
+then in a feed hold: its q_d stands still, so its q̇_d is set to 0 (a source without a state,
+the offline plan, goes on along its path).
 """
 
 from __future__ import annotations
@@ -15,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from adcc._jit import Kernel, jit
-from adcc.signatures import LOOP
+from adcc.signatures import LOOP, SENSE_HELD
 from adcc.types import observation_size, reference_size
 
 #: Why a run stopped (``status[0]``); 0 = it did not.
@@ -71,21 +80,41 @@ def run_loop(
     obs = np.zeros(observation_size(n))
     ref = np.zeros(reference_size(n))
     tau = np.zeros(n)
+    held_state = np.empty(cs.size)
+    held_ref = np.empty(rs.size)
     for k in range(k0, k1):
         t = k * T
+        held = False
         code = engine_observe(ep, ex, ew, t, obs_true)
         if code == 0:
             code = sense(sp, ss, obs_true, noise[k], T, obs, rec_s[k])
-            if code != 0:
+            if code == SENSE_HELD:
+                held = True
+                code = 0
+            elif code != 0:
                 code = _reason(code, 7)
         else:
             code = _reason(code, 8)
         if code == 0:
+            if held:
+                for i in range(rs.size):
+                    held_ref[i] = rs[i]
             code = reference_step(rp, rs, obs, rows[k], t, T, ref, rec_r[k])
+            if held and rs.size > 0:  # a feed hold: q_d stands still, so q̇_d = 0
+                for i in range(rs.size):
+                    rs[i] = held_ref[i]
+                for i in range(n):
+                    ref[n + i] = 0.0
             if code != 0:
                 code = _reason(code, 6)
         if code == 0:
+            if held:
+                for i in range(cs.size):
+                    held_state[i] = cs[i]
             code = control_step(cp, cs, obs, ref, T, tau, rec_c[k])
+            if held:
+                for i in range(cs.size):
+                    cs[i] = held_state[i]
             if code != 0:
                 code = _reason(code, 5)
         if code != 0:

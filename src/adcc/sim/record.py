@@ -2,7 +2,10 @@
 
 Core signals have fixed names (:data:`SIGNALS`); each part's own signals are kept under its
 namespace, e.g. ``adaptive.beta_hat`` (the paper's controller), ``generator.depth_d`` (the
-unknown-stiffness planner), ``sensor.f_n`` (the measured force).
+unknown-stiffness planner), ``sensor.f_n`` (the measured force), ``sensor.flags`` (what the
+input guard found at each sample, :mod:`adcc.sensors.guard`). The core signals are the true
+state; what the controller read is under ``sensor.`` (``sensor.q``, ``sensor.qdot`` with
+non-ideal encoders).
 """
 
 from __future__ import annotations

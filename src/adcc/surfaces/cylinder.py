@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import numpy as np
@@ -67,6 +68,10 @@ class Cylinder(Surface):
         self._sp = _frozen_params(
             [CYLINDER, *self.point.tolist(), *u.tolist(), *e1.tolist(), *e2.tolist(), self.radius]
         )
+
+    def chart_period(self) -> tuple[float, float]:
+        """``(2πR, 0)``: x_c1 = Rθ wraps at the seam θ = ±π."""
+        return (2.0 * math.pi * self.radius, 0.0)
 
     def params(self) -> dict[str, Any]:
         """Constructor parameters: ``{"point": [3], "axis": [3], "radius": float}``."""

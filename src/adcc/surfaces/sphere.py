@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
+import numpy as np
+
+from adcc.exceptions import ConfigError
 from adcc.surfaces.kernels import SPHERE
 from adcc.surfaces.surface import Surface, _as_point, _as_positive, _frozen_params
 
-__all__ = ["Sphere"]
+__all__ = ["POLE_MARGIN", "Sphere"]
+
+#: A path must keep |b| ≤ π/2 − POLE_MARGIN [rad] (latitude ≤ 78.5°): at latitude b the frame
+#: turns about the normal at |ẋ_c1| tan b / R [rad/s] and ∂p/∂x_c1 has norm cos b, so at the
+#: pole the tool's orientation is undefined (the planner's Jacobian loses rank there).
+POLE_MARGIN = 0.2
 
 
 class Sphere(Surface):
@@ -44,6 +53,30 @@ class Sphere(Surface):
         self.center = _as_point(center, "surface.center")
         self.radius = _as_positive(radius, "surface.radius")
         self._sp = _frozen_params([SPHERE, *self.center.tolist(), self.radius])
+
+    def chart_period(self) -> tuple[float, float]:
+        """``(2πR, 0)``: the longitude's x_c1 wraps at the seam a = ±π."""
+        return (2.0 * math.pi * self.radius, 0.0)
+
+    def check_path(self, points: np.ndarray, field: str = "task.path") -> None:
+        """Refuse a path within :data:`POLE_MARGIN` of a pole (b = ±π/2, x_c2 = ±πR/2).
+
+        Raises:
+            ConfigError: Naming ``field``, with the latitude reached and the bound.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        bound = self.radius * (0.5 * math.pi - POLE_MARGIN)
+        k = int(np.argmax(np.abs(pts[:, 1])))
+        if abs(pts[k, 1]) > bound:
+            raise ConfigError(
+                field, pts[k].tolist(),
+                f"surface coordinates with |x_c2| <= {bound:.4g} m on this sphere (latitude "
+                f"<= {math.degrees(0.5 * math.pi - POLE_MARGIN):.1f} deg): the path passes "
+                f"{math.degrees(0.5 * math.pi - abs(pts[k, 1]) / self.radius):.1f} deg from a "
+                "pole, where the chart's x_c1 and the tool frame are undefined",
+                hint="turn the sphere's chart (move the path to low latitude) or use another "
+                "surface",
+            )  # fmt: skip
 
     def params(self) -> dict[str, Any]:
         """Constructor parameters: ``{"center": [3 floats], "radius": float}``."""

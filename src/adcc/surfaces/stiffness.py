@@ -1,7 +1,8 @@
-"""Stiffness along the surface k_f(x_c): a constant, or a soft (or hard) circular patch.
+"""Stiffness along the surface k_f(x_c): a constant, or a soft (or hard) circular patch,
+with optional regions where there is no surface (gaps, a finite extent).
 
 The law is the compiled kernel :func:`stiffness_at` over a stiffness parameter vector ``kp``
-of shape (:data:`KP_SIZE`,) = (7,), float64:
+of shape (:data:`KP_SIZE`,) = (33,), float64. Entries 0–6 are the stiffness law:
 
 ``[kind, base, cx, cy, radius, k_patch, blend]``
 
@@ -10,7 +11,18 @@ of shape (:data:`KP_SIZE`,) = (7,), float64:
   centre ``(cx, cy)`` [m] and radius ``radius`` [m] in surface coordinates, ``k_patch`` [N/m]
   inside it, and a C² transition over the ring of width ``blend`` [m] outside the disc.
 
-An unknown kind gives NaN.
+Entries 7– are where the surface exists (:class:`SurfaceRegions`; all zero: everywhere):
+
+* 7:12 the extent ``[kind, lo1, hi1, lo2, hi2]``: kind 0 none (the surface is unbounded),
+  1 ``lo1 ≤ x_c1 ≤ hi1``, 2 ``lo2 ≤ x_c2 ≤ hi2``, 3 both; outside it there is no surface;
+* 12 the number G ≤ :data:`MAX_GAPS` of gaps, then G regions ``[kind, lo1, hi1, lo2, hi2]``
+  (13 + 5g …) of the same kinds with strict inequalities (open: their edges are surface):
+  inside one there is no surface.
+
+Where there is no surface, k_f = 0: the contact force (2.4) is zero whatever the depth (the
+tool passes through the plane of the surface into the hole; its far edge is a step it meets
+at the depth it is at). Coordinates [m] are those of :mod:`adcc.surfaces.kernels` (the
+cylinder's and the sphere's x_c1 in (−πR, πR]). An unknown kind gives NaN.
 """
 
 from __future__ import annotations
@@ -22,10 +34,56 @@ import numpy as np
 from adcc._jit import inline
 from adcc.exceptions import ConfigError
 
-__all__ = ["KP_SIZE", "PatchStiffness", "constant_stiffness_params", "stiffness_at"]
+__all__ = [
+    "KP_SIZE",
+    "MAX_GAPS",
+    "PatchStiffness",
+    "SurfaceRegions",
+    "constant_stiffness_params",
+    "stiffness_at",
+]
 
+#: Number of gaps a stiffness parameter vector holds.
+MAX_GAPS = 4
+#: Offset of the extent region, of the gap count, of the first gap.
+KP_EXTENT = 7
+KP_N_GAPS = 12
+KP_GAPS = 13
 #: Length of a stiffness parameter vector.
-KP_SIZE = 7
+KP_SIZE = KP_GAPS + 5 * MAX_GAPS
+
+
+@inline
+def _in_region(kp, o, xc, closed):
+    """Whether x_c is inside the region ``kp[o : o + 5]`` (closed or open bounds)."""
+    kind = kp[o]
+    if closed:
+        in1 = kp[o + 1] <= xc[0] <= kp[o + 2]
+        in2 = kp[o + 3] <= xc[1] <= kp[o + 4]
+    else:
+        in1 = kp[o + 1] < xc[0] < kp[o + 2]
+        in2 = kp[o + 3] < xc[1] < kp[o + 4]
+    if kind == 1.0:
+        return in1
+    if kind == 2.0:
+        return in2
+    return in1 and in2
+
+
+@inline
+def surface_present(kp, xc):
+    """Whether there is surface at x_c (inside the extent and outside every gap).
+
+    Args:
+        kp: Stiffness parameter vector, shape (33,) (layout in the module docstring).
+        xc: Surface coordinates, shape (2,) [m].
+    """
+    if kp[KP_EXTENT] != 0.0 and not _in_region(kp, KP_EXTENT, xc, True):
+        return False
+    for g in range(int(kp[KP_N_GAPS])):
+        if _in_region(kp, KP_GAPS + 5 * g, xc, False):
+            return False
+    return True
 
 
 @inline
@@ -33,12 +91,15 @@ def stiffness_at(kp, xc):
     """Contact stiffness k_f at surface coordinates ``x_c``.
 
     Args:
-        kp: Stiffness parameter vector, shape (7,) (layout in the module docstring).
+        kp: Stiffness parameter vector, shape (33,) (layout in the module docstring).
         xc: Surface coordinates, shape (2,) [m].
 
     Returns:
-        k_f [N/m].
+        k_f [N/m]; 0 where there is no surface (a gap, outside the extent).
     """
+    if kp[KP_EXTENT] != 0.0 or kp[KP_N_GAPS] != 0.0:
+        if not surface_present(kp, xc):
+            return 0.0
     kind = kp[0]
     if kind == 0.0:
         return kp[1]
@@ -85,7 +146,7 @@ def constant_stiffness_params(k: float) -> np.ndarray:
         k: Stiffness k_f, a finite number > 0 [N/m].
 
     Returns:
-        The read-only array ``[0, k, 0, 0, 0, 0, 0]``, shape (7,).
+        The read-only array ``[0, k, 0, …, 0]``, shape (33,).
 
     Raises:
         ConfigError: If ``k`` is not a finite number > 0 (field ``contact.stiffness``).
@@ -129,8 +190,8 @@ class PatchStiffness:
         """Stiffness parameter vector (module docstring).
 
         Returns:
-            The cached read-only array ``[1, base, cx, cy, radius, stiffness, blend]``,
-            shape (7,).
+            The cached read-only array ``[1, base, cx, cy, radius, stiffness, blend, 0, …]``,
+            shape (33,).
         """
         return self._kp
 
@@ -146,3 +207,157 @@ class PatchStiffness:
             f"PatchStiffness(base={self.base!r}, center={self.center.tolist()!r}, "
             f"radius={self.radius!r}, stiffness={self.stiffness!r}, blend={self.blend!r})"
         )
+
+
+def _region(spec: object, field: str, closed: bool) -> list[float]:
+    """``[kind, lo1, hi1, lo2, hi2]`` of a region ``{from, to[, axis]}`` (module docstring).
+
+    ``from``/``to`` numbers [m]: a band ``from < x_c[axis] < to`` (``axis`` 1, the default, or
+    2); lists of two numbers: the rectangle between the two corners.
+
+    Raises:
+        ConfigError: Naming ``field`` (or ``field.from`` …) if the region is not valid.
+    """
+    what = "a mapping {from, to[, axis]} of surface coordinates [m]"
+    if not isinstance(spec, dict) or not {"from", "to"} <= set(spec) or not set(spec) <= {
+        "from", "to", "axis"}:  # fmt: skip
+        raise ConfigError(field, spec, what)
+    lo, hi = spec["from"], spec["to"]
+
+    def _num(v, name):
+        if isinstance(v, bool):
+            raise ConfigError(f"{field}.{name}", v, "a finite number [m] or a list of 2")
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{field}.{name}", v, "a finite number [m] or a list of 2") from None
+        if not math.isfinite(x):
+            raise ConfigError(f"{field}.{name}", v, "a finite number [m] or a list of 2")
+        return x
+
+    if isinstance(lo, list | tuple) or isinstance(hi, list | tuple):
+        if "axis" in spec:
+            raise ConfigError(f"{field}.axis", spec["axis"], "no axis with corner lists")
+        if not (isinstance(lo, list | tuple) and isinstance(hi, list | tuple)) or not (
+            len(lo) == len(hi) == 2
+        ):
+            raise ConfigError(field, spec, "from and to both numbers or both lists of 2 [m]")
+        a = [_num(v, "from") for v in lo]
+        b = [_num(v, "to") for v in hi]
+        if not (a[0] < b[0] and a[1] < b[1]):
+            raise ConfigError(f"{field}.to", hi, f"each coordinate > from {a} [m]")
+        return [3.0, a[0], b[0], a[1], b[1]]
+    a, b = _num(lo, "from"), _num(hi, "to")
+    if not a < b:
+        raise ConfigError(f"{field}.to", hi, f"a coordinate > from = {a:g} [m]")
+    axis = spec.get("axis", 1)
+    if isinstance(axis, bool) or axis not in (1, 2):
+        raise ConfigError(f"{field}.axis", axis, "1 (x_c1) or 2 (x_c2)")
+    return [1.0, a, b, 0.0, 0.0] if axis == 1 else [2.0, 0.0, 0.0, a, b]
+
+
+class SurfaceRegions:
+    """A stiffness law with holes: k_f(x_c) of ``stiffness``, and 0 where there is no surface.
+
+    The surface is absent outside ``extent`` (if given) and inside each gap (open regions: a
+    gap's edges are surface). Both are in surface coordinates; the law is the kernel
+    :func:`stiffness_at` (entries 7– of its parameter vector). Instances are immutable.
+
+    Args:
+        stiffness: k_f [N/m] (a number > 0) or a :class:`PatchStiffness`.
+        gaps: Regions ``{from, to[, axis]}``: numbers [m] give the band
+            ``from < x_c[axis] < to`` (axis 1 or 2, default 1), lists of 2 numbers the
+            rectangle between two corners. At most :data:`MAX_GAPS`.
+        extent: One region of the same form (closed) outside which there is no surface, or None.
+
+    Raises:
+        ConfigError: Naming ``surface.gaps.<i>…`` or ``surface.extent…`` for a bad region.
+    """
+
+    def __init__(self, stiffness: float | PatchStiffness, gaps=(), extent=None):
+        if isinstance(stiffness, PatchStiffness):
+            base = stiffness.kernel_params()
+        else:
+            base = constant_stiffness_params(stiffness)
+        if gaps is None:
+            gaps = ()
+        if not isinstance(gaps, list | tuple):
+            raise ConfigError("surface.gaps", gaps, "a list of {from, to[, axis]}")
+        if len(gaps) > MAX_GAPS:
+            raise ConfigError("surface.gaps", gaps, f"at most {MAX_GAPS} gaps")
+        kp = np.array(base, dtype=float)
+        self.gaps = tuple(_region(g, f"surface.gaps.{i}", False) for i, g in enumerate(gaps))
+        self.extent = None if extent is None else _region(extent, "surface.extent", True)
+        if self.extent is not None:
+            kp[KP_EXTENT : KP_EXTENT + 5] = self.extent
+        kp[KP_N_GAPS] = len(self.gaps)
+        for g, region in enumerate(self.gaps):
+            kp[KP_GAPS + 5 * g : KP_GAPS + 5 * g + 5] = region
+        kp.setflags(write=False)
+        self.stiffness = stiffness
+        self._kp = kp
+
+    def kernel_params(self) -> np.ndarray:
+        """Stiffness parameter vector (module docstring), read-only, shape (33,)."""
+        return self._kp
+
+    def is_present(self, x_c) -> bool:
+        """Whether there is surface at x_c (2,) [m]."""
+        return bool(surface_present(self._kp, np.asarray(x_c, dtype=np.float64)))
+
+    def present_array(self, x_c: np.ndarray) -> np.ndarray:
+        """Whether there is surface at each row of x_c (N, 2) [m]: bool (N,)."""
+        x = np.asarray(x_c, dtype=float).reshape(-1, 2)
+        out = np.ones(x.shape[0], dtype=bool)
+        if self.extent is not None:
+            out &= _region_mask(self.extent, x, closed=True)
+        for region in self.gaps:
+            out &= ~_region_mask(region, x, closed=False)
+        return out
+
+    def __call__(self, x_c) -> float:
+        """k_f [N/m] at surface coordinates x_c (2,) [m] (0 where there is no surface)."""
+        xc = np.asarray(x_c, dtype=np.float64)
+        if xc.shape != (2,):
+            raise ValueError(f"expected surface coordinates of shape (2,), got shape {xc.shape}")
+        return stiffness_at(self._kp, xc)
+
+    def __repr__(self) -> str:
+        return (
+            f"SurfaceRegions({self.stiffness!r}, gaps={[list(g) for g in self.gaps]!r}, "
+            f"extent={self.extent!r})"
+        )
+
+
+def _region_mask(region: list[float], x: np.ndarray, closed: bool) -> np.ndarray:
+    """Rows of x (N, 2) inside ``region`` = [kind, lo1, hi1, lo2, hi2] (vectorized twin)."""
+    kind, lo1, hi1, lo2, hi2 = region
+    if closed:
+        in1 = (lo1 <= x[:, 0]) & (x[:, 0] <= hi1)
+        in2 = (lo2 <= x[:, 1]) & (x[:, 1] <= hi2)
+    else:
+        in1 = (lo1 < x[:, 0]) & (x[:, 0] < hi1)
+        in2 = (lo2 < x[:, 1]) & (x[:, 1] < hi2)
+    if kind == 1.0:
+        return in1
+    if kind == 2.0:
+        return in2
+    return in1 & in2
+
+
+def without_regions(kp: np.ndarray) -> np.ndarray:
+    """The stiffness law of ``kp`` on the whole surface (gaps and extent dropped).
+
+    What a known-stiffness plan uses: it plans the depth f_nd / k_f of the surface as if it
+    went on through its gaps (the reference stays the same; only the plant has holes).
+
+    Args:
+        kp: Stiffness parameter vector, shape (33,).
+
+    Returns:
+        A new read-only vector, entries 7– zero.
+    """
+    out = np.array(kp, dtype=float)
+    out[KP_EXTENT:] = 0.0
+    out.setflags(write=False)
+    return out

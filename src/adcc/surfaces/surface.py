@@ -289,6 +289,28 @@ class Surface(ABC):
         )  # fmt: skip
         return v
 
+    # ------------------------------------------------------------------ chart extent
+    def chart_period(self) -> tuple[float, float]:
+        """Period of each surface coordinate [m] (0: not periodic).
+
+        The angular coordinate of a curved surface is returned in (−P/2, P/2] by
+        :meth:`compute_coordinates` while a path may go on past the seam; a difference of
+        coordinates is taken modulo P (the metrics do: ``adcc.metrics``).
+        """
+        return (0.0, 0.0)
+
+    def check_path(self, points: np.ndarray, field: str = "task.path") -> None:
+        """Refuse a path through the singular set of the chart (nothing to refuse here).
+
+        Args:
+            points: Surface coordinates along the path (N, 2) [m].
+            field: The field named by the error.
+
+        Raises:
+            ConfigError: If the path comes too close to where the chart is singular.
+        """
+        return  # a plane's (and a cylinder's) chart is regular everywhere the path can go
+
     # ------------------------------------------------------------------ records
     @abstractmethod
     def params(self) -> dict[str, Any]:

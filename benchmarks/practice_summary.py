@@ -1,0 +1,103 @@
+"""Every controller of the registry under each non-ideality of docs/practice.md, on one scenario.
+
+The UR5 presses 10 N on a plane (``scenarios/ur5-plane-known-stiffness.yaml``, 5 s, k_f known,
+payload 0.5 kg, the (2.2) disturbance) and slides 10 cm. Each row changes one thing:
+
+* ``ideal``: the shipped scenario;
+* ``encoders 16 bit``: 2π/2¹⁶ rad resolution, 1e-5 rad noise, velocity differenced and
+  low-passed at 200 Hz;
+* ``force sensor``: 0.5 N noise, +0.5 N bias, 100 Hz low-pass, 250 Hz rate;
+* ``Coulomb 4 %``: joint friction f_c = 4 % of each rated torque, b = 0.1 N·m·s/rad;
+* ``links × 1.3``: every link's mass and inertia × 1.3;
+* ``pickup 3 kg``: the payload goes from 0.5 to 3.5 kg at t = 2.5 s;
+* ``gap 2 cm``: no surface for 4–6 cm along the path (the re-contact peak is printed too);
+* ``dropout 0.2 s``: the force sensor reads NaN for 0.2 s from t = 2 s (the input guard).
+
+Cells: final force error [N] (mean |f_n − f_nd| over the last 10 %), with the run's status when
+it is not ``ok``; for the gap the re-contact peak [N] follows a slash. Writes
+``docs/figures/practice-summary.csv`` and prints a Markdown table.
+
+Usage: python benchmarks/practice_summary.py
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+
+from _util import ROOT, load_with
+
+from adcc.compare import build_for
+from adcc.controllers import CONTROLLERS
+from adcc.exceptions import AdccError
+from adcc.run import run_setup
+
+BASE = "ur5-plane-known-stiffness"
+RATED = [150.0, 150.0, 150.0, 28.0, 28.0, 28.0]  # [N·m] the UR5's effort limits (URDF)
+ROWS = {
+    "ideal": {},
+    "encoders 16 bit": {"sensors": {"encoders": {"resolution": 2 * math.pi / 2**16,
+                                                 "noise_std": 1.0e-5,
+                                                 "velocity": "differenced",
+                                                 "velocity_cutoff_hz": 200.0}}},
+    "force sensor": {"sensors": {"force": {"noise_std": 0.5, "bias": 0.5, "cutoff_hz": 100.0,
+                                           "rate": 250.0}}},
+    "Coulomb 4 %": {"plant": {"friction": {"coulomb": [0.04 * r for r in RATED],
+                                           "viscous": 0.1}}},
+    "links × 1.3": {"plant": {"link_mass_scale": 1.3}},
+    "pickup 3 kg": {"plant": {"payload_changes": [{"time": 2.5, "payload": 3.5}]}},
+    "gap 2 cm": {"surface": {"gaps": [{"from": 0.04, "to": 0.06}]}},
+    "dropout 0.2 s": {"faults": {"force_dropout": [{"start": 2.0, "duration": 0.2,
+                                                    "reading": "nan"}]}},
+}  # fmt: skip
+
+
+def cell(row: str, kind: str) -> tuple[str, dict]:
+    """One run: (the table's cell, the csv row)."""
+    out = {"row": row, "controller": kind}
+    try:
+        setup, _ = build_for(load_with(BASE, **ROWS[row]), kind)
+    except AdccError as err:
+        out["status"] = "refused"
+        out["message"] = str(err).splitlines()[0]
+        return "refused", out
+    res = run_setup(setup)
+    m = res.metrics
+    status = res.record.status if res.record.status != "ok" else (
+        "implausible" if res.implausible else "ok")  # fmt: skip
+    out.update(status=status, force_final_error=m["force_final_error"],
+               force_peak=m["force_peak"], recontact_force_peak=m.get("recontact_force_peak"),
+               max_torque=m["max_torque"], fault_events=m.get("fault_events"))  # fmt: skip
+    text = f"{m['force_final_error']:.3g}"
+    if row.startswith("gap"):
+        text += f" / {m['recontact_force_peak']:.3g}"
+    if status != "ok":
+        text += " (impl.)" if status == "implausible" else f" ({status})"
+    return text, out
+
+
+def main() -> None:
+    kinds = sorted(CONTROLLERS)
+    t0 = time.perf_counter()
+    table, rows = {}, []
+    for row in ROWS:
+        for kind in kinds:
+            table[row, kind], out = cell(row, kind)
+            rows.append(out)
+    print(f"{len(rows)} runs in {time.perf_counter() - t0:.0f} s\n")
+    print("| | " + " | ".join(f"`{k}`" for k in kinds) + " |")
+    print("|---" * (len(kinds) + 1) + "|")
+    for row in ROWS:
+        print(f"| {row} | " + " | ".join(table[row, k] for k in kinds) + " |")
+    path = ROOT / "docs" / "figures" / "practice-summary.csv"
+    keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ("row", "controller"), k))
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, keys)
+        w.writeheader()
+        w.writerows(rows)
+    print(f"\nwrote {path.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
