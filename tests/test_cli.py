@@ -25,7 +25,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 RUN_DURATION = 0.3  # [s]
 CONTROL_RATE = 1000.0  # [Hz], planar2 scenario's rate
 #: Files every run writes besides the figures (a contract of the output folder).
-DATA_FILES = {"metrics.json", "timeseries.npz", "units.json", "scenario.yaml"}
+DATA_FILES = {"metrics.json", "timeseries.npz", "units.json", "scenario.yaml", "events.json"}
 #: Keys of metrics.json that describe the run (besides the metrics).
 RUN_KEYS = ("status", "scenario", "adcc_version", "mode", "controller", "model_knowledge",
             "engine", "backend", "dynamics")  # fmt: skip

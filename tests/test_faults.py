@@ -85,6 +85,15 @@ def test_events_json_lists_the_dropout(nan_dropout, tmp_path):
     assert metrics["fault_events"] == 1 and "events.json" in metrics["files"]
 
 
+def test_a_run_without_faults_writes_an_empty_events_json(tmp_path):
+    """Every run folder has events.json: [] when the guard found nothing."""
+    res = _run({})
+    out = tmp_path / "run"
+    write_results(res, out, plots=False)
+    assert json.loads((out / "events.json").read_text()) == []
+    assert json.loads((out / "metrics.json").read_text())["fault_events"] == 0
+
+
 def test_without_the_guard_the_nan_stops_the_run_before_the_plant():
     res = _run({"faults.force_dropout": [{**DROPOUT, "reading": "nan"}],
                 "faults.guard.enabled": False})  # fmt: skip

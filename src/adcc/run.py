@@ -115,12 +115,6 @@ def run_events(setup: RunSetup, record: RunRecord) -> list[dict]:
                         getattr(setup.robot, "joint_names", None))  # fmt: skip
 
 
-def writes_events(result: RunResult) -> bool:
-    """``events.json`` is written when the scenario injects faults or the guard had events."""
-    faults = result.setup.scenario.faults
-    return bool(result.events or faults.force_dropout or faults.encoder_glitch)
-
-
 def predicted_force_residual(setup: RunSetup) -> float | None:
     """|f_n − f_nd| [N] that the paper's generator leaves in steady state, when it applies.
 
@@ -223,16 +217,16 @@ def scenario_as_used(result: RunResult) -> dict:
 
 
 #: The files every run writes besides its figures (the folder's contract, README).
-DATA_FILES = ("metrics.json", "timeseries.npz", "units.json", "scenario.yaml")
+DATA_FILES = ("metrics.json", "timeseries.npz", "units.json", "scenario.yaml", "events.json")
 #: ``metrics.json``'s list of the files adcc wrote into the folder: the next run replaces
 #: those and keeps every other entry (the user's own).
 FILES_KEY = "files"
 
 
 def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) -> list[Path]:
-    """Write metrics.json, timeseries.npz, units.json, scenario.yaml, events.json (when the
-    scenario injects faults or the input guard had events: a list of {time [s], kind, sensor,
-    joint, duration [s], samples, action}) and the figures.
+    """Write metrics.json, timeseries.npz, units.json, scenario.yaml, events.json (what the
+    input guard found and did: a list of {time [s], kind, sensor, joint, duration [s],
+    samples, action}, empty when nothing happened) and the figures.
 
     The result replaces an earlier one as a whole set, in one step: every file is written
     into a new folder beside ``out_dir`` (``.<name>.adcc-new-…``), which then takes the old
@@ -272,11 +266,10 @@ def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) ->
             yaml.safe_dump(scenario_as_used(result), sort_keys=False)
         )
         names.append("scenario.yaml")
-        if writes_events(result):
-            (tmp / "events.json").write_text(
-                json.dumps(list(result.events), indent=2, ensure_ascii=False) + "\n"
-            )
-            names.append("events.json")
+        (tmp / "events.json").write_text(  # every run: [] when nothing happened
+            json.dumps(list(result.events), indent=2, ensure_ascii=False) + "\n"
+        )
+        names.append("events.json")
         if plots:
             from adcc.plots import plot_run
 
