@@ -273,3 +273,18 @@ def test_force_loops_hold_without_contact_and_meet_the_far_edge_gently(controlle
     assert f_m.max() < 35.0, f_m.max()
     assert m["recontact_force_peak"] < 35.0
     assert m["force_final_error"] < 0.05
+
+
+def test_the_force_loops_threshold_is_set_above_a_biased_sensor():
+    """With a +0.5 N sensor bias the default threshold (0.2 N) never sees the gap: hybrid
+    winds up into the hole and the run is implausible; ``controller.contact_force: 1.0`` above
+    the bias holds the loop again (the advice of docs/controllers.md)."""
+    edits = {"surface.gaps": [{"from": 0.04, "to": 0.06}], "surface.stiffness": 1.0e4,
+             "sensors.force.bias": 0.5}  # fmt: skip
+    blind = run_setup(setup_for("ur5-plane-known-stiffness", "hybrid", edits))
+    assert blind.implausible and blind.record.f_n.max() > 100.0
+    assert "biased force sensor" in " ".join(blind.implausible)
+    held = run_setup(setup_for("ur5-plane-known-stiffness", "hybrid",
+                               {**edits, "controller.contact_force": 1.0}))  # fmt: skip
+    assert held.record.status == "ok" and not held.implausible, held.implausible
+    assert held.record.f_n.max() < 35.0

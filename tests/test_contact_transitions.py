@@ -22,7 +22,7 @@ import pytest
 from adcc.contact import ContactModel, contact_force
 from adcc.controllers import CONTROLLERS
 from adcc.exceptions import ConfigError
-from adcc.metrics import compute_metrics, wrap_difference
+from adcc.metrics import wrap_difference
 from adcc.planning.generator import MotionModificationGenerator
 from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
@@ -268,10 +268,18 @@ def test_a_path_near_a_sphere_pole_is_refused_with_the_reason():
 
 
 def test_the_shipped_gap_scenario_reports_its_metrics(ur5_gap):
+    """The contact metrics of the shipped gap run, recomputed here from the force series by
+    their definitions (README): one loss, its length, and the largest force within 0.2 s after
+    the tool touches again."""
     on, _ = ur5_gap
-    for key in ("contact_lost_time", "contact_lost_unplanned_time", "contact_losses",
-                "recontact_force_peak"):  # fmt: skip
-        assert key in on.metrics
-    # the metrics of the record are those run_setup reported (one definition)
-    again = compute_metrics(on.record)
-    assert again["recontact_force_peak"] == on.metrics["recontact_force_peak"]
+    rec, m = on.record, on.metrics
+    t0 = rec.info.get("approach_time", 0.0)
+    off = (rec.f_n <= 0.0) & (rec.t >= t0)
+    dt = rec.t[1] - rec.t[0]
+    assert m["contact_lost_time"] == pytest.approx(np.count_nonzero(off) * dt, abs=1.5 * dt)
+    starts = np.flatnonzero(~off[:-1] & off[1:]) + 1  # contact → no contact
+    ends = np.flatnonzero(off[:-1] & ~off[1:]) + 1  # no contact → contact: a re-contact
+    assert m["contact_losses"] == starts.size == 1 and ends.size == 1
+    window = (rec.t >= rec.t[ends[0]]) & (rec.t <= rec.t[ends[0]] + 0.2)
+    assert m["recontact_force_peak"] == pytest.approx(rec.f_n[window].max(), rel=1e-9)
+    assert 0.0 <= m["contact_lost_unplanned_time"] < 0.05 * m["contact_lost_time"]

@@ -225,3 +225,30 @@ def test_without_noise_the_dead_zone_costs_no_accuracy():
     dz = float(noise_dead_zone(0.04, T, ENCODERS["noise_std"], 0.0, "differenced"))
     wide = _history(name, 8.0, None, dz)
     assert abs(wide["force"] - zero["force"]) < 0.02 and wide["force"] < 0.2
+
+
+def test_the_dead_zone_and_the_start_follow_the_gains_the_user_sets():
+    """Δ = 3σ_z with the γ in use (here overridden), σ_z = σ_p + γσ_v, σ_p = σ_q (no
+    quantization), σ_v = σ_p·√(2α²/(2 − α))/T for a differenced velocity low-passed with
+    α = 1 − e^(−2π f_c T) (derivation §6.5, written out here); and with an overridden k_max the
+    start is still bumpless: the first torque is the torque the drives hold."""
+    from adcc.controllers import AdaptiveDecentralizedController
+
+    sq, fc, gamma = 1.0e-4, 100.0, 0.2
+    enc = {"noise_std": sq, "velocity": "differenced", "velocity_cutoff_hz": fc}
+    setup = build_setup(
+        _scenario(
+            "planar2-line-known-stiffness",
+            0.01,
+            sensors={"encoders": enc},
+            controller={"gains": {"gamma": gamma, "gain_limit": 1000.0}},
+        )
+    )
+    g = setup.controller.gains
+    assert np.all(g.gamma == gamma) and np.all(g.gain_limit == 1000.0)
+    a = 1.0 - np.exp(-2.0 * np.pi * fc * T)
+    sigma_z = sq + gamma * sq * np.sqrt(2.0 * a * a / (2.0 - a)) / T
+    np.testing.assert_allclose(g.dead_zone, 3.0 * sigma_z, rtol=1e-12)
+    tau0 = AdaptiveDecentralizedController(g).compute_initial_torque()
+    np.testing.assert_allclose(tau0, setup.engine.holding_torque(setup.q0), rtol=1e-9,
+                               atol=1e-12)  # fmt: skip

@@ -36,7 +36,7 @@ GAIN_FIELDS = (
     "kp", "kd", "gamma", "gain_beta", "gain_d", "epsilon_decay", "epsilon0", "beta0", "d0",
     "sigma", "upper_beta", "upper_d", "gain_limit", "integral_rate", "integral_limit",
 )  # fmt: skip
-OUTPUT_FILES = ["metrics.json", "scenario.yaml", "timeseries.npz", "units.json"]
+OUTPUT_FILES = ["events.json", "metrics.json", "scenario.yaml", "timeseries.npz", "units.json"]
 
 
 def minimal_scenario(**edits) -> dict:

@@ -74,10 +74,13 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
     wanted = float(np.mean(record.f_nd[-max(1, t.size // 10) :]))
     error = float(metrics.get("force_final_error", 0.0))
     if wanted > 0.0 and error > wanted:
-        reasons.append(
-            f"the force ends {error:.4g} N off the wanted {wanted:.4g} N (the controller has "
-            "no force loop and its model or plan is wrong, or the stiffness is far from what "
-            "the plan assumed)"
-        )
+        reads_force = ("force sensor" in str(getattr(setup.controller, "model_knowledge", ""))
+                       or setup.scenario.controller.stiffness == "unknown")  # fmt: skip
+        cause = ("the force loop could not hold it: a biased force sensor above "
+                 "controller.contact_force, a hard re-contact, or gains too high for the "
+                 "physics step" if reads_force else
+                 "the controller has no force loop and its model or plan is wrong, or the "
+                 "stiffness is far from what the plan assumed")  # fmt: skip
+        reasons.append(f"the force ends {error:.4g} N off the wanted {wanted:.4g} N ({cause})")
     reasons += list(setup.reference.check_plausibility(record))
     return reasons

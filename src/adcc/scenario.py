@@ -17,7 +17,7 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError
 
 from adcc.contact import ContactModel
 from adcc.controllers import (
@@ -217,7 +217,7 @@ class RobotSpec(_Strict):
     initial_q: list[float] | None = None
     posture: Literal["coupling", "rest"] = "coupling"
     #: A URDF chain whose joint axes are all along world y runs as a planar arm (x–z plane).
-    planar: bool = False
+    planar: StrictBool = False
 
 
 class SurfaceSpec(BaseModel):
@@ -289,8 +289,9 @@ class GainsSpec(_Strict):
     integral_limit: list[float] | float | None = None
     integral0: list[float] | float | None = None
     #: Δ_i [rad], the noise dead zone of the adaptation (docs/derivation.md §6.5, (S10)): one
-    #: number or one per joint; ``auto`` (the default, null): from each joint's own encoder
-    #: (``sensors.encoders``), 3 σ of the noise it puts on z, 0 with ideal encoders.
+    #: number or one per joint; ``auto`` (the default, null): with the sampled law, from each
+    #: joint's own encoder (``sensors.encoders``), 3 σ of the noise it puts on z, 0 with ideal
+    #: encoders; the paper's pure law (``controller.law: paper``) has no Δ.
     dead_zone: list[float] | float | Literal["auto"] | None = None
 
 
@@ -333,6 +334,11 @@ class ControllerSpec(_Strict):
     #: controllers, which have none.
     model: Literal["exact", "nominal"] | None = None
     model_mass_scale: float = Field(0.9, gt=0.0, allow_inf_nan=False)
+    #: The force loops' no-contact threshold [N] (``hybrid``, ``parallel``, ``admittance``):
+    #: at or below this measured normal force they hold their integrals (over a gap); set it
+    #: above the force sensor's noise and bias. The generator has its own,
+    #: ``controller.generator.contact_force`` (the same default).
+    contact_force: float = Field(0.2, gt=0.0, allow_inf_nan=False)
     gains: GainsSpec = GainsSpec()
     generator: GeneratorSpec | None = None
 
@@ -396,7 +402,7 @@ class GuardSpec(_Strict):
     three force sensor periods); ``resync_after`` [samples].
     """
 
-    enabled: bool = True
+    enabled: StrictBool = True
     encoder_check: Literal["auto", "on", "off"] = "auto"
     max_joint_speed: list[Annotated[float, Field(gt=0.0)]] | Annotated[
         float, Field(gt=0.0)] | None = None  # fmt: skip
@@ -1287,18 +1293,6 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
                        else g.rated_torque, n, positive=True)  # fmt: skip
     base = default_gains(rough, rated, 1.0 / scn.simulation.control_rate, law=law,
                          torque_limit=build_torque_limit(scn, robot))  # fmt: skip
-    if g.dead_zone not in (None, "auto"):  # Δ (S10): before the start, which leaves headroom Δ
-        dz = _per_joint("dead_zone", g.dead_zone, n)
-    elif law == "sampled":  # each joint's own noise floor
-        enc = scn.sensors.encoders
-        dz = noise_dead_zone(base.gamma, 1.0 / scn.simulation.control_rate, enc.noise_std,
-                             enc.resolution, enc.velocity, enc.velocity_cutoff_hz)  # fmt: skip
-    else:
-        dz = 0.0
-    fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
-    base = AdaptiveGains(**(fields | {"dead_zone": np.broadcast_to(dz, (n,)).copy()}))
-    if scn.controller.start == "bumpless":  # before the overrides: a user's beta0 wins
-        base = bumpless_start(base, measured.static_torque if holding is None else holding)
     overrides = {
         k: v for k, v in g.model_dump().items()
         if v is not None and k not in (*_DESIGN_KEYS, "dead_zone")
@@ -1307,8 +1301,26 @@ def build_gains(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray, hol
                 "integral_limit", "integral0"):  # fmt: skip
         if key in overrides:
             overrides[key] = _per_joint(key, overrides[key], n)
+    # the user's gains first, so that Δ and the bumpless start are made with the gains in use
+    # (γ, k_max, κ_I); the values the start sets (β̂(t0), ∫e1(t0)) are the user's if given
+    late = {k: overrides.pop(k) for k in ("beta0", "integral0") if k in overrides}
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(overrides)
+    base = AdaptiveGains(**fields)
+    if g.dead_zone not in (None, "auto"):  # Δ (S10): before the start, which leaves headroom Δ
+        dz = _per_joint("dead_zone", g.dead_zone, n)
+    elif law == "sampled":  # each joint's own noise floor (the paper's pure law has no Δ)
+        enc = scn.sensors.encoders
+        dz = noise_dead_zone(base.gamma, 1.0 / scn.simulation.control_rate, enc.noise_std,
+                             enc.resolution, enc.velocity, enc.velocity_cutoff_hz)  # fmt: skip
+    else:
+        dz = 0.0
+    fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
+    base = AdaptiveGains(**(fields | {"dead_zone": np.broadcast_to(dz, (n,)).copy()}))
+    if scn.controller.start == "bumpless":  # a user's beta0 / integral0 win (below)
+        base = bumpless_start(base, measured.static_torque if holding is None else holding)
+    fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
+    fields.update(late)
     rate_limit = scn.actuators.torque_rate_limit
     if rate_limit is not None:  # the drive's rating: the most its torque moves in one period
         # (the engine, built first, has checked the values)
@@ -1376,6 +1388,7 @@ def build_controller(scn: Scenario, robot: Robot, nominal: Robot, q0: np.ndarray
                               q0=np.asarray(q0, float), model=model,
                               model_name=model_name,
                               holding_torque=None if holding is None else np.asarray(holding),
+                              contact_force=float(ctrl.contact_force),
                               )  # fmt: skip
     controller = cls.from_design(design)
     controller.model_name = model_name

@@ -13,8 +13,8 @@ position controller of an industrial arm); the outer loop needs the Jacobian and
 pole at most at λ_a = ω/5 (quasi-statically f = δ_a / (1/k_f + c_n), c_n the inner loop's
 Cartesian compliance along the normal, c_min the smallest over directions at q0).
 
-Without contact (f_m ≤ f_contact = 0.2 N, :data:`~adcc.controllers.task_space.CONTACT_FORCE`)
-δ_a is held: the planned reference, not the outer loop, finds the surface again after a gap.
+Without contact (f_m ≤ f_contact, ``controller.contact_force``, default 0.2 N) δ_a is held:
+the planned reference, not the outer loop, finds the surface again after a gap.
 
 Parameters: the shared head, then ``kp (n), kd (n), k_a [m/(N·s)], δ_max [m], f_contact [N]``;
 state ``[δ_a]``; signal ``shift`` [m] (δ_a).
@@ -114,6 +114,7 @@ class AdmittanceController(ModelBasedController):
         kp, kd: The inner loop's joint PD (n,) [N·m/rad], [N·m·s/rad].
         admittance: k_a [m/(N·s)].
         max_shift: δ_max [m] (anti-windup of the outer loop).
+        contact_force: f_contact [N]: at or below it δ_a is held (``controller.contact_force``).
     """
 
     name = "admittance"
@@ -136,18 +137,20 @@ class AdmittanceController(ModelBasedController):
         c_min = float(np.linalg.eigvalsh(compliance)[0])
         lam = 0.2 * 0.05 / design.control_period
         k_a = lam * (1.0 / design.stiffness + c_min)
-        return cls(robot, g.kp, g.kd, k_a, 0.02)
+        return cls(robot, g.kp, g.kd, k_a, 0.02, contact_force=design.contact_force)
 
-    def __init__(self, robot, kp, kd, admittance: float, max_shift: float):
+    def __init__(self, robot, kp, kd, admittance: float, max_shift: float,
+                 contact_force: float = CONTACT_FORCE):  # fmt: skip
         self.kp = np.asarray(kp, dtype=float)
         self.kd = np.asarray(kd, dtype=float)
         self.admittance = float(admittance)
         self.max_shift = float(max_shift)
+        self.contact_force = float(contact_force)
         super().__init__(robot)
 
     def compute_params(self) -> np.ndarray:
         return np.concatenate([self.compute_head(), self.kp, self.kd,
-                               [self.admittance, self.max_shift, CONTACT_FORCE]])  # fmt: skip
+                               [self.admittance, self.max_shift, self.contact_force]])  # fmt: skip
 
     def compute_initial_state(self) -> np.ndarray:
         return np.zeros(1)

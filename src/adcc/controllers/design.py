@@ -35,6 +35,8 @@ class ControllerDesign:
         model_name: ``"exact"`` or ``"nominal"`` (what ``model`` is), or None.
         holding_torque: The torque (n,) [N·m] each drive measured it holds at q0 (the bumpless
             start), or None.
+        contact_force: A measured normal force at or below this [N] is no contact (the force
+            loops hold their integrals; ``controller.contact_force``).
     """
 
     gains: AdaptiveGains
@@ -47,3 +49,4 @@ class ControllerDesign:
     model: object = None
     model_name: str | None = None
     holding_torque: np.ndarray | None = None
+    contact_force: float = 0.2

@@ -91,7 +91,7 @@ class ForcePositionController(ModelBasedController):
         rows = task_rows(robot)
         K, D = task_space_gains(robot, design.q0, rows, design.control_period)
         gains = force_gains(design.stiffness, cls.normal_stiffness(K, rows),
-                            design.control_period)  # fmt: skip
+                            design.control_period, contact_force=design.contact_force)  # fmt: skip
         return cls(robot, K, D, design.gains.kp, design.gains.kd, gains)
 
     def __init__(self, robot, stiffness, damping, kp, kd, force_gains):

@@ -141,8 +141,8 @@ def force_command(gains, integral, f_nd, f_m):
     return f_nd + gains[0] * (f_nd - f_m) + gains[1] * integral
 
 
-#: A measured normal force at or below this [N] is "no contact" for the force loops (the
-#: threshold of the generator's ``contact_force`` default, docs/derivation.md §10.7).
+#: A measured normal force at or below this [N] is "no contact" for the force loops: the
+#: default of ``controller.contact_force`` (the generator's default too, derivation §10.7).
 CONTACT_FORCE = 0.2
 
 
@@ -161,7 +161,8 @@ def force_integral_rate(gains, integral, f_nd, f_m):
 
 
 def force_gains(stiffness: float, normal_stiffness: float, control_period: float,
-                limit: float = 100.0) -> np.ndarray:  # fmt: skip
+                limit: float = 100.0,
+                contact_force: float = CONTACT_FORCE) -> np.ndarray:  # fmt: skip
     """[k_fp, k_fi, limit, f_contact] of the force PI loops (hybrid, parallel),
     docs/controllers.md.
 
@@ -176,13 +177,13 @@ def force_gains(stiffness: float, normal_stiffness: float, control_period: float
         normal_stiffness: k_n [N/m].
         control_period: T [s].
         limit: Anti-windup bound on the integral's force [N].
-
-    f_contact = :data:`CONTACT_FORCE`: at or below it the integral is held and the hybrid
-    law's position loop acts along the normal too (:func:`force_position_torque`).
+        contact_force: f_contact [N] (``controller.contact_force``, default
+            :data:`CONTACT_FORCE`): at or below it the integral is held and the hybrid law's
+            position loop acts along the normal too (:func:`force_position_torque`).
     """
     lam = 0.2 * 0.05 / control_period
     return np.array([0.0, lam * (normal_stiffness + stiffness) / stiffness, limit,
-                     CONTACT_FORCE])  # fmt: skip
+                     contact_force])  # fmt: skip
 
 
 @jit

@@ -21,7 +21,7 @@ integrates the applied torque and the Observation reports it (a drive measures i
 Parameters ``p``::
 
     0 n  1 handle (int64 bits)  2 integrator id
-    3: surface (SP_SIZE = 16 today), then stiffness (KP_SIZE = 7), then from _D:
+    3: surface (SP_SIZE = 16 today), then stiffness (KP_SIZE = 33 today), then from _D:
     d¹ (n), d² (n), d³ (n), a (n), ω (n) (the disturbance), τ_max (n) [N·m],
     τ̇_max (n) [N·m/s] (inf: no limit), friction b (n) [N·m·s/rad], f_c (n) [N·m], v_s (n)
     [rad/s], λ_f (1) [1/s], then K, the times t_1 < … < t_K [s] at which the payload changes,

@@ -41,7 +41,7 @@ class ResidualStudy:
         gain: κ_f [m/(N·s)].
         f_nd: Wanted force at the end of the runs [N].
         simulated: Mean f_n − f_nd over the last 10 % of each run, shape (K, L) [N] (NaN for
-            a run that did not end ok).
+            a run that did not finish: diverged, refused).
         predicted: Closed form −f_nd λ_f / (λ_f + κ_f k_f), shape (K, L) [N].
         mode: Simulation mode of the runs.
         status: Status of each run (``ok``, ``diverged``, ...), shape (K, L).
@@ -162,7 +162,7 @@ def run_residual_study(
         i = int(np.flatnonzero(ks == row[STIFFNESS_FIELD])[0])
         j = int(np.flatnonzero(ls == row[LAMBDA_FIELD])[0])
         status[i, j] = row["status"]
-        if row["status"] == "ok":
+        if row["status"] in ("ok", "implausible"):  # a finished run has its steady error
             sim[i, j] = float(row["force_final_bias"])
     pred = np.array([[predicted_residual(f_nd, float(lam), gain, float(k)) for lam in ls]
                      for k in ks])  # fmt: skip
