@@ -134,13 +134,16 @@ def _check_out(out: Path) -> None:
 def _cmd_run(args) -> int:
     from adcc._jit import cache_is_cold
     from adcc.run import run_setup, write_results
-    from adcc.scenario import load_scenario
+    from adcc.scenario import input_warnings, load_scenario
 
     scn = _scenario_with_overrides(args.scenario, args.set) if args.set else \
         load_scenario(args.scenario)  # fmt: skip
     if cache_is_cold() and not args.quiet:  # after the schema check: a bad file says one line
         sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
     setup = _build(scn, args.scenario)
+    if not args.quiet:
+        for line in input_warnings(setup):
+            sys.stderr.write(f"adcc: warning: {line}\n")
     name = setup.scenario.name
     out = Path(args.out) if args.out else Path("runs") / name
     _check_out(out)
@@ -179,9 +182,14 @@ def _cmd_run(args) -> int:
     if m.get("force_peak", 0.0) > 1.25 * wanted + 1.0:
         k = int(np.argmax(rec.f_n))
         first = rec.t[k] < float(rec.info.get("approach_time", 0.0)) + 0.5
+        recontact = m.get("contact_losses", 0) > 0 and m["force_peak"] == m.get(
+            "recontact_force_peak"
+        )
         cause = (
             "a hard first contact: a slower task.approach"
             if first
+            else "a re-contact after contact was lost: a gap or a wanted zero force"
+            if recontact
             else "the controller does not hold the wanted force, or the load changed"
         )
         sys.stderr.write(
@@ -202,6 +210,17 @@ def _cmd_run(args) -> int:
         f"{m['position_final_error'] * 1e3:.4g} mm, "
         f"real-time factor {m['realtime_factor']:.3g}"
     )
+    if m.get("contact_losses", 0) > 0:
+        print(
+            f"  contact lost {int(m['contact_losses'])}× for {m['contact_lost_time']:.3g} s "
+            f"({m['contact_lost_unplanned_time']:.3g} s unplanned), re-contact peak "
+            f"{m['recontact_force_peak']:.4g} N"
+        )
+    if m.get("fault_events", 0) > 0:
+        kinds = sorted({e.get("kind", "?") for e in result.events})
+        print(
+            f"  {int(m['fault_events'])} input guard events ({', '.join(kinds)}): {out}/events.json"
+        )
     if "force_residual_predicted" in m:
         print(
             f"  the paper's generator (3.33) leaves a steady force error "
@@ -254,9 +273,11 @@ def _build(scn, path):
 
 
 def _cmd_validate(args) -> int:
-    from adcc.scenario import validate_file
+    from adcc.scenario import input_warnings, validate_file
 
     setup = validate_file(args.scenario)
+    for line in input_warnings(setup):
+        sys.stderr.write(f"adcc: warning: {line}\n")
     s = setup.scenario
     print(
         f"{args.scenario}: ok ({s.name}: robot {setup.robot.name}, {setup.robot.nq} joints, "

@@ -61,6 +61,7 @@ TABLE_COLUMNS = (
     "max_torque",
     "saturation_time",
     "contact_lost_time",
+    "recontact_force_peak",
     "step_cost_us",
 )
 #: Units of the numeric columns (headers of ``comparison.md``).
@@ -69,6 +70,8 @@ UNITS = {
     "force_settling_time": "s", "position_rms_error": "m", "position_final_error": "m",
     "joint_rms_error": "rad", "force_peak": "N", "max_torque": "N·m", "saturation_time": "s",
     "contact_lost_time": "s", "wall_time": "s", "realtime_factor": "-", "step_cost_us": "µs",
+    "recontact_force_peak": "N", "contact_lost_unplanned_time": "s", "contact_losses": "-",
+    "force_final_bias": "N", "fault_events": "-",
 }  # fmt: skip
 #: The data files of a comparison folder.
 DATA_FILES = ("comparison.csv", "comparison.md")

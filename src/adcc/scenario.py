@@ -17,7 +17,7 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError, field_validator
 
 from adcc.contact import ContactModel
 from adcc.controllers import (
@@ -363,8 +363,19 @@ class EncodersSpec(_Strict):
 
     resolution: list[Annotated[float, Field(ge=0.0)]] | Annotated[float, Field(ge=0.0)] = 0.0
     noise_std: list[Annotated[float, Field(ge=0.0)]] | Annotated[float, Field(ge=0.0)] = 0.0
-    velocity: Literal["true", "differenced"] = "true"
+    #: ``true`` (a YAML boolean, or the string) or ``differenced``; stored as the string.
+    velocity: Literal["true", "differenced"] | bool = "true"
     velocity_cutoff_hz: float | None = Field(None, gt=0.0)
+
+    @field_validator("velocity", mode="before")
+    @classmethod
+    def _velocity_true(cls, value):
+        """``velocity: true`` (a YAML boolean) is the mode ``"true"``; false names no mode."""
+        if value is True:
+            return "true"
+        if value is False:
+            raise ValueError("false is not a velocity source")
+        return value
 
 
 class SensorsSpec(_Strict):
@@ -521,6 +532,7 @@ class Scenario(_Strict):
 
 #: What is valid, in words, where the type alone does not say it well (dotted field names).
 _EXPECTED = {
+    "sensors.encoders.velocity": "true (the drive reports the velocity) or differenced",
     "name": "a name: letters, digits and . _ - + = @, at most 100 characters (not a path)",
     "controller.gains.rough_inertia": "'identify', 'model', or a number > 0 or a list of "
                                       "numbers > 0, one per joint [kg·m²]",
@@ -1566,6 +1578,10 @@ def build_sensors(scn: Scenario, robot: Robot, force_sensor: ForceSensor,
     dt = 1.0 / sim.control_rate
     spec = scn.sensors
     enc = spec.encoders
+    if enc.velocity_cutoff_hz is not None and enc.velocity_cutoff_hz >= 0.5 * sim.control_rate:
+        raise ConfigError("sensors.encoders.velocity_cutoff_hz", enc.velocity_cutoff_hz,
+                          f"a cut-off below half the control rate ({0.5 * sim.control_rate:g} Hz)",
+                          hint="a filter sampled at the control rate cannot pass more")  # fmt: skip
     encoders = Encoders(n, enc.resolution, enc.noise_std, enc.velocity, enc.velocity_cutoff_hz,
                         rng=np.random.default_rng([scn.seed, 1]))  # fmt: skip
     faults = scn.faults
@@ -1609,3 +1625,55 @@ def validate_file(path: str | Path) -> RunSetup:
         raise
     except (TypeError, ValueError) as err:  # pragma: no cover - last-resort guard
         raise ConfigError("scenario", str(path), f"valid values ({err})") from None
+
+
+def input_warnings(setup: RunSetup) -> list[str]:
+    """What in a valid scenario is likely not what the user meant (one line each, field first).
+
+    * a force sensor whose bias and noise (|bias| + 3σ) reach the no-contact threshold of a
+      part that reads the force (``controller.contact_force`` of the force loops,
+      ``controller.generator.contact_force`` with unknown stiffness): a lost contact is not
+      seen, and the loop winds up into a gap (docs/controllers.md);
+    * a force dropout that runs past the end of the run;
+    * a gap (or an extent) that the planned path never crosses (a unit slip, cm for m).
+    """
+    scn = setup.scenario
+    out: list[str] = []
+    fs = scn.sensors.force
+    floor = abs(fs.bias) + 3.0 * fs.noise_std
+    readers = []
+    if "force sensor" in str(getattr(setup.controller, "model_knowledge", "")):
+        readers.append(("controller.contact_force", scn.controller.contact_force))
+    if scn.controller.stiffness == "unknown":
+        gen = scn.controller.generator or GeneratorSpec()
+        readers.append(("controller.generator.contact_force", gen.contact_force))
+    for field, threshold in readers:
+        if floor >= threshold:
+            out.append(f"sensors.force: |bias| + 3·noise_std = {floor:.3g} N reaches {field} = "
+                       f"{threshold:.3g} N: a lost contact would not be seen (raise {field} "
+                       "above the sensor's bias and noise)")  # fmt: skip
+    for k, d in enumerate(scn.faults.force_dropout):
+        if d.start + d.duration > scn.task.duration + 1e-12:
+            out.append(f"faults.force_dropout.{k}: ends at {d.start + d.duration:.4g} s, after "
+                       f"the task's {scn.task.duration:.4g} s (a duration in ms?)")  # fmt: skip
+    regions = getattr(setup.contact, "regions", None)
+    if regions is not None and (regions.gaps or regions.extent is not None):
+        from adcc.metrics import transition_info
+        from adcc.surfaces.stiffness import _region_mask
+
+        info = transition_info(setup)
+        t = np.linspace(0.0, scn.task.duration, 501)
+        ci = info["coordinate_index"]
+        full = np.zeros((t.size, 2))
+        full[:, ci] = np.atleast_2d(setup.path.compute_array(t)).reshape(t.size, -1)[:, : len(ci)]
+        for j, p in zip(ci, info["chart_period"], strict=False):
+            if p > 0.0:
+                full[:, j] = (full[:, j] + 0.5 * p) % p - 0.5 * p
+        for k, g in enumerate(regions.gaps):
+            if not _region_mask(g, full, closed=False).any():
+                out.append(f"surface.gaps.{k}: the planned path never crosses this gap "
+                           "(surface coordinates are in m)")  # fmt: skip
+        if regions.extent is not None and not _region_mask(regions.extent, full, True).any():
+            out.append("surface.extent: the planned path is never on the surface (surface "
+                       "coordinates are in m)")  # fmt: skip
+    return out

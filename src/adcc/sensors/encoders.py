@@ -74,6 +74,11 @@ def _per_joint(value, n: int, field: str, what: str) -> np.ndarray:
     return np.array(arr, dtype=float)
 
 
+#: The largest encoder step or noise accepted [rad] (5.7°): more is a unit slip (bits typed
+#: for radians), not an encoder.
+MAX_ENCODER_ERROR = 0.1
+
+
 class Encoders:
     """The joint encoders of an n-joint arm.
 
@@ -97,6 +102,13 @@ class Encoders:
                                      ">= 0 [rad]")  # fmt: skip
         self.noise_std = _per_joint(noise_std, self.n, "sensors.encoders.noise_std",
                                     ">= 0 [rad]")  # fmt: skip
+        for name, value in (("resolution", self.resolution), ("noise_std", self.noise_std)):
+            if (value > MAX_ENCODER_ERROR).any():  # a unit slip: bits, degrees, counts
+                raise ConfigError(f"sensors.encoders.{name}", value.tolist(),
+                                  f"at most {MAX_ENCODER_ERROR} rad per joint",
+                                  hint="an encoder of b bits has a step of 2π/2^b rad "
+                                  "(16 bits: 9.59e-5 rad); the value is in radians, not bits "
+                                  "or degrees")  # fmt: skip
         if velocity not in VELOCITY_MODES:
             raise ConfigError("sensors.encoders.velocity", velocity, f"one of {VELOCITY_MODES}")
         if velocity_cutoff_hz is not None:

@@ -9,7 +9,10 @@ progress can be reported between them.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import signal
+import threading
 import time
 from collections.abc import Callable
 
@@ -40,6 +43,37 @@ def prefixed_signals(part, flat) -> tuple[dict, dict]:
     sig = {f"{part.namespace}.{k}": v for k, v in part.split_signals(flat).items()}
     units = {f"{part.namespace}.{k}": part.signal_units.get(k, "") for k in part.signal_shapes()}
     return sig, units
+
+
+@contextlib.contextmanager
+def _interrupt_between_chunks():
+    """Ctrl-C (SIGINT) during the run takes effect between two chunks of the compiled loop.
+
+    A KeyboardInterrupt raised while numba's dispatcher prepares a call (it resolves the laws'
+    first-class function addresses) surfaces as an unrelated TypeError; so, in the main thread
+    and where SIGINT is not ignored, the signal only sets a flag, which the caller checks after
+    each chunk. Yields the flag (call it; ``ignored``: SIGINT is not this run's to handle).
+    """
+    hit = []
+
+    class _Flag:
+        ignored = False
+
+        def __call__(self) -> bool:
+            return bool(hit)
+
+    flag = _Flag()
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.getsignal(signal.SIGINT) if main else None
+    if not main or old in (signal.SIG_IGN, None):
+        flag.ignored = True
+        yield flag
+        return
+    signal.signal(signal.SIGINT, lambda signum, frame: hit.append(signum))
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def simulate_sampled(
@@ -74,8 +108,9 @@ def simulate_sampled(
         v_max: Joint speeds (n,) [rad/s] beyond which the run is stopped as diverged
             (default 100 rad/s: no arm moves that fast).
         progress: Called with the completed fraction between chunks.
-        chunks: Number of chunks the run is cut into for progress reports (default: 1 without
-            a progress callback, else 10). Each call of the compiled loop from Python costs
+        chunks: Number of chunks the run is cut into for progress reports and Ctrl-C
+            (default: 10; 1 without a progress callback where SIGINT is ignored or not ours,
+            e.g. in a sweep's worker). Each call of the compiled loop from Python costs
             about 0.2 ms (numba resolves the five first-class functions), so a few chunks are
             cheap and many are not.
 
@@ -110,19 +145,22 @@ def simulate_sampled(
             engine.observe_kernel.dispatcher)  # fmt: skip
     wall0 = time.perf_counter()
     done = 0
-    if chunks is None:
-        chunks = 1 if progress is None else 10
-    bounds = np.linspace(0, N, min(chunks, N) + 1).astype(int)
-    for k0, k1 in itertools.pairwise(bounds):
-        done = loop(*laws, controller.params, controller.state, reference.params,
-                    reference.state, rows, sensors.params, sensors.state, noise,
-                    engine.params, engine.state, engine.workspace, T, h, n_sub, vmax,
-                    int(k0), int(k1), rec_obs, rec_ref, rec_tau, rec_c, rec_r, rec_s,
-                    status)  # fmt: skip
-        if status[0] != 0:
-            break
-        if progress is not None:
-            progress(k1 / N)
+    with _interrupt_between_chunks() as interrupted:
+        if chunks is None:  # progress and a deferred Ctrl-C act between chunks
+            chunks = 1 if progress is None and interrupted.ignored else 10
+        bounds = np.linspace(0, N, min(chunks, N) + 1).astype(int)
+        for k0, k1 in itertools.pairwise(bounds):
+            done = loop(*laws, controller.params, controller.state, reference.params,
+                        reference.state, rows, sensors.params, sensors.state, noise,
+                        engine.params, engine.state, engine.workspace, T, h, n_sub, vmax,
+                        int(k0), int(k1), rec_obs, rec_ref, rec_tau, rec_c, rec_r, rec_s,
+                        status)  # fmt: skip
+            if interrupted():
+                raise KeyboardInterrupt
+            if status[0] != 0:
+                break
+            if progress is not None:
+                progress(k1 / N)
     wall = time.perf_counter() - wall0
     code = int(status[0])
     m = done if code else N

@@ -1,0 +1,45 @@
+"""Valid scenarios that are likely not what the user meant: ``adcc.scenario.input_warnings``."""
+
+from __future__ import annotations
+
+import pytest
+
+from adcc.scenario import build_setup, input_warnings, parse_scenario
+from conftest import SHIPPED, load_shipped, short_scenario
+
+P2U = "planar2-line-unknown-stiffness"
+
+
+def _warnings(base: str, edits: dict) -> list[str]:
+    return input_warnings(build_setup(parse_scenario(short_scenario(base, edits, 0.3))))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
+def test_no_shipped_scenario_warns(path):
+    assert input_warnings(build_setup(parse_scenario(load_shipped(path.stem)))) == []
+
+
+def test_a_biased_force_sensor_at_the_no_contact_threshold_warns():
+    """|bias| + 3σ ≥ the generator's contact_force: a lost contact would not be seen."""
+    assert _warnings(P2U, {"sensors.force.noise_std": 0.0, "sensors.force.bias": 0.1}) == []
+    (line,) = _warnings(P2U, {"sensors.force.noise_std": 0.0, "sensors.force.bias": 0.25})
+    assert line.startswith("sensors.force: ") and "controller.generator.contact_force" in line
+    assert _warnings(P2U, {"sensors.force.bias": 0.25,
+                           "controller.generator.contact_force": 1.0}) == []  # fmt: skip
+    # a force loop with known stiffness: its own threshold
+    (line,) = _warnings("planar2-line-known-stiffness", {"controller.type": "hybrid",
+                                                         "sensors.force.bias": -0.3})  # fmt: skip
+    assert "controller.contact_force = 0.2 N" in line
+
+
+def test_a_dropout_past_the_end_and_a_gap_off_the_path_warn():
+    dropout = {"faults.force_dropout": [{"start": 0.1, "duration": 200.0, "reading": "nan"}]}
+    (line,) = _warnings(P2U, dropout)
+    assert line.startswith("faults.force_dropout.0: ends at 200.1 s")
+    base = "planar2-line-known-stiffness"
+    path = short_scenario(base, duration=0.3)["task"]["path"]
+    a, b = path["start"][0], path["end"][0]
+    on = {"from": a + 0.25 * (b - a), "to": a + 0.5 * (b - a)}
+    assert _warnings(base, {"surface.gaps": [on]}) == []
+    (line,) = _warnings(base, {"surface.gaps": [on, {"from": 4.0, "to": 6.0}]})
+    assert line.startswith("surface.gaps.1: the planned path never crosses")
