@@ -221,26 +221,20 @@ def main(argv=None) -> int:
     noise_figure(enc, force, out / "practice-sensors-noise.png")
 
     gen = {"controller": {"generator": {"variant": "estimated_stiffness"}}}
+    cases = (("no fault", {}),
+             ("NaN 0.2 s", {"faults": {"force_dropout": [DROP]}}),
+             ("frozen 0.2 s", {"faults": {"force_dropout": [{**DROP, "reading": "frozen"}]}}),
+             ("NaN 1 s", {"faults": {"force_dropout": [LONG]}}),
+             ("NaN, guard off", {"faults": {"force_dropout": [DROP],
+                                            "guard": {"enabled": False}}}))  # fmt: skip
     drops = {
         "hybrid, known stiffness": {
             label: run_setup(build_setup(scenario(KNOWN, "hybrid", **upd)))
-            for label, upd in (("no fault", {}),
-                               ("NaN 0.2 s", {"faults": {"force_dropout": [DROP]}}),
-                               ("frozen 0.2 s", {"faults": {"force_dropout": [
-                                   {**DROP, "reading": "frozen"}]}}),
-                               ("NaN 1 s", {"faults": {"force_dropout": [LONG]}}),
-                               ("NaN, guard off", {"faults": {"force_dropout": [DROP],
-                                                              "guard": {"enabled": False}}}))},
+            for label, upd in cases},
         "adaptive_decentralized, unknown stiffness": {
             label: run_setup(build_setup(scenario(UNKNOWN, "adaptive_decentralized",
                                                   **merge_updates(copy.deepcopy(gen), upd))))
-            for label, upd in (("no fault", {}),
-                               ("NaN 0.2 s", {"faults": {"force_dropout": [DROP]}}),
-                               ("frozen 0.2 s", {"faults": {"force_dropout": [
-                                   {**DROP, "reading": "frozen"}]}}),
-                               ("NaN 1 s", {"faults": {"force_dropout": [LONG]}}),
-                               ("NaN, guard off", {"faults": {"force_dropout": [DROP],
-                                                              "guard": {"enabled": False}}}))},
+            for label, upd in cases},
     }  # fmt: skip
     print(f"\nForce dropout at t = {DROP['start']:g} s for {DROP['duration']:g} s\n")
     print("| controller | case | status | max abs(f_n − f_nd) in the dropout [N] | "

@@ -92,6 +92,20 @@ def wrap_difference(d: np.ndarray, period) -> np.ndarray:
     return out
 
 
+def chart_points(x_c: np.ndarray, coordinate_index, period) -> np.ndarray:
+    """Both surface coordinates (N, 2) [m] of a path given by its x_c columns (N, k), each
+    angular one wrapped into its chart's period as the kernels report it (the surface's
+    regions are tested on these)."""
+    ci = [int(i) for i in np.atleast_1d(coordinate_index)]
+    x = np.asarray(x_c, dtype=float).reshape(len(x_c), -1)
+    full = np.zeros((x.shape[0], 2))
+    full[:, ci] = x[:, : len(ci)]
+    for j, p in zip(ci, period, strict=False):
+        if p > 0.0:
+            full[:, j] = (full[:, j] + 0.5 * p) % p - 0.5 * p
+    return full
+
+
 def planned_no_contact(record: RunRecord) -> np.ndarray:
     """(N,) True where loss of contact is planned: x_cd over no surface, or no force wanted."""
     planned = record.f_nd <= NO_FORCE_SHARE * max(float(np.max(record.f_nd)), 0.0)
@@ -99,13 +113,8 @@ def planned_no_contact(record: RunRecord) -> np.ndarray:
     if regions:
         from adcc.surfaces.stiffness import _region_mask
 
-        full = np.zeros((record.t.size, 2))
         ci = record.info.get("coordinate_index", list(range(record.x_cd.shape[1])))
-        full[:, ci] = record.x_cd
-        period = record.info.get("chart_period", [0.0] * len(ci))
-        for j, p in zip(ci, period, strict=False):  # as the kernels report them
-            if p > 0.0:
-                full[:, j] = (full[:, j] + 0.5 * p) % p - 0.5 * p
+        full = chart_points(record.x_cd, ci, record.info.get("chart_period", [0.0] * len(ci)))
         if regions.get("extent") is not None:
             planned |= ~_region_mask(regions["extent"], full, closed=True)
         for g in regions.get("gaps", ()):

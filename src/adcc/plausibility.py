@@ -30,6 +30,12 @@ TORQUE_SHARE = 0.2
 CONTACT_SHARE = 0.5
 
 
+def reads_force_sensor(controller) -> bool:
+    """Whether a controller closes a loop on the measured force (its ``model_knowledge``
+    names the force sensor: ``hybrid``, ``parallel``, ``admittance``)."""
+    return "force sensor" in str(getattr(controller, "model_knowledge", ""))
+
+
 def check_plausibility(setup, record, metrics: dict) -> list[str]:
     """The reasons why a finished run is implausible (empty: plausible).
 
@@ -74,7 +80,7 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
     wanted = float(np.mean(record.f_nd[-max(1, t.size // 10) :]))
     error = float(metrics.get("force_final_error", 0.0))
     if wanted > 0.0 and error > wanted:
-        reads_force = ("force sensor" in str(getattr(setup.controller, "model_knowledge", ""))
+        reads_force = (reads_force_sensor(setup.controller)
                        or setup.scenario.controller.stiffness == "unknown")  # fmt: skip
         cause = ("the force loop could not hold it: a biased force sensor above "
                  "controller.contact_force, a hard re-contact, or gains too high for the "

@@ -30,6 +30,7 @@ from adcc.controllers import (
     round_up_inertia,
 )
 from adcc.controllers.gains import noise_dead_zone
+from adcc.controllers.task_space import CONTACT_FORCE
 from adcc.coupling import CouplingCheck, check_coupling
 from adcc.engines.base import Engine
 from adcc.engines.registry import ENGINES
@@ -308,7 +309,7 @@ class GeneratorSpec(_Strict):
     #: No-contact rule (docs/derivation.md, "the generator without contact"): a measured force
     #: at most ``contact_force`` [N] is no contact; after a loss under a wanted force the depth
     #: is held, at most search_force / k̂_f deeper than at the last contact (search_force [N]).
-    contact_force: float = Field(0.2, gt=0.0)
+    contact_force: float = Field(CONTACT_FORCE, gt=0.0)
     search_force: float = Field(1.0, ge=0.0)
 
 
@@ -338,7 +339,7 @@ class ControllerSpec(_Strict):
     #: at or below this measured normal force they hold their integrals (over a gap); set it
     #: above the force sensor's noise and bias. The generator has its own,
     #: ``controller.generator.contact_force`` (the same default).
-    contact_force: float = Field(0.2, gt=0.0, allow_inf_nan=False)
+    contact_force: float = Field(CONTACT_FORCE, gt=0.0, allow_inf_nan=False)
     gains: GainsSpec = GainsSpec()
     generator: GeneratorSpec | None = None
 
@@ -1641,8 +1642,10 @@ def input_warnings(setup: RunSetup) -> list[str]:
     out: list[str] = []
     fs = scn.sensors.force
     floor = abs(fs.bias) + 3.0 * fs.noise_std
+    from adcc.plausibility import reads_force_sensor
+
     readers = []
-    if "force sensor" in str(getattr(setup.controller, "model_knowledge", "")):
+    if reads_force_sensor(setup.controller):
         readers.append(("controller.contact_force", scn.controller.contact_force))
     if scn.controller.stiffness == "unknown":
         gen = scn.controller.generator or GeneratorSpec()
@@ -1658,17 +1661,13 @@ def input_warnings(setup: RunSetup) -> list[str]:
                        f"the task's {scn.task.duration:.4g} s (a duration in ms?)")  # fmt: skip
     regions = getattr(setup.contact, "regions", None)
     if regions is not None and (regions.gaps or regions.extent is not None):
-        from adcc.metrics import transition_info
+        from adcc.metrics import chart_points, transition_info
         from adcc.surfaces.stiffness import _region_mask
 
         info = transition_info(setup)
         t = np.linspace(0.0, scn.task.duration, 501)
-        ci = info["coordinate_index"]
-        full = np.zeros((t.size, 2))
-        full[:, ci] = np.atleast_2d(setup.path.compute_array(t)).reshape(t.size, -1)[:, : len(ci)]
-        for j, p in zip(ci, info["chart_period"], strict=False):
-            if p > 0.0:
-                full[:, j] = (full[:, j] + 0.5 * p) % p - 0.5 * p
+        full = chart_points(setup.path.compute_array(t), info["coordinate_index"],
+                            info["chart_period"])  # fmt: skip
         for k, g in enumerate(regions.gaps):
             if not _region_mask(g, full, closed=False).any():
                 out.append(f"surface.gaps.{k}: the planned path never crosses this gap "

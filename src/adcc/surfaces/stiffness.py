@@ -154,6 +154,14 @@ def constant_stiffness_params(k: float) -> np.ndarray:
     return _frozen([0.0, _check_stiffness(k)])
 
 
+def _stiffness_of(kp: np.ndarray, x_c) -> float:
+    """k_f [N/m] of the stiffness parameters ``kp`` at surface coordinates x_c (2,) [m]."""
+    xc = np.asarray(x_c, dtype=np.float64)
+    if xc.shape != (2,):
+        raise ValueError(f"expected surface coordinates of shape (2,), got shape {xc.shape}")
+    return stiffness_at(kp, xc)
+
+
 class PatchStiffness:
     """k_f(x_c): ``base`` outside a disc of surface coordinates, ``stiffness`` inside.
 
@@ -197,10 +205,7 @@ class PatchStiffness:
 
     def __call__(self, x_c) -> float:
         """k_f [N/m] at surface coordinates x_c (2,) [m]."""
-        xc = np.asarray(x_c, dtype=np.float64)
-        if xc.shape != (2,):
-            raise ValueError(f"expected surface coordinates of shape (2,), got shape {xc.shape}")
-        return stiffness_at(self._kp, xc)
+        return _stiffness_of(self._kp, x_c)
 
     def __repr__(self) -> str:
         return (
@@ -317,10 +322,7 @@ class SurfaceRegions:
 
     def __call__(self, x_c) -> float:
         """k_f [N/m] at surface coordinates x_c (2,) [m] (0 where there is no surface)."""
-        xc = np.asarray(x_c, dtype=np.float64)
-        if xc.shape != (2,):
-            raise ValueError(f"expected surface coordinates of shape (2,), got shape {xc.shape}")
-        return stiffness_at(self._kp, xc)
+        return _stiffness_of(self._kp, x_c)
 
     def __repr__(self) -> str:
         return (
