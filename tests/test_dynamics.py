@@ -34,7 +34,20 @@ def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
     rng = np.random.default_rng(seed)
     h = dynamics.create(model, fid)
     err = dict.fromkeys(
-        ("aba", "rnea", "gravity", "crba", "p", "R", "J", "pose_p", "pose_R", "log3"), 0.0
+        (
+            "aba",
+            "aba_tool_force",
+            "rnea",
+            "gravity",
+            "crba",
+            "p",
+            "R",
+            "J",
+            "pose_p",
+            "pose_R",
+            "log3",
+        ),
+        0.0,
     )
 
     def upd(key, a, b):
@@ -70,6 +83,13 @@ def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
             pose = pin.updateFramePlacement(model, data, fid)
             upd("pose_p", p, pose.translation)
             upd("pose_R", R, pose.rotation)
+
+            # ABA with the tool force as an external force = ABA under τ + J_pᵀ f, J_p from
+            # Pinocchio's frame Jacobian (an independent path: no Jacobian in the wrapper)
+            f = rng.uniform(-50.0, 50.0, 3)
+            out[:] = np.nan
+            assert dynamics.aba_tool_force(h, q, v, tau, R, f, out) == dynamics.OK
+            upd("aba_tool_force", out, pin.aba(model, data, q, v, tau + jac[:3].T @ f))
 
             # log3: the tool orientation, a random rotation and one near π
             axis = rng.normal(size=3)

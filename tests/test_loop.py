@@ -10,6 +10,7 @@ by a plain Python loop. The controller under test is only ever called through it
 from __future__ import annotations
 
 import copy
+import itertools
 from pathlib import Path
 from typing import ClassVar
 
@@ -242,6 +243,30 @@ def test_engine_observation_is_the_kinematics_and_the_surface(arm):
                                        atol=1e-9, err_msg=name)  # fmt: skip
         assert got.f_n == pytest.approx(want.f_n, abs=1e-9)
         assert got.depth == pytest.approx(want.depth, abs=1e-12)
+
+
+def test_the_pose_cache_never_serves_a_stale_pose(arm):
+    """The observation at t_k and the first RK4 stage from t_k share the tool pose at q_k (a
+    cache keyed by q). Interleaved with resets, holding torques (which overwrite the pose
+    buffer) and steps, the engine gives the numbers of a fresh engine that cached nothing."""
+    plant = PythonPlant(arm)
+    engine = copy.deepcopy(arm.engine)
+    states = list(random_states(arm, 6, seed=13))
+    for (t, q, v, tau), (_, q2, v2, _) in itertools.pairwise(states):
+        engine.reset(q, v)
+        engine.observe(t)  # the pose at q is cached
+        engine.holding_torque(q2)  # the pose buffer now holds q2's pose
+        assert engine.step(tau, 2, 5e-4, t) == 0
+        fresh = copy.deepcopy(arm.engine)
+        fresh.workspace[:] = 0.0  # nothing cached
+        fresh.reset(q, v)
+        assert fresh.step(tau, 2, 5e-4, t) == 0
+        np.testing.assert_array_equal(engine.state, fresh.state)
+        engine.reset(q2, v2)  # a new state: the cached pose (at the step's end) is not q2's
+        got, want = engine.observe(t), plant.observe(t, q2, v2)
+        for name in ("position", "force", "frame"):
+            np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=0,
+                                       atol=1e-9, err_msg=name)  # fmt: skip
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "euler"])

@@ -44,7 +44,10 @@ struct Shim {
   pin::FrameIndex fid;
   pin::Data::Matrix6x J;  // column-major work buffer of computeFrameJacobian
   Index n;
-  Shim(const pin::Model & m, pin::FrameIndex f) : model(m), data(m), fid(f), J(6, m.nv), n(m.nv) {
+  // external forces of aba_tool_force: zero except on the tool frame's parent joint
+  PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext;
+  Shim(const pin::Model & m, pin::FrameIndex f)
+      : model(m), data(m), fid(f), J(6, m.nv), n(m.nv), fext(m.njoints, pin::Force::Zero()) {
     J.setZero();  // columns outside the tool's support are never written
   }
 };
@@ -146,6 +149,28 @@ long long adcc_pin_aba(long long h, const double * q, const double * v, const do
     // fallback uses the same convention (_ABA_CONVENTION in adcc/engines/dynamics.py)
     out = pin::aba(S->model, S->data, CRef(CVec(q, n)), CRef(CVec(v, n)), CRef(CVec(tau, n)),
                    pin::Convention::WORLD);
+  })
+}
+
+// q̈ of M q̈ + C q̇ + g = τ + J_pᵀ f: ABA with the force f (world axes) [N] applied at the
+// tool frame's origin, whose orientation in the world is R (row-major, from tool_pose at the
+// same q). J_pᵀ f enters as the external spatial force (Rᵀ f, 0) of the tool frame, moved to
+// its parent joint's frame by the frame's fixed placement: no Jacobian is computed.
+long long adcc_pin_aba_tool_force(long long h, const double * q, const double * v,
+                                  const double * tau, const double * R, const double * f,
+                                  double * qdd) {
+  Shim * S = get(h);
+  if (!S) return 1;
+  ADCC_GUARD({
+    const Index n = S->n;
+    const pin::Frame & frame = S->model.frames[S->fid];
+    const Eigen::Vector3d f_local =
+        Eigen::Map<const Mat3R>(R).transpose() * Eigen::Map<const Eigen::Vector3d>(f);
+    pin::Force & fj = S->fext[frame.parentJoint];
+    fj = frame.placement.act(pin::Force(f_local, Eigen::Vector3d::Zero()));
+    Vec out(qdd, n);
+    out = pin::aba(S->model, S->data, CRef(CVec(q, n)), CRef(CVec(v, n)), CRef(CVec(tau, n)),
+                   S->fext, pin::Convention::WORLD);
   })
 }
 

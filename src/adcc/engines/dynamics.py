@@ -48,6 +48,7 @@ __all__ = [
     "FAILED",
     "OK",
     "aba",
+    "aba_tool_force",
     "backend",
     "crba",
     "create",
@@ -58,6 +59,7 @@ __all__ = [
     "log3",
     "nv",
     "pin_aba",
+    "pin_aba_tool_force",
     "pin_crba",
     "pin_gravity",
     "pin_log3",
@@ -86,6 +88,7 @@ SIGNATURES = {
     "adcc_pin_tool_kinematics": _I8(_I8, F8P, F8P, F8P, F8P),
     "adcc_pin_tool_pose": _I8(_I8, F8P, F8P, F8P),
     "adcc_pin_aba": _I8(_I8, F8P, F8P, F8P, F8P),
+    "adcc_pin_aba_tool_force": _I8(_I8, F8P, F8P, F8P, F8P, F8P, F8P),
     "adcc_pin_rnea": _I8(_I8, F8P, F8P, F8P, F8P),
     "adcc_pin_gravity": _I8(_I8, F8P, F8P),
     "adcc_pin_crba": _I8(_I8, F8P, F8P),
@@ -103,6 +106,12 @@ pin_tool_kinematics = types.ExternalFunction(
 pin_tool_pose = types.ExternalFunction("adcc_pin_tool_pose", SIGNATURES["adcc_pin_tool_pose"])
 #: ``pin_aba(h, q, v, tau, qdd)``: forward dynamics (ABA).
 pin_aba = types.ExternalFunction("adcc_pin_aba", SIGNATURES["adcc_pin_aba"])
+#: ``pin_aba_tool_force(h, q, v, tau, R, f, qdd)``: ABA with the force f (3) [N] (world axes)
+#: on the tool frame's origin, R (3×3) the tool orientation at q: q̈ under τ + J_pᵀ f without
+#: the Jacobian.
+pin_aba_tool_force = types.ExternalFunction(
+    "adcc_pin_aba_tool_force", SIGNATURES["adcc_pin_aba_tool_force"]
+)
 #: ``pin_rnea(h, q, v, a, tau)``: inverse dynamics (RNEA).
 pin_rnea = types.ExternalFunction("adcc_pin_rnea", SIGNATURES["adcc_pin_rnea"])
 #: ``pin_gravity(h, q, g)``: generalized gravity g(q).
@@ -162,6 +171,8 @@ class _ShimBackend:
         lib.adcc_pin_destroy.argtypes = [ctypes.c_longlong]
         lib.adcc_pin_nv.restype = ctypes.c_longlong
         lib.adcc_pin_nv.argtypes = [ctypes.c_longlong]
+        for name in SIGNATURES:  # a shim built from older sources lacks some: AttributeError
+            getattr(lib, name)
         self.lib = lib
         self.live: set[int] = set()
 
@@ -326,6 +337,18 @@ class _PythonBackend:
             e.model, e.data, view(q, n), view(v, n), view(tau, n), _ABA_CONVENTION
         )
 
+    def _aba_tool_force(self, h, q, v, tau, R, f, qdd):
+        e = self._entry(h)
+        n, view = e.n, self._view
+        frame = e.model.frames[e.fid]
+        f_local = view(R, 9).reshape(3, 3).T @ view(f, 3)
+        fext = pin.StdVec_Force()
+        fext.extend([pin.Force.Zero() for _ in range(e.model.njoints)])
+        fext[frame.parentJoint] = frame.placement.act(pin.Force(f_local, np.zeros(3)))
+        view(qdd, n)[:] = pin.aba(
+            e.model, e.data, view(q, n), view(v, n), view(tau, n), fext, _ABA_CONVENTION
+        )
+
     def _rnea(self, h, q, v, a, tau):
         e = self._entry(h)
         n, view = e.n, self._view
@@ -354,6 +377,7 @@ class _PythonBackend:
             "adcc_pin_tool_kinematics": (self._guard(self._tool_kinematics), 4),
             "adcc_pin_tool_pose": (self._guard(self._tool_pose), 3),
             "adcc_pin_aba": (self._guard(self._aba), 4),
+            "adcc_pin_aba_tool_force": (self._guard(self._aba_tool_force), 6),
             "adcc_pin_rnea": (self._guard(self._rnea), 4),
             "adcc_pin_gravity": (self._guard(self._gravity), 2),
             "adcc_pin_crba": (self._guard(self._crba), 2),
@@ -596,6 +620,35 @@ def aba(h, q, v, tau, qdd):
     if not (_fits(v, n) and _fits(tau, n) and _fits(qdd, n)):
         return BAD_ARGUMENTS
     return pin_aba(h, q.ctypes, v.ctypes, tau.ctypes, qdd.ctypes)
+
+
+@jit
+def aba_tool_force(h, q, v, tau, R, f, qdd):
+    """q̈ of M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f (Pinocchio's ABA, external force).
+
+    The force acts on the tool frame's origin; it enters ABA as an external force on the tool
+    frame's parent joint, so that no Jacobian is formed (same q̈ as :func:`aba` under
+    τ + J_pᵀ f, to round-off).
+
+    Args:
+        h: Handle from :func:`create`.
+        q: Joint positions (n,) [rad].
+        v: Joint velocities (n,) [rad/s].
+        tau: Joint torques (n,) [N·m].
+        R: Tool orientation at q (3, 3) (or (9,), row-major), e.g. from :func:`tool_pose`.
+        f: Force on the tool (3,) [N], world axes.
+        qdd: Output: joint accelerations (n,) [rad/s²].
+
+    Returns:
+        OK (0) or an error code.
+    """
+    n = q.size
+    code = _joints(h, q)
+    if code != OK:
+        return code
+    if not (_fits(v, n) and _fits(tau, n) and _fits(R, 9) and _fits(f, 3) and _fits(qdd, n)):
+        return BAD_ARGUMENTS
+    return pin_aba_tool_force(h, q.ctypes, v.ctypes, tau.ctypes, R.ctypes, f.ctypes, qdd.ctypes)
 
 
 @jit

@@ -33,8 +33,13 @@ Parameters ``p``::
 
 State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
 
-Workspace ``w``: p (3), R (9), J (6n), f (3), x_c (2), τ_total (n), τ_applied (n), then the
-integrator's 9n.
+Workspace ``w``: p (3), R (9), J (6n), f (3), x_c (2), τ_total (n), τ_applied (n), the pose
+cache (1 + n: a flag, then the q at which p and R were computed), then the integrator's 9n.
+
+Per RK4 stage the engine computes the tool pose (forward kinematics), the contact force f at
+it, and q̈ by ABA with f as an external force on the tool frame (``pin_aba_tool_force``):
+J_pᵀ f without the frame Jacobian. The observation at t_k and the first stage of the step
+from t_k evaluate the pose at the same q_k; the pose cache lets the stage reuse it.
 """
 
 from __future__ import annotations
@@ -48,7 +53,13 @@ from adcc._jit import inline, jit, kernel
 from adcc.contact import ContactModel, contact_force
 from adcc.engines import dynamics
 from adcc.engines.base import Engine
-from adcc.engines.dynamics import pin_aba, pin_rnea, pin_tool_kinematics, pin_tool_pose
+from adcc.engines.dynamics import (
+    pin_aba,
+    pin_aba_tool_force,
+    pin_rnea,
+    pin_tool_kinematics,
+    pin_tool_pose,
+)
 from adcc.exceptions import ConfigError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
 from adcc.sim.disturbance import (
@@ -112,6 +123,42 @@ def _tail_at(n):
 
 
 @inline
+def _cache_at(n):
+    """Offset of the pose cache in the workspace: [flag (1: valid), q (n)]."""
+    return 17 + 8 * n
+
+
+@inline
+def _integrator_at(n):
+    """Offset of the integrator's workspace."""
+    return 18 + 9 * n
+
+
+@inline
+def _tool_pose_cached(h, q, w, n):
+    """The tool pose at q into w[0:3] (p [m]) and w[3:12] (R, row-major).
+
+    Skips the forward kinematics when the workspace already holds the pose at exactly this q
+    (the observation at t_k and the first RK4 stage from t_k). Every handle of the engine (the
+    payload changes) has the same kinematics, so the pose does not depend on which one.
+    """
+    c = _cache_at(n)
+    if w[c] == 1.0:
+        same = True
+        for i in range(n):
+            if w[c + 1 + i] != q[i]:
+                same = False
+                break
+        if same:
+            return 0
+    code = pin_tool_pose(h, q.ctypes, w[0:3].ctypes, w[3:12].ctypes)
+    for i in range(n):
+        w[c + 1 + i] = q[i]
+    w[c] = 1.0 if code == 0 else 0.0
+    return code
+
+
+@inline
 def _handle(p):
     return p[1:2].view(np.int64)[0]
 
@@ -147,19 +194,21 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
     n = int(p[0])
     h = _dynamics_handle(p, t)
     pos = w[0:3]
-    jac = w[12 : 12 + 6 * n]
     f = w[12 + 6 * n : 15 + 6 * n]
     xc = w[15 + 6 * n : 17 + 6 * n]
     tt = w[17 + 6 * n : 17 + 7 * n]
-    code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
+    code = _tool_pose_cached(h, q, w, n)
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
     dp = p[_D : _tmax_at(n)]
     fp = p[_friction_at(n) : _lambda_at(n)]
     for i in range(n):
-        jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
         d = compute_disturbance(dp, n, t, q, v, i) + compute_friction(fp, n, v, i)
-        tt[i] = tau[i] + jtf + d
-    return code | pin_aba(h, q.ctypes, v.ctypes, tt.ctypes, qdd.ctypes)
+        tt[i] = tau[i] + d
+    if f[0] == 0.0 and f[1] == 0.0 and f[2] == 0.0:  # no contact
+        return code | pin_aba(h, q.ctypes, v.ctypes, tt.ctypes, qdd.ctypes)
+    # J_pᵀ f as ABA's external force on the tool (no Jacobian)
+    return code | pin_aba_tool_force(h, q.ctypes, v.ctypes, tt.ctypes, w[3:12].ctypes,
+                                     f.ctypes, qdd.ctypes)  # fmt: skip
 
 
 @inline
@@ -192,7 +241,7 @@ def pin_engine_step(p, x, w, tau, t, h, n_sub):
     docstring); m = 1 without friction.
     """
     n = int(p[0])
-    iw = w[17 + 8 * n :]
+    iw = w[_integrator_at(n) :]
     q = x[:n]
     v = x[n : 2 * n]
     applied = x[2 * n : 3 * n]
@@ -227,8 +276,10 @@ def pin_engine_observe(p, x, w, t, obs):
     for i in range(2 * n):
         obs[1 + i] = x[i]
     pos = obs[obs_position(n) : obs_position(n) + 3]
-    if pin_tool_pose(h, x[:n].ctypes, pos.ctypes, w[3:12].ctypes) != 0:
+    if _tool_pose_cached(h, x[:n], w, n) != 0:
         return 8
+    for i in range(3):
+        pos[i] = w[i]
     f = obs[obs_force(n) : obs_force(n) + 3]
     xc = obs[obs_xc(n) : obs_xc(n) + 2]
     depth = contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
@@ -273,6 +324,7 @@ def _holding_torque(p, q, w, out):
     f = w[12 + 6 * n : 15 + 6 * n]
     xc = w[15 + 6 * n : 17 + 6 * n]
     code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
+    w[_cache_at(n)] = 0.0  # p, R overwritten: the pose cache no longer says where they are
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
     code |= pin_rnea(h, q.ctypes, zero.ctypes, zero.ctypes, out.ctypes)
     dp = p[_D : _tmax_at(n)]
@@ -345,7 +397,7 @@ class PinocchioEngine(Engine):
                             self.torque_rate_limit, self.friction.kernel_params(), [0.0],
                             tail]), dtype=np.float64,
         )  # fmt: skip
-        self.workspace = np.zeros(17 + 8 * self.n + workspace_size(self.n))
+        self.workspace = np.zeros(_integrator_at(self.n) + workspace_size(self.n))
         self.reset(robot.q_rest)
 
     def __deepcopy__(self, memo):

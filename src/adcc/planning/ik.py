@@ -81,10 +81,11 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, m
              damping, null_gain):  # fmt: skip
     """Newton / damped least squares on the task error, warm-started at q (updated in place).
 
-    Δq = J⁺ e (+ (I − J⁺J) k_null (q_rest − q) for redundant arms), with a trust region of
-    0.5 rad per iteration. A redundant arm's iterate is kept inside the joint limits
-    [lower, upper] (n,) [rad] (its null space can find a feasible solution); a non-redundant
-    arm's solution is unique on its branch, and the caller reports a limit it violates.
+    Δq = J⁺ e (+ (I − J⁺J) k_null (q_rest − q) for redundant arms), J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹
+    applied as one linear solve per term (no explicit inverse), with a trust region of 0.5 rad
+    per iteration. A redundant arm's iterate is kept inside the joint limits [lower, upper]
+    (n,) [rad] (its null space can find a feasible solution); a non-redundant arm's solution is
+    unique on its branch, and the caller reports a limit it violates.
 
     Returns:
         (status, final task-error norm, smallest singular value of the task Jacobian).
@@ -97,11 +98,13 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, m
     for _ in range(max_iterations):
         if compute_task_error(h, rows, q, p_d, R_d, err, J) != 0:
             return IK_FAILED, enorm, 0.0
-        Jp = damped_pseudo_inverse(J, damping * damping)
-        dq = Jp @ err
+        A = J @ J.T
+        for i in range(m):
+            A[i, i] += damping * damping
+        dq = J.T @ np.linalg.solve(A, err)
         if redundant:
-            N = np.eye(n) - Jp @ J
-            dq += N @ (null_gain * (q_rest - q))
+            z = null_gain * (q_rest - q)
+            dq += z - J.T @ np.linalg.solve(A, J @ z)
         enorm = np.sqrt(np.sum(err * err))
         if enorm < tolerance and (not redundant or np.sqrt(np.sum(dq * dq)) < 1e3 * tolerance):
             ev = np.linalg.eigvalsh(J @ J.T)  # σ² of J, ascending
@@ -118,7 +121,12 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, m
 
 @jit
 def ik_velocity(h, rows, q, twist, out):
-    """q̇_d = J_x⁺(q) ẋ_d (minimum norm, least squares) into out (n,) [rad/s]."""
+    """q̇_d = J_x⁺(q) ẋ_d = J_xᵀ(J_x J_xᵀ)⁻¹ ẋ_d (minimum norm) into out (n,) [rad/s].
+
+    J_x must have full row rank (the planners check its smallest singular value first); the
+    one linear solve gives lstsq's minimum-norm solution to round-off at a fraction of its
+    cost.
+    """
     n = q.size
     p = np.empty(3)
     R = np.empty((3, 3))
@@ -131,7 +139,7 @@ def ik_velocity(h, rows, q, twist, out):
         b[a] = twist[rows[a]]
         for j in range(n):
             J[a, j] = J6[rows[a], j]
-    x = np.linalg.lstsq(J, b)[0]
+    x = J.T @ np.linalg.solve(J @ J.T, b)
     for j in range(n):
         out[j] = x[j]
     return code
@@ -247,6 +255,8 @@ class InverseKinematics:
 
     def compute_velocity(self, q, twist) -> np.ndarray:
         """q̇_d = J_x⁺(q_d) ẋ_d (n,) [rad/s] from the desired tool twist (6,) [m/s, rad/s].
+
+        J_x(q_d) must have full row rank (see :func:`ik_velocity`).
 
         For redundant arms this is the minimum-norm rate; the planner adds the null-space
         drift of q_d(t) (:func:`adcc.planning.known_stiffness.add_null_space_rates`).

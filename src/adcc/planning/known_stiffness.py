@@ -34,7 +34,7 @@ PLAN_OK, PLAN_UNREACHABLE, PLAN_SINGULAR, PLAN_LIMITS, PLAN_JUMP, PLAN_AXIS = ra
 
 
 @jit
-def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q_start,
+def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q_start, dt,
                  q_rest, redundant, lower, upper, tolerance, max_iterations, damping, null_gain,
                  min_singular_value, q_out, v_out, depth_out, p_out, info):  # fmt: skip
     """(3.1)–(3.2) at every planning sample: δ*_d = f_nd / k_f, the tool target, IK, q̇_d.
@@ -46,7 +46,10 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
         f_nd, f_dot: (N,) wanted force [N] and its rate [N/s].
         offset, offset_dot: (N,) a depth offset [m] and its rate [m/s] added to δ*_d (the
             approach from above the surface; zeros without one).
-        q_start: IK guess for the first sample; later samples start from the previous one.
+        q_start: IK guess for the first sample; later samples start from the previous one
+            moved along its rate, q_d,k−1 + q̇_d,k−1 dt (a first-order predictor: one Newton
+            iteration fewer; the solution is the same).
+        dt: Planning period [s].
         q_rest, redundant, lower, upper, tolerance, max_iterations, damping, null_gain,
         min_singular_value: As in :class:`InverseKinematics`.
         q_out, v_out: (N, n) outputs q_d, q̇_d. depth_out: (N,) δ*_d. p_out: (N, 3) p_d.
@@ -60,6 +63,9 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
     R = np.empty((3, 3))
     tw = np.empty(6)
     for k in range(N):
+        if k > 0:
+            for j in range(n):
+                q[j] += v_out[k - 1, j] * dt
         kf = stiffness_at(kp, xc[k])
         dd = f_nd[k] / kf + offset[k]
         dd_dot = f_dot[k] / kf + offset_dot[k]
@@ -224,7 +230,7 @@ class KnownStiffnessPlanner:
         kp = without_regions(self.contact.kernel_params()[1])  # the plan ignores gaps
         plan_samples(ik.handle, ik.rows, self.target.kernel_params(), kp, full, full_dot, f_nd,
                      f_dot, offset, offset_dot, np.ascontiguousarray(self.q_start, dtype=float),
-                     ik.q_rest,
+                     1.0 / self.rate, ik.q_rest,
                      ik.redundant, np.ascontiguousarray(r.lower), np.ascontiguousarray(r.upper),
                      ik.tolerance, ik.max_iterations, ik.damping, ik.null_gain,
                      ik.min_singular_value, q_d, v_d, depth, p_d, info)  # fmt: skip
