@@ -6,6 +6,12 @@ controller (known and unknown stiffness) and the plain joint PD, against the tar
 issue "One loop for every controller" (UR5 >= 140x for known and unknown stiffness and for
 pd, planar2 >= 400x, on one core).
 
+Beside each case, in the same run, the ``floor``: the real-time factor of the Pinocchio calls
+that the engine makes per control step, alone (RK4: four ABA with the contact force as an
+external force, three tool poses; the fourth pose is shared with the observation), in a
+compiled loop on the same arm and posture. No loop that makes these calls can be faster; a
+target above the floor cannot be met on this machine.
+
 Usage: python benchmarks/bench_sampled.py [--duration 10] [--repeat 1]
 """
 
@@ -17,8 +23,14 @@ import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
 
+import time
+
+import numpy as np
 from _util import load_with
 
+from adcc._jit import jit
+from adcc.engines import dynamics
+from adcc.engines.dynamics import pin_aba_tool_force, pin_tool_pose
 from adcc.run import run_setup
 from adcc.scenario import build_setup
 
@@ -30,12 +42,50 @@ CASES = {
 }
 
 
+@jit
+def _pinocchio_calls(h, q, v, tau, f, steps):
+    """What the engine asks Pinocchio per RK4 control step, ``steps`` times (the raw shim
+    calls, as the engine makes them: no argument checks)."""
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    qdd = np.empty(q.size)
+    rc = 0
+    for _ in range(steps):
+        for stage in range(4):
+            q[0] += 1e-12  # not a constant: nothing can be hoisted
+            if stage > 0:
+                rc |= pin_tool_pose(h, q.ctypes, p.ctypes, R.ctypes)
+            rc |= pin_aba_tool_force(h, q.ctypes, v.ctypes, tau.ctypes, R.ctypes, f.ctypes,
+                                     qdd.ctypes)  # fmt: skip
+    return rc
+
+
+def floor_rtf(setup, duration: float, repeat: int = 5) -> float:
+    """Real-time factor of the engine's Pinocchio calls alone over ``duration`` at 1 kHz."""
+    robot = setup.robot
+    handle = dynamics.Handle(robot.model, int(robot.tool_frame_id))
+    q = np.array(setup.q0, dtype=float)
+    v = np.full(robot.nq, 0.1)
+    tau = np.zeros(robot.nq)
+    f = np.array([0.5, -0.3, 10.0])  # [N] in contact
+    steps = round(duration * 1000.0)
+    _pinocchio_calls(handle.value, q, v, tau, f, 10)  # compile or load
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        rc = _pinocchio_calls(handle.value, q, v, tau, f, steps)
+        best = min(best, time.perf_counter() - t0)
+        assert rc == 0, dynamics.last_error()
+    return duration / best
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
     ap.add_argument("--repeat", type=int, default=1, help="runs per robot (best is kept)")
     args = ap.parse_args(argv)
-    print(f"{'case':12s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>8s} {'target':>7s}  contact")
+    print(f"{'case':12s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>8s} {'floor':>7s} "
+          f"{'target':>7s}  contact")  # fmt: skip
     for robot, (scn_name, extra, target) in CASES.items():
         scn = load_with(
             scn_name,
@@ -44,7 +94,8 @@ def main(argv=None) -> int:
                         "integrator": "rk4"},
             **extra,
         )  # fmt: skip
-        run_setup(build_setup(scn))  # warm-up: compile or load the cached loop
+        setup = build_setup(scn)
+        run_setup(setup)  # warm-up: compile or load the cached loop
         best = None
         for _ in range(args.repeat):
             res = run_setup(build_setup(scn))
@@ -52,9 +103,12 @@ def main(argv=None) -> int:
             best = wall if best is None else min(best, wall)
         in_contact = bool((res.record.delta > 0).all())
         rtf = args.duration / best
+        floor = floor_rtf(setup, args.duration)
         flag = "ok" if rtf >= target else "BELOW TARGET"
-        print(f"{robot:12s} {args.duration:8.1f} {best:9.3f} {rtf:8.1f} {target:7.0f}x  "
-              f"{'yes' if in_contact else 'no'}  {flag}")  # fmt: skip
+        if floor < target:
+            flag += " (target above the floor)"
+        print(f"{robot:12s} {args.duration:8.1f} {best:9.3f} {rtf:8.1f} {floor:7.1f} "
+              f"{target:7.0f}x  {'yes' if in_contact else 'no'}  {flag}")  # fmt: skip
     return 0
 
 

@@ -9,8 +9,11 @@ servo, known stiffness) with random payload, stiffness and disturbance.
    planning and checks; ``wall_time``: the simulation loop) and, in this process on a few
    points, the share of the planner itself (``KnownStiffnessPlanner.compute_reference``,
    timed by wrapping it here; the planner's code is not changed).
-3. A Dask LocalCluster with 1 and with 2 workers over ``--dask-runs`` draws (speed-up), each
-   cluster started and its workers warmed before the clock starts.
+3. The floor: 1,000 times the Pinocchio calls of one run's loop alone (``floor_rtf`` of
+   ``bench_sampled.py``), shared by the workers with a perfect speed-up: no sweep of these runs
+   that simulates with RK4 at 1 kHz on this machine can be faster.
+4. A Dask LocalCluster with 1 and with 2 workers over ``--dask-runs`` draws (speed-up), each
+   cluster started and its workers warmed before the clock starts (``--dask-runs 0``: skipped).
 
 The compiled laws are loaded from the disk cache (warmed first). Usage:
 python benchmarks/bench_sweep.py [--runs 1000] [--dask-runs 100] [--profile-points 10]
@@ -53,14 +56,16 @@ def write_sweep(folder: Path, runs: int, seed: int = 0) -> Path:
     return path
 
 
-def warm_cache(sweep: Path) -> None:
-    """Compile (or load) the laws once, in this process, on the first point."""
+def warm_cache(sweep: Path):
+    """Compile (or load) the laws once, in this process, on the first point; its setup."""
     from adcc.run import run_setup
     from adcc.scenario import build_setup, parse_scenario
     from adcc.sweep import expand, load_sweep
 
     run = expand(load_sweep(sweep))[0]
-    run_setup(build_setup(parse_scenario(run.scenario)))
+    setup = build_setup(parse_scenario(run.scenario))
+    run_setup(setup)
+    return setup
 
 
 def time_cli(sweep: Path, out: Path, extra: list[str]) -> float:
@@ -122,7 +127,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         sweep = write_sweep(tmp, args.runs)
-        warm_cache(sweep)
+        first = warm_cache(sweep)
         print(f"UR5, {DURATION:g} s at 1 kHz, known stiffness; draws: "
               + ", ".join(f"{k} {v}" for k, v in DRAWS.items()))  # fmt: skip
         load = os.getloadavg()[0]
@@ -167,7 +172,15 @@ def main(argv=None) -> int:
         print(f"  in one process, {args.profile_points} points (median): build_setup "
               f"{bt * 1e3:.0f} ms, of which planning (compute_reference) {pt * 1e3:.0f} ms; "
               f"run_setup {st * 1e3:.0f} ms (loop, metrics, plausibility)")  # fmt: skip
-        # 3. Dask LocalCluster, 1 and 2 workers (started and warmed before the clock starts)
+        # 3. the floor: the loop's Pinocchio calls alone, perfectly shared by the workers
+        from bench_sampled import floor_rtf
+
+        floor = 1000 * DURATION / floor_rtf(first, DURATION) / workers
+        print(f"  floor: the Pinocchio calls of 1,000 loops alone on {workers} workers (perfect "
+              f"speed-up) take {floor:.0f} s (target {TARGET:g} s)")  # fmt: skip
+        if args.dask_runs <= 0:
+            return 0
+        # 4. Dask LocalCluster, 1 and 2 workers (started and warmed before the clock starts)
         (tmp / "dask").mkdir()
         dspec = load_sweep(write_sweep(tmp / "dask", args.dask_runs))
         druns = expand(dspec)

@@ -245,6 +245,24 @@ def test_engine_observation_is_the_kinematics_and_the_surface(arm):
         assert got.depth == pytest.approx(want.depth, abs=1e-12)
 
 
+def test_compiled_rollout_is_the_step_law(arm):
+    """PinocchioEngine.rollout (one compiled call: the drives' pulse tests) records what
+    period-by-period steps from Python give (the base Engine.rollout), bit for bit, and leaves
+    the engine in the same state."""
+    from adcc.engines.base import Engine
+
+    engine = copy.deepcopy(arm.engine)
+    tau = engine.holding_torque(arm.q0) + 0.3
+    engine.reset(arm.q0)
+    fast = engine.rollout(tau, 25, 1e-3, t=0.2)
+    end = engine.state.copy()
+    engine.reset(arm.q0)
+    slow = Engine.rollout(engine, tau, 25, 1e-3, t=0.2)
+    np.testing.assert_array_equal(fast, slow)
+    np.testing.assert_array_equal(engine.state, end)
+    assert np.abs(fast[-1] - arm.q0).max() > 1e-6  # the arm moved
+
+
 def test_the_pose_cache_never_serves_a_stale_pose(arm):
     """The observation at t_k and the first RK4 stage from t_k share the tool pose at q_k (a
     cache keyed by q). Interleaved with resets, holding torques (which overwrite the pose

@@ -124,10 +124,7 @@ def _fit_late_acceleration(t: np.ndarray, q: np.ndarray, q_start: float) -> floa
 def _pulse(engine, q0, tau, joint: int, steps: int, period: float, cubic: bool) -> float:
     """Hold τ from rest at q0 for ``steps`` periods; the fitted acceleration of ``joint``."""
     engine.reset(q0)
-    q = np.empty(steps)
-    for k in range(steps):
-        engine.step(tau, 1, period, k * period)
-        q[k] = engine.q[joint]
+    q = engine.rollout(tau, steps, period)[:, joint]
     t = np.arange(1, steps + 1) * period
     fit = _fit_late_acceleration if cubic else _fit_acceleration
     return fit(t, q, q0[joint])

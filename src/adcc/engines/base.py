@@ -16,6 +16,7 @@ from typing import ClassVar
 import numpy as np
 
 from adcc._jit import Kernel
+from adcc.exceptions import ModelError
 from adcc.types import Observation, observation_size, unpack_observation
 
 
@@ -79,6 +80,24 @@ class Engine(ABC):
         tau = np.ascontiguousarray(tau, dtype=np.float64)
         return int(self.step_kernel(self.params, self.state, self.workspace, tau, float(t),
                                     float(h), int(n_substeps)))  # fmt: skip
+
+    def rollout(self, tau, steps: int, h: float, t: float = 0.0) -> np.ndarray:
+        """``steps`` periods of h [s] from time t [s] under the held τ [N·m], one physics step
+        per period; the joint positions after each, (steps, n) [rad].
+
+        What a drive records during a pulse test (:mod:`adcc.controllers.identification`).
+        Engines may override it with one compiled call.
+
+        Raises:
+            ModelError: the engine failed.
+        """
+        out = np.zeros((int(steps), self.n))
+        for k in range(int(steps)):
+            code = self.step(tau, 1, h, t + k * h)
+            if code != 0:
+                raise ModelError(f"{type(self).__name__} failed during a rollout (code {code})")
+            out[k] = self.state[: self.n]
+        return out
 
     def observe(self, t: float = 0.0) -> Observation:
         """The true :class:`Observation` at the current state (time t [s])."""

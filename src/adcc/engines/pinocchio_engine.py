@@ -60,7 +60,7 @@ from adcc.engines.dynamics import (
     pin_tool_kinematics,
     pin_tool_pose,
 )
-from adcc.exceptions import ConfigError
+from adcc.exceptions import ConfigError, ModelError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
 from adcc.sim.disturbance import (
     FRICTION_PER_JOINT,
@@ -233,9 +233,9 @@ def apply_actuator_limits(p, tau, previous, period, out):
         out[i] = min(max(u, -tmax[i]), tmax[i])
 
 
-@kernel(ENGINE_STEP)
-def pin_engine_step(p, x, w, tau, t, h, n_sub):
-    """Integrate the plant over n_sub steps of h under the held τ (signature ENGINE_STEP).
+@inline
+def engine_step(p, x, w, tau, t, h, n_sub):
+    """Integrate the plant over n_sub steps of h under the held τ; 0, or 8 (Pinocchio failed).
 
     Each step of h is split into m = ⌈h λ_f⌉ equal steps where the friction is stiff (module
     docstring); m = 1 without friction.
@@ -264,6 +264,25 @@ def pin_engine_step(p, x, w, tau, t, h, n_sub):
             if pin_acceleration(p, q, v, tau, tk, w, a) != 0:
                 return 8
             euler_finish(h, q, v, a)
+    return 0
+
+
+@kernel(ENGINE_STEP)
+def pin_engine_step(p, x, w, tau, t, h, n_sub):
+    """:func:`engine_step` as the loop's compiled law (signature ENGINE_STEP)."""
+    return engine_step(p, x, w, tau, t, h, n_sub)
+
+
+@jit
+def _rollout(p, x, w, tau, t, h, steps, out):
+    """``steps`` periods of h from t under the held τ; q after each into out (steps, n)."""
+    n = out.shape[1]
+    for k in range(steps):
+        code = engine_step(p, x, w, tau, t + k * h, h, 1)
+        if code != 0:
+            return code
+        for i in range(n):
+            out[k, i] = x[i]
     return 0
 
 
@@ -438,6 +457,16 @@ class PinocchioEngine(Engine):
         prev = np.zeros(self.n) if previous is None else np.asarray(previous, dtype=float)
         _applied(self.params, np.ascontiguousarray(tau, dtype=float),
                  np.ascontiguousarray(prev), float(period), out)  # fmt: skip
+        return out
+
+    def rollout(self, tau, steps: int, h: float, t: float = 0.0) -> np.ndarray:
+        """:meth:`Engine.rollout` in one compiled call (the same step law, the same numbers)."""
+        out = np.zeros((int(steps), self.n))
+        code = _rollout(self.params, self.state, self.workspace,
+                        np.ascontiguousarray(tau, dtype=np.float64), float(t), float(h),
+                        int(steps), out)  # fmt: skip
+        if code != 0:
+            raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
         return out
 
     def acceleration(self, t: float, q, qdot, tau) -> np.ndarray:

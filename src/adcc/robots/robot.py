@@ -217,6 +217,7 @@ class Robot:
 
         # Preallocated work buffer of the hot path (generalized force of f_tool).
         self._tau_buf = np.zeros(n)
+        self._strict_lower = np.tril_indices(n, -1)
 
     def __repr__(self) -> str:
         return (
@@ -236,10 +237,12 @@ class Robot:
             (n, n) symmetric positive definite ``M(q)`` [kg·m²].
         """
         q = np.asarray(q, dtype=np.float64)
-        m = pin.crba(self.model, self.data, q)
-        # crba only fills the upper triangle: mirror it.
-        upper = np.triu(m)
-        return upper + np.triu(m, 1).T
+        m = np.array(pin.crba(self.model, self.data, q))
+        # crba only fills the upper triangle: mirror it (precomputed indices: np.triu costs
+        # more than the CRBA itself)
+        lower = self._strict_lower
+        m[lower] = m.T[lower]
+        return m
 
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """Coriolis/centrifugal matrix with ``Ṁ − 2C`` skew-symmetric.
