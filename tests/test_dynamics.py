@@ -231,3 +231,37 @@ def test_numba_caller_is_cached_and_runs_on_both_backends(tmp_path):
     assert first["misses"] >= 1 and first["hits"] == 0
     assert second["backend"] == "python" and second["hits"] >= 1 and second["misses"] == 0
     np.testing.assert_allclose(second["qdd"], first["qdd"], rtol=0, atol=TOL)
+
+
+@pytest.mark.skipif(dynamics.backend() != "shim", reason="the shim is not in use")
+def test_shim_reads_the_binary_and_the_text_serialization_alike():
+    """Handles are made from Pinocchio's binary serialization (the text one is the fallback):
+    both give the same numbers bit for bit, and a truncated buffer is refused, not read."""
+    robot = load_robot("panda", payload=0.4)
+    lib = dynamics._BACKEND.lib
+    stream = pin.serialization.StreamBuffer()
+    robot.model.saveToBinary(stream)
+    binary = bytes(stream.tobytes())
+    text = robot.model.saveToString().encode()
+    fid = robot.tool_frame_id
+    handles = [lib.adcc_pin_create_binary(binary, len(binary), fid),
+               lib.adcc_pin_create(text, len(text), fid)]  # fmt: skip
+    assert all(handles)
+    try:
+        rng = np.random.default_rng(3)
+        q, v, tau = rng.uniform(-1.0, 1.0, (3, robot.nq))
+        out = []
+        for h in handles:
+            a, M = np.zeros(robot.nq), np.zeros((robot.nq, robot.nq))
+            assert lib.adcc_pin_nv(h) == robot.nq
+            assert dynamics.aba(h, q, v, tau, a) == dynamics.OK
+            assert dynamics.crba(h, q, M) == dynamics.OK
+            out.append((a, M))
+        np.testing.assert_array_equal(out[0][0], out[1][0])
+        np.testing.assert_array_equal(out[0][1], out[1][1])
+        np.testing.assert_array_equal(out[0][1], robot.mass_matrix(q))  # the payload is in
+    finally:
+        for h in handles:
+            lib.adcc_pin_destroy(h)
+    assert lib.adcc_pin_create_binary(binary[: len(binary) // 2], len(binary) // 2, fid) == 0
+    assert dynamics.last_error()

@@ -165,8 +165,9 @@ class _ShimBackend:
         self.built_for = lib.adcc_pin_version().decode()
         lib.adcc_pin_last_error.restype = ctypes.c_char_p
         lib.adcc_pin_last_error.argtypes = []
-        lib.adcc_pin_create.restype = ctypes.c_longlong
-        lib.adcc_pin_create.argtypes = [ctypes.c_char_p, ctypes.c_longlong, ctypes.c_longlong]
+        for create in (lib.adcc_pin_create, lib.adcc_pin_create_binary):
+            create.restype = ctypes.c_longlong
+            create.argtypes = [ctypes.c_char_p, ctypes.c_longlong, ctypes.c_longlong]
         lib.adcc_pin_destroy.restype = None
         lib.adcc_pin_destroy.argtypes = [ctypes.c_longlong]
         lib.adcc_pin_nv.restype = ctypes.c_longlong
@@ -180,8 +181,15 @@ class _ShimBackend:
         llvm.load_library_permanently(self.path)
 
     def create(self, model: pin.Model, tool_frame_id: int) -> int:
-        buf = model.saveToString().encode()
-        h = int(self.lib.adcc_pin_create(buf, len(buf), tool_frame_id))
+        """A handle on a copy of the model, passed in Pinocchio's binary serialization (ten
+        times faster to write and read than the text one, which is the fallback)."""
+        stream = pin.serialization.StreamBuffer()
+        model.saveToBinary(stream)
+        buf = bytes(stream.tobytes())
+        h = int(self.lib.adcc_pin_create_binary(buf, len(buf), tool_frame_id))
+        if not h:
+            buf = model.saveToString().encode()
+            h = int(self.lib.adcc_pin_create(buf, len(buf), tool_frame_id))
         if not h:
             raise ModelError(f"Pinocchio shim: {self.last_error()}")
         self.live.add(h)
