@@ -29,11 +29,15 @@ class Part:
         return int(sum(math.prod(s) for s in self.signal_shapes().values()))
 
     def split_signals(self, flat: np.ndarray) -> dict[str, np.ndarray]:
-        """Named signals from flat rows: (…, size) → {name: (…, *shape)}."""
+        """Named signals from flat rows: (…, size) → {name: (…, *shape)}.
+
+        The signals are views into ``flat`` (no copy: the loop's records are several MB and
+        nothing else holds them); pass a copy if ``flat`` is reused.
+        """
         out, k = {}, 0
         lead = flat.shape[:-1]
         for key, shape in self.signal_shapes().items():
             m = math.prod(shape)
-            out[key] = flat[..., k : k + m].reshape(lead + tuple(shape)).copy()
+            out[key] = flat[..., k : k + m].reshape(lead + tuple(shape))
             k += m
         return out

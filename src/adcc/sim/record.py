@@ -104,14 +104,16 @@ def build_record(t, obs, ref, tau, tau_applied, n, coordinate_index, signals, un
     ci = np.asarray(coordinate_index)
     o = observation_fields(n)
     xc = np.arange(o["x_c"].start, o["x_c"].stop)[ci]
+    # views into the loop's records where a slice gives one (the records are fresh per run
+    # and nothing else holds them: a copy would cost more than the metrics)
     return RunRecord(
-        t=t, q=obs[:, o["q"]].copy(), qdot=obs[:, o["qdot"]].copy(),
-        q_d=ref[:, :n].copy(), qdot_d=ref[:, n : 2 * n].copy(), tau=tau.copy(),
-        tau_applied=np.asarray(tau_applied, dtype=float).reshape(tau.shape).copy(),
-        f_n=obs[:, o["f_n"]].copy(), f_nd=ref[:, 2 * n + 2].copy(),
-        delta=obs[:, o["depth"]].copy(), x_c=obs[:, xc].copy(),
-        x_cd=ref[:, 2 * n + ci].copy(), contact_force=obs[:, o["force"]].copy(),
-        position=obs[:, o["position"]].copy(), depth_d=ref[:, 2 * n + 3].copy(),
+        t=t, q=obs[:, o["q"]], qdot=obs[:, o["qdot"]],
+        q_d=ref[:, :n], qdot_d=ref[:, n : 2 * n], tau=tau,
+        tau_applied=np.asarray(tau_applied, dtype=float).reshape(tau.shape),
+        f_n=obs[:, o["f_n"]], f_nd=ref[:, 2 * n + 2],
+        delta=obs[:, o["depth"]], x_c=obs[:, xc],
+        x_cd=ref[:, 2 * n + ci], contact_force=obs[:, o["force"]],
+        position=obs[:, o["position"]], depth_d=ref[:, 2 * n + 3],
         signals=signals, units=units, info=info, status=status, reason=reason,
         stop_time=stop_time,
     )  # fmt: skip
