@@ -8,9 +8,9 @@ pd, planar2 >= 400x, on one core).
 
 Beside each case, in the same run, the ``floor``: the real-time factor of the Pinocchio calls
 that the engine makes per control step, alone (RK4: four ABA with the contact force as an
-external force, three tool poses; the fourth pose is shared with the observation), in a
-compiled loop on the same arm and posture. No loop that makes these calls can be faster; a
-target above the floor cannot be met on this machine.
+external force, four tool poses: the observation's, which the first stage shares, and the
+other three stages'), in a compiled loop on the same arm and posture. No loop that makes
+these calls can be faster; a target above the floor cannot be met on this machine.
 
 Usage: python benchmarks/bench_sampled.py [--duration 10] [--repeat 1]
 """
@@ -51,10 +51,9 @@ def _pinocchio_calls(h, q, v, tau, f, steps):
     qdd = np.empty(q.size)
     rc = 0
     for _ in range(steps):
-        for stage in range(4):
+        for _stage in range(4):
             q[0] += 1e-12  # not a constant: nothing can be hoisted
-            if stage > 0:
-                rc |= pin_tool_pose(h, q.ctypes, p.ctypes, R.ctypes)
+            rc |= pin_tool_pose(h, q.ctypes, p.ctypes, R.ctypes)
             rc |= pin_aba_tool_force(h, q.ctypes, v.ctypes, tau.ctypes, R.ctypes, f.ctypes,
                                      qdd.ctypes)  # fmt: skip
     return rc

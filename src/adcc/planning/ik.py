@@ -77,8 +77,8 @@ def damped_pseudo_inverse(J, lam2):
 
 
 @jit
-def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, max_iterations,
-             damping, null_gain):  # fmt: skip
+def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
+                      max_iterations, damping, null_gain, J):  # fmt: skip
     """Newton / damped least squares on the task error, warm-started at q (updated in place).
 
     Δq = J⁺ e (+ (I − J⁺J) k_null (q_rest − q) for redundant arms), J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹
@@ -87,13 +87,14 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, m
     (n,) [rad] (its null space can find a feasible solution); a non-redundant arm's solution is
     unique on its branch, and the caller reports a limit it violates.
 
+    J (m, n) is a work array; on success it holds the task Jacobian at the solution.
+
     Returns:
         (status, final task-error norm, smallest singular value of the task Jacobian).
     """
     n = q.size
     m = rows.size
     err = np.empty(m)
-    J = np.empty((m, n))
     enorm = np.inf
     for _ in range(max_iterations):
         if compute_task_error(h, rows, q, p_d, R_d, err, J) != 0:
@@ -120,6 +121,24 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, m
 
 
 @jit
+def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, max_iterations,
+             damping, null_gain):  # fmt: skip
+    """:func:`ik_solve_jacobian` without the Jacobian: (status, error norm, σ_min)."""
+    J = np.empty((rows.size, q.size))
+    return ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
+                             max_iterations, damping, null_gain, J)  # fmt: skip
+
+
+@jit
+def min_norm_rate(J, b, out):
+    """out = Jᵀ(JJᵀ)⁻¹ b (n,): the minimum-norm solution of J x = b, J (m, n) of full row
+    rank (lstsq's solution to round-off, with one linear solve)."""
+    x = J.T @ np.linalg.solve(J @ J.T, b)
+    for j in range(out.size):
+        out[j] = x[j]
+
+
+@jit
 def ik_velocity(h, rows, q, twist, out):
     """q̇_d = J_x⁺(q) ẋ_d = J_xᵀ(J_x J_xᵀ)⁻¹ ẋ_d (minimum norm) into out (n,) [rad/s].
 
@@ -139,9 +158,7 @@ def ik_velocity(h, rows, q, twist, out):
         b[a] = twist[rows[a]]
         for j in range(n):
             J[a, j] = J6[rows[a], j]
-    x = J.T @ np.linalg.solve(J @ J.T, b)
-    for j in range(n):
-        out[j] = x[j]
+    min_norm_rate(J, b, out)
     return code
 
 

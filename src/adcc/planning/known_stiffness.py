@@ -19,8 +19,8 @@ from adcc.planning.ik import (
     IK_OK,
     InverseKinematics,
     damped_pseudo_inverse,
-    ik_solve,
-    ik_velocity,
+    ik_solve_jacobian,
+    min_norm_rate,
 )
 from adcc.planning.posture import choose_posture
 from adcc.planning.reference import ReferenceTrajectory
@@ -62,6 +62,9 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
     work = np.empty(TW_SHAPE)
     R = np.empty((3, 3))
     tw = np.empty(6)
+    m = rows.size
+    J = np.empty((m, n))
+    tw_rows = np.empty(m)
     for k in range(N):
         if k > 0:
             for j in range(n):
@@ -73,9 +76,9 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
         if target_pose_twist(tp, xc[k], xc_dot[k], dd, dd_dot, work, p, R, tw) != 0:
             info[0], info[1] = PLAN_AXIS, k
             return PLAN_AXIS
-        status, enorm, s_min = ik_solve(h, rows, p, R, q, q_rest, redundant, lower, upper,
-                                        tolerance, max_iterations, damping,
-                                        null_gain)  # fmt: skip
+        status, enorm, s_min = ik_solve_jacobian(h, rows, p, R, q, q_rest, redundant, lower,
+                                                 upper, tolerance, max_iterations, damping,
+                                                 null_gain, J)  # fmt: skip
         info[1], info[2], info[3] = k, enorm, s_min
         if status != IK_OK:
             info[0] = PLAN_UNREACHABLE
@@ -96,7 +99,9 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
                 return PLAN_JUMP
         for j in range(n):
             q_out[k, j] = q[j]
-        ik_velocity(h, rows, q, tw, v_out[k])
+        for a in range(m):  # q̇_d = J_x⁺ ẋ_d with J_x at the solution (ik_velocity's law)
+            tw_rows[a] = tw[rows[a]]
+        min_norm_rate(J, tw_rows, v_out[k])
         depth_out[k] = dd
     info[0] = PLAN_OK
     return PLAN_OK
