@@ -237,3 +237,22 @@ def test_hermite_interpolation_agrees_with_scipy():
     np.testing.assert_allclose(got_q, ref(tn), rtol=0, atol=1e-12)
     np.testing.assert_allclose(got_v, ref(tn, 1), rtol=0, atol=1e-9)
     np.testing.assert_array_equal(tr.interpolate(t[5])[0], q[5])
+
+
+def test_singular_value_test_agrees_with_the_svd():
+    """singular_values_at_least(J, σ) (a Cholesky test of JJᵀ − σ²I, which the planner uses
+    instead of an eigenvalue solver) is numpy's σ_min(J) > σ, on both sides of σ."""
+    from adcc.planning.ik import singular_values_at_least
+
+    rng = np.random.default_rng(5)
+    seen = {True: 0, False: 0}
+    for m, n in ((6, 6), (6, 7), (3, 3), (2, 2)):
+        for _ in range(40):
+            U, _, Vt = np.linalg.svd(rng.normal(size=(m, n)))
+            s = np.sort(rng.uniform(1e-4, 1.0, m))[::-1]
+            s[-1] = rng.uniform(5e-4, 2e-3)  # σ_min near the planner's 1e-3
+            J = np.ascontiguousarray((U * s) @ Vt[:m])
+            want = np.linalg.svd(J, compute_uv=False)[-1] > 1e-3
+            assert singular_values_at_least(J, 1e-3) == want
+            seen[bool(want)] += 1
+    assert min(seen.values()) > 30, seen

@@ -15,6 +15,8 @@ well-defined function of the target. Warm-starting from the previous sample keep
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from adcc._jit import jit
@@ -25,6 +27,58 @@ from adcc.robots import Robot
 
 #: Status codes of :func:`ik_solve`.
 IK_OK, IK_UNREACHABLE, IK_FAILED = 0, 1, 2
+
+
+@jit
+def cholesky_factor(A, L, m):
+    """Lower Cholesky factor L of the m×m matrix A (both flat, row-major); False if A is not
+    positive definite."""
+    for j in range(m):
+        d = A[j * m + j]
+        for k in range(j):
+            d -= L[j * m + k] * L[j * m + k]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        L[j * m + j] = d
+        for i in range(j + 1, m):
+            v = A[i * m + j]
+            for k in range(j):
+                v -= L[i * m + k] * L[j * m + k]
+            L[i * m + j] = v / d
+    return True
+
+
+@jit
+def cholesky_solve(L, b, m):
+    """b ← (L Lᵀ)⁻¹ b in place (L flat, row-major m×m; first m entries of b)."""
+    for i in range(m):
+        v = b[i]
+        for k in range(i):
+            v -= L[i * m + k] * b[k]
+        b[i] = v / L[i * m + i]
+    for i in range(m - 1, -1, -1):
+        v = b[i]
+        for k in range(i + 1, m):
+            v -= L[k * m + i] * b[k]
+        b[i] = v / L[i * m + i]
+
+
+@jit
+def singular_values_at_least(J, sigma):
+    """True if every singular value of J (m, n), m ≤ n, exceeds σ: JJᵀ − σ²I is positive
+    definite (one small Cholesky factorization, no eigenvalues)."""
+    m = J.shape[0]
+    A = np.empty(m * m)
+    L = np.zeros(m * m)
+    for a in range(m):
+        for b in range(m):
+            v = 0.0
+            for j in range(J.shape[1]):
+                v += J[a, j] * J[b, j]
+            A[a * m + b] = v
+        A[a * m + a] -= sigma * sigma
+    return cholesky_factor(A, L, m)
 
 
 @jit
@@ -78,7 +132,7 @@ def damped_pseudo_inverse(J, lam2):
 
 @jit
 def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
-                      max_iterations, damping, null_gain, J):  # fmt: skip
+                      max_iterations, damping, null_gain, J, sigma_check):  # fmt: skip
     """Newton / damped least squares on the task error, warm-started at q (updated in place).
 
     Δq = J⁺ e (+ (I − J⁺J) k_null (q_rest − q) for redundant arms), J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹
@@ -88,6 +142,9 @@ def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tol
     unique on its branch, and the caller reports a limit it violates.
 
     J (m, n) is a work array; on success it holds the task Jacobian at the solution.
+    sigma_check > 0: where every singular value of J exceeds it (a Cholesky test), the
+    smallest is not computed and returned as inf (the planners only compare it with their
+    threshold); 0: always computed.
 
     Returns:
         (status, final task-error norm, smallest singular value of the task Jacobian).
@@ -108,6 +165,8 @@ def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tol
             dq += z - J.T @ np.linalg.solve(A, J @ z)
         enorm = np.sqrt(np.sum(err * err))
         if enorm < tolerance and (not redundant or np.sqrt(np.sum(dq * dq)) < 1e3 * tolerance):
+            if sigma_check > 0.0 and singular_values_at_least(J, sigma_check):
+                return IK_OK, enorm, np.inf
             ev = np.linalg.eigvalsh(J @ J.T)  # σ² of J, ascending
             return IK_OK, enorm, np.sqrt(max(ev[0], 0.0))
         step = np.sqrt(np.sum(dq * dq))
@@ -126,7 +185,7 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, m
     """:func:`ik_solve_jacobian` without the Jacobian: (status, error norm, σ_min)."""
     J = np.empty((rows.size, q.size))
     return ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
-                             max_iterations, damping, null_gain, J)  # fmt: skip
+                             max_iterations, damping, null_gain, J, 0.0)  # fmt: skip
 
 
 @jit

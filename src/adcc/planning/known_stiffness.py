@@ -78,7 +78,7 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
             return PLAN_AXIS
         status, enorm, s_min = ik_solve_jacobian(h, rows, p, R, q, q_rest, redundant, lower,
                                                  upper, tolerance, max_iterations, damping,
-                                                 null_gain, J)  # fmt: skip
+                                                 null_gain, J, min_singular_value)  # fmt: skip
         info[1], info[2], info[3] = k, enorm, s_min
         if status != IK_OK:
             info[0] = PLAN_UNREACHABLE

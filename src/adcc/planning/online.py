@@ -84,7 +84,7 @@ from adcc.planning.generator import (
     generator_update_contact,
     generator_update_estimate,
 )
-from adcc.planning.ik import InverseKinematics
+from adcc.planning.ik import InverseKinematics, cholesky_factor, cholesky_solve
 from adcc.planning.posture import choose_posture
 from adcc.planning.targets import TP_SIZE, TW_SHAPE, ToolTarget, target_pose_twist
 from adcc.robots import Robot
@@ -143,41 +143,6 @@ CODE_FAILED = 6
 @jit
 def _handle(p):
     return p[_HANDLE : _HANDLE + 1].view(np.int64)[0]
-
-
-@jit
-def _cholesky(A, L, m):
-    """Lower Cholesky factor L of the m×m matrix A (both flat, row-major); False if A is not
-    positive definite."""
-    for j in range(m):
-        d = A[j * m + j]
-        for k in range(j):
-            d -= L[j * m + k] * L[j * m + k]
-        if not d > 0.0:
-            return False
-        d = math.sqrt(d)
-        L[j * m + j] = d
-        for i in range(j + 1, m):
-            v = A[i * m + j]
-            for k in range(j):
-                v -= L[i * m + k] * L[j * m + k]
-            L[i * m + j] = v / d
-    return True
-
-
-@jit
-def _cholesky_solve(L, b, m):
-    """b ← (L Lᵀ)⁻¹ b in place (L flat, row-major m×m; first m entries of b)."""
-    for i in range(m):
-        v = b[i]
-        for k in range(i):
-            v -= L[i * m + k] * b[k]
-        b[i] = v / L[i * m + i]
-    for i in range(m - 1, -1, -1):
-        v = b[i]
-        for k in range(i + 1, m):
-            v -= L[k * m + i] * b[k]
-        b[i] = v / L[i * m + i]
 
 
 @jit
@@ -255,7 +220,7 @@ def online_rates(p, s, q_d, row, t, f_m, out):
             A[b * m + a] = v
     for a in range(m):
         A[a * m + a] -= sigma2
-    ok = _cholesky(A, L, m)
+    ok = cholesky_factor(A, L, m)
     for a in range(m):
         A[a * m + a] += sigma2
     if not ok:
@@ -267,12 +232,12 @@ def online_rates(p, s, q_d, row, t, f_m, out):
             s[n + GENERATOR_N_STATE] += 1.0
             if s[n + GENERATOR_N_STATE + 1] < 0.0:
                 s[n + GENERATOR_N_STATE + 1] = t
-        if not _cholesky(A, L, m):
+        if not cholesky_factor(A, L, m):
             return CODE_FAILED
     else:
-        _cholesky(A, L, m)
+        cholesky_factor(A, L, m)
     # q̇_d = J_xᵀ (J_xJ_xᵀ + λ²I)⁻¹ (ẋ_d + K_c e_x)        (3.34), corrected
-    _cholesky_solve(L, y, m)
+    cholesky_solve(L, y, m)
     for j in range(n):
         v = 0.0
         for a in range(m):
@@ -288,7 +253,7 @@ def online_rates(p, s, q_d, row, t, f_m, out):
             for j in range(n):
                 v += Jx[a * n + j] * z[j]
             c[a] = v
-        _cholesky_solve(L, c, m)
+        cholesky_solve(L, c, m)
         for j in range(n):
             v = z[j]
             for a in range(m):
