@@ -74,6 +74,40 @@ def test_the_chosen_posture_keeps_the_tool_pose_and_can_be_held(panda, point):
     assert mu_min(panda, q) > 0.14
 
 
+def test_the_chosen_posture_does_not_depend_on_round_off(monkeypatch):
+    """The two directions of the shipped Panda plane scenario's self-motion reach mirror
+    postures whose c(q) tie to round-off, and the SVD's null-space vector has an arbitrary
+    sign: the plan starts from the same posture when c(q) moves by round-off (1e-13
+    relative) and when LAPACK flips the sign. (A tie broken by the last bits picked the
+    mirror posture, 3.5 rad away, after an unrelated change of the IK's solver.)"""
+    import yaml
+
+    import adcc.planning.posture as posture
+    from conftest import REPO
+
+    data = yaml.safe_load((REPO / "scenarios" / "panda-plane-known-stiffness.yaml").read_text())
+    data["task"]["duration"] = 0.05
+    want = build_setup(parse_scenario(data)).q0
+    coupling, svd = posture.kinematic_coupling, np.linalg.svd
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        monkeypatch.setattr(
+            posture,
+            "kinematic_coupling",
+            lambda r, q, rng=rng: coupling(r, q) * (1.0 + 1e-13 * rng.uniform(-1, 1)),
+        )
+        got = build_setup(parse_scenario(data)).q0
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9, err_msg=f"seed {seed}")
+    monkeypatch.setattr(posture, "kinematic_coupling", coupling)
+
+    def flipped(a, *args, **kwargs):
+        u, s, vt = svd(a, *args, **kwargs)
+        return -u, s, -vt
+
+    monkeypatch.setattr(np.linalg, "svd", flipped)
+    np.testing.assert_allclose(build_setup(parse_scenario(data)).q0, want, rtol=0, atol=1e-9)
+
+
 def test_a_non_redundant_arm_keeps_its_solution():
     ur5 = load_robot("ur5")
     ik = InverseKinematics(ur5)

@@ -131,6 +131,19 @@ def damped_pseudo_inverse(J, lam2):
 
 
 @jit
+def _pinv_apply(J, L, e, y, out, m, n):
+    """out = Jᵀ (LLᵀ)⁻¹ e (n,), with L the Cholesky factor of JJᵀ + λ²I; y (m,) is work."""
+    for a in range(m):
+        y[a] = e[a]
+    cholesky_solve(L, y, m)
+    for j in range(n):
+        v = 0.0
+        for a in range(m):
+            v += J[a, j] * y[a]
+        out[j] = v
+
+
+@jit
 def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
                       max_iterations, damping, null_gain, J, sigma_check):  # fmt: skip
     """Newton / damped least squares on the task error, warm-started at q (updated in place).
@@ -152,17 +165,45 @@ def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tol
     n = q.size
     m = rows.size
     err = np.empty(m)
+    A = np.empty(m * m)  # JJᵀ + λ²I, flat row-major
+    L = np.zeros(m * m)  # its Cholesky factor
+    y = np.empty(m)
+    dq = np.empty(n)
+    z = np.empty(n)
     enorm = np.inf
     for _ in range(max_iterations):
         if compute_task_error(h, rows, q, p_d, R_d, err, J) != 0:
             return IK_FAILED, enorm, 0.0
-        A = J @ J.T
-        for i in range(m):
-            A[i, i] += damping * damping
-        dq = J.T @ np.linalg.solve(A, err)
+        for a in range(m):
+            for b in range(a + 1):
+                v = 0.0
+                for j in range(n):
+                    v += J[a, j] * J[b, j]
+                A[a * m + b] = v
+                A[b * m + a] = v
+            A[a * m + a] += damping * damping
         if redundant:
-            z = null_gain * (q_rest - q)
-            dq += z - J.T @ np.linalg.solve(A, J @ z)
+            for j in range(n):
+                z[j] = null_gain * (q_rest[j] - q[j])
+        if cholesky_factor(A, L, m):
+            _pinv_apply(J, L, err, y, dq, m, n)  # Δq = J⁺ e
+            if redundant:  # + (I − J⁺J) z, z = k_null (q_rest − q)
+                for a in range(m):
+                    v = 0.0
+                    for j in range(n):
+                        v += J[a, j] * z[j]
+                    y[a] = v
+                cholesky_solve(L, y, m)
+                for j in range(n):
+                    v = z[j]
+                    for a in range(m):
+                        v -= J[a, j] * y[a]
+                    dq[j] += v
+        else:  # JJᵀ + λ²I not positive definite to round-off (at a singularity): LU
+            A2 = A.reshape((m, m))
+            dq[:] = J.T @ np.linalg.solve(A2, err)
+            if redundant:
+                dq += z - J.T @ np.linalg.solve(A2, J @ z)
         enorm = np.sqrt(np.sum(err * err))
         if enorm < tolerance and (not redundant or np.sqrt(np.sum(dq * dq)) < 1e3 * tolerance):
             if sigma_check > 0.0 and singular_values_at_least(J, sigma_check):

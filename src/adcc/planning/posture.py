@@ -33,6 +33,8 @@ SELF_MOTION_STEP = 0.05
 SELF_MOTION_STEPS = 80
 #: Margin [rad] kept from the joint limits by the chosen posture.
 LIMIT_MARGIN = 0.1
+#: Relative margin by which a posture's c(q) must beat the best so far to replace it.
+TIE_TOLERANCE = 1e-9
 
 
 def kinematic_coupling(robot, q) -> float:
@@ -66,7 +68,10 @@ def choose_posture(ik: InverseKinematics, q_solution) -> np.ndarray:
 
     Walks the one-dimensional self-motion (the task Jacobian's null space) both ways from the
     IK solution in steps of :data:`SELF_MOTION_STEP`, re-solving the task at every step, until a
-    joint comes within :data:`LIMIT_MARGIN` of its limit, and keeps the best posture. Arms with
+    joint comes within :data:`LIMIT_MARGIN` of its limit, and keeps the best posture. The walk
+    starts along the null-space direction whose largest component is positive, and a posture
+    replaces the best only if it is better by more than :data:`TIE_TOLERANCE` (relative): the
+    choice between (near) equal postures does not depend on round-off. Arms with
     no redundancy, or more than one redundant degree of freedom, get ``q_solution`` back
     (a walk over a larger self-motion manifold is not implemented).
 
@@ -91,9 +96,9 @@ def choose_posture(ik: InverseKinematics, q_solution) -> np.ndarray:
         previous = None
         for _ in range(SELF_MOTION_STEPS):
             _, J = ik.compute_error(q, p_d, R_d)
-            v = np.linalg.svd(J)[2][-1]  # the null-space direction
-            if previous is None:
-                v = sign * v
+            v = np.linalg.svd(J)[2][-1]  # the null-space direction (its sign is LAPACK's)
+            if previous is None:  # a sign of our own: the largest component positive
+                v = sign * v * np.sign(v[np.argmax(np.abs(v))])
             elif v @ previous < 0.0:
                 v = -v
             previous = v
@@ -106,6 +111,8 @@ def choose_posture(ik: InverseKinematics, q_solution) -> np.ndarray:
             if (q < lower).any() or (q > upper).any():
                 break
             c = kinematic_coupling(robot, q)
-            if c > best_c:
+            # better by more than round-off: of (near) equals, e.g. mirror postures of a
+            # symmetric arm, the first found stays, whatever the last bits say
+            if c > best_c * (1.0 + TIE_TOLERANCE):
                 best_q, best_c = q.copy(), c
     return best_q
