@@ -50,6 +50,7 @@ diagonal entry M_ii(q0) of the real arm, payload included.
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -115,10 +116,22 @@ def _fit_late_acceleration(t: np.ndarray, q: np.ndarray, q_start: float) -> floa
     smoothing (a short lag); a is the acceleration extrapolated to t = 0 of the motion after
     it, free of viscous friction to first order (which makes it decay: j ≈ −(b/m) a).
     """
+    late, row = _late_fit_row(np.ascontiguousarray(t, dtype=float).tobytes())
+    return float(row @ (q[late] - q_start))
+
+
+@functools.lru_cache(maxsize=16)
+def _late_fit_row(times: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """The samples the late fit uses and the row of the basis' pseudo-inverse that gives a
+    (the least-squares solution lstsq gives, computed once per pulse grid ``times``)."""
+    t = np.frombuffer(times, dtype=float)
     late = t > 0.1 * t[-1]
     tl = t[late]
     basis = np.column_stack([np.ones_like(tl), tl, 0.5 * tl * tl, tl**3 / 6.0])
-    return float(np.linalg.lstsq(basis, q[late] - q_start, rcond=None)[0][2])
+    row = np.linalg.pinv(basis)[2]
+    late.flags.writeable = False
+    row.flags.writeable = False
+    return late, row
 
 
 def _pulse(engine, q0, tau, joint: int, steps: int, period: float, cubic: bool) -> float:
