@@ -265,3 +265,32 @@ def test_shim_reads_the_binary_and_the_text_serialization_alike():
             lib.adcc_pin_destroy(h)
     assert lib.adcc_pin_create_binary(binary[: len(binary) // 2], len(binary) // 2, fid) == 0
     assert dynamics.last_error()
+
+
+@pytest.mark.parametrize(("frame", "moves"), [("base_link", False), ("shoulder_link", False),
+                                              ("upper_arm_link", True), ("forearm_link", True),
+                                              ("wrist_1_link", True)])  # fmt: skip
+def test_tool_force_on_a_frame_inside_the_chain(frame, moves):
+    """aba_tool_force with the tool frame on a middle link (its parent joint is not the last;
+    base_link: the universe): Pinocchio's ABA under τ + J_pᵀ f, J_p that frame's Jacobian
+    (zero on the base and on the first joint's axis, where f moves nothing)."""
+    model = load_robot("ur5", payload=0.5).model
+    fid = model.getFrameId(frame)
+    data = model.createData()
+    h = dynamics.create(model, fid)
+    rng = np.random.default_rng(11)
+    try:
+        for _ in range(3):
+            q, v, tau = rng.uniform(-2.0, 2.0, (3, 6))
+            f = rng.uniform(-40.0, 40.0, 3)
+            p, R = np.zeros(3), np.zeros((3, 3))
+            assert dynamics.tool_pose(h, q, p, R) == dynamics.OK
+            out = np.full(6, np.nan)
+            assert dynamics.aba_tool_force(h, q, v, tau, R, f, out) == dynamics.OK
+            jac = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+            want = pin.aba(model, data, q, v, tau + jac[:3].T @ f)
+            np.testing.assert_allclose(out, want, rtol=1e-10, atol=1e-10)
+            effect = np.abs(want - pin.aba(model, data, q, v, tau)).max()
+            assert effect > 1e-3 if moves else effect < 1e-12
+    finally:
+        dynamics.destroy(h)

@@ -689,3 +689,18 @@ def test_the_same_loop_runs_on_the_python_dynamics_fallback(tmp_path):
     assert res.record.info["dynamics"] == "shim"
     np.testing.assert_allclose(np.array(got["q"]), res.record.q, rtol=0, atol=1e-9)
     np.testing.assert_allclose(np.array(got["tau"]), res.record.tau, rtol=0, atol=1e-6)
+
+
+def test_payload_changes_must_keep_the_kinematics():
+    """The engine's handles share one tool pose (the pose cache): a 'payload change' to an arm
+    with another tool frame is refused, naming the field; another payload is accepted."""
+    from adcc.contact import ContactModel
+    from adcc.robots import Robot, load_robot
+    from adcc.surfaces import Plane
+
+    ur5 = load_robot("ur5")
+    contact = ContactModel(Plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]), 1.0e4)
+    PinocchioEngine(ur5, contact, changes=[(0.5, load_robot("ur5", payload=1.0))])
+    other_tool = Robot(load_robot("ur5").model, "forearm_link", name="ur5-forearm")
+    with pytest.raises(ConfigError, match=r"plant\.payload_changes"):
+        PinocchioEngine(ur5, contact, changes=[(0.5, other_tool)])

@@ -256,3 +256,24 @@ def test_singular_value_test_agrees_with_the_svd():
             assert singular_values_at_least(J, 1e-3) == want
             seen[bool(want)] += 1
     assert min(seen.values()) > 30, seen
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "planar2", "planar3"])
+def test_joint_rates_are_the_least_squares_minimum_norm_solution(name):
+    """compute_velocity (q̇_d = J_x⁺ ẋ_d, by a Cholesky solve where J_x is well conditioned)
+    is numpy's lstsq solution, at random postures and at singular ones (straight arm, wrist
+    in line), where it falls back to lstsq."""
+    from adcc.robots import load_robot
+
+    robot = load_robot(name)
+    ik = InverseKinematics(robot)
+    rng = np.random.default_rng(4)
+    tw = rng.normal(size=6)
+    postures = [robot.q_rest + 0.3 * rng.normal(size=robot.nq) for _ in range(5)]
+    postures.append(np.zeros(robot.nq))  # stretched (planar arms) or wrist in line
+    for q in postures:
+        _, J = ik.compute_error(q, *robot.tool_pose(q))
+        want = np.linalg.lstsq(J, tw[ik.rows], rcond=None)[0]
+        got = ik.compute_velocity(q, tw)
+        np.testing.assert_allclose(got, want, rtol=1e-8, atol=1e-9 * np.abs(want).max())
+    assert np.linalg.svd(J, compute_uv=False)[-1] < 1e-3  # the last one is singular

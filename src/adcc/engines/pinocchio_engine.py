@@ -358,6 +358,20 @@ def _applied(p, tau, previous, period, out):
     apply_actuator_limits(p, tau, previous, period, out)
 
 
+def _same_kinematics(a, b) -> bool:
+    """True if the arms a and b have the same joints, joint placements and tool frame (they
+    may differ in their inertias: a payload)."""
+    ma, mb = a.model, b.model
+    if ma.njoints != mb.njoints or int(a.tool_frame_id) != int(b.tool_frame_id):
+        return False
+    fa, fb = ma.frames[int(a.tool_frame_id)], mb.frames[int(b.tool_frame_id)]
+    if fa.parentJoint != fb.parentJoint or not fa.placement.isApprox(fb.placement, 1e-12):
+        return False
+    return all(ja.shortname() == jb.shortname() and pa.isApprox(pb, 1e-12)
+               for ja, jb, pa, pb in zip(ma.joints, mb.joints, ma.jointPlacements,
+                                         mb.jointPlacements, strict=True))  # fmt: skip
+
+
 class PinocchioEngine(Engine):
     """The arm on Pinocchio in contact with a compliant surface.
 
@@ -408,6 +422,10 @@ class PinocchioEngine(Engine):
             not np.isfinite(t) for t in times
         ):
             raise ConfigError("plant.payload_changes", times, "increasing finite times [s]")
+        for _, other in changes:  # the pose cache serves every handle: one kinematics
+            if not _same_kinematics(robot, other):
+                raise ConfigError("plant.payload_changes", getattr(other, "name", "a robot"),
+                                  "the same arm (joints, tool frame), another payload")  # fmt: skip
         self._changes = [dynamics.Handle(r.model, int(r.tool_frame_id)) for _, r in changes]
         tail = np.concatenate([[float(len(times))], times,
                                [h.as_float() for h in self._changes]])  # fmt: skip

@@ -27,6 +27,9 @@ from adcc.robots import Robot
 
 #: Status codes of :func:`ik_solve`.
 IK_OK, IK_UNREACHABLE, IK_FAILED = 0, 1, 2
+#: Smallest singular value of J above which :func:`min_norm_rate` takes the Cholesky path
+#: (the planners' default threshold; below it, lstsq).
+RATE_SIGMA = 1e-3
 
 
 @jit
@@ -121,17 +124,43 @@ def compute_task_error(h, rows, q, p_d, R_d, err, J):
 
 
 @jit
-def damped_pseudo_inverse(J, lam2):
-    """Jᵀ (J Jᵀ + λ² I)⁻¹ (n, m) of a task Jacobian J (m, n)."""
-    m = J.shape[0]
-    A = J @ J.T
-    for i in range(m):
-        A[i, i] += lam2
-    return J.T @ np.linalg.solve(A, np.eye(m))
+def factor_damped_gram(J, lam2, A, L):
+    """A = JJᵀ + λ²I (m×m, flat row-major) of a task Jacobian J (m, n), and its Cholesky
+    factor L; False where A is not positive definite to round-off (at a singularity).
+
+    With it, J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ (the damped pseudo-inverse of the planners) is applied by
+    :func:`apply_damped_pinv` and :func:`add_null_projection` without being formed.
+    """
+    m, n = J.shape
+    for a in range(m):
+        for b in range(a + 1):
+            v = 0.0
+            for j in range(n):
+                v += J[a, j] * J[b, j]
+            A[a * m + b] = v
+            A[b * m + a] = v
+        A[a * m + a] += lam2
+    return cholesky_factor(A, L, m)
 
 
 @jit
-def _pinv_apply(J, L, e, y, out, m, n):
+def add_null_projection(J, L, z, y, out, m, n):
+    """out += (I − J⁺J) z (n,), with L from :func:`factor_damped_gram`; y (m,) is work."""
+    for a in range(m):
+        v = 0.0
+        for j in range(n):
+            v += J[a, j] * z[j]
+        y[a] = v
+    cholesky_solve(L, y, m)
+    for j in range(n):
+        v = z[j]
+        for a in range(m):
+            v -= J[a, j] * y[a]
+        out[j] += v
+
+
+@jit
+def apply_damped_pinv(J, L, e, y, out, m, n):
     """out = Jᵀ (LLᵀ)⁻¹ e (n,), with L the Cholesky factor of JJᵀ + λ²I; y (m,) is work."""
     for a in range(m):
         y[a] = e[a]
@@ -174,31 +203,13 @@ def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tol
     for _ in range(max_iterations):
         if compute_task_error(h, rows, q, p_d, R_d, err, J) != 0:
             return IK_FAILED, enorm, 0.0
-        for a in range(m):
-            for b in range(a + 1):
-                v = 0.0
-                for j in range(n):
-                    v += J[a, j] * J[b, j]
-                A[a * m + b] = v
-                A[b * m + a] = v
-            A[a * m + a] += damping * damping
         if redundant:
             for j in range(n):
                 z[j] = null_gain * (q_rest[j] - q[j])
-        if cholesky_factor(A, L, m):
-            _pinv_apply(J, L, err, y, dq, m, n)  # Δq = J⁺ e
+        if factor_damped_gram(J, damping * damping, A, L):
+            apply_damped_pinv(J, L, err, y, dq, m, n)  # Δq = J⁺ e
             if redundant:  # + (I − J⁺J) z, z = k_null (q_rest − q)
-                for a in range(m):
-                    v = 0.0
-                    for j in range(n):
-                        v += J[a, j] * z[j]
-                    y[a] = v
-                cholesky_solve(L, y, m)
-                for j in range(n):
-                    v = z[j]
-                    for a in range(m):
-                        v -= J[a, j] * y[a]
-                    dq[j] += v
+                add_null_projection(J, L, z, y, dq, m, n)
         else:  # JJᵀ + λ²I not positive definite to round-off (at a singularity): LU
             A2 = A.reshape((m, m))
             dq[:] = J.T @ np.linalg.solve(A2, err)
@@ -231,21 +242,28 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, m
 
 @jit
 def min_norm_rate(J, b, out):
-    """out = Jᵀ(JJᵀ)⁻¹ b (n,): the minimum-norm solution of J x = b, J (m, n) of full row
-    rank (lstsq's solution to round-off, with one linear solve)."""
-    x = J.T @ np.linalg.solve(J @ J.T, b)
-    for j in range(out.size):
-        out[j] = x[j]
+    """out (n,): the minimum-norm solution of J x = b, J (m, n).
+
+    Where every singular value of J exceeds :data:`RATE_SIGMA` (a Cholesky test), Jᵀ(JJᵀ)⁻¹b
+    by one Cholesky solve (the normal equations square J's condition number: lstsq's
+    solution to 1e-10 relative at that bound); below it, lstsq (rank-deficient J included).
+    """
+    m, n = J.shape
+    A = np.empty(m * m)
+    L = np.zeros(m * m)
+    if not (singular_values_at_least(J, RATE_SIGMA) and factor_damped_gram(J, 0.0, A, L)):
+        x = np.linalg.lstsq(J, b)[0]
+        for j in range(n):
+            out[j] = x[j]
+        return
+    y = np.empty(m)
+    apply_damped_pinv(J, L, b, y, out, m, n)
 
 
 @jit
 def ik_velocity(h, rows, q, twist, out):
-    """q̇_d = J_x⁺(q) ẋ_d = J_xᵀ(J_x J_xᵀ)⁻¹ ẋ_d (minimum norm) into out (n,) [rad/s].
-
-    J_x must have full row rank (the planners check its smallest singular value first); the
-    one linear solve gives lstsq's minimum-norm solution to round-off at a fraction of its
-    cost.
-    """
+    """q̇_d = J_x⁺(q) ẋ_d (minimum norm, least squares) into out (n,) [rad/s]
+    (:func:`min_norm_rate`)."""
     n = q.size
     p = np.empty(3)
     R = np.empty((3, 3))
@@ -371,9 +389,8 @@ class InverseKinematics:
         return q
 
     def compute_velocity(self, q, twist) -> np.ndarray:
-        """q̇_d = J_x⁺(q_d) ẋ_d (n,) [rad/s] from the desired tool twist (6,) [m/s, rad/s].
-
-        J_x(q_d) must have full row rank (see :func:`ik_velocity`).
+        """q̇_d = J_x⁺(q_d) ẋ_d (n,) [rad/s] from the desired tool twist (6,) [m/s, rad/s]
+        (minimum norm, least squares: also at a singular q_d).
 
         For redundant arms this is the minimum-norm rate; the planner adds the null-space
         drift of q_d(t) (:func:`adcc.planning.known_stiffness.add_null_space_rates`).

@@ -18,7 +18,8 @@ from adcc.exceptions import PlanningError
 from adcc.planning.ik import (
     IK_OK,
     InverseKinematics,
-    damped_pseudo_inverse,
+    add_null_projection,
+    factor_damped_gram,
     ik_solve_jacobian,
     min_norm_rate,
 )
@@ -48,7 +49,7 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
             approach from above the surface; zeros without one).
         q_start: IK guess for the first sample; later samples start from the previous one
             moved along its rate, q_d,k−1 + q̇_d,k−1 dt (a first-order predictor: one Newton
-            iteration fewer; the solution is the same).
+            iteration fewer; the solution is the same within the IK's stopping rule).
         dt: Planning period [s].
         q_rest, redundant, lower, upper, tolerance, max_iterations, damping, null_gain,
         min_singular_value: As in :class:`InverseKinematics`.
@@ -128,6 +129,9 @@ def add_null_space_rates(h, rows, q_d, v_d, dt):
     J6 = np.empty((6, n))
     m = rows.size
     J = np.empty((m, n))
+    A = np.empty(m * m)
+    L = np.zeros(m * m)
+    y = np.empty(m)
     for k in range(N):
         tool_kinematics(h, q_d[k], p, R, J6)
         for a in range(m):
@@ -135,8 +139,9 @@ def add_null_space_rates(h, rows, q_d, v_d, dt):
                 J[a, j] = J6[rows[a], j]
         lo, hi = max(k - 1, 0), min(k + 1, N - 1)
         fd = (q_d[hi] - q_d[lo]) / ((hi - lo) * dt)
-        Jp = damped_pseudo_inverse(J, 1e-16)
-        v_d[k] += fd - Jp @ (J @ fd)
+        # the planned samples passed the singular check: J Jᵀ + λ²I is positive definite
+        factor_damped_gram(J, 1e-16, A, L)
+        add_null_projection(J, L, fd, y, v_d[k], m, n)
 
 
 class KnownStiffnessPlanner:
