@@ -242,7 +242,7 @@ def test_hermite_interpolation_agrees_with_scipy():
 def test_singular_value_test_agrees_with_the_svd():
     """singular_values_at_least(J, σ) (a Cholesky test of JJᵀ − σ²I, which the planner uses
     instead of an eigenvalue solver) is numpy's σ_min(J) > σ, on both sides of σ."""
-    from adcc.planning.ik import singular_values_at_least
+    from adcc.linalg import singular_values_at_least
 
     rng = np.random.default_rng(5)
     seen = {True: 0, False: 0}

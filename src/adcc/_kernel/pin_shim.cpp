@@ -83,62 +83,59 @@ inline void write_placement(const pin::SE3 & M, double * p, double * R) {
     return 2;                             \
   }
 
+namespace {
+
+// A Shim of the model that load(m) reads, or 0 (message in g_err) where it cannot be read
+// or does not fit.
+template <typename Load>
+long long make_shim(Load load, long long tool_frame) {
+  try {
+    pin::Model m;
+    load(m);
+    if (m.nq != m.nv) {
+      g_err = "nq != nv: only models whose configuration is their velocity are supported";
+      return 0;
+    }
+    if (tool_frame < 0 || (size_t)tool_frame >= m.frames.size()) {
+      g_err = "tool frame id " + std::to_string(tool_frame) + " out of range [0, " +
+              std::to_string(m.frames.size()) + ")";
+      return 0;
+    }
+    return reinterpret_cast<long long>(new Shim(m, (pin::FrameIndex)tool_frame));
+  } catch (const std::exception & e) {
+    g_err = e.what();
+    return 0;
+  } catch (...) {
+    g_err = "unknown C++ exception";
+    return 0;
+  }
+}
+
+}  // namespace
+
 extern "C" {
 
 const char * adcc_pin_version(void) { return PINOCCHIO_VERSION; }
 
 const char * adcc_pin_last_error(void) { return g_err.c_str(); }
 
-namespace {
-
-// A Shim of model m, or 0 (message in g_err) where m does not fit.
-long long make_shim(const pin::Model & m, long long tool_frame) {
-  if (m.nq != m.nv) {
-    g_err = "nq != nv: only models whose configuration is their velocity are supported";
-    return 0;
-  }
-  if (tool_frame < 0 || (size_t)tool_frame >= m.frames.size()) {
-    g_err = "tool frame id " + std::to_string(tool_frame) + " out of range [0, " +
-            std::to_string(m.frames.size()) + ")";
-    return 0;
-  }
-  return reinterpret_cast<long long>(new Shim(m, (pin::FrameIndex)tool_frame));
-}
-
-}  // namespace
-
 // From Pinocchio's text serialization of the model (Model::saveToString).
 long long adcc_pin_create(const char * buf, long long len, long long tool_frame) {
-  try {
-    pin::Model m;
-    m.loadFromString(std::string(buf, (size_t)len));
-    return make_shim(m, tool_frame);
-  } catch (const std::exception & e) {
-    g_err = e.what();
-    return 0;
-  } catch (...) {
-    g_err = "unknown C++ exception";
-    return 0;
-  }
+  return make_shim([&](pin::Model & m) { m.loadFromString(std::string(buf, (size_t)len)); },
+                   tool_frame);
 }
 
 // From Pinocchio's binary serialization (Model::saveToBinary into a StreamBuffer, by the same
 // Pinocchio and Boost): about ten times faster to read than the text.
 long long adcc_pin_create_binary(const char * buf, long long len, long long tool_frame) {
-  try {
-    pin::Model m;
-    boost::iostreams::stream_buffer<boost::iostreams::basic_array_source<char>> stream(
-        buf, (size_t)len);
-    boost::archive::binary_iarchive archive(stream);
-    archive >> m;
-    return make_shim(m, tool_frame);
-  } catch (const std::exception & e) {
-    g_err = e.what();
-    return 0;
-  } catch (...) {
-    g_err = "unknown C++ exception";
-    return 0;
-  }
+  return make_shim(
+      [&](pin::Model & m) {
+        boost::iostreams::stream_buffer<boost::iostreams::basic_array_source<char>> stream(
+            buf, (size_t)len);
+        boost::archive::binary_iarchive archive(stream);
+        archive >> m;
+      },
+      tool_frame);
 }
 
 void adcc_pin_destroy(long long h) { delete reinterpret_cast<Shim *>(h); }

@@ -25,6 +25,7 @@ import numpy as np
 from adcc._jit import jit
 from adcc.controllers.model_based import model_handle
 from adcc.engines.dynamics import gravity, log3, tool_kinematics
+from adcc.linalg import add_null_projection, factor_damped_gram
 from adcc.types import obs_fn, obs_frame
 
 
@@ -101,12 +102,17 @@ def add_null_space_pd(Jx, kp, kd, obs, ref, tau):
     z = np.empty(n)
     for j in range(n):
         z[j] = kp[j] * (ref[j] - obs[1 + j]) + kd[j] * (ref[n + j] - obs[1 + n + j])
-    c = np.linalg.solve(Jx @ Jx.T, Jx @ z)
-    for j in range(n):
-        v = z[j]
-        for a in range(m):
-            v -= Jx[a, j] * c[a]
-        tau[j] += v
+    A = np.empty(m * m)
+    L = np.zeros(m * m)
+    if factor_damped_gram(Jx, 0.0, A, L):
+        add_null_projection(Jx, L, z, np.empty(m), tau, m, n)
+    else:  # J_x J_xᵀ singular to round-off: LU, as the planners
+        c = np.linalg.solve(Jx @ Jx.T, Jx @ z)
+        for j in range(n):
+            v = z[j]
+            for a in range(m):
+                v -= Jx[a, j] * c[a]
+            tau[j] += v
 
 
 @jit

@@ -15,14 +15,8 @@ from adcc._jit import jit
 from adcc.contact import ContactModel
 from adcc.engines.dynamics import tool_kinematics
 from adcc.exceptions import PlanningError
-from adcc.planning.ik import (
-    IK_OK,
-    InverseKinematics,
-    add_null_projection,
-    factor_damped_gram,
-    ik_solve_jacobian,
-    min_norm_rate,
-)
+from adcc.linalg import add_null_projection, factor_damped_gram
+from adcc.planning.ik import IK_OK, InverseKinematics, ik_solve_jacobian, min_norm_rate
 from adcc.planning.posture import choose_posture
 from adcc.planning.reference import ReferenceTrajectory
 from adcc.planning.targets import TW_SHAPE, ToolTarget, target_pose_twist

@@ -70,6 +70,7 @@ from adcc._jit import jit, kernel
 from adcc.engines import dynamics
 from adcc.engines.dynamics import copy_fields, pin_log3, pin_tool_kinematics
 from adcc.exceptions import PlanningError
+from adcc.linalg import cholesky_factor, cholesky_solve
 from adcc.planning.base import ReferenceSource
 from adcc.planning.generator import (
     GEN_MAX_DEPTH,
@@ -84,7 +85,7 @@ from adcc.planning.generator import (
     generator_update_contact,
     generator_update_estimate,
 )
-from adcc.planning.ik import InverseKinematics, cholesky_factor, cholesky_solve
+from adcc.planning.ik import InverseKinematics
 from adcc.planning.posture import choose_posture
 from adcc.planning.targets import TP_SIZE, TW_SHAPE, ToolTarget, target_pose_twist
 from adcc.robots import Robot
