@@ -48,7 +48,7 @@ def _extensions():
             libraries=["pinocchio_default", "boost_serialization"],
             # installed layout: site-packages/adcc/_kernel/*.so, site-packages/cmeel.prefix/lib
             runtime_library_dirs=["$ORIGIN/../../cmeel.prefix/lib"],
-            extra_compile_args=["-std=c++17", "-O2", "-g0", "-Wno-deprecated-declarations"],
+            extra_compile_args=["-std=c++17", "-O3", "-g0", "-Wno-deprecated-declarations"],
             language="c++",
             optional=True,
         )

@@ -8,8 +8,8 @@ pd, planar2 >= 400x, on one core).
 
 Beside each case, in the same run, the ``floor``: the real-time factor of the Pinocchio calls
 that the engine makes per control step, alone (RK4: four ABA with the contact force as an
-external force, four tool poses: the observation's, which the first stage shares, and the
-other three stages'), in a compiled loop on the same arm and posture. No loop that makes
+external force, each split after its first pass, which gives the tool pose; the observation's
+first pass is the first stage's), in a compiled loop on the same arm and posture. No loop that makes
 these calls can be faster; a target above the floor cannot be met on this machine.
 
 Usage: python benchmarks/bench_sampled.py [--duration 10] [--repeat 1]
@@ -30,7 +30,7 @@ from _util import load_with
 
 from adcc._jit import jit
 from adcc.engines import dynamics
-from adcc.engines.dynamics import pin_aba_tool_force, pin_tool_pose
+from adcc.engines.dynamics import pin_aba_first_pass, pin_aba_tool_force
 from adcc.run import run_setup
 from adcc.scenario import build_setup
 
@@ -53,9 +53,8 @@ def _pinocchio_calls(h, q, v, tau, f, steps):
     for _ in range(steps):
         for _stage in range(4):
             q[0] += 1e-12  # not a constant: nothing can be hoisted
-            rc |= pin_tool_pose(h, q.ctypes, p.ctypes, R.ctypes)
-            rc |= pin_aba_tool_force(h, q.ctypes, v.ctypes, tau.ctypes, R.ctypes, f.ctypes,
-                                     qdd.ctypes)  # fmt: skip
+            rc |= pin_aba_first_pass(h, q.ctypes, v.ctypes, p.ctypes, R.ctypes)
+            rc |= pin_aba_tool_force(h, q.ctypes, v.ctypes, tau.ctypes, f.ctypes, qdd.ctypes)
     return rc
 
 

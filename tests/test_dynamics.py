@@ -37,6 +37,12 @@ def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
         (
             "aba",
             "aba_tool_force",
+            "aba_tool_force_after_pass",
+            "aba_tool_force_stale_pass",
+            "aba_tool_force_after_other_call",
+            "aba_tool_force_zero",
+            "first_pass_p",
+            "first_pass_R",
             "rnea",
             "gravity",
             "crba",
@@ -87,9 +93,31 @@ def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
             # ABA with the tool force as an external force = ABA under τ + J_pᵀ f, J_p from
             # Pinocchio's frame Jacobian (an independent path: no Jacobian in the wrapper)
             f = rng.uniform(-50.0, 50.0, 3)
+            want = pin.aba(model, data, q, v, tau + jac[:3].T @ f)
             out[:] = np.nan
-            assert dynamics.aba_tool_force(h, q, v, tau, R, f, out) == dynamics.OK
-            upd("aba_tool_force", out, pin.aba(model, data, q, v, tau + jac[:3].T @ f))
+            assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
+            upd("aba_tool_force", out, want)
+            # finishing the first pass kept in the handle (the engine's path): the pass's pose
+            # is the tool pose, and the result is the same
+            p[:], R[:], out[:] = np.nan, np.nan, np.nan
+            assert dynamics.aba_first_pass(h, q, v, p, R) == dynamics.OK
+            upd("first_pass_p", p, pose.translation)
+            upd("first_pass_R", R, pose.rotation)
+            assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
+            upd("aba_tool_force_after_pass", out, want)
+            # a pass kept at another q̇ is not reused (it would give other bias forces)
+            v2 = v + 0.5
+            assert dynamics.aba_first_pass(h, q, v2, p, R) == dynamics.OK
+            assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
+            upd("aba_tool_force_stale_pass", out, want)
+            # another call on the handle between the two overwrites the data: forgotten
+            assert dynamics.aba_first_pass(h, q, v, p, R) == dynamics.OK
+            assert dynamics.aba(h, q + 0.3, v2, tau, np.zeros(n)) == dynamics.OK
+            assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
+            upd("aba_tool_force_after_other_call", out, want)
+            assert dynamics.aba_first_pass(h, q, v, p, R) == dynamics.OK
+            assert dynamics.aba_tool_force(h, q, v, tau, np.zeros(3), out) == dynamics.OK
+            upd("aba_tool_force_zero", out, pin.aba(model, data, q, v, tau))
 
             # log3: the tool orientation, a random rotation and one near π
             axis = rng.normal(size=3)
@@ -284,9 +312,9 @@ def test_tool_force_on_a_frame_inside_the_chain(frame, moves):
             q, v, tau = rng.uniform(-2.0, 2.0, (3, 6))
             f = rng.uniform(-40.0, 40.0, 3)
             p, R = np.zeros(3), np.zeros((3, 3))
-            assert dynamics.tool_pose(h, q, p, R) == dynamics.OK
+            assert dynamics.aba_first_pass(h, q, v, p, R) == dynamics.OK
             out = np.full(6, np.nan)
-            assert dynamics.aba_tool_force(h, q, v, tau, R, f, out) == dynamics.OK
+            assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
             jac = pin.computeFrameJacobian(model, data, q, fid, _LWA)
             want = pin.aba(model, data, q, v, tau + jac[:3].T @ f)
             np.testing.assert_allclose(out, want, rtol=1e-10, atol=1e-10)

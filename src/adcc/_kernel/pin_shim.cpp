@@ -10,7 +10,10 @@
 //   * functions return 0 on success, nonzero on failure, with the message available from
 //     adcc_pin_last_error() (thread-local);
 //   * no heap allocation per call: inputs are mapped (Eigen::Map), outputs are copied from
-//     buffers owned by the handle.
+//     buffers owned by the handle;
+//   * adcc_pin_aba_first_pass leaves ABA's first pass in the handle's data; the next
+//     adcc_pin_aba_tool_force at the same (q, q̇), bit for bit, reuses it. Every other call on
+//     the handle forgets it (they overwrite the data).
 #include <pinocchio/config.hpp>
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/spatial.hpp>
@@ -27,6 +30,15 @@
 
 #include <exception>
 #include <string>
+
+// ABA in its three passes (Pinocchio's own visitors of aba.hxx, namespace impl), so that the
+// tool pose of the first pass gives the contact force before the backward pass needs it.
+// Tested with Pinocchio 4; older versions compose forward kinematics and aba(fext) instead.
+#if PINOCCHIO_VERSION_AT_LEAST(4, 0, 0)
+#define ADCC_SPLIT_ABA 1
+#else
+#define ADCC_SPLIT_ABA 0
+#endif
 
 namespace pin = pinocchio;
 using Eigen::Index;
@@ -48,17 +60,90 @@ struct Shim {
   pin::FrameIndex fid;
   pin::Data::Matrix6x J;  // column-major work buffer of computeFrameJacobian
   Index n;
-  // external forces of aba_tool_force: zero except on the tool frame's parent joint
+  // external forces of aba_tool_force without ADCC_SPLIT_ABA: zero except on the tool
+  // frame's parent joint
   PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext;
+  // (q, q̇) of the ABA first pass that data holds; valid while first_pass is true
+  VectorXd q1, v1;
+  bool first_pass;
   Shim(const pin::Model & m, pin::FrameIndex f)
-      : model(m), data(m), fid(f), J(6, m.nv), n(m.nv), fext(m.njoints, pin::Force::Zero()) {
+      : model(m), data(m), fid(f), J(6, m.nv), n(m.nv), fext(m.njoints, pin::Force::Zero()),
+        q1(VectorXd::Zero(m.nv)), v1(VectorXd::Zero(m.nv)), first_pass(false) {
     J.setZero();  // columns outside the tool's support are never written
   }
 };
 
+// The handle's Shim, or 0; the call about to run overwrites the data, so the first pass it
+// holds is forgotten.
 inline Shim * get(long long h) {
-  if (h == 0) g_err = "null Pinocchio shim handle";
-  return reinterpret_cast<Shim *>(h);
+  if (h == 0) {
+    g_err = "null Pinocchio shim handle";
+    return 0;
+  }
+  Shim * S = reinterpret_cast<Shim *>(h);
+  S->first_pass = false;
+  return S;
+}
+
+// The tool frame's placement from the joint placements in data.oMi (= updateFramePlacement).
+inline pin::SE3 tool_placement(const Shim * S) {
+  const pin::Frame & frame = S->model.frames[S->fid];
+  return S->data.oMi[frame.parentJoint] * frame.placement;
+}
+
+// ABA's first pass at (q, q̇) (forward kinematics, velocities, bias accelerations and forces,
+// composite inertias; world convention), kept in S->data for run_aba.
+void run_first_pass(Shim * S, const double * q, const double * v) {
+  S->q1 = CVec(q, S->n);
+  S->v1 = CVec(v, S->n);
+#if ADCC_SPLIT_ABA
+  typedef pin::impl::AbaWorldConventionForwardStep1<double, 0, pin::JointCollectionDefaultTpl,
+                                                    VectorXd, VectorXd>
+      Pass1;
+  S->data.oa_gf[0] = -S->model.gravity;
+  S->data.of[0].setZero();
+  for (pin::JointIndex i = 1; i < (pin::JointIndex)S->model.njoints; ++i)
+    Pass1::run(S->model.joints[i], S->data.joints[i],
+               Pass1::ArgsType(S->model, S->data, S->q1, S->v1));
+#else
+  pin::forwardKinematics(S->model, S->data, S->q1);
+#endif
+  S->first_pass = true;
+}
+
+// q̈ under τ and the force f (world axes) [N] at the tool frame's origin, from the first pass
+// in S->data (run_first_pass at the same q, q̇): the external spatial force at the world
+// origin, (f, p × f), is taken off the parent joint's bias force, then ABA's backward pass and
+// second forward pass (abaWorldConvention with fext, whose output this is to round-off).
+void run_aba(Shim * S, const double * tau, const double * f, double * qdd) {
+  S->first_pass = false;  // the backward pass uses up the bias forces
+  const Eigen::Map<const Eigen::Vector3d> fm(f);
+  const bool loaded = f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0;
+  const pin::Frame & frame = S->model.frames[S->fid];
+#if ADCC_SPLIT_ABA
+  typedef pin::impl::AbaWorldConventionBackwardStep<double, 0, pin::JointCollectionDefaultTpl>
+      Pass2;
+  typedef pin::impl::AbaWorldConventionForwardStep2<double, 0, pin::JointCollectionDefaultTpl>
+      Pass3;
+  pin::Data & d = S->data;
+  d.u = CVec(tau, S->n);
+  if (loaded) {
+    const Eigen::Vector3d p = tool_placement(S).translation();
+    d.of[frame.parentJoint] -= pin::Force(fm, p.cross(fm));
+  }
+  for (pin::JointIndex i = (pin::JointIndex)S->model.njoints - 1; i > 0; --i)
+    Pass2::run(S->model.joints[i], d.joints[i], Pass2::ArgsType(S->model, d));
+  for (pin::JointIndex i = 1; i < (pin::JointIndex)S->model.njoints; ++i)
+    Pass3::run(S->model.joints[i], d.joints[i], Pass3::ArgsType(S->model, d));
+  Vec(qdd, S->n) = d.ddq;
+#else
+  const Eigen::Vector3d f_local = tool_placement(S).rotation().transpose() * fm;
+  pin::Force & fj = S->fext[frame.parentJoint];
+  fj = loaded ? frame.placement.act(pin::Force(f_local, Eigen::Vector3d::Zero()))
+              : pin::Force::Zero();
+  Vec(qdd, S->n) = pin::aba(S->model, S->data, S->q1, S->v1, CRef(CVec(tau, S->n)), S->fext,
+                            pin::Convention::WORLD);
+#endif
 }
 
 inline void write_placement(const pin::SE3 & M, double * p, double * R) {
@@ -141,8 +226,11 @@ long long adcc_pin_create_binary(const char * buf, long long len, long long tool
 void adcc_pin_destroy(long long h) { delete reinterpret_cast<Shim *>(h); }
 
 long long adcc_pin_nv(long long h) {
-  Shim * S = get(h);
-  return S ? (long long)S->n : -1;
+  if (h == 0) {
+    g_err = "null Pinocchio shim handle";
+    return -1;
+  }
+  return (long long)reinterpret_cast<Shim *>(h)->n;
 }
 
 long long adcc_pin_tool_kinematics(long long h, const double * q, double * p, double * R,
@@ -182,25 +270,32 @@ long long adcc_pin_aba(long long h, const double * q, const double * v, const do
   })
 }
 
-// q̈ of M q̈ + C q̇ + g = τ + J_pᵀ f: ABA with the force f (world axes) [N] applied at the
-// tool frame's origin, whose orientation in the world is R (row-major, from tool_pose at the
-// same q). J_pᵀ f enters as the external spatial force (Rᵀ f, 0) of the tool frame, moved to
-// its parent joint's frame by the frame's fixed placement: no Jacobian is computed.
-long long adcc_pin_aba_tool_force(long long h, const double * q, const double * v,
-                                  const double * tau, const double * R, const double * f,
-                                  double * qdd) {
+// ABA's first pass at (q, q̇), which is the forward kinematics; the tool placement p (3) [m],
+// R (row-major). Kept in the handle for the next adcc_pin_aba_tool_force at the same (q, q̇).
+long long adcc_pin_aba_first_pass(long long h, const double * q, const double * v, double * p,
+                                  double * R) {
   Shim * S = get(h);
   if (!S) return 1;
   ADCC_GUARD({
-    const Index n = S->n;
-    const pin::Frame & frame = S->model.frames[S->fid];
-    const Eigen::Vector3d f_local =
-        Eigen::Map<const Mat3R>(R).transpose() * Eigen::Map<const Eigen::Vector3d>(f);
-    pin::Force & fj = S->fext[frame.parentJoint];
-    fj = frame.placement.act(pin::Force(f_local, Eigen::Vector3d::Zero()));
-    Vec out(qdd, n);
-    out = pin::aba(S->model, S->data, CRef(CVec(q, n)), CRef(CVec(v, n)), CRef(CVec(tau, n)),
-                   S->fext, pin::Convention::WORLD);
+    run_first_pass(S, q, v);
+    write_placement(tool_placement(S), p, R);
+  })
+}
+
+// q̈ of M q̈ + C q̇ + g = τ + J_pᵀ f: ABA with the force f (world axes) [N] applied at the
+// tool frame's origin, as an external spatial force: no Jacobian is computed. Reuses the
+// first pass of adcc_pin_aba_first_pass when it was run at exactly this (q, q̇).
+long long adcc_pin_aba_tool_force(long long h, const double * q, const double * v,
+                                  const double * tau, const double * f, double * qdd) {
+  if (h == 0) {
+    g_err = "null Pinocchio shim handle";
+    return 1;
+  }
+  Shim * S = reinterpret_cast<Shim *>(h);
+  ADCC_GUARD({
+    if (!(S->first_pass && S->q1 == CVec(q, S->n) && S->v1 == CVec(v, S->n)))
+      run_first_pass(S, q, v);
+    run_aba(S, tau, f, qdd);
   })
 }
 

@@ -48,6 +48,7 @@ __all__ = [
     "FAILED",
     "OK",
     "aba",
+    "aba_first_pass",
     "aba_tool_force",
     "backend",
     "crba",
@@ -59,6 +60,7 @@ __all__ = [
     "log3",
     "nv",
     "pin_aba",
+    "pin_aba_first_pass",
     "pin_aba_tool_force",
     "pin_crba",
     "pin_gravity",
@@ -88,7 +90,8 @@ SIGNATURES = {
     "adcc_pin_tool_kinematics": _I8(_I8, F8P, F8P, F8P, F8P),
     "adcc_pin_tool_pose": _I8(_I8, F8P, F8P, F8P),
     "adcc_pin_aba": _I8(_I8, F8P, F8P, F8P, F8P),
-    "adcc_pin_aba_tool_force": _I8(_I8, F8P, F8P, F8P, F8P, F8P, F8P),
+    "adcc_pin_aba_first_pass": _I8(_I8, F8P, F8P, F8P, F8P),
+    "adcc_pin_aba_tool_force": _I8(_I8, F8P, F8P, F8P, F8P, F8P),
     "adcc_pin_rnea": _I8(_I8, F8P, F8P, F8P, F8P),
     "adcc_pin_gravity": _I8(_I8, F8P, F8P),
     "adcc_pin_crba": _I8(_I8, F8P, F8P),
@@ -106,9 +109,15 @@ pin_tool_kinematics = types.ExternalFunction(
 pin_tool_pose = types.ExternalFunction("adcc_pin_tool_pose", SIGNATURES["adcc_pin_tool_pose"])
 #: ``pin_aba(h, q, v, tau, qdd)``: forward dynamics (ABA).
 pin_aba = types.ExternalFunction("adcc_pin_aba", SIGNATURES["adcc_pin_aba"])
-#: ``pin_aba_tool_force(h, q, v, tau, R, f, qdd)``: ABA with the force f (3) [N] (world axes)
-#: on the tool frame's origin, R (3×3) the tool orientation at q: q̈ under τ + J_pᵀ f without
-#: the Jacobian.
+#: ``pin_aba_first_pass(h, q, v, p, R)``: ABA's first pass at (q, q̇), which is the forward
+#: kinematics: the tool placement out, the pass kept in the handle for the next
+#: ``pin_aba_tool_force`` at the same (q, q̇) (any other call on the handle forgets it).
+pin_aba_first_pass = types.ExternalFunction(
+    "adcc_pin_aba_first_pass", SIGNATURES["adcc_pin_aba_first_pass"]
+)
+#: ``pin_aba_tool_force(h, q, v, tau, f, qdd)``: ABA with the force f (3) [N] (world axes) on
+#: the tool frame's origin: q̈ under τ + J_pᵀ f without the Jacobian; reuses the first pass of
+#: ``pin_aba_first_pass`` at exactly this (q, q̇), else runs it.
 pin_aba_tool_force = types.ExternalFunction(
     "adcc_pin_aba_tool_force", SIGNATURES["adcc_pin_aba_tool_force"]
 )
@@ -345,11 +354,20 @@ class _PythonBackend:
             e.model, e.data, view(q, n), view(v, n), view(tau, n), _ABA_CONVENTION
         )
 
-    def _aba_tool_force(self, h, q, v, tau, R, f, qdd):
+    def _aba_first_pass(self, h, q, v, p, R):
+        self._tool_pose(h, q, p, R)  # (ABA below runs its own first pass)
+
+    def _aba_tool_force(self, h, q, v, tau, f, qdd):
         e = self._entry(h)
         n, view = e.n, self._view
+        force = view(f, 3)
+        if not force.any():
+            self._aba(h, q, v, tau, qdd)
+            return
         frame = e.model.frames[e.fid]
-        f_local = view(R, 9).reshape(3, 3).T @ view(f, 3)
+        pin.forwardKinematics(e.model, e.data, view(q, n))
+        R = pin.updateFramePlacement(e.model, e.data, e.fid).rotation
+        f_local = R.T @ force
         fext = pin.StdVec_Force()
         fext.extend([pin.Force.Zero() for _ in range(e.model.njoints)])
         fext[frame.parentJoint] = frame.placement.act(pin.Force(f_local, np.zeros(3)))
@@ -385,7 +403,8 @@ class _PythonBackend:
             "adcc_pin_tool_kinematics": (self._guard(self._tool_kinematics), 4),
             "adcc_pin_tool_pose": (self._guard(self._tool_pose), 3),
             "adcc_pin_aba": (self._guard(self._aba), 4),
-            "adcc_pin_aba_tool_force": (self._guard(self._aba_tool_force), 6),
+            "adcc_pin_aba_first_pass": (self._guard(self._aba_first_pass), 4),
+            "adcc_pin_aba_tool_force": (self._guard(self._aba_tool_force), 5),
             "adcc_pin_rnea": (self._guard(self._rnea), 4),
             "adcc_pin_gravity": (self._guard(self._gravity), 2),
             "adcc_pin_crba": (self._guard(self._crba), 2),
@@ -631,19 +650,47 @@ def aba(h, q, v, tau, qdd):
 
 
 @jit
-def aba_tool_force(h, q, v, tau, R, f, qdd):
+def aba_first_pass(h, q, v, p, R):
+    """ABA's first pass at (q, q̇), which holds the forward kinematics: the tool placement.
+
+    The pass stays in the handle: the next :func:`aba_tool_force` at exactly this (q, q̇)
+    finishes ABA from it, so a force that depends on the tool pose costs one ABA and no
+    separate forward kinematics. Any other call on the handle in between forgets it (and
+    :func:`aba_tool_force` then runs the pass again: same result).
+
+    Args:
+        h: Handle from :func:`create`.
+        q: Joint positions (n,) [rad].
+        v: Joint velocities (n,) [rad/s].
+        p: Output: tool position (3,) [m].
+        R: Output: tool orientation (3, 3) (or (9,), row-major).
+
+    Returns:
+        OK (0) or an error code.
+    """
+    n = q.size
+    code = _joints(h, q)
+    if code != OK:
+        return code
+    if not (_fits(v, n) and _fits(p, 3) and _fits(R, 9)):
+        return BAD_ARGUMENTS
+    return pin_aba_first_pass(h, q.ctypes, v.ctypes, p.ctypes, R.ctypes)
+
+
+@jit
+def aba_tool_force(h, q, v, tau, f, qdd):
     """q̈ of M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f (Pinocchio's ABA, external force).
 
-    The force acts on the tool frame's origin; it enters ABA as an external force on the tool
-    frame's parent joint, so that no Jacobian is formed (same q̈ as :func:`aba` under
-    τ + J_pᵀ f, to round-off).
+    The force acts on the tool frame's origin; it enters ABA as the external spatial force
+    (f, p × f) at the world origin on the tool frame's parent joint, so that no Jacobian is
+    formed (same q̈ as :func:`aba` under τ + J_pᵀ f, to round-off). Finishes the first pass of
+    :func:`aba_first_pass` when it was run at exactly this (q, q̇) on the handle.
 
     Args:
         h: Handle from :func:`create`.
         q: Joint positions (n,) [rad].
         v: Joint velocities (n,) [rad/s].
         tau: Joint torques (n,) [N·m].
-        R: Tool orientation at q (3, 3) (or (9,), row-major), e.g. from :func:`tool_pose`.
         f: Force on the tool (3,) [N], world axes.
         qdd: Output: joint accelerations (n,) [rad/s²].
 
@@ -654,9 +701,9 @@ def aba_tool_force(h, q, v, tau, R, f, qdd):
     code = _joints(h, q)
     if code != OK:
         return code
-    if not (_fits(v, n) and _fits(tau, n) and _fits(R, 9) and _fits(f, 3) and _fits(qdd, n)):
+    if not (_fits(v, n) and _fits(tau, n) and _fits(f, 3) and _fits(qdd, n)):
         return BAD_ARGUMENTS
-    return pin_aba_tool_force(h, q.ctypes, v.ctypes, tau.ctypes, R.ctypes, f.ctypes, qdd.ctypes)
+    return pin_aba_tool_force(h, q.ctypes, v.ctypes, tau.ctypes, f.ctypes, qdd.ctypes)
 
 
 @jit

@@ -36,10 +36,12 @@ State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
 Workspace ``w``: p (3), R (9), J (6n), f (3), x_c (2), τ_total (n), τ_applied (n), the pose
 cache (1 + n: a flag, then the q at which p and R were computed), then the integrator's 9n.
 
-Per RK4 stage the engine computes the tool pose (forward kinematics), the contact force f at
-it, and q̈ by ABA with f as an external force on the tool frame (``pin_aba_tool_force``):
-J_pᵀ f without the frame Jacobian. The observation at t_k and the first stage of the step
-from t_k evaluate the pose at the same q_k; the pose cache lets the stage reuse it.
+Per RK4 stage the engine runs ABA's first pass (``pin_aba_first_pass``: it holds the forward
+kinematics, hence the tool pose), the contact force f at that pose, and the rest of ABA with f
+as an external force on the tool frame (``pin_aba_tool_force``): J_pᵀ f without the frame
+Jacobian, and no forward kinematics beside ABA's. The observation at t_k and the first stage of
+the step from t_k are at the same (q_k, q̇_k): the observation runs the first pass, the pose
+cache tells the stage that the pose is there, and the shim finishes ABA from the pass it kept.
 """
 
 from __future__ import annotations
@@ -54,11 +56,10 @@ from adcc.contact import ContactModel, contact_force
 from adcc.engines import dynamics
 from adcc.engines.base import Engine
 from adcc.engines.dynamics import (
-    pin_aba,
+    pin_aba_first_pass,
     pin_aba_tool_force,
     pin_rnea,
     pin_tool_kinematics,
-    pin_tool_pose,
 )
 from adcc.exceptions import ConfigError, ModelError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
@@ -135,12 +136,15 @@ def _integrator_at(n):
 
 
 @inline
-def _tool_pose_cached(h, q, w, n):
-    """The tool pose at q into w[0:3] (p [m]) and w[3:12] (R, row-major).
+def _first_pass_cached(h, q, v, w, n):
+    """ABA's first pass at (q, q̇) on handle h; the tool pose at q into w[0:3] (p [m]) and
+    w[3:12] (R, row-major).
 
-    Skips the forward kinematics when the workspace already holds the pose at exactly this q
-    (the observation at t_k and the first RK4 stage from t_k). Every handle of the engine (the
-    payload changes) has the same kinematics, so the pose does not depend on which one.
+    Skips the pass when the workspace already holds the pose at exactly this q (the
+    observation at t_k and the first RK4 stage from t_k): ``pin_aba_tool_force`` then finishes
+    the pass that the shim kept, or runs it again if the handle's last pass was elsewhere.
+    Every handle of the engine (the payload changes) has the same kinematics, so the pose does
+    not depend on which one.
     """
     c = _cache_at(n)
     if w[c] == 1.0:
@@ -151,7 +155,7 @@ def _tool_pose_cached(h, q, w, n):
                 break
         if same:
             return 0
-    code = pin_tool_pose(h, q.ctypes, w[0:3].ctypes, w[3:12].ctypes)
+    code = pin_aba_first_pass(h, q.ctypes, v.ctypes, w[0:3].ctypes, w[3:12].ctypes)
     for i in range(n):
         w[c + 1 + i] = q[i]
     w[c] = 1.0 if code == 0 else 0.0
@@ -197,18 +201,15 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
     f = w[12 + 6 * n : 15 + 6 * n]
     xc = w[15 + 6 * n : 17 + 6 * n]
     tt = w[17 + 6 * n : 17 + 7 * n]
-    code = _tool_pose_cached(h, q, w, n)
+    code = _first_pass_cached(h, q, v, w, n)
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
     dp = p[_D : _tmax_at(n)]
     fp = p[_friction_at(n) : _lambda_at(n)]
     for i in range(n):
         d = compute_disturbance(dp, n, t, q, v, i) + compute_friction(fp, n, v, i)
         tt[i] = tau[i] + d
-    if f[0] == 0.0 and f[1] == 0.0 and f[2] == 0.0:  # no contact
-        return code | pin_aba(h, q.ctypes, v.ctypes, tt.ctypes, qdd.ctypes)
-    # J_pᵀ f as ABA's external force on the tool (no Jacobian)
-    return code | pin_aba_tool_force(h, q.ctypes, v.ctypes, tt.ctypes, w[3:12].ctypes,
-                                     f.ctypes, qdd.ctypes)  # fmt: skip
+    # J_pᵀ f as ABA's external force on the tool (no Jacobian; f = 0 out of contact)
+    return code | pin_aba_tool_force(h, q.ctypes, v.ctypes, tt.ctypes, f.ctypes, qdd.ctypes)
 
 
 @inline
@@ -288,14 +289,18 @@ def _rollout(p, x, w, tau, t, h, steps, out):
 
 @kernel(ENGINE_OBSERVE)
 def pin_engine_observe(p, x, w, t, obs):
-    """The true Observation at x (signature ENGINE_OBSERVE)."""
+    """The true Observation at x (signature ENGINE_OBSERVE).
+
+    Its pose comes from ABA's first pass on the handle of the arm at t, which the first RK4
+    stage from t finishes.
+    """
     n = int(p[0])
-    h = _handle(p)
+    h = _dynamics_handle(p, t)
     obs[0] = t
     for i in range(2 * n):
         obs[1 + i] = x[i]
     pos = obs[obs_position(n) : obs_position(n) + 3]
-    if _tool_pose_cached(h, x[:n], w, n) != 0:
+    if _first_pass_cached(h, x[:n], x[n : 2 * n], w, n) != 0:
         return 8
     for i in range(3):
         pos[i] = w[i]
