@@ -33,11 +33,14 @@
 
 // ABA in its three passes (Pinocchio's own visitors of aba.hxx, namespace impl), so that the
 // tool pose of the first pass gives the contact force before the backward pass needs it.
-// Tested with Pinocchio 4; older versions compose forward kinematics and aba(fext) instead.
+// Tested with Pinocchio 4; older versions compose forward kinematics and aba(fext) instead
+// (also built with -DADCC_SPLIT_ABA=0).
+#ifndef ADCC_SPLIT_ABA
 #if PINOCCHIO_VERSION_AT_LEAST(4, 0, 0)
 #define ADCC_SPLIT_ABA 1
 #else
 #define ADCC_SPLIT_ABA 0
+#endif
 #endif
 
 namespace pin = pinocchio;
