@@ -322,3 +322,33 @@ def test_tool_force_on_a_frame_inside_the_chain(frame, moves):
             assert effect > 1e-3 if moves else effect < 1e-12
     finally:
         dynamics.destroy(h)
+
+
+def test_address_and_float_bits_are_the_views_they_replace():
+    """``address(a, i)`` is the pointer of ``a[i:].ctypes`` (the shim reads the same numbers
+    through both), and ``float_bits`` gives the int64 of a handle carried as a float64."""
+    import numba
+
+    from adcc._jit import address, float_bits
+    from adcc.engines.dynamics import pin_log3
+
+    @numba.njit
+    def log3_both(a, i, out):
+        rc = pin_log3(address(a, i), address(out, 0))
+        return rc | pin_log3(a[i:].ctypes, out[3:].ctypes)
+
+    @numba.njit
+    def bits(p, i):
+        return float_bits(p[i]), p[i : i + 1].view(np.int64)[0]
+
+    rot = pin.exp3(np.array([0.3, -0.2, 0.5]))
+    a = np.concatenate([np.full(7, 9.0), rot.ravel()])
+    out = np.full(6, np.nan)
+    assert log3_both(a, 7, out) == dynamics.OK
+    np.testing.assert_array_equal(out[:3], out[3:])
+    np.testing.assert_allclose(out[:3], [0.3, -0.2, 0.5], atol=1e-12)
+    robot = load_robot("planar2")
+    handle = dynamics.Handle(robot.model, robot.tool_frame_id)
+    p = np.array([2.0, handle.as_float(), 1.0])
+    got, want = bits(p, 1)
+    assert got == want == handle.value

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numba
 from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 
 def _cache_dir() -> Path:
@@ -69,6 +71,43 @@ F8_2D = types.float64[:, ::1]
 F8P = types.CPointer(types.float64)
 
 _OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
+
+
+@intrinsic
+def address(typingctx, arr, offset):
+    """``address(a, i)``: pointer to ``a[i]`` of a contiguous 1-D float64 array, for the
+    Pinocchio shim's arguments (compiled code only).
+
+    The same pointer as ``a[i:].ctypes``, without the view and the ctypes object, each of
+    which numba reference-counts (an atomic increment and decrement per use: on the engine's
+    path, many per RK4 stage). The pointer does not keep ``a`` alive: it is for the call it is
+    passed to, while ``a`` is in scope. No bounds check.
+    """
+    if not (isinstance(arr, types.Array) and arr.dtype == types.float64 and arr.ndim == 1
+            and arr.layout == "C" and isinstance(offset, types.Integer)):  # fmt: skip
+        return None
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        index = context.cast(builder, args[1], sig.args[1], types.intp)
+        return cgutils.pointer_add(builder, ary.data, builder.mul(index, context.get_constant(
+            types.intp, 8)), return_type=context.get_value_type(F8P))  # fmt: skip
+
+    return F8P(arr, offset), codegen
+
+
+@intrinsic
+def float_bits(typingctx, x):
+    """``float_bits(x)``: the int64 whose bits are those of the float64 x (how parameter
+    vectors carry a handle; compiled code only): ``p[i:i+1].view(np.int64)[0]`` without the
+    two reference-counted views."""
+    if x != types.float64:
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], context.get_value_type(types.int64))
+
+    return types.int64(x), codegen
 
 
 def inline(func):

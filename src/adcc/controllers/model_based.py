@@ -21,7 +21,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from adcc._jit import jit
+from adcc._jit import float_bits, jit
 from adcc.controllers.controller import Controller
 from adcc.engines import dynamics
 from adcc.engines.dynamics import copy_fields
@@ -34,7 +34,7 @@ P_LAW = 9
 @jit
 def model_handle(p):
     """The controller's own dynamics handle from its parameters."""
-    return p[1:2].view(np.int64)[0]
+    return float_bits(p[1])
 
 
 class ModelBasedController(Controller):

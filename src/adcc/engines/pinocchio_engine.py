@@ -51,7 +51,7 @@ import math
 
 import numpy as np
 
-from adcc._jit import inline, jit, kernel
+from adcc._jit import address, float_bits, inline, jit, kernel
 from adcc.contact import ContactModel, contact_force
 from adcc.engines import dynamics
 from adcc.engines.base import Engine
@@ -155,7 +155,7 @@ def _first_pass_cached(h, q, v, w, n):
                 break
         if same:
             return 0
-    code = pin_aba_first_pass(h, q.ctypes, v.ctypes, w[0:3].ctypes, w[3:12].ctypes)
+    code = pin_aba_first_pass(h, address(q, 0), address(v, 0), address(w, 0), address(w, 3))
     for i in range(n):
         w[c + 1 + i] = q[i]
     w[c] = 1.0 if code == 0 else 0.0
@@ -164,7 +164,7 @@ def _first_pass_cached(h, q, v, w, n):
 
 @inline
 def _handle(p):
-    return p[1:2].view(np.int64)[0]
+    return float_bits(p[1])
 
 
 @inline
@@ -173,10 +173,10 @@ def _dynamics_handle(p, t):
     n = int(p[0])
     k0 = _tail_at(n)
     count = int(p[k0])
-    h = p[1:2].view(np.int64)[0]
+    h = float_bits(p[1])
     for k in range(count):
         if t >= p[k0 + 1 + k]:
-            h = p[k0 + 1 + count + k : k0 + 2 + count + k].view(np.int64)[0]
+            h = float_bits(p[k0 + 1 + count + k])
     return h
 
 
@@ -209,7 +209,8 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
         d = compute_disturbance(dp, n, t, q, v, i) + compute_friction(fp, n, v, i)
         tt[i] = tau[i] + d
     # J_pᵀ f as ABA's external force on the tool (no Jacobian; f = 0 out of contact)
-    return code | pin_aba_tool_force(h, q.ctypes, v.ctypes, tt.ctypes, f.ctypes, qdd.ctypes)
+    return code | pin_aba_tool_force(h, address(q, 0), address(v, 0), address(w, 17 + 6 * n),
+                                     address(w, 12 + 6 * n), address(qdd, 0))  # fmt: skip
 
 
 @inline

@@ -66,7 +66,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from adcc._jit import jit, kernel
+from adcc._jit import float_bits, jit, kernel
 from adcc.engines import dynamics
 from adcc.engines.dynamics import copy_fields, pin_log3, pin_tool_kinematics
 from adcc.exceptions import PlanningError
@@ -143,7 +143,7 @@ CODE_FAILED = 6
 
 @jit
 def _handle(p):
-    return p[_HANDLE : _HANDLE + 1].view(np.int64)[0]
+    return float_bits(p[_HANDLE])
 
 
 @jit
