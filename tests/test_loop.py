@@ -263,6 +263,26 @@ def test_compiled_rollout_is_the_step_law(arm):
     assert np.abs(fast[-1] - arm.q0).max() > 1e-6  # the arm moved
 
 
+def test_engine_refuses_a_torque_of_the_wrong_size(arm):
+    """The compiled laws do not check sizes (a short τ would be read past its end): the
+    engine's Python methods refuse it, naming the argument, and the state is untouched."""
+    from adcc.exceptions import ConfigError
+
+    engine = copy.deepcopy(arm.engine)
+    engine.reset(arm.q0)
+    before = engine.state.copy()
+    n = engine.n
+    for call in (lambda tau: engine.step(tau, 1, 1e-3), lambda tau: engine.rollout(tau, 3, 1e-3),
+                 lambda tau: engine.acceleration(0.0, arm.q0, np.zeros(n), tau),
+                 lambda tau: engine.compute_applied_torque(tau)):  # fmt: skip
+        with pytest.raises(ConfigError, match=f"tau: got .*expected {n} numbers"):
+            call(np.zeros(n - 1))
+    with pytest.raises(ConfigError, match="q: got"):
+        engine.holding_torque(np.zeros(n + 1))
+    np.testing.assert_array_equal(engine.state, before)
+    assert engine.step(np.zeros(n).tolist(), 1, 1e-3) == 0  # a list of n numbers is fine
+
+
 def test_the_pose_cache_never_serves_a_stale_pose(arm):
     """The observation at t_k and the first RK4 stage from t_k share the tool pose at q_k (a
     cache keyed by q). Interleaved with resets, holding torques (which overwrite the pose

@@ -16,7 +16,7 @@ from typing import ClassVar
 import numpy as np
 
 from adcc._jit import Kernel
-from adcc.exceptions import ModelError
+from adcc.exceptions import ConfigError, ModelError
 from adcc.types import Observation, observation_size, unpack_observation
 
 
@@ -61,6 +61,18 @@ class Engine(ABC):
         if qdot is not None:
             self.state[n : 2 * n] = np.asarray(qdot, dtype=float)
 
+    def joint_vector(self, value, name: str = "tau") -> np.ndarray:
+        """``value`` as the contiguous float64 (n,) array the compiled laws read.
+
+        Raises:
+            ConfigError: it does not have n entries (the compiled code does not check sizes:
+                a shorter array would be read past its end).
+        """
+        arr = np.ascontiguousarray(value, dtype=np.float64)
+        if arr.shape != (self.n,):
+            raise ConfigError(name, np.asarray(value).tolist(), f"{self.n} numbers (one per joint)")
+        return arr
+
     @property
     def q(self) -> np.ndarray:
         """Joint positions (n,) [rad] (a copy)."""
@@ -77,7 +89,7 @@ class Engine(ABC):
         Returns:
             0, or the engine's nonzero failure code.
         """
-        tau = np.ascontiguousarray(tau, dtype=np.float64)
+        tau = self.joint_vector(tau)
         return int(self.step_kernel(self.params, self.state, self.workspace, tau, float(t),
                                     float(h), int(n_substeps)))  # fmt: skip
 

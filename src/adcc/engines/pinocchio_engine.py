@@ -473,22 +473,20 @@ class PinocchioEngine(Engine):
         friction is zero at rest).
         """
         out = np.zeros(self.n)
-        _holding_torque(self.params, np.ascontiguousarray(q, dtype=float), self.workspace, out)
+        _holding_torque(self.params, self.joint_vector(q, "q"), self.workspace, out)
         return out
 
     def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:
         out = np.zeros(self.n)
-        prev = np.zeros(self.n) if previous is None else np.asarray(previous, dtype=float)
-        _applied(self.params, np.ascontiguousarray(tau, dtype=float),
-                 np.ascontiguousarray(prev), float(period), out)  # fmt: skip
+        prev = np.zeros(self.n) if previous is None else self.joint_vector(previous, "previous")
+        _applied(self.params, self.joint_vector(tau), prev, float(period), out)
         return out
 
     def rollout(self, tau, steps: int, h: float, t: float = 0.0) -> np.ndarray:
         """:meth:`Engine.rollout` in one compiled call (the same step law, the same numbers)."""
         out = np.zeros((int(steps), self.n))
-        code = _rollout(self.params, self.state, self.workspace,
-                        np.ascontiguousarray(tau, dtype=np.float64), float(t), float(h),
-                        int(steps), out)  # fmt: skip
+        code = _rollout(self.params, self.state, self.workspace, self.joint_vector(tau),
+                        float(t), float(h), int(steps), out)  # fmt: skip
         if code != 0:
             raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
         return out
@@ -497,9 +495,8 @@ class PinocchioEngine(Engine):
         """q̈ (n,) [rad/s²] at (t, q, q̇) under τ, after the actuator limits (state unchanged)."""
         qdd = np.zeros(self.n)
         self.acceleration_kernel(
-            self.params, np.ascontiguousarray(q, dtype=np.float64),
-            np.ascontiguousarray(qdot, dtype=np.float64),
-            np.ascontiguousarray(tau, dtype=np.float64), float(t), self.workspace, qdd,
+            self.params, self.joint_vector(q, "q"), self.joint_vector(qdot, "qdot"),
+            self.joint_vector(tau), float(t), self.workspace, qdd,
         )  # fmt: skip
         return qdd
 
