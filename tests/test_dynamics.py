@@ -39,6 +39,7 @@ def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
             "aba_tool_force",
             "aba_tool_force_after_pass",
             "aba_tool_force_stale_pass",
+            "aba_tool_force_stale_q",
             "aba_tool_force_after_other_call",
             "aba_tool_force_zero",
             "first_pass_p",
@@ -110,6 +111,10 @@ def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
             assert dynamics.aba_first_pass(h, q, v2, p, R) == dynamics.OK
             assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
             upd("aba_tool_force_stale_pass", out, want)
+            # nor one kept at another q with the same q̇
+            assert dynamics.aba_first_pass(h, q + 0.4, v, p, R) == dynamics.OK
+            assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
+            upd("aba_tool_force_stale_q", out, want)
             # another call on the handle between the two overwrites the data: forgotten
             assert dynamics.aba_first_pass(h, q, v, p, R) == dynamics.OK
             assert dynamics.aba(h, q + 0.3, v2, tau, np.zeros(n)) == dynamics.OK
@@ -352,3 +357,52 @@ def test_address_and_float_bits_are_the_views_they_replace():
     p = np.array([2.0, handle.as_float(), 1.0])
     got, want = bits(p, 1)
     assert got == want == handle.value
+
+
+def test_tool_force_with_rotor_inertia():
+    """With armature (rotor inertia on each joint's diagonal, which ABA's backward pass adds),
+    the split ABA still equals Pinocchio's ABA under τ + J_pᵀ f, first pass kept or not."""
+    robot = load_robot("ur5", payload=0.3)
+    model = robot.model.copy()
+    model.armature = np.linspace(0.05, 0.3, model.nv)
+    data = model.createData()
+    fid = robot.tool_frame_id
+    h = dynamics.create(model, fid)
+    rng = np.random.default_rng(5)
+    try:
+        for _ in range(3):
+            q, v, tau = rng.uniform(-2.0, 2.0, (3, 6))
+            f = rng.uniform(-40.0, 40.0, 3)
+            jac = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+            want = pin.aba(model, data, q, v, tau + jac[:3].T @ f)
+            without = pin.aba(robot.model, robot.model.createData(), q, v, tau + jac[:3].T @ f)
+            assert np.abs(want - without).max() > 1e-3  # the armature matters here
+            out, p, R = np.full(6, np.nan), np.zeros(3), np.zeros((3, 3))
+            assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
+            np.testing.assert_allclose(out, want, rtol=1e-10, atol=1e-10)
+            assert dynamics.aba_first_pass(h, q, v, p, R) == dynamics.OK
+            assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
+            np.testing.assert_allclose(out, want, rtol=1e-10, atol=1e-10)
+    finally:
+        dynamics.destroy(h)
+
+
+def test_address_refuses_what_it_cannot_point_into():
+    """``address`` types only contiguous, writable 1-D float64 arrays (a strided, 2-D, float32
+    or read-only array is a typing error, not a wrong pointer)."""
+    import numba
+    from numba.core.errors import TypingError
+
+    from adcc._jit import address
+    from adcc.engines.dynamics import pin_log3
+
+    @numba.njit
+    def use(a):
+        return pin_log3(address(a, 0), address(a, 0))
+
+    read_only = np.eye(3).ravel()
+    read_only.flags.writeable = False
+    for bad in (np.eye(6).ravel()[::2], np.eye(3), np.eye(3, dtype=np.float32).ravel(),
+                read_only):  # fmt: skip
+        with pytest.raises(TypingError):
+            use(bad)

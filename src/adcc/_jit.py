@@ -75,16 +75,20 @@ _OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
 
 @intrinsic
 def address(typingctx, arr, offset):
-    """``address(a, i)``: pointer to ``a[i]`` of a contiguous 1-D float64 array, for the
-    Pinocchio shim's arguments (compiled code only).
+    """``address(a, i)``: pointer to ``a[i]`` of a contiguous, writable 1-D float64 array, for
+    the Pinocchio shim's arguments (compiled code only).
 
     The same pointer as ``a[i:].ctypes``, without the view and the ctypes object, each of
     which numba reference-counts (an atomic increment and decrement per use: on the engine's
-    path, many per RK4 stage). The pointer does not keep ``a`` alive: it is for the call it is
-    passed to, while ``a`` is in scope. No bounds check.
+    path, many per RK4 stage). The pointer does not keep ``a`` alive, and numba frees a local
+    array right after its last use, not at the end of its scope: ``a`` must be owned by the
+    caller beyond the call the pointer is passed to (an argument of the compiled function, or
+    a view of one, as every caller in adcc passes), never a temporary made just before.
+    No bounds check.
     """
     if not (isinstance(arr, types.Array) and arr.dtype == types.float64 and arr.ndim == 1
-            and arr.layout == "C" and isinstance(offset, types.Integer)):  # fmt: skip
+            and arr.layout == "C" and arr.mutable
+            and isinstance(offset, types.Integer)):  # fmt: skip
         return None
 
     def codegen(context, builder, sig, args):

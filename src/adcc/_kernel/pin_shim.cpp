@@ -12,7 +12,7 @@
 //   * no heap allocation per call: inputs are mapped (Eigen::Map), outputs are copied from
 //     buffers owned by the handle;
 //   * adcc_pin_aba_first_pass leaves ABA's first pass in the handle's data; the next
-//     adcc_pin_aba_tool_force at the same (q, q̇), bit for bit, reuses it. Every other call on
+//     adcc_pin_aba_tool_force at the same (q, q̇) (equal entries) reuses it. Every other call on
 //     the handle forgets it (they overwrite the data).
 #include <pinocchio/config.hpp>
 #include <pinocchio/multibody.hpp>
@@ -97,6 +97,7 @@ inline pin::SE3 tool_placement(const Shim * S) {
 // ABA's first pass at (q, q̇) (forward kinematics, velocities, bias accelerations and forces,
 // composite inertias; world convention), kept in S->data for run_aba.
 void run_first_pass(Shim * S, const double * q, const double * v) {
+  S->first_pass = false;  // until the pass is complete (a throw leaves nothing to reuse)
   S->q1 = CVec(q, S->n);
   S->v1 = CVec(v, S->n);
 #if ADCC_SPLIT_ABA
