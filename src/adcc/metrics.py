@@ -106,9 +106,10 @@ def chart_points(x_c: np.ndarray, coordinate_index, period) -> np.ndarray:
     return full
 
 
-def planned_no_contact(record: RunRecord) -> np.ndarray:
-    """(N,) True where loss of contact is planned: x_cd over no surface, or no force wanted."""
-    planned = record.f_nd <= NO_FORCE_SHARE * max(float(np.max(record.f_nd)), 0.0)
+def planned_off_surface(record: RunRecord) -> np.ndarray:
+    """(N,) True where the planned path x_cd runs over no surface: a gap of ``surface.gaps``
+    or outside the surface's extent (all False on a surface without regions)."""
+    off = np.zeros(record.t.size, dtype=bool)
     regions = record.info.get("surface_regions")
     if regions:
         from adcc.surfaces.stiffness import _region_mask
@@ -116,10 +117,25 @@ def planned_no_contact(record: RunRecord) -> np.ndarray:
         ci = record.info.get("coordinate_index", list(range(record.x_cd.shape[1])))
         full = chart_points(record.x_cd, ci, record.info.get("chart_period", [0.0] * len(ci)))
         if regions.get("extent") is not None:
-            planned |= ~_region_mask(regions["extent"], full, closed=True)
+            off |= ~_region_mask(regions["extent"], full, closed=True)
         for g in regions.get("gaps", ()):
-            planned |= _region_mask(g, full, closed=False)
-    return planned
+            off |= _region_mask(g, full, closed=False)
+    return off
+
+
+def intervals(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
+    """The maximal runs of True in ``mask`` (N,) as [t_first, t_last] pairs [s]."""
+    m = np.asarray(mask, dtype=bool)
+    if not m.any():
+        return []
+    edges = np.flatnonzero(np.diff(np.r_[False, m, False].astype(np.int8)))
+    return [(float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def planned_no_contact(record: RunRecord) -> np.ndarray:
+    """(N,) True where loss of contact is planned: x_cd over no surface, or no force wanted."""
+    planned = record.f_nd <= NO_FORCE_SHARE * max(float(np.max(record.f_nd)), 0.0)
+    return planned | planned_off_surface(record)
 
 
 def _contact_transitions(record: RunRecord, after: np.ndarray, dt: float) -> dict[str, float]:
