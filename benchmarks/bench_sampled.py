@@ -28,7 +28,7 @@ import time
 import numpy as np
 from _util import load_with
 
-from adcc._jit import jit
+from adcc._jit import address, jit
 from adcc.engines import dynamics
 from adcc.engines.dynamics import pin_aba_first_pass, pin_aba_tool_force
 from adcc.run import run_setup
@@ -45,16 +45,18 @@ CASES = {
 @jit
 def _pinocchio_calls(h, q, v, tau, f, steps):
     """What the engine asks Pinocchio per RK4 control step, ``steps`` times (the raw shim
-    calls, as the engine makes them: no argument checks)."""
+    calls, as the engine makes them: raw pointers, no argument checks)."""
     p = np.empty(3)
-    R = np.empty((3, 3))
+    R = np.empty(9)
     qdd = np.empty(q.size)
     rc = 0
     for _ in range(steps):
         for _stage in range(4):
             q[0] += 1e-12  # not a constant: nothing can be hoisted
-            rc |= pin_aba_first_pass(h, q.ctypes, v.ctypes, p.ctypes, R.ctypes)
-            rc |= pin_aba_tool_force(h, q.ctypes, v.ctypes, tau.ctypes, f.ctypes, qdd.ctypes)
+            rc |= pin_aba_first_pass(h, address(q, 0), address(v, 0), address(p, 0),
+                                     address(R, 0))  # fmt: skip
+            rc |= pin_aba_tool_force(h, address(q, 0), address(v, 0), address(tau, 0),
+                                     address(f, 0), address(qdd, 0))  # fmt: skip
     return rc
 
 

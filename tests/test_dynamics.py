@@ -26,6 +26,13 @@ TOL = 1e-10
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+def tool_force_reference(model, data, fid, q, v, tau, f):
+    """q̈ of Pinocchio's ABA under τ + J_pᵀ f, J_p from its frame Jacobian (an independent
+    path: the wrappers apply f as ABA's external force, with no Jacobian)."""
+    jac = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+    return pin.aba(model, data, q, v, tau + jac[:3].T @ f)
+
+
 def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
     """Largest |wrapper - Pinocchio| of every wrapper on ``name`` at random states."""
     robot = load_robot(name)
@@ -94,7 +101,7 @@ def robot_differences(name: str, seed: int = 7) -> dict[str, float]:
             # ABA with the tool force as an external force = ABA under τ + J_pᵀ f, J_p from
             # Pinocchio's frame Jacobian (an independent path: no Jacobian in the wrapper)
             f = rng.uniform(-50.0, 50.0, 3)
-            want = pin.aba(model, data, q, v, tau + jac[:3].T @ f)
+            want = tool_force_reference(model, data, fid, q, v, tau, f)
             out[:] = np.nan
             assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
             upd("aba_tool_force", out, want)
@@ -320,8 +327,7 @@ def test_tool_force_on_a_frame_inside_the_chain(frame, moves):
             assert dynamics.aba_first_pass(h, q, v, p, R) == dynamics.OK
             out = np.full(6, np.nan)
             assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK
-            jac = pin.computeFrameJacobian(model, data, q, fid, _LWA)
-            want = pin.aba(model, data, q, v, tau + jac[:3].T @ f)
+            want = tool_force_reference(model, data, fid, q, v, tau, f)
             np.testing.assert_allclose(out, want, rtol=1e-10, atol=1e-10)
             effect = np.abs(want - pin.aba(model, data, q, v, tau)).max()
             assert effect > 1e-3 if moves else effect < 1e-12
@@ -373,9 +379,9 @@ def test_tool_force_with_rotor_inertia():
         for _ in range(3):
             q, v, tau = rng.uniform(-2.0, 2.0, (3, 6))
             f = rng.uniform(-40.0, 40.0, 3)
-            jac = pin.computeFrameJacobian(model, data, q, fid, _LWA)
-            want = pin.aba(model, data, q, v, tau + jac[:3].T @ f)
-            without = pin.aba(robot.model, robot.model.createData(), q, v, tau + jac[:3].T @ f)
+            want = tool_force_reference(model, data, fid, q, v, tau, f)
+            without = tool_force_reference(robot.model, robot.model.createData(), fid, q, v,
+                                           tau, f)  # fmt: skip
             assert np.abs(want - without).max() > 1e-3  # the armature matters here
             out, p, R = np.full(6, np.nan), np.zeros(3), np.zeros((3, 3))
             assert dynamics.aba_tool_force(h, q, v, tau, f, out) == dynamics.OK

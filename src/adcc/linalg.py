@@ -89,10 +89,16 @@ def add_null_projection(J, L, z, y, out, m, n):
             v += J[a, j] * z[j]
         y[a] = v
     cholesky_solve(L, y, m)
+    add_residual(J, y, z, out, m, n)
+
+
+@jit
+def add_residual(J, c, z, out, m, n):
+    """out += z − Jᵀc (n,): the part of z outside J's row space when c solves JJᵀc = Jz."""
     for j in range(n):
         v = z[j]
         for a in range(m):
-            v -= J[a, j] * y[a]
+            v -= J[a, j] * c[a]
         out[j] += v
 
 

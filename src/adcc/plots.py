@@ -83,16 +83,11 @@ def plot_run(result, folder: str | Path) -> list[str]:
     from adcc.metrics import intervals, planned_off_surface
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for k, (t0, t1) in enumerate(intervals(t, planned_off_surface(r))):  # gaps, off the edge
-        for ax in (a1, a2):
-            ax.axvspan(
-                t0,
-                t1,
-                color="0.85",
-                lw=0,
-                zorder=0,
-                label="path over no surface (planned)" if k == 0 and ax is a1 else None,
-            )
+    spans = intervals(t, planned_off_surface(r))  # gaps, and off the surface's edge
+    for ax in (a1, a2):
+        for k, (t0, t1) in enumerate(spans):
+            label = "path over no surface (planned)" if k == 0 and ax is a1 else None
+            ax.axvspan(t0, t1, color="0.85", lw=0, zorder=0, label=label)
     _line(a1, t, r.f_nd, "k--", lw=1.5, label="wanted $f_{nd}$")
     _line(a1, t, r.f_n, "C0", lw=1.2, label="contact $f_n$")
     residual = result.metrics.get("force_residual_predicted")

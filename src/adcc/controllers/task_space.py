@@ -25,7 +25,7 @@ import numpy as np
 from adcc._jit import jit
 from adcc.controllers.model_based import model_handle
 from adcc.engines.dynamics import gravity, log3, tool_kinematics
-from adcc.linalg import add_null_projection, factor_damped_gram
+from adcc.linalg import add_null_projection, add_residual, factor_damped_gram
 from adcc.types import obs_fn, obs_frame
 
 
@@ -107,12 +107,7 @@ def add_null_space_pd(Jx, kp, kd, obs, ref, tau):
     if factor_damped_gram(Jx, 0.0, A, L):
         add_null_projection(Jx, L, z, np.empty(m), tau, m, n)
     else:  # J_x J_xᵀ singular to round-off: LU, as the planners
-        c = np.linalg.solve(Jx @ Jx.T, Jx @ z)
-        for j in range(n):
-            v = z[j]
-            for a in range(m):
-                v -= Jx[a, j] * c[a]
-            tau[j] += v
+        add_residual(Jx, np.linalg.solve(Jx @ Jx.T, Jx @ z), z, tau, m, n)
 
 
 @jit

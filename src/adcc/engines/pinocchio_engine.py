@@ -209,8 +209,8 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
         d = compute_disturbance(dp, n, t, q, v, i) + compute_friction(fp, n, v, i)
         tt[i] = tau[i] + d
     # J_pᵀ f as ABA's external force on the tool (no Jacobian; f = 0 out of contact)
-    return code | pin_aba_tool_force(h, address(q, 0), address(v, 0), address(w, 17 + 6 * n),
-                                     address(w, 12 + 6 * n), address(qdd, 0))  # fmt: skip
+    return code | pin_aba_tool_force(h, address(q, 0), address(v, 0), address(tt, 0),
+                                     address(f, 0), address(qdd, 0))  # fmt: skip
 
 
 @inline

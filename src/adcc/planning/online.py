@@ -70,7 +70,7 @@ from adcc._jit import float_bits, jit, kernel
 from adcc.engines import dynamics
 from adcc.engines.dynamics import copy_fields, pin_log3, pin_tool_kinematics
 from adcc.exceptions import PlanningError
-from adcc.linalg import cholesky_factor, cholesky_solve
+from adcc.linalg import add_null_projection, apply_damped_pinv, cholesky_factor, factor_damped_gram
 from adcc.planning.base import ReferenceSource
 from adcc.planning.generator import (
     GEN_MAX_DEPTH,
@@ -172,7 +172,7 @@ def online_rates(p, s, q_d, row, t, f_m, out):
     gs = s[n : n + GENERATOR_N_STATE]
     latch = s[n + _LATCH : n + _LATCH + GENERATOR_N_LATCH]
     rate = generator_hold(gp, gs, latch, generator_rate(gp, gs, row[0], f_m))  # δ̇_d (3.33)
-    # work: 2-D for the target (chart, R_d), flat for the rest (no reshape: it is not free)
+    # work: 2-D for the target (chart, R_d), flat for the rest (J_x viewed as m×n once)
     w2 = np.empty((3, TW_SHAPE[1] + 3))
     R_d = w2[:, TW_SHAPE[1] :]
     w = np.empty(45 + 13 * n + 2 * m * m)
@@ -211,17 +211,9 @@ def online_rates(p, s, q_d, row, t, f_m, out):
         for j in range(n):
             Jx[a * n + j] = J[r * n + j]
     # J_x J_xᵀ; σ_min ≥ σ̄ iff J_x J_xᵀ − σ̄²I is positive definite (no eigenvalues needed)
+    Jm = Jx[: m * n].reshape((m, n))
     sigma2 = p[_SIGMA] * p[_SIGMA]
-    for a in range(m):
-        for b in range(a + 1):
-            v = 0.0
-            for j in range(n):
-                v += Jx[a * n + j] * Jx[b * n + j]
-            A[a * m + b] = v
-            A[b * m + a] = v
-    for a in range(m):
-        A[a * m + a] -= sigma2
-    ok = cholesky_factor(A, L, m)
+    ok = factor_damped_gram(Jm, -sigma2, A, L)
     for a in range(m):
         A[a * m + a] += sigma2
     if not ok:
@@ -238,28 +230,13 @@ def online_rates(p, s, q_d, row, t, f_m, out):
     else:
         cholesky_factor(A, L, m)
     # q̇_d = J_xᵀ (J_xJ_xᵀ + λ²I)⁻¹ (ẋ_d + K_c e_x)        (3.34), corrected
-    cholesky_solve(L, y, m)
-    for j in range(n):
-        v = 0.0
-        for a in range(m):
-            v += Jx[a * n + j] * y[a]
-        out[j] = v
+    apply_damped_pinv(Jm, L, y, c, out, m, n)
     if p[_REDUNDANT] != 0.0:
         # + (I − J_x⁺J_x) z with z = k_null (q_rest − q_d)
         kn = p[_KNULL]
         for j in range(n):
             z[j] = kn * (p[_QREST + j] - q_d[j])
-        for a in range(m):
-            v = 0.0
-            for j in range(n):
-                v += Jx[a * n + j] * z[j]
-            c[a] = v
-        cholesky_solve(L, c, m)
-        for j in range(n):
-            v = z[j]
-            for a in range(m):
-                v -= Jx[a * n + j] * c[a]
-            out[j] += v
+        add_null_projection(Jm, L, z, c, out, m, n)
     out[n] = rate
     return 0
 
