@@ -535,6 +535,48 @@ def test_an_exception_in_a_run_is_a_row(monkeypatch):
     assert failed_row(task_of(run), "error", "x")["status"] == "error"
 
 
+_MMAPPED_BLOCKS = """
+import ctypes, sys
+import numpy as np
+from adcc.sweep.execute import tune_allocator
+
+class Info(ctypes.Structure):
+    _fields_ = [(f, ctypes.c_size_t) for f in ("arena", "ordblks", "smblks", "hblks", "hblkhd",
+                "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]
+
+libc = ctypes.CDLL(None)
+if not hasattr(libc, "mallinfo2"):
+    print("no-glibc"); sys.exit(0)
+libc.mallinfo2.restype = Info
+tuned = tune_allocator() if sys.argv[1] == "tuned" else False
+counts = []
+for _ in range(3):  # a run's records: allocated, written, freed, again
+    before = libc.mallinfo2().hblks
+    records = np.zeros((10_000, 150))  # 12 MB
+    records[:] = 1.0
+    counts.append(libc.mallinfo2().hblks - before)
+    del records
+print(tuned, *counts)
+"""
+
+
+@pytest.mark.parametrize("mode", ["default", "tuned"])
+def test_tuned_allocator_keeps_a_runs_records_on_the_heap(mode):
+    # by default glibc maps a 12 MB block of its own (its mmap threshold starts at 128 KiB,
+    # then follows the blocks freed, and the heap's free top is given back beyond twice that),
+    # which a sweep's worker faults in page by page at every run (about 2,000 minor faults and
+    # 6 ms of system time per 10 s UR5 run, measured); tuned, such blocks always come from the
+    # heap, which keeps its freed memory
+    out = subprocess.run([sys.executable, "-c", _MMAPPED_BLOCKS, mode], capture_output=True,
+                         text=True, check=True).stdout.split()  # fmt: skip
+    if out == ["no-glibc"]:
+        pytest.skip("not glibc")
+    if mode == "tuned":
+        assert out == ["True", "0", "0", "0"]
+    else:
+        assert out[0] == "False" and out[1] == "1"
+
+
 # ------------------------------------------------------------------------------ kill -9
 
 

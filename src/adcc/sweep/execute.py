@@ -47,6 +47,40 @@ TABLE_EVERY = 60.0
 START_FAILURES = 3
 
 
+#: glibc's malloc settings (mallopt) in a process that runs sweep tasks: blocks up to 32 MiB
+#: (the largest glibc allows; a 10 s run's records are about 12 MiB) come from the heap, and
+#: freed memory stays there up to 1 GiB, so that the next run reuses it instead of mapping
+#: fresh pages and faulting each one in (about 5 % of a 10 s UR5 run: benchmarks/bench_sweep.py).
+MALLOC_SETTINGS = {"M_MMAP_THRESHOLD": 32 * 1024 * 1024, "M_TRIM_THRESHOLD": 1024 * 1024 * 1024}
+_MALLOPT_PARAM = {"M_TRIM_THRESHOLD": -1, "M_MMAP_THRESHOLD": -3}  # glibc's <malloc.h>
+_allocator_tuned = False
+
+
+def tune_allocator() -> bool:
+    """Apply :data:`MALLOC_SETTINGS` to this process, once (glibc only; elsewhere a no-op).
+
+    Returns:
+        True if glibc took the settings (on this call or an earlier one).
+    """
+    global _allocator_tuned
+    if _allocator_tuned or not sys.platform.startswith("linux"):
+        return _allocator_tuned
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None)
+        libc.gnu_get_libc_version  # noqa: B018 - present in glibc only
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
+    mallopt.restype = ctypes.c_int
+    _allocator_tuned = all(
+        mallopt(_MALLOPT_PARAM[name], value) == 1 for name, value in MALLOC_SETTINGS.items()
+    )
+    return _allocator_tuned
+
+
 def default_workers() -> int:
     """The cores this process may use."""
     try:
@@ -83,6 +117,7 @@ def run_task(task: dict) -> dict:
     from adcc.run import run_setup
     from adcc.scenario import parse_scenario
 
+    tune_allocator()
     t0 = perf_counter()
     try:
         setup, note = build_for(parse_scenario(task["scenario"]), task["controller"])
@@ -235,6 +270,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False) -> Iter
                         w.finished += 1
                         finished += 1
                     hold = False
+                    feed()  # the next run starts while the caller journals this one
                     yield row
             feed()
     finally:
