@@ -389,3 +389,15 @@ def test_sampled_inputs_are_the_recorded_instant():
     r = unpack_reference(ref, n)
     np.testing.assert_array_equal(r.q_d, rec.q_d[k])
     assert r.f_nd == rec.f_nd[k] and r.depth_d == rec.depth_d[k]
+
+
+@pytest.mark.parametrize("status", ["ok", "implausible"])
+def test_the_progress_line_says_the_rows_status(status):
+    # an implausible row is not announced as ok (its table says implausible)
+    metrics = {"force_final_error": 16.84, "force_rms_error": 9.0, "force_peak": 12.0,
+               "position_final_error": 1e-4, "max_torque": 20.0}  # fmt: skip
+    row = compare.ComparisonRow("pd", status, "the force ends 16.84 N off" if status != "ok"
+                                else "", metrics, "nothing", 1.0)  # fmt: skip
+    line = compare.format_row(row)
+    assert line.startswith(f"pd: {status}, force final error 16.84 N")
+    assert (status == "ok") != ("off" in line)

@@ -61,8 +61,25 @@ def test_torque_beyond_the_rating_for_long_is_implausible():
     edits = {"robot.payload": 20.0, "actuators.torque_limit": None,
              "controller.coupling_check": "off"}  # fmt: skip
     result = result_of(short_scenario(PLANAR2, edits, 1.0))
-    assert any(r.startswith("the drives were asked for more than their rated torque")
+    assert any(r.startswith("the drives were at their rated torque or asked for more")
                for r in result.implausible), result.implausible  # fmt: skip
+
+
+def test_a_servo_that_clips_itself_at_the_rating_for_long_is_implausible():
+    """Torque limits on (the URDF's) and a 30 kg payload on the UR5 (rated 5 kg): the adaptive
+    servo clips its own command at the rating, so the commanded torque never exceeds it, but
+    the shoulder sits at its 150 N·m for most of the run."""
+    edits = {"robot.payload": 30.0, "controller.coupling_check": "off"}
+    result = result_of(short_scenario("ur5-plane-known-stiffness", edits, 1.0))
+    rec = result.record
+    rated = result.setup.robot.rated_torque
+    assert abs(rec.tau).max() <= max(rated) * (1 + 1e-9)  # never asked for more
+    assert result.metrics["saturation_time"] > 0.2 * 1.0
+    assert any(r.startswith("the drives were at their rated torque or asked for more")
+               for r in result.implausible), result.implausible  # fmt: skip
+    # a run whose drives stay below their ratings gets no such reason
+    calm = result_of(short_scenario("ur5-plane-known-stiffness", duration=1.0))
+    assert not any(r.startswith("the drives were") for r in calm.implausible)
 
 
 def test_the_generator_at_its_guard_is_implausible():

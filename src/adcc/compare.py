@@ -414,7 +414,7 @@ def format_row(row: ComparisonRow) -> str:
     cost = f"step {row.step_cost_us:.3g} µs"
     if row.status == "diverged":
         return f"{row.controller}: diverged: {row.message} ({cost})"
-    text = (f"{row.controller}: ok, force final error {m['force_final_error']:.4g} N "
+    text = (f"{row.controller}: {row.status}, force final error {m['force_final_error']:.4g} N "
             f"(rms {m['force_rms_error']:.4g} N, peak {m['force_peak']:.4g} N), position final "
             f"error {m['position_final_error'] * 1e3:.4g} mm, max torque "
             f"{m['max_torque']:.4g} N·m, {cost}")  # fmt: skip

@@ -6,9 +6,10 @@ task; any reason makes the run's status ``"implausible"`` (``metrics.json``: ``s
 ``implausible_reasons``; ``adcc run`` prints a warning line per reason and exits 4):
 
 * a joint moved faster than the URDF's velocity limit;
-* a drive was asked for more than its rated torque for more than :data:`TORQUE_SHARE` of the
-  run (with limits on, the plant got the limited torque; with ``torque_limit: null`` it got
-  it all);
+* a drive was at its rated torque, or asked for more, for more than :data:`TORQUE_SHARE` of
+  the run (with limits on, the plant got the limited torque; with ``torque_limit: null`` it got
+  it all; a servo that clips its own command at its drive's rating, as the adaptive one does,
+  shows it by the torque it applied);
 * contact was lost for more than :data:`CONTACT_SHARE` of the task (after an approach),
   counting only unplanned loss (``contact_lost_unplanned_time``: a gap of the surface under
   the wanted path, or a wanted zero force, is planned);
@@ -24,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Share of the run for which a commanded torque beyond the rating is implausible.
+#: Share of the run for which a drive at its rating (or asked for more) is implausible.
 TORQUE_SHARE = 0.2
 #: Share of the task for which lost contact is implausible.
 CONTACT_SHARE = 0.5
@@ -59,14 +60,16 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
             f"{robot.velocity_limit[k]:.4g} rad/s (the gains or the physics step are too large "
             "for this arm, or the task asks for more than it can do)"
         )
-    beyond = (np.abs(record.tau) > robot.rated_torque * (1.0 + 1e-9)).any(axis=1)
+    rated = np.asarray(robot.rated_torque, dtype=float)
+    beyond = ((np.abs(record.tau) > rated * (1.0 + 1e-9))
+              | (np.abs(record.tau_applied) >= rated * (1.0 - 1e-9))).any(axis=1)  # fmt: skip
     time_beyond = float(np.count_nonzero(beyond)) * dt
     if time_beyond > TORQUE_SHARE * float(t[-1] + dt):
-        k = int(np.argmax(np.abs(record.tau).max(axis=0) / robot.rated_torque))
+        k = int(np.argmax(np.abs(record.tau).max(axis=0) / rated))
         reasons.append(
-            f"the drives were asked for more than their rated torque for {time_beyond:.3g} s "
-            f"of {t[-1] + dt:.3g} s (joint {robot.joint_names[k]} up to "
-            f"{np.abs(record.tau[:, k]).max():.4g} N·m, rated {robot.rated_torque[k]:.4g} N·m): "
+            f"the drives were at their rated torque or asked for more for {time_beyond:.3g} s "
+            f"of {t[-1] + dt:.3g} s (joint {robot.joint_names[k]} commanded up to "
+            f"{np.abs(record.tau[:, k]).max():.4g} N·m, rated {rated[k]:.4g} N·m): "
             "the gains or the task ask more than the drives can give"
         )
     task = float(setup.scenario.task.duration)
