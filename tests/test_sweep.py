@@ -39,7 +39,7 @@ from adcc.sweep import (
 )
 from adcc.sweep.execute import failed_row, run_task, task_of
 from adcc.sweep.spec import Draw
-from adcc.sweep.summary import HIGHER_IS_BETTER, figure_name
+from adcc.sweep.summary import HIGHER_IS_BETTER, SIGNED, figure_name, statistics
 from conftest import PLANAR2, REPO, short_scenario, write_yaml
 
 DURATION = 0.2  # [s]
@@ -431,13 +431,30 @@ def test_summary_statistics_agree_with_numpy_on_the_table(main_sweep):
             if not x.size:
                 assert math.isnan(srow[f"{m}_median"])
                 continue
-            worst = x.min() if m in HIGHER_IS_BETTER else x.max()
+            if m in HIGHER_IS_BETTER:  # the bad end is the small one
+                worst, p95 = x.min(), np.percentile(x, 5)
+            elif m in SIGNED:  # either sign: the large magnitude
+                worst, p95 = x[np.argmax(np.abs(x))], np.percentile(np.abs(x), 95)
+            else:
+                worst, p95 = x.max(), np.percentile(x, 95)
             assert srow[f"{m}_median"] == pytest.approx(np.median(x), rel=1e-5, abs=1e-12)
-            assert srow[f"{m}_p95"] == pytest.approx(np.percentile(x, 95), rel=1e-5, abs=1e-12)
+            assert srow[f"{m}_p95"] == pytest.approx(p95, rel=1e-5, abs=1e-12)
             assert srow[f"{m}_worst"] == pytest.approx(worst, rel=1e-5, abs=1e-12)
     md = (out / "summary.md").read_text()
     assert "| adaptive_decentralized | 4 | 4 |" in md
     assert "`robot.payload` ~ uniform [0, 1]" in md
+
+
+def test_the_bad_end_of_signed_and_higher_is_better_metrics():
+    # a bias of -4.9 N is worse than one of +0.025 N; a slow run is the bad end of the speed
+    bias = statistics([0.025, -4.9, 0.01, -0.02], "force_final_bias")
+    assert bias["worst"] == -4.9 and bias["p95"] == pytest.approx(
+        np.percentile([0.025, 4.9, 0.01, 0.02], 95)
+    )
+    speed = statistics([84.6, 47.8, 44.6, 60.0], "realtime_factor")
+    assert speed["worst"] == 44.6 and speed["p95"] < np.median([84.6, 47.8, 44.6, 60.0])
+    error = statistics([0.1, 0.3, 0.2], "force_final_error")
+    assert error["worst"] == 0.3 and error["p95"] > error["median"]
 
 
 def test_sweep_figures(main_sweep):

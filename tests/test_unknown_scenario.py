@@ -324,10 +324,12 @@ def test_study_residual_writes_its_three_files(study):
         assert float(r[3]) == pytest.approx(-f_end * 3.0 / (3.0 + kappa * k), rel=1e-5)
         sim, pred = float(r[2]), float(r[3])
         assert float(r[4]) == pytest.approx(abs(sim - pred) / abs(pred), rel=1e-4, abs=1e-9)
+        assert r[5] == "ok"
     md = (out_dir / "residual.md").read_text()
     table = [ln for ln in md.splitlines() if ln.startswith("|")]
     assert len(table) == 2 + 2  # header, separator, 2 rows
     assert [float(ln.split("|")[1]) for ln in table[2:]] == [1.0e4, 1.0e5]
+    assert [ln.split("|")[6].strip() for ln in table[2:]] == ["ok", "ok"]
     assert (out_dir / "residual.png").read_bytes()[:8] == PNG_MAGIC
 
 
@@ -338,6 +340,7 @@ def test_study_residual_prints_a_two_row_table(study):
     data_rows = [ln for ln in lines if ln.split()[0].replace(".", "").replace("e+", "").isdigit()]
     assert len(data_rows) == 2
     assert [float(ln.split()[0]) for ln in data_rows] == [1.0e4, 1.0e5]
+    assert [ln.split()[-1] for ln in data_rows] == ["ok", "ok"]
     assert lines[-1].startswith("wrote ")
 
 

@@ -436,12 +436,13 @@ def _cmd_study(args) -> int:
                                out=out, workers=workers)  # fmt: skip
     write_residual_study(study, out)
     print(f"{'k_f [N/m]':>10s} {'lambda_f':>9s} {'simulated [N]':>14s} {'predicted [N]':>14s} "
-          f"{'rel. error':>10s}")  # fmt: skip
+          f"{'rel. error':>10s}  status")  # fmt: skip
     for i, k in enumerate(study.stiffness):
         for j, lam in enumerate(study.lambda_f):
             print(
                 f"{k:10.4g} {lam:9.4g} {study.simulated[i, j]:14.5g} "
-                f"{study.predicted[i, j]:14.5g} {100 * study.relative_error[i, j]:9.2f}%"
+                f"{study.predicted[i, j]:14.5g} {100 * study.relative_error[i, j]:9.2f}%  "
+                f"{study.status[i, j]}"
             )
     failed = [str(x) for x in study.status.ravel() if x != "ok"]
     if failed:

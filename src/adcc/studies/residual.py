@@ -192,7 +192,11 @@ def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path
         write(tmp / name)  # all files are written first, then moved in (below)
         written.append(out / name)
 
-    rows = [(k, lam, study.simulated[i, j], study.predicted[i, j], study.relative_error[i, j])
+    status = study.status
+    if status is None:
+        status = np.full(study.simulated.shape, "ok", dtype=object)
+    rows = [(k, lam, study.simulated[i, j], study.predicted[i, j], study.relative_error[i, j],
+             str(status[i, j]))
             for i, k in enumerate(study.stiffness)
             for j, lam in enumerate(study.lambda_f)]  # fmt: skip
 
@@ -200,23 +204,26 @@ def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path
         with open(path, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["k_f [N/m]", "lambda_f [1/s]", "simulated [N]", "predicted [N]",
-                        "relative error"])  # fmt: skip
+                        "relative error [-]", "status"])  # fmt: skip
             for row in rows:
-                w.writerow([f"{row[0]:g}", f"{row[1]:g}", *[f"{x:.6g}" for x in row[2:]]])
+                w.writerow([f"{row[0]:g}", f"{row[1]:g}", *[f"{x:.6g}" for x in row[2:5]],
+                            row[5]])  # fmt: skip
 
     def write_md(path):
         lines = [
             f"# Residual force error of the paper's generator: {study.scenario}",
             "",
             f"Mode {study.mode}, κ_f = {study.gain:g} m/(N·s), f_nd = {study.f_nd:g} N; "
-            "closed form −f_nd λ_f / (λ_f + κ_f k_f).",
+            "closed form −f_nd λ_f / (λ_f + κ_f k_f). A run whose status is not ok is no "
+            "measurement of the steady error (an implausible run finished, but a real arm "
+            "could not have made it: its message in results.parquet says why).",
             "",
-            "| k_f [N/m] | λ_f [1/s] | simulated [N] | predicted [N] | relative error |",
-            "|---|---|---|---|---|",
+            "| k_f [N/m] | λ_f [1/s] | simulated [N] | predicted [N] | relative error | status |",
+            "|---|---|---|---|---|---|",
         ]
         for row in rows:
             lines.append(f"| {row[0]:g} | {row[1]:g} | {row[2]:.4g} | {row[3]:.4g} | "
-                         f"{100 * row[4]:.2f} % |")  # fmt: skip
+                         f"{100 * row[4]:.2f} % | {row[5]} |")  # fmt: skip
         Path(path).write_text("\n".join(lines) + "\n")
 
     def write_png(path):

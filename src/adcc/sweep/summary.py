@@ -1,9 +1,13 @@
 """Summaries of a sweep: ``summary.csv``, ``summary.md`` and the figures.
 
 Statistics are over the runs with status ``ok`` of each controller (a diverged run's metrics
-describe a run cut short): the median, the 95th percentile (``numpy.percentile``, linear
-interpolation) and the worst value, the largest for every metric but ``realtime_factor``,
-where it is the smallest. NaN values are left out. The counts of each status are in both files.
+describe a run cut short): the median, the 95th percentile towards the bad end
+(``numpy.percentile``, linear interpolation) and the worst value. For most metrics the bad end
+is the large one; for :data:`HIGHER_IS_BETTER` (``realtime_factor``) it is the small one (``p95``
+is then the 5th percentile, ``worst`` the smallest); for :data:`SIGNED` (``force_final_bias``)
+it is the large magnitude (``p95`` is the 95th percentile of |value|, ``worst`` the value of
+largest magnitude, with its sign). NaN values are left out. The counts of each status are in
+both files.
 
 Figures (PNG, ``plots=True``):
 
@@ -27,6 +31,8 @@ from adcc.sweep.store import STATUSES
 
 #: Metrics where larger is better (their worst value is the smallest).
 HIGHER_IS_BETTER = ("realtime_factor",)
+#: Signed metrics, whose bad end is either sign (their worst value is the largest in magnitude).
+SIGNED = ("force_final_bias",)
 #: The metrics of the heat map.
 HEADLINE = ("force_rms_error", "force_final_error", "force_peak", "position_rms_error")
 #: Statistics of each metric, in the column order of ``summary.csv``.
@@ -47,8 +53,13 @@ def statistics(values, metric: str) -> dict[str, float]:
     x = x[~np.isnan(x)]
     if x.size == 0:
         return dict.fromkeys(STATS, math.nan)
-    worst = float(np.min(x)) if metric in HIGHER_IS_BETTER else float(np.max(x))
-    return {"median": float(np.median(x)), "p95": float(np.percentile(x, 95)), "worst": worst}
+    if metric in HIGHER_IS_BETTER:
+        p95, worst = np.percentile(x, 5), np.min(x)
+    elif metric in SIGNED:
+        p95, worst = np.percentile(np.abs(x), 95), x[np.argmax(np.abs(x))]
+    else:
+        p95, worst = np.percentile(x, 95), np.max(x)
+    return {"median": float(np.median(x)), "p95": float(p95), "worst": float(worst)}
 
 
 def controllers_of(table) -> list[str]:
@@ -117,7 +128,9 @@ def write_markdown(table, summary, spec, path: Path, failures: int = 10) -> None
         cells = [str(int(row["runs"])), *[str(int(row[s])) for s in statuses]]
         lines.append(f"| {row['controller']} | " + " | ".join(cells) + " |")
     lines += ["", "## Metrics over the ok runs: median / 95th percentile / worst", "",
-              "Worst is the largest value (for `realtime_factor`, the smallest). Runs that did not "
+              "The 95th percentile and the worst value are taken towards the bad end: the large "
+              "values, the small ones for `realtime_factor`, the large magnitudes for the signed "
+              "`force_final_bias` (its worst value keeps its sign). Runs that did not "
               "end ok (the counts above) are left out: a controller with many of them is worse "
               "than its numbers here.", "",
               "| metric | " + " | ".join(ctrls) + " |", "|---|" + "---|" * len(ctrls)]  # fmt: skip
