@@ -1428,10 +1428,9 @@ def build_setup(scn: Scenario) -> RunSetup:
     robot = build_plant(scn)
     nominal = build_robot(scn.robot, payload=0.0)
     n = robot.nq
-    surf_params = {k: v for k, v in scn.surface.model_dump().items()
-                   if k not in ("shape", "stiffness", "stiffness_patch", "gaps",
-                                "extent")}  # fmt: skip
-    surface = make_surface(scn.surface.shape, **surf_params)
+    common = ("shape", "stiffness", "stiffness_patch", "gaps", "extent")
+    surf_params = {k: v for k, v in scn.surface.model_dump().items() if k not in common}
+    surface = make_surface(scn.surface.shape, also=common, **surf_params)
     contact = ContactModel(surface, build_stiffness(scn, robot))
     fp = scn.task.force.model_dump()
     force = make_force_profile(fp.pop("profile"), **fp)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import inspect
 from typing import Any
 
@@ -16,11 +17,13 @@ __all__ = ["SURFACES", "make_surface"]
 SURFACES: dict[str, type[Surface]] = {"plane": Plane, "sphere": Sphere, "cylinder": Cylinder}
 
 
-def make_surface(shape: str, **params: Any) -> Surface:
+def make_surface(shape: str, *, also: tuple[str, ...] = (), **params: Any) -> Surface:
     """Build a surface from its registry name and constructor parameters.
 
     Args:
         shape: One of the keys of :data:`SURFACES` ("plane", "sphere", "cylinder").
+        also: The other fields of the caller's surface section (named, with the shape's own
+            parameters, in the error about an unknown parameter).
         **params: Keyword arguments of the shape's constructor, e.g.
             ``make_surface("sphere", center=[0, 0, 0], radius=0.3)``.
 
@@ -39,10 +42,16 @@ def make_surface(shape: str, **params: Any) -> Surface:
     allowed = list(sig.parameters)
     for key, value in params.items():
         if key not in allowed:
-            raise ConfigError(
-                f"surface.{key}", value, f"no such parameter for shape {shape!r}",
-                hint=f"parameters are {allowed}",
-            )  # fmt: skip
+            close = difflib.get_close_matches(key, [*allowed, *also], n=1)
+            hint = f"shape {shape!r} takes {allowed}"
+            if also:
+                hint += f"; every surface has {list(also)}"
+            if close:
+                hint = f"did you mean {close[0]!r}? " + hint
+            raise ConfigError(f"surface.{key}", value,
+                              f"a parameter of shape {shape!r}" + (" or a field of every surface"
+                                                                   if also else ""),
+                              hint=hint)  # fmt: skip
     missing = [k for k, p in sig.parameters.items() if p.default is p.empty and k not in params]
     if missing:
         raise ConfigError(f"surface.{missing[0]}", None, f"a value for shape {shape!r}")

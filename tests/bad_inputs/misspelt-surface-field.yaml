@@ -1,0 +1,13 @@
+# a misspelt surface field (stifness): the error suggests the field meant
+# field: surface.stifness
+# exit: 2
+# expect: did you mean 'stiffness' | 'gaps'
+name: bad-input
+seed: 0
+robot: {model: planar2, payload: 0.0}
+surface: {shape: plane, point: [0.45, 0.0, -0.45], normal: [0, 0, 1], stiffness: 1.0e4, stifness: 3}
+task:
+  duration: 0.2
+  force: {profile: ramp, start: 2.0, end: 10.0, duration: 0.1}
+  path: {profile: line, start: [0.0], end: [0.05]}
+simulation: {mode: sampled, control_rate: 1000}
