@@ -270,6 +270,20 @@ def test_a_bad_point_names_the_point_and_the_field_before_any_run(tmp_path, swee
     assert not out.exists() and stdout == ""
 
 
+def test_points_that_only_a_dropped_field_tells_apart_name_the_controller():
+    # pd takes no adaptation gain: under pd the two points are the same run
+    spec = load_sweep_from({"base": str(REPO / "scenarios" / f"{PLANAR2}.yaml"),
+                            "grid": {"controller.gains.gamma": [0.01, 0.1]},
+                            "controllers": ["adaptive_decentralized", "pd"]})  # fmt: skip
+    with pytest.raises(ConfigError) as err:
+        expand(spec)
+    assert "point 1 repeats point 0 under controller pd" in err.value.hint
+    assert "gamma" in err.value.hint
+    alone = load_sweep_from({"base": str(REPO / "scenarios" / f"{PLANAR2}.yaml"),
+                             "grid": {"controller.gains.gamma": [0.01, 0.1]}})  # fmt: skip
+    assert len(expand(alone)) == 2
+
+
 @pytest.mark.parametrize("workers", ["0", "two", "-1"])
 def test_bad_workers_is_a_one_line_error(tmp_path, workers):
     path = make_sweep(tmp_path, {"base": "base.yaml"})

@@ -454,11 +454,15 @@ def expand(spec: SweepSpec) -> list[SweepRun]:
                 scn = parse_scenario(data)
                 kinds = spec.controllers or (scn.controller.type,)
                 for kind in kinds:
-                    dump = parse_scenario(scenario_for(scn, kind)[0]).model_dump()
+                    adapted, note = scenario_for(scn, kind)
+                    dump = parse_scenario(adapted).model_dump()
                     rid = run_id(dump, kind)
                     if rid in seen:
+                        why = f"point {k} repeats point {seen[rid]}"
+                        if spec.controllers:  # another type may drop what the points differ in
+                            why += f" under controller {kind}" + (f" ({note})" if note else "")
                         raise ConfigError("sweep", label, "points that differ",
-                                          hint=f"point {k} repeats point {seen[rid]}")  # fmt: skip
+                                          hint=why)  # fmt: skip
                     seen[rid] = k
                     runs.append(SweepRun(rid, k, s, kind, params, data))
             except ConfigError as err:
