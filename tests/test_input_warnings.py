@@ -43,3 +43,28 @@ def test_a_dropout_past_the_end_and_a_gap_off_the_path_warn():
     assert _warnings(base, {"surface.gaps": [on]}) == []
     (line,) = _warnings(base, {"surface.gaps": [on, {"from": 4.0, "to": 6.0}]})
     assert line.startswith("surface.gaps.1: the planned path never crosses")
+
+
+def test_force_sensor_settings_that_nothing_reads_warn():
+    """Known stiffness and the paper's servo: the force is planned through k_f, the sensor is
+    never read, so its noise changes nothing (the run is the same to the bit)."""
+    base = "planar2-line-known-stiffness"
+    assert _warnings(base, {}) == []
+    (line,) = _warnings(base, {"sensors.force.noise_std": 5.0, "sensors.force.cutoff_hz": 50.0})
+    assert line.startswith("sensors.force: cutoff_hz, noise_std set, but nothing in this run")
+    noisy = build_setup(parse_scenario(short_scenario(base, {"sensors.force.noise_std": 5.0},
+                                                      0.3)))  # fmt: skip
+    plain = build_setup(parse_scenario(short_scenario(base, duration=0.3)))
+    from adcc.run import run_setup
+
+    assert (run_setup(noisy).record.q == run_setup(plain).record.q).all()
+    # a force loop reads it: no such warning
+    assert _warnings(base, {"controller.type": "hybrid", "sensors.force.noise_std": 0.01}) == []
+    assert _warnings(P2U, {"sensors.force.noise_std": 0.01}) == []
+
+
+def test_a_delay_as_long_as_the_run_warns():
+    # 1 kHz control, a 0.3 s run
+    (line,) = _warnings(P2U, {"sensors.force.delay_steps": 300})
+    assert line.startswith("sensors.force.delay_steps: 300 samples = 0.3 s"), line
+    assert _warnings(P2U, {"sensors.force.delay_steps": 299}) == []

@@ -1578,10 +1578,13 @@ def build_sensors(scn: Scenario, robot: Robot, force_sensor: ForceSensor,
     dt = 1.0 / sim.control_rate
     spec = scn.sensors
     enc = spec.encoders
-    if enc.velocity_cutoff_hz is not None and enc.velocity_cutoff_hz >= 0.5 * sim.control_rate:
-        raise ConfigError("sensors.encoders.velocity_cutoff_hz", enc.velocity_cutoff_hz,
-                          f"a cut-off below half the control rate ({0.5 * sim.control_rate:g} Hz)",
-                          hint="a filter sampled at the control rate cannot pass more")  # fmt: skip
+    for field, cutoff in (("sensors.encoders.velocity_cutoff_hz", enc.velocity_cutoff_hz),
+                          ("sensors.force.cutoff_hz", spec.force.cutoff_hz)):  # fmt: skip
+        if cutoff is not None and cutoff >= 0.5 * sim.control_rate:
+            raise ConfigError(field, cutoff,
+                              f"a cut-off below half the control rate ({0.5 * sim.control_rate:g} "
+                              "Hz)", hint="a filter sampled at the control rate cannot pass "
+                              "more (a cut-off in rad/s?)")  # fmt: skip
     encoders = Encoders(n, enc.resolution, enc.noise_std, enc.velocity, enc.velocity_cutoff_hz,
                         rng=np.random.default_rng([scn.seed, 1]))  # fmt: skip
     faults = scn.faults
@@ -1634,6 +1637,9 @@ def input_warnings(setup: RunSetup) -> list[str]:
       part that reads the force (``controller.contact_force`` of the force loops,
       ``controller.generator.contact_force`` with unknown stiffness): a lost contact is not
       seen, and the loop winds up into a gap (docs/controllers.md);
+    * force sensor settings in a run where nothing reads the force sensor (known stiffness
+      and a controller without a force loop: they change nothing);
+    * a force sensor delay as long as the run (no reading ever arrives);
     * a force dropout that runs past the end of the run;
     * a gap (or an extent) that the planned path never crosses (a unit slip, cm for m).
     """
@@ -1654,6 +1660,17 @@ def input_warnings(setup: RunSetup) -> list[str]:
             out.append(f"sensors.force: |bias| + 3·noise_std = {floor:.3g} N reaches {field} = "
                        f"{threshold:.3g} N: a lost contact would not be seen (raise {field} "
                        "above the sensor's bias and noise)")  # fmt: skip
+    force_set = sorted(fs.model_dump(exclude_defaults=True))
+    if force_set and not readers and not scn.faults.force_dropout:
+        out.append(f"sensors.force: {', '.join(force_set)} set, but nothing in this run reads "
+                   f"the force sensor (controller {scn.controller.type} with known stiffness "
+                   "plans the force through k_f): they change nothing")  # fmt: skip
+    rate = float(scn.simulation.control_rate)
+    if fs.delay_steps / rate >= scn.task.duration:
+        out.append(f"sensors.force.delay_steps: {fs.delay_steps} samples = "
+                   f"{fs.delay_steps / rate:.4g} s, as long as the task's "
+                   f"{scn.task.duration:.4g} s: no reading ever arrives (a delay in "
+                   "ms?)")  # fmt: skip
     for k, d in enumerate(scn.faults.force_dropout):
         if d.start + d.duration > scn.task.duration + 1e-12:
             out.append(f"faults.force_dropout.{k}: ends at {d.start + d.duration:.4g} s, after "
