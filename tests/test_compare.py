@@ -231,7 +231,7 @@ def test_adaptation_off_is_reset_for_a_type_that_refuses_it(tmp_path):
     own, pd = read_csv(out)
     assert own["status"] == "ok" and own["message"] == ""
     assert pd["status"] in FINISHED
-    assert "controller.adaptation: 'off' refused by pd, ran with the default 'on'" in pd["message"]
+    assert "controller.adaptation: 'off' dropped (pd refuses it" in pd["message"]
     assert "gamma" in pd["message"]
 
 
@@ -249,7 +249,9 @@ def test_a_model_is_dropped_for_a_type_without_one(tmp_path):
     own, pd = read_csv(out)
     assert own["status"] == "ok" and pd["status"] in FINISHED, (own, pd)
     assert own["message"] == ""
-    assert pd["message"].endswith("controller.model: 'exact' refused by pd, ran with the default")
+    assert pd["message"].endswith(
+        "controller.model: 'exact' dropped (pd refuses it; the field is back at its default)"
+    )
 
 
 @pytest.mark.parametrize(

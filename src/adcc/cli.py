@@ -28,6 +28,11 @@ EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 EXIT_IMPLAUSIBLE = 4
 
+#: What a run says while numba compiles the laws into an empty cache (measured on the 2-core
+#: machine: 95–100 s for the main job; another controller or planner later compiles its own
+#: laws, a few seconds each).
+COMPILING = "adcc: compiling the laws (once after an install, about 1.5 min)...\n"
+
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``adcc`` (a factory, so tests and docs can inspect it)."""
@@ -139,7 +144,7 @@ def _cmd_run(args) -> int:
     scn = _scenario_with_overrides(args.scenario, args.set) if args.set else \
         load_scenario(args.scenario)  # fmt: skip
     if cache_is_cold() and not args.quiet:  # after the schema check: a bad file says one line
-        sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
+        sys.stderr.write(COMPILING)
     setup = _build(scn, args.scenario)
     if not args.quiet:
         for line in input_warnings(setup):
@@ -185,8 +190,12 @@ def _cmd_run(args) -> int:
         recontact = m.get("contact_losses", 0) > 0 and m["force_peak"] == m.get(
             "recontact_force_peak"
         )
+        remedy = ("a slower task.approach" if float(rec.info.get("approach_time", 0.0)) > 0.0
+                  else "a task.approach from above the surface")  # fmt: skip
+        if setup.scenario.controller.start == "zero":
+            remedy += ", or controller.start: bumpless"
         cause = (
-            "a hard first contact: a slower task.approach"
+            f"a hard first contact: {remedy}"
             if first
             else "a re-contact after contact was lost: a gap or a wanted zero force"
             if recontact
@@ -314,7 +323,7 @@ def _cmd_compare(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"{scn.name}-compare"
     _check_out(out)
     if cache_is_cold() and not args.quiet:
-        sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
+        sys.stderr.write(COMPILING)
 
     def progress(row, done: int, total: int) -> None:
         if not args.quiet:
@@ -381,7 +390,7 @@ def _cmd_sweep(args) -> int:
         sys.stderr.write(f"adcc sweep {spec.name}: {len(runs)} runs ({points} points{per}) on "
                          f"{where}\n")  # fmt: skip
         if cache_is_cold():
-            sys.stderr.write("adcc: compiling the laws (once after an install, 20–40 s)...\n")
+            sys.stderr.write(COMPILING)
 
     def progress(done: int, total: int) -> SweepProgress:
         if done and not args.quiet:

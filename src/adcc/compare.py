@@ -228,8 +228,8 @@ def build_for(scn, kind: str):
                 raise
             old, default = data["controller"][key], defaults[key].default
             data["controller"][key] = default
-            notes.append(f"controller.{key}: {old!r} refused by {kind}, ran with the default"
-                         + ("" if default is None else f" {default!r}"))  # fmt: skip
+            notes.append(f"controller.{key}: {old!r} dropped ({kind} refuses it; the field "
+                         "is back at its default)")  # fmt: skip
         except (TypeError, ValueError) as err:  # last-resort guard, as adcc validate's
             raise ConfigError("scenario", scn.name, f"valid values for {kind} ({err})") from None
 
@@ -534,7 +534,9 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
             stop = float(r.t[-1] if r.stop_time is None else r.stop_time)
             if row.status not in FINISHED:
                 label += f" (diverged at t = {stop:.4f} s)"
-            ax.plot(*envelope(r.t, y), color=f"C{i % 10}", lw=1.1, label=label)
+            # ten colours, then the same colours dashed (eleven controllers stay apart)
+            ax.plot(*envelope(r.t, y), color=f"C{i % 10}", ls="-" if i < 10 else "--", lw=1.1,
+                    label=label)  # fmt: skip
             if row.status in FINISHED:
                 ok_lo, ok_hi = min(ok_lo, float(np.min(y))), max(ok_hi, float(np.max(y)))
             else:

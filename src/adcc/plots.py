@@ -65,7 +65,9 @@ def _semilogy(ax, t, y, *args, **kwargs):
 
 def _save(fig, folder: Path, name: str) -> str:
     plt = _pyplot()
-    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.09, top=0.93, hspace=0.12)
+    w, h = fig.get_size_inches()  # fixed margins in inches (tight_layout costs more)
+    fig.subplots_adjust(left=0.88 / w, right=1.0 - 0.24 / w, bottom=0.62 / h, top=1.0 - 0.34 / h,
+                        hspace=0.12)  # fmt: skip
     fig.savefig(folder / name, dpi=110)
     plt.close(fig)
     return name

@@ -205,6 +205,7 @@ def plot_versus(table, field: str, is_grid: bool, path: Path) -> None:
                 ax.plot(xs, med, "-", color=color, lw=1.2)
         unit = UNITS.get(m)
         ax.set_title(f"{m} [{unit}]" if unit else m, fontsize=8)
+        ax.set_xlabel(field, fontsize=7)
         ax.tick_params(labelsize=7)
         if log:
             ax.set_xscale("log")
@@ -230,6 +231,8 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
     """Median of the headline metrics over each cell of a two-field grid, per controller."""
     import matplotlib.pyplot as plt
 
+    from adcc.compare import UNITS
+
     fx, fy = fields
     metrics = [m for m in HEADLINE if m in table.columns]
     ctrls = controllers_of(table)
@@ -237,8 +240,8 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
     ok = keys[keys["status"] == "ok"]
     xs = list(dict.fromkeys(keys["_x"]))
     ys = list(dict.fromkeys(keys["_y"]))
-    fig, axes = plt.subplots(len(metrics), len(ctrls), squeeze=False,
-                             figsize=(3.2 * len(ctrls) + 1, 2.6 * len(metrics)))  # fmt: skip
+    fig, axes = plt.subplots(len(metrics), len(ctrls), squeeze=False, layout="constrained",
+                             figsize=(3.6 * len(ctrls) + 1.2, 2.9 * len(metrics)))  # fmt: skip
     for i, m in enumerate(metrics):
         grids = []
         for ctrl in ctrls:
@@ -262,12 +265,16 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
                 for a in range(len(xs)):
                     for b in range(len(ys)):
                         v = grids[j][b, a]
+                        light = np.isfinite(v) and hi > lo and (v - lo) / (hi - lo) > 0.6
                         ax.text(a, b, "—" if not np.isfinite(v) else f"{v:.3g}", ha="center",
-                                va="center", fontsize=6, color="w")  # fmt: skip
-            ax.set_title(f"{ctrl}: {m}", fontsize=8)
+                                va="center", fontsize=6, color="k" if light else "w")  # fmt: skip
+            unit = UNITS.get(m)
+            ax.set_title(f"{ctrl}: {m}" + (f" [{unit}]" if unit else ""), fontsize=8)
             ax.set_xlabel(fx, fontsize=7)
             ax.set_ylabel(fy, fontsize=7)
-        fig.colorbar(im, ax=list(axes[i]), shrink=0.8)
+        bar = fig.colorbar(im, ax=list(axes[i]), shrink=0.8)
+        bar.ax.tick_params(labelsize=7)
+        bar.formatter.set_useOffset(False)
     fig.savefig(path, dpi=80, format="png")
     plt.close(fig)
 
