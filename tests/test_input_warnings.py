@@ -68,3 +68,8 @@ def test_a_delay_as_long_as_the_run_warns():
     (line,) = _warnings(P2U, {"sensors.force.delay_steps": 300})
     assert line.startswith("sensors.force.delay_steps: 300 samples = 0.3 s"), line
     assert _warnings(P2U, {"sensors.force.delay_steps": 299}) == []
+    # with an approach from 2 cm at 5 cm/s the run is 0.7 s: a 0.3 s delay is no warning
+    approach = {"task.approach": {"height": 0.02, "speed": 0.05}}
+    assert _warnings(P2U, {**approach, "sensors.force.delay_steps": 300}) == []
+    (line,) = _warnings(P2U, {**approach, "sensors.force.delay_steps": 700})
+    assert "as long as the run's 0.7 s" in line

@@ -3,6 +3,7 @@ arm could not have made is ``implausible``, with reasons; the shipped scenarios 
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from adcc.run import describe_run, run_setup
@@ -73,7 +74,7 @@ def test_a_servo_that_clips_itself_at_the_rating_for_long_is_implausible():
     result = result_of(short_scenario("ur5-plane-known-stiffness", edits, 1.0))
     rec = result.record
     rated = result.setup.robot.rated_torque
-    assert abs(rec.tau).max() <= max(rated) * (1 + 1e-9)  # never asked for more
+    assert (np.abs(rec.tau) <= np.asarray(rated) * (1 + 1e-9)).all()  # never asked for more
     assert result.metrics["saturation_time"] > 0.2 * 1.0
     assert any(r.startswith("the drives were at their rated torque or asked for more")
                for r in result.implausible), result.implausible  # fmt: skip

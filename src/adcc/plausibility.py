@@ -61,11 +61,11 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
             "for this arm, or the task asks for more than it can do)"
         )
     rated = np.asarray(robot.rated_torque, dtype=float)
-    beyond = ((np.abs(record.tau) > rated * (1.0 + 1e-9))
-              | (np.abs(record.tau_applied) >= rated * (1.0 - 1e-9))).any(axis=1)  # fmt: skip
-    time_beyond = float(np.count_nonzero(beyond)) * dt
+    at_rating = ((np.abs(record.tau) > rated * (1.0 + 1e-9))
+                 | (np.abs(record.tau_applied) >= rated * (1.0 - 1e-9)))  # (N, n)  # fmt: skip
+    time_beyond = float(np.count_nonzero(at_rating.any(axis=1))) * dt
     if time_beyond > TORQUE_SHARE * float(t[-1] + dt):
-        k = int(np.argmax(np.abs(record.tau).max(axis=0) / rated))
+        k = int(np.argmax(at_rating.sum(axis=0)))  # the joint at its rating the longest
         reasons.append(
             f"the drives were at their rated torque or asked for more for {time_beyond:.3g} s "
             f"of {t[-1] + dt:.3g} s (joint {robot.joint_names[k]} commanded up to "

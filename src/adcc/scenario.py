@@ -1578,13 +1578,15 @@ def build_sensors(scn: Scenario, robot: Robot, force_sensor: ForceSensor,
     dt = 1.0 / sim.control_rate
     spec = scn.sensors
     enc = spec.encoders
-    for field, cutoff in (("sensors.encoders.velocity_cutoff_hz", enc.velocity_cutoff_hz),
-                          ("sensors.force.cutoff_hz", spec.force.cutoff_hz)):  # fmt: skip
+    filters = [("sensors.encoders.velocity_cutoff_hz", enc.velocity_cutoff_hz)]
+    if sim.mode == "sampled":  # continuous mode refuses a filtered force sensor (below)
+        filters.append(("sensors.force.cutoff_hz", spec.force.cutoff_hz))
+    for field, cutoff in filters:
         if cutoff is not None and cutoff >= 0.5 * sim.control_rate:
             raise ConfigError(field, cutoff,
                               f"a cut-off below half the control rate ({0.5 * sim.control_rate:g} "
                               "Hz)", hint="a filter sampled at the control rate cannot pass "
-                              "more (a cut-off in rad/s?)")  # fmt: skip
+                              "more; a cut-off in rad/s?")  # fmt: skip
     encoders = Encoders(n, enc.resolution, enc.noise_std, enc.velocity, enc.velocity_cutoff_hz,
                         rng=np.random.default_rng([scn.seed, 1]))  # fmt: skip
     faults = scn.faults
@@ -1639,7 +1641,7 @@ def input_warnings(setup: RunSetup) -> list[str]:
       seen, and the loop winds up into a gap (docs/controllers.md);
     * force sensor settings in a run where nothing reads the force sensor (known stiffness
       and a controller without a force loop: they change nothing);
-    * a force sensor delay as long as the run (no reading ever arrives);
+    * a force sensor delay as long as the run, approach included (no reading ever arrives);
     * a force dropout that runs past the end of the run;
     * a gap (or an extent) that the planned path never crosses (a unit slip, cm for m).
     """
@@ -1666,10 +1668,10 @@ def input_warnings(setup: RunSetup) -> list[str]:
                    f"the force sensor (controller {scn.controller.type} with known stiffness "
                    "plans the force through k_f): they change nothing")  # fmt: skip
     rate = float(scn.simulation.control_rate)
-    if fs.delay_steps / rate >= scn.task.duration:
+    if fs.delay_steps / rate >= setup.duration:  # the run: the approach and the task
         out.append(f"sensors.force.delay_steps: {fs.delay_steps} samples = "
-                   f"{fs.delay_steps / rate:.4g} s, as long as the task's "
-                   f"{scn.task.duration:.4g} s: no reading ever arrives (a delay in "
+                   f"{fs.delay_steps / rate:.4g} s, as long as the run's "
+                   f"{setup.duration:.4g} s: no reading ever arrives (a delay in "
                    "ms?)")  # fmt: skip
     for k, d in enumerate(scn.faults.force_dropout):
         if d.start + d.duration > scn.task.duration + 1e-12:

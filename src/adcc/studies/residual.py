@@ -193,8 +193,8 @@ def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path
         written.append(out / name)
 
     status = study.status
-    if status is None:
-        status = np.full(study.simulated.shape, "ok", dtype=object)
+    if status is None:  # a study built by hand: its runs' statuses are not known
+        status = np.full(study.simulated.shape, "", dtype=object)
     rows = [(k, lam, study.simulated[i, j], study.predicted[i, j], study.relative_error[i, j],
              str(status[i, j]))
             for i, k in enumerate(study.stiffness)
@@ -232,11 +232,17 @@ def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path
         for j, lam in enumerate(study.lambda_f):
             line = ax.semilogx(kk, [abs(predicted_residual(study.f_nd, lam, study.gain, k))
                                     for k in kk], "-", lw=1)[0]  # fmt: skip
-            ax.semilogx(study.stiffness, np.abs(study.simulated[:, j]), "o",
-                        color=line.get_color(), label=f"λ_f = {lam:g} 1/s")  # fmt: skip
+            ok = np.array([str(status[i, j]) in ("ok", "") for i in range(status.shape[0])])
+            y = np.abs(study.simulated[:, j])
+            ax.semilogx(study.stiffness[ok], y[ok], "o", color=line.get_color(),
+                        label=f"λ_f = {lam:g} 1/s")  # fmt: skip
+            if (~ok).any():  # runs that did not end ok: no measurement (hollow)
+                ax.semilogx(study.stiffness[~ok], y[~ok], "o", mfc="none",
+                            color=line.get_color())  # fmt: skip
         ax.set_xlabel("environment stiffness $k_f$ [N/m]")
         ax.set_ylabel("|steady force error| [N]")
-        ax.set_title(f"{study.scenario}: simulated (dots) vs closed form (lines)")
+        ax.set_title(f"{study.scenario}: simulated (dots; hollow: run not ok) vs closed form "
+                     "(lines)", fontsize=9)  # fmt: skip
         ax.legend()
         ax.grid(True, which="both", alpha=0.3)
         fig.tight_layout()

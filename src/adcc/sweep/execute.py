@@ -47,38 +47,43 @@ TABLE_EVERY = 60.0
 START_FAILURES = 3
 
 
-#: glibc's malloc settings (mallopt) in a process that runs sweep tasks: blocks up to 32 MiB
-#: (the largest glibc allows; a 10 s run's records are about 12 MiB) come from the heap, and
-#: freed memory stays there up to 1 GiB, so that the next run reuses it instead of mapping
-#: fresh pages and faulting each one in (about 5 % of a 10 s UR5 run: benchmarks/bench_sweep.py).
+#: glibc's malloc settings (mallopt) in the worker processes adcc starts (the local pool's, a
+#: ``--scheduler local`` cluster's): blocks up to 32 MiB (the largest glibc allows; a 10 s run's
+#: records are about 12 MiB) come from the heap, and freed memory stays there up to 1 GiB, so
+#: that the next run reuses it instead of mapping fresh pages and faulting each one in (6–7 ms
+#: of system time per 10 s UR5 run: docs/sweep.md). A worker then keeps the heap of its largest
+#: run until it exits.
 MALLOC_SETTINGS = {"M_MMAP_THRESHOLD": 32 * 1024 * 1024, "M_TRIM_THRESHOLD": 1024 * 1024 * 1024}
 _MALLOPT_PARAM = {"M_TRIM_THRESHOLD": -1, "M_MMAP_THRESHOLD": -3}  # glibc's <malloc.h>
-_allocator_tuned = False
+_allocator: dict[str, bool] = {}  # setting -> taken, once tried in this process
 
 
 def tune_allocator() -> bool:
     """Apply :data:`MALLOC_SETTINGS` to this process, once (glibc only; elsewhere a no-op).
 
-    Returns:
-        True if glibc took the settings (on this call or an earlier one).
-    """
-    global _allocator_tuned
-    if _allocator_tuned or not sys.platform.startswith("linux"):
-        return _allocator_tuned
-    import ctypes
+    Called by the worker processes that adcc starts, never in a caller's process (a user's
+    own Dask workers keep their settings).
 
-    try:
-        libc = ctypes.CDLL(None)
-        libc.gnu_get_libc_version  # noqa: B018 - present in glibc only
-        mallopt = libc.mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
-    mallopt.restype = ctypes.c_int
-    _allocator_tuned = all(
-        mallopt(_MALLOPT_PARAM[name], value) == 1 for name, value in MALLOC_SETTINGS.items()
-    )
-    return _allocator_tuned
+    Returns:
+        True if glibc took every setting (on this call or an earlier one).
+    """
+    if not _allocator:
+        _allocator.update(dict.fromkeys(MALLOC_SETTINGS, False))
+        if sys.platform.startswith("linux"):
+            import ctypes
+
+            try:
+                libc = ctypes.CDLL(None)
+                libc.gnu_get_libc_version  # noqa: B018 - present in glibc only
+                mallopt = libc.mallopt
+            except (OSError, AttributeError):
+                mallopt = None
+            if mallopt is not None:
+                mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
+                mallopt.restype = ctypes.c_int
+                for name, value in MALLOC_SETTINGS.items():
+                    _allocator[name] = mallopt(_MALLOPT_PARAM[name], value) == 1
+    return all(_allocator.values())
 
 
 def default_workers() -> int:
@@ -117,7 +122,6 @@ def run_task(task: dict) -> dict:
     from adcc.run import run_setup
     from adcc.scenario import parse_scenario
 
-    tune_allocator()
     t0 = perf_counter()
     try:
         setup, note = build_for(parse_scenario(task["scenario"]), task["controller"])
@@ -155,6 +159,7 @@ def run_task(task: dict) -> dict:
 def _worker_main(conn) -> None:
     """A local worker: run the tasks that come through ``conn`` until it closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C does
+    tune_allocator()
     while True:
         try:
             task = conn.recv()
@@ -307,6 +312,7 @@ def dask_client(scheduler: str, workers: int | None):
                                    silence_logs=logging.ERROR)  # fmt: skip
         try:
             with Client(cluster) as client:
+                client.run(tune_allocator)  # the cluster's workers are this sweep's own
                 yield client
         finally:
             cluster.close()
