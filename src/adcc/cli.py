@@ -28,10 +28,9 @@ EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 EXIT_IMPLAUSIBLE = 4
 
-#: What a run says while numba compiles the laws into an empty cache (measured on the 2-core
-#: machine: 95–100 s for the main job; another controller or planner later compiles its own
-#: laws, a few seconds each).
-COMPILING = "adcc: compiling the laws (once after an install, about 1.5 min)...\n"
+#: What a run says while numba compiles the laws into an empty cache (on the 2-core machine:
+#: 99 s for the main job, measured once; the online planner's laws later take about 9 s more).
+COMPILING = "adcc: compiling the laws (once after an install, about 100 s)...\n"
 
 
 def build_parser() -> argparse.ArgumentParser:
