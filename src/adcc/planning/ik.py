@@ -25,7 +25,6 @@ from adcc.linalg import (
     add_null_projection,
     apply_damped_pinv,
     factor_damped_gram,
-    singular_values_at_least,
 )
 from adcc.robots import Robot
 
@@ -34,6 +33,24 @@ IK_OK, IK_UNREACHABLE, IK_FAILED = 0, 1, 2
 #: Smallest singular value of J above which :func:`min_norm_rate` takes the Cholesky path
 #: (the planners' default threshold; below it, lstsq).
 RATE_SIGMA = 1e-3
+
+
+@jit
+def ik_buffers(m, n):
+    """Work arrays of :func:`compute_task_error_into` and :func:`ik_solve_into` for m task
+    rows and n joints (allocated once by a caller that solves many targets)."""
+    return (np.empty(3), np.empty((3, 3)), np.empty((6, n)), np.empty((3, 3)), np.empty(3),
+            np.empty(6), np.empty(m), np.empty(m * m), np.zeros(m * m), np.empty(m),
+            np.empty(n), np.empty(n))  # fmt: skip
+
+
+@jit
+def _norm(a):
+    """Euclidean norm of a vector (no temporary array)."""
+    s = 0.0
+    for i in range(a.size):
+        s += a[i] * a[i]
+    return np.sqrt(s)
 
 
 @jit
@@ -52,19 +69,20 @@ def compute_task_error(h, rows, q, p_d, R_d, err, J):
     Returns:
         The dynamics status (0 on success).
     """
+    return compute_task_error_into(h, rows, q, p_d, R_d, err, J, ik_buffers(rows.size, q.size))
+
+
+@jit
+def compute_task_error_into(h, rows, q, p_d, R_d, err, J, buf):
+    """:func:`compute_task_error` with the work arrays ``buf`` of :func:`ik_buffers`."""
     n = q.size
-    p = np.empty(3)
-    R = np.empty((3, 3))
-    J6 = np.empty((6, n))
+    p, R, J6, E, w, e6 = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5]
     code = tool_kinematics(h, q, p, R, J6)
     # log3 error e_R = log(R_d Rᵀ) has ė_R ≈ ω_d − ω near the solution (world axes).
-    E = np.empty((3, 3))
     for i in range(3):
         for j in range(3):
             E[i, j] = R_d[i, 0] * R[j, 0] + R_d[i, 1] * R[j, 1] + R_d[i, 2] * R[j, 2]
-    w = np.empty(3)
     log3(E, w)
-    e6 = np.empty(6)
     for i in range(3):
         e6[i] = p_d[i] - p[i]
         e6[3 + i] = w[i]
@@ -94,17 +112,21 @@ def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tol
     Returns:
         (status, final task-error norm, smallest singular value of the task Jacobian).
     """
+    return ik_solve_into(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
+                         max_iterations, damping, null_gain, J, sigma_check,
+                         ik_buffers(rows.size, q.size))  # fmt: skip
+
+
+@jit
+def ik_solve_into(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
+                  max_iterations, damping, null_gain, J, sigma_check, buf):  # fmt: skip
+    """:func:`ik_solve_jacobian` with the work arrays ``buf`` of :func:`ik_buffers`."""
     n = q.size
     m = rows.size
-    err = np.empty(m)
-    A = np.empty(m * m)  # JJᵀ + λ²I, flat row-major
-    L = np.zeros(m * m)  # its Cholesky factor
-    y = np.empty(m)
-    dq = np.empty(n)
-    z = np.empty(n)
+    err, A, L, y, dq, z = buf[6], buf[7], buf[8], buf[9], buf[10], buf[11]
     enorm = np.inf
     for _ in range(max_iterations):
-        if compute_task_error(h, rows, q, p_d, R_d, err, J) != 0:
+        if compute_task_error_into(h, rows, q, p_d, R_d, err, J, buf) != 0:
             return IK_FAILED, enorm, 0.0
         if redundant:
             for j in range(n):
@@ -118,15 +140,17 @@ def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tol
             dq[:] = J.T @ np.linalg.solve(A2, err)
             if redundant:
                 dq += z - J.T @ np.linalg.solve(A2, J @ z)
-        enorm = np.sqrt(np.sum(err * err))
-        if enorm < tolerance and (not redundant or np.sqrt(np.sum(dq * dq)) < 1e3 * tolerance):
-            if sigma_check > 0.0 and singular_values_at_least(J, sigma_check):
+        enorm = _norm(err)
+        if enorm < tolerance and (not redundant or _norm(dq) < 1e3 * tolerance):
+            # JJᵀ − σ²I positive definite: every singular value above σ (A, L are free now)
+            if sigma_check > 0.0 and factor_damped_gram(J, -sigma_check * sigma_check, A, L):
                 return IK_OK, enorm, np.inf
             ev = np.linalg.eigvalsh(J @ J.T)  # σ² of J, ascending
             return IK_OK, enorm, np.sqrt(max(ev[0], 0.0))
-        step = np.sqrt(np.sum(dq * dq))
+        step = _norm(dq)
         if step > 0.5:  # trust region [rad]
-            dq *= 0.5 / step
+            for j in range(n):
+                dq[j] *= 0.5 / step
         for i in range(n):
             q[i] += dq[i]
             if redundant:
@@ -151,15 +175,22 @@ def min_norm_rate(J, b, out):
     by one Cholesky solve (the normal equations square J's condition number: lstsq's
     solution to 1e-10 relative at that bound); below it, lstsq (rank-deficient J included).
     """
+    m = J.shape[0]
+    min_norm_rate_into(J, b, out, np.empty(m * m), np.zeros(m * m), np.empty(m))
+
+
+@jit
+def min_norm_rate_into(J, b, out, A, L, y):
+    """:func:`min_norm_rate` with work arrays A (m·m), L (m·m), y (m)."""
     m, n = J.shape
-    A = np.empty(m * m)
-    L = np.zeros(m * m)
-    if not (singular_values_at_least(J, RATE_SIGMA) and factor_damped_gram(J, 0.0, A, L)):
+    if not (
+        factor_damped_gram(J, -RATE_SIGMA * RATE_SIGMA, A, L)  # singular_values_at_least
+        and factor_damped_gram(J, 0.0, A, L)
+    ):
         x = np.linalg.lstsq(J, b)[0]
         for j in range(n):
             out[j] = x[j]
         return
-    y = np.empty(m)
     apply_damped_pinv(J, L, b, y, out, m, n)
 
 

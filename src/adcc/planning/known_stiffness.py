@@ -16,7 +16,7 @@ from adcc.contact import ContactModel
 from adcc.engines.dynamics import tool_kinematics
 from adcc.exceptions import PlanningError
 from adcc.linalg import add_null_projection, factor_damped_gram
-from adcc.planning.ik import IK_OK, InverseKinematics, ik_solve_jacobian, min_norm_rate
+from adcc.planning.ik import IK_OK, InverseKinematics, ik_buffers, ik_solve_into, min_norm_rate_into
 from adcc.planning.posture import choose_posture
 from adcc.planning.reference import ReferenceTrajectory
 from adcc.planning.targets import TW_SHAPE, ToolTarget, target_pose_twist
@@ -60,6 +60,7 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
     m = rows.size
     J = np.empty((m, n))
     tw_rows = np.empty(m)
+    buf = ik_buffers(m, n)  # the IK's work arrays, once for all samples
     for k in range(N):
         if k > 0:
             for j in range(n):
@@ -71,9 +72,9 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
         if target_pose_twist(tp, xc[k], xc_dot[k], dd, dd_dot, work, p, R, tw) != 0:
             info[0], info[1] = PLAN_AXIS, k
             return PLAN_AXIS
-        status, enorm, s_min = ik_solve_jacobian(h, rows, p, R, q, q_rest, redundant, lower,
-                                                 upper, tolerance, max_iterations, damping,
-                                                 null_gain, J, min_singular_value)  # fmt: skip
+        status, enorm, s_min = ik_solve_into(h, rows, p, R, q, q_rest, redundant, lower, upper,
+                                             tolerance, max_iterations, damping, null_gain, J,
+                                             min_singular_value, buf)  # fmt: skip
         info[1], info[2], info[3] = k, enorm, s_min
         if status != IK_OK:
             info[0] = PLAN_UNREACHABLE
@@ -96,7 +97,7 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
             q_out[k, j] = q[j]
         for a in range(m):  # q̇_d = J_x⁺ ẋ_d with J_x at the solution (ik_velocity's law)
             tw_rows[a] = tw[rows[a]]
-        min_norm_rate(J, tw_rows, v_out[k])
+        min_norm_rate_into(J, tw_rows, v_out[k], buf[7], buf[8], buf[9])
         depth_out[k] = dd
     info[0] = PLAN_OK
     return PLAN_OK
