@@ -63,6 +63,21 @@ def test_parser_requires_a_command():
     assert exc.value.code == 2
 
 
+@pytest.mark.parametrize(
+    "argv, named",
+    [([], "command"), (["run"], "scenario"), (["runn"], "'runn'"), (["robots", "--x"], "--x"),
+     (["sweep", "s.yaml", "--workers"], "--workers"), (["compare", "a.yaml"], "--controllers")],
+)  # fmt: skip
+def test_usage_errors_are_one_line(argv, named, capsys):
+    """A wrong command line gets one line naming what is wrong (no usage block), exit 2."""
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("adcc: error: ") and err.count("\n") == 1, err
+    assert named in err and "usage:" not in err and "-h'" in err
+
+
 # ---------------------------------------------------------------------------- validate
 
 

@@ -33,9 +33,19 @@ EXIT_IMPLAUSIBLE = 4
 COMPILING = "adcc: compiling the laws (once after an install, about 100 s)...\n"
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with adcc's error format: one line naming what is wrong and where the help
+    is, exit code 2 (argparse itself prints the whole usage block first)."""
+
+    def error(self, message: str):
+        where = self.prog.partition(" ")[2]  # the subcommand, "" for adcc itself
+        head = f"{where}: " if where else ""
+        self.exit(EXIT_USAGE, f"adcc: error: {head}{message} (see '{self.prog} -h')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``adcc`` (a factory, so tests and docs can inspect it)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="adcc",
         description="Adaptive decentralized compliant control of robot manipulators.",
     )
