@@ -73,3 +73,31 @@ def test_a_delay_as_long_as_the_run_warns():
     assert _warnings(P2U, {**approach, "sensors.force.delay_steps": 300}) == []
     (line,) = _warnings(P2U, {**approach, "sensors.force.delay_steps": 700})
     assert "as long as the run's 0.7 s" in line
+
+
+def test_a_payload_above_the_rated_one_warns():
+    """The UR5 is rated 5 kg, the Panda 3 kg (the makers' datasheets); the planar arms have no
+    rating. The run itself is not refused: an overload is a study."""
+    ur5 = "ur5-plane-known-stiffness"
+    assert _warnings(ur5, {"robot.payload": 5.0}) == []
+    (line,) = _warnings(ur5, {"robot.payload": 5.5})
+    assert line.startswith("robot.payload: 5.5 kg is above the ur5's rated payload of 5 kg")
+    changes = [{"time": 0.1, "payload": 4.0}, {"time": 0.2, "payload": 8.0}]
+    (line,) = _warnings(ur5, {"plant.payload_changes": changes})
+    assert line.startswith("plant.payload_changes.1.payload: 8 kg is above the ur5's")
+    (line,) = _warnings("panda-plane-known-stiffness", {"robot.payload": 3.2})
+    assert "panda's rated payload of 3 kg" in line
+    assert _warnings("planar2-line-known-stiffness", {"robot.payload": 50.0}) == []
+
+
+def test_the_registry_carries_the_rated_payloads():
+    from adcc.exceptions import ConfigError
+    from adcc.robots import Robot, load_robot
+
+    assert load_robot("ur5").rated_payload == 5.0
+    assert load_robot("panda", payload=1.0).rated_payload == 3.0
+    planar = load_robot("planar2")
+    assert planar.rated_payload is None
+    for bad in (0.0, -1.0, float("nan"), True):
+        with pytest.raises(ConfigError, match=r"robot\.rated_payload"):
+            Robot(planar.model, planar.tool_frame, rated_payload=bad)

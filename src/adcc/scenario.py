@@ -1643,10 +1643,24 @@ def input_warnings(setup: RunSetup) -> list[str]:
       and a controller without a force loop: they change nothing);
     * a force sensor delay as long as the run, approach included (no reading ever arrives);
     * a force dropout that runs past the end of the run;
-    * a gap (or an extent) that the planned path never crosses (a unit slip, cm for m).
+    * a gap (or an extent) that the planned path never crosses (a unit slip, cm for m);
+    * a payload (``robot.payload``, ``plant.payload_changes``) above the arm's rated payload
+      (:attr:`Robot.rated_payload`, the maker's datasheet): the run goes on (an overload
+      study); its drives may reach their rated torque.
     """
     scn = setup.scenario
     out: list[str] = []
+    rated = getattr(setup.robot, "rated_payload", None)
+    if rated is not None:
+        loads = [("robot.payload", scn.robot.payload)]
+        loads += [(f"plant.payload_changes.{k}.payload", c.payload)
+                  for k, c in enumerate(scn.plant.payload_changes)]  # fmt: skip
+        for field, mass in loads:
+            if mass > rated:
+                out.append(f"{field}: {mass:g} kg is above the {setup.robot.name}'s rated "
+                           f"payload of {rated:g} kg (the maker's datasheet): the arm is not "
+                           "made to carry it (its drives may reach their rated "
+                           "torque)")  # fmt: skip
     fs = scn.sensors.force
     floor = abs(fs.bias) + 3.0 * fs.noise_std
     from adcc.plausibility import reads_force_sensor

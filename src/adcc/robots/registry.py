@@ -48,6 +48,10 @@ PANDA_URDF = "panda_description/urdf/panda.urdf"
 UR5_Q_REST = (0.0, -1.57, 1.57, -1.57, -1.57, 0.0)  # [rad] tool pointing down (world −z)
 PANDA_Q_REST = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)  # [rad] usual "ready" pose
 
+#: Rated payloads [kg] from the makers' datasheets (UR5: 5 kg, Universal Robots; Panda: 3 kg,
+#: Franka Emika); the plant accepts more (an overload study) and the scenario warns.
+UR5_RATED_PAYLOAD = 5.0
+PANDA_RATED_PAYLOAD = 3.0
 UR5_DESCRIPTION = "Universal Robots UR5, 6 joints (example-robot-data), tool frame tool0"
 PANDA_DESCRIPTION = (
     "Franka Emika Panda, 7 joints, fingers locked (example-robot-data), tool frame panda_hand_tcp"
@@ -270,6 +274,7 @@ def _ur5(payload: float = 0.0) -> Robot:
         payload=payload,
         q_rest=UR5_Q_REST,
         orientation_dim=3,
+        rated_payload=UR5_RATED_PAYLOAD,
     )
 
 
@@ -285,6 +290,7 @@ def _panda(payload: float = 0.0) -> Robot:
         payload=payload,
         q_rest=PANDA_Q_REST,
         orientation_dim=3,
+        rated_payload=PANDA_RATED_PAYLOAD,
     )
 
 

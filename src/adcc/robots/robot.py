@@ -105,6 +105,8 @@ class Robot:
         upper (np.ndarray): (n,) upper joint limits [rad].
         q_rest (np.ndarray): (n,) default posture [rad].
         payload (float): Payload mass [kg] at the tool frame origin (plant only).
+        rated_payload (float | None): The maker's rated payload [kg] (None: not known); a
+            scenario whose payload exceeds it gets a warning.
         friction: Joint friction of the plant, or None (plant only; set by the scenario).
         description (str): One-line description.
 
@@ -129,6 +131,7 @@ class Robot:
         q_rest=None,
         planar: bool = False,
         orientation_dim: int | None = None,
+        rated_payload: float | None = None,
     ):
         if not isinstance(model, pin.Model):
             raise ConfigError("robot.model", type(model).__name__, "a pinocchio.Model")
@@ -149,6 +152,14 @@ class Robot:
                 "robot.payload", payload, "a finite number >= 0 [kg]", "the payload is a mass"
             )
 
+        if rated_payload is not None and not (
+            not isinstance(rated_payload, bool)
+            and isinstance(rated_payload, (int, float))
+            and np.isfinite(rated_payload)
+            and rated_payload > 0.0
+        ):
+            raise ConfigError("robot.rated_payload", rated_payload, "a finite number > 0 [kg]")
+        self.rated_payload: float | None = None if rated_payload is None else float(rated_payload)
         self.name: str = str(name if name is not None else model.name)
         self.description: str = str(description)
         self.tool_frame: str = tool_frame
