@@ -263,6 +263,24 @@ def test_compiled_rollout_is_the_step_law(arm):
     assert np.abs(fast[-1] - arm.q0).max() > 1e-6  # the arm moved
 
 
+def test_batched_rollouts_are_one_rollout_per_torque(arm):
+    """PinocchioEngine.rollouts_from (the pulse tests' batches) gives, row by row, what a
+    reset to rest and a rollout give, bit for bit; a row of the wrong size is refused."""
+    from adcc.exceptions import ConfigError
+
+    engine = copy.deepcopy(arm.engine)
+    hold = engine.holding_torque(arm.q0)
+    taus = np.stack([hold + 0.3, hold - 0.2, hold * 1.1])
+    batch = engine.rollouts_from(arm.q0, taus, 25, 1e-3)
+    assert batch.shape == (3, 25, engine.n)
+    for k, tau in enumerate(taus):
+        engine.reset(arm.q0)
+        np.testing.assert_array_equal(batch[k], engine.rollout(tau, 25, 1e-3))
+    assert np.abs(batch[0, -1] - batch[1, -1]).max() > 1e-6  # the torques differ, so do they
+    with pytest.raises(ConfigError, match="tau: got"):
+        engine.rollouts_from(arm.q0, np.zeros((2, engine.n - 1)), 3, 1e-3)
+
+
 def test_engine_refuses_a_torque_of_the_wrong_size(arm):
     """The compiled laws do not check sizes (a short τ would be read past its end): the
     engine's Python methods refuse it, naming the argument, and the state is untouched."""

@@ -135,6 +135,22 @@ def test_the_damping_number_is_the_generalized_eigenvalue(panda):
     assert check.holds and check.proof_holds
 
 
+def test_the_batched_mass_matrices_are_the_python_bindings_crba():
+    """coupling.mass_matrices (Pinocchio's CRBA from compiled code, payload included) equals
+    Robot.mass_matrix (the Python bindings' CRBA) at every posture, to the bit."""
+    from adcc.coupling import mass_matrices
+    from adcc.robots import load_robot
+
+    robot = load_robot("panda", payload=1.2)
+    rng = np.random.default_rng(3)
+    postures = robot.q_rest + 0.4 * rng.standard_normal((7, robot.nq))
+    got = mass_matrices(robot, postures)
+    assert got.shape == (7, robot.nq, robot.nq)
+    for q, M in zip(postures, got, strict=True):
+        np.testing.assert_array_equal(M, robot.mass_matrix(q))
+    assert not np.array_equal(got[0], mass_matrices(load_robot("panda"), postures[:1])[0])
+
+
 def test_the_rest_posture_is_refused_naming_the_coupled_joints():
     """robot.posture: rest on the Panda plane scenario: (S8) fails, the error names joints 1
     and 3 and the measured value; with coupling_check: warn the run chatters at the limits."""

@@ -215,6 +215,8 @@ def build_for(scn, kind: str):
     """
     from adcc.scenario import build_setup, parse_scenario
 
+    if kind == scn.controller.type:  # the scenario as it is: nothing to change or drop
+        return build_setup(scn), ""
     data, note = scenario_for(scn, kind)
     notes = [note] if note else []
     defaults = type(scn.controller).model_fields

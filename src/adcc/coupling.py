@@ -27,6 +27,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from adcc._jit import jit
+from adcc.engines import dynamics
+from adcc.engines.dynamics import crba
+
 #: What ``controller.coupling_check`` may say.
 COUPLING_POLICIES = ("refuse", "warn", "off")
 
@@ -109,6 +113,29 @@ def joint_damping(gains: dict) -> tuple[np.ndarray, np.ndarray | None] | None:
     return c, g * kd
 
 
+@jit
+def _crba_rows(h, postures, out):
+    """M(q_k) into out[k] for every row q_k of postures (K, n); 0 or the first failure code."""
+    for k in range(postures.shape[0]):
+        code = crba(h, postures[k], out[k])
+        if code != 0:
+            return code
+    return 0
+
+
+def mass_matrices(robot, postures) -> np.ndarray:
+    """M(q_k) (K, n, n) [kg·m²] of the plant's arm at the postures (K, n) [rad] (Pinocchio's
+    CRBA from compiled code: one call from Python for all of them)."""
+    from adcc.exceptions import ModelError
+
+    postures = np.ascontiguousarray(postures, dtype=np.float64)
+    out = np.empty((postures.shape[0], robot.nq, robot.nq))
+    handle = dynamics.Handle(robot.model, int(robot.tool_frame_id))
+    if _crba_rows(handle.value, postures, out) != 0:
+        raise ModelError(f"mass matrix of {robot.name!r}: {dynamics.last_error()}")
+    return out
+
+
 def check_coupling(robot, times, postures, gains: dict, control_period: float,
                    stride: int = 1) -> CouplingCheck | None:  # fmt: skip
     """ν, r and μ over the postures (module docstring).
@@ -134,7 +161,7 @@ def check_coupling(robot, times, postures, gains: dict, control_period: float,
     s = 1.0 / np.sqrt(np.asarray(gains["rough_inertia"], dtype=float))
     sc = 1.0 / np.sqrt(c)
     # every posture at once: numpy's batched eigen-solvers, one LAPACK call per matrix
-    Ms = np.stack([robot.mass_matrix(postures[k]) for k in idx])  # (K, n, n)
+    Ms = mass_matrices(robot, postures[idx])  # (K, n, n)
     mu = np.linalg.eigvalsh(s[:, None] * Ms * s[None, :])
     lo, hi = mu[:, 0].min(), mu[:, -1].max()
     # λ(M⁻¹C) = λ(C^{1/2} M⁻¹ C^{1/2}) = 1 / λ(C^{-1/2} M C^{-1/2})

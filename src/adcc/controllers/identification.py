@@ -134,20 +134,20 @@ def _late_fit_row(times: bytes) -> tuple[np.ndarray, np.ndarray]:
     return late, row
 
 
-def _pulse(engine, q0, tau, joint: int, steps: int, period: float, cubic: bool) -> float:
-    """Hold τ from rest at q0 for ``steps`` periods; the fitted acceleration of ``joint``."""
-    engine.reset(q0)
-    q = engine.rollout(tau, steps, period)[:, joint]
+def _pulses(engine, q0, taus, joint: int, steps: int, period: float, cubic: bool) -> list:
+    """Hold each τ (rows of ``taus``) from rest at q0 for ``steps`` periods; the fitted
+    accelerations of ``joint`` [rad/s²], one per pulse (all pulses in one compiled call)."""
+    qs = engine.rollouts_from(q0, taus, steps, period)[:, :, joint]
     t = np.arange(1, steps + 1) * period
     fit = _fit_late_acceleration if cubic else _fit_acceleration
-    return fit(t, q, q0[joint])
+    return [fit(t, q, q0[joint]) for q in qs]
 
 
-def _centred(pulse, centre: float, amp: float, limit: float):
+def _centred(pulses, centre: float, amp: float, limit: float):
     """The three-level check around ``centre`` (module docstring).
 
     Args:
-        pulse: u [N·m] → the fitted acceleration [rad/s²] of a pulse u from rest.
+        pulses: a list of u [N·m] → the fitted accelerations [rad/s²] of pulses u from rest.
         centre: τ̂_g [N·m].
         amp: First level A [N·m].
         limit: The largest pulse the drive may apply above ``centre`` [N·m].
@@ -165,7 +165,8 @@ def _centred(pulse, centre: float, amp: float, limit: float):
     while k < len(scales) and tries < 2 * len(scales) + 2:
         tries += 1
         a = scales[k] * amp
-        acc = {(s, j): pulse(centre + s * j * a) for s in (1.0, -1.0) for j in (1, 2, 3)}
+        keys = [(s, j) for s in (1.0, -1.0) for j in (1, 2, 3)]
+        acc = dict(zip(keys, pulses([centre + s * j * a for s, j in keys]), strict=True))
         moving = all(s * acc[s, 2] > 0.0 and s * acc[s, 3] > s * acc[s, 2] for s in (1.0, -1.0))
         if not moving:
             k += 1
@@ -218,15 +219,16 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
         engine = PinocchioEngine(_locked(robot, q0, i), free_space)
         qi = q0[i : i + 1]
 
-        def pulse(u, cubic=True, engine=engine, qi=qi):
-            return _pulse(engine, qi, [u], 0, steps, control_period, cubic)
+        def pulses(us, cubic=True, engine=engine, qi=qi):
+            taus = np.reshape(np.asarray(us, dtype=float), (-1, 1))
+            return _pulses(engine, qi, taus, 0, steps, control_period, cubic)
 
-        acc = [pulse(sign * amp[i], cubic=False) for sign in (1.0, -1.0)]
+        acc = pulses([amp[i], -amp[i]], cubic=False)
         gap = acc[0] - acc[1]
         first = None
         if np.isfinite(gap) and gap > 0:
             first = 2.0 * amp[i] / gap, -(2.0 * amp[i] / gap) * 0.5 * (acc[0] + acc[1])
-        check = _centred(pulse, 0.0 if first is None else first[1], amp[i], limit[i])
+        check = _centred(pulses, 0.0 if first is None else first[1], amp[i], limit[i])
         if check is None:  # (never without friction on the registry's arms)
             raise ConfigError(
                 "controller.gains.rough_inertia", "identify",
@@ -249,18 +251,19 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
     effective = np.zeros(n)
     for i in range(n):
 
-        def pulse(u, cubic=True, i=i):
-            tau = static.copy()
-            tau[i] += u
-            return _pulse(engine, q0, tau, i, steps, control_period, cubic)
+        def pulses(us, cubic=True, i=i):
+            taus = np.tile(static, (len(us), 1))
+            taus[:, i] += np.asarray(us, dtype=float)
+            return _pulses(engine, q0, taus, i, steps, control_period, cubic)
 
-        acc = [pulse(sign * amp[i], cubic=False) for sign in (1.0, -1.0)]
+        acc = pulses([amp[i], -amp[i]], cubic=False)
         gap = acc[0] - acc[1]
         effective[i] = 2.0 * amp[i] / gap if np.isfinite(gap) and gap > 0 else inertia[i]
         if coulomb[i] > 0.0:  # friction: the two-level check around the static torque
             check = _centred(
-                lambda u, pulse=pulse, c=static[i]: pulse(u - c), static[i], amp[i], limit[i]
-            )
+                lambda us, pulses=pulses, c=static[i]: pulses([u - c for u in us]),
+                static[i], amp[i], limit[i],
+            )  # fmt: skip
             if check is not None:
                 effective[i] = check[0]
     return JointIdentification(inertia, effective, static, amp, steps * control_period, coulomb)

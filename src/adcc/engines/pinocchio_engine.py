@@ -288,6 +288,23 @@ def _rollout(p, x, w, tau, t, h, steps, out):
     return 0
 
 
+@jit
+def _rollouts(p, x, w, x0, taus, h, steps, out):
+    """For each row of taus (P, n): from the state x0, ``steps`` periods of h from t = 0 under
+    it held (:func:`_rollout`); q after each into out (P, steps, n)."""
+    n = out.shape[2]
+    for k in range(taus.shape[0]):
+        for i in range(x0.size):
+            x[i] = x0[i]
+        for s in range(steps):
+            code = engine_step(p, x, w, taus[k], s * h, h, 1)
+            if code != 0:
+                return code
+            for i in range(n):
+                out[k, s, i] = x[i]
+    return 0
+
+
 @kernel(ENGINE_OBSERVE)
 def pin_engine_observe(p, x, w, t, obs):
     """The true Observation at x (signature ENGINE_OBSERVE).
@@ -487,6 +504,25 @@ class PinocchioEngine(Engine):
         out = np.zeros((int(steps), self.n))
         code = _rollout(self.params, self.state, self.workspace, self.joint_vector(tau),
                         float(t), float(h), int(steps), out)  # fmt: skip
+        if code != 0:
+            raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
+        return out
+
+    def rollouts_from(self, q, taus, steps: int, h: float) -> np.ndarray:
+        """:meth:`rollout` from rest at q under each row of ``taus`` (P, n) [N·m] in turn, in
+        one compiled call (the same numbers as P pairs of :meth:`reset` and :meth:`rollout`).
+
+        Returns:
+            (P, steps, n) joint positions [rad] after each step; the engine is left at the
+            end of the last rollout.
+        """
+        self.reset(q)
+        taus = np.ascontiguousarray(np.atleast_2d(np.asarray(taus, dtype=np.float64)))
+        if taus.ndim != 2 or taus.shape[1] != self.n:
+            raise ConfigError("tau", list(taus.shape), f"rows of {self.n} torques [N·m]")
+        out = np.zeros((taus.shape[0], int(steps), self.n))
+        code = _rollouts(self.params, self.state, self.workspace, self.state.copy(), taus,
+                         float(h), int(steps), out)  # fmt: skip
         if code != 0:
             raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
         return out
