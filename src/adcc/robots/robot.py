@@ -14,6 +14,8 @@ the public methods below always return arrays the caller may keep.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pinocchio as pin
 
@@ -22,6 +24,15 @@ from adcc.exceptions import ConfigError, ModelError
 __all__ = ["Robot"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@functools.lru_cache(maxsize=16)
+def _strict_lower(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """np.tril_indices(n, -1), read-only, computed once per n (it costs more than a CRBA)."""
+    rows, cols = np.tril_indices(n, -1)
+    rows.flags.writeable = False
+    cols.flags.writeable = False
+    return rows, cols
 
 
 def _check_revolute(model: pin.Model) -> None:
@@ -228,7 +239,7 @@ class Robot:
 
         # Preallocated work buffer of the hot path (generalized force of f_tool).
         self._tau_buf = np.zeros(n)
-        self._strict_lower = np.tril_indices(n, -1)
+        self._strict_lower = _strict_lower(n)
 
     def __repr__(self) -> str:
         return (
