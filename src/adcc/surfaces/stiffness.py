@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from adcc._jit import inline
+from adcc._jit import inline, jit
 from adcc.exceptions import ConfigError
 
 __all__ = [
@@ -312,12 +312,9 @@ class SurfaceRegions:
 
     def present_array(self, x_c: np.ndarray) -> np.ndarray:
         """Whether there is surface at each row of x_c (N, 2) [m]: bool (N,)."""
-        x = np.asarray(x_c, dtype=float).reshape(-1, 2)
-        out = np.ones(x.shape[0], dtype=bool)
-        if self.extent is not None:
-            out &= _region_mask(self.extent, x, closed=True)
-        for region in self.gaps:
-            out &= ~_region_mask(region, x, closed=False)
+        x = np.ascontiguousarray(x_c, dtype=np.float64).reshape(-1, 2)
+        out = np.empty(x.shape[0], dtype=np.bool_)
+        _present_rows(self._kp, x, out)  # the compiled law at every row
         return out
 
     def __call__(self, x_c) -> float:
@@ -331,20 +328,27 @@ class SurfaceRegions:
         )
 
 
+@jit
+def _in_region_rows(region, x, closed, out):
+    """out[k] = :func:`_in_region` of row k of x (N, 2) in ``region`` (5,)."""
+    for k in range(x.shape[0]):
+        out[k] = _in_region(region, 0, x[k], closed)
+
+
+@jit
+def _present_rows(kp, x, out):
+    """out[k] = :func:`surface_present` at row k of x (N, 2)."""
+    for k in range(x.shape[0]):
+        out[k] = surface_present(kp, x[k])
+
+
 def _region_mask(region: list[float], x: np.ndarray, closed: bool) -> np.ndarray:
-    """Rows of x (N, 2) inside ``region`` = [kind, lo1, hi1, lo2, hi2] (vectorized twin)."""
-    kind, lo1, hi1, lo2, hi2 = region
-    if closed:
-        in1 = (lo1 <= x[:, 0]) & (x[:, 0] <= hi1)
-        in2 = (lo2 <= x[:, 1]) & (x[:, 1] <= hi2)
-    else:
-        in1 = (lo1 < x[:, 0]) & (x[:, 0] < hi1)
-        in2 = (lo2 < x[:, 1]) & (x[:, 1] < hi2)
-    if kind == 1.0:
-        return in1
-    if kind == 2.0:
-        return in2
-    return in1 & in2
+    """Rows of x (N, 2) [m] inside ``region`` = [kind, lo1, hi1, lo2, hi2]: bool (N,) (the
+    compiled law :func:`_in_region` at every row: one copy of it)."""
+    x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 2)
+    out = np.empty(x.shape[0], dtype=np.bool_)
+    _in_region_rows(np.asarray(region, dtype=np.float64), x, bool(closed), out)
+    return out
 
 
 def without_regions(kp: np.ndarray) -> np.ndarray:
