@@ -239,8 +239,8 @@ def main(argv=None) -> int:
     print(f"\nForce dropout at t = {DROP['start']:g} s for {DROP['duration']:g} s\n")
     print("| controller | case | status | max abs(f_n − f_nd) in the dropout [N] | "
           "max after it [N] | RMS from 0.4 s after [N] | max path error after [mm] | "
-          "NaN in τ applied | events |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|")
+          "max tool speed after [m/s] | NaN in τ applied | events |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for title, cases in drops.items():
         for label, res in cases.items():
             rec = res.record
@@ -248,7 +248,7 @@ def main(argv=None) -> int:
             if rec.status != "ok":
                 print(
                     f"| {title} | {label} | {rec.status} at {rec.stop_time:.3f} s "
-                    f"({rec.reason}) | | | | | {int(np.isnan(rec.tau_applied).sum())} | |"
+                    f"({rec.reason}) | | | | | | {int(np.isnan(rec.tau_applied).sum())} | |"
                 )
                 continue
             d = LONG if "1 s" in label else DROP
@@ -256,10 +256,12 @@ def main(argv=None) -> int:
             after = rec.t >= d["start"] + d["duration"]
             late = rec.t >= d["start"] + d["duration"] + 0.4
             ex = 1e3 * np.abs(rec.x_c - rec.x_cd).max(axis=1)
+            speed = np.linalg.norm(np.diff(rec.position, axis=0), axis=1) / np.diff(rec.t)
             kinds = ", ".join(f"{e['kind']} {e['duration']:.3f} s" for e in res.events) or "-"
             print(f"| {title} | {label} | {res.status} | {ef[inside].max():.3f} | "
                   f"{ef[after].max():.3f} | {np.sqrt(np.mean(ef[late] ** 2)):.3f} | "
-                  f"{ex[after].max():.2f} | {int(np.isnan(rec.tau_applied).sum())} | "
+                  f"{ex[after].max():.2f} | {speed[after[1:]].max():.3f} | "
+                  f"{int(np.isnan(rec.tau_applied).sum())} | "
                   f"{kinds} |")  # fmt: skip
     dropout_figure(drops, out / "practice-sensors-dropout.png")
     print(

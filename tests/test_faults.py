@@ -138,6 +138,40 @@ def test_controller_state_is_frozen_while_an_input_is_held():
     assert np.abs(free[-1] - free[k0 - 1]).max() > 1e-6  # it would have moved
 
 
+def _after_long_hold(catch_up_speed):
+    """planar2, unknown stiffness, the force lost for 1 s mid-ramp; the planner's catch-up
+    bounded at ``catch_up_speed`` [m/s] (inf: unbounded)."""
+    from adcc.planning.online import P_CATCH
+
+    data = short_scenario("planar2-line-unknown-stiffness", {
+        "controller.generator": {"variant": "estimated_stiffness"},
+        "faults.force_dropout": [{"start": 0.5, "duration": 1.0}]}, 2.5)  # fmt: skip
+    setup = build_setup(parse_scenario(data))
+    assert setup.reference.params[P_CATCH] == 0.05  # the default
+    setup.reference.params[P_CATCH] = catch_up_speed
+    rec = run_setup(setup).record
+    assert rec.status == "ok", rec.reason
+    speed = np.linalg.norm(np.diff(rec.position, axis=0), axis=1) / np.diff(rec.t)  # [m/s]
+    return rec, speed
+
+
+def test_the_catch_up_after_a_feed_hold_is_bounded():
+    """After the hold q_d is 20 mm behind the path. Unbounded, the CLIK term K_c e_x sends the
+    tool after it at 0.57 m/s (the path moves at 0.01 m/s) and overshoots the force; bounded at
+    0.05 m/s the tool stays below path + bound + the servo's lag, and the path error still
+    closes (at the bound: 20 mm in about 0.4 s)."""
+    fast, v_fast = _after_long_hold(np.inf)
+    slow, v_slow = _after_long_hold(0.05)
+    after = fast.t[1:] >= 1.5
+    assert v_fast[after].max() > 0.4  # what the bound prevents
+    assert v_slow[after].max() < 0.01 + 0.05 * 1.5  # path + bound, 50 % for the servo's lag
+    lag = 1e3 * np.abs(slow.x_c - slow.x_cd).max(axis=1)  # [mm]
+    assert lag[fast.t >= 1.5].max() > 15.0  # the hold left the plan behind ...
+    assert lag[fast.t >= 1.5 + 20e-3 / 0.05 + 0.1].max() < 0.1  # ... and it caught up
+    assert slow.f_n.max() < fast.f_n.max() - 1.0  # no force overshoot from the lurch
+    assert slow.f_n.max() < 1.05 * slow.f_nd.max()
+
+
 def test_online_planner_is_in_a_feed_hold_while_the_force_is_unknown():
     """Unknown stiffness: the generator's depth and the planner's q_d stand still (q̇_d = 0)
     through a dropout, so the depth does not wind up on a held force; then they move on."""

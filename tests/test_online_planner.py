@@ -159,8 +159,11 @@ def test_held_target_converges_to_the_ik_of_the_scheduled_depth(arm, ur5, panda)
 
 
 def python_step(robot, surface, force, path, coordinate_index, axis, gen, q_d, gen_state, t,
-                dt, f_m, depth_m, k_c, k_null, sigma_bar, rows, q_rest):  # fmt: skip
+                dt, f_m, depth_m, k_c, k_null, sigma_bar, rows, q_rest, v_bar=np.inf,
+                w_bar=np.inf):  # fmt: skip
     """One planner step written from the equations with NumPy and Pinocchio's Python API.
+
+    v_bar, w_bar: the bounds [m/s], [rad/s] on the translation and rotation of K_c e_x.
 
     The generator is ``estimated_stiffness``; the surface a sphere (ṅ = ṗ_surface / R).
     Returns (Reference as a flat array, new q_d, new generator state, damped, k̂_f used).
@@ -200,8 +203,12 @@ def python_step(robot, surface, force, path, coordinate_index, axis, gen, q_d, g
     # (3.34) with CLIK, damping and the posture term
     p, R = robot.tool_pose(q_d)
     J = robot.tool_jacobian(q_d)[rows]
-    err = np.concatenate([p_d - p, pin.log3(R_d @ R.T)])[rows]
-    x_dot_d = twist[rows] + k_c * err
+    corr = k_c * np.concatenate([p_d - p, pin.log3(R_d @ R.T)])
+    for part, bound in (([r for r in rows if r < 3], v_bar), ([r for r in rows if r >= 3], w_bar)):
+        size = np.linalg.norm(corr[part])
+        if size > bound:
+            corr[part] *= bound / size
+    x_dot_d = twist[rows] + corr[rows]
     s_min = np.linalg.svd(J, compute_uv=False)[-1]
     lam2 = sigma_bar**2 - s_min**2 if s_min < sigma_bar else 0.0
     J_pinv = J.T @ np.linalg.inv(J @ J.T + lam2 * np.eye(len(rows)))
@@ -213,10 +220,18 @@ def python_step(robot, surface, force, path, coordinate_index, axis, gen, q_d, g
     return ref, q_d + dt * v_d, np.array([new_depth, s_fd, s_dd]), s_min < sigma_bar, k_hat
 
 
+@pytest.mark.parametrize(
+    "bounds",
+    [(np.inf, np.inf), (0.05, 0.5), (0.2, 0.01)],
+    ids=["unbounded", "default-bounds", "rotation-bound"],
+)
 @pytest.mark.parametrize("arm", ["ur5", "panda"])
-def test_compiled_step_matches_a_python_rederivation(arm, ur5, panda):
+def test_compiled_step_matches_a_python_rederivation(arm, bounds, ur5, panda):
+    """The CLIK error here (0.02 rad per joint) makes K_c e_x large: the default bounds act on
+    both parts, (0.2, 0.01) on the rotation only, and the unbounded case is (G4) itself."""
     robot = ur5 if arm == "ur5" else panda
-    planner = ur5_sphere_planner(robot) if arm == "ur5" else panda_sphere_planner(robot)
+    make = ur5_sphere_planner if arm == "ur5" else panda_sphere_planner
+    planner = make(robot, catch_up_speed=bounds[0], catch_up_rate=bounds[1])
     n = robot.nq
     rng = np.random.default_rng(3)
     axis = robot.tool_pose(robot.q_rest)[1][:, 0]  # the tool x axis at the rest posture
@@ -231,7 +246,7 @@ def test_compiled_step_matches_a_python_rederivation(arm, ur5, panda):
             robot, planner.target.surface, planner.force, planner.path,
             planner.target.coordinate_index, axis, planner.generator, q_d, gen_state, t, DT,
             f_m, depth_m, planner.clik_gain, planner.null_gain, planner.singular_value,
-            planner.ik.rows, planner.ik.q_rest,
+            planner.ik.rows, planner.ik.q_rest, *bounds,
         )  # fmt: skip
         assert not damped
         got = np.concatenate([ref.q_d, ref.qdot_d, ref.x_cd, [ref.f_nd, ref.depth_d]])
@@ -270,7 +285,9 @@ def test_damped_steps_are_counted_near_a_singular_target():
     surface = Plane([0.0, 0.0, -0.3], [0.0, 0.0, 1.0])  # reach along it: x ≈ 0.8485 m
     path = LinePath([0.80], [0.86], 1.0)
     gen = MotionModificationGenerator("paper", lambda_f=1.0, gain=1e-4)
-    planner = UnknownStiffnessPlanner(robot, surface, ConstantForce(5.0), path, gen)
+    # past the reach the task error grows: unbounded correction, so that (G4) is checked as is
+    planner = UnknownStiffnessPlanner(robot, surface, ConstantForce(5.0), path, gen,
+                                      catch_up_speed=np.inf, catch_up_rate=np.inf)  # fmt: skip
     thr = planner.singular_value
     rows = planner.ik.rows
     s_min, q_hist, v_hist = [], [], []
@@ -396,3 +413,14 @@ def test_an_undefined_target_inside_the_kernel_is_reported(ur5):
     assert online_step(planner.params, planner.state, obs, row, 0.0, DT, ref, sig) == 6
     with pytest.raises(PlanningError, match="normal to the surface"):
         planner.step(0.0, observation(planner.q_d, 5.0, 0.0), DT)
+
+
+def test_the_catch_up_bounds_are_checked_and_stored(ur5):
+    from adcc.exceptions import ConfigError
+    from adcc.planning.online import P_CATCH
+
+    planner = ur5_sphere_planner(ur5, catch_up_speed=0.2, catch_up_rate=np.inf)
+    assert planner.params[P_CATCH] == 0.2 and planner.params[P_CATCH + 1] == np.inf
+    for bad in (0.0, -0.1, float("nan"), "fast"):
+        with pytest.raises(ConfigError, match="catch_up_speed: got"):
+            ur5_sphere_planner(ur5, catch_up_speed=bad)

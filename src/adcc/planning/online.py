@@ -15,6 +15,14 @@ damped pseudo-inverse J_xᵀ(J_xJ_xᵀ + λ²I)⁻¹ with λ = 0 unless the smal
 of J_x is below a threshold σ̄, where λ² = σ̄² − σ_min²; such steps are counted, with the time
 of the first. The servos are those of the known-stiffness case: only q_d,i and q̇_d,i change.
 
+The correction K_c e_x is bounded: its translation to v̄_c (``catch_up_speed``, default
+0.05 m/s) and its rotation to ω̄_c (``catch_up_rate``, 0.5 rad/s), each scaled as a vector (a
+saturated proportional feedback: |e_x| still decreases, at the bound instead of
+exponentially). Along the path |K_c e_x| is µm/s and the bounds do not act; they act after a
+feed hold (the loop freezes q_d while a force reading is held, :mod:`adcc.sim.loop`), when
+x_d has moved on: without them the planner would send the tool after it at K_c |e_x| (after
+a 1 s hold on the shipped UR5 path, 20 mm at up to 0.57 m/s of tool speed).
+
 The planner is a :class:`~adcc.planning.base.ReferenceSource` whose compiled law
 :func:`online_step` (signature REFERENCE_STEP) the sampled loop calls; the Python methods call
 the same compiled functions. Only the initial inverse kinematics q_d(t0) runs in Python.
@@ -34,7 +42,9 @@ Parameters ``p`` (:data:`P_HEAD` + n)::
     3 redundant (0/1)        4 K_c [1/s]                      5 k_null [1/s]
     6 σ̄ [-]                  7:13 task rows (m indices into [v; ω], then −1)
     13:33 tool target (20: surface (16), planar flag, reference axis a (3); targets.py)
-    33:42 generator (9, layout of adcc.planning.generator)    42:42+n q_rest [rad]
+    33:42 generator (9, layout of adcc.planning.generator)
+    42 v̄_c [m/s], 43 ω̄_c [rad/s]: bounds of the correction K_c e_x (below)
+    44:44+n q_rest [rad]
 
 State ``s`` (n + 8)::
 
@@ -66,10 +76,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from adcc._jit import float_bits, jit, kernel
+from adcc._jit import float_bits, inline, jit, kernel
 from adcc.engines import dynamics
 from adcc.engines.dynamics import copy_fields, pin_log3, pin_tool_kinematics
-from adcc.exceptions import PlanningError
+from adcc.exceptions import ConfigError, PlanningError
 from adcc.linalg import add_null_projection, apply_damped_pinv, cholesky_factor, factor_damped_gram
 from adcc.planning.base import ReferenceSource
 from adcc.planning.generator import (
@@ -123,22 +133,35 @@ _SIGMA = 6
 _ROWS = 7
 _TP = 13
 _GP = _TP + TP_SIZE  # 33
-_QREST = _GP + GENERATOR_N_PARAMS  # 42
+_CATCH = _GP + GENERATOR_N_PARAMS  # 42: the correction's bounds [m/s], [rad/s]
+_QREST = _CATCH + 2  # 44
 #: Offset of the generator's contact latch in the state, after q_d (n): n + _LATCH.
 _LATCH = GENERATOR_N_STATE + 2
 #: Offset of the tool target's parameters (20) in ``p``.
 P_TARGET = _TP
 #: Offset of the generator's parameters (9) in ``p``.
 P_GENERATOR = _GP
+#: Offset of the correction's bounds v̄_c [m/s], ω̄_c [rad/s] in ``p``.
+P_CATCH = _CATCH
 #: Length of the parameter vector without q_rest (which adds n).
 P_HEAD = _QREST
 #: Length of a row of :meth:`UnknownStiffnessPlanner.compute_rows`.
 ROW_SIZE = 7
 
+#: Default bounds of the correction K_c e_x [m/s], [rad/s] (module docstring).
+CATCH_UP_SPEED = 0.05
+CATCH_UP_RATE = 0.5
+
 #: Return code: the reference became non-finite (the loop's reason 4).
 CODE_NON_FINITE = 4
 #: Return code: the target or the kinematics could not be evaluated (the loop's reason 6).
 CODE_FAILED = 6
+
+
+@inline
+def _bound_scale(speed, bound):
+    """The factor that brings a correction of norm ``speed`` within ``bound`` (1 inside)."""
+    return 1.0 if speed <= bound else bound / speed
 
 
 @jit
@@ -203,11 +226,23 @@ def online_rates(p, s, q_d, row, t, f_m, out):
                             + R_d[i, 2] * R[3 * j + 2])  # fmt: skip
     if pin_log3(M.ctypes, e_r.ctypes) != 0:
         return CODE_FAILED
+    # the correction K_c e_x, its translation bounded by v̄_c and its rotation by ω̄_c (the
+    # catch-up after a feed hold; near the path it is µm/s and the bounds do not act)
     kc = p[_KC]
+    e2_lin, e2_ang = 0.0, 0.0
     for a in range(m):
         r = int(p[_ROWS + a])
         e = p_d[r] - pos[r] if r < 3 else e_r[r - 3]
-        y[a] = tw[r] + kc * e  # ẋ_d + K_c e_x
+        if r < 3:
+            e2_lin += e * e
+        else:
+            e2_ang += e * e
+    s_lin = _bound_scale(kc * math.sqrt(e2_lin), p[_CATCH])
+    s_ang = _bound_scale(kc * math.sqrt(e2_ang), p[_CATCH + 1])
+    for a in range(m):
+        r = int(p[_ROWS + a])
+        e = p_d[r] - pos[r] if r < 3 else e_r[r - 3]
+        y[a] = tw[r] + kc * e * (s_lin if r < 3 else s_ang)  # ẋ_d + K_c e_x (bounded)
         for j in range(n):
             Jx[a * n + j] = J[r * n + j]
     # J_x J_xᵀ; σ_min ≥ σ̄ iff J_x J_xᵀ − σ̄²I is positive definite (no eigenvalues needed)
@@ -305,6 +340,8 @@ class UnknownStiffnessPlanner(ReferenceSource):
             pseudo-inverse is damped.
         approach: The approach from above the surface (:class:`adcc.tasks.approach.Approach`),
             or None; ``force`` and ``path`` are then the delayed ones.
+        catch_up_speed: v̄_c [m/s], the bound on the translation of the correction K_c e_x.
+        catch_up_rate: ω̄_c [rad/s], the bound on its rotation.
 
     Attributes:
         robot: The arm.
@@ -332,6 +369,8 @@ class UnknownStiffnessPlanner(ReferenceSource):
         singular_value: float = 1.0e-2,
         posture: str = "coupling",
         approach=None,
+        catch_up_speed: float = CATCH_UP_SPEED,
+        catch_up_rate: float = CATCH_UP_RATE,
     ):
         self.robot = robot
         self.approach = approach
@@ -341,6 +380,11 @@ class UnknownStiffnessPlanner(ReferenceSource):
         self.clik_gain = float(clik_gain)
         self.null_gain = float(null_gain)
         self.singular_value = float(singular_value)
+        for name, value in (("catch_up_speed", catch_up_speed), ("catch_up_rate", catch_up_rate)):
+            if not (isinstance(value, int | float) and value > 0.0):  # inf: unbounded
+                raise ConfigError(name, value, "a number > 0 [m/s or rad/s] (inf: no bound)")
+        self.catch_up_speed = float(catch_up_speed)
+        self.catch_up_rate = float(catch_up_rate)
         self.n = robot.nq
         self.ik = InverseKinematics(robot, rest_posture=robot.q_rest)
         q_guess = np.array(robot.q_rest if q_start is None else q_start, float)
@@ -378,7 +422,9 @@ class UnknownStiffnessPlanner(ReferenceSource):
         p[_ROWS : _ROWS + 6] = -1.0
         p[_ROWS : _ROWS + rows.size] = rows
         p[_TP:_GP] = self.target.kernel_params()
-        p[_GP:_QREST] = self.generator.kernel_params()
+        p[_GP:_CATCH] = self.generator.kernel_params()
+        p[_CATCH] = self.catch_up_speed
+        p[_CATCH + 1] = self.catch_up_rate
         p[_QREST:] = self.ik.q_rest
         return p
 
