@@ -288,3 +288,21 @@ def test_the_force_loops_threshold_is_set_above_a_biased_sensor():
                                {**edits, "controller.contact_force": 1.0}))  # fmt: skip
     assert held.record.status == "ok" and not held.implausible, held.implausible
     assert held.record.f_n.max() < 35.0
+
+
+@pytest.mark.parametrize("kind, start, model", [("parallel", "zero", "nominal"),
+                                                ("adaptive_decentralized", "bumpless", None),
+                                                ("pd", "zero", None)])  # fmt: skip
+def test_the_written_scenario_says_how_the_controller_started(kind, start, model):
+    """scenario.yaml is the scenario as it ran: a law without an integral to preset starts
+    from its own torque (start: zero, as metrics.json says), a model-based law names the
+    model it was handed; the file is a valid scenario that runs the same way again."""
+    from adcc.run import describe_run, scenario_as_used
+
+    data = short_scenario("planar2-line-known-stiffness", {"controller.type": kind}, 0.05)
+    result = run_setup(build_setup(parse_scenario(data)))
+    used = scenario_as_used(result)
+    assert used["controller"]["start"] == start == describe_run(result)["start"]
+    assert used["controller"]["model"] == model
+    again = run_setup(build_setup(parse_scenario(used)))
+    np.testing.assert_array_equal(again.record.tau, result.record.tau)

@@ -403,3 +403,20 @@ def test_the_progress_line_says_the_rows_status(status):
     line = compare.format_row(row)
     assert line.startswith(f"pd: {status}, force final error 16.84 N")
     assert (status == "ok") != ("off" in line)
+
+
+def test_the_per_joint_servos_share_the_papers_gains():
+    """An ablation keeps the gains: pid, dob and adaptive_position run on the adaptive servo's
+    tuned gains; a centralized law gets only the design keys (and the note says so)."""
+    from adcc.scenario import parse_scenario
+
+    gains = {"integral_rate": 3.0, "kp": 900.0, "rough_inertia": 0.4}
+    scn = parse_scenario(short_scenario(PLANAR2, {"controller.gains": gains}, duration=0.1))
+    for kind in ("pid", "dob_decentralized", "adaptive_position"):
+        setup, note = compare.build_for(scn, kind)
+        assert note == "", (kind, note)
+        assert np.all(np.asarray(setup.gains["integral_rate"]) == 3.0), kind
+        assert np.all(np.asarray(setup.gains["kp"]) == 900.0), kind
+    setup, note = compare.build_for(scn, "parallel")
+    assert note == "controller.gains kp, integral_rate of adaptive_decentralized not used"
+    assert np.all(np.asarray(setup.gains["rough_inertia"]) == 0.4)

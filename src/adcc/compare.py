@@ -6,7 +6,10 @@ scenario is run with that type, on the same robot, surface, task, disturbance an
 * ``controller.gains`` holds the gains of the scenario's own type; for another type only the
   design keys (:data:`DESIGN_GAINS`: the rough inertia and the rated torque, which every
   controller's default design reads) are kept, so that each controller runs on its own default
-  gains from the same information. The scenario's own type keeps all its gains.
+  gains from the same information. The scenario's own type keeps all its gains, and so do
+  the per-joint servos that share the paper's gains (``pid``, ``dob_decentralized``,
+  ``adaptive_position`` beside ``adaptive_decentralized``): the servo with adaptation off is
+  then the same servo with the same gains.
 * a controller setting that the chosen type refuses (``controller.adaptation``, ``start``,
   ``law``, ``model``: :data:`RESETTABLE`) is put back to its default for that type, and the
   row says so.
@@ -177,16 +180,23 @@ def scenario_for(scn, kind: str) -> tuple[dict, str]:
     """The scenario's mapping with ``controller.type: kind``, and a note of what changed.
 
     For another type than the scenario's own, the gains other than :data:`DESIGN_GAINS` are
-    dropped (they are the gains of the scenario's own type).
+    dropped (they are the gains of the scenario's own type), except between the per-joint
+    servos that share the paper's gains (``adaptive_decentralized``, ``pid``,
+    ``dob_decentralized``, ``adaptive_position``: ``gain_names`` None), which keep them all.
 
     Args:
         scn: The scenario (:class:`~adcc.scenario.Scenario`).
         kind: The controller type to run it with.
     """
+    from adcc.controllers import CONTROLLERS
+
     data = scn.model_dump()
     ctrl = data["controller"]
     note = []
-    if kind != scn.controller.type:
+    own, other = CONTROLLERS.get(scn.controller.type), CONTROLLERS.get(kind)
+    # the per-joint servos' family (gain_names None: all of AdaptiveGains) shares its gains
+    family = own is not None and other is not None and own.gain_names is other.gain_names is None
+    if kind != scn.controller.type and not family:
         gains = ctrl.get("gains") or {}
         dropped = [k for k, v in gains.items() if v is not None and k not in DESIGN_GAINS]
         ctrl["gains"] = {k: v for k, v in gains.items() if v is not None and k in DESIGN_GAINS}

@@ -210,9 +210,18 @@ def describe_run(result: RunResult) -> dict:
 
 
 def scenario_as_used(result: RunResult) -> dict:
-    """The scenario with the gains that the controller actually used (plain Python)."""
-    data = _plain(result.setup.scenario.model_dump())
-    data["controller"]["gains"] = _plain(result.setup.gains)
+    """The scenario as it ran (plain Python): the gains the controller actually used, its
+    start as :func:`_start` reports it (a law without an integral to preset starts from its
+    own torque whatever ``controller.start`` says) and the model it was handed."""
+    setup = result.setup
+    data = _plain(setup.scenario.model_dump())
+    ctrl = data["controller"]
+    ctrl["gains"] = _plain(setup.gains)
+    if getattr(setup.engine, "initial_torque", None) is None:
+        ctrl["start"] = "zero"
+    name = getattr(setup.controller, "model_name", None)
+    if name is not None:
+        ctrl["model"] = name
     return data
 
 
