@@ -795,3 +795,19 @@ def test_sweep_on_a_remote_scheduler_by_its_address(main_sweep, tmp_path):
     expected = local[local["surface.stiffness"] == 3.0e3].reset_index(drop=True)
     pd.testing.assert_frame_equal(without_timing(read_table(tmp_path / "remote")),
                                   without_timing(expected))  # fmt: skip
+
+
+def test_the_figures_leave_out_timing_and_name_constant_metrics():
+    """The machine's metrics are not results; a metric with one value in every ok run is
+    said once (``name = value``), not drawn flat; a failed run's value does not count."""
+    from adcc.sweep.summary import _plotted
+
+    table = pd.DataFrame({
+        "point_id": ["a", "b", "c"], "controller": ["x"] * 3,
+        "status": ["ok", "ok", "implausible"], "message": ["", "", "why"],
+        "force_rms_error": [0.1, 0.3, 9.0], "saturation_time": [0.0, 0.0, 4.0],
+        "wall_time": [0.1, 0.2, 0.3], "realtime_factor": [90.0, 80.0, 70.0],
+        "build_time": [0.02, 0.02, 0.02]})  # fmt: skip
+    drawn, flat = _plotted(table, table[table["status"] == "ok"])
+    assert drawn == ["force_rms_error"]
+    assert flat == ["saturation_time = 0"]

@@ -12,11 +12,16 @@ both files.
 Figures (PNG, ``plots=True``):
 
 * ``sweep-vs-<field>.png`` for each swept field with two or more values: every metric against
-  that field, one colour per controller (dots: the runs; line: the median per grid value);
+  that field, one colour per controller (dots: the runs; line: the median per grid value), on
+  a log axis for a field drawn log-uniformly or spanning 20× or more;
 * ``sweep-heatmap.png`` for a grid of exactly two fields: the median of the headline metrics
-  (:data:`HEADLINE`) over each grid cell, one column per controller;
+  (:data:`HEADLINE`) over each grid cell, one column per controller (a cell without an ok run
+  is grey and names its runs' status);
 * ``sweep-distributions.png`` with random draws: the empirical distribution (CDF) of every
   metric, one line per controller.
+
+The figures leave out the metrics of the machine (wall time, real-time factor) and name, in
+a line below the panels, the metrics that have one value in every ok run.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adcc.sweep.store import STATUSES
+from adcc.sweep.store import STATUSES, TIMING_COLUMNS
 
 #: Metrics where larger is better (their worst value is the smallest).
 HIGHER_IS_BETTER = ("realtime_factor",)
@@ -172,22 +177,49 @@ def _axis_values(series):
     return np.asarray([index[str(v)] for v in values], dtype=float), labels, False
 
 
+def _plotted(table, ok) -> tuple[list[str], list[str]]:
+    """(metrics to draw, ``name = value`` of those left out): a metric of the machine
+    (:data:`~adcc.sweep.store.TIMING_COLUMNS`) is not a result of the sweep, and one with the
+    same value in every ok run is said once instead of drawn flat."""
+    drawn, flat = [], []
+    for m in metric_names(table):
+        if m in TIMING_COLUMNS:
+            continue
+        y = ok[m].to_numpy(dtype=float)
+        y = y[np.isfinite(y)]
+        if y.size and np.all(y == y[0]):
+            flat.append(f"{m} = {y[0]:.4g}")
+        else:
+            drawn.append(m)
+    return drawn, flat
+
+
+def _note_flat(fig, flat: list[str]) -> None:
+    if flat:
+        fig.text(0.01, 0.005, "the same in every ok run: " + ", ".join(flat), fontsize=7,
+                 ha="left", va="bottom", wrap=True)  # fmt: skip
+
+
 def _grid(n: int) -> tuple[int, int]:
     cols = min(4, n)
     return math.ceil(n / cols), cols
 
 
-def plot_versus(table, field: str, is_grid: bool, path: Path) -> None:
-    """Every metric against one swept field (ok runs), one colour per controller."""
+def plot_versus(table, field: str, is_grid: bool, path: Path, log_draw: bool = False) -> None:
+    """Every metric against one swept field (ok runs), one colour per controller; a log axis
+    for a field drawn log-uniformly (``log_draw``) or spanning 20× or more."""
     import matplotlib.pyplot as plt
 
     from adcc.compare import UNITS
 
-    metrics = metric_names(table)
     ok = table[table["status"] == "ok"]
+    metrics, flat = _plotted(table, ok)
+    if not metrics:
+        metrics = metric_names(table)[:1]
     rows, cols = _grid(len(metrics))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.7 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.7 * rows + 0.3), squeeze=False)
     x_all, labels, log = _axis_values(table[field])
+    log = log or (log_draw and labels is None)
     for ax, m in zip(axes.flat, metrics, strict=False):
         for c, ctrl in enumerate(controllers_of(table)):
             part = ok[ok["controller"] == ctrl]
@@ -208,7 +240,12 @@ def plot_versus(table, field: str, is_grid: bool, path: Path) -> None:
         ax.set_xlabel(field, fontsize=7)
         ax.tick_params(labelsize=7)
         if log:
+            from matplotlib import ticker
+
             ax.set_xscale("log")
+            ax.xaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+            ax.xaxis.set_minor_formatter(ticker.NullFormatter())
         if labels is not None:
             ax.set_xticks(range(len(labels)), labels, rotation=30, fontsize=6)
         ax.grid(True, alpha=0.3)
@@ -218,7 +255,8 @@ def plot_versus(table, field: str, is_grid: bool, path: Path) -> None:
     if handles:
         fig.legend(handles, names, loc="upper right", fontsize=8)
     fig.suptitle(f"metrics vs {field} (ok runs)", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 0.9, 0.96))
+    fig.tight_layout(rect=(0, 0.03, 0.9, 0.96))
+    _note_flat(fig, flat)
     fig.savefig(path, dpi=80, format="png")
     plt.close(fig)
 
@@ -242,6 +280,14 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
     ys = list(dict.fromkeys(keys["_y"]))
     fig, axes = plt.subplots(len(metrics), len(ctrls), squeeze=False, layout="constrained",
                              figsize=(3.6 * len(ctrls) + 1.2, 2.9 * len(metrics)))  # fmt: skip
+    # what a cell without an ok run shows instead of a value: its runs' status
+    status = {}
+    for ctrl in ctrls:
+        runs = keys[keys["controller"] == ctrl]
+        for (xv, yv), cell in runs.groupby(["_x", "_y"], sort=False):
+            bad = cell["status"][cell["status"] != "ok"]
+            status[ctrl, xv, yv] = bad.mode().iloc[0] if len(bad) else "—"
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.85")  # no ok run: grey, named
     for i, m in enumerate(metrics):
         grids = []
         for ctrl in ctrls:
@@ -257,17 +303,21 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
         lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
         for j, ctrl in enumerate(ctrls):
             ax = axes[i, j]
-            im = ax.imshow(grids[j], origin="lower", aspect="auto", vmin=lo, vmax=hi,
-                           cmap="viridis")  # fmt: skip
+            im = ax.imshow(np.ma.masked_invalid(grids[j]), origin="lower", aspect="auto",
+                           vmin=lo, vmax=hi, cmap=cmap)  # fmt: skip
             ax.set_xticks(range(len(xs)), xs, fontsize=7)
             ax.set_yticks(range(len(ys)), ys, fontsize=7)
             if len(xs) * len(ys) <= 64:
                 for a in range(len(xs)):
                     for b in range(len(ys)):
                         v = grids[j][b, a]
-                        light = np.isfinite(v) and hi > lo and (v - lo) / (hi - lo) > 0.6
-                        ax.text(a, b, "—" if not np.isfinite(v) else f"{v:.3g}", ha="center",
-                                va="center", fontsize=6, color="k" if light else "w")  # fmt: skip
+                        if not np.isfinite(v):
+                            ax.text(a, b, status.get((ctrl, xs[a], ys[b]), "—"), ha="center",
+                                    va="center", fontsize=6, color="k")  # fmt: skip
+                            continue
+                        light = hi > lo and (v - lo) / (hi - lo) > 0.6
+                        ax.text(a, b, f"{v:.3g}", ha="center", va="center", fontsize=6,
+                                color="k" if light else "w")  # fmt: skip
             unit = UNITS.get(m)
             ax.set_title(f"{ctrl}: {m}" + (f" [{unit}]" if unit else ""), fontsize=8)
             ax.set_xlabel(fx, fontsize=7)
@@ -285,10 +335,12 @@ def plot_distributions(table, path: Path) -> None:
 
     from adcc.compare import UNITS
 
-    metrics = metric_names(table)
     ok = table[table["status"] == "ok"]
+    metrics, flat = _plotted(table, ok)
+    if not metrics:
+        metrics = metric_names(table)[:1]
     rows, cols = _grid(len(metrics))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.7 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.7 * rows + 0.3), squeeze=False)
     for ax, m in zip(axes.flat, metrics, strict=False):
         for c, ctrl in enumerate(controllers_of(table)):
             runs = table[table["controller"] == ctrl]
@@ -311,7 +363,8 @@ def plot_distributions(table, path: Path) -> None:
         fig.legend(handles, names, loc="upper right", fontsize=8)
     fig.suptitle("distributions over the random draws (ok runs; fraction of runs ≤ value)",
                  fontsize=10)  # fmt: skip
-    fig.tight_layout(rect=(0, 0, 0.86, 0.96))
+    fig.tight_layout(rect=(0, 0.03, 0.86, 0.96))
+    _note_flat(fig, flat)
     fig.savefig(path, dpi=80, format="png")
     plt.close(fig)
 
@@ -327,7 +380,8 @@ def plot_sweep(table, spec, folder: Path) -> list[str]:
         if table[name].nunique(dropna=False) < 2:
             continue
         fname = figure_name(name)
-        plot_versus(table, name, name in spec.grid, folder / fname)
+        log_draw = any(d.field == name and d.kind == "loguniform" for d in spec.draws)
+        plot_versus(table, name, name in spec.grid, folder / fname, log_draw)
         names.append(fname)
     wide = [f for f in spec.grid if table[f].nunique(dropna=False) >= 2]
     if len(spec.grid) == 2 and len(wide) == 2:
