@@ -101,3 +101,24 @@ def test_the_registry_carries_the_rated_payloads():
     for bad in (0.0, -1.0, float("nan"), True):
         with pytest.raises(ConfigError, match=r"robot\.rated_payload"):
             Robot(planar.model, planar.tool_frame, rated_payload=bad)
+
+
+def test_warnings_survive_quiet_and_are_kept_in_metrics_json(tmp_path, capsys):
+    """--quiet silences progress, not warnings; metrics.json keeps them (input_warnings)."""
+    import json
+
+    from adcc.cli import main
+    from conftest import write_yaml
+
+    data = short_scenario("ur5-plane-known-stiffness", {"robot.payload": 6.0}, 0.05)
+    path = write_yaml(tmp_path / "heavy.yaml", data)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--quiet", "--no-plots"]) in (0, 4)
+    err = capsys.readouterr().err
+    assert "adcc: warning: robot.payload: 6 kg is above the ur5's rated payload" in err
+    kept = json.loads((out / "metrics.json").read_text())["input_warnings"]
+    assert len(kept) == 1 and kept[0].startswith("robot.payload: 6 kg")
+    plain = write_yaml(tmp_path / "plain.yaml", short_scenario("ur5-plane-known-stiffness",
+                                                               duration=0.05))  # fmt: skip
+    assert main(["run", str(plain), "--out", str(tmp_path / "o2"), "--quiet", "--no-plots"]) == 0
+    assert "input_warnings" not in json.loads((tmp_path / "o2" / "metrics.json").read_text())

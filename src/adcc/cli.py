@@ -155,9 +155,8 @@ def _cmd_run(args) -> int:
     if cache_is_cold() and not args.quiet:  # after the schema check: a bad file says one line
         sys.stderr.write(COMPILING)
     setup = _build(scn, args.scenario)
-    if not args.quiet:
-        for line in input_warnings(setup):
-            sys.stderr.write(f"adcc: warning: {line}\n")
+    for line in input_warnings(setup):  # warnings are not progress: --quiet keeps them
+        sys.stderr.write(f"adcc: warning: {line}\n")
     name = setup.scenario.name
     out = Path(args.out) if args.out else Path("runs") / name
     _check_out(out)
@@ -201,10 +200,19 @@ def _cmd_run(args) -> int:
         )
         remedy = ("a slower task.approach" if float(rec.info.get("approach_time", 0.0)) > 0.0
                   else "a task.approach from above the surface")  # fmt: skip
-        if setup.scenario.controller.start == "zero":
+        from adcc.controllers import CONTROLLERS
+
+        kind = setup.scenario.controller.type
+        servo = getattr(CONTROLLERS.get(kind), "gain_names", ()) is None  # can start bumpless
+        how = ""
+        if setup.scenario.controller.start == "zero" and servo:
             remedy += ", or controller.start: bumpless"
+        elif not servo and getattr(setup.controller, "model_name", None) == "nominal":
+            how = (f"{kind} starts from its own torque, computed with its nominal model, "
+                   "and the arm sags onto the surface; ")  # fmt: skip
+            remedy += ", or controller.model: exact to see the model's share"
         cause = (
-            f"a hard first contact: {remedy}"
+            f"a hard first contact: {how}try {remedy}"
             if first
             else "a re-contact after contact was lost: a gap or a wanted zero force"
             if recontact

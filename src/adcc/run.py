@@ -206,6 +206,11 @@ def describe_run(result: RunResult) -> dict:
         out["stop_time"] = rec.stop_time
     if result.implausible:
         out["implausible_reasons"] = list(result.implausible)
+    from adcc.scenario import input_warnings
+
+    warnings = input_warnings(result.setup)
+    if warnings:  # what adcc run and adcc validate warn of before a run
+        out["input_warnings"] = warnings
     return out
 
 
