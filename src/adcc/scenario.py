@@ -1544,6 +1544,14 @@ def build_setup(scn: Scenario) -> RunSetup:
         coupling = check_coupling(robot, times, postures, gains, 1.0 / sim.control_rate,
                                   stride=max(1, len(times) // 200))  # fmt: skip
         if coupling is not None and not coupling.holds and ctrl.coupling_check == "refuse":
+            rated = getattr(robot, "rated_payload", None)
+            if rated is not None and scn.robot.payload > rated:  # the likely cause: name it
+                raise FieldPlanningError(
+                    "robot.payload", scn.robot.payload,
+                    f"at most the {robot.name}'s rated {rated:g} kg, or a payload the per-joint "
+                    "gains can hold (docs/derivation.md §8)",
+                    hint=f"coupling check: {coupling.describe()}",
+                )  # fmt: skip
             raise FieldPlanningError(
                 "controller.coupling_check", ctrl.coupling_check,
                 "gains and postures that pass the coupling check (docs/derivation.md §8)",
