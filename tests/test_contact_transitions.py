@@ -312,3 +312,22 @@ def test_the_shipped_gap_scenario_reports_its_metrics(ur5_gap):
     window = (rec.t >= rec.t[ends[0]]) & (rec.t <= rec.t[ends[0]] + 0.2)
     assert m["recontact_force_peak"] == pytest.approx(rec.f_n[window].max(), rel=1e-9)
     assert 0.0 <= m["contact_lost_unplanned_time"] < 0.05 * m["contact_lost_time"]
+
+
+def test_a_bounce_during_the_approach_is_a_counted_loss():
+    """A stiff surface met at the approach's speed: the tool bounces off before the approach
+    ends and is off the surface when the task starts. That is a loss (counted, with its
+    re-contact peak), as the lost time already said, not a first touch."""
+    from adcc.run import run_setup
+    from adcc.scenario import build_setup, parse_scenario
+
+    edits = {"task.approach": {"height": 0.02, "speed": 0.1}, "surface.stiffness": 1.0e5}
+    data = short_scenario("ur5-plane-known-stiffness", edits, 0.6)
+    result = run_setup(build_setup(parse_scenario(data)))
+    rec, m = result.record, result.metrics
+    start = rec.info["approach_time"]
+    contact = (rec.delta > 0.0) & (rec.f_n > 0.0)
+    assert contact[rec.t < start].any() and not contact[np.searchsorted(rec.t, start - 1e-9)]
+    assert m["contact_lost_time"] > 0.05
+    assert m["contact_losses"] == 1.0
+    assert m["recontact_force_peak"] > 0.0

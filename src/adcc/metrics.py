@@ -148,6 +148,8 @@ def _contact_transitions(record: RunRecord, after: np.ndarray, dt: float) -> dic
     if idx.size > 1:
         c = contact[idx]
         lose = np.nonzero(c[:-1] & ~c[1:])[0]
+        if idx[0] > 0 and not c[0] and contact[: idx[0]].any():
+            lose = np.r_[-1, lose]  # touched during the approach, off when the task starts
         losses = int(lose.size)
         window = max(1, round(RECONTACT_WINDOW / dt)) if dt > 0 else 1
         for k in np.nonzero(~c[:-1] & c[1:])[0] + 1:
