@@ -732,7 +732,16 @@ def _format_validation_error(err: ValidationError, data: Any = None) -> ConfigEr
     field = _dotted(path)
     expected = _expected(path, info)
     if kind == "missing":
-        return ConfigError(field, Said("nothing"), expected, hint="this field is required")
+        hint = "this field is required"
+        parent = _value_at(data, path[:-1]) if data is not None else None
+        if isinstance(parent, dict):  # a typo of the missing key, kept as an extra field?
+            import difflib
+
+            keys = [k for k in parent if isinstance(k, str) and k != path[-1]]
+            near = difflib.get_close_matches(str(path[-1]), keys, n=1, cutoff=0.75)
+            if near:
+                hint = f"this field is required; {_dotted((*path[:-1], near[0]))} is set: a typo?"
+        return ConfigError(field, Said("nothing"), expected, hint=hint)
     value = _value_at(data, path, first.get("input")) if data is not None else first.get("input")
     hint = None
     if any(e["type"] == "finite_number" and _field_of(e["loc"])[0] == path for e in err.errors()):
