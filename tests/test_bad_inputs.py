@@ -120,15 +120,17 @@ def commands(head: dict, case: Path, folder: Path) -> list[list[str]]:
 
 @pytest.fixture(scope="module")
 def warm(tmp_path_factory):
-    """Validate the scenario every case is an edit of (it is valid), so the planner's laws are
-    compiled before the cases are timed."""
+    """Validate the scenario every case is an edit of (it is valid), with known and with
+    unknown stiffness, so that both planners' laws are compiled before the cases are timed."""
     folder = tmp_path_factory.mktemp("warm")
     text = (CATALOGUE / "bool-payload.yaml").read_text().replace("payload: true", "payload: 0.5")
-    path = folder / "good.yaml"
-    path.write_text(text)
-    rc, stdout, stderr = call(["validate", str(path)])
-    assert rc == 0, stderr
-    assert stdout.startswith(f"{path}: ok")
+    unknown = "controller: {stiffness: unknown}\n"
+    for name, extra in (("good.yaml", ""), ("good-unknown.yaml", unknown)):
+        path = folder / name
+        path.write_text(text + extra)
+        rc, stdout, stderr = call(["validate", str(path)])
+        assert rc == 0, stderr
+        assert stdout.startswith(f"{path}: ok")
 
 
 def test_the_catalogue_is_large_and_covers_every_class():
