@@ -66,7 +66,8 @@ def test_parser_requires_a_command():
 @pytest.mark.parametrize(
     "argv, named",
     [([], "command"), (["run"], "scenario"), (["runn"], "'runn'"), (["robots", "--x"], "--x"),
-     (["sweep", "s.yaml", "--workers"], "--workers"), (["compare", "a.yaml"], "--controllers")],
+     (["sweep", "s.yaml", "--workers"], "--workers"), (["compare", "a.yaml"], "--controllers"),
+     (["run", "x.yaml", "--bogus"], "run: unrecognized arguments: --bogus (see 'adcc run -h')")],
 )  # fmt: skip
 def test_usage_errors_are_one_line(argv, named, capsys):
     """A wrong command line gets one line naming what is wrong (no usage block), exit 2."""

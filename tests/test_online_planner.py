@@ -421,6 +421,6 @@ def test_the_catch_up_bounds_are_checked_and_stored(ur5):
 
     planner = ur5_sphere_planner(ur5, catch_up_speed=0.2, catch_up_rate=np.inf)
     assert planner.params[P_CATCH] == 0.2 and planner.params[P_CATCH + 1] == np.inf
-    for bad in (0.0, -0.1, float("nan"), "fast"):
+    for bad in (0.0, -0.1, float("nan"), "fast", True):
         with pytest.raises(ConfigError, match="catch_up_speed: got"):
             ur5_sphere_planner(ur5, catch_up_speed=bad)

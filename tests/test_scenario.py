@@ -147,6 +147,23 @@ def test_unknown_surface_parameter_is_named():
     assert exc.value.field == "surface.colour" and exc.value.value == "mauve"
 
 
+def test_missing_field_hint_names_a_near_extra_key_not_a_valid_sibling():
+    """surface.stifness (an extra key) is named as a likely typo of the missing stiffness;
+    surface.stiffness_patch, a field of its own, is not."""
+    surface = {k: v for k, v in load_shipped(PLANAR2)["surface"].items() if k != "stiffness"}
+    typo = minimal_scenario()
+    typo["surface"] = surface | {"stifness": 1.0e4}
+    with pytest.raises(ConfigError) as exc:
+        parse_scenario(typo)
+    assert exc.value.field == "surface.stiffness" and "surface.stifness is set" in str(exc.value)
+    patch = minimal_scenario()
+    patch["surface"] = surface | {"stiffness_patch": {"center": [0.0], "radius": 0.01,
+                                                      "stiffness": 1.0e3}}  # fmt: skip
+    with pytest.raises(ConfigError) as exc:
+        parse_scenario(patch)
+    assert exc.value.field == "surface.stiffness" and "a typo" not in str(exc.value)
+
+
 def test_surface_spec_keeps_shape_parameters():
     spec = SurfaceSpec.model_validate({"shape": "sphere", "stiffness": 1.0, "radius": 0.2})
     assert spec.model_dump()["radius"] == 0.2

@@ -481,7 +481,10 @@ def _cmd_study(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``adcc`` console script; returns the exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # named by the subcommand they were given to, with its help
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        sub.choices[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
     handler = {"run": _cmd_run, "validate": _cmd_validate, "robots": _cmd_robots,
                "compare": _cmd_compare, "sweep": _cmd_sweep,
                "study": _cmd_study}[args.command]  # fmt: skip

@@ -24,7 +24,8 @@ Names are a public contract:
   and a force was wanted (f_nd > 5 % of its largest value): a gap of ``surface.gaps`` or
   ``surface.extent`` under x_cd, or a wanted zero force, is planned loss
   (``info["surface_regions"]``, :func:`planned_no_contact`).
-* ``contact_losses``: number of times contact was lost after the approach.
+* ``contact_losses``: number of times contact was lost after the approach (a bounce during the
+  approach that leaves the tool off the surface when the task starts counts as one).
 * ``recontact_force_peak`` [N]: the largest normal force within :data:`RECONTACT_WINDOW`
   after a re-contact (0 if contact was never lost and regained).
 * ``wall_time`` [s]: wall-clock time of the simulation loop.

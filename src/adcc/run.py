@@ -164,10 +164,10 @@ def _json_default(obj):
 
 
 def _start(setup) -> str:
-    """``bumpless`` if the servos started from their drives' holding torque, else ``zero``
-    (``controller.start: zero``, or a law without the integral to preset: the pure law)."""
-    initial = getattr(setup.engine, "initial_torque", None)
-    return "bumpless" if initial is not None and np.any(np.asarray(initial) != 0.0) else "zero"
+    """``bumpless`` if the servos started from their drives' holding torque (even a zero one:
+    an arm without gravity load), else ``zero`` (``controller.start: zero``, or a law without
+    the integral to preset: the pure law). :func:`scenario_as_used` says the same."""
+    return "zero" if getattr(setup.engine, "initial_torque", None) is None else "bumpless"
 
 
 def _controller_model(setup) -> str:
@@ -222,8 +222,7 @@ def scenario_as_used(result: RunResult) -> dict:
     data = _plain(setup.scenario.model_dump())
     ctrl = data["controller"]
     ctrl["gains"] = _plain(setup.gains)
-    if getattr(setup.engine, "initial_torque", None) is None:
-        ctrl["start"] = "zero"
+    ctrl["start"] = _start(setup)
     name = getattr(setup.controller, "model_name", None)
     if name is not None:
         ctrl["model"] = name

@@ -8,6 +8,7 @@ dotted field name and the bad value, so that the CLI can print it on one line.
 from __future__ import annotations
 
 import copy
+import inspect
 import re
 import types
 from contextlib import contextmanager
@@ -60,6 +61,7 @@ from adcc.sensors.suite import SensorSuite
 from adcc.sim.disturbance import InputDisturbance
 from adcc.sim.integrators import compute_n_steps
 from adcc.surfaces import PatchStiffness, Surface, make_surface
+from adcc.surfaces.registry import SURFACES
 from adcc.surfaces.stiffness import SurfaceRegions
 from adcc.tasks import ForceProfile, make_force_profile, make_path
 from adcc.tasks import Path as TaskPath
@@ -219,6 +221,10 @@ class RobotSpec(_Strict):
     posture: Literal["coupling", "rest"] = "coupling"
     #: A URDF chain whose joint axes are all along world y runs as a planar arm (x–z plane).
     planar: StrictBool = False
+
+
+#: The fields of every ``surface`` section beside its shape's own parameters.
+SURFACE_FIELDS = ("shape", "stiffness", "stiffness_patch", "gaps", "extent")
 
 
 class SurfaceSpec(BaseModel):
@@ -700,6 +706,18 @@ def _model_at(path: tuple):
     return model
 
 
+def _valid_keys(path: tuple) -> set[str]:
+    """The keys that are fields of the mapping at ``path`` (for ``surface``: its common fields
+    and every shape's parameters too), so that a hint never calls one of them a typo."""
+    model = _model_at(path)
+    keys = set(model.model_fields) if model is not None else set()
+    if model is SurfaceSpec:
+        keys.update(SURFACE_FIELDS)
+        for cls in SURFACES.values():
+            keys.update(inspect.signature(cls).parameters)
+    return keys
+
+
 def _field_names(path: tuple) -> str:
     """``unknown keys are errors; the fields of robot are model, urdf, ...`` (at ``path``)."""
     model = _model_at(path)
@@ -737,7 +755,7 @@ def _format_validation_error(err: ValidationError, data: Any = None) -> ConfigEr
         if isinstance(parent, dict):  # a typo of the missing key, kept as an extra field?
             import difflib
 
-            keys = [k for k in parent if isinstance(k, str) and k != path[-1]]
+            keys = [k for k in parent if isinstance(k, str) and k not in _valid_keys(path[:-1])]
             near = difflib.get_close_matches(str(path[-1]), keys, n=1, cutoff=0.75)
             if near:
                 hint = f"this field is required; {_dotted((*path[:-1], near[0]))} is set: a typo?"
@@ -1437,7 +1455,7 @@ def build_setup(scn: Scenario) -> RunSetup:
     robot = build_plant(scn)
     nominal = build_robot(scn.robot, payload=0.0)
     n = robot.nq
-    common = ("shape", "stiffness", "stiffness_patch", "gaps", "extent")
+    common = SURFACE_FIELDS
     surf_params = {k: v for k, v in scn.surface.model_dump().items() if k not in common}
     surface = make_surface(scn.surface.shape, also=common, **surf_params)
     contact = ContactModel(surface, build_stiffness(scn, robot))
@@ -1557,9 +1575,12 @@ def build_setup(scn: Scenario) -> RunSetup:
             if rated is not None and scn.robot.payload > rated:  # the likely cause: name it
                 raise FieldPlanningError(
                     "robot.payload", scn.robot.payload,
-                    f"at most the {robot.name}'s rated {rated:g} kg, or a payload the per-joint "
-                    "gains can hold (docs/derivation.md §8)",
-                    hint=f"coupling check: {coupling.describe()}",
+                    f"a payload the per-joint gains can hold at these postures (the "
+                    f"{robot.name} is rated {rated:g} kg; docs/derivation.md §8)",
+                    hint=f"coupling check: {coupling.describe()}; a payload above the rating "
+                    "is the likely cause; the posture can be one too (robot.posture: coupling, "
+                    "or robot.initial_q); controller.coupling_check: warn runs it anyway (an "
+                    "overload study)",
                 )  # fmt: skip
             raise FieldPlanningError(
                 "controller.coupling_check", ctrl.coupling_check,

@@ -21,7 +21,8 @@ saturated proportional feedback: |e_x| still decreases, at the bound instead of
 exponentially). Along the path |K_c e_x| is µm/s and the bounds do not act; they act after a
 feed hold (the loop freezes q_d while a force reading is held, :mod:`adcc.sim.loop`), when
 x_d has moved on: without them the planner would send the tool after it at K_c |e_x| (after
-a 1 s hold on the shipped UR5 path, 20 mm at up to 0.57 m/s of tool speed).
+a 1 s hold on the planar2 line of ``benchmarks/practice_sensors.py``, 20 mm at up to 0.57 m/s
+of tool speed).
 
 The planner is a :class:`~adcc.planning.base.ReferenceSource` whose compiled law
 :func:`online_step` (signature REFERENCE_STEP) the sampled loop calls; the Python methods call
@@ -381,7 +382,8 @@ class UnknownStiffnessPlanner(ReferenceSource):
         self.null_gain = float(null_gain)
         self.singular_value = float(singular_value)
         for name, value in (("catch_up_speed", catch_up_speed), ("catch_up_rate", catch_up_rate)):
-            if not (isinstance(value, int | float) and value > 0.0):  # inf: unbounded
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            if not (ok and value > 0.0):  # inf: unbounded
                 raise ConfigError(name, value, "a number > 0 [m/s or rad/s] (inf: no bound)")
         self.catch_up_speed = float(catch_up_speed)
         self.catch_up_rate = float(catch_up_rate)

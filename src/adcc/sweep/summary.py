@@ -16,7 +16,8 @@ Figures (PNG, ``plots=True``):
   a log axis for a field drawn log-uniformly or spanning 20× or more;
 * ``sweep-heatmap.png`` for a grid of exactly two fields: the median of the headline metrics
   (:data:`HEADLINE`) over each grid cell, one column per controller (a cell without an ok run
-  is grey and names its runs' status);
+  is grey; on a grid of at most 64 cells every cell is labelled, with its value or, when grey,
+  its runs' status; a metric with one value everywhere takes the colour map's middle);
 * ``sweep-distributions.png`` with random draws: the empirical distribution (CDF) of every
   metric, one line per controller.
 
@@ -301,6 +302,9 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
             grids.append(z)
         finite = np.concatenate([g[np.isfinite(g)] for g in grids] + [np.zeros(0)])
         lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
+        if hi <= lo:  # one value everywhere: the middle of the colour map in every panel
+            pad = 0.5 * max(abs(lo), 1e-12)
+            lo, hi = lo - pad, hi + pad
         for j, ctrl in enumerate(ctrls):
             ax = axes[i, j]
             im = ax.imshow(np.ma.masked_invalid(grids[j]), origin="lower", aspect="auto",
