@@ -17,9 +17,64 @@ def result_of(data):
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
 def test_every_shipped_scenario_is_plausible(path):
+    """... and its adaptive estimates stay off their bounds (docs/adaptation.md); they are
+    reported as still exactly when no sample of β̂ or d̂ differs from the first."""
     result = result_of(load_shipped(path.stem))
     assert result.status == "ok", result.implausible
     assert "implausible_reasons" not in describe_run(result)
+    m, sig = result.metrics, result.record.signals
+    assert m["adaptive.at_bound_time"] == 0.0
+    still = all(np.ptp(sig[f"adaptive.{k}"], axis=0).max() == 0.0 for k in ("beta_hat", "d_hat"))
+    assert (m["adaptive.adapting_time"] == 0.0) == still
+    assert any("estimates did not move" in n for n in result.notes) == still
+    assert not [w for w in result.warnings if "projection bounds" in w]
+
+
+def test_estimates_on_their_bounds_are_measured_and_warned_of():
+    """A constant 25 N·m load on a planar2 servo whose β̂ may not exceed 5: the constant
+    component reaches its bound and stays there; with the default bound it does not."""
+    edits = {"plant.disturbance.constant": 25.0, "controller.gains.upper_beta": 5.0}
+    capped = result_of(short_scenario(PLANAR2, edits, 1.0))
+    t = capped.record.t
+    beta = capped.record.signals["adaptive.beta_hat"]
+    on = (beta >= 5.0 * (1.0 - 1e-9)).reshape(t.size, -1).any(axis=1)
+    assert on.mean() > 0.5  # the premise: the bound holds the estimate most of the run
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    assert capped.metrics["adaptive.at_bound_time"] == pytest.approx(on.sum() * dt)
+    [warning] = [w for w in capped.warnings if "projection bounds" in w]
+    assert "upper_beta = 5" in warning and "controller.gains.upper_beta" in warning
+    assert describe_run(capped)["warnings"] == list(capped.warnings)
+    free = result_of(short_scenario(PLANAR2, {"plant.disturbance.constant": 25.0}, 1.0))
+    assert free.metrics["adaptive.at_bound_time"] == 0.0
+    assert free.metrics["adaptive.adapting_time"] > 0.5  # it learns the load instead
+    assert not [w for w in free.warnings if "projection bounds" in w]
+
+
+def test_adaptation_acts_after_a_load_change_and_a_law_without_it_has_no_such_metric():
+    """The pickup at 4 s: the estimates move only after it (docs/adaptation.md); pid and
+    adaptation: off report no adaptive metrics and no note."""
+    result = result_of(load_shipped("ur5-plane-payload-pickup"))
+    t, beta = result.record.t, result.record.signals["adaptive.beta_hat"]
+    moved = np.flatnonzero(np.diff(beta, axis=0).reshape(t.size - 1, -1).any(axis=1)) + 1
+    assert t[moved[0]] >= 4.0
+    assert 0.0 < result.metrics["adaptive.adapting_time"] <= t[-1] - 4.0
+    assert not result.notes
+    for edits in ({"controller.adaptation": "off"}, {"controller.type": "pid"}):
+        other = result_of(short_scenario(PLANAR2, edits, 0.2))
+        assert not [k for k in other.metrics if k.endswith("adapting_time")]
+        assert not other.notes
+
+
+def test_a_run_that_misses_the_force_warns_and_one_that_holds_it_does_not():
+    """A pure position servo presses next to nothing: ok (the error is not above the wanted
+    force), but warned of; the paper's servo on the same task is not."""
+    missed = result_of(short_scenario(PLANAR2, {"controller.type": "adaptive_position"}, 1.0))
+    assert missed.status == "ok"
+    [warning] = [w for w in missed.warnings if "force was missed" in w]
+    assert warning.startswith("the force ends") and "below the wanted" in warning
+    held = result_of(short_scenario(PLANAR2, {}, 1.0))
+    assert abs(held.metrics["force_final_bias"]) < 0.1 * 10.0
+    assert not [w for w in held.warnings if "force was missed" in w]
 
 
 def test_a_joint_faster_than_its_rating_is_implausible():

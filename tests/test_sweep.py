@@ -566,6 +566,18 @@ def test_an_exception_in_a_run_is_a_row(monkeypatch):
     assert failed_row(task_of(run), "error", "x")["status"] == "error"
 
 
+def test_an_ok_row_carries_its_runs_warnings():
+    """A pure position servo misses the force: its row is ok and says so (the sweep table's
+    message), as metrics.json's warnings do."""
+    spec = load_sweep_from({"base": str(REPO / "scenarios" / f"{PLANAR2}.yaml"),
+                            "grid": {"task.duration": [1.0]},
+                            "controllers": ["adaptive_position"]})  # fmt: skip
+    (run,) = expand(spec)
+    row = run_task(task_of(run))
+    assert row["status"] == "ok" and "the task's force was missed" in row["message"]
+    assert row["metrics"]["adaptive.adapting_time"] >= 0.0
+
+
 _MMAPPED_BLOCKS = """
 import ctypes, sys
 import numpy as np

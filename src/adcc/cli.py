@@ -189,46 +189,8 @@ def _cmd_run(args) -> int:
             f"up to then are in {out}/ (lower the gains or the physics step)\n"
         )
         return EXIT_DIVERGED
-    import numpy as np
-
-    wanted = float(np.max(rec.f_nd)) if rec.f_nd.size else 0.0
-    if m.get("force_peak", 0.0) > 1.25 * wanted + 1.0:
-        k = int(np.argmax(rec.f_n))
-        first = rec.t[k] < float(rec.info.get("approach_time", 0.0)) + 0.5
-        recontact = m.get("contact_losses", 0) > 0 and m["force_peak"] == m.get(
-            "recontact_force_peak"
-        )
-        remedy = ("a slower task.approach" if float(rec.info.get("approach_time", 0.0)) > 0.0
-                  else "a task.approach from above the surface")  # fmt: skip
-        from adcc.controllers import CONTROLLERS
-
-        kind = setup.scenario.controller.type
-        servo = getattr(CONTROLLERS.get(kind), "gain_names", ()) is None  # can start bumpless
-        how = ""
-        if setup.scenario.controller.start == "zero" and servo:
-            remedy += ", or controller.start: bumpless"
-        elif not servo and getattr(setup.controller, "model_name", None) == "nominal":
-            how = (f"{kind} starts from its own torque, computed with its nominal model, "
-                   "and the arm sags onto the surface; ")  # fmt: skip
-            remedy += ", or controller.model: exact to see the model's share"
-        cause = (
-            f"a hard first contact: {how}try {remedy}"
-            if first
-            else "a re-contact after contact was lost: a gap or a wanted zero force"
-            if recontact
-            else "the controller does not hold the wanted force, or the load changed"
-        )
-        sys.stderr.write(
-            f"adcc: warning: the normal force peaked at {m['force_peak']:.4g} N at t = "
-            f"{rec.t[k]:.3f} s, above 1.25 × the largest wanted force ({wanted:.4g} N) + 1 N "
-            f"({cause})\n"
-        )
-    if m.get("saturation_time", 0.0) > 0.0:
-        sys.stderr.write(
-            f"adcc: warning: the drives' torque limits were reached for "
-            f"{m['saturation_time']:.3g} s (max commanded torque {m['max_torque']:.4g} N·m); "
-            "the plant received the limited torque\n"
-        )
+    for line in result.warnings:  # adcc.plausibility.run_warnings
+        sys.stderr.write(f"adcc: warning: {line}\n")
     print(
         f"{name}: force final error {m['force_final_error']:.4g} N "
         f"(rms {m['force_rms_error']:.4g} N, settling {m['force_settling_time']:.3g} s), "
@@ -253,6 +215,8 @@ def _cmd_run(args) -> int:
             f"f_nd·λ_f/(λ_f + κ_f·k_f) = {m['force_residual_predicted']:.4g} N by design "
             "(controller.generator.variant: estimated_stiffness or integral removes it)"
         )
+    for line in result.notes:
+        print(f"  {line}")
     print(f"wrote {out}/")
     if result.implausible:
         for reason in result.implausible:

@@ -107,8 +107,9 @@ class ComparisonRow:
         controller: The controller type (registry name).
         status: ``ok``, ``implausible`` (finished, but not what a real arm could do:
             :mod:`adcc.plausibility`), ``diverged`` or ``refused`` (:data:`STATUSES`).
-        message: Why a row is refused or diverged; for an ok row, what was changed in the
-            scenario for this type (empty if nothing).
+        message: Why a row is refused, diverged or implausible; then, for a finished row,
+            what its run warns of (:func:`adcc.plausibility.run_warnings`) and what was
+            changed in the scenario for this type (empty if nothing).
         metrics: The metrics of :func:`adcc.metrics.compute_metrics` (empty when refused;
             of the series up to the stop when diverged).
         model_knowledge: What the controller needs to know (its class attribute).
@@ -366,6 +367,10 @@ def _row_for(scn, kind: str) -> ComparisonRow:
     except AdccError as err:
         return ComparisonRow(kind, "refused", str(err), {}, knowledge, math.nan)
     knowledge = str(setup.controller.model_knowledge)
+    if getattr(setup.controller, "model_name", None) is not None:  # which model it was handed
+        from adcc.run import _controller_model
+
+        knowledge += f" ({_controller_model(setup)})"
     try:
         result = run_setup(setup)
     except SimulationError as err:
@@ -379,10 +384,10 @@ def _row_for(scn, kind: str) -> ComparisonRow:
     if rec.status != "ok":
         message = f"{rec.reason} at t = {rec.stop_time:.4f} s"
         return ComparisonRow(kind, "diverged", message, metrics, knowledge, cost, result)
+    message = "; ".join(filter(None, [*result.implausible, *result.warnings, note]))
     if result.implausible:  # finished, but not what a real arm could do (adcc.plausibility)
-        message = "; ".join(filter(None, [*result.implausible, note]))
         return ComparisonRow(kind, "implausible", message, metrics, knowledge, cost, result)
-    return ComparisonRow(kind, "ok", note, metrics, knowledge, cost, result)
+    return ComparisonRow(kind, "ok", message, metrics, knowledge, cost, result)
 
 
 def describe_scenario(scn) -> str:
@@ -495,7 +500,8 @@ def write_markdown(comparison: Comparison, path: Path) -> None:
         "metrics (and the full messages) are in comparison.csv.",
     ]
     if notes:
-        lines += ["", "Changed in the scenario for a controller:", "", *notes]
+        lines += ["", "What was changed in the scenario for a controller, and what its run "
+                  "warns of:", "", *notes]  # fmt: skip
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 

@@ -37,6 +37,16 @@ def reads_force_sensor(controller) -> bool:
     return "force sensor" in str(getattr(controller, "model_knowledge", ""))
 
 
+def _force_cause(setup) -> str:
+    """The likely cause of a final force far from the wanted one, by what the law reads."""
+    if reads_force_sensor(setup.controller) or setup.scenario.controller.stiffness == "unknown":
+        return ("the force loop could not hold it: a biased force sensor above "
+                "controller.contact_force, a hard re-contact, or gains too high for the "
+                "physics step")  # fmt: skip
+    return ("the controller has no force loop and its model or plan is wrong, the stiffness "
+            "is far from what the plan assumed, or a disturbance is not cancelled")  # fmt: skip
+
+
 def check_plausibility(setup, record, metrics: dict) -> list[str]:
     """The reasons why a finished run is implausible (empty: plausible).
 
@@ -83,13 +93,90 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
     wanted = float(np.mean(record.f_nd[-max(1, t.size // 10) :]))
     error = float(metrics.get("force_final_error", 0.0))
     if wanted > 0.0 and error > wanted:
-        reads_force = (reads_force_sensor(setup.controller)
-                       or setup.scenario.controller.stiffness == "unknown")  # fmt: skip
-        cause = ("the force loop could not hold it: a biased force sensor above "
-                 "controller.contact_force, a hard re-contact, or gains too high for the "
-                 "physics step" if reads_force else
-                 "the controller has no force loop and its model or plan is wrong, or the "
-                 "stiffness is far from what the plan assumed")  # fmt: skip
-        reasons.append(f"the force ends {error:.4g} N off the wanted {wanted:.4g} N ({cause})")
+        reasons.append(f"the force ends {error:.4g} N off the wanted {wanted:.4g} N "
+                       f"({_force_cause(setup)})")  # fmt: skip
     reasons += list(setup.reference.check_plausibility(record))
     return reasons
+
+
+#: A finished run whose force ends further than this share of the wanted force from it warns
+#: (the task's force was missed, even where the run is not implausible).
+FORCE_MISS_SHARE = 0.1
+
+
+def run_warnings(setup, record, metrics: dict) -> list[str]:
+    """What a user should look at in a finished run that is not implausible for it: a force
+    peak above 1.25 × the largest wanted force + 1 N (with its likely cause), drives at their
+    limits, a force whose mean over the last 10 % (``force_final_bias``) ends more than
+    :data:`FORCE_MISS_SHARE` of the wanted force off, and
+    the controller's own (:meth:`~adcc.controllers.controller.Controller.compute_warnings`:
+    estimates on their bounds). ``metrics.json`` keeps them (``warnings``), ``adcc run`` prints
+    them, a sweep's or a comparison's row carries them in its message.
+
+    Args:
+        setup: The run's :class:`~adcc.scenario.RunSetup`.
+        record: Its :class:`~adcc.sim.record.RunRecord` (status ``ok``).
+        metrics: Its metrics, the controller's own included.
+    """
+    out: list[str] = []
+    if record.t.size < 2:
+        return out
+    wanted = float(np.max(record.f_nd)) if record.f_nd.size else 0.0
+    peak = float(metrics.get("force_peak", 0.0))
+    approach = float(record.info.get("approach_time", 0.0))
+    if peak > 1.25 * wanted + 1.0:
+        k = int(np.argmax(record.f_n))
+        first = record.t[k] < approach + 0.5
+        recontact = metrics.get("contact_losses", 0) > 0 and peak == metrics.get(
+            "recontact_force_peak"
+        )
+        remedy = (
+            "a slower task.approach" if approach > 0.0 else "a task.approach from above the surface"
+        )
+        from adcc.controllers import CONTROLLERS
+
+        kind = setup.scenario.controller.type
+        servo = getattr(CONTROLLERS.get(kind), "gain_names", ()) is None  # can start bumpless
+        how = ""
+        if setup.scenario.controller.start == "zero" and servo:
+            remedy += ", or controller.start: bumpless"
+        elif not servo and getattr(setup.controller, "model_name", None) == "nominal":
+            how = (f"{kind} starts from its own torque, computed with its nominal model, "
+                   "and the arm sags onto the surface; ")  # fmt: skip
+            remedy += ", or controller.model: exact to see the model's share"
+        cause = (
+            f"a hard first contact: {how}try {remedy}"
+            if first
+            else "a re-contact after contact was lost: a gap or a wanted zero force"
+            if recontact
+            else "the controller does not hold the wanted force, or the load changed"
+        )
+        out.append(
+            f"the normal force peaked at {peak:.4g} N at t = {record.t[k]:.3f} s, above 1.25 × "
+            f"the largest wanted force ({wanted:.4g} N) + 1 N ({cause})"
+        )
+    if metrics.get("saturation_time", 0.0) > 0.0:
+        out.append(
+            f"the drives' torque limits were reached for {metrics['saturation_time']:.3g} s "
+            f"(max commanded torque {metrics['max_torque']:.4g} N·m); the plant received the "
+            "limited torque"
+        )
+    final = float(np.mean(record.f_nd[-max(1, record.t.size // 10) :]))
+    error = float(metrics.get("force_final_error", 0.0))
+    bias = float(metrics.get("force_final_bias", 0.0))
+    if final > 0.0 and FORCE_MISS_SHARE * final < abs(bias) and error <= final:  # beyond:
+        designed = metrics.get("force_residual_predicted")  # implausible
+        if designed is not None and abs(abs(bias) - designed) <= 0.25 * designed:
+            cause = (
+                f"the paper's generator (3.33) leaves {designed:.4g} N by design: "
+                "controller.generator.variant: estimated_stiffness or integral removes it"
+            )
+        else:
+            cause = _force_cause(setup)
+        out.append(
+            f"the force ends {abs(bias):.4g} N ({100.0 * abs(bias) / final:.0f} %) "
+            f"{'below' if bias < 0.0 else 'above'} the wanted {final:.4g} N on average: the "
+            f"task's force was missed ({cause})"
+        )
+    out += list(setup.controller.compute_warnings(record, metrics))
+    return out

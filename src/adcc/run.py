@@ -49,6 +49,11 @@ class RunResult:
     implausible: tuple[str, ...] = ()
     #: What the sensors' input guard found and did (:func:`adcc.sensors.guard.fault_events`).
     events: tuple[dict, ...] = ()
+    #: What a user should look at in a finished run (:func:`adcc.plausibility.run_warnings`).
+    warnings: tuple[str, ...] = ()
+    #: What the controller's own state did that explains the results, needing no action
+    #: (:meth:`~adcc.controllers.controller.Controller.compute_notes`).
+    notes: tuple[str, ...] = ()
 
     @property
     def status(self) -> str:
@@ -90,18 +95,22 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
     record.info["approach_time"] = setup.duration - scn.task.duration
     record.info.update(transition_info(setup))  # chart periods and gaps for the metrics
     metrics = compute_metrics(record)
+    if record.status == "ok":
+        metrics.update(setup.controller.compute_metrics(record))  # ``namespace.name``
     residual = predicted_force_residual(setup)
     if residual is not None:
         metrics["force_residual_predicted"] = residual
     events = tuple(run_events(setup, record))
     metrics["fault_events"] = len(events)
-    reasons = ()
+    reasons, warnings, notes = (), (), ()
     if record.status == "ok":
-        from adcc.plausibility import check_plausibility
+        from adcc.plausibility import check_plausibility, run_warnings
 
         reasons = tuple(check_plausibility(setup, record, metrics))
+        warnings = tuple(run_warnings(setup, record, metrics))
+        notes = tuple(setup.controller.compute_notes(record, metrics))
     return RunResult(setup=setup, record=record, metrics=metrics, implausible=reasons,
-                     events=events)  # fmt: skip
+                     events=events, warnings=warnings, notes=notes)  # fmt: skip
 
 
 def run_events(setup: RunSetup, record: RunRecord) -> list[dict]:
@@ -206,6 +215,10 @@ def describe_run(result: RunResult) -> dict:
         out["stop_time"] = rec.stop_time
     if result.implausible:
         out["implausible_reasons"] = list(result.implausible)
+    if result.warnings:  # what adcc run warns of after a run
+        out["warnings"] = list(result.warnings)
+    if result.notes:
+        out["notes"] = list(result.notes)
     from adcc.scenario import input_warnings
 
     warnings = input_warnings(result.setup)

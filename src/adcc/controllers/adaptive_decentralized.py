@@ -90,6 +90,10 @@ def adaptive_derivative(p, s, obs, ref, ds):
     return 0
 
 
+#: Share of the run with an estimate on its projection bound above which a run warns.
+BOUND_SHARE = 0.2
+
+
 class AdaptiveDecentralizedController(Controller):
     """Adaptive decentralized compliant controller of the paper, all joints at once.
 
@@ -146,6 +150,76 @@ class AdaptiveDecentralizedController(Controller):
 
     def _joint_states(self) -> np.ndarray:
         return self.state.reshape(self.n, JS)
+
+    # -- what a finished run's estimates did ------------------------------------------------
+    def _adapts(self) -> bool:
+        g = self.gains
+        return bool(np.any(np.asarray(g.gain_beta) > 0.0) or np.any(np.asarray(g.gain_d) > 0.0))
+
+    def _estimates(self, record) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
+        """(name, its bound's gain name, samples (N, n, 3), upper bounds (n, 3)) of β̂, d̂."""
+        out = []
+        g = self.gains
+        for name, bound, ub in (("beta_hat", "upper_beta", g.upper_beta),
+                                ("d_hat", "upper_d", g.upper_d)):  # fmt: skip
+            x = record.signals.get(f"{self.namespace}.{name}")
+            if x is not None and len(x) > 0 and ub is not None:
+                out.append((name, bound, np.asarray(x, float).reshape(len(x), self.n, 3),
+                            np.asarray(ub, float).reshape(self.n, 3)))  # fmt: skip
+        return out
+
+    @staticmethod
+    def _on_bound(x: np.ndarray, ub: np.ndarray) -> np.ndarray:
+        """(N, n, 3) True where an estimate sits on a finite, positive projection bound (a
+        bound of 0 switches its component off: not counted)."""
+        live = np.isfinite(ub) & (ub > 0.0)
+        return live & (x >= np.where(live, ub, np.inf) * (1.0 - 1e-9))
+
+    def compute_metrics(self, record) -> dict[str, float]:
+        """``<namespace>.adapting_time`` [s]: the time during which some estimate (β̂ or d̂)
+        changed from one sample to the next; ``<namespace>.at_bound_time`` [s]: the time
+        during which some estimate sat on its projection bound (``upper_beta``, ``upper_d``;
+        finite and positive ones). None for a law that does not adapt (adaptation off, pid)."""
+        est = self._estimates(record)
+        t = record.t
+        if not est or not self._adapts() or t.size < 2:
+            return {}
+        dt = float(t[-1] - t[0]) / (t.size - 1)
+        moving = np.zeros(t.size, dtype=bool)
+        held = np.zeros(t.size, dtype=bool)
+        for _, _, x, ub in est:
+            moving[1:] |= (np.diff(x, axis=0) != 0.0).reshape(t.size - 1, -1).any(axis=1)
+            held |= self._on_bound(x, ub).reshape(t.size, -1).any(axis=1)
+        ns = self.namespace
+        return {f"{ns}.adapting_time": float(np.count_nonzero(moving) * dt),
+                f"{ns}.at_bound_time": float(np.count_nonzero(held) * dt)}  # fmt: skip
+
+    def compute_warnings(self, record, metrics: dict) -> list[str]:
+        """Estimates on their projection bounds for more than :data:`BOUND_SHARE` of the
+        run: the compensation is capped there, not adapted."""
+        held = metrics.get(f"{self.namespace}.at_bound_time", 0.0)
+        t = record.t
+        if t.size < 2 or held <= BOUND_SHARE * float(t[-1] - t[0]):
+            return []
+        dt = float(t[-1] - t[0]) / (t.size - 1)
+        worst = max(((name, bound, (i, c), float(np.count_nonzero(on[:, i, c]) * dt), ub[i, c])
+                     for name, bound, x, ub in self._estimates(record)
+                     for on in [self._on_bound(x, ub)]
+                     for i in range(self.n) for c in range(3)), key=lambda w: w[3])  # fmt: skip
+        name, bound, (i, c), time, value = worst
+        return [f"the adaptive estimates sat on their projection bounds for {held:.3g} s of "
+                f"{t[-1] - t[0]:.3g} s (joint {i + 1}'s {name}[{c}] for {time:.3g} s at "
+                f"{bound} = {value:.4g}): the compensation is capped there, not adapted "
+                f"(raise controller.gains.{bound}, or the load is more than the bounds "
+                "allow)"]  # fmt: skip
+
+    def compute_notes(self, record, metrics: dict) -> list[str]:
+        """Estimates that never moved: what a run under a constant load shows."""
+        if metrics.get(f"{self.namespace}.adapting_time", None) != 0.0:
+            return []
+        return ["the adaptive estimates did not move in this run: the servos' state stayed "
+                "inside the floored boundary layer, where the adaptation law is zero; they "
+                "move when the load changes (docs/adaptation.md)"]  # fmt: skip
 
     @property
     def beta_hat(self) -> np.ndarray:

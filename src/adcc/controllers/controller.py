@@ -158,6 +158,22 @@ class Controller(Part, ABC):
                               f"{self.state.size} values")  # fmt: skip
         self.state = x
 
+    def compute_metrics(self, record) -> dict[str, float]:
+        """This controller's own metrics of a finished run (a
+        :class:`~adcc.sim.record.RunRecord`), named ``namespace.name``; default none."""
+        return {}
+
+    def compute_warnings(self, record, metrics: dict) -> list[str]:
+        """What a user should look at in a finished run, as far as this controller's own
+        state goes (an estimate held at its bound); default none. ``metrics`` holds
+        :meth:`compute_metrics`' entries too."""
+        return []
+
+    def compute_notes(self, record, metrics: dict) -> list[str]:
+        """What this controller's own state did in a finished run that explains its results
+        but needs no action (estimates that never moved); default none."""
+        return []
+
     def describe(self) -> dict:
         """What the outputs say about this controller (name, what it knows)."""
         return {"type": self.name, "model_knowledge": self.model_knowledge}

@@ -141,8 +141,9 @@ def run_task(task: dict) -> dict:
     message = note
     if rec.status != "ok":
         message = f"{rec.reason} at t = {rec.stop_time:.4g} s" + (f"; {note}" if note else "")
-    elif getattr(result, "implausible", ()):
-        message = "; ".join([*result.implausible, *([note] if note else [])])
+    else:  # why it is implausible, then what it warns of (adcc.plausibility)
+        said = [*getattr(result, "implausible", ()), *getattr(result, "warnings", ())]
+        message = "; ".join([*said, *([note] if note else [])])
     row = {"point_id": task["point_id"], "controller": task["controller"],
            "status": status, "message": message,
            "metrics": {k: float(v) for k, v in result.metrics.items()},
