@@ -306,18 +306,3 @@ def test_the_written_scenario_says_how_the_controller_started(kind, start, model
     assert used["controller"]["model"] == model
     again = run_setup(build_setup(parse_scenario(used)))
     np.testing.assert_array_equal(again.record.tau, result.record.tau)
-
-
-def test_a_bumpless_start_from_a_zero_holding_torque_is_bumpless_in_both_files():
-    """metrics.json (describe_run) and scenario.yaml (scenario_as_used) agree on the start when
-    the drives held no torque at t0 (an arm without gravity load)."""
-    from adcc.run import describe_run, scenario_as_used
-
-    data = short_scenario("planar2-line-known-stiffness", {}, 0.05)
-    result = run_setup(build_setup(parse_scenario(data)))
-    result.setup.engine.initial_torque = np.zeros(2)
-    assert scenario_as_used(result)["controller"]["start"] == "bumpless"
-    assert describe_run(result)["start"] == "bumpless"
-    result.setup.engine.initial_torque = None
-    assert scenario_as_used(result)["controller"]["start"] == "zero"
-    assert describe_run(result)["start"] == "zero"

@@ -271,6 +271,24 @@ def test_run_progress_on_stderr_without_quiet(make_scenario, tmp_path):
     assert "100%" in stderr
 
 
+def test_progress_in_a_log_is_throttled_in_time_but_ends_at_100(capsys, monkeypatch):
+    """A short run in a log writes its last line only; with no time limit a line per 10 %."""
+    from adcc.cli import _Progress
+
+    fractions = [k / 200 for k in range(201)]
+    quick = _Progress("adcc run x", True)
+    for f in fractions:
+        quick(f)
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("adcc run x: 100%")
+    monkeypatch.setattr(_Progress, "LOG_EVERY", 0.0)
+    every = _Progress("adcc run x", True)
+    for f in fractions:
+        every(f)
+    lines = capsys.readouterr().err.splitlines()
+    assert [int(x.split(":")[1].split("%")[0]) for x in lines] == list(range(0, 101, 10))
+
+
 # ------------------------------------------------------------------------- bad input
 
 # (edits of the short planar2 scenario, substrings the one-line message must contain)

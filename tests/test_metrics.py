@@ -149,6 +149,26 @@ def test_max_torque_is_max_abs_over_joints_and_time(metrics):
     assert metrics["max_torque"] == 42.5  # of the command, not of the applied torque (30 N·m)
 
 
+def test_max_torque_ratio_is_against_each_drives_rating():
+    """Joint 1 peaks at 10 of 20 N·m, joint 2 at 42.5 of 50 N·m: 0.85; no ratings: NaN."""
+    rated = compute_metrics(make_record(info={"duration": DURATION, "wall_time": WALL,
+                                              "rated_torque": [20.0, 50.0]}))  # fmt: skip
+    assert rated["max_torque_ratio"] == pytest.approx(42.5 / 50.0, rel=1e-12)
+    assert math.isnan(compute_metrics(make_record())["max_torque_ratio"])
+
+
+def test_torque_variation_of_a_ramp_and_a_chatter():
+    """τ_1 a ramp at 3 N·m/s (total variation 3 N·m per second), τ_2 flipping ±0.5 N·m every
+    sample (1 N·m per step): Σ|Δτ| / duration = 3 + (N − 1) · 1 / ((N − 1) T)."""
+    t = np.arange(N) * T
+    flips = np.where(np.arange(N) % 2 == 0, 0.5, -0.5)
+    tau = np.column_stack([3.0 * t, flips])
+    m = compute_metrics(make_record(tau=tau, tau_applied=tau.copy()))
+    assert m["torque_variation"] == pytest.approx(3.0 + 1.0 / T, rel=1e-12)
+    smooth = compute_metrics(make_record(tau=tau[:, :1] * [1.0, 0.0], tau_applied=tau * 0.0))
+    assert smooth["torque_variation"] == pytest.approx(3.0, rel=1e-12)
+
+
 def test_saturation_time_counts_samples_where_a_drive_fell_short(metrics):
     assert metrics["saturation_time"] == pytest.approx(12 * T, rel=1e-12)
     r = make_record()

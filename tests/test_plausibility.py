@@ -146,3 +146,18 @@ def test_the_generator_at_its_guard_is_implausible():
     assert any("generator's depth ends at its guard max_depth = 0.02 m" in r
                for r in result.implausible)  # fmt: skip
     assert describe_run(result)["status"] == "implausible"
+
+
+def test_a_chattering_torque_is_warned_of():
+    """Encoder noise of 1 mrad through the servos' gains on planar2: the torque's total
+    variation rises by three orders of magnitude and the run warns; without noise it does not."""
+    from adcc.plausibility import CHATTER_RATE
+
+    noisy = result_of(short_scenario(PLANAR2, {"sensors.encoders.noise_std": 1.0e-3}, 1.0))
+    clean = result_of(short_scenario(PLANAR2, {}, 1.0))
+    rating = float(np.sum(clean.setup.robot.rated_torque))
+    assert clean.metrics["torque_variation"] < 0.01 * CHATTER_RATE * rating
+    assert noisy.metrics["torque_variation"] > CHATTER_RATE * rating
+    assert [w for w in noisy.warnings if w.startswith("the commanded torque chatters")]
+    assert not [w for w in clean.warnings if "chatters" in w]
+

@@ -389,6 +389,7 @@ def main_sweep(tmp_path_factory):
 def test_sweep_writes_one_row_per_run(main_sweep):
     rc, stdout, stderr, path, out = main_sweep
     assert rc == 0, stderr
+    assert any(x.endswith(": writing the summaries and figures") for x in stderr.splitlines())
     table = read_table(out)
     runs = expand(load_sweep(path))
     assert list(table["point_id"]) == [r.run_id for r in runs]

@@ -114,23 +114,33 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class _Progress:
-    """Progress on stderr: a percentage line rewritten in place."""
+    """Progress on stderr: a percentage line rewritten in place on a terminal; in a log, a line
+    every 10 % but at most one per :attr:`LOG_EVERY` seconds (a short run writes its last line
+    only), and always the 100 % line."""
+
+    #: Least time between two progress lines in a log [s].
+    LOG_EVERY = 1.0
 
     def __init__(self, label: str, enabled: bool):
         self.label = label
         self.enabled = enabled
         self.t0 = time.perf_counter()
         self.last = -1
+        self.written = self.t0
         self.tty = sys.stderr.isatty()
 
     def __call__(self, fraction: float) -> None:
         pct = int(fraction * 100)
+        now = time.perf_counter()
         if not self.tty:
             pct -= pct % 10  # a line every 10 % in logs
+            if pct < 100 and now - self.written < self.LOG_EVERY:
+                return
         if not self.enabled or pct == self.last:
             return
         self.last = pct
-        el = time.perf_counter() - self.t0
+        self.written = now
+        el = now - self.t0
         end = "\n" if (pct >= 100 or not self.tty) else ""
         start = "\r" if self.tty else ""
         sys.stderr.write(f"{start}{self.label}: {pct:3d}%  ({el:.1f} s){end}")
@@ -384,7 +394,9 @@ def _cmd_sweep(args) -> int:
         with ctx as client:
             result = run_sweep(spec, out, workers=workers, client=client,
                                keep_series=args.keep_timeseries, plots=not args.no_plots,
-                               progress=progress, runs=runs)  # fmt: skip
+                               progress=progress, runs=runs,
+                               announce=None if args.quiet else lambda line: sys.stderr.write(
+                                   f"adcc sweep {spec.name}: {line}\n"))  # fmt: skip
     except KeyboardInterrupt:
         sys.stderr.write(f"adcc: interrupted: the finished runs are kept in {out}/; the same "
                          "command resumes the sweep\n")  # fmt: skip

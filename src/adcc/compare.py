@@ -74,7 +74,8 @@ UNITS = {
     "joint_rms_error": "rad", "force_peak": "N", "max_torque": "N·m", "saturation_time": "s",
     "contact_lost_time": "s", "wall_time": "s", "realtime_factor": "-", "step_cost_us": "µs",
     "recontact_force_peak": "N", "contact_lost_unplanned_time": "s", "contact_losses": "-",
-    "force_final_bias": "N", "fault_events": "-",
+    "force_final_bias": "N", "fault_events": "-", "max_torque_ratio": "-",
+    "torque_variation": "N·m/s",
 }  # fmt: skip
 #: The data files of a comparison folder.
 DATA_FILES = ("comparison.csv", "comparison.md")

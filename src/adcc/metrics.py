@@ -16,6 +16,12 @@ Names are a public contract:
 * ``joint_rms_error`` [rad]: RMS over time of ‖q − q_d‖.
 * ``force_peak`` [N]: the largest normal force of the run (first contact, a spike).
 * ``max_torque`` [N·m]: max |τ_i| of the commanded torque over joints and time.
+* ``max_torque_ratio``: max |τ_i| / τ_rated,i of the commanded torque over joints and time
+  (the drives' ratings, ``info["rated_torque"]``: 1 is a drive at its rating; NaN without
+  ratings).
+* ``torque_variation`` [N·m/s]: the total variation of the commanded torque per second of
+  run, Σ_k Σ_i |τ_i(t_k) − τ_i(t_k−1)| / (t_N − t_0): chatter raises it (a smooth torque
+  profile has a small one whatever its size).
 * ``saturation_time`` [s]: total time during which some drive was at its torque limit, or
   applied another torque than commanded (its rate limit).
 * ``contact_lost_time`` [s]: total time with no contact force (δ ≤ 0, or no surface there:
@@ -49,6 +55,8 @@ METRIC_NAMES = (
     "joint_rms_error",
     "force_peak",
     "max_torque",
+    "max_torque_ratio",
+    "torque_variation",
     "saturation_time",
     "contact_lost_time",
     "contact_lost_unplanned_time",
@@ -66,10 +74,12 @@ NO_FORCE_SHARE = 0.05
 
 
 def transition_info(setup) -> dict:
-    """What the contact metrics need of a setup: chart periods and the surface's holes.
+    """What the metrics need of a setup: the drives' ratings, chart periods and the surface's
+    holes.
 
     Returns:
-        ``{"chart_period": [per x_c column, m], "surface_regions": {"gaps": [...],
+        ``{"rated_torque": [per joint, N·m], "chart_period": [per x_c column, m],
+        "surface_regions": {"gaps": [...],
         "extent": [...] | None}, "coordinate_index": [...]}`` (plain lists, for
         ``RunRecord.info``).
     """
@@ -77,6 +87,7 @@ def transition_info(setup) -> dict:
     period = setup.surface.chart_period()
     regions = getattr(setup.contact, "regions", None)
     return {
+        "rated_torque": [float(x) for x in np.atleast_1d(setup.robot.rated_torque)],
         "chart_period": [float(period[i]) for i in ci],
         "coordinate_index": ci,
         "surface_regions": None if regions is None else {
@@ -198,6 +209,22 @@ def _saturated(record: RunRecord) -> np.ndarray:
     return off | at_limit.any(axis=1)
 
 
+def _torque_ratio(record: RunRecord) -> float:
+    """max |τ_i| / τ_rated,i over joints and time (NaN without the ratings)."""
+    rated = record.info.get("rated_torque")
+    if rated is None or record.tau.size == 0:
+        return float("nan")
+    return float(np.max(np.abs(record.tau) / np.asarray(rated, dtype=float)))
+
+
+def _torque_variation(record: RunRecord) -> float:
+    """Σ_k Σ_i |τ_i(t_k) − τ_i(t_k−1)| / (t_N − t_0) [N·m/s] (0 for a single sample)."""
+    t = record.t
+    if t.size < 2 or t[-1] <= t[0]:
+        return 0.0
+    return float(np.sum(np.abs(np.diff(record.tau, axis=0))) / (t[-1] - t[0]))
+
+
 def compute_metrics(record: RunRecord) -> dict[str, float]:
     """All metrics of a record (see the module docstring)."""
     t = record.t
@@ -222,6 +249,8 @@ def compute_metrics(record: RunRecord) -> dict[str, float]:
         "joint_rms_error": float(np.sqrt(np.mean(ej**2))),
         "force_peak": float(np.max(record.f_n)),
         "max_torque": float(np.max(np.abs(record.tau))),
+        "max_torque_ratio": _torque_ratio(record),
+        "torque_variation": _torque_variation(record),
         "saturation_time": float(np.count_nonzero(_saturated(record)) * dt),
         **_contact_transitions(record, t >= record.info.get("approach_time", 0.0), dt),
         "wall_time": wall,

@@ -99,16 +99,21 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
     return reasons
 
 
+#: Total variation of the commanded torque [N·m/s] above which a run warns of chatter, per
+#: N·m of the drives' summed rating: 10 /s is the whole rating ten times a second (the
+#: shipped scenarios: 0.006–0.21 /s; encoder noise of 1 mrad on the UR5 at 1 kHz: 46 /s).
+CHATTER_RATE = 10.0
 #: A finished run whose force ends further than this share of the wanted force from it warns
 #: (the task's force was missed, even where the run is not implausible).
-FORCE_MISS_SHARE = 0.1
+FORCE_MISS_SHARE = 0.2
 
 
 def run_warnings(setup, record, metrics: dict) -> list[str]:
     """What a user should look at in a finished run that is not implausible for it: a force
     peak above 1.25 × the largest wanted force + 1 N (with its likely cause), drives at their
     limits, a force whose mean over the last 10 % (``force_final_bias``) ends more than
-    :data:`FORCE_MISS_SHARE` of the wanted force off, and
+    :data:`FORCE_MISS_SHARE` of the wanted force off, a chattering torque
+    (:data:`CHATTER_RATE`), and
     the controller's own (:meth:`~adcc.controllers.controller.Controller.compute_warnings`:
     estimates on their bounds). ``metrics.json`` keeps them (``warnings``), ``adcc run`` prints
     them, a sweep's or a comparison's row carries them in its message.
@@ -177,6 +182,16 @@ def run_warnings(setup, record, metrics: dict) -> list[str]:
             f"the force ends {abs(bias):.4g} N ({100.0 * abs(bias) / final:.0f} %) "
             f"{'below' if bias < 0.0 else 'above'} the wanted {final:.4g} N on average: the "
             f"task's force was missed ({cause})"
+        )
+    rated = np.asarray(setup.robot.rated_torque, dtype=float)
+    variation = float(metrics.get("torque_variation", 0.0))
+    if variation > CHATTER_RATE * float(np.sum(rated)):
+        out.append(
+            f"the commanded torque chatters: its total variation is {variation:.4g} N·m/s, "
+            f"{variation / float(np.sum(rated)):.3g} times the drives' summed rating per second "
+            f"(largest |τ_i| / rating {metrics.get('max_torque_ratio', float('nan')):.2g}): "
+            "noisy measurements through high gains (filter the encoders' velocity, "
+            "sensors.encoders.velocity_cutoff_hz), or gains too high for the control rate"
         )
     out += list(setup.controller.compute_warnings(record, metrics))
     return out

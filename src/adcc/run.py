@@ -173,10 +173,12 @@ def _json_default(obj):
 
 
 def _start(setup) -> str:
-    """``bumpless`` if the servos started from their drives' holding torque (even a zero one:
-    an arm without gravity load), else ``zero`` (``controller.start: zero``, or a law without
-    the integral to preset: the pure law). :func:`scenario_as_used` says the same."""
-    return "zero" if getattr(setup.engine, "initial_torque", None) is None else "bumpless"
+    """``bumpless`` if the servos started from their drives' holding torque, else ``zero``
+    (``controller.start: zero``, or a law without the integral to preset: the pure law; a
+    preset of zero, as in continuous mode). This is the torque the run started from;
+    ``scenario.yaml`` keeps the setting where re-running it needs it (:func:`scenario_as_used`)."""
+    initial = getattr(setup.engine, "initial_torque", None)
+    return "bumpless" if initial is not None and np.any(np.asarray(initial) != 0.0) else "zero"
 
 
 def _controller_model(setup) -> str:
@@ -235,7 +237,8 @@ def scenario_as_used(result: RunResult) -> dict:
     data = _plain(setup.scenario.model_dump())
     ctrl = data["controller"]
     ctrl["gains"] = _plain(setup.gains)
-    ctrl["start"] = _start(setup)
+    if getattr(setup.engine, "initial_torque", None) is None:
+        ctrl["start"] = "zero"
     name = getattr(setup.controller, "model_name", None)
     if name is not None:
         ctrl["model"] = name

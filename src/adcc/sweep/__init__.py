@@ -56,6 +56,7 @@ def run_sweep(
     plots: bool = True,
     progress=None,
     runs: list[SweepRun] | None = None,
+    announce=None,
 ) -> SweepResult:
     """Run a sweep (what the folder's journal does not hold yet) and write its summaries.
 
@@ -69,6 +70,8 @@ def run_sweep(
         progress: Called with (runs done before, total); returns a
             :class:`~adcc.sweep.execute.SweepProgress`.
         runs: The expanded runs (default: :func:`expand` of the spec).
+        announce: Called with a line before a long step that reports no progress of its own
+            (the summaries and figures: several seconds for a few dozen runs).
 
     Raises:
         ConfigError: a bad sweep file or point (before anything is run or written).
@@ -80,6 +83,8 @@ def run_sweep(
     runs = expand(spec) if runs is None else runs
     table, ran = execute(runs, Path(out), spec.fields, bool(spec.draws), workers=workers,
                          client=client, keep_series=keep_series, progress=progress)  # fmt: skip
+    if announce is not None:
+        announce("writing the summaries" + (" and figures" if plots else ""))
     written = write_summary(table, spec, out, plots=plots)
     return SweepResult(table, ran, written)
 
