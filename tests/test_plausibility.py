@@ -160,4 +160,3 @@ def test_a_chattering_torque_is_warned_of():
     assert noisy.metrics["torque_variation"] > CHATTER_RATE * rating
     assert [w for w in noisy.warnings if w.startswith("the commanded torque chatters")]
     assert not [w for w in clean.warnings if "chatters" in w]
-
