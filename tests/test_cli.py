@@ -118,6 +118,21 @@ def test_run_exit_code_and_quiet_output(cli_run):
     assert "force final error" in stdout
 
 
+def test_the_summary_line_says_when_the_force_never_settled(tmp_path):
+    """A plain PD never brings the force within 5 % of f_nd: 'never settled', not the run's
+    length as a settling time; the paper's servo on a longer run settles and says when."""
+    for kind, duration, never in (("pd", 0.3, True), ("adaptive_decentralized", 3.0, False)):
+        path = write_yaml(tmp_path / f"{kind}.yaml",
+                          short_scenario(PLANAR2, {"controller.type": kind}, duration))  # fmt: skip
+        out = tmp_path / kind
+        rc, stdout, _ = call(["run", str(path), "--out", str(out), "--no-plots", "--quiet"])
+        assert rc in (0, 4)
+        settling = json.loads((out / "metrics.json").read_text())["force_settling_time"]
+        assert (settling > duration - 1e-9) == never
+        assert ("never settled within 5 % of f_nd" in stdout) == never
+        assert (f"settling {settling:.3g} s" in stdout) == (not never)
+
+
 def test_figure_lists():
     assert set(FIGURES) <= set(ALL_FIGURES)
     assert set(ALL_FIGURES) - set(FIGURES) == {"adaptive_estimates.png", "generator.png"}

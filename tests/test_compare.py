@@ -295,6 +295,30 @@ def test_rerun_replaces_the_whole_set(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "s.yaml"]
 
 
+def test_set_overrides_the_scenario_for_every_controller(tmp_path):
+    """compare --set is run --set: the same numbers as a file with the field edited; a bad
+    override is one line, exit 2, nothing written."""
+    data = short_scenario(PLANAR2, duration=0.1)
+    path = write_yaml(tmp_path / "s.yaml", data)
+    out = tmp_path / "out"
+    rc, _, err = call(["compare", str(path), "--controllers", ",".join(PAIR), "--out", str(out),
+                       "--no-plots", "--quiet", "--set", "surface.stiffness=5.0e3"])  # fmt: skip
+    assert rc == 0, err
+    surface = {**data["surface"], "stiffness": 5.0e3}
+    edited = write_yaml(tmp_path / "e.yaml", {**data, "surface": surface})
+    ref = tmp_path / "ref"
+    rc, _, err = call(["compare", str(edited), "--controllers", ",".join(PAIR), "--out",
+                       str(ref), "--no-plots", "--quiet"])  # fmt: skip
+    assert rc == 0, err
+    for a, b in zip(read_csv(out), read_csv(ref), strict=True):
+        assert a["force_rms_error"] == b["force_rms_error"] and a["force_peak"] == b["force_peak"]
+    bad = tmp_path / "bad"
+    rc, _, err = call(["compare", str(path), "--controllers", "pd", "--out", str(bad),
+                       "--set", "surface.stiffness=-1"])  # fmt: skip
+    assert rc == 2 and err.startswith("adcc: error: surface.stiffness: got -1")
+    assert err.count("\n") == 1 and not bad.exists()
+
+
 def test_default_folder_is_named_after_the_scenario(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     path = write_yaml(tmp_path / "s.yaml", short_scenario(PLANAR2, duration=0.1))

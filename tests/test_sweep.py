@@ -126,6 +126,13 @@ def test_set_field_merges_mappings_replaces_profiles_and_indexes_lists():
         set_field(apply_overrides(base, {}), "surface.point.3", 1.0)
     with pytest.raises(ConfigError, match=r"a field of a mapping \(task.duration is float"):
         set_field(apply_overrides(base, {}), "task.duration.x", 1.0)
+    # an index into a list that is not set, or empty: said so, not taken as a mapping key
+    for data in (apply_overrides(base, {}), apply_overrides(base, {"plant.payload_changes": []})):
+        with pytest.raises(ConfigError) as err:
+            set_field(data, "plant.payload_changes.0.payload", 2.0)
+        assert err.value.field == "plant.payload_changes.0.payload"
+        assert "an index into plant.payload_changes, which is" in str(err.value)
+        assert "set the whole list: plant.payload_changes=[...]" in str(err.value)
 
 
 # ------------------------------------------------------------------------------ adcc run --set

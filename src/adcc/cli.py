@@ -78,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_cmp.add_argument("--out", help="output folder (default runs/<scenario name>-compare/)")
     p_cmp.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p_cmp.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p_cmp.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                       help="override a scenario field for every controller, as adcc run "
+                       "--set does (repeatable)")  # fmt: skip
 
     p_sw = sub.add_parser(
         "sweep",
@@ -201,9 +204,12 @@ def _cmd_run(args) -> int:
         return EXIT_DIVERGED
     for line in result.warnings:  # adcc.plausibility.run_warnings
         sys.stderr.write(f"adcc: warning: {line}\n")
+    settled = m["force_settling_time"] <= float(rec.t[-1]) if rec.t.size else False
+    settling = (f"settling {m['force_settling_time']:.3g} s" if settled
+                else "never settled within 5 % of f_nd")  # fmt: skip
     print(
         f"{name}: force final error {m['force_final_error']:.4g} N "
-        f"(rms {m['force_rms_error']:.4g} N, settling {m['force_settling_time']:.3g} s), "
+        f"(rms {m['force_rms_error']:.4g} N, {settling}), "
         f"peak {m['force_peak']:.4g} N, position final error "
         f"{m['position_final_error'] * 1e3:.4g} mm, "
         f"real-time factor {m['realtime_factor']:.3g}"
@@ -310,7 +316,8 @@ def _cmd_compare(args) -> int:
     from adcc.scenario import load_scenario
 
     names = parse_controllers(args.controllers)
-    scn = load_scenario(args.scenario)
+    scn = _scenario_with_overrides(args.scenario, args.set) if args.set else \
+        load_scenario(args.scenario)  # fmt: skip
     out = Path(args.out) if args.out else Path("runs") / f"{scn.name}-compare"
     _check_out(out)
     if cache_is_cold() and not args.quiet:

@@ -120,6 +120,9 @@ def set_field(data: dict, name: str, value: Any) -> dict:
         last = i == len(parts) - 1
         prefix = ".".join(parts[:i]) or "scenario"
         if isinstance(node, list):
+            if not node:
+                raise ConfigError(name, value, f"an index into {prefix}, which is empty",
+                                  hint=f"set the whole list: {prefix}=[...]")  # fmt: skip
             if not key.isdigit() or int(key) >= len(node):
                 raise ConfigError(name, value, f"an index 0..{len(node) - 1} into {prefix} "
                                   f"(a list of {len(node)})")  # fmt: skip
@@ -135,6 +138,10 @@ def set_field(data: dict, name: str, value: Any) -> dict:
             merge_updates(node, {key: value})
             return data
         if node.get(key) is None:
+            if parts[i + 1].isdigit():  # an index into a list that is not set
+                where = ".".join(parts[: i + 1])
+                raise ConfigError(name, value, f"an index into {where}, which is not set",
+                                  hint=f"set the whole list: {where}=[...]")  # fmt: skip
             node[key] = {}
         node = node[key]
     return data  # pragma: no cover - the loop always returns
@@ -330,7 +337,9 @@ def parse_sweep(data: Any, path: str | Path) -> SweepSpec:
         samples, seed, draws = _parse_random(data["random"])
     for d in draws:
         if d.field in grid:
-            raise ConfigError(f"random.draws.{d.field}", d.kind, "a field that is not in grid")
+            raise ConfigError(f"random.draws.{d.field}", {d.kind: [d.a, d.b]},
+                              "a field that is not in grid too",
+                              hint=f"{d.field} is swept in grid: keep it in one of the two")  # fmt: skip
     controllers = data.get("controllers")
     if controllers is not None:
         known = sorted(CONTROLLERS)
