@@ -90,6 +90,24 @@ def adaptive_derivative(p, s, obs, ref, ds):
     return 0
 
 
+@jit
+def _estimate_activity(x, threshold, moving, held):
+    """Rows of x (N, m) that differ from the row before (``moving``, from row 1) and that have
+    a component at or above its threshold (m,) (``held``), or-ed into the (N,) flags: one pass
+    over a strided record (numpy's reductions over it cost about 2 ms per 10 s run)."""
+    N, m = x.shape
+    for k in range(N):
+        for j in range(m):
+            if x[k, j] >= threshold[j]:
+                held[k] = True
+                break
+        if k > 0 and not moving[k]:
+            for j in range(m):
+                if x[k, j] != x[k - 1, j]:
+                    moving[k] = True
+                    break
+
+
 #: Share of the run with an estimate on its projection bound above which a run warns.
 BOUND_SHARE = 0.2
 
@@ -188,8 +206,9 @@ class AdaptiveDecentralizedController(Controller):
         moving = np.zeros(t.size, dtype=bool)
         held = np.zeros(t.size, dtype=bool)
         for _, _, x, ub in est:
-            moving[1:] |= (np.diff(x, axis=0) != 0.0).reshape(t.size - 1, -1).any(axis=1)
-            held |= self._on_bound(x, ub).reshape(t.size, -1).any(axis=1)
+            live = np.isfinite(ub) & (ub > 0.0)
+            threshold = (np.where(live, ub, np.inf) * (1.0 - 1e-9)).ravel()  # as _on_bound
+            _estimate_activity(x.reshape(t.size, -1), threshold, moving, held)
         ns = self.namespace
         return {f"{ns}.adapting_time": float(np.count_nonzero(moving) * dt),
                 f"{ns}.at_bound_time": float(np.count_nonzero(held) * dt)}  # fmt: skip

@@ -339,7 +339,8 @@ def parse_sweep(data: Any, path: str | Path) -> SweepSpec:
         if d.field in grid:
             raise ConfigError(f"random.draws.{d.field}", {d.kind: [d.a, d.b]},
                               "a field that is not in grid too",
-                              hint=f"{d.field} is swept in grid: keep it in one of the two")  # fmt: skip
+                              hint=f"{d.field} is swept in grid: keep it in one of "
+                              "the two")  # fmt: skip
     controllers = data.get("controllers")
     if controllers is not None:
         known = sorted(CONTROLLERS)
