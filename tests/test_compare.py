@@ -444,3 +444,15 @@ def test_the_per_joint_servos_share_the_papers_gains():
     setup, note = compare.build_for(scn, "parallel")
     assert note == "controller.gains kp, integral_rate of adaptive_decentralized not used"
     assert np.all(np.asarray(setup.gains["rough_inertia"]) == 0.4)
+
+
+def test_a_rows_message_carries_its_runs_warnings_and_a_model_based_row_names_its_model():
+    from adcc.compare import _row_for
+    from adcc.scenario import parse_scenario
+
+    scn = parse_scenario(short_scenario(PLANAR2, duration=1.0))
+    row = _row_for(scn, "adaptive_position")
+    assert row.status == "ok" and "the task's force was missed" in row.message
+    assert all(w in row.message for w in row.result.warnings)
+    ct = _row_for(scn, "computed_torque")
+    assert ct.model_knowledge == "full model: nominal (no payload, link masses ×0.9)"

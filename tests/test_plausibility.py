@@ -8,7 +8,7 @@ import pytest
 
 from adcc.run import describe_run, run_setup
 from adcc.scenario import build_setup, parse_scenario
-from conftest import DELETE, PLANAR2, SHIPPED, load_shipped, short_scenario
+from conftest import DELETE, PLANAR2, SHIPPED, apply_edits, load_shipped, short_scenario
 
 
 def result_of(data):
@@ -22,12 +22,21 @@ def test_every_shipped_scenario_is_plausible(path):
     result = result_of(load_shipped(path.stem))
     assert result.status == "ok", result.implausible
     assert "implausible_reasons" not in describe_run(result)
-    m, sig = result.metrics, result.record.signals
+    m, sig, rec = result.metrics, result.record.signals, result.record
     assert m["adaptive.at_bound_time"] == 0.0
     still = all(np.ptp(sig[f"adaptive.{k}"], axis=0).max() == 0.0 for k in ("beta_hat", "d_hat"))
-    assert (m["adaptive.adapting_time"] == 0.0) == still
     assert any("estimates did not move" in n for n in result.notes) == still
+    # the driven time against the drive (S9)-(S10) written out here: max(|z| - rho/k_max - D, 0)
+    g = result.setup.controller.gains
+    drive = np.abs(sig["adaptive.z"]) - sig["adaptive.rho"] / g.gain_limit - g.dead_zone
+    dt = (rec.t[-1] - rec.t[0]) / (rec.t.size - 1)
+    expected = np.count_nonzero((drive > 0.0).any(axis=1)) * dt
+    assert m["adaptive.adapting_time"] == pytest.approx(expected, abs=1e-12)
+    if still:
+        assert m["adaptive.adapting_time"] == 0.0
     assert not [w for w in result.warnings if "projection bounds" in w]
+    ratio = np.max(np.abs(rec.tau) / result.setup.robot.rated_torque)  # the wiring of ratings
+    assert m["max_torque_ratio"] == pytest.approx(ratio, rel=1e-12)
 
 
 def test_estimates_on_their_bounds_are_measured_and_warned_of():
@@ -160,3 +169,26 @@ def test_a_chattering_torque_is_warned_of():
     assert noisy.metrics["torque_variation"] > CHATTER_RATE * rating
     assert [w for w in noisy.warnings if w.startswith("the commanded torque chatters")]
     assert not [w for w in clean.warnings if "chatters" in w]
+
+
+def test_adapting_time_is_the_driven_time_not_the_leak_back():
+    """UR5, unknown stiffness: between the rare moments where z leaves the floored layer, the
+    sigma-modification moves the estimates back towards their start at almost every sample;
+    that is not adaptation, and adapting_time does not count it."""
+    result = result_of(load_shipped("ur5-plane-unknown-stiffness"))
+    beta = result.record.signals["adaptive.beta_hat"]
+    changed = np.diff(beta, axis=0).reshape(len(beta) - 1, -1).any(axis=1).mean()
+    assert changed > 0.9
+    assert 0.0 < result.metrics["adaptive.adapting_time"] < 0.05
+
+
+def test_no_force_miss_warning_over_a_planned_gap_or_for_the_designed_residual():
+    """A run that ends over a gap of the surface (no force wanted there) does not miss its
+    force; nor does the paper's generator leaving its designed residual (its own note says so)."""
+    gap = result_of(apply_edits(load_shipped("ur5-plane-gap"),
+                                {"surface.gaps": [{"from": 0.092, "to": 0.2}]}))  # fmt: skip
+    assert gap.metrics["force_final_error"] > 9.0  # the premise: the run ends off the surface
+    assert not [w for w in gap.warnings if "force was missed" in w]
+    paper = result_of(load_shipped("planar2-line-unknown-stiffness"))
+    assert paper.metrics["force_final_bias"] < -4.0 and "force_residual_predicted" in paper.metrics
+    assert not [w for w in paper.warnings if "force was missed" in w]

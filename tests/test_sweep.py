@@ -583,7 +583,7 @@ def test_an_ok_row_carries_its_runs_warnings():
     (run,) = expand(spec)
     row = run_task(task_of(run))
     assert row["status"] == "ok" and "the task's force was missed" in row["message"]
-    assert row["metrics"]["adaptive.adapting_time"] >= 0.0
+    assert "adaptive.adapting_time" in row["metrics"]  # a part's own metrics reach the row
 
 
 _MMAPPED_BLOCKS = """

@@ -77,6 +77,15 @@ UNITS = {
     "force_final_bias": "N", "fault_events": "-", "max_torque_ratio": "-",
     "torque_variation": "N·m/s",
 }  # fmt: skip
+
+
+def unit_of(metric: str) -> str | None:
+    """The unit of a metric: :data:`UNITS`, or [s] for a part's own ``namespace.*_time``."""
+    if metric in UNITS:
+        return UNITS[metric]
+    return "s" if "." in metric and metric.endswith("_time") else None
+
+
 #: The data files of a comparison folder.
 DATA_FILES = ("comparison.csv", "comparison.md")
 #: The overlay figures of a comparison folder (not written with ``plots=False``).
@@ -369,9 +378,9 @@ def _row_for(scn, kind: str) -> ComparisonRow:
         return ComparisonRow(kind, "refused", str(err), {}, knowledge, math.nan)
     knowledge = str(setup.controller.model_knowledge)
     if getattr(setup.controller, "model_name", None) is not None:  # which model it was handed
-        from adcc.run import _controller_model
+        from adcc.run import controller_model_text
 
-        knowledge += f" ({_controller_model(setup)})"
+        knowledge += f": {controller_model_text(setup)}"
     try:
         result = run_setup(setup)
     except SimulationError as err:

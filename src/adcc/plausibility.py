@@ -38,13 +38,23 @@ def reads_force_sensor(controller) -> bool:
 
 
 def _force_cause(setup) -> str:
-    """The likely cause of a final force far from the wanted one, by what the law reads."""
-    if reads_force_sensor(setup.controller) or setup.scenario.controller.stiffness == "unknown":
+    """The likely cause of a final force far from the wanted one, by what the law reads and
+    knows (its class attributes: no controller internals)."""
+    ctrl = setup.controller
+    if reads_force_sensor(ctrl) or setup.scenario.controller.stiffness == "unknown":
         return ("the force loop could not hold it: a biased force sensor above "
                 "controller.contact_force, a hard re-contact, or gains too high for the "
                 "physics step")  # fmt: skip
-    return ("the controller has no force loop and its model or plan is wrong, the stiffness "
-            "is far from what the plan assumed, or a disturbance is not cancelled")  # fmt: skip
+    if not getattr(ctrl, "uses_contact", True):
+        return f"{ctrl.name} is a position servo: its plan leaves out the contact"
+    if getattr(ctrl, "needs_model", False):
+        return ("the controller has no force loop and its model or plan is wrong, the "
+                "stiffness is far from what the plan assumed, or a disturbance is not "
+                "cancelled")  # fmt: skip
+    return (
+        "the controller has no force loop: the stiffness is far from what the plan "
+        "assumed, a load or disturbance is not cancelled, or the servos saturate"
+    )
 
 
 def check_plausibility(setup, record, metrics: dict) -> list[str]:
@@ -111,8 +121,9 @@ FORCE_MISS_SHARE = 0.2
 def run_warnings(setup, record, metrics: dict) -> list[str]:
     """What a user should look at in a finished run that is not implausible for it: a force
     peak above 1.25 × the largest wanted force + 1 N (with its likely cause), drives at their
-    limits, a force whose mean over the last 10 % (``force_final_bias``) ends more than
-    :data:`FORCE_MISS_SHARE` of the wanted force off, a chattering torque
+    limits, a mean f_n − f_nd over the last 10 % where a force is wanted (not over a planned
+    gap; as ``force_final_bias`` otherwise) more than :data:`FORCE_MISS_SHARE` of the wanted
+    force off (not the paper's generator's designed residual), a chattering torque
     (:data:`CHATTER_RATE`), and
     the controller's own (:meth:`~adcc.controllers.controller.Controller.compute_warnings`:
     estimates on their bounds). ``metrics.json`` keeps them (``warnings``), ``adcc run`` prints
@@ -166,23 +177,23 @@ def run_warnings(setup, record, metrics: dict) -> list[str]:
             f"(max commanded torque {metrics['max_torque']:.4g} N·m); the plant received the "
             "limited torque"
         )
-    final = float(np.mean(record.f_nd[-max(1, record.t.size // 10) :]))
-    error = float(metrics.get("force_final_error", 0.0))
-    bias = float(metrics.get("force_final_bias", 0.0))
-    if final > 0.0 and FORCE_MISS_SHARE * final < abs(bias) and error <= final:  # beyond:
-        designed = metrics.get("force_residual_predicted")  # implausible
-        if designed is not None and abs(abs(bias) - designed) <= 0.25 * designed:
-            cause = (
-                f"the paper's generator (3.33) leaves {designed:.4g} N by design: "
-                "controller.generator.variant: estimated_stiffness or integral removes it"
+    from adcc.metrics import planned_no_contact
+
+    tail = slice(int(np.floor(0.9 * record.t.size)), None)  # the metrics' last 10 %
+    wanted_here = ~planned_no_contact(record)[tail]  # not over a gap, a force wanted
+    if wanted_here.any():
+        f_nd = record.f_nd[tail][wanted_here]
+        bias = float(np.mean(record.f_n[tail][wanted_here] - f_nd))
+        final = float(np.mean(f_nd))
+        designed = metrics.get("force_residual_predicted")  # the paper's generator: by design
+        by_design = designed is not None and abs(abs(bias) - designed) <= 0.25 * designed
+        error = float(metrics.get("force_final_error", 0.0))
+        if FORCE_MISS_SHARE * final < abs(bias) and not by_design and error <= final:
+            out.append(  # (an error above the wanted force is implausible: not repeated)
+                f"the force ends {abs(bias):.4g} N ({100.0 * abs(bias) / final:.0f} %) "
+                f"{'below' if bias < 0.0 else 'above'} the wanted {final:.4g} N on average "
+                f"where a force is wanted: the task's force was missed ({_force_cause(setup)})"
             )
-        else:
-            cause = _force_cause(setup)
-        out.append(
-            f"the force ends {abs(bias):.4g} N ({100.0 * abs(bias) / final:.0f} %) "
-            f"{'below' if bias < 0.0 else 'above'} the wanted {final:.4g} N on average: the "
-            f"task's force was missed ({cause})"
-        )
     rated = np.asarray(setup.robot.rated_torque, dtype=float)
     variation = float(metrics.get("torque_variation", 0.0))
     if variation > CHATTER_RATE * float(np.sum(rated)):
@@ -190,8 +201,9 @@ def run_warnings(setup, record, metrics: dict) -> list[str]:
             f"the commanded torque chatters: its total variation is {variation:.4g} N·m/s, "
             f"{variation / float(np.sum(rated)):.3g} times the drives' summed rating per second "
             f"(largest |τ_i| / rating {metrics.get('max_torque_ratio', float('nan')):.2g}): "
-            "noisy measurements through high gains (filter the encoders' velocity, "
-            "sensors.encoders.velocity_cutoff_hz), or gains too high for the control rate"
+            "noisy or quantized joint measurements through the servos' gains "
+            "(sensors.encoders: noise_std, resolution, velocity), or gains too high for the "
+            "control rate"
         )
     out += list(setup.controller.compute_warnings(record, metrics))
     return out

@@ -181,7 +181,7 @@ def _start(setup) -> str:
     return "bumpless" if initial is not None and np.any(np.asarray(initial) != 0.0) else "zero"
 
 
-def _controller_model(setup) -> str:
+def controller_model_text(setup) -> str:
     """What model the controller was handed (``controller.model``), in words."""
     name = getattr(setup.controller, "model_name", None)
     if name is None:
@@ -203,7 +203,7 @@ def describe_run(result: RunResult) -> dict:
         "mode": rec.info.get("mode"),
         "controller": result.setup.controller.name,
         "model_knowledge": result.setup.controller.model_knowledge,
-        "controller_model": _controller_model(result.setup),
+        "controller_model": controller_model_text(result.setup),
         "tuning": TUNING_SOURCES[tuning_source(result.setup.scenario)],
         "start": _start(result.setup),
         "engine": result.setup.engine.name,

@@ -108,6 +108,18 @@ def _estimate_activity(x, threshold, moving, held):
                     break
 
 
+@jit
+def _driven(z, rho, gain_limit, dead_zone, out):
+    """(N,) True where some joint's adaptation drive |z|_Φ,Δ (law.compute_adaptation_drive, the
+    law's own function, on the recorded z and ρ̂ (N, n)) is positive."""
+    N, n = z.shape
+    for k in range(N):
+        for i in range(n):
+            if law.compute_adaptation_drive(z[k, i], rho[k, i], gain_limit[i], dead_zone[i]) > 0:
+                out[k] = True
+                break
+
+
 #: Share of the run with an estimate on its projection bound above which a run warns.
 BOUND_SHARE = 0.2
 
@@ -194,24 +206,45 @@ class AdaptiveDecentralizedController(Controller):
         return live & (x >= np.where(live, ub, np.inf) * (1.0 - 1e-9))
 
     def compute_metrics(self, record) -> dict[str, float]:
-        """``<namespace>.adapting_time`` [s]: the time during which some estimate (β̂ or d̂)
-        changed from one sample to the next; ``<namespace>.at_bound_time`` [s]: the time
-        during which some estimate sat on its projection bound (``upper_beta``, ``upper_d``;
-        finite and positive ones). None for a law that does not adapt (adaptation off, pid)."""
+        """``<namespace>.adapting_time`` [s]: the time during which the adaptation law of some
+        joint was driven, i.e. its |z|_Φ,Δ (3.15)–(3.16), (S9)–(S10) was positive: z outside
+        the floored boundary layer and the noise dead zone (where it is zero the estimates only
+        leak back towards their start at σ, or stay); ``<namespace>.at_bound_time`` [s]: the
+        time during which some estimate (β̂ or d̂) sat on its projection bound (``upper_beta``,
+        ``upper_d``; finite and positive ones). None for a law that does not adapt
+        (adaptation off, pid)."""
+        activity = self._activity(record)
+        if activity is None:
+            return {}
+        _, held, driven = activity
+        t = record.t
+        dt = float(t[-1] - t[0]) / (t.size - 1)
+        ns = self.namespace
+        return {f"{ns}.adapting_time": float(np.count_nonzero(driven) * dt),
+                f"{ns}.at_bound_time": float(np.count_nonzero(held) * dt)}  # fmt: skip
+
+    def _activity(self, record):
+        """(moving, held, driven) (N,) flags of a record (see :meth:`compute_metrics`), or None
+        for a law that does not adapt or a record without the signals."""
         est = self._estimates(record)
         t = record.t
-        if not est or not self._adapts() or t.size < 2:
-            return {}
-        dt = float(t[-1] - t[0]) / (t.size - 1)
+        z = record.signals.get(f"{self.namespace}.z")
+        rho = record.signals.get(f"{self.namespace}.rho")
+        if not est or z is None or rho is None or not self._adapts() or t.size < 2:
+            return None
         moving = np.zeros(t.size, dtype=bool)
         held = np.zeros(t.size, dtype=bool)
         for _, _, x, ub in est:
             live = np.isfinite(ub) & (ub > 0.0)
             threshold = (np.where(live, ub, np.inf) * (1.0 - 1e-9)).ravel()  # as _on_bound
             _estimate_activity(x.reshape(t.size, -1), threshold, moving, held)
-        ns = self.namespace
-        return {f"{ns}.adapting_time": float(np.count_nonzero(moving) * dt),
-                f"{ns}.at_bound_time": float(np.count_nonzero(held) * dt)}  # fmt: skip
+        driven = np.zeros(t.size, dtype=bool)
+        g = self.gains
+        _driven(np.asarray(z, float).reshape(t.size, self.n),
+                np.asarray(rho, float).reshape(t.size, self.n),
+                np.ascontiguousarray(g.gain_limit, dtype=float),
+                np.ascontiguousarray(g.dead_zone, dtype=float), driven)  # fmt: skip
+        return moving, held, driven
 
     def compute_warnings(self, record, metrics: dict) -> list[str]:
         """Estimates on their projection bounds for more than :data:`BOUND_SHARE` of the
@@ -234,7 +267,8 @@ class AdaptiveDecentralizedController(Controller):
 
     def compute_notes(self, record, metrics: dict) -> list[str]:
         """Estimates that never moved: what a run under a constant load shows."""
-        if metrics.get(f"{self.namespace}.adapting_time", None) != 0.0:
+        activity = self._activity(record)
+        if activity is None or activity[0].any():
             return []
         return ["the adaptive estimates did not move in this run: the servos' state stayed "
                 "inside the floored boundary layer, where the adaptation law is zero; they "

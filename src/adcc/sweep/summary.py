@@ -110,7 +110,7 @@ def write_csv(summary, path: Path) -> None:
 
 def write_markdown(table, summary, spec, path: Path, failures: int = 10) -> None:
     """``summary.md``: what was swept, the counts, the statistics, the first failures."""
-    from adcc.compare import UNITS
+    from adcc.compare import unit_of
 
     metrics = metric_names(table)
     ctrls = list(summary["controller"])
@@ -141,7 +141,7 @@ def write_markdown(table, summary, spec, path: Path, failures: int = 10) -> None
               "than its numbers here.", "",
               "| metric | " + " | ".join(ctrls) + " |", "|---|" + "---|" * len(ctrls)]  # fmt: skip
     for m in metrics:
-        unit = UNITS.get(m)
+        unit = unit_of(m)
         name = f"{m} [{unit}]" if unit else m
         cells = [" / ".join(_num(row[f"{m}_{s}"]) for s in STATS) for _, row in summary.iterrows()]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
@@ -211,7 +211,7 @@ def plot_versus(table, field: str, is_grid: bool, path: Path, log_draw: bool = F
     for a field drawn log-uniformly (``log_draw``) or spanning 20× or more."""
     import matplotlib.pyplot as plt
 
-    from adcc.compare import UNITS
+    from adcc.compare import unit_of
 
     ok = table[table["status"] == "ok"]
     metrics, flat = _plotted(table, ok)
@@ -236,7 +236,7 @@ def plot_versus(table, field: str, is_grid: bool, path: Path, log_draw: bool = F
                 med = [np.nanmedian(y[x == v]) if np.isfinite(y[x == v]).any() else np.nan
                        for v in xs]  # fmt: skip
                 ax.plot(xs, med, "-", color=color, lw=1.2)
-        unit = UNITS.get(m)
+        unit = unit_of(m)
         ax.set_title(f"{m} [{unit}]" if unit else m, fontsize=8)
         ax.set_xlabel(field, fontsize=7)
         ax.tick_params(labelsize=7)
@@ -270,7 +270,7 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
     """Median of the headline metrics over each cell of a two-field grid, per controller."""
     import matplotlib.pyplot as plt
 
-    from adcc.compare import UNITS
+    from adcc.compare import unit_of
 
     fx, fy = fields
     metrics = [m for m in HEADLINE if m in table.columns]
@@ -322,7 +322,7 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
                         light = hi > lo and (v - lo) / (hi - lo) > 0.6
                         ax.text(a, b, f"{v:.3g}", ha="center", va="center", fontsize=6,
                                 color="k" if light else "w")  # fmt: skip
-            unit = UNITS.get(m)
+            unit = unit_of(m)
             ax.set_title(f"{ctrl}: {m}" + (f" [{unit}]" if unit else ""), fontsize=8)
             ax.set_xlabel(fx, fontsize=7)
             ax.set_ylabel(fy, fontsize=7)
@@ -337,7 +337,7 @@ def plot_distributions(table, path: Path) -> None:
     """Empirical CDF of every metric over the ok runs, one line per controller."""
     import matplotlib.pyplot as plt
 
-    from adcc.compare import UNITS
+    from adcc.compare import unit_of
 
     ok = table[table["status"] == "ok"]
     metrics, flat = _plotted(table, ok)
@@ -355,7 +355,7 @@ def plot_distributions(table, path: Path) -> None:
                 label = ctrl + (f" ({failed} runs not ok)" if failed else "")
                 ax.step(y, np.arange(1, y.size + 1) / y.size, where="post", color=f"C{c}",
                         label=label)  # fmt: skip
-        unit = UNITS.get(m)
+        unit = unit_of(m)
         ax.set_title(f"{m} [{unit}]" if unit else m, fontsize=8)
         ax.set_ylim(0, 1.02)
         ax.tick_params(labelsize=7)
