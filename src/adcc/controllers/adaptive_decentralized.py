@@ -225,7 +225,16 @@ class AdaptiveDecentralizedController(Controller):
 
     def _activity(self, record):
         """(moving, held, driven) (N,) flags of a record (see :meth:`compute_metrics`), or None
-        for a law that does not adapt or a record without the signals."""
+        for a law that does not adapt or a record without the signals. The last record's flags
+        are kept (compute_metrics and compute_notes of one run read the same)."""
+        cached = getattr(self, "_activity_of", None)
+        if cached is not None and cached[0] is record:
+            return cached[1]
+        flags = self._compute_activity(record)
+        self._activity_of = (record, flags)
+        return flags
+
+    def _compute_activity(self, record):
         est = self._estimates(record)
         t = record.t
         z = record.signals.get(f"{self.namespace}.z")
