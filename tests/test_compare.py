@@ -50,7 +50,10 @@ def call(argv: list[str]) -> tuple[int, str, str]:
 def read_csv(folder) -> list[dict[str, str]]:
     with open(folder / "comparison.csv", newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
-        assert tuple(reader.fieldnames) == COLUMNS
+        assert tuple(reader.fieldnames[: len(COLUMNS)]) == COLUMNS
+        assert set(reader.fieldnames[len(COLUMNS) :]) <= {"fault_events", "adaptive.adapting_time",
+                                                          "adaptive.at_bound_time",
+                                                          "force_residual_predicted"}  # fmt: skip
         return list(reader)
 
 

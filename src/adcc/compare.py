@@ -120,9 +120,11 @@ class ComparisonRow:
         message: Why a row is refused, diverged or implausible; then, for a finished row,
             what its run warns of (:func:`adcc.plausibility.run_warnings`) and what was
             changed in the scenario for this type (empty if nothing).
-        metrics: The metrics of :func:`adcc.metrics.compute_metrics` (empty when refused;
+        metrics: The run's metrics (``metrics.json``'s: those of
+            :func:`adcc.metrics.compute_metrics` and the controller's own; empty when refused;
             of the series up to the stop when diverged).
-        model_knowledge: What the controller needs to know (its class attribute).
+        model_knowledge: What the controller needs to know (its class attribute; for a
+            model-based law, with the model it was handed).
         step_cost_us: Median compute time of one control step of its compiled law [µs]
             (NaN when refused).
         result: The run (:class:`adcc.run.RunResult`), None when refused.
@@ -144,6 +146,8 @@ class ComparisonRow:
             out[name] = self.metrics.get(name)
         out["model_knowledge"] = self.model_knowledge
         out["step_cost_us"] = None if self.status == "refused" else self.step_cost_us
+        for name in sorted(set(self.metrics) - set(METRIC_NAMES)):  # fault_events, a part's own
+            out[name] = self.metrics[name]
         return out
 
 
@@ -390,7 +394,7 @@ def _row_for(scn, kind: str) -> ComparisonRow:
     if rec.t.size > 0:
         obs, ref = sample_inputs(setup, rec)
         cost = measure_step_cost(setup.controller, obs, ref, 1.0 / scn.simulation.control_rate)
-    metrics = {k: float(result.metrics[k]) for k in METRIC_NAMES if k in result.metrics}
+    metrics = {k: float(v) for k, v in result.metrics.items()}  # a part's own ones too
     if rec.status != "ok":
         message = f"{rec.reason} at t = {rec.stop_time:.4f} s"
         return ComparisonRow(kind, "diverged", message, metrics, knowledge, cost, result)
@@ -465,13 +469,17 @@ def _md_text(text: str) -> str:
 
 
 def write_csv(comparison: Comparison, path: Path) -> None:
-    """``comparison.csv``: a header of :data:`COLUMNS`, then one line per controller."""
+    """``comparison.csv``: a header of :data:`COLUMNS` and then every other metric a row has
+    (``fault_events``, ``force_residual_predicted``, a part's own ``namespace.name``; empty
+    where a row has not got it), then one line per controller."""
+    extra = sorted({k for row in comparison.rows for k in row.metrics} - set(METRIC_NAMES))
+    columns = (*COLUMNS, *extra)
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(COLUMNS)
+        w.writerow(columns)
         for row in comparison.rows:
             values = row.values()
-            w.writerow([_csv_cell(values[c]) for c in COLUMNS])
+            w.writerow([_csv_cell(values.get(c)) for c in columns])
 
 
 def write_markdown(comparison: Comparison, path: Path) -> None:
