@@ -225,13 +225,19 @@ def _torque_variation(record: RunRecord) -> float:
     return float(np.sum(np.abs(np.diff(record.tau, axis=0))) / (t[-1] - t[0]))
 
 
+def final_window(n: int) -> slice:
+    """The samples of "the last 10 % of the run" among ``n`` (the ``*_final_*`` metrics, and
+    the plausibility and warnings that read them)."""
+    return slice(int(np.floor(0.9 * n)), n)
+
+
 def compute_metrics(record: RunRecord) -> dict[str, float]:
     """All metrics of a record (see the module docstring)."""
     t = record.t
     N = t.size
     dt = (t[-1] - t[0]) / (N - 1) if N > 1 else 0.0
     duration = float(record.info.get("duration", N * dt))
-    tail = slice(int(np.floor(0.9 * N)), N)
+    tail = final_window(N)
     ef = record.f_n - record.f_nd
     ep = np.linalg.norm(
         wrap_difference(record.x_c - record.x_cd, record.info.get("chart_period", ())), axis=1

@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcc.metrics import final_window, planned_no_contact
+
 #: Share of the run for which a drive at its rating (or asked for more) is implausible.
 TORQUE_SHARE = 0.2
 #: Share of the task for which lost contact is implausible.
@@ -100,7 +102,7 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
             "the surface and a force is wanted (the wanted force is "
             "too small for the servos, the path leaves the surface, or the arm bounces)"
         )
-    wanted = float(np.mean(record.f_nd[-max(1, t.size // 10) :]))
+    wanted = float(np.mean(record.f_nd[final_window(t.size)]))
     error = float(metrics.get("force_final_error", 0.0))
     if wanted > 0.0 and error > wanted:
         reasons.append(f"the force ends {error:.4g} N off the wanted {wanted:.4g} N "
@@ -177,9 +179,7 @@ def run_warnings(setup, record, metrics: dict) -> list[str]:
             f"(max commanded torque {metrics['max_torque']:.4g} N·m); the plant received the "
             "limited torque"
         )
-    from adcc.metrics import planned_no_contact
-
-    tail = slice(int(np.floor(0.9 * record.t.size)), None)  # the metrics' last 10 %
+    tail = final_window(record.t.size)
     wanted_here = ~planned_no_contact(record)[tail]  # not over a gap, a force wanted
     if wanted_here.any():
         f_nd = record.f_nd[tail][wanted_here]

@@ -91,21 +91,27 @@ def adaptive_derivative(p, s, obs, ref, ds):
 
 
 @jit
-def _estimate_activity(x, threshold, moving, held):
-    """Rows of x (N, m) that differ from the row before (``moving``, from row 1) and that have
-    a component at or above its threshold (m,) (``held``), or-ed into the (N,) flags: one pass
-    over a strided record (numpy's reductions over it cost about 2 ms per 10 s run)."""
+def _at_threshold(x, threshold, held):
+    """Or into the (N,) flags ``held`` the rows of x (N, m) with a component at or above its
+    threshold (m,): one pass over a strided record (numpy's reductions over the record's view
+    cost about 2 ms per 10 s run)."""
     N, m = x.shape
     for k in range(N):
         for j in range(m):
             if x[k, j] >= threshold[j]:
                 held[k] = True
                 break
-        if k > 0 and not moving[k]:
-            for j in range(m):
-                if x[k, j] != x[k - 1, j]:
-                    moving[k] = True
-                    break
+
+
+@jit
+def _changes(x):
+    """Whether some row of x (N, m) differs from the first (stops at the first change)."""
+    N, m = x.shape
+    for k in range(1, N):
+        for j in range(m):
+            if x[k, j] != x[0, j]:
+                return True
+    return False
 
 
 @jit
@@ -199,11 +205,11 @@ class AdaptiveDecentralizedController(Controller):
         return out
 
     @staticmethod
-    def _on_bound(x: np.ndarray, ub: np.ndarray) -> np.ndarray:
-        """(N, n, 3) True where an estimate sits on a finite, positive projection bound (a
-        bound of 0 switches its component off: not counted)."""
+    def _bound_threshold(ub: np.ndarray) -> np.ndarray:
+        """The value (n, 3) at which an estimate sits on its projection bound: a finite,
+        positive bound to round-off (a bound of 0 switches its component off: inf, never)."""
         live = np.isfinite(ub) & (ub > 0.0)
-        return live & (x >= np.where(live, ub, np.inf) * (1.0 - 1e-9))
+        return np.where(live, ub, np.inf) * (1.0 - 1e-9)
 
     def compute_metrics(self, record) -> dict[str, float]:
         """``<namespace>.adapting_time`` [s]: the time during which the adaptation law of some
@@ -213,47 +219,25 @@ class AdaptiveDecentralizedController(Controller):
         time during which some estimate (β̂ or d̂) sat on its projection bound (``upper_beta``,
         ``upper_d``; finite and positive ones). None for a law that does not adapt
         (adaptation off, pid)."""
-        activity = self._activity(record)
-        if activity is None:
-            return {}
-        _, held, driven = activity
-        t = record.t
-        dt = float(t[-1] - t[0]) / (t.size - 1)
-        ns = self.namespace
-        return {f"{ns}.adapting_time": float(np.count_nonzero(driven) * dt),
-                f"{ns}.at_bound_time": float(np.count_nonzero(held) * dt)}  # fmt: skip
-
-    def _activity(self, record):
-        """(moving, held, driven) (N,) flags of a record (see :meth:`compute_metrics`), or None
-        for a law that does not adapt or a record without the signals. The last record's flags
-        are kept (compute_metrics and compute_notes of one run read the same)."""
-        cached = getattr(self, "_activity_of", None)
-        if cached is not None and cached[0] is record:
-            return cached[1]
-        flags = self._compute_activity(record)
-        self._activity_of = (record, flags)
-        return flags
-
-    def _compute_activity(self, record):
         est = self._estimates(record)
         t = record.t
         z = record.signals.get(f"{self.namespace}.z")
         rho = record.signals.get(f"{self.namespace}.rho")
         if not est or z is None or rho is None or not self._adapts() or t.size < 2:
-            return None
-        moving = np.zeros(t.size, dtype=bool)
+            return {}
         held = np.zeros(t.size, dtype=bool)
         for _, _, x, ub in est:
-            live = np.isfinite(ub) & (ub > 0.0)
-            threshold = (np.where(live, ub, np.inf) * (1.0 - 1e-9)).ravel()  # as _on_bound
-            _estimate_activity(x.reshape(t.size, -1), threshold, moving, held)
+            _at_threshold(x.reshape(t.size, -1), self._bound_threshold(ub).ravel(), held)
         driven = np.zeros(t.size, dtype=bool)
         g = self.gains
         _driven(np.asarray(z, float).reshape(t.size, self.n),
                 np.asarray(rho, float).reshape(t.size, self.n),
                 np.ascontiguousarray(g.gain_limit, dtype=float),
                 np.ascontiguousarray(g.dead_zone, dtype=float), driven)  # fmt: skip
-        return moving, held, driven
+        dt = float(t[-1] - t[0]) / (t.size - 1)
+        ns = self.namespace
+        return {f"{ns}.adapting_time": float(np.count_nonzero(driven) * dt),
+                f"{ns}.at_bound_time": float(np.count_nonzero(held) * dt)}  # fmt: skip
 
     def compute_warnings(self, record, metrics: dict) -> list[str]:
         """Estimates on their projection bounds for more than :data:`BOUND_SHARE` of the
@@ -265,7 +249,7 @@ class AdaptiveDecentralizedController(Controller):
         dt = float(t[-1] - t[0]) / (t.size - 1)
         worst = max(((name, bound, (i, c), float(np.count_nonzero(on[:, i, c]) * dt), ub[i, c])
                      for name, bound, x, ub in self._estimates(record)
-                     for on in [self._on_bound(x, ub)]
+                     for on in [x >= self._bound_threshold(ub)]
                      for i in range(self.n) for c in range(3)), key=lambda w: w[3])  # fmt: skip
         name, bound, (i, c), time, value = worst
         return [f"the adaptive estimates sat on their projection bounds for {held:.3g} s of "
@@ -276,8 +260,9 @@ class AdaptiveDecentralizedController(Controller):
 
     def compute_notes(self, record, metrics: dict) -> list[str]:
         """Estimates that never moved: what a run under a constant load shows."""
-        activity = self._activity(record)
-        if activity is None or activity[0].any():
+        if f"{self.namespace}.adapting_time" not in metrics:  # a law that does not adapt
+            return []
+        if any(_changes(x.reshape(len(x), -1)) for _, _, x, _ in self._estimates(record)):
             return []
         return ["the adaptive estimates did not move in this run: the servos' state stayed "
                 "inside the floored boundary layer, where the adaptation law is zero; they "
