@@ -8,6 +8,7 @@ dotted field name and the bad value, so that the CLI can print it on one line.
 from __future__ import annotations
 
 import copy
+import functools
 import inspect
 import re
 import types
@@ -801,6 +802,44 @@ def _numbers_in(value):
     return value
 
 
+#: How :func:`_checked_values` treats a field (:func:`_field_kind`).
+_MODEL, _MODEL_LIST, _FREE, _LEAF, _PASS = range(5)
+
+
+@functools.cache
+def _field_kind(model, key) -> tuple[int, Any]:
+    """How :func:`_checked_values` treats field ``key`` of ``model`` (its annotation read once
+    per field and process, not per value: a sweep validates thousands of points).
+
+    Returns:
+        (kind, what it needs): (_MODEL, the sub-model), (_MODEL_LIST, the item model),
+        (_FREE, None) for free-form values, (_LEAF, the FieldInfo) for a field that does not
+        take booleans, (_PASS, None) for one that does, or for a key that is not a field.
+    """
+    info = model.model_fields.get(key)
+    if info is None:
+        return (_FREE if model.model_config.get("extra") == "allow" else _PASS), None
+    ann = _strip_optional(info.annotation)
+    if _is_model(ann):
+        return _MODEL, ann
+    if get_origin(ann) is list and _is_model(get_args(ann)[0]):
+        return _MODEL_LIST, get_args(ann)[0]
+    if ann is Any:
+        return _FREE, None
+    return (_PASS, None) if _takes_bool(ann) else (_LEAF, info)
+
+
+def _plain_copy(value):
+    """A deep copy of parsed YAML (mappings, lists, scalars); anything else by copy.deepcopy."""
+    if isinstance(value, dict):
+        return {k: _plain_copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain_copy(v) for v in value]
+    if value is None or isinstance(value, str | int | float):  # immutable (bool is an int)
+        return value
+    return copy.deepcopy(value)
+
+
 def _checked_values(data: dict) -> dict:
     """A copy of ``data`` ready for the schema: booleans where numbers are meant are refused
     (pydantic would read ``true`` as 1), and in the free-form values (a surface's and a
@@ -808,31 +847,32 @@ def _checked_values(data: dict) -> dict:
     that number, as the schema's own number fields read it. Unknown keys are left to the
     schema (its error says so).
     """
-    data = copy.deepcopy(data)
+    try:
+        data = _plain_copy(data)
+    except RecursionError:  # a mapping that contains itself (from Python; YAML refuses it)
+        data = copy.deepcopy(data)
     stack: list = [(data, (), Scenario)]
     while stack:
         value, path, model = stack.pop()
         if not isinstance(value, dict):
             continue
         for key, item in value.items():
-            where = (*path, key)
-            info = model.model_fields.get(key) if isinstance(key, str) else None
-            if info is None:
-                if model.model_config.get("extra") == "allow":
-                    _check_free(where, item, "numbers")
-                    value[key] = _numbers_in(item)
+            kind, what = _field_kind(model, key)
+            if kind == _PASS:
                 continue
-            ann = _strip_optional(info.annotation)
-            if _is_model(ann):
-                stack.append((item, where, ann))
-            elif get_origin(ann) is list and _is_model(get_args(ann)[0]):
+            where = (*path, key)
+            if kind == _MODEL:
+                stack.append((item, where, what))
+            elif kind == _MODEL_LIST:
                 if isinstance(item, list):
-                    stack.extend((x, (*where, k), get_args(ann)[0]) for k, x in enumerate(item))
-            elif ann is Any:
-                _check_free(where, item, _FREE_GAINS)
+                    stack.extend((x, (*where, k), what) for k, x in enumerate(item))
+            elif kind == _FREE:
+                # free-form: an unknown key of a model that allows extras (numbers), or Any
+                expected = _FREE_GAINS if key in model.model_fields else "numbers"
+                _check_free(where, item, expected)
                 value[key] = _numbers_in(item)
-            elif not _takes_bool(ann):
-                _check_leaf(where, item, info)
+            else:
+                _check_leaf(where, item, what)
     return data
 
 
