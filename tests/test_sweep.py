@@ -781,6 +781,50 @@ def test_a_worker_killed_while_it_holds_a_run_is_replaced_and_the_run_retried(tm
     assert all(p.pid not in killed for p in multiprocessing.active_children())
 
 
+def test_a_pool_started_ahead_runs_the_sweep_and_ends_with_its_owner(tmp_path):
+    """``adcc sweep`` starts its workers before it validates the points (LocalPool): those
+    same processes, warmed up on the base scenario, run the sweep (no new worker is started),
+    give the rows of runs in this process, and live until the pool is closed."""
+    import multiprocessing
+
+    from adcc.sweep.execute import LocalPool, run_local
+
+    path = make_sweep(tmp_path, {"base": "base.yaml",
+                                 "grid": {"surface.stiffness": [3.0e3, 1.0e4, 3.0e4]}})  # fmt: skip
+    spec = load_sweep(path)
+    tasks = [task_of(r) for r in expand(spec)]
+    with LocalPool(2, warm=spec.base) as pool:
+        pids = {w.proc.pid for w in pool.workers}
+        rows = list(run_local(tasks, workers=5, pool=pool))
+        assert {p.pid for p in multiprocessing.active_children()} == pids
+        assert all(w.proc.is_alive() for w in pool.workers)  # the owner closes the pool
+        assert sum(w.finished for w in pool.workers) == len(tasks)
+    assert not any(w.proc.is_alive() for w in pool.workers)
+    alone = {t["point_id"]: run_task(t) for t in tasks}
+    assert sorted(r["point_id"] for r in rows) == sorted(alone)
+    for r in rows:
+        assert r["status"] == "ok"
+        timeless = {k: v for k, v in r["metrics"].items() if k not in TIMING_COLUMNS}
+        want = alone[r["point_id"]]["metrics"]
+        assert timeless == {k: v for k, v in want.items() if k not in TIMING_COLUMNS}
+
+
+def test_a_bad_point_ends_the_workers_started_ahead_at_once(tmp_path):
+    """A point that fails validation: exit 2 at once; the workers that the sweep had started
+    (still warming up) are ended, none is left behind, nothing is written."""
+    import multiprocessing
+
+    path = make_sweep(tmp_path, {"base": "base.yaml",
+                                 "grid": {"surface.stiffness": [1e4, -5.0]}})  # fmt: skip
+    out = tmp_path / "out"
+    t0 = time.perf_counter()
+    rc, stdout, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "2"])
+    assert rc == 2 and stderr.startswith("adcc: error: surface.stiffness: got ")
+    assert time.perf_counter() - t0 < 5.0
+    assert multiprocessing.active_children() == []
+    assert not out.exists() and stdout == ""
+
+
 def test_sweep_on_a_remote_scheduler_by_its_address(main_sweep, tmp_path):
     """``--scheduler tcp://…``: the runs go to a running Dask scheduler (here one started in
     this process) and the table equals the local pool's."""

@@ -363,18 +363,31 @@ def _parse_workers(text: str | None) -> int | None:
 
 
 def _cmd_sweep(args) -> int:
-    import contextlib
-
     from adcc._jit import cache_is_cold
     from adcc.exceptions import ConfigError
-    from adcc.sweep import check_builds, expand, load_sweep, run_sweep
-    from adcc.sweep.execute import SweepProgress, dask_client, default_workers
+    from adcc.sweep import load_sweep
+    from adcc.sweep.execute import LocalPool, default_workers
 
     workers = _parse_workers(args.workers)
     if workers is not None and args.scheduler not in (None, "local"):
         raise ConfigError("--workers", args.workers, "no --workers with a scheduler's address",
                           hint="the cluster has its own workers")  # fmt: skip
     spec = load_sweep(args.sweep)
+    if args.scheduler is None:  # the workers start Python while the points are validated
+        warm = None if cache_is_cold() else spec.base
+        with LocalPool(workers or default_workers(), warm=warm) as pool:
+            return _sweep(args, spec, workers, pool)
+    return _sweep(args, spec, workers, None)
+
+
+def _sweep(args, spec, workers: int | None, pool) -> int:
+    """``adcc sweep`` once the sweep file is read: validate, run, summarize."""
+    import contextlib
+
+    from adcc._jit import cache_is_cold
+    from adcc.sweep import check_builds, expand, run_sweep
+    from adcc.sweep.execute import SweepProgress, dask_client, default_workers
+
     runs = expand(spec)  # every point validated before anything runs
     check_builds(runs)  # and the first one of each controller built
     out = Path(args.out) if args.out else Path("runs") / spec.name
@@ -401,7 +414,7 @@ def _cmd_sweep(args) -> int:
         with ctx as client:
             result = run_sweep(spec, out, workers=workers, client=client,
                                keep_series=args.keep_timeseries, plots=not args.no_plots,
-                               progress=progress, runs=runs,
+                               progress=progress, runs=runs, pool=pool,
                                announce=None if args.quiet else lambda line: sys.stderr.write(
                                    f"adcc sweep {spec.name}: {line}\n"))  # fmt: skip
     except KeyboardInterrupt:

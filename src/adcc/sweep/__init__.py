@@ -57,6 +57,7 @@ def run_sweep(
     progress=None,
     runs: list[SweepRun] | None = None,
     announce=None,
+    pool=None,
 ) -> SweepResult:
     """Run a sweep (what the folder's journal does not hold yet) and write its summaries.
 
@@ -72,6 +73,8 @@ def run_sweep(
         runs: The expanded runs (default: :func:`expand` of the spec).
         announce: Called with a line before a long step that reports no progress of its own
             (the summaries and figures: several seconds for a few dozen runs).
+        pool: Local workers started ahead (:class:`~adcc.sweep.execute.LocalPool`), used
+            instead of new ones (without ``client``); the caller closes it.
 
     Raises:
         ConfigError: a bad sweep file or point (before anything is run or written).
@@ -82,7 +85,8 @@ def run_sweep(
     spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
     runs = expand(spec) if runs is None else runs
     table, ran = execute(runs, Path(out), spec.fields, bool(spec.draws), workers=workers,
-                         client=client, keep_series=keep_series, progress=progress)  # fmt: skip
+                         client=client, keep_series=keep_series, progress=progress,
+                         pool=pool)  # fmt: skip
     if announce is not None:
         announce("writing the summaries" + (" and figures" if plots else ""))
     written = write_summary(table, spec, out, plots=plots)

@@ -157,10 +157,39 @@ def run_task(task: dict) -> dict:
 # ------------------------------------------------------------------------------ local pool
 
 
-def _worker_main(conn) -> None:
-    """A local worker: run the tasks that come through ``conn`` until it closes."""
+def warm_up(scenario: dict | None) -> None:
+    """Load what runs of ``scenario`` use (adcc's modules, and the compiled laws from the disk
+    cache: its setup's build, planning included, and the sampled loop's laws), so that a
+    worker started before the sweep's points are validated is ready when its first run comes.
+    Nothing is run; any failure is ignored (the runs report their own).
+    """
+    import importlib
+
+    for module in ("adcc.compare", "adcc.run"):  # what run_task imports
+        importlib.import_module(module)
+
+    if scenario is None:
+        return
+    from adcc.scenario import build_setup, parse_scenario
+    from adcc.sim.loop import compiled_loop
+    from adcc.sim.sampled import sampled_laws
+
+    try:
+        scn = parse_scenario(scenario)
+        setup = build_setup(scn)
+        if scn.simulation.mode == "sampled":
+            compiled_loop()
+            sampled_laws(setup.engine, setup.controller, setup.reference, setup.sensors)
+    except Exception:  # a warm-up only: the runs say what is wrong
+        pass
+
+
+def _worker_main(conn, warm: dict | None = None) -> None:
+    """A local worker: warm up on ``warm`` (:func:`warm_up`), then run the tasks that come
+    through ``conn`` until it closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C does
     tune_allocator()
+    warm_up(warm)
     while True:
         try:
             task = conn.recv()
@@ -176,9 +205,9 @@ def _worker_main(conn) -> None:
 
 
 class _Worker:
-    def __init__(self, ctx):
+    def __init__(self, ctx, warm: dict | None = None):
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child, warm), daemon=True)
         self.proc.start()
         child.close()
         self.task: dict | None = None
@@ -197,6 +226,54 @@ class _Worker:
             self.proc.join(timeout=5)
         self.conn.close()
 
+    def kill(self) -> None:
+        """End the process at once (it holds no run: nothing is lost)."""
+        self.proc.terminate()
+        self.proc.join(timeout=5)
+        self.conn.close()
+
+
+class LocalPool:
+    """The local pool's worker processes, started ahead of the runs.
+
+    ``adcc sweep`` starts them before it validates the sweep's points, so that the workers
+    start Python, import adcc and load the compiled laws (:func:`warm_up` on the base
+    scenario, when the disk cache holds them) while the parent validates: about a second
+    less before the first run ends. :func:`run_local` uses them (and replaces those that die);
+    :meth:`close` ends them: gracefully after the runs, at once when the sweep stops before
+    any run (a bad point).
+
+    Args:
+        workers: Number of processes (>= 1).
+        warm: A scenario mapping to warm up on, or None (imports only; e.g. with an empty
+            cache, where two workers would compile the same laws at once).
+    """
+
+    def __init__(self, workers: int, warm: dict | None = None):
+        import multiprocessing
+
+        self.ctx = multiprocessing.get_context("spawn")
+        with _worker_env():
+            self.workers = [_Worker(self.ctx, warm) for _ in range(max(1, int(workers)))]
+        self.closed = False
+
+    def close(self, now: bool = False) -> None:
+        """End the workers (``now``: without waiting for their warm-up)."""
+        if self.closed:
+            return
+        self.closed = True
+        for w in self.workers:
+            if now:
+                w.kill()
+            else:
+                w.stop()
+
+    def __enter__(self) -> LocalPool:
+        return self
+
+    def __exit__(self, kind, err, tb) -> None:
+        self.close(now=kind is not None)
+
 
 @contextlib.contextmanager
 def _worker_env():
@@ -212,37 +289,40 @@ def _worker_env():
                 os.environ[k] = v
 
 
-def run_local(tasks: list[dict], workers: int, warm_first: bool = False) -> Iterator[dict]:
+def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
+              pool: LocalPool | None = None) -> Iterator[dict]:  # fmt: skip
     """Run tasks on a pool of ``workers`` local processes; yields rows as runs finish.
 
     Args:
         tasks: From :func:`task_of`.
-        workers: Number of processes (at most one per task).
+        workers: Number of processes (at most one per task); ignored with ``pool``.
         warm_first: Run the first task alone (an empty compile cache: one worker compiles).
+        pool: Workers started ahead (:class:`LocalPool`), used instead of new ones; the
+            caller closes it.
     """
-    import multiprocessing
     from multiprocessing.connection import wait
 
     if not tasks:
         return
-    ctx = multiprocessing.get_context("spawn")
+    own = pool is None
+    if own:
+        pool = LocalPool(min(workers, len(tasks)))
+    ctx = pool.ctx
     queue = deque(tasks)
-    pool: list[_Worker] = []
-    with _worker_env():
-        pool = [_Worker(ctx) for _ in range(max(1, min(workers, len(tasks))))]
+    ws = pool.workers  # replaced in place when one dies
     try:
         hold = warm_first
         finished = 0  # runs finished by any worker
         tries: dict[str, int] = {}  # workers that died holding a run, by point id
 
         def feed():
-            for w in pool:
-                if w.task is None and queue and not (hold and any(x.task for x in pool)):
+            for w in ws:
+                if w.task is None and queue and not (hold and any(x.task for x in ws)):
                     w.give(queue.popleft())
 
         feed()
-        while any(w.task is not None for w in pool):
-            busy = [w for w in pool if w.task is not None]
+        while any(w.task is not None for w in ws):
+            busy = [w for w in ws if w.task is not None]
             ready = wait([w.conn for w in busy] + [w.proc.sentinel for w in busy])
             for w in busy:
                 if w.conn in ready or w.proc.sentinel in ready:
@@ -255,7 +335,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False) -> Iter
                         task, code = w.task, w.proc.exitcode
                         w.conn.close()
                         with _worker_env():
-                            pool[pool.index(w)] = _Worker(ctx)
+                            ws[ws.index(w)] = _Worker(ctx)
                         tries[task["point_id"]] = tries.get(task["point_id"], 0) + 1
                         if not finished:  # no worker has finished a run: they cannot start?
                             if sum(tries.values()) >= START_FAILURES:
@@ -280,10 +360,12 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False) -> Iter
                     yield row
             feed()
     finally:
-        for w in pool:
+        for w in ws:
             if w.task is not None:  # interrupted: do not wait for its run
                 w.proc.terminate()
-            w.stop()
+                w.task = None
+        if own:
+            pool.close()
 
 
 # ------------------------------------------------------------------------------ Dask
@@ -459,6 +541,7 @@ def execute(
     client=None,
     keep_series: bool = False,
     progress: Callable[[int, int], SweepProgress] | None = None,
+    pool: LocalPool | None = None,
 ):
     """Run what the journal in ``out`` does not hold yet, journal each run, write the table.
 
@@ -471,6 +554,8 @@ def execute(
         client: A ``distributed.Client``: the runs go to its cluster instead.
         keep_series: Keep each run's time series (``series/<point_id>.npz``).
         progress: Called with (runs done before, total) to make the progress reporter.
+        pool: Local workers started ahead (:class:`LocalPool`), used instead of new ones
+            (without ``client``); the caller closes it.
 
     Returns:
         (the results table, the number of runs that were run now).
@@ -492,7 +577,7 @@ def execute(
     reporter = progress(len(rows), len(runs)) if progress else None
     warm = bool(todo) and cache_is_cold()
     stream = run_dask(todo, client, warm) if client is not None else \
-        run_local(todo, workers or default_workers(), warm)  # fmt: skip
+        run_local(todo, workers or default_workers(), warm, pool=pool)  # fmt: skip
     last_table = time.perf_counter()
     try:
         for row in stream:
