@@ -277,3 +277,54 @@ def test_joint_rates_are_the_least_squares_minimum_norm_solution(name):
         got = ik.compute_velocity(q, tw)
         np.testing.assert_allclose(got, want, rtol=1e-8, atol=1e-9 * np.abs(want).max())
     assert np.linalg.svd(J, compute_uv=False)[-1] < 1e-3  # the last one is singular
+
+
+def test_the_default_planning_rate_is_as_exact_as_the_ik_at_every_control_instant(planned):
+    """The mode's default planning rate (100 Hz sampled, 200 Hz continuous: PLANNING_RATES)
+    loses nothing to interpolation: the cubic Hermite spline through its samples gives, at every
+    control instant, the q_d and q̇_d of the IK solved at that instant (a plan at the control
+    rate), to the IK's own tolerance (task error < 1e-11; redundant arms: last step < 1e-8 rad
+    and null-space rates from central differences, O(dt²))."""
+    from adcc.scenario import PLANNING_RATES
+
+    scn, setup, _ = planned
+    sim = scn.simulation
+    assert sim.planning_rate == PLANNING_RATES[sim.mode]
+    fine = KnownStiffnessPlanner(setup.robot, setup.contact, setup.force, setup.path,
+                                 rate=sim.control_rate)  # fmt: skip
+    fine = fine.compute_reference(setup.duration)
+    coarse = setup.reference.trajectory
+    t = np.arange(round(setup.duration * sim.control_rate)) / sim.control_rate
+    q_f, v_f = fine.resample(t)
+    q_c, v_c = coarse.resample(t)
+    redundant = setup.robot.nq > 6
+    assert np.abs(q_c - q_f).max() < (5e-8 if redundant else 1e-10)
+    assert np.abs(v_c - v_f).max() < (2e-5 if redundant else 2e-8)
+
+
+@pytest.mark.parametrize(
+    ("duration", "rate", "refused"),
+    [(0.01, 100.0, False), (0.004, 250.0, True), (0.002, 500.0, True)],
+)
+def test_the_ik_jump_check_is_a_joint_speed_whatever_the_planning_rate(duration, rate, refused):
+    """A step of the IK solution between two samples is a branch change when the joint would
+    have to move faster than MAX_PLAN_JOINT_SPEED (40 rad/s): planar2's 10 cm line in one
+    sample moves its joints by 0.25 rad, motion over 10 ms (25 rad/s), a branch change over
+    4 ms (63 rad/s), whatever the rate the plan is made at."""
+    import yaml
+
+    from adcc.planning.known_stiffness import MAX_PLAN_JOINT_SPEED
+    from adcc.scenario import parse_scenario
+
+    data = yaml.safe_load((SCENARIO_DIR / "planar2-line-known-stiffness.yaml").read_text())
+    data["task"]["duration"] = duration
+    data.setdefault("simulation", {})["planning_rate"] = rate
+    scn = parse_scenario(data)
+    if not refused:
+        q_d = build_setup(scn).reference.trajectory.q_d
+        step = np.abs(np.diff(q_d, axis=0)).max()
+        assert 0.2 < step < MAX_PLAN_JOINT_SPEED / rate  # beyond the old fixed 0.2 rad
+        return
+    with pytest.raises(PlanningError) as err:
+        build_setup(scn)
+    assert "jumped by 0.25" in str(err.value) and "faster than 40 rad/s" in str(err.value)

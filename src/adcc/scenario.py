@@ -19,7 +19,15 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from adcc.contact import ContactModel
 from adcc.controllers import (
@@ -504,8 +512,19 @@ class PlantSpec(_Strict):
     friction: FrictionSpec = FrictionSpec()
 
 
+#: The default ``simulation.planning_rate`` [Hz] by mode. The plan's cubic Hermite spline
+#: through (q_d, q̇_d) at 100 Hz is as exact as the IK itself at 1 kHz sampled control (q_d
+#: within 3e-11 rad and q̇_d within 6e-9 rad/s of the IK at every control instant on the
+#: shipped scenarios; docs/derivation.md §9); continuous mode, whose solver resolves the spline's
+#: knots, keeps 200 Hz (at 100 Hz its torque moves by up to 0.04 N·m where the path ends).
+PLANNING_RATES = {"sampled": 100.0, "continuous": 200.0}
+
+
 class SimulationSpec(_Strict):
-    """``simulation``: mode, rates [Hz], steps [s], integrator and solver options."""
+    """``simulation``: mode, rates [Hz], steps [s], integrator and solver options.
+
+    ``planning_rate`` left out (or null) is the mode's :data:`PLANNING_RATES` entry.
+    """
 
     mode: Literal["sampled", "continuous"] = "sampled"
     control_rate: float = Field(1000.0, gt=0.0)
@@ -513,10 +532,20 @@ class SimulationSpec(_Strict):
     integrator: Literal["rk4", "euler"] = "rk4"
     backend: str = "auto"
     engine: str = "pinocchio"
-    planning_rate: float = Field(200.0, gt=0.0)
+    planning_rate: float = Field(PLANNING_RATES["sampled"], gt=0.0)
     solver: Literal["Radau", "BDF", "LSODA"] = "Radau"
     rtol: float = Field(1e-7, gt=0.0)
     atol: float = Field(1e-9, gt=0.0)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _mode_planning_rate(cls, data):
+        """The mode's default planning rate where none is given."""
+        if isinstance(data, dict) and data.get("planning_rate") is None:
+            mode = data.get("mode", "sampled")
+            if isinstance(mode, str) and mode in PLANNING_RATES:  # (else: the schema says)
+                data = {**data, "planning_rate": PLANNING_RATES[mode]}
+        return data
 
 
 class Scenario(_Strict):
@@ -1208,7 +1237,7 @@ def _check_sizes(scn: Scenario, data: dict | None = None) -> None:
     plan_rate = sim.planning_rate
     if scn.controller.stiffness == "known" and total * plan_rate > MAX_SAMPLES:
         why = f"the plan holds at most {MAX_SAMPLES} postures"
-        if plan_rate / 200.0 > total / 10.0:
+        if plan_rate / PLANNING_RATES[sim.mode] > total / 10.0:
             raise refuse(
                 "simulation.planning_rate",
                 plan_rate,

@@ -24,6 +24,11 @@ from adcc.robots import Robot
 from adcc.surfaces.stiffness import stiffness_at, without_regions
 from adcc.tasks import ForceProfile, Path
 
+#: The fastest a joint may move between two planning samples [rad/s]: a larger step of the IK
+#: solution is a branch change (near a singularity), not motion (0.2 rad per sample at 200 Hz;
+#: no arm of the registry is rated above 3.2 rad/s).
+MAX_PLAN_JOINT_SPEED = 40.0
+
 #: Why :func:`plan_samples` stopped (``info[0]``).
 PLAN_OK, PLAN_UNREACHABLE, PLAN_SINGULAR, PLAN_LIMITS, PLAN_JUMP, PLAN_AXIS = range(6)
 
@@ -90,7 +95,7 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
             jump = 0.0
             for j in range(n):
                 jump = max(jump, abs(q[j] - q_out[k - 1, j]))
-            if jump > 0.2:
+            if jump > MAX_PLAN_JOINT_SPEED * dt:
                 info[0], info[6] = PLAN_JUMP, jump
                 return PLAN_JUMP
         for j in range(n):
@@ -270,5 +275,6 @@ class KnownStiffnessPlanner:
                     f"{r.upper[j]:.4f}]")  # fmt: skip
         return (
             f"t = {t:.4f} s: the inverse kinematics jumped by {info[6]:.3f} rad between "
-            f"samples at target {target} m (a branch change near a singularity)"
+            f"samples {1.0 / self.rate:g} s apart (faster than {MAX_PLAN_JOINT_SPEED:g} rad/s) "
+            f"at target {target} m (a branch change near a singularity)"
         )
