@@ -52,6 +52,9 @@ def test_estimates_on_their_bounds_are_measured_and_warned_of():
     assert capped.metrics["adaptive.at_bound_time"] == pytest.approx(on.sum() * dt)
     [warning] = [w for w in capped.warnings if "projection bounds" in w]
     assert "upper_beta = 5" in warning and "controller.gains.upper_beta" in warning
+    # the joint is named as the arm names it: the one whose estimate sat longest
+    i = int(np.argmax((beta >= 5.0 * (1.0 - 1e-9)).reshape(t.size, -1).sum(0))) // 3
+    assert f"(joint {capped.setup.robot.joint_names[i]}'s beta_hat[" in warning
     assert describe_run(capped)["warnings"] == list(capped.warnings)
     free = result_of(short_scenario(PLANAR2, {"plant.disturbance.constant": 25.0}, 1.0))
     assert free.metrics["adaptive.at_bound_time"] == 0.0

@@ -465,6 +465,8 @@ def test_summary_statistics_agree_with_numpy_on_the_table(main_sweep):
     md = (out / "summary.md").read_text()
     assert "| adaptive_decentralized | 4 | 4 |" in md
     assert "`robot.payload` ~ uniform [0, 1]" in md
+    # the time adapting has no bad end: its large values are said to be just that
+    assert "(`adaptive.adapting_time`), which is neither good nor bad, the large values" in md
 
 
 def test_the_bad_end_of_signed_and_higher_is_better_metrics():
@@ -875,3 +877,10 @@ def test_the_figures_leave_out_timing_and_name_constant_metrics():
     drawn, flat = _plotted(table, table[table["status"] == "ok"])
     assert drawn == ["force_rms_error"]
     assert flat == ["saturation_time = 0"]
+    # a controller's own metric, NaN for the other controller's runs: said where it is defined
+    table["controller"] = ["x", "y", "x"]
+    table.insert(list(table.columns).index("build_time"), "adaptive.at_bound_time",
+                 [0.0, np.nan, 0.0])  # a metric column: before build_time  # fmt: skip
+    _, flat = _plotted(table, table[table["status"] == "ok"])
+    assert flat == ["saturation_time = 0",
+                    "adaptive.at_bound_time = 0 (in the 1 of 2 ok runs that have it)"]  # fmt: skip

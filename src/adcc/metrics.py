@@ -74,11 +74,12 @@ NO_FORCE_SHARE = 0.05
 
 
 def transition_info(setup) -> dict:
-    """What the metrics need of a setup: the drives' ratings, chart periods and the surface's
-    holes.
+    """What the metrics and the warnings need of a setup: the drives' ratings, the joints'
+    names, chart periods and the surface's holes.
 
     Returns:
-        ``{"rated_torque": [per joint, N·m], "chart_period": [per x_c column, m],
+        ``{"rated_torque": [per joint, N·m], "joint_names": [...],
+        "chart_period": [per x_c column, m],
         "surface_regions": {"gaps": [...],
         "extent": [...] | None}, "coordinate_index": [...]}`` (plain lists, for
         ``RunRecord.info``).
@@ -88,6 +89,7 @@ def transition_info(setup) -> dict:
     regions = getattr(setup.contact, "regions", None)
     return {
         "rated_torque": [float(x) for x in np.atleast_1d(setup.robot.rated_torque)],
+        "joint_names": [str(x) for x in setup.robot.joint_names],
         "chart_period": [float(period[i]) for i in ci],
         "coordinate_index": ci,
         "surface_regions": None if regions is None else {

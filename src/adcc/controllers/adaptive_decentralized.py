@@ -252,8 +252,10 @@ class AdaptiveDecentralizedController(Controller):
                      for on in [x >= self._bound_threshold(ub)]
                      for i in range(self.n) for c in range(3)), key=lambda w: w[3])  # fmt: skip
         name, bound, (i, c), time, value = worst
+        names = record.info.get("joint_names") or []  # the run's (a controller has none)
+        joint = names[i] if i < len(names) else str(i + 1)
         return [f"the adaptive estimates sat on their projection bounds for {held:.3g} s of "
-                f"{t[-1] - t[0]:.3g} s (joint {i + 1}'s {name}[{c}] for {time:.3g} s at "
+                f"{t[-1] - t[0]:.3g} s (joint {joint}'s {name}[{c}] for {time:.3g} s at "
                 f"{bound} = {value:.4g}): the compensation is capped there, not adapted "
                 f"(raise controller.gains.{bound}, or the load is more than the bounds "
                 "allow)"]  # fmt: skip

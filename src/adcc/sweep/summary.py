@@ -113,6 +113,7 @@ def write_markdown(table, summary, spec, path: Path, failures: int = 10) -> None
     from adcc.compare import unit_of
 
     metrics = metric_names(table)
+    neutral = [m for m in metrics if m.endswith(".adapting_time")]
     ctrls = list(summary["controller"])
     statuses = [c for c in summary.columns[2:] if not any(c.startswith(f"{m}_") for m in metrics)]
     lines = [f"# Sweep {spec.name}", "",
@@ -133,12 +134,15 @@ def write_markdown(table, summary, spec, path: Path, failures: int = 10) -> None
     for _, row in summary.iterrows():
         cells = [str(int(row["runs"])), *[str(int(row[s])) for s in statuses]]
         lines.append(f"| {row['controller']} | " + " | ".join(cells) + " |")
+    ends = ("The 95th percentile and the worst value are taken towards the bad end: the large "
+            "values, the small ones for `realtime_factor`, the large magnitudes for the signed "
+            "`force_final_bias` (its worst value keeps its sign)")  # fmt: skip
+    if neutral:  # no bad end: the large values, said as such
+        ends += ("; for the time an adaptation law was driven (`" + "`, `".join(neutral)
+                 + "`), which is neither good nor bad, the large values")  # fmt: skip
     lines += ["", "## Metrics over the ok runs: median / 95th percentile / worst", "",
-              "The 95th percentile and the worst value are taken towards the bad end: the large "
-              "values, the small ones for `realtime_factor`, the large magnitudes for the signed "
-              "`force_final_bias` (its worst value keeps its sign). Runs that did not "
-              "end ok (the counts above) are left out: a controller with many of them is worse "
-              "than its numbers here.", "",
+              ends + ". Runs that did not end ok (the counts above) are left out: a controller "
+              "with many of them is worse than its numbers here.", "",
               "| metric | " + " | ".join(ctrls) + " |", "|---|" + "---|" * len(ctrls)]  # fmt: skip
     for m in metrics:
         unit = unit_of(m)
@@ -187,9 +191,12 @@ def _plotted(table, ok) -> tuple[list[str], list[str]]:
         if m in TIMING_COLUMNS:
             continue
         y = ok[m].to_numpy(dtype=float)
-        y = y[np.isfinite(y)]
+        defined = np.isfinite(y)
+        y = y[defined]
         if y.size and np.all(y == y[0]):
-            flat.append(f"{m} = {y[0]:.4g}")
+            where = "" if defined.all() else f" (in the {y.size} of {defined.size} ok runs " \
+                "that have it)"  # fmt: skip
+            flat.append(f"{m} = {y[0]:.4g}{where}")
         else:
             drawn.append(m)
     return drawn, flat
