@@ -26,6 +26,9 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 ROUGH = np.array([1.1, 2.7, 0.9, 0.25, 0.25, 0.02])
 RATED = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])
 T = 1.0e-3
+#: A task length [s] for tests that only build a setup (its gains): short, and resolved by
+#: the default plan (at least three samples of its 10 cm line).
+BUILD_ONLY = 0.02
 ENCODERS = {"noise_std": 1.0e-4, "velocity": "differenced"}  # a coarse encoder [rad]
 
 
@@ -118,10 +121,10 @@ def test_the_bumpless_start_leaves_the_dead_zone_as_headroom():
 def test_scenario_sizes_the_dead_zone_from_each_joints_encoder():
     """``dead_zone: auto`` (the default): 0 with ideal encoders, noise_dead_zone of the
     encoder spec otherwise; a number overrides; the pure law has none."""
-    quiet = build_setup(_scenario("planar2-line-known-stiffness", 0.01)).controller.gains
+    quiet = build_setup(_scenario("planar2-line-known-stiffness", BUILD_ONLY)).controller.gains
     assert (quiet.dead_zone == 0.0).all()
     enc = {"noise_std": [1e-4, 2e-4], "velocity": "differenced", "velocity_cutoff_hz": 100.0}
-    noisy = build_setup(_scenario("planar2-line-known-stiffness", 0.01,
+    noisy = build_setup(_scenario("planar2-line-known-stiffness", BUILD_ONLY,
                                   sensors={"encoders": enc})).controller.gains  # fmt: skip
     want = noise_dead_zone(noisy.gamma, T, np.array([1e-4, 2e-4]), 0.0, "differenced", 100.0)
     np.testing.assert_allclose(noisy.dead_zone, want)
@@ -129,7 +132,7 @@ def test_scenario_sizes_the_dead_zone_from_each_joints_encoder():
     auto = build_setup(
         _scenario(
             "planar2-line-known-stiffness",
-            0.01,
+            BUILD_ONLY,
             sensors={"encoders": enc},
             controller={"gains": {"dead_zone": "auto"}},
         )
@@ -138,7 +141,7 @@ def test_scenario_sizes_the_dead_zone_from_each_joints_encoder():
     fixed = build_setup(
         _scenario(
             "planar2-line-known-stiffness",
-            0.01,
+            BUILD_ONLY,
             sensors={"encoders": enc},
             controller={"gains": {"dead_zone": 0.0}},
         )
@@ -239,7 +242,7 @@ def test_the_dead_zone_and_the_start_follow_the_gains_the_user_sets():
     setup = build_setup(
         _scenario(
             "planar2-line-known-stiffness",
-            0.01,
+            BUILD_ONLY,
             sensors={"encoders": enc},
             controller={"gains": {"gamma": gamma, "gain_limit": 1000.0}},
         )

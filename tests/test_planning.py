@@ -302,29 +302,32 @@ def test_the_default_planning_rate_is_as_exact_as_the_ik_at_every_control_instan
     assert np.abs(v_c - v_f).max() < (2e-5 if redundant else 2e-8)
 
 
-@pytest.mark.parametrize(
-    ("duration", "rate", "refused"),
-    [(0.01, 100.0, False), (0.004, 250.0, True), (0.002, 500.0, True)],
-)
-def test_the_ik_jump_check_is_a_joint_speed_whatever_the_planning_rate(duration, rate, refused):
-    """A step of the IK solution between two samples is a branch change when the joint would
-    have to move faster than MAX_PLAN_JOINT_SPEED (40 rad/s): planar2's 10 cm line in one
-    sample moves its joints by 0.25 rad, motion over 10 ms (25 rad/s), a branch change over
-    4 ms (63 rad/s), whatever the rate the plan is made at."""
+@pytest.mark.parametrize("rate", [100.0, 250.0, 500.0, 1000.0])
+def test_the_ik_jump_check_measures_the_paths_continuation(rate):
+    """The jump check measures how far each IK solution leaves the path's own continuation
+    q_d,k−1 + q̇_d,k−1 Δt, not the step itself: planar2's 10 cm line in 10 ms (joints at up to
+    25 rad/s, 0.25 rad in all, more than the 0.2 rad allowed) plans once the rate resolves it,
+    with the continuation's error within ½ max|q̈_d| Δt²; planned in one sample (100 Hz: both
+    end rates are 0) it is refused, and the message says to raise the rate."""
     import yaml
 
-    from adcc.planning.known_stiffness import MAX_PLAN_JOINT_SPEED
+    from adcc.planning.known_stiffness import MAX_PLAN_JUMP
     from adcc.scenario import parse_scenario
 
     data = yaml.safe_load((SCENARIO_DIR / "planar2-line-known-stiffness.yaml").read_text())
-    data["task"]["duration"] = duration
+    data["task"]["duration"] = 0.01
     data.setdefault("simulation", {})["planning_rate"] = rate
     scn = parse_scenario(data)
-    if not refused:
-        q_d = build_setup(scn).reference.trajectory.q_d
-        step = np.abs(np.diff(q_d, axis=0)).max()
-        assert 0.2 < step < MAX_PLAN_JOINT_SPEED / rate  # beyond the old fixed 0.2 rad
+    if rate == 100.0:
+        with pytest.raises(PlanningError) as err:
+            build_setup(scn)
+        assert "jumped by 0.25" in str(err.value) and "continuation" in str(err.value)
+        assert "higher simulation.planning_rate" in str(err.value)
         return
-    with pytest.raises(PlanningError) as err:
-        build_setup(scn)
-    assert "jumped by 0.25" in str(err.value) and "faster than 40 rad/s" in str(err.value)
+    tr = build_setup(scn).reference.trajectory
+    dt = 1.0 / rate
+    assert np.abs(tr.q_d[-1] - tr.q_d[0]).max() > MAX_PLAN_JUMP  # the premise: a large move
+    miss = np.abs(tr.q_d[1:] - (tr.q_d[:-1] + tr.v_d[:-1] * dt)).max()
+    qdd = np.abs(np.diff(tr.v_d, axis=0)).max() / dt  # the largest mean q̈_d over a sample
+    assert miss <= 0.75 * qdd * dt * dt + 1e-12
+    assert miss < MAX_PLAN_JUMP

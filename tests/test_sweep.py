@@ -785,8 +785,9 @@ def test_a_worker_killed_while_it_holds_a_run_is_replaced_and_the_run_retried(tm
 
 def test_a_pool_started_ahead_runs_the_sweep_and_ends_with_its_owner(tmp_path):
     """``adcc sweep`` starts its workers before it validates the points (LocalPool): those
-    same processes, warmed up on the base scenario, run the sweep (no new worker is started),
-    give the rows of runs in this process, and live until the pool is closed."""
+    same processes run the sweep (no new worker is started), give the rows of runs in this
+    process, live until the pool is closed, and then end gracefully (exit code 0). A Ctrl-C
+    while they start up is not theirs: they ignore SIGINT from their first instruction."""
     import multiprocessing
 
     from adcc.sweep.execute import LocalPool, run_local
@@ -794,14 +795,19 @@ def test_a_pool_started_ahead_runs_the_sweep_and_ends_with_its_owner(tmp_path):
     path = make_sweep(tmp_path, {"base": "base.yaml",
                                  "grid": {"surface.stiffness": [3.0e3, 1.0e4, 3.0e4]}})  # fmt: skip
     spec = load_sweep(path)
+    assert spec.size == 3
     tasks = [task_of(r) for r in expand(spec)]
-    with LocalPool(2, warm=spec.base) as pool:
+    with LocalPool(2) as pool:
+        for w in pool.workers:  # still starting Python: SIGINT is ignored
+            os.kill(w.proc.pid, signal.SIGINT)
         pids = {w.proc.pid for w in pool.workers}
         rows = list(run_local(tasks, workers=5, pool=pool))
         assert {p.pid for p in multiprocessing.active_children()} == pids
         assert all(w.proc.is_alive() for w in pool.workers)  # the owner closes the pool
         assert sum(w.finished for w in pool.workers) == len(tasks)
-    assert not any(w.proc.is_alive() for w in pool.workers)
+    assert [w.proc.exitcode for w in pool.workers if w.finished] == [0] * sum(
+        1 for w in pool.workers if w.finished)  # fmt: skip
+    assert not multiprocessing.active_children()
     alone = {t["point_id"]: run_task(t) for t in tasks}
     assert sorted(r["point_id"] for r in rows) == sorted(alone)
     for r in rows:
@@ -811,18 +817,46 @@ def test_a_pool_started_ahead_runs_the_sweep_and_ends_with_its_owner(tmp_path):
         assert timeless == {k: v for k, v in want.items() if k not in TIMING_COLUMNS}
 
 
-def test_a_bad_point_ends_the_workers_started_ahead_at_once(tmp_path):
+def test_a_worker_of_the_pool_that_died_idle_is_replaced(tmp_path):
+    """A worker started ahead that dies before it is given a run (a crash in its start-up,
+    the OOM killer) is replaced; the runs go to the new one and end ok."""
+    from adcc.sweep.execute import LocalPool, run_local
+
+    path = make_sweep(tmp_path, {"base": "base.yaml", "grid": {"surface.stiffness": [1e4]}})
+    tasks = [task_of(r) for r in expand(load_sweep(path))]
+    with LocalPool(1) as pool:
+        dead = pool.workers[0].proc
+        dead.kill()
+        dead.join(timeout=10)
+        rows = list(run_local(tasks, workers=1, pool=pool))
+        assert pool.workers[0].proc is not dead and pool.workers[0].finished == 1
+    assert [r["status"] for r in rows] == ["ok"]
+
+
+def test_a_bad_point_ends_the_workers_started_ahead_at_once(tmp_path, monkeypatch):
     """A point that fails validation: exit 2 at once; the workers that the sweep had started
-    (still warming up) are ended, none is left behind, nothing is written."""
+    (never given a run) are terminated, not waited for; none is left behind, nothing is
+    written. The pool holds no more workers than the sweep has runs."""
     import multiprocessing
 
+    from adcc.sweep import execute
+
+    pools = []
+    init = execute.LocalPool.__init__
+
+    def spy(self, workers):
+        init(self, workers)
+        pools.append(self)
+
+    monkeypatch.setattr(execute.LocalPool, "__init__", spy)
     path = make_sweep(tmp_path, {"base": "base.yaml",
                                  "grid": {"surface.stiffness": [1e4, -5.0]}})  # fmt: skip
     out = tmp_path / "out"
-    t0 = time.perf_counter()
-    rc, stdout, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "2"])
+    rc, stdout, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "4"])
     assert rc == 2 and stderr.startswith("adcc: error: surface.stiffness: got ")
-    assert time.perf_counter() - t0 < 5.0
+    [pool] = pools
+    assert len(pool.workers) == 2  # two runs
+    assert [w.proc.exitcode for w in pool.workers] == [-signal.SIGTERM] * 2
     assert multiprocessing.active_children() == []
     assert not out.exists() and stdout == ""
 

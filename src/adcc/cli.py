@@ -363,7 +363,6 @@ def _parse_workers(text: str | None) -> int | None:
 
 
 def _cmd_sweep(args) -> int:
-    from adcc._jit import cache_is_cold
     from adcc.exceptions import ConfigError
     from adcc.sweep import load_sweep
     from adcc.sweep.execute import LocalPool, default_workers
@@ -374,8 +373,7 @@ def _cmd_sweep(args) -> int:
                           hint="the cluster has its own workers")  # fmt: skip
     spec = load_sweep(args.sweep)
     if args.scheduler is None:  # the workers start Python while the points are validated
-        warm = None if cache_is_cold() else spec.base
-        with LocalPool(workers or default_workers(), warm=warm) as pool:
+        with LocalPool(min(workers or default_workers(), max(spec.size, 1))) as pool:
             return _sweep(args, spec, workers, pool)
     return _sweep(args, spec, workers, None)
 

@@ -60,6 +60,7 @@ from adcc.planning import (
     default_gain,
 )
 from adcc.planning.base import ReferenceSource
+from adcc.planning.known_stiffness import DEFAULT_RATE as PLANNING_DEFAULT_RATE
 from adcc.planning.offline import PlannedReference
 from adcc.robots import Robot, load_robot, load_urdf, robot_names, scale_masses
 from adcc.robots.registry import _parse_urdf, joint_axes
@@ -517,7 +518,7 @@ class PlantSpec(_Strict):
 #: within 3e-11 rad and q̇_d within 6e-9 rad/s of the IK at every control instant on the
 #: shipped scenarios; docs/derivation.md §9); continuous mode, whose solver resolves the spline's
 #: knots, keeps 200 Hz (at 100 Hz its torque moves by up to 0.04 N·m where the path ends).
-PLANNING_RATES = {"sampled": 100.0, "continuous": 200.0}
+PLANNING_RATES = {"sampled": PLANNING_DEFAULT_RATE, "continuous": 200.0}
 
 
 class SimulationSpec(_Strict):

@@ -24,10 +24,13 @@ from adcc.robots import Robot
 from adcc.surfaces.stiffness import stiffness_at, without_regions
 from adcc.tasks import ForceProfile, Path
 
-#: The fastest a joint may move between two planning samples [rad/s]: a larger step of the IK
-#: solution is a branch change (near a singularity), not motion (0.2 rad per sample at 200 Hz;
-#: no arm of the registry is rated above 3.2 rad/s).
-MAX_PLAN_JOINT_SPEED = 40.0
+#: The default planning rate [Hz] (``simulation.planning_rate`` in sampled mode).
+DEFAULT_RATE = 100.0
+#: The most an IK solution may leave the path's own continuation, q_d,k−1 + q̇_d,k−1 Δt, from
+#: one sample to the next [rad]: more is a branch change (near a singularity), not motion. The
+#: continuation's error on a smooth path is ½ q̈_d Δt² (0.13 rad for planar2's 10 cm in 10 ms,
+#: joints at 25 rad/s), whatever the planning rate.
+MAX_PLAN_JUMP = 0.2
 
 #: Why :func:`plan_samples` stopped (``info[0]``).
 PLAN_OK, PLAN_UNREACHABLE, PLAN_SINGULAR, PLAN_LIMITS, PLAN_JUMP, PLAN_AXIS = range(6)
@@ -91,11 +94,11 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
             if q[j] < lower[j] - 1e-9 or q[j] > upper[j] + 1e-9:
                 info[0], info[4], info[5] = PLAN_LIMITS, j, q[j]
                 return PLAN_LIMITS
-        if k > 0:
+        if k > 0:  # how far the solution left the continuation (the IK's start, above)
             jump = 0.0
             for j in range(n):
-                jump = max(jump, abs(q[j] - q_out[k - 1, j]))
-            if jump > MAX_PLAN_JOINT_SPEED * dt:
+                jump = max(jump, abs(q[j] - (q_out[k - 1, j] + v_out[k - 1, j] * dt)))
+            if jump > MAX_PLAN_JUMP:
                 info[0], info[6] = PLAN_JUMP, jump
                 return PLAN_JUMP
         for j in range(n):
@@ -169,7 +172,7 @@ class KnownStiffnessPlanner:
         force: ForceProfile,
         path: Path,
         q_start=None,
-        rate: float = 200.0,
+        rate: float = DEFAULT_RATE,
         approach=None,
         posture: str = "coupling",
     ):
@@ -274,7 +277,8 @@ class KnownStiffnessPlanner:
                     f"{r.joint_names[j]} at {info[5]:.4f} rad, outside [{r.lower[j]:.4f}, "
                     f"{r.upper[j]:.4f}]")  # fmt: skip
         return (
-            f"t = {t:.4f} s: the inverse kinematics jumped by {info[6]:.3f} rad between "
-            f"samples {1.0 / self.rate:g} s apart (faster than {MAX_PLAN_JOINT_SPEED:g} rad/s) "
-            f"at target {target} m (a branch change near a singularity)"
+            f"t = {t:.4f} s: the inverse kinematics jumped by {info[6]:.3f} rad from the "
+            f"path's continuation q_d + q̇_d·Δt over one sample (Δt = {1.0 / self.rate:g} s) at "
+            f"target {target} m (a branch change near a singularity; a path this fast needs a "
+            "higher simulation.planning_rate)"
         )

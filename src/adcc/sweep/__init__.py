@@ -74,7 +74,7 @@ def run_sweep(
         announce: Called with a line before a long step that reports no progress of its own
             (the summaries and figures: several seconds for a few dozen runs).
         pool: Local workers started ahead (:class:`~adcc.sweep.execute.LocalPool`), used
-            instead of new ones (without ``client``); the caller closes it.
+            instead of new ones (without ``client``), and closed once the runs are done.
 
     Raises:
         ConfigError: a bad sweep file or point (before anything is run or written).
@@ -87,6 +87,8 @@ def run_sweep(
     table, ran = execute(runs, Path(out), spec.fields, bool(spec.draws), workers=workers,
                          client=client, keep_series=keep_series, progress=progress,
                          pool=pool)  # fmt: skip
+    if pool is not None:  # the runs are done: the workers need not wait for the figures
+        pool.close()
     if announce is not None:
         announce("writing the summaries" + (" and figures" if plots else ""))
     written = write_summary(table, spec, out, plots=plots)

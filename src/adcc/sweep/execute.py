@@ -157,39 +157,24 @@ def run_task(task: dict) -> dict:
 # ------------------------------------------------------------------------------ local pool
 
 
-def warm_up(scenario: dict | None) -> None:
-    """Load what runs of ``scenario`` use (adcc's modules, and the compiled laws from the disk
-    cache: its setup's build, planning included, and the sampled loop's laws), so that a
-    worker started before the sweep's points are validated is ready when its first run comes.
-    Nothing is run; any failure is ignored (the runs report their own).
-    """
+def _preload() -> None:
+    """Import what :func:`run_task` needs (pinocchio, numba, adcc: about 0.6 s), so that a
+    worker started before the sweep's points are validated does that meanwhile. The compiled
+    laws are loaded by the first run: loading them here, before the parent has built (and, with
+    a part of the cache missing, compiled) its first point, could have every worker compile
+    the same laws at once."""
     import importlib
 
-    for module in ("adcc.compare", "adcc.run"):  # what run_task imports
+    for module in ("adcc.compare", "adcc.run"):
         importlib.import_module(module)
 
-    if scenario is None:
-        return
-    from adcc.scenario import build_setup, parse_scenario
-    from adcc.sim.loop import compiled_loop
-    from adcc.sim.sampled import sampled_laws
 
-    try:
-        scn = parse_scenario(scenario)
-        setup = build_setup(scn)
-        if scn.simulation.mode == "sampled":
-            compiled_loop()
-            sampled_laws(setup.engine, setup.controller, setup.reference, setup.sensors)
-    except Exception:  # a warm-up only: the runs say what is wrong
-        pass
-
-
-def _worker_main(conn, warm: dict | None = None) -> None:
-    """A local worker: warm up on ``warm`` (:func:`warm_up`), then run the tasks that come
-    through ``conn`` until it closes."""
+def _worker_main(conn) -> None:
+    """A local worker: import adcc, then run the tasks that come through ``conn`` until it
+    closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C does
     tune_allocator()
-    warm_up(warm)
+    _preload()
     while True:
         try:
             task = conn.recv()
@@ -204,18 +189,57 @@ def _worker_main(conn, warm: dict | None = None) -> None:
             return
 
 
+@contextlib.contextmanager
+def _worker_env():
+    """:data:`WORKER_ENV` in this process's environment while a worker starts (it inherits it)."""
+    old = {k: os.environ.get(k) for k in WORKER_ENV}
+    os.environ.update(WORKER_ENV)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored in this process while a worker starts (main thread only): the spawned
+    interpreter inherits the disposition, so a Ctrl-C during its start-up (its imports, before
+    :func:`_worker_main` ignores SIGINT itself) does not print its traceback; the parent
+    handles Ctrl-C."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 class _Worker:
-    def __init__(self, ctx, warm: dict | None = None):
+    def __init__(self, ctx):
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child, warm), daemon=True)
-        self.proc.start()
+        self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        with _sigint_ignored():
+            self.proc.start()
         child.close()
         self.task: dict | None = None
         self.finished = 0
 
-    def give(self, task: dict) -> None:
+    def give(self, task: dict) -> bool:
+        """Send the worker a run; False if it is dead (the run is not its)."""
+        try:
+            self.conn.send(task)
+        except OSError:  # BrokenPipeError: it died before this run
+            return False
         self.task = task
-        self.conn.send(task)
+        return True
 
     def stop(self) -> None:
         with contextlib.suppress(OSError):
@@ -236,57 +260,40 @@ class _Worker:
 class LocalPool:
     """The local pool's worker processes, started ahead of the runs.
 
-    ``adcc sweep`` starts them before it validates the sweep's points, so that the workers
-    start Python, import adcc and load the compiled laws (:func:`warm_up` on the base
-    scenario, when the disk cache holds them) while the parent validates: about a second
-    less before the first run ends. :func:`run_local` uses them (and replaces those that die);
-    :meth:`close` ends them: gracefully after the runs, at once when the sweep stops before
-    any run (a bad point).
+    ``adcc sweep`` starts them as soon as it has read the sweep file, so that the workers start
+    Python and import adcc (:func:`_preload`) while the parent validates the points.
+    :func:`run_local` uses them (and replaces those that die); :meth:`close` ends them: those
+    that ran something gracefully, the others (still importing, or never given a run: a bad
+    point, a sweep with nothing left to do) at once.
 
     Args:
         workers: Number of processes (>= 1).
-        warm: A scenario mapping to warm up on, or None (imports only; e.g. with an empty
-            cache, where two workers would compile the same laws at once).
     """
 
-    def __init__(self, workers: int, warm: dict | None = None):
+    def __init__(self, workers: int):
         import multiprocessing
 
         self.ctx = multiprocessing.get_context("spawn")
         with _worker_env():
-            self.workers = [_Worker(self.ctx, warm) for _ in range(max(1, int(workers)))]
+            self.workers = [_Worker(self.ctx) for _ in range(max(1, int(workers)))]
         self.closed = False
 
-    def close(self, now: bool = False) -> None:
-        """End the workers (``now``: without waiting for their warm-up)."""
+    def close(self) -> None:
+        """End the workers (idempotent)."""
         if self.closed:
             return
         self.closed = True
         for w in self.workers:
-            if now:
-                w.kill()
-            else:
+            if w.finished or w.task is not None:
                 w.stop()
+            else:
+                w.kill()
 
     def __enter__(self) -> LocalPool:
         return self
 
     def __exit__(self, kind, err, tb) -> None:
-        self.close(now=kind is not None)
-
-
-@contextlib.contextmanager
-def _worker_env():
-    old = {k: os.environ.get(k) for k in WORKER_ENV}
-    os.environ.update(WORKER_ENV)
-    try:
-        yield
-    finally:
-        for k, v in old.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+        self.close()
 
 
 def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
@@ -314,11 +321,35 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
         hold = warm_first
         finished = 0  # runs finished by any worker
         tries: dict[str, int] = {}  # workers that died holding a run, by point id
+        idle_deaths = 0  # workers found dead before they were given a run, since the last run
+
+        def replace(w) -> None:
+            w.proc.join(timeout=1)
+            w.conn.close()
+            with _worker_env():
+                ws[ws.index(w)] = _Worker(ctx)
 
         def feed():
-            for w in ws:
-                if w.task is None and queue and not (hold and any(x.task for x in ws)):
-                    w.give(queue.popleft())
+            nonlocal idle_deaths
+            again = True
+            while again:  # until every idle worker holds a run (a replaced one too)
+                again = False
+                for w in list(ws):
+                    if w.task is not None or not queue or (hold and any(x.task for x in ws)):
+                        continue
+                    if w.give(queue[0]):
+                        queue.popleft()
+                        continue
+                    code = w.proc.exitcode  # it died idle (in its start-up, or between runs)
+                    replace(w)
+                    idle_deaths += 1
+                    if idle_deaths >= START_FAILURES:  # in a row: they cannot start
+                        raise SimulationError(
+                            f"the local worker processes die before they are given a run "
+                            f"({idle_deaths} in a row, exit code {code}); run the sweep from a "
+                            "script file or the adcc command, or use --scheduler"
+                        )  # fmt: skip
+                    again = True
 
         feed()
         while any(w.task is not None for w in ws):
@@ -331,11 +362,10 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
                     except (EOFError, OSError):
                         row = None
                     if row is None:  # the worker died holding this task
+                        task, code = w.task, None
                         w.proc.join(timeout=1)
-                        task, code = w.task, w.proc.exitcode
-                        w.conn.close()
-                        with _worker_env():
-                            ws[ws.index(w)] = _Worker(ctx)
+                        code = w.proc.exitcode
+                        replace(w)
                         tries[task["point_id"]] = tries.get(task["point_id"], 0) + 1
                         if not finished:  # no worker has finished a run: they cannot start?
                             if sum(tries.values()) >= START_FAILURES:
@@ -355,6 +385,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
                         w.task = None
                         w.finished += 1
                         finished += 1
+                        idle_deaths = 0
                     hold = False
                     feed()  # the next run starts while the caller journals this one
                     yield row

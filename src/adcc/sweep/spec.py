@@ -217,6 +217,13 @@ class SweepSpec:
     controllers: tuple[str, ...] | None = None
 
     @property
+    def size(self) -> int:
+        """The number of runs the file describes (what :func:`expand` gives, before it
+        validates them)."""
+        points = math.prod(len(v) for v in self.grid.values()) if self.grid else 1
+        return points * (self.samples if self.draws else 1) * len(self.controllers or (None,))
+
+    @property
     def name(self) -> str:
         """The sweep's name: its file's stem."""
         return self.path.stem
