@@ -34,7 +34,8 @@ Parameters ``p``::
 State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
 
 Workspace ``w``: p (3), R (9), J (6n), f (3), x_c (2), τ_total (n), τ_applied (n), the pose
-cache (1 + n: a flag, then the q at which p and R were computed), then the integrator's 9n.
+cache (1 + n: a flag, then the q at which p and R were computed), the integrator's 9n, then
+the disturbance and the friction (n each).
 
 Per RK4 stage the engine runs ABA's first pass (``pin_aba_first_pass``: it holds the forward
 kinematics, hence the tool pose), the contact force f at that pose, and the rest of ABA with f
@@ -73,12 +74,12 @@ from adcc.sim.disturbance import (
 )
 from adcc.sim.integrators import (
     INTEGRATORS,
+    WORKSPACE_PER_JOINT,
     euler_finish,
     rk4_finish,
     rk4_point,
     rk4_slot,
     stage_point,
-    workspace_size,
 )
 from adcc.surfaces.kernels import SP_SIZE, surface_frame
 from adcc.surfaces.stiffness import KP_SIZE
@@ -133,6 +134,12 @@ def _cache_at(n):
 def _integrator_at(n):
     """Offset of the integrator's workspace."""
     return 18 + 9 * n
+
+
+@inline
+def _loads_at(n):
+    """Offset of the disturbance d (n) and the friction τ_f (n) in the workspace."""
+    return _integrator_at(n) + WORKSPACE_PER_JOINT * n
 
 
 @inline
@@ -203,11 +210,12 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
     tt = w[17 + 6 * n : 17 + 7 * n]
     code = _first_pass_cached(h, q, v, w, n)
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
-    dp = p[_D : _tmax_at(n)]
-    fp = p[_friction_at(n) : _lambda_at(n)]
+    dist = w[_loads_at(n) : _loads_at(n) + n]
+    fric = w[_loads_at(n) + n : _loads_at(n) + 2 * n]
+    compute_disturbance(p[_D : _tmax_at(n)], n, t, q, v, dist)
+    compute_friction(p[_friction_at(n) : _lambda_at(n)], n, v, fric)
     for i in range(n):
-        d = compute_disturbance(dp, n, t, q, v, i) + compute_friction(fp, n, v, i)
-        tt[i] = tau[i] + d
+        tt[i] = tau[i] + (dist[i] + fric[i])
     # J_pᵀ f as ABA's external force on the tool (no Jacobian; f = 0 out of contact)
     return code | pin_aba_tool_force(h, address(q, 0), address(v, 0), address(tt, 0),
                                      address(f, 0), address(qdd, 0))  # fmt: skip
@@ -369,10 +377,11 @@ def _holding_torque(p, q, w, out):
     w[_cache_at(n)] = 0.0  # p, R overwritten: the pose cache no longer says where they are
     contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
     code |= pin_rnea(h, q.ctypes, zero.ctypes, zero.ctypes, out.ctypes)
-    dp = p[_D : _tmax_at(n)]
+    dist = np.zeros(n)
+    compute_disturbance(p[_D : _tmax_at(n)], n, 0.0, q, zero, dist)
     for i in range(n):  # (friction is zero at rest)
         jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
-        out[i] = out[i] - jtf - compute_disturbance(dp, n, 0.0, q, zero, i)
+        out[i] = out[i] - jtf - dist[i]
     return code
 
 
@@ -457,7 +466,7 @@ class PinocchioEngine(Engine):
                             self.torque_rate_limit, self.friction.kernel_params(), [0.0],
                             tail]), dtype=np.float64,
         )  # fmt: skip
-        self.workspace = np.zeros(_integrator_at(self.n) + workspace_size(self.n))
+        self.workspace = np.zeros(_loads_at(self.n) + 2 * self.n)
         self.reset(robot.q_rest)
 
     def __deepcopy__(self, memo):

@@ -49,9 +49,13 @@ def compute_n_steps(control_timestep: float, physics_timestep: float) -> int:
     return n
 
 
+#: Vectors of n in the integrators' workspace (layout below).
+WORKSPACE_PER_JOINT = 9
+
+
 def workspace_size(n: int) -> int:
     """Length of the integrators' workspace for n joints: 9 vectors of n."""
-    return 9 * n
+    return WORKSPACE_PER_JOINT * n
 
 
 # Workspace layout (n each): 0 q_s, 1 v_s (the stage's evaluation point), 2 v2, 3 v3, 4 v4,
