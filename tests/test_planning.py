@@ -306,7 +306,7 @@ def test_the_default_planning_rate_is_as_exact_as_the_ik_at_every_control_instan
 def test_the_ik_jump_check_measures_the_paths_continuation(rate):
     """The jump check measures how far each IK solution leaves the path's own continuation
     q_d,k−1 + q̇_d,k−1 Δt, not the step itself: planar2's 10 cm line in 10 ms (joints at up to
-    25 rad/s, 0.25 rad in all, more than the 0.2 rad allowed) plans once the rate resolves it,
+    47 rad/s, 0.25 rad in all, more than the 0.2 rad allowed) plans once the rate resolves it,
     with the continuation's error within ½ max|q̈_d| Δt²; planned in one sample (100 Hz: both
     end rates are 0) it is refused, and the message says to raise the rate."""
     import yaml

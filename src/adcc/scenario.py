@@ -516,8 +516,10 @@ class PlantSpec(_Strict):
 #: The default ``simulation.planning_rate`` [Hz] by mode. The plan's cubic Hermite spline
 #: through (q_d, q̇_d) at 100 Hz is as exact as the IK itself at 1 kHz sampled control (q_d
 #: within 3e-11 rad and q̇_d within 6e-9 rad/s of the IK at every control instant on the
-#: shipped scenarios; docs/derivation.md §9); continuous mode, whose solver resolves the spline's
-#: knots, keeps 200 Hz (at 100 Hz its torque moves by up to 0.04 N·m where the path ends).
+#: shipped UR5 and planar scenarios; the Panda's 1e-8 rad and 3e-6 rad/s, as at 200 Hz, come
+#: from its null-space rates' central differences; docs/derivation.md §9); continuous mode,
+#: whose solver resolves the spline's knots, keeps 200 Hz (at 100 Hz its torque moves by up to
+#: 0.04 N·m where the path ends).
 PLANNING_RATES = {"sampled": PLANNING_DEFAULT_RATE, "continuous": 200.0}
 
 

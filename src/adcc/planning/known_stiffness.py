@@ -27,9 +27,9 @@ from adcc.tasks import ForceProfile, Path
 #: The default planning rate [Hz] (``simulation.planning_rate`` in sampled mode).
 DEFAULT_RATE = 100.0
 #: The most an IK solution may leave the path's own continuation, q_d,k−1 + q̇_d,k−1 Δt, from
-#: one sample to the next [rad]: more is a branch change (near a singularity), not motion. The
-#: continuation's error on a smooth path is ½ q̈_d Δt² (0.13 rad for planar2's 10 cm in 10 ms,
-#: joints at 25 rad/s), whatever the planning rate.
+#: one sample to the next [rad]: more is a branch change (near a singularity), not motion. On a
+#: smooth path the continuation is off by about ½ q̈_d Δt² (planar2's 10 cm in 10 ms, joints at
+#: up to 47 rad/s: 0.074 rad at 250 Hz, 0.008 rad at 1 kHz).
 MAX_PLAN_JUMP = 0.2
 
 #: Why :func:`plan_samples` stopped (``info[0]``).

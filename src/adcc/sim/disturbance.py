@@ -31,9 +31,10 @@ def compute_disturbance(dp, n, t, q, v, out):
     """d_i(t, q, q̇) [N·m] of every joint into out (n,), from the block
     dp = [d¹, d², d³, a, ω = 2π/P] (5n,).
 
-    All joints at once, the linear part in a loop of its own: per joint with the sine's test
-    inside, the engine's four RK4 stages spent about 4 ms per 10 s UR5 run on this law, and
-    0.8 ms so (the same numbers: each d_i is summed in the same order).
+    All joints at once, the linear part in a loop of its own: written per joint with the sine's
+    test inside, this law and the friction's took 4.3 ms per 40,000 RK4 stages (a 10 s UR5 run)
+    in a microbenchmark, and 0.8 ms so (the same numbers: each d_i is summed in the same
+    order).
     """
     for i in range(n):
         out[i] = dp[i] + dp[n + i] * q[i] + dp[2 * n + i] * v[i]

@@ -76,14 +76,6 @@ def _interrupt_between_chunks():
         signal.signal(signal.SIGINT, old)
 
 
-def sampled_laws(engine, controller, reference, sensors) -> tuple:
-    """The compiled laws that :func:`~adcc.sim.loop.run_loop` takes, in its order (each is
-    compiled, or loaded from the disk cache, on first access)."""
-    return (controller.step_kernel.dispatcher, reference.step_kernel.dispatcher,
-            sensors.step_kernel.dispatcher, engine.step_kernel.dispatcher,
-            engine.observe_kernel.dispatcher)  # fmt: skip
-
-
 def simulate_sampled(
     engine,
     controller,
@@ -148,7 +140,9 @@ def simulate_sampled(
     rec_s = np.zeros((N, sensors.signal_size))
     status = np.zeros(2)
     loop = compiled_loop()
-    laws = sampled_laws(engine, controller, reference, sensors)
+    laws = (controller.step_kernel.dispatcher, reference.step_kernel.dispatcher,
+            sensors.step_kernel.dispatcher, engine.step_kernel.dispatcher,
+            engine.observe_kernel.dispatcher)  # fmt: skip
     wall0 = time.perf_counter()
     done = 0
     with _interrupt_between_chunks() as interrupted:

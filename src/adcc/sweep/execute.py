@@ -362,7 +362,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
                     except (EOFError, OSError):
                         row = None
                     if row is None:  # the worker died holding this task
-                        task, code = w.task, None
+                        task = w.task
                         w.proc.join(timeout=1)
                         code = w.proc.exitcode
                         replace(w)
