@@ -365,6 +365,41 @@ def test_address_and_float_bits_are_the_views_they_replace():
     assert got == want == handle.value
 
 
+def test_view_and_row_are_the_slices_they_replace_without_an_owner():
+    """``view(a, i, j)`` is ``a[i:j]`` and ``row(b, k)`` is ``b[k]`` (same numbers, writes go
+    through to the base), and neither carries numba's owner pointer (meminfo), which is what
+    spares them the atomic reference counting: the slices they replace do carry it."""
+    import numba
+    from numba import types
+    from numba.extending import intrinsic
+
+    from adcc._jit import row, view
+
+    @intrinsic
+    def has_owner(typingctx, arr):
+        def codegen(context, builder, sig, args):
+            ary = context.make_array(sig.args[0])(context, builder, args[0])
+            null = context.get_constant_null(types.voidptr)
+            return builder.icmp_unsigned("!=", builder.bitcast(ary.meminfo, null.type), null)
+
+        return types.boolean(arr), codegen
+
+    @numba.njit
+    def both(a, b, i, j, k):
+        v, r = view(a, i, j), row(b, k)
+        v[0] = -1.0
+        r[1] = -2.0
+        owners = (has_owner(v), has_owner(r), has_owner(a[i:j]), has_owner(b[k]))
+        return v.sum() - a[i:j].sum(), r.sum() - b[k].sum(), v.size, r.size, owners
+
+    a = np.arange(10.0)
+    b = np.arange(12.0).reshape(3, 4)
+    dv, dr, nv, nr, owners = both(a, b, 2, 7, 1)
+    assert (dv, dr, nv, nr) == (0.0, 0.0, 5, 4)
+    assert a[2] == -1.0 and b[1, 1] == -2.0
+    assert owners == (False, False, True, True)
+
+
 def test_tool_force_with_rotor_inertia():
     """With armature (rotor inertia on each joint's diagonal, which ABA's backward pass adds),
     the split ABA still equals Pinocchio's ABA under τ + J_pᵀ f, first pass kept or not."""

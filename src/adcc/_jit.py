@@ -24,6 +24,7 @@ import numba
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
+from numba.np.arrayobj import populate_array
 
 
 def _cache_dir() -> Path:
@@ -98,6 +99,58 @@ def address(typingctx, arr, offset):
             types.intp, 8)), return_type=context.get_value_type(F8P))  # fmt: skip
 
     return F8P(arr, offset), codegen
+
+
+@intrinsic
+def view(typingctx, arr, start, stop):
+    """``view(a, i, j)``: ``a[i:j]`` of a contiguous 1-D array without reference counting
+    (compiled code only).
+
+    numba reference-counts every view it makes: an atomic increment and decrement of the
+    base's count per slice, which on the engine's path (a dozen slices per RK4 stage) cost
+    more than the arithmetic they serve. This view carries no owner (its meminfo is null), so
+    numba's increments and decrements of it are tests and branches. As with :func:`address`,
+    ``a`` must be owned by the caller beyond the view's use (an argument of the compiled
+    function, or a view of one), never a temporary made in the function. No bounds check:
+    0 ≤ i ≤ j ≤ a.size is the caller's.
+    """
+    if not (isinstance(arr, types.Array) and arr.ndim == 1 and arr.layout == "C"
+            and isinstance(start, types.Integer) and isinstance(stop, types.Integer)):  # fmt: skip
+        return None
+
+    def codegen(context, builder, sig, args):
+        src = context.make_array(sig.args[0])(context, builder, args[0])
+        i = context.cast(builder, args[1], sig.args[1], types.intp)
+        j = context.cast(builder, args[2], sig.args[2], types.intp)
+        out = context.make_array(sig.return_type)(context, builder)
+        populate_array(out, data=builder.gep(src.data, [i], inbounds=True),
+                       shape=[builder.sub(j, i)], strides=[src.itemsize],
+                       itemsize=src.itemsize, meminfo=None)  # fmt: skip
+        return out._getvalue()
+
+    return arr(arr, start, stop), codegen
+
+
+@intrinsic
+def row(typingctx, arr, k):
+    """``row(a, k)``: ``a[k]`` of a C-contiguous 2-D array as a 1-D view without reference
+    counting (compiled code only; the conditions of :func:`view`, and 0 ≤ k < a.shape[0])."""
+    if not (isinstance(arr, types.Array) and arr.ndim == 2 and arr.layout == "C"
+            and isinstance(k, types.Integer)):  # fmt: skip
+        return None
+    out_type = arr.copy(ndim=1, layout="C")
+
+    def codegen(context, builder, sig, args):
+        src = context.make_array(sig.args[0])(context, builder, args[0])
+        i = context.cast(builder, args[1], sig.args[1], types.intp)
+        width = cgutils.unpack_tuple(builder, src.shape, 2)[1]
+        out = context.make_array(sig.return_type)(context, builder)
+        populate_array(out, data=builder.gep(src.data, [builder.mul(i, width)], inbounds=True),
+                       shape=[width], strides=[src.itemsize], itemsize=src.itemsize,
+                       meminfo=None)  # fmt: skip
+        return out._getvalue()
+
+    return out_type(arr, k), codegen
 
 
 @intrinsic

@@ -18,7 +18,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from adcc._jit import jit, kernel
+from adcc._jit import jit, kernel, view
 from adcc.controllers import adaptive_law as law
 from adcc.controllers.controller import Controller
 from adcc.controllers.gains import AdaptiveGains
@@ -48,8 +48,8 @@ def adaptive_step(p, s, obs, ref, dt, tau, sig):
     out = np.empty(law.JOINT_OUTPUT)
     ds = np.empty(JS)
     for i in range(n):
-        jp = p[1 + JP * i : 1 + JP * (i + 1)]
-        js = s[JS * i : JS * (i + 1)]
+        jp = view(p, 1 + JP * i, 1 + JP * (i + 1))
+        js = view(s, JS * i, JS * (i + 1))
         law.joint_step(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], obs[m + i], dt,
                        out, ds)  # fmt: skip
         tau[i] = out[0]

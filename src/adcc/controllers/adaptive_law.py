@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from adcc._jit import inline
+from adcc._jit import inline, view
 
 JOINT_PARAMS = 31
 JOINT_STATE = 8
@@ -177,7 +177,7 @@ def joint_output(jp, js, q, v, q_d, v_d, tau_applied, out):
     e1 = q - q_d
     e2 = v - v_d
     z = compute_sliding_variable(e1, e2, jp[2], js[7], jp[25])
-    rho = compute_rho(js[0:3], js[3:6], q_d, v_d, q, v)
+    rho = compute_rho(view(js, 0, 3), view(js, 3, 6), q_d, v_d, q, v)
     eps = compute_effective_epsilon(js[6], rho, jp[24])
     u = compute_compensation(z, rho, eps)
     tau = u - jp[0] * e1 - jp[1] * e2

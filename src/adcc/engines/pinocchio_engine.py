@@ -52,7 +52,7 @@ import math
 
 import numpy as np
 
-from adcc._jit import address, float_bits, inline, jit, kernel
+from adcc._jit import address, float_bits, inline, jit, kernel, view
 from adcc.contact import ContactModel, contact_force
 from adcc.engines import dynamics
 from adcc.engines.base import Engine
@@ -204,16 +204,16 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
     """
     n = int(p[0])
     h = _dynamics_handle(p, t)
-    pos = w[0:3]
-    f = w[12 + 6 * n : 15 + 6 * n]
-    xc = w[15 + 6 * n : 17 + 6 * n]
-    tt = w[17 + 6 * n : 17 + 7 * n]
+    pos = view(w, 0, 3)
+    f = view(w, 12 + 6 * n, 15 + 6 * n)
+    xc = view(w, 15 + 6 * n, 17 + 6 * n)
+    tt = view(w, 17 + 6 * n, 17 + 7 * n)
     code = _first_pass_cached(h, q, v, w, n)
-    contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
-    dist = w[_loads_at(n) : _loads_at(n) + n]
-    fric = w[_loads_at(n) + n : _loads_at(n) + 2 * n]
-    compute_disturbance(p[_D : _tmax_at(n)], n, t, q, v, dist)
-    compute_friction(p[_friction_at(n) : _lambda_at(n)], n, v, fric)
+    contact_force(view(p, _SP, _KP), view(p, _KP, _D), pos, f, xc)
+    dist = view(w, _loads_at(n), _loads_at(n) + n)
+    fric = view(w, _loads_at(n) + n, _loads_at(n) + 2 * n)
+    compute_disturbance(view(p, _D, _tmax_at(n)), n, t, q, v, dist)
+    compute_friction(view(p, _friction_at(n), _lambda_at(n)), n, v, fric)
     for i in range(n):
         tt[i] = tau[i] + (dist[i] + fric[i])
     # J_pᵀ f as ABA's external force on the tool (no Jacobian; f = 0 out of contact)
@@ -233,8 +233,8 @@ def apply_actuator_limits(p, tau, previous, period, out):
         out: Output (n,) [N·m].
     """
     n = int(p[0])
-    tmax = p[_tmax_at(n) : _tmax_at(n) + n]
-    rmax = p[_tmax_at(n) + n : _friction_at(n)]
+    tmax = view(p, _tmax_at(n), _tmax_at(n) + n)
+    rmax = view(p, _tmax_at(n) + n, _friction_at(n))
     for i in range(n):
         u = tau[i]
         if period > 0.0:
@@ -251,10 +251,10 @@ def engine_step(p, x, w, tau, t, h, n_sub):
     docstring); m = 1 without friction.
     """
     n = int(p[0])
-    iw = w[_integrator_at(n) :]
-    q = x[:n]
-    v = x[n : 2 * n]
-    applied = x[2 * n : 3 * n]
+    iw = view(w, _integrator_at(n), w.size)
+    q = view(x, 0, n)
+    v = view(x, n, 2 * n)
+    applied = view(x, 2 * n, 3 * n)
     apply_actuator_limits(p, tau, applied, h * n_sub, applied)
     tau = applied
     rk4 = int(p[2]) == 0
@@ -325,17 +325,18 @@ def pin_engine_observe(p, x, w, t, obs):
     obs[0] = t
     for i in range(2 * n):
         obs[1 + i] = x[i]
-    pos = obs[obs_position(n) : obs_position(n) + 3]
-    if _first_pass_cached(h, x[:n], x[n : 2 * n], w, n) != 0:
+    pos = view(obs, obs_position(n), obs_position(n) + 3)
+    if _first_pass_cached(h, view(x, 0, n), view(x, n, 2 * n), w, n) != 0:
         return 8
     for i in range(3):
         pos[i] = w[i]
-    f = obs[obs_force(n) : obs_force(n) + 3]
-    xc = obs[obs_xc(n) : obs_xc(n) + 2]
-    depth = contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
+    f = view(obs, obs_force(n), obs_force(n) + 3)
+    xc = view(obs, obs_xc(n), obs_xc(n) + 2)
+    sp = view(p, _SP, _KP)
+    depth = contact_force(sp, view(p, _KP, _D), pos, f, xc)
     obs[obs_fn(n)] = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
     obs[obs_depth(n)] = depth
-    surface_frame(p[_SP:_KP], xc, obs[obs_frame(n) : obs_frame(n) + 9].reshape((3, 3)))
+    surface_frame(sp, xc, view(obs, obs_frame(n), obs_frame(n) + 9).reshape((3, 3)))
     k = obs_torque(n)
     for i in range(n):
         obs[k + i] = x[2 * n + i]

@@ -40,7 +40,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from adcc._jit import kernel
+from adcc._jit import kernel, view
 from adcc.exceptions import ConfigError
 from adcc.parts import Part
 from adcc.sensors.encoders import Encoders, encoder_position, encoder_velocity
@@ -142,7 +142,8 @@ def sense(p, s, obs_true, noise, dt, obs, sig):
     # -- the force sensor at its rate, its dropouts
     kf = obs_fn(n)
     f_true = obs_true[kf]
-    f_m = force_sensor_measure(p[pf : pf + SENSOR_N_PARAMS], s[s_force:], f_true, noise[0], dt)
+    f_m = force_sensor_measure(view(p, pf, pf + SENSOR_N_PARAMS), view(s, s_force, s.size), f_true,
+                               noise[0], dt)  # fmt: skip
     frozen = False
     invalid = False
     for f in range(n_faults):

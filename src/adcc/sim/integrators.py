@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcc._jit import inline
+from adcc._jit import inline, view
 from adcc.exceptions import ConfigError
 
 #: Integrator names (``simulation.integrator``) and their ids in the engines' parameters.
@@ -70,16 +70,16 @@ def rk4_point(stage, h, q, v, iw):
     evaluates q̈ there into :func:`rk4_slot` (stage).
     """
     n = q.size
-    qs = iw[0:n]
-    vs = iw[n : 2 * n]
+    qs = view(iw, 0, n)
+    vs = view(iw, n, 2 * n)
     if stage == 0:
         for i in range(n):
             qs[i] = q[i]
             vs[i] = v[i]
         return 0.0
     c = 0.5 * h if stage < 3 else h
-    a_prev = iw[(4 + stage) * n : (5 + stage) * n]
-    v_out = iw[(1 + stage) * n : (2 + stage) * n]
+    a_prev = view(iw, (4 + stage) * n, (5 + stage) * n)
+    v_out = view(iw, (1 + stage) * n, (2 + stage) * n)
     for i in range(n):
         v_prev = v[i] if stage == 1 else iw[stage * n + i]
         qs[i] = q[i] + c * v_prev
@@ -91,13 +91,13 @@ def rk4_point(stage, h, q, v, iw):
 @inline
 def stage_point(iw, n):
     """(q_s, v_s): the point of the current stage."""
-    return iw[0:n], iw[n : 2 * n]
+    return view(iw, 0, n), view(iw, n, 2 * n)
 
 
 @inline
 def rk4_slot(stage, iw, n):
     """Where stage ``stage``'s q̈ goes (a_{stage+1})."""
-    return iw[(5 + stage) * n : (6 + stage) * n]
+    return view(iw, (5 + stage) * n, (6 + stage) * n)
 
 
 @inline

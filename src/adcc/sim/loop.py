@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcc._jit import Kernel, jit
+from adcc._jit import Kernel, jit, row
 from adcc.signatures import LOOP, SENSE_HELD
 from adcc.types import observation_size, reference_size
 
@@ -87,7 +87,7 @@ def run_loop(
         held = False
         code = engine_observe(ep, ex, ew, t, obs_true)
         if code == 0:
-            code = sense(sp, ss, obs_true, noise[k], T, obs, rec_s[k])
+            code = sense(sp, ss, obs_true, row(noise, k), T, obs, row(rec_s, k))
             if code == SENSE_HELD:
                 held = True
                 code = 0
@@ -99,7 +99,7 @@ def run_loop(
             if held:
                 for i in range(rs.size):
                     held_ref[i] = rs[i]
-            code = reference_step(rp, rs, obs, rows[k], t, T, ref, rec_r[k])
+            code = reference_step(rp, rs, obs, row(rows, k), t, T, ref, row(rec_r, k))
             if held and rs.size > 0:  # a feed hold: q_d stands still, so q̇_d = 0
                 for i in range(rs.size):
                     rs[i] = held_ref[i]
@@ -111,7 +111,7 @@ def run_loop(
             if held:
                 for i in range(cs.size):
                     held_state[i] = cs[i]
-            code = control_step(cp, cs, obs, ref, T, tau, rec_c[k])
+            code = control_step(cp, cs, obs, ref, T, tau, row(rec_c, k))
             if held:
                 for i in range(cs.size):
                     cs[i] = held_state[i]
@@ -121,9 +121,15 @@ def run_loop(
             status[0] = code
             status[1] = t
             return k
-        rec_obs[k, :] = obs_true
-        rec_ref[k, :] = ref
-        rec_tau[k, :] = tau
+        out = row(rec_obs, k)
+        for i in range(obs_true.size):
+            out[i] = obs_true[i]
+        out = row(rec_ref, k)
+        for i in range(ref.size):
+            out[i] = ref[i]
+        out = row(rec_tau, k)
+        for i in range(n):
+            out[i] = tau[i]
         if not _finite(ref):
             status[0] = 4
             status[1] = t
