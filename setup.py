@@ -7,9 +7,18 @@ build requirements. If it cannot be built (no compiler, no headers), the install
 succeeds and the same symbols are provided by ctypes callbacks over Pinocchio's Python
 bindings (``optional=True``); ``adcc.engines.dynamics.backend()`` tells which. Setting
 ``ADCC_NO_KERNEL`` skips the build.
+
+The shim compiles Pinocchio's ABA passes itself (from its headers), so its compiler flags set
+the speed of every RK4 stage: on an x86-64 machine that has them it uses the x86-64-v2
+instructions (SSE3 to SSE4.2, POPCNT: every x86-64 CPU since about 2009), and it never reads
+``errno`` nor traps on floating-point exceptions. Neither changes a result (no FMA, no AVX: the
+alignment of Eigen's objects stays that of the ``pin`` wheel's library); the Pinocchio calls
+of a 10 s UR5 run take about 6 % less (docs/sweep.md). The instructions are those of the
+machine that builds: ``ADCC_KERNEL_PORTABLE=1`` leaves them out (a build for other machines).
 """
 
 import os
+import platform
 import sys
 
 from setuptools import Extension, setup
@@ -21,6 +30,24 @@ def _cmeel_prefix(marker: str) -> str | None:
         if os.path.exists(os.path.join(pref, marker)):
             return pref
     return None
+
+
+#: x86-64-v2 (/proc/cpuinfo's names; "pni" is SSE3) and the flags that enable it in GCC and clang.
+_X86_64_V2 = {"pni": "-msse3", "ssse3": "-mssse3", "sse4_1": "-msse4.1", "sse4_2": "-msse4.2",
+              "popcnt": "-mpopcnt", "cx16": "-mcx16", "lahf_lm": "-msahf"}  # fmt: skip
+
+
+def _cpu_flags() -> list[str]:
+    """The x86-64-v2 flags when this machine has every one of those instructions, else []."""
+    if os.environ.get("ADCC_KERNEL_PORTABLE") or platform.machine() not in ("x86_64", "AMD64"):
+        return []
+    try:
+        with open("/proc/cpuinfo") as f:
+            line = next((ln for ln in f if ln.startswith("flags")), "")
+    except OSError:  # not Linux: stay portable
+        return []
+    have = set(line.partition(":")[2].split())
+    return list(_X86_64_V2.values()) if set(_X86_64_V2) <= have else []
 
 
 def _extensions():
@@ -48,7 +75,15 @@ def _extensions():
             libraries=["pinocchio_default", "boost_serialization"],
             # installed layout: site-packages/adcc/_kernel/*.so, site-packages/cmeel.prefix/lib
             runtime_library_dirs=["$ORIGIN/../../cmeel.prefix/lib"],
-            extra_compile_args=["-std=c++17", "-O3", "-g0", "-Wno-deprecated-declarations"],
+            extra_compile_args=[
+                "-std=c++17",
+                "-O3",
+                "-g0",
+                "-Wno-deprecated-declarations",
+                "-fno-math-errno",
+                "-fno-trapping-math",
+                *_cpu_flags(),
+            ],
             language="c++",
             optional=True,
         )
