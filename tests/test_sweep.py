@@ -817,6 +817,57 @@ def test_a_pool_started_ahead_runs_the_sweep_and_ends_with_its_owner(tmp_path):
         assert timeless == {k: v for k, v in want.items() if k not in TIMING_COLUMNS}
 
 
+def test_the_first_builds_are_checked_in_the_workers(tmp_path, monkeypatch):
+    """The check before the sweep (the first run of each controller built) happens in the
+    pool's workers: their answers are the ConfigErrors that building in this process gives
+    (None for a run that builds), the same with a cold cache (the first check alone, then the
+    others, a worker left over warming up), a dead worker answers None; and ``adcc sweep``
+    builds nothing in its own process before the runs, yet still stops a bad first point with
+    exit code 2 naming the point."""
+    from adcc.sweep import execute, first_runs
+    from adcc.sweep import spec as spec_module
+    from adcc.sweep.execute import LocalPool
+    from adcc.sweep.spec import build_error
+
+    bad = make_sweep(tmp_path / "bad", {"base": "base.yaml", "controllers": ["pd", "pid"],
+                                        "grid": {"surface.stifness": [1e4]}})  # fmt: skip
+    good = make_sweep(tmp_path / "good", {"base": "base.yaml", "controllers": ["pd"]})
+    runs = first_runs(expand(load_sweep(bad))) + first_runs(expand(load_sweep(good)))
+    assert [r.controller for r in runs] == ["pd", "pid", "pd"]
+    tasks = [task_of(r) for r in runs]
+    here = [build_error(r.scenario, r.controller) for r in runs]
+    assert [e is None for e in here] == [False, False, True]
+    for cold in (False, True):
+        with LocalPool(2) as pool:
+            pool.check(tasks, cold=cold)
+            got = pool.checked()
+        assert [None if e is None else str(e) for e in got] == [
+            None if e is None else str(e) for e in here]  # fmt: skip
+        assert all(isinstance(e, ConfigError) for e in got[:2])
+    with LocalPool(1) as pool:
+        pool.workers[0].proc.kill()
+        pool.workers[0].proc.join(timeout=10)
+        pool.check(tasks[:1])
+        assert pool.checked() == [None]
+    # expand(points=1): the runs of the first point, as the whole expansion gives them
+    whole = expand(load_sweep(bad))
+    assert [r.run_id for r in expand(load_sweep(bad), points=1)] == [
+        r.run_id for r in whole if r.point == 0]  # fmt: skip
+
+    def not_here(*args):
+        raise AssertionError("the parent built a run")
+
+    monkeypatch.setattr(spec_module, "build_error", not_here)
+    rc, stdout, stderr = call(["sweep", str(bad), "--out", str(tmp_path / "o1")])
+    assert rc == 2 and stderr.count("\n") == 1 and stdout == "", stderr
+    assert stderr.startswith("adcc: error: surface.stifness: got 10000.0, expected ")
+    assert "sweep point 0 of 1: surface.stifness=10000, controller pd" in stderr
+    assert not (tmp_path / "o1").exists()
+    rc, _, stderr = call(["sweep", str(good), "--out", str(tmp_path / "o2"), "--quiet"])
+    assert rc == 0, stderr
+    assert execute.check_task(tasks[2]) is None  # (in this process: not the parent's path)
+
+
 def test_a_worker_of_the_pool_that_died_idle_is_replaced(tmp_path):
     """A worker started ahead that dies before it is given a run (a crash in its start-up,
     the OOM killer) is replaced; the runs go to the new one and end ok."""

@@ -364,18 +364,24 @@ def _parse_workers(text: str | None) -> int | None:
 
 def _cmd_sweep(args) -> int:
     from adcc.exceptions import ConfigError
-    from adcc.sweep import load_sweep
-    from adcc.sweep.execute import LocalPool, default_workers
+    from adcc.sweep.execute import LocalPool, default_workers  # (no numba, no pydantic yet)
 
     workers = _parse_workers(args.workers)
     if workers is not None and args.scheduler not in (None, "local"):
         raise ConfigError("--workers", args.workers, "no --workers with a scheduler's address",
                           hint="the cluster has its own workers")  # fmt: skip
-    spec = load_sweep(args.sweep)
     if args.scheduler is None:  # the workers start Python while the points are validated
-        with LocalPool(min(workers or default_workers(), max(spec.size, 1))) as pool:
+        with LocalPool(workers or default_workers()) as pool:
+            spec = _load_sweep(args.sweep)
+            pool.shrink(spec.size)  # at most one worker per run
             return _sweep(args, spec, workers, pool)
-    return _sweep(args, spec, workers, None)
+    return _sweep(args, _load_sweep(args.sweep), workers, None)
+
+
+def _load_sweep(path):
+    from adcc.sweep import load_sweep
+
+    return load_sweep(path)
 
 
 def _sweep(args, spec, workers: int | None, pool) -> int:
@@ -383,11 +389,13 @@ def _sweep(args, spec, workers: int | None, pool) -> int:
     import contextlib
 
     from adcc._jit import cache_is_cold
-    from adcc.sweep import check_builds, expand, run_sweep
-    from adcc.sweep.execute import SweepProgress, dask_client, default_workers
+    from adcc.sweep import check_builds, expand, first_runs, run_sweep
+    from adcc.sweep.execute import SweepProgress, dask_client, default_workers, task_of
 
+    if pool is not None:  # the workers build the first point's runs while the parent validates
+        pool.check([task_of(r) for r in first_runs(expand(spec, points=1))], cache_is_cold())
     runs = expand(spec)  # every point validated before anything runs
-    check_builds(runs)  # and the first one of each controller built
+    check_builds(runs, None if pool is None else pool.checked())  # and the first ones built
     out = Path(args.out) if args.out else Path("runs") / spec.name
     _check_out(out)
     points = len({r.point for r in runs})

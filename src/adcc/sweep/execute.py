@@ -154,15 +154,30 @@ def run_task(task: dict) -> dict:
     return row
 
 
+def check_task(task: dict) -> tuple | None:
+    """:func:`~adcc.sweep.spec.build_error` of a task, in plain values for the pipe: None (it
+    builds, or fails for another reason than a bad value), else the error's field, its value as
+    the message shows it, what was expected and the hint (:meth:`LocalPool.checked` makes the
+    ConfigError again)."""
+    from adcc.exceptions import Said, brief
+    from adcc.sweep.spec import build_error
+
+    try:
+        err = build_error(task["scenario"], task["controller"])
+    except Exception:  # an unexpected failure: the run itself will be a row ``error``
+        return None
+    return None if err is None else (err.field, Said(brief(err.value)), err.expected, err.hint)
+
+
 # ------------------------------------------------------------------------------ local pool
 
 
 def _preload() -> None:
     """Import what :func:`run_task` needs (pinocchio, numba, adcc: about 0.6 s), so that a
     worker started before the sweep's points are validated does that meanwhile. The compiled
-    laws are loaded by the first run: loading them here, before the parent has built (and, with
-    a part of the cache missing, compiled) its first point, could have every worker compile
-    the same laws at once."""
+    laws are loaded by the worker's first build (a check, :meth:`LocalPool.check`, or a run):
+    loading them here, with a part of the cache missing, could have every worker compile the
+    same laws at once."""
     import importlib
 
     for module in ("adcc.compare", "adcc.run"):
@@ -170,8 +185,13 @@ def _preload() -> None:
 
 
 def _worker_main(conn) -> None:
-    """A local worker: import adcc, then run the tasks that come through ``conn`` until it
-    closes."""
+    """A local worker: import adcc, then run the tasks that come through ``conn`` (or build
+    them, for a task marked ``check``: :func:`check_task`) until it closes or sends None.
+
+    Told to stop (None), the worker exits at once (``os._exit``): it holds nothing to save, and
+    the interpreter's teardown of numba and Pinocchio took about 0.27 s per worker, which the
+    end of every sweep waited for.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C does
     tune_allocator()
     _preload()
@@ -181,10 +201,14 @@ def _worker_main(conn) -> None:
         except (EOFError, OSError):  # the parent is gone
             return
         if task is None:
-            return
-        row = run_task(task)
+            conn.close()
+            for stream in (sys.stdout, sys.stderr):
+                with contextlib.suppress(Exception):
+                    stream.flush()
+            os._exit(0)
+        reply = {"check": check_task(task)} if task.get("check") else run_task(task)
         try:
-            conn.send(row)
+            conn.send(reply)
         except (BrokenPipeError, OSError):  # pragma: no cover - the parent died meanwhile
             return
 
@@ -241,9 +265,13 @@ class _Worker:
         self.task = task
         return True
 
-    def stop(self) -> None:
+    def ask_to_stop(self) -> None:
+        """Tell the worker to exit after the run it holds (:meth:`wait` for it)."""
         with contextlib.suppress(OSError):
             self.conn.send(None)
+
+    def wait(self) -> None:
+        """Wait for the worker asked to stop (5 s; then it is terminated)."""
         self.proc.join(timeout=5)
         if self.proc.is_alive():  # pragma: no cover - a worker stuck in a run
             self.proc.terminate()
@@ -260,11 +288,15 @@ class _Worker:
 class LocalPool:
     """The local pool's worker processes, started ahead of the runs.
 
-    ``adcc sweep`` starts them as soon as it has read the sweep file, so that the workers start
-    Python and import adcc (:func:`_preload`) while the parent validates the points.
-    :func:`run_local` uses them (and replaces those that die); :meth:`close` ends them: those
-    that ran something gracefully, the others (still importing, or never given a run: a bad
-    point, a sweep with nothing left to do) at once.
+    ``adcc sweep`` starts them first, before it imports the rest of adcc and reads the sweep
+    file, so that the workers start Python and import adcc (:func:`_preload`) while the parent
+    validates the points; :meth:`shrink` then ends those the sweep has no run for. The first
+    build of each controller, the check before the sweep, is theirs (:meth:`check`): it loads
+    the compiled laws, which a worker does before its first run anyway, while the parent
+    validates the points. :func:`run_local` uses them (and replaces those that die);
+    :meth:`close` ends them: those that ran something gracefully (they exit at once, all
+    together), the others (still importing, or never given a run: a bad point, a sweep with
+    nothing left to do) at once.
 
     Args:
         workers: Number of processes (>= 1).
@@ -277,17 +309,82 @@ class LocalPool:
         with _worker_env():
             self.workers = [_Worker(self.ctx) for _ in range(max(1, int(workers)))]
         self.closed = False
+        self._checks: list[dict] = []
+        self._sent: list[tuple[_Worker, int | None]] = []
+        self._cold = False
+
+    def shrink(self, workers: int) -> None:
+        """Keep the first ``workers`` (>= 1) workers; end the others at once (they hold no run)."""
+        keep = max(1, int(workers))
+        for w in self.workers[keep:]:
+            w.kill()
+        del self.workers[keep:]
+
+    def check(self, tasks: list[dict], cold: bool = False) -> None:
+        """Have the workers build (not run) ``tasks`` (:func:`check_task`); :meth:`checked`
+        waits for the answers.
+
+        The tasks go round the workers, and a worker left over builds the first one too (it
+        loads the compiled laws meanwhile, for its first run). With ``cold`` (no compiled law
+        cached yet: the first build compiles them), the first task goes alone to the first
+        worker, and the others once it is built, so that one worker compiles.
+        """
+        self._checks = [dict(t, check=True) for t in tasks]
+        self._sent = []
+        self._cold = bool(cold) and len(self.workers) > 1
+        if not self._checks:
+            return
+        if self._cold:
+            self._round([0], self.workers[:1])
+        else:
+            self._round(list(range(len(self._checks))), self.workers)
+
+    def _round(self, indices: list[int], workers: list[_Worker]) -> None:
+        """Send the checks ``indices`` round ``workers``; a worker left over gets a warm-up (a
+        check of the first of them, or of the first task, whose answer is not read)."""
+        for j in range(max(len(indices), len(workers))):
+            w = workers[j % len(workers)]
+            k = indices[j] if j < len(indices) else None
+            with contextlib.suppress(OSError):  # it died: run_local will replace it
+                w.conn.send(self._checks[(indices or [0])[0] if k is None else k])
+                self._sent.append((w, k))
+
+    def checked(self) -> list:
+        """The answers of :meth:`check`, in the order of its tasks: None (it builds) or the
+        :class:`~adcc.exceptions.ConfigError` of its bad value (without the point's name).
+        A worker that died meanwhile answers None (its runs will say what happened)."""
+        from adcc.exceptions import ConfigError
+
+        answers: list = [None] * len(self._checks)
+        while self._sent:
+            sent, self._sent = self._sent, []
+            for w, k in sent:
+                try:
+                    reply = w.conn.recv()
+                except (EOFError, OSError):
+                    continue
+                if k is not None:
+                    answers[k] = reply.get("check")
+            if self._cold:  # the laws are compiled now: the other tasks, and the others warm up
+                self._cold = False
+                rest = list(range(1, len(self._checks)))
+                self._round(rest, self.workers if rest else self.workers[1:])
+        self._checks = []
+        return [None if a is None else ConfigError(a[0], a[1], a[2], hint=a[3]) for a in answers]
 
     def close(self) -> None:
         """End the workers (idempotent)."""
         if self.closed:
             return
         self.closed = True
+        ending = [w for w in self.workers if w.finished or w.task is not None]
         for w in self.workers:
-            if w.finished or w.task is not None:
-                w.stop()
-            else:
+            if w not in ending:
                 w.kill()
+        for w in ending:  # all at once: they exit together
+            w.ask_to_stop()
+        for w in ending:
+            w.wait()
 
     def __enter__(self) -> LocalPool:
         return self

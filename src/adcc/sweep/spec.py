@@ -439,12 +439,16 @@ def run_id(scenario_dump: dict, controller: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def expand(spec: SweepSpec) -> list[SweepRun]:
+def expand(spec: SweepSpec, points: int | None = None) -> list[SweepRun]:
     """Every run of the sweep, each validated as a full scenario, in a fixed order.
 
     Points: the grid's product (fields in the file's order), and at each grid point the
     ``random.samples`` draws; each point under each controller (``controllers``, or the
     scenario's own type).
+
+    Args:
+        spec: The sweep.
+        points: Only the runs of the first ``points`` points (default: all).
 
     Raises:
         ConfigError: the first point that is not a valid scenario, naming the field and the
@@ -488,10 +492,38 @@ def expand(spec: SweepSpec) -> list[SweepRun]:
                 raise ConfigError(err.field, err.value, err.expected, hint=hint) from None
             except AdccError as err:  # pragma: no cover - parse_scenario raises ConfigError
                 raise ConfigError("sweep", label, f"a valid point ({err})") from None
+            if points is not None and k + 1 >= points:
+                return runs
     return runs
 
 
-def check_builds(runs: list[SweepRun]) -> None:
+def first_runs(runs: list[SweepRun]) -> list[SweepRun]:
+    """The first run under each controller, in order: what :func:`check_builds` builds."""
+    first: dict[str, SweepRun] = {}
+    for run in runs:
+        first.setdefault(run.controller, run)
+    return list(first.values())
+
+
+def build_error(scenario: dict, controller: str) -> ConfigError | None:
+    """Build (and plan) a run without running it: the ConfigError of a bad value, or None.
+
+    None also where the build fails for another reason (an unreachable target, the coupling
+    check: the run will be a row that says so).
+    """
+    from adcc.compare import build_for
+    from adcc.scenario import parse_scenario
+
+    try:
+        build_for(parse_scenario(scenario), controller)
+    except ConfigError as err:
+        return err
+    except AdccError:  # not a bad value: the run will be a row that says so
+        return None
+    return None
+
+
+def check_builds(runs: list[SweepRun], errors: list[ConfigError | None] | None = None) -> None:
     """Build (and plan) the first run under each controller, as a check before the sweep.
 
     :func:`expand` checks every point against the scenario's schema; what only building a
@@ -501,24 +533,23 @@ def check_builds(runs: list[SweepRun]) -> None:
     only is a row ``refused``, as is anything else that cannot be built (an unreachable target,
     the coupling check).
 
+    Args:
+        runs: Every run of the sweep.
+        errors: What :func:`build_error` gave for each of :func:`first_runs` where they were
+            built elsewhere (the local pool's workers, :meth:`LocalPool.check
+            <adcc.sweep.execute.LocalPool.check>`); default: they are built here.
+
     Raises:
         ConfigError: a bad value in the first run of a controller, naming the field and the
             point.
     """
-    from adcc.compare import build_for
-    from adcc.scenario import parse_scenario
-
     total = len({r.point for r in runs})
-    seen = set()
-    for run in runs:
-        if run.controller in seen:
-            continue
-        seen.add(run.controller)
-        try:
-            build_for(parse_scenario(run.scenario), run.controller)
-        except ConfigError as err:
+    firsts = first_runs(runs)
+    if errors is not None and len(errors) != len(firsts):  # pragma: no cover - a caller's bug
+        raise ValueError(f"{len(errors)} build errors for {len(firsts)} first runs")
+    for k, run in enumerate(firsts):
+        err = build_error(run.scenario, run.controller) if errors is None else errors[k]
+        if err is not None:
             where = f"sweep point {run.point} of {total}: {run.describe()}"
             hint = f"{where}; {err.hint}" if err.hint else where
             raise ConfigError(err.field, err.value, err.expected, hint=hint) from None
-        except AdccError:  # not a bad value: the run will be a row that says so
-            pass

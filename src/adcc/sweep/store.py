@@ -20,7 +20,6 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from adcc.metrics import METRIC_NAMES
 from adcc.sweep.spec import SweepRun
 
 JOURNAL = ".journal"
@@ -134,6 +133,8 @@ def _param_column(values: list) -> list:
 def metric_columns(rows: list[dict]) -> list[str]:
     """The metric columns: :data:`adcc.metrics.METRIC_NAMES`, then any other metric a row has
     (``force_residual_predicted``), sorted."""
+    from adcc.metrics import METRIC_NAMES  # (numba's import: not for the pool's start)
+
     extra = sorted({k for r in rows for k in r.get("metrics", {})} - set(METRIC_NAMES))
     return [*METRIC_NAMES, *extra]
 
