@@ -400,6 +400,44 @@ def test_view_and_row_are_the_slices_they_replace_without_an_owner():
     assert owners == (False, False, True, True)
 
 
+def test_stack_empty_is_scratch_of_its_size_that_nothing_else_shares():
+    """``stack_empty(k)`` gives k writable float64 slots, without an owner (no heap, no
+    reference count); two made in one call do not overlap, and one made again in a loop is
+    the same memory (its old contents there, as ``np.empty`` may have); a size that is not a
+    compile-time integer is a typing error."""
+    import numba
+    from numba.core.errors import TypingError
+
+    from adcc._jit import stack_empty
+
+    @numba.njit
+    def scratch(rounds):
+        total = 0.0
+        first = np.empty(0)
+        for k in range(rounds):
+            a = stack_empty(4)
+            b = stack_empty(3)
+            if k == 0:
+                first = a.copy()  # (uninitialised: whatever was there)
+                for i in range(4):
+                    a[i] = 10.0 + i
+            for i in range(3):
+                b[i] = -1.0
+            total += a.sum() + b.sum()
+        return total, a.size, b.size, first.size
+
+    total, na, nb, nf = scratch(3)
+    assert (na, nb, nf) == (4, 3, 4)
+    assert total == 3 * (10.0 + 11.0 + 12.0 + 13.0 - 3.0)  # a kept its values: b is elsewhere
+
+    @numba.njit
+    def sized(n):
+        return stack_empty(n).size
+
+    with pytest.raises(TypingError):
+        sized(3)
+
+
 def test_tool_force_with_rotor_inertia():
     """With armature (rotor inertia on each joint's diagonal, which ABA's backward pass adds),
     the split ABA still equals Pinocchio's ABA under τ + J_pᵀ f, first pass kept or not."""

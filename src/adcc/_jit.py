@@ -154,6 +154,33 @@ def row(typingctx, arr, k):
 
 
 @intrinsic
+def stack_empty(typingctx, size):
+    """``stack_empty(k)``: an uninitialised float64 array of k elements (an integer literal or
+    a module constant) on the stack of the compiled function that calls it (compiled code
+    only): a scratch array without the heap allocation, the freeing and the atomic reference
+    count of ``np.empty(k)``.
+
+    Its memory lives as long as the call of the function it is made in (after inlining: of the
+    compiled function it is inlined into), and is the same memory each time that function makes
+    it again (in a loop): never return it, never keep it beyond the call.
+    """
+    if not isinstance(size, types.IntegerLiteral) or size.literal_value < 1:
+        return None
+    count = size.literal_value
+    out_type = F8
+
+    def codegen(context, builder, sig, args):
+        data = cgutils.alloca_once(builder, context.get_value_type(types.float64), size=count)
+        out = context.make_array(out_type)(context, builder)
+        intp = context.get_value_type(types.intp)
+        populate_array(out, data=data, shape=[intp(count)], strides=[intp(8)], itemsize=intp(8),
+                       meminfo=None)  # fmt: skip
+        return out._getvalue()
+
+    return out_type(size), codegen
+
+
+@intrinsic
 def float_bits(typingctx, x):
     """``float_bits(x)``: the int64 whose bits are those of the float64 x (how parameter
     vectors carry a handle; compiled code only): ``p[i:i+1].view(np.int64)[0]`` without the

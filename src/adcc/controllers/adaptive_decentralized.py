@@ -18,7 +18,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from adcc._jit import jit, kernel, view
+from adcc._jit import jit, kernel, stack_empty, view
 from adcc.controllers import adaptive_law as law
 from adcc.controllers.controller import Controller
 from adcc.controllers.gains import AdaptiveGains
@@ -27,6 +27,7 @@ from adcc.types import obs_torque
 
 JP = law.JOINT_PARAMS
 JS = law.JOINT_STATE
+JO = law.JOINT_OUTPUT
 
 
 @jit
@@ -45,8 +46,8 @@ def adaptive_step(p, s, obs, ref, dt, tau, sig):
     """Sampled step of the n joint servos (signature CONTROL_STEP)."""
     n = int(p[0])
     m = obs_torque(n)
-    out = np.empty(law.JOINT_OUTPUT)
-    ds = np.empty(JS)
+    out = stack_empty(JO)
+    ds = stack_empty(JS)
     for i in range(n):
         jp = view(p, 1 + JP * i, 1 + JP * (i + 1))
         js = view(s, JS * i, JS * (i + 1))
@@ -63,7 +64,7 @@ def adaptive_output(p, s, obs, ref, tau, sig):
     """Torque at the current state (signature CONTROL_OUTPUT)."""
     n = int(p[0])
     m = obs_torque(n)
-    out = np.empty(law.JOINT_OUTPUT)
+    out = stack_empty(JO)
     for i in range(n):
         jp = p[1 + JP * i : 1 + JP * (i + 1)]
         js = s[JS * i : JS * (i + 1)]
@@ -79,7 +80,7 @@ def adaptive_derivative(p, s, obs, ref, ds):
     """State derivative (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
     m = obs_torque(n)
-    out = np.empty(law.JOINT_OUTPUT)
+    out = stack_empty(JO)
     for i in range(n):
         jp = p[1 + JP * i : 1 + JP * (i + 1)]
         js = s[JS * i : JS * (i + 1)]

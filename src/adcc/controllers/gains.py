@@ -28,11 +28,24 @@ together with the control period T [s]. The rules (docs/derivation.md, "Default 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from adcc.exceptions import ConfigError
+
+
+def _valid(values: list[float], positive: bool, allow_inf: bool) -> bool:
+    """Every value finite (or +inf where allowed) and > 0 (positive) or >= 0 (a plain loop:
+    these vectors have a few entries, and numpy's checks cost about 20 µs each, for every one
+    of the 87 vectors a sweep run's gains validate)."""
+    for v in values:
+        if not (math.isfinite(v) or (allow_inf and v == math.inf)):
+            return False
+        if v < 0.0 or (positive and v == 0.0):
+            return False
+    return True
 
 
 def _vec(name: str, value, n: int, positive: bool = True, allow_inf: bool = False) -> np.ndarray:
@@ -41,8 +54,7 @@ def _vec(name: str, value, n: int, positive: bool = True, allow_inf: bool = Fals
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
         raise ConfigError(f"controller.gains.{name}", value, f"a number or a list of {n} numbers")
-    bad = ~np.isfinite(arr) & ~(allow_inf & np.isposinf(arr))
-    if bad.any() or (positive and (arr <= 0).any()) or (not positive and (arr < 0).any()):
+    if not _valid(arr.tolist(), positive, allow_inf):
         rng = "> 0" if positive else ">= 0"
         raise ConfigError(f"controller.gains.{name}", value, f"finite values {rng}")
     return arr
@@ -57,8 +69,7 @@ def _mat(name: str, value, n: int, allow_inf: bool = False) -> np.ndarray:
         raise ConfigError(
             f"controller.gains.{name}", value, f"a number, 3 numbers or {n} rows of 3 numbers"
         )
-    bad = ~np.isfinite(arr) & ~(allow_inf & np.isposinf(arr))
-    if bad.any() or (arr < 0).any():
+    if not _valid(arr.ravel().tolist(), False, allow_inf):
         raise ConfigError(f"controller.gains.{name}", value, "finite values >= 0")
     return arr
 

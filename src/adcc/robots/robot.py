@@ -15,6 +15,7 @@ the public methods below always return arrays the caller may keep.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -68,9 +69,10 @@ def _vector(value, n: int, field: str, *, positive: bool = False) -> np.ndarray:
         raise ConfigError(field, value, f"a sequence of {n} numbers") from exc
     if arr.shape != (n,):
         raise ConfigError(field, value, f"a sequence of {n} numbers")
-    if not np.all(np.isfinite(arr)):
+    values = arr.tolist()  # (a loop: numpy's checks cost more on a few numbers)
+    if not all(math.isfinite(v) for v in values):
         raise ConfigError(field, value, "finite numbers")
-    if positive and not np.all(arr > 0.0):
+    if positive and not all(v > 0.0 for v in values):
         raise ConfigError(field, value, "positive numbers")
     return arr
 
@@ -200,9 +202,9 @@ class Robot:
         def limit(value, default, field: str, positive: bool) -> np.ndarray:
             if value is None:
                 arr = np.array(default, dtype=np.float64).reshape(-1)
-                bad = ~np.isfinite(arr) | ((arr <= 0.0) if positive else False)
-                if arr.shape != (n,) or np.any(bad):
-                    k = int(np.argmax(bad)) if np.any(bad) else 0
+                bad = [not math.isfinite(v) or (positive and v <= 0.0) for v in arr.tolist()]
+                if arr.shape != (n,) or any(bad):
+                    k = bad.index(True) if any(bad) else 0
                     raise ModelError(
                         f"model {self.model.name!r}: unusable {field} {arr.tolist()} "
                         f"(joint {self.joint_names[k]!r}) "
