@@ -329,6 +329,22 @@ def test_ids_are_stable_unique_and_follow_the_scenario(tmp_path):
     assert not {r.run_id for r in expand(load_sweep(path))} & {r.run_id for r in runs}
 
 
+@pytest.mark.parametrize("path", sorted((REPO / "scenarios").glob("*.yaml")), ids=lambda p: p.stem)
+def test_a_parsed_scenario_dumps_to_a_mapping_that_parses_to_itself(path):
+    """The run id of a point under its own controller type hashes the parsed scenario's dump
+    without parsing it again (expand): that dump must parse to the same scenario, for every
+    shipped scenario and for a point that overrides fields, as the second parse gave."""
+    from adcc.compare import scenario_for
+    from adcc.scenario import parse_scenario
+
+    data = yaml.safe_load(path.read_text())
+    for over in ({}, {"robot.payload": 0.3, "plant.disturbance.constant": 0.1,
+                      "simulation.planning_rate": None}):  # fmt: skip
+        scn = parse_scenario(apply_overrides(data, over))
+        dump, _ = scenario_for(scn, scn.controller.type)
+        assert parse_scenario(dump).model_dump() == dump
+
+
 def test_points_carry_the_values_they_say():
     from adcc.scenario import parse_scenario
 

@@ -476,7 +476,10 @@ def expand(spec: SweepSpec, points: int | None = None) -> list[SweepRun]:
                 kinds = spec.controllers or (scn.controller.type,)
                 for kind in kinds:
                     adapted, note = scenario_for(scn, kind)
-                    dump = parse_scenario(adapted).model_dump()
+                    # under its own type the mapping is the parsed scenario's dump, which parses
+                    # to itself (a test holds it): no second parse (0.25 s per 1,000 points)
+                    same = kind == scn.controller.type
+                    dump = adapted if same else parse_scenario(adapted).model_dump()
                     rid = run_id(dump, kind)
                     if rid in seen:
                         why = f"point {k} repeats point {seen[rid]}"
