@@ -68,11 +68,12 @@ class PlannedReference(ReferenceSource):
     def compute_rows(self, t: np.ndarray) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         q_d, v_d = self.trajectory.resample(t)
-        x_c = self.path.compute_array(t)
-        full = np.zeros((t.size, 2))
-        full[:, self.target.coordinate_index] = x_c
-        f_nd = self.force.compute_array(t)
-        depth = np.interp(t, self.trajectory.t, self.trajectory.depth_d)
-        return np.ascontiguousarray(
-            np.column_stack([q_d, v_d, full, f_nd, depth]), dtype=np.float64
-        )
+        n = q_d.shape[1]
+        rows = np.zeros((t.size, 2 * n + 4))  # [q_d, q̇_d, x_c (2), f_nd, δ*_d], C order
+        rows[:, :n] = q_d
+        rows[:, n : 2 * n] = v_d
+        rows[:, 2 * n + np.atleast_1d(self.target.coordinate_index)] = np.reshape(
+            self.path.compute_array(t), (t.size, -1))  # fmt: skip
+        rows[:, 2 * n + 2] = self.force.compute_array(t)
+        rows[:, 2 * n + 3] = np.interp(t, self.trajectory.t, self.trajectory.depth_d)
+        return rows

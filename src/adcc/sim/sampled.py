@@ -132,9 +132,12 @@ def simulate_sampled(
     rows = np.ascontiguousarray(reference.compute_rows(t_k), dtype=np.float64)
     noise = sensors.draw_noise(N)
     vmax = np.full(n, 100.0) if v_max is None else np.ascontiguousarray(v_max, dtype=float)
-    rec_obs = np.zeros((N, observation_size(n)))
-    rec_ref = np.zeros((N, reference_size(n)))
-    rec_tau = np.zeros((N, n))
+    # the loop writes every entry of these three rows before it may stop (the rows it keeps,
+    # m below): no zeroing (about 5 MB per 10 s run at 1 kHz); the parts' own signals are
+    # zeroed (a part need not write each of them in each period)
+    rec_obs = np.empty((N, observation_size(n)))
+    rec_ref = np.empty((N, reference_size(n)))
+    rec_tau = np.empty((N, n))
     rec_c = np.zeros((N, controller.signal_size))
     rec_r = np.zeros((N, reference.signal_size))
     rec_s = np.zeros((N, sensors.signal_size))
