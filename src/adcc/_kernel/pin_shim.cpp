@@ -66,12 +66,15 @@ struct Shim {
   // external forces of aba_tool_force without ADCC_SPLIT_ABA: zero except on the tool
   // frame's parent joint
   PINOCCHIO_ALIGNED_STD_VECTOR(pin::Force) fext;
-  // (q, q̇) of the ABA first pass that data holds; valid while first_pass is true
+  // (q, q̇) of the ABA first pass that data holds, and the tool placement there; valid while
+  // first_pass is true
   VectorXd q1, v1;
+  pin::SE3 tool;
   bool first_pass;
   Shim(const pin::Model & m, pin::FrameIndex f)
       : model(m), data(m), fid(f), J(6, m.nv), n(m.nv), fext(m.njoints, pin::Force::Zero()),
-        q1(VectorXd::Zero(m.nv)), v1(VectorXd::Zero(m.nv)), first_pass(false) {
+        q1(VectorXd::Zero(m.nv)), v1(VectorXd::Zero(m.nv)), tool(pin::SE3::Identity()),
+        first_pass(false) {
     J.setZero();  // columns outside the tool's support are never written
   }
 };
@@ -112,6 +115,7 @@ void run_first_pass(Shim * S, const double * q, const double * v) {
 #else
   pin::forwardKinematics(S->model, S->data, S->q1);
 #endif
+  S->tool = tool_placement(S);  // once per pass: the contact force's pose and its moment arm
   S->first_pass = true;
 }
 
@@ -132,7 +136,7 @@ void run_aba(Shim * S, const double * tau, const double * f, double * qdd) {
   pin::Data & d = S->data;
   d.u = CVec(tau, S->n);
   if (loaded) {
-    const Eigen::Vector3d p = tool_placement(S).translation();
+    const Eigen::Vector3d p = S->tool.translation();
     d.of[frame.parentJoint] -= pin::Force(fm, p.cross(fm));
   }
   for (pin::JointIndex i = (pin::JointIndex)S->model.njoints - 1; i > 0; --i)
@@ -141,7 +145,7 @@ void run_aba(Shim * S, const double * tau, const double * f, double * qdd) {
     Pass3::run(S->model.joints[i], d.joints[i], Pass3::ArgsType(S->model, d));
   Vec(qdd, S->n) = d.ddq;
 #else
-  const Eigen::Vector3d f_local = tool_placement(S).rotation().transpose() * fm;
+  const Eigen::Vector3d f_local = S->tool.rotation().transpose() * fm;
   pin::Force & fj = S->fext[frame.parentJoint];
   fj = loaded ? frame.placement.act(pin::Force(f_local, Eigen::Vector3d::Zero()))
               : pin::Force::Zero();
@@ -282,7 +286,7 @@ long long adcc_pin_aba_first_pass(long long h, const double * q, const double * 
   if (!S) return 1;
   ADCC_GUARD({
     run_first_pass(S, q, v);
-    write_placement(tool_placement(S), p, R);
+    write_placement(S->tool, p, R);
   })
 }
 
