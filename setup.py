@@ -14,7 +14,9 @@ instructions (SSE3 to SSE4.2, POPCNT: every x86-64 CPU since about 2009), and it
 ``errno`` nor traps on floating-point exceptions. Neither changes a result (no FMA, no AVX: the
 alignment of Eigen's objects stays that of the ``pin`` wheel's library); the Pinocchio calls
 of a 10 s UR5 run take about 6 % less (docs/sweep.md). The instructions are those of the
-machine that builds: ``ADCC_KERNEL_PORTABLE=1`` leaves them out (a build for other machines).
+machine that builds, and the shim needs them where it runs (an x86-64 CPU without SSE4.2 would
+stop with an illegal instruction): ``ADCC_KERNEL_PORTABLE=1`` leaves them out, for a build that
+other machines will run (a wheel, an image).
 """
 
 import os
@@ -39,7 +41,8 @@ _X86_64_V2 = {"pni": "-msse3", "ssse3": "-mssse3", "sse4_1": "-msse4.1", "sse4_2
 
 def _cpu_flags() -> list[str]:
     """The x86-64-v2 flags when this machine has every one of those instructions, else []."""
-    if os.environ.get("ADCC_KERNEL_PORTABLE") or platform.machine() not in ("x86_64", "AMD64"):
+    portable = os.environ.get("ADCC_KERNEL_PORTABLE", "").strip().lower() not in ("", "0", "no")
+    if portable or platform.machine() not in ("x86_64", "AMD64"):
         return []
     try:
         with open("/proc/cpuinfo") as f:

@@ -365,15 +365,10 @@ def test_address_and_float_bits_are_the_views_they_replace():
     assert got == want == handle.value
 
 
-def test_view_and_row_are_the_slices_they_replace_without_an_owner():
-    """``view(a, i, j)`` is ``a[i:j]`` and ``row(b, k)`` is ``b[k]`` (same numbers, writes go
-    through to the base), and neither carries numba's owner pointer (meminfo), which is what
-    spares them the atomic reference counting: the slices they replace do carry it."""
-    import numba
+def _owner_probe():
+    """A compiled ``has_owner(a)``: whether the array a carries numba's owner (meminfo)."""
     from numba import types
     from numba.extending import intrinsic
-
-    from adcc._jit import row, view
 
     @intrinsic
     def has_owner(typingctx, arr):
@@ -383,6 +378,19 @@ def test_view_and_row_are_the_slices_they_replace_without_an_owner():
             return builder.icmp_unsigned("!=", builder.bitcast(ary.meminfo, null.type), null)
 
         return types.boolean(arr), codegen
+
+    return has_owner
+
+
+def test_view_and_row_are_the_slices_they_replace_without_an_owner():
+    """``view(a, i, j)`` is ``a[i:j]`` and ``row(b, k)`` is ``b[k]`` (same numbers, writes go
+    through to the base), and neither carries numba's owner pointer (meminfo), which is what
+    spares them the atomic reference counting: the slices they replace do carry it."""
+    import numba
+
+    from adcc._jit import row, view
+
+    has_owner = _owner_probe()
 
     @numba.njit
     def both(a, b, i, j, k):
@@ -409,6 +417,14 @@ def test_stack_empty_is_scratch_of_its_size_that_nothing_else_shares():
     from numba.core.errors import TypingError
 
     from adcc._jit import stack_empty
+
+    has_owner = _owner_probe()
+
+    @numba.njit
+    def owners():
+        return has_owner(stack_empty(2)), has_owner(np.empty(2))
+
+    assert owners() == (False, True)
 
     @numba.njit
     def scratch(rounds):

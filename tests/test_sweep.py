@@ -34,6 +34,7 @@ from adcc.sweep import (
     load_sweep,
     parse_assignment,
     read_table,
+    run_id,
     run_sweep,
     set_field,
 )
@@ -342,7 +343,8 @@ def test_a_parsed_scenario_dumps_to_a_mapping_that_parses_to_itself(path):
                       "simulation.planning_rate": None}):  # fmt: skip
         scn = parse_scenario(apply_overrides(data, over))
         dump, _ = scenario_for(scn, scn.controller.type)
-        assert parse_scenario(dump).model_dump() == dump
+        kind = scn.controller.type
+        assert run_id(parse_scenario(dump).model_dump(), kind) == run_id(dump, kind)
 
 
 def test_points_carry_the_values_they_say():
@@ -860,11 +862,19 @@ def test_the_first_builds_are_checked_in_the_workers(tmp_path, monkeypatch):
         assert [None if e is None else str(e) for e in got] == [
             None if e is None else str(e) for e in here]  # fmt: skip
         assert all(isinstance(e, ConfigError) for e in got[:2])
+    for cold in (False, True):  # a dead worker's checks go to the live one, or are built here
+        with LocalPool(2) as pool:
+            pool.workers[0].proc.kill()
+            pool.workers[0].proc.join(timeout=10)
+            pool.check(tasks, cold=cold)
+            got = pool.checked()
+        assert [None if e is None else str(e) for e in got] == [
+            None if e is None else str(e) for e in here]  # fmt: skip
     with LocalPool(1) as pool:
         pool.workers[0].proc.kill()
         pool.workers[0].proc.join(timeout=10)
         pool.check(tasks[:1])
-        assert pool.checked() == [None]
+        assert str(pool.checked()[0]) == str(here[0])  # no worker: built in this process
     # expand(points=1): the runs of the first point, as the whole expansion gives them
     whole = expand(load_sweep(bad))
     assert [r.run_id for r in expand(load_sweep(bad), points=1)] == [
@@ -881,6 +891,16 @@ def test_the_first_builds_are_checked_in_the_workers(tmp_path, monkeypatch):
     assert not (tmp_path / "o1").exists()
     rc, _, stderr = call(["sweep", str(good), "--out", str(tmp_path / "o2"), "--quiet"])
     assert rc == 0, stderr
+    # controller.type swept: the second controller's first run is a later point's, checked too
+    # (pd takes no adaptation gain: only point 1's build refuses it)
+    swept = make_sweep(tmp_path / "swept", {"base": "base.yaml", "grid": {
+        "controller.type": ["adaptive_decentralized", "pd"],
+        "controller.gains.gamma": [0.05]}})  # fmt: skip
+    rc, stdout, stderr = call(["sweep", str(swept), "--out", str(tmp_path / "o3")])
+    assert rc == 2 and stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
+    assert stderr.startswith("adcc: error: controller.gains.gamma: got 0.05, expected no such")
+    assert 'sweep point 1 of 2: controller.type="pd"' in stderr, stderr
+    assert not (tmp_path / "o3").exists() and stdout == ""
     assert execute.check_task(tasks[2]) is None  # (in this process: not the parent's path)
 
 

@@ -395,7 +395,16 @@ def _sweep(args, spec, workers: int | None, pool) -> int:
     if pool is not None:  # the workers build the first point's runs while the parent validates
         pool.check([task_of(r) for r in first_runs(expand(spec, points=1))], cache_is_cold())
     runs = expand(spec)  # every point validated before anything runs
-    check_builds(runs, None if pool is None else pool.checked())  # and the first ones built
+    errors = None
+    if pool is not None:
+        errors = pool.checked()
+        # the first point's first runs lead the sweep's; a controller that only later points
+        # have (controller.type swept in the grid) is checked now
+        more = first_runs(runs)[len(errors) :]
+        if more:
+            pool.check([task_of(r) for r in more])
+            errors += pool.checked()
+    check_builds(runs, errors)  # and the first run of each controller built
     out = Path(args.out) if args.out else Path("runs") / spec.name
     _check_out(out)
     points = len({r.point for r in runs})

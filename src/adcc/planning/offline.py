@@ -72,8 +72,8 @@ class PlannedReference(ReferenceSource):
         rows = np.zeros((t.size, 2 * n + 4))  # [q_d, q̇_d, x_c (2), f_nd, δ*_d], C order
         rows[:, :n] = q_d
         rows[:, n : 2 * n] = v_d
-        rows[:, 2 * n + np.atleast_1d(self.target.coordinate_index)] = np.reshape(
-            self.path.compute_array(t), (t.size, -1))  # fmt: skip
+        cols = 2 * n + np.atleast_1d(self.target.coordinate_index)
+        rows[:, cols] = np.reshape(self.path.compute_array(t), (t.size, cols.size))
         rows[:, 2 * n + 2] = self.force.compute_array(t)
         rows[:, 2 * n + 3] = np.interp(t, self.trajectory.t, self.trajectory.depth_d)
         return rows

@@ -90,13 +90,15 @@ def rk4_point(stage, h, q, v, iw):
 
 @inline
 def stage_point(iw, n):
-    """(q_s, v_s): the point of the current stage."""
+    """(q_s, v_s): the point of the current stage (views without an owner: compiled code
+    only, never returned to Python)."""
     return view(iw, 0, n), view(iw, n, 2 * n)
 
 
 @inline
 def rk4_slot(stage, iw, n):
-    """Where stage ``stage``'s q̈ goes (a_{stage+1})."""
+    """Where stage ``stage``'s q̈ goes (a_{stage+1}; a view without an owner: compiled code
+    only, never returned to Python)."""
     return view(iw, (5 + stage) * n, (6 + stage) * n)
 
 

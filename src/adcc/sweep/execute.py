@@ -327,7 +327,8 @@ class LocalPool:
         The tasks go round the workers, and a worker left over builds the first one too (it
         loads the compiled laws meanwhile, for its first run). With ``cold`` (no compiled law
         cached yet: the first build compiles them), the first task goes alone to the first
-        worker, and the others once it is built, so that one worker compiles.
+        worker, and the others once it is built, so that one worker compiles. A task that a
+        dead worker cannot take goes to the next one.
         """
         self._checks = [dict(t, check=True) for t in tasks]
         self._sent = []
@@ -340,23 +341,34 @@ class LocalPool:
             self._round(list(range(len(self._checks))), self.workers)
 
     def _round(self, indices: list[int], workers: list[_Worker]) -> None:
-        """Send the checks ``indices`` round ``workers``; a worker left over gets a warm-up (a
-        check of the first of them, or of the first task, whose answer is not read)."""
-        for j in range(max(len(indices), len(workers))):
-            w = workers[j % len(workers)]
+        """Send the checks ``indices`` round ``workers`` (a dead one's to the next live one);
+        a worker left over gets a warm-up (a check of the first of them, or of the first task,
+        whose answer is not read)."""
+        count = max(len(indices), len(workers))
+        for j in range(count):
             k = indices[j] if j < len(indices) else None
-            with contextlib.suppress(OSError):  # it died: run_local will replace it
-                w.conn.send(self._checks[(indices or [0])[0] if k is None else k])
+            task = self._checks[(indices or [0])[0] if k is None else k]
+            first = workers[j % len(workers)]
+            start, size = self.workers.index(first), len(self.workers)
+            order = [first] if k is None else [self.workers[(start + i) % size]
+                                               for i in range(size)]  # fmt: skip
+            for w in order:  # (a warm-up is not passed on)
+                try:
+                    w.conn.send(task)
+                except OSError:  # it died: run_local will replace it
+                    continue
                 self._sent.append((w, k))
+                break
 
     def checked(self) -> list:
         """The answers of :meth:`check`, in the order of its tasks: None (it builds) or the
         :class:`~adcc.exceptions.ConfigError` of its bad value (without the point's name).
-        A worker that died meanwhile answers None (its runs will say what happened)."""
+        A check that no worker answered (they died) is built in this process."""
         from adcc.exceptions import ConfigError
 
         answers: list = [None] * len(self._checks)
-        while self._sent:
+        answered = [False] * len(self._checks)
+        while self._sent or self._cold:
             sent, self._sent = self._sent, []
             for w, k in sent:
                 try:
@@ -365,10 +377,14 @@ class LocalPool:
                     continue
                 if k is not None:
                     answers[k] = reply.get("check")
+                    answered[k] = True
             if self._cold:  # the laws are compiled now: the other tasks, and the others warm up
                 self._cold = False
                 rest = list(range(1, len(self._checks)))
                 self._round(rest, self.workers if rest else self.workers[1:])
+        for k, done in enumerate(answered):
+            if not done:
+                answers[k] = check_task(self._checks[k])
         self._checks = []
         return [None if a is None else ConfigError(a[0], a[1], a[2], hint=a[3]) for a in answers]
 
@@ -411,6 +427,8 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
     own = pool is None
     if own:
         pool = LocalPool(min(workers, len(tasks)))
+    elif pool._sent:  # a check's answers still in the pipes would be read as rows
+        pool.checked()
     ctx = pool.ctx
     queue = deque(tasks)
     ws = pool.workers  # replaced in place when one dies

@@ -457,6 +457,8 @@ def expand(spec: SweepSpec, points: int | None = None) -> list[SweepRun]:
     from adcc.compare import scenario_for
     from adcc.scenario import parse_scenario
 
+    if points is not None and points <= 0:
+        return []
     draws = {d.field: d.sample(spec.seed, spec.samples) for d in spec.draws}
     combos = list(itertools.product(*spec.grid.values())) if spec.grid else [()]
     samples = range(spec.samples) if spec.draws else [None]
