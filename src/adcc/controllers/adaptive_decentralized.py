@@ -18,7 +18,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from adcc._jit import jit, kernel, stack_empty, view
+from adcc._jit import inline, jit, kernel, stack_empty, view
 from adcc.controllers import adaptive_law as law
 from adcc.controllers.controller import Controller
 from adcc.controllers.gains import AdaptiveGains
@@ -28,6 +28,12 @@ from adcc.types import obs_torque
 JP = law.JOINT_PARAMS
 JS = law.JOINT_STATE
 JO = law.JOINT_OUTPUT
+
+
+@inline
+def _joint(p, s, i):
+    """Joint i's gains (JP,) and state (JS,): views of the servo's parameters and state."""
+    return view(p, 1 + JP * i, 1 + JP * (i + 1)), view(s, JS * i, JS * (i + 1))
 
 
 @jit
@@ -49,8 +55,7 @@ def adaptive_step(p, s, obs, ref, dt, tau, sig):
     out = stack_empty(JO)
     ds = stack_empty(JS)
     for i in range(n):
-        jp = view(p, 1 + JP * i, 1 + JP * (i + 1))
-        js = view(s, JS * i, JS * (i + 1))
+        jp, js = _joint(p, s, i)
         law.joint_step(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], obs[m + i], dt,
                        out, ds)  # fmt: skip
         tau[i] = out[0]
@@ -66,8 +71,7 @@ def adaptive_output(p, s, obs, ref, tau, sig):
     m = obs_torque(n)
     out = stack_empty(JO)
     for i in range(n):
-        jp = p[1 + JP * i : 1 + JP * (i + 1)]
-        js = s[JS * i : JS * (i + 1)]
+        jp, js = _joint(p, s, i)
         law.joint_output(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], obs[m + i], out)
         tau[i] = out[0]
         if sig.size > 0:
@@ -82,12 +86,11 @@ def adaptive_derivative(p, s, obs, ref, ds):
     m = obs_torque(n)
     out = stack_empty(JO)
     for i in range(n):
-        jp = p[1 + JP * i : 1 + JP * (i + 1)]
-        js = s[JS * i : JS * (i + 1)]
+        jp, js = _joint(p, s, i)
         q, v, qd, vd = obs[1 + i], obs[1 + n + i], ref[i], ref[n + i]
         law.joint_output(jp, js, q, v, qd, vd, obs[m + i], out)
         law.joint_rates(jp, js, q, v, qd, vd, out[2], out[3], out[5] > 0.0,
-                        ds[JS * i : JS * (i + 1)])  # fmt: skip
+                        view(ds, JS * i, JS * (i + 1)))  # fmt: skip
     return 0
 
 

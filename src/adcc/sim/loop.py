@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcc._jit import Kernel, jit, row
+from adcc._jit import Kernel, inline, jit, row
 from adcc.signatures import LOOP, SENSE_HELD
 from adcc.types import observation_size, reference_size
 
@@ -44,6 +44,13 @@ STATUS_REASONS = {
 def _reason(code, default):
     """A part's own code when it names a reason of :data:`STATUS_REASONS`, else the part's."""
     return code if 1 <= code <= 8 else default
+
+
+@inline
+def _put(dst, src):
+    """dst[i] = src[i] for every i of src."""
+    for i in range(src.size):
+        dst[i] = src[i]
 
 
 @jit
@@ -121,15 +128,9 @@ def run_loop(
             status[0] = code
             status[1] = t
             return k
-        out = row(rec_obs, k)
-        for i in range(obs_true.size):
-            out[i] = obs_true[i]
-        out = row(rec_ref, k)
-        for i in range(ref.size):
-            out[i] = ref[i]
-        out = row(rec_tau, k)
-        for i in range(n):
-            out[i] = tau[i]
+        _put(row(rec_obs, k), obs_true)
+        _put(row(rec_ref, k), ref)
+        _put(row(rec_tau, k), tau)
         if not _finite(ref):
             status[0] = 4
             status[1] = t

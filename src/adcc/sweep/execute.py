@@ -341,24 +341,27 @@ class LocalPool:
             self._round(list(range(len(self._checks))), self.workers)
 
     def _round(self, indices: list[int], workers: list[_Worker]) -> None:
-        """Send the checks ``indices`` round ``workers`` (a dead one's to the next live one);
-        a worker left over gets a warm-up (a check of the first of them, or of the first task,
-        whose answer is not read)."""
-        count = max(len(indices), len(workers))
-        for j in range(count):
+        """Send the checks ``indices`` round ``workers``; a worker left over gets a warm-up (a
+        check of the first of them, or of the first task, whose answer is not read)."""
+        for j in range(max(len(indices), len(workers))):
             k = indices[j] if j < len(indices) else None
             task = self._checks[(indices or [0])[0] if k is None else k]
-            first = workers[j % len(workers)]
-            start, size = self.workers.index(first), len(self.workers)
-            order = [first] if k is None else [self.workers[(start + i) % size]
-                                               for i in range(size)]  # fmt: skip
-            for w in order:  # (a warm-up is not passed on)
-                try:
-                    w.conn.send(task)
-                except OSError:  # it died: run_local will replace it
-                    continue
+            w = self._send(task, workers[j % len(workers)], passed_on=k is not None)
+            if w is not None:
                 self._sent.append((w, k))
-                break
+
+    def _send(self, task: dict, first: _Worker, passed_on: bool) -> _Worker | None:
+        """Send ``task`` to ``first``, or where it is dead and ``passed_on``, to the next live
+        worker (a dead one is replaced by run_local); the worker that took it, or None."""
+        start = self.workers.index(first)
+        order = self.workers[start:] + self.workers[:start] if passed_on else [first]
+        for w in order:
+            try:
+                w.conn.send(task)
+            except OSError:
+                continue
+            return w
+        return None
 
     def checked(self) -> list:
         """The answers of :meth:`check`, in the order of its tasks: None (it builds) or the

@@ -479,7 +479,7 @@ def expand(spec: SweepSpec, points: int | None = None) -> list[SweepRun]:
                 for kind in kinds:
                     adapted, note = scenario_for(scn, kind)
                     # under its own type the mapping is the parsed scenario's dump, which parses
-                    # to itself (a test holds it): no second parse (0.25 s per 1,000 points)
+                    # to itself (a test holds it): no second parse (about 0.2 s per 1,000 points)
                     same = kind == scn.controller.type
                     dump = adapted if same else parse_scenario(adapted).model_dump()
                     rid = run_id(dump, kind)
