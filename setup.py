@@ -5,7 +5,7 @@ dynamics, frame kinematics) that the numba-compiled simulation calls; it is comp
 the C++ headers and libraries that the ``pin`` wheel ships (Eigen from ``cmeel-eigen``), both
 build requirements. If it cannot be built (no compiler, no headers), the install still
 succeeds and the same symbols are provided by ctypes callbacks over Pinocchio's Python
-bindings (``optional=True``); ``adcc.engines.dynamics.backend()`` tells which. Setting
+bindings (``optional=True``); ``adcc.dynamics.backend()`` tells which. Setting
 ``ADCC_NO_KERNEL`` skips the build.
 
 The shim compiles Pinocchio's ABA passes itself (from its headers), so its compiler flags set

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
-
-from adcc.scenario import Scenario, merge_updates, parse_scenario
+from adcc.scenario import Scenario, load_yaml, merge_updates, parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -17,5 +15,5 @@ def load_with(name: str, **updates) -> Scenario:
     ``updates`` maps top-level keys to dicts merged into the scenario, e.g.
     ``task={"duration": 10.0}``.
     """
-    data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
+    data = load_yaml((ROOT / "scenarios" / f"{name}.yaml").read_text())
     return parse_scenario(merge_updates(data, updates))

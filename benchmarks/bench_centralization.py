@@ -39,7 +39,7 @@ from adcc._jit import jit, kernel
 from adcc.compare import measure_step_cost
 from adcc.controllers import CONTROLLERS, ControllerDesign, ModelBasedController, default_gains
 from adcc.controllers.model_based import model_handle
-from adcc.engines.dynamics import crba, gravity, rnea, tool_kinematics
+from adcc.dynamics import crba, gravity, rnea, tool_kinematics
 from adcc.robots import Robot
 from adcc.robots.planar import build_planar_model
 from adcc.signatures import CONTROL_OUTPUT, CONTROL_STEP
@@ -121,7 +121,7 @@ def inputs(robot: Robot, torque=None) -> tuple[np.ndarray, np.ndarray]:
 
 def build(cls, design: ControllerDesign):
     """The controller of its default design; a per-joint one is not handed the model."""
-    if not cls.needs_model:
+    if not cls.has("needs_model"):
         design = dataclasses.replace(design, model=None, model_name=None)
     return cls.from_design(design)
 
@@ -394,7 +394,7 @@ def figure(result: dict, path: Path) -> None:
             x, y = zip(*sorted(pts), strict=True)
             k = exponent(result[name])
             label = f"{name}  (∝ n^{k:.2f})" if not math.isnan(k) else f"{name}  (failed)"
-            central = bool(getattr(cls, "needs_model", True))
+            central = bool(cls.has("needs_model"))
             style = {"ls": "--", "marker": "s"} if central else {"ls": "-", "marker": "o"}
             ax.plot(x, y, color=colors[i % len(colors)], lw=1.6, ms=4.5, label=label, **style)
         at8 = [result[name].get(8) for name in rows]

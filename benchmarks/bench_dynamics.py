@@ -1,7 +1,7 @@
 """Per-call cost of Pinocchio from numba: the shim versus the Python fallback, on the UR5.
 
 Times, from inside a numba loop, ``pin_aba`` (the ExternalFunction symbol) and the array
-wrappers ``aba`` and ``tool_kinematics`` of :mod:`adcc.engines.dynamics`, plus the wrappers
+wrappers ``aba`` and ``tool_kinematics`` of :mod:`adcc.dynamics`, plus the wrappers
 called from Python (numba dispatch included). The fallback is measured in a subprocess with
 ``ADCC_DYNAMICS=python`` (the backend is chosen once per process).
 
@@ -19,9 +19,9 @@ import time
 
 import numpy as np
 
+from adcc import dynamics
 from adcc._jit import jit
-from adcc.engines import dynamics
-from adcc.engines.dynamics import aba, pin_aba, tool_kinematics
+from adcc.dynamics import aba, pin_aba, tool_kinematics
 from adcc.robots import load_robot
 
 #: The fallback is ~50x slower: it gets this fraction of the calls.

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import yaml
 
+from adcc.scenario import load_yaml
+
 ROOT = Path(__file__).resolve().parent.parent
 IMPORTS = (
     "import numpy, pinocchio, yaml, pydantic, numba;"
@@ -37,7 +39,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per case (best is kept)")
     args = ap.parse_args(argv)
-    data = yaml.safe_load((ROOT / "scenarios" / "ur5-plane-known-stiffness.yaml").read_text())
+    data = load_yaml((ROOT / "scenarios" / "ur5-plane-known-stiffness.yaml").read_text())
     data["task"]["duration"] = 10.0
     with tempfile.TemporaryDirectory() as tmp:
         scn = Path(tmp) / "ur5-10s.yaml"

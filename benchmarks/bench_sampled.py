@@ -28,9 +28,9 @@ import time
 import numpy as np
 from _util import load_with
 
+from adcc import dynamics
 from adcc._jit import address, jit
-from adcc.engines import dynamics
-from adcc.engines.dynamics import pin_aba_first_pass, pin_aba_tool_force
+from adcc.dynamics import pin_aba_first_pass, pin_aba_tool_force
 from adcc.run import run_setup
 from adcc.scenario import build_setup
 

@@ -32,6 +32,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from adcc.scenario import load_yaml
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "ur5-plane-known-stiffness.yaml"
 DURATION = 10.0  # [s]
@@ -46,7 +48,7 @@ TARGET = 60.0  # [s] for 1,000 runs
 
 def write_sweep(folder: Path, runs: int, seed: int = 0) -> Path:
     """The benchmark's base scenario and sweep file in ``folder``; returns the sweep file."""
-    data = yaml.safe_load(SCENARIO.read_text())
+    data = load_yaml(SCENARIO.read_text())
     data["task"]["duration"] = DURATION
     data["simulation"]["control_rate"] = 1000
     (folder / "base.yaml").write_text(yaml.safe_dump(data, sort_keys=False))

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from _util import load_with
 
-from adcc.controllers.identification import identify_joints
+from adcc.procedures.identification import identify_joints
 from adcc.run import run_setup
 from adcc.scenario import build_setup
 

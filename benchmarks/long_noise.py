@@ -26,11 +26,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from adcc.controllers.gains import noise_dead_zone
 from adcc.run import run_setup
-from adcc.scenario import build_setup, merge_updates, parse_scenario
+from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 FIG = ROOT / "docs" / "figures"
@@ -53,7 +52,7 @@ CASES = [
 
 def scenario(name: str, duration: float, encoders: dict | None, dead_zone) -> object:
     """A shipped scenario run for ``duration`` [s] with the noise of the study."""
-    data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
+    data = load_yaml((ROOT / "scenarios" / f"{name}.yaml").read_text())
     sensors = {"force": {"noise_std": FORCE_NOISE}}
     if encoders:
         sensors["encoders"] = dict(encoders)

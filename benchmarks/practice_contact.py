@@ -120,7 +120,7 @@ def main(quick: bool = False) -> None:
         if res is not None and name in TRACED:
             traces[f"{name} (known)"] = res.record
     for name in sorted(CONTROLLERS):
-        if not CONTROLLERS[name].uses_contact:
+        if not CONTROLLERS[name].has("plans_contact"):
             continue
         res, msg = _gap_run("unknown", name)
         rows.append(_row(f"{name}, k_f unknown", res, msg))

@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from adcc.scenario import load_yaml
+
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPO / "scenarios"
 SHIPPED = sorted(SCENARIO_DIR.glob("*.yaml"))
@@ -19,7 +21,7 @@ DELETE = object()
 
 def load_shipped(name: str = PLANAR2) -> dict:
     """The parsed YAML (a plain dict) of a shipped scenario, by file stem."""
-    return yaml.safe_load((SCENARIO_DIR / f"{name}.yaml").read_text())
+    return load_yaml((SCENARIO_DIR / f"{name}.yaml").read_text())
 
 
 def apply_edits(data: dict, edits: dict | None) -> dict:

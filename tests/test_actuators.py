@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from adcc.cli import main
 from adcc.controllers import AdaptiveDecentralizedController, AdaptiveGains, default_gains
@@ -24,7 +23,7 @@ from adcc.controllers import adaptive_law as law
 from adcc.engines.pinocchio_engine import PinocchioEngine
 from adcc.exceptions import ConfigError
 from adcc.run import run_setup
-from adcc.scenario import build_setup, merge_updates, parse_scenario
+from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
 from adcc.sim.disturbance import InputDisturbance
 from adcc.types import make_observation, make_reference
 from conftest import PLANAR2, short_scenario, write_yaml
@@ -36,9 +35,13 @@ UR5 = "ur5-plane-known-stiffness"
 def setup_of(name: str = PLANAR2, **updates):
     """A shipped scenario with updates; the drives start from zero torque (``start: zero``)
     unless the updates say otherwise, so that the engine's applied torque starts at 0."""
-    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
-    merge_updates(data, {"controller": {"start": "zero"}})
-    return build_setup(parse_scenario(merge_updates(data, copy.deepcopy(updates))))
+    from adcc.controllers import CONTROLLERS
+
+    data = merge_updates(load_yaml((SCENARIOS / f"{name}.yaml").read_text()),
+                         copy.deepcopy(updates))  # fmt: skip
+    if "start" in CONTROLLERS.spec(data["controller"]["type"]).model_fields:  # a servo's setting
+        data["controller"].setdefault("start", "zero")
+    return build_setup(parse_scenario(data))
 
 
 def limited(tau, previous, tau_max, rate_max, period):

@@ -33,7 +33,7 @@ SCENARIOS = ("planar2-line-known-stiffness", "ur5-plane-known-stiffness")
 
 def setup_for(name: str, controller: str, edits: dict | None = None, duration: float = 5.0):
     edits = {"controller.type": controller, **(edits or {})}
-    if CONTROLLERS[controller].needs_model:
+    if CONTROLLERS[controller].has("needs_model"):
         edits.setdefault("controller.model", "exact")
     return build_setup(parse_scenario(short_scenario(name, edits, duration)))
 
@@ -117,7 +117,7 @@ def test_per_joint_controllers_have_no_model_and_model_based_ones_their_own():
     for name, cls in CONTROLLERS.items():
         setup = setup_for(SCENARIOS[0], name, duration=0.05)
         ctrl = setup.controller
-        if not cls.needs_model:
+        if not cls.has("needs_model"):
             assert not hasattr(ctrl, "robot") and ctrl.model_name is None
             continue
         assert ctrl.robot is not setup.robot and ctrl.model_name == "exact"
@@ -137,7 +137,7 @@ def test_a_model_for_a_per_joint_controller_is_refused():
         build_setup(parse_scenario(data))
 
 
-@pytest.mark.parametrize("name", [n for n, c in CONTROLLERS.items() if c.needs_model])
+@pytest.mark.parametrize("name", [n for n, c in CONTROLLERS.items() if c.has("needs_model")])
 def test_a_copy_of_a_model_based_controller_has_its_own_model_and_the_same_law(name):
     setup = setup_for(SCENARIOS[1], name, duration=0.05)
     ctrl = setup.controller
@@ -183,7 +183,7 @@ def test_every_default_design_holds_every_arm_of_the_registry(scenario, controll
     assert m["saturation_time"] == 0.0
     assert (np.abs(rec.tau) <= result.setup.robot.rated_torque).all()
     assert np.abs(np.diff(rec.tau, axis=0))[rec.t.size // 2 :].max() < 0.5
-    if CONTROLLERS[controller].uses_contact:
+    if CONTROLLERS[controller].has("plans_contact"):
         assert m["contact_lost_time"] == 0.0
     else:  # a position servo planned without the contact holds the tool on the surface
         assert m["force_final_error"] > 0.5 * rec.f_nd[-1]
@@ -302,7 +302,10 @@ def test_the_written_scenario_says_how_the_controller_started(kind, start, model
     data = short_scenario("planar2-line-known-stiffness", {"controller.type": kind}, 0.05)
     result = run_setup(build_setup(parse_scenario(data)))
     used = scenario_as_used(result)
-    assert used["controller"]["start"] == start == describe_run(result)["start"]
-    assert used["controller"]["model"] == model
+    assert describe_run(result)["start"] == start
+    # the setting is written for a controller that has it (the per-joint servos)
+    assert used["controller"].get("start", start) == start
+    assert ("start" in used["controller"]) == (kind == "adaptive_decentralized")
+    assert used["controller"].get("model") == model
     again = run_setup(build_setup(parse_scenario(used)))
     np.testing.assert_array_equal(again.record.tau, result.record.tau)

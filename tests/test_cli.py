@@ -11,14 +11,13 @@ import zipfile
 
 import numpy as np
 import pytest
-import yaml
 
 from adcc import __version__
 from adcc.cli import build_parser, main
 from adcc.metrics import METRIC_NAMES
 from adcc.plots import ALL_FIGURES, FIGURES
 from adcc.robots import robot_names
-from adcc.scenario import build_setup, load_scenario, parse_scenario
+from adcc.scenario import build_setup, load_scenario, load_yaml, parse_scenario
 from conftest import DELETE, PLANAR2, SHIPPED, short_scenario, write_yaml
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -90,7 +89,7 @@ def test_validate_shipped_scenarios(path, capsys):
     lines = cap.out.splitlines()
     assert len(lines) == 2
     assert str(path) in lines[0] and "ok" in lines[0]
-    assert yaml.safe_load(path.read_text())["name"] in lines[0]
+    assert load_yaml(path.read_text())["name"] in lines[0]
     # the coupling check of the planned postures (derivation §8): (S8) and (S3) hold
     nu, ratio = (float(x) for x in re.findall(r"\(?([0-9.]+) \(needs < [12]\)", lines[1]))
     assert lines[1].startswith("coupling") and 0.1 < nu < 2.0 and 0.1 < ratio < 1.0, lines[1]
@@ -237,7 +236,7 @@ def _without_gains(scn) -> dict:
 
 def test_run_scenario_yaml_reproduces_the_input(cli_run):
     _, _, _, out, data = cli_run
-    written = parse_scenario(yaml.safe_load((out / "scenario.yaml").read_text()))
+    written = parse_scenario(load_yaml((out / "scenario.yaml").read_text()))
     # The input, plus the gains the controller used (the input names none).
     assert data["controller"].get("gains") is None
     assert _without_gains(written) == _without_gains(parse_scenario(data))

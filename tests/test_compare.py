@@ -234,7 +234,7 @@ def test_adaptation_off_is_reset_for_a_type_that_refuses_it(tmp_path):
     own, pd = read_csv(out)
     assert own["status"] == "ok" and own["message"] == ""
     assert pd["status"] in FINISHED
-    assert "controller.adaptation: 'off' dropped (pd refuses it" in pd["message"]
+    assert "controller.adaptation: 'off' dropped (pd has no such setting)" in pd["message"]
     assert "gamma" in pd["message"]
 
 
@@ -252,9 +252,7 @@ def test_a_model_is_dropped_for_a_type_without_one(tmp_path):
     own, pd = read_csv(out)
     assert own["status"] == "ok" and pd["status"] in FINISHED, (own, pd)
     assert own["message"] == ""
-    assert pd["message"].endswith(
-        "controller.model: 'exact' dropped (pd refuses it; the field is back at its default)"
-    )
+    assert pd["message"].endswith("controller.model: 'exact' dropped (pd has no such setting)")
 
 
 @pytest.mark.parametrize(
@@ -343,16 +341,40 @@ def _counting_step(p, s, obs, ref, dt, tau, sig):
 
 def test_the_timing_kernel_calls_the_law_count_times():
     from adcc._jit import Kernel
-    from adcc.signatures import CONTROL_STEP
+    from adcc.signatures import (
+        CONTROL_DERIVATIVE,
+        CONTROL_OUTPUT,
+        CONTROL_STEP,
+        NO_DERIVATIVE,
+        NO_STEP,
+    )
 
     law = Kernel(CONTROL_STEP, _counting_step)
+    output = Kernel(CONTROL_OUTPUT, _counting_output)
+    rate = Kernel(CONTROL_DERIVATIVE, _unit_rate)
     s, tau = np.zeros(1), np.zeros(1)
     run = compare._REPEAT.dispatcher
     e = np.zeros(1)
-    assert run(law.dispatcher, e, s, e, e, 1e-3, tau, np.zeros(0), 0) == 0
+    laws = (law.dispatcher, output.dispatcher, NO_DERIVATIVE.dispatcher, False)
+    assert run(*laws, e, s, e, e, 1e-3, tau, np.zeros(0), 0) == 0
     assert s[0] == 0.0
-    run(law.dispatcher, e, s, e, e, 1e-3, tau, np.zeros(0), 237)
+    run(*laws, e, s, e, e, 1e-3, tau, np.zeros(0), 237)
     assert s[0] == 237.0 and tau[0] == 237.0
+    # a law without a step of its own: its output, then an Euler step of its derivative
+    s[0], tau[0] = 0.0, 0.0
+    run(NO_STEP.dispatcher, output.dispatcher, rate.dispatcher, True, e, s, e, e, 0.5, tau,
+        np.zeros(0), 10)  # fmt: skip
+    assert s[0] == 5.0 and tau[0] == 10.0
+
+
+def _counting_output(p, s, obs, ref, tau, sig):
+    tau[0] += 1.0
+    return 0
+
+
+def _unit_rate(p, s, obs, ref, ds):
+    ds[0] = 1.0
+    return 0
 
 
 def _obs_counting_step(p, s, obs, ref, dt, tau, sig):

@@ -91,7 +91,7 @@ def test_no_surface_in_a_gap_or_outside_the_extent():
     ("surface", "field"),
     [
         ({"gaps": [{"from": 0.06, "to": 0.04}]}, "surface.gaps.0.to"),
-        ({"gaps": [{"from": 0.04}]}, "surface.gaps.0"),
+        ({"gaps": [{"from": 0.04}]}, "surface.gaps.0.to"),
         ({"gaps": [{"from": 0.0, "to": 0.1, "axis": 3}]}, "surface.gaps.0.axis"),
         ({"gaps": [{"from": "a", "to": 0.1}]}, "surface.gaps.0.from"),
         ({"gaps": [{"from": 0.0, "to": 0.01}] * 5}, "surface.gaps"),

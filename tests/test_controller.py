@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
 from adcc.controllers import (
     AdaptiveDecentralizedController,
@@ -32,7 +31,7 @@ from adcc.controllers import (
 from adcc.controllers import adaptive_law as law
 from adcc.exceptions import ConfigError
 from adcc.robots import Robot, load_robot, robot_names
-from adcc.scenario import build_gains, build_setup, load_scenario, parse_scenario
+from adcc.scenario import build_gains, build_setup, load_scenario, load_yaml, parse_scenario
 from adcc.types import make_observation, make_reference
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
@@ -951,7 +950,7 @@ def test_estimates_settle_inside_their_bounds_in_a_long_run():
     stop: constant at the end, none on its projection bound."""
     from adcc.run import run_setup
 
-    data = yaml.safe_load((SCENARIO_DIR / "ur5-plane-known-stiffness.yaml").read_text())
+    data = load_yaml((SCENARIO_DIR / "ur5-plane-known-stiffness.yaml").read_text())
     data["task"]["duration"] = 40.0
     setup = build_setup(parse_scenario(data))
     beta = run_setup(setup).record.signals["adaptive.beta_hat"]

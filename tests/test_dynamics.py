@@ -1,4 +1,4 @@
-"""The dynamics backend (adcc.engines.dynamics) computes what Pinocchio's Python API computes.
+"""The dynamics backend (adcc.dynamics) computes what Pinocchio's Python API computes.
 
 Both backends are checked: the compiled shim (this dev install builds it) in this process, and
 the Python fallback (ctypes callbacks under the same symbols) in a subprocess with
@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from adcc.engines import dynamics
+from adcc import dynamics
 from adcc.exceptions import ModelError
 from adcc.robots import load_robot
 
@@ -228,7 +228,7 @@ def test_numba_caller_is_cached_and_runs_on_both_backends(tmp_path):
         textwrap.dedent(
             """
             from adcc._jit import jit
-            from adcc.engines.dynamics import pin_aba
+            from adcc.dynamics import pin_aba
 
             @jit
             def accel(h, q, v, tau, qdd):
@@ -242,7 +242,7 @@ def test_numba_caller_is_cached_and_runs_on_both_backends(tmp_path):
         import numpy as np
         sys.path.insert(0, sys.argv[1])
         import user_law
-        from adcc.engines import dynamics
+        from adcc import dynamics
         from adcc.robots import load_robot
         r = load_robot("ur5")
         h = dynamics.create(r.model, r.tool_frame_id)
@@ -341,7 +341,7 @@ def test_address_and_float_bits_are_the_views_they_replace():
     import numba
 
     from adcc._jit import address, float_bits
-    from adcc.engines.dynamics import pin_log3
+    from adcc.dynamics import pin_log3
 
     @numba.njit
     def log3_both(a, i, out):
@@ -489,7 +489,7 @@ def test_address_refuses_what_it_cannot_point_into():
     from numba.core.errors import TypingError
 
     from adcc._jit import address
-    from adcc.engines.dynamics import pin_log3
+    from adcc.dynamics import pin_log3
 
     @numba.njit
     def use(a):

@@ -14,13 +14,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from adcc.controllers import adaptive_law as law
 from adcc.controllers import default_gains
 from adcc.controllers.gains import bumpless_start, noise_dead_zone
 from adcc.run import run_setup
-from adcc.scenario import build_setup, merge_updates, parse_scenario
+from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 ROUGH = np.array([1.1, 2.7, 0.9, 0.25, 0.25, 0.02])
@@ -33,7 +32,7 @@ ENCODERS = {"noise_std": 1.0e-4, "velocity": "differenced"}  # a coarse encoder 
 
 
 def _scenario(name: str, duration: float, **updates):
-    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    data = load_yaml((SCENARIOS / f"{name}.yaml").read_text())
     data["task"]["duration"] = duration
     return parse_scenario(merge_updates(data, updates))
 

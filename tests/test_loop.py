@@ -17,14 +17,14 @@ from typing import ClassVar
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
 from adcc._jit import jit, kernel
 from adcc.controllers import CONTROLLERS, Controller
+from adcc.controllers.pd import PDSpec
 from adcc.engines.pinocchio_engine import PinocchioEngine
 from adcc.exceptions import ConfigError
 from adcc.run import run_setup
-from adcc.scenario import build_setup, merge_updates, parse_scenario
+from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
 from adcc.sim.continuous import simulate_continuous
 from adcc.sim.disturbance import InputDisturbance
@@ -39,7 +39,7 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def scenario(name: str, **updates):
-    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    data = load_yaml((SCENARIOS / f"{name}.yaml").read_text())
     return parse_scenario(merge_updates(data, copy.deepcopy(updates)))
 
 
@@ -536,7 +536,7 @@ class FeedforwardPID(Controller):
     step_kernel = pidff_step
     output_kernel = pidff_output
     derivative_kernel = pidff_derivative
-    gain_names = ("kp", "kd")
+    Spec = PDSpec  # its gains in a scenario: kp, kd (and the design's)
 
     def __init__(self, kp, kd, ki, bias):
         self.kp, self.kd, self.ki, self.bias = (np.asarray(x, float) for x in (kp, kd, ki, bias))
@@ -697,11 +697,10 @@ def test_divergence_through_run_setup():
 _FALLBACK_RUN = """
 import json, sys
 import numpy as np
-from adcc.engines import dynamics
+from adcc import dynamics
 from adcc.run import run_setup
-from adcc.scenario import build_setup, merge_updates, parse_scenario
-import yaml
-data = yaml.safe_load(open(sys.argv[1]).read())
+from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
+data = load_yaml(open(sys.argv[1]).read())
 merge_updates(data, {"task": {"duration": 0.2}})
 res = run_setup(build_setup(parse_scenario(data)))
 print(json.dumps({"backend": dynamics.backend(), "dynamics": res.record.info["dynamics"],

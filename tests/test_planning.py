@@ -16,7 +16,7 @@ from adcc.contact import ContactModel
 from adcc.exceptions import PlanningError
 from adcc.planning import InverseKinematics, KnownStiffnessPlanner, ToolTarget, task_rows
 from adcc.robots import load_robot
-from adcc.scenario import build_setup, load_scenario
+from adcc.scenario import build_setup, load_scenario, load_yaml
 from adcc.surfaces import Plane
 from adcc.tasks import ConstantForce, HoldPath, LinePath
 from adcc.types import make_observation, pack_reference
@@ -309,12 +309,11 @@ def test_the_ik_jump_check_measures_the_paths_continuation(rate):
     47 rad/s, 0.25 rad in all, more than the 0.2 rad allowed) plans once the rate resolves it,
     with the continuation's error within ½ max|q̈_d| Δt²; planned in one sample (100 Hz: both
     end rates are 0) it is refused, and the message says to raise the rate."""
-    import yaml
 
     from adcc.planning.known_stiffness import MAX_PLAN_JUMP
     from adcc.scenario import parse_scenario
 
-    data = yaml.safe_load((SCENARIO_DIR / "planar2-line-known-stiffness.yaml").read_text())
+    data = load_yaml((SCENARIO_DIR / "planar2-line-known-stiffness.yaml").read_text())
     data["task"]["duration"] = 0.01
     data.setdefault("simulation", {})["planning_rate"] = rate
     scn = parse_scenario(data)

@@ -16,9 +16,9 @@ import pytest
 
 from adcc.contact import ContactModel
 from adcc.controllers import CONTROLLERS
-from adcc.controllers.identification import _locked, identify_joints
 from adcc.engines.pinocchio_engine import PinocchioEngine, _lambda_at
 from adcc.exceptions import ConfigError
+from adcc.procedures.identification import _locked, identify_joints
 from adcc.robots import load_robot, scale_masses
 from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
@@ -263,7 +263,7 @@ def test_every_controller_runs_plausibly_with_friction(controller):
     run finishes, and is plausible where it is without friction; one with a force loop or
     contact plan stays in contact as long as without friction, its force error grows < 1 N."""
     edits = {"controller.type": controller}
-    if CONTROLLERS[controller].needs_model:
+    if CONTROLLERS[controller].has("needs_model"):
         edits["controller.model"] = "exact"
     plain = run_setup(build_setup(parse_scenario(short_scenario(PLANAR2, edits, 0.6))))
     rough = run_setup(build_setup(parse_scenario(short_scenario(
@@ -271,7 +271,9 @@ def test_every_controller_runs_plausibly_with_friction(controller):
     assert rough.record.status == "ok", rough.record.reason  # finished, did not diverge
     if plain.status == "ok":  # (pd without gravity ends implausibly far off in any case)
         assert rough.status == "ok", (rough.status, rough.implausible)
-    if CONTROLLERS[controller].uses_contact:  # (a pure position servo does not aim at contact)
+    if CONTROLLERS[controller].has(
+        "plans_contact"
+    ):  # (a pure position servo does not aim at contact)
         assert rough.metrics["contact_lost_time"] <= plain.metrics["contact_lost_time"] + 0.01
         grow = rough.metrics["force_final_error"] - plain.metrics["force_final_error"]
         assert grow < 1.0, (plain.metrics["force_final_error"], rough.metrics["force_final_error"])

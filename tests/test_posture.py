@@ -1,4 +1,5 @@
-"""Posture choice on the self-motion (adcc.planning.posture) and the coupling check (adcc.coupling).
+"""Posture choice on the self-motion (adcc.planning.posture) and the coupling check
+(adcc.procedures.coupling).
 
 References: the (S8) damping number against SciPy's generalized symmetric eigensolver; the
 coupling measure μ against Pinocchio's CRBA (via Robot.mass_matrix) on the plant.
@@ -13,13 +14,13 @@ import pinocchio as pin
 import pytest
 import scipy.linalg
 
-from adcc.coupling import check_coupling
 from adcc.exceptions import PlanningError
 from adcc.planning.ik import InverseKinematics
 from adcc.planning.posture import LIMIT_MARGIN, choose_posture, kinematic_coupling
+from adcc.procedures.coupling import check_coupling
 from adcc.robots import load_robot
 from adcc.run import run_setup
-from adcc.scenario import build_setup, parse_scenario
+from adcc.scenario import build_setup, load_yaml, parse_scenario
 from conftest import short_scenario
 
 #: Tool pointing down (world −z), as on a horizontal plane.
@@ -80,12 +81,11 @@ def test_the_chosen_posture_does_not_depend_on_round_off(monkeypatch):
     sign: the plan starts from the same posture when c(q) moves by round-off (1e-13
     relative) and when LAPACK flips the sign. (A tie broken by the last bits picked the
     mirror posture, 3.5 rad away, after an unrelated change of the IK's solver.)"""
-    import yaml
 
     import adcc.planning.posture as posture
     from conftest import REPO
 
-    data = yaml.safe_load((REPO / "scenarios" / "panda-plane-known-stiffness.yaml").read_text())
+    data = load_yaml((REPO / "scenarios" / "panda-plane-known-stiffness.yaml").read_text())
     data["task"]["duration"] = 0.05
     want = build_setup(parse_scenario(data)).q0
     coupling, svd = posture.kinematic_coupling, np.linalg.svd
@@ -138,7 +138,7 @@ def test_the_damping_number_is_the_generalized_eigenvalue(panda):
 def test_the_batched_mass_matrices_are_the_python_bindings_crba():
     """coupling.mass_matrices (Pinocchio's CRBA from compiled code, payload included) equals
     Robot.mass_matrix (the Python bindings' CRBA) at every posture, to the bit."""
-    from adcc.coupling import mass_matrices
+    from adcc.procedures.coupling import mass_matrices
     from adcc.robots import load_robot
 
     robot = load_robot("panda", payload=1.2)

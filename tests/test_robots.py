@@ -11,6 +11,7 @@ import pytest
 
 from adcc.exceptions import ConfigError, ModelError
 from adcc.robots import ROBOTS, Robot, describe_robots, load_robot, load_urdf, robot_names
+from adcc.scenario import load_yaml
 
 G0 = 9.81  # [m/s²], Pinocchio's default gravity magnitude
 N_SAMPLES = 4
@@ -455,13 +456,12 @@ def test_a_urdf_chain_with_parallel_axes_runs_as_a_planar_arm(urdf_path, tmp_pat
     """robot.planar: true plans a user's planar URDF chain like planar2 (x and z), and the run
     reaches the wanted force; without it the scenario is refused with a hint (it used to be
     planned as a spatial arm and its IK failed); a spatial URDF with planar: true is refused."""
-    import yaml
 
     from adcc.exceptions import ConfigError
     from adcc.run import run_setup
     from adcc.scenario import build_setup, parse_scenario
 
-    data = yaml.safe_load((Path(__file__).parent.parent / "scenarios"
+    data = load_yaml((Path(__file__).parent.parent / "scenarios"
                            / "planar2-line-known-stiffness.yaml").read_text())  # fmt: skip
     data["robot"] = {"urdf": str(urdf_path), "tool_frame": "tip", "payload": 0.5,
                      "planar": True}  # fmt: skip

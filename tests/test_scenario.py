@@ -15,11 +15,11 @@ from adcc.exceptions import ConfigError, PlanningError
 from adcc.run import run_scenario, run_setup, write_results
 from adcc.scenario import (
     Scenario,
-    SurfaceSpec,
     build_setup,
     load_scenario,
     load_yaml,
     parse_scenario,
+    scenario_model,
     validate_file,
 )
 from conftest import (
@@ -97,54 +97,44 @@ def test_parse_rejects_unknown_key(path):
     assert path in str(exc.value) and "'mauve'" in str(exc.value)
 
 
-def _models(cls: type[BaseModel], seen: set) -> set:
-    """All pydantic model classes reachable from ``cls`` through its field annotations."""
-    if cls in seen:
+def _models(ann, seen: set) -> set:
+    """All pydantic model classes reachable from ``ann`` through field annotations (the
+    members of unions too: every registered part's spec)."""
+    import typing
+
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        if ann in seen:
+            return seen
+        seen.add(ann)
+        for info in ann.model_fields.values():
+            _models(info.annotation, seen)
         return seen
-    seen.add(cls)
-    for info in cls.model_fields.values():
-        ann = info.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            _models(ann, seen)
+    for arg in typing.get_args(ann):
+        _models(arg, seen)
     return seen
 
 
-# Sections whose extra keys are the parameters of a registry class (surface shape, force or
-# path profile): accepted by pydantic, checked against the constructor by build_setup.
-PASS_THROUGH = {"SurfaceSpec", "ProfileSpec"}
-
-
-def test_every_other_model_forbids_extra_keys():
-    models = _models(Scenario, set())
-    assert {m.__name__ for m in models} >= {"Scenario", "RobotSpec", "TaskSpec", "GainsSpec"}
+def test_every_model_forbids_extra_keys_and_is_strict():
+    models = _models(scenario_model(), set())
+    names = {m.__name__ for m in models}
+    assert {"Scenario", "RobotSpec", "TaskSpec", "AdaptiveGainsSpec", "PlaneSpec",
+            "RampForceSpec", "LinePathSpec", "ForcePositionSpec"} <= {n.split("_")[0]
+                                                                    for n in names}  # fmt: skip
     for model in models:
-        if model.__name__ not in PASS_THROUGH:
-            assert model.model_config.get("extra") == "forbid", model.__name__
+        assert model.model_config.get("extra") == "forbid", model.__name__
+        assert model.model_config.get("strict") is True, model.__name__
 
 
 @pytest.mark.parametrize("path", ["surface.colour", "task.force.colour", "task.path.colour"])
-def test_build_rejects_unknown_parameter(path, tmp_path):
+def test_unknown_part_parameter_is_refused_before_a_build(path, tmp_path):
+    """A shape's or a profile's unknown parameter is refused by its own spec, naming it."""
     data = short_scenario(PLANAR2, {path: "mauve"}, duration=0.05)
-    scn = parse_scenario(data)  # a shape/profile parameter: checked when building
-    with pytest.raises(ConfigError, match="colour"):
-        build_setup(scn)
+    with pytest.raises(ConfigError) as exc:
+        parse_scenario(data)
+    assert exc.value.field == path and exc.value.value == "mauve"
+    assert "no such field" in str(exc.value)
     with pytest.raises(ConfigError, match="colour"):
         validate_file(write_yaml(tmp_path / "s.yaml", data))
-
-
-@pytest.mark.parametrize("path", ["task.force.colour", "task.path.colour"])
-def test_unknown_profile_parameter_is_named(path):
-    scn = parse_scenario(short_scenario(PLANAR2, {path: "mauve"}, duration=0.05))
-    with pytest.raises(ConfigError) as exc:
-        build_setup(scn)
-    assert exc.value.field == path and exc.value.value == "mauve"
-
-
-def test_unknown_surface_parameter_is_named():
-    scn = parse_scenario(short_scenario(PLANAR2, {"surface.colour": "mauve"}, duration=0.05))
-    with pytest.raises(ConfigError) as exc:
-        build_setup(scn)
-    assert exc.value.field == "surface.colour" and exc.value.value == "mauve"
 
 
 def test_missing_field_hint_names_a_near_extra_key_not_a_valid_sibling():
@@ -165,8 +155,13 @@ def test_missing_field_hint_names_a_near_extra_key_not_a_valid_sibling():
 
 
 def test_surface_spec_keeps_shape_parameters():
-    spec = SurfaceSpec.model_validate({"shape": "sphere", "stiffness": 1.0, "radius": 0.2})
+    from adcc.surfaces import SURFACES
+
+    spec = SURFACES.spec("sphere").model_validate(
+        {"shape": "sphere", "stiffness": 1.0, "radius": 0.2, "center": [0.0, 0.0, 0.0]}
+    )
     assert spec.model_dump()["radius"] == 0.2
+    assert spec.build().radius == 0.2
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
@@ -174,7 +169,7 @@ def test_shipped_scenarios_parse_and_round_trip(path):
     scn = load_scenario(path)
     assert scn == parse_scenario(load_yaml(path.read_text()))
     # What write_results writes as scenario.yaml must give back the same scenario.
-    dumped = yaml.safe_dump(scn.model_dump(mode="json"), sort_keys=False)
+    dumped = yaml.safe_dump(scn.model_dump(mode="json", by_alias=True), sort_keys=False)
     assert parse_scenario(load_yaml(dumped)) == scn
 
 
@@ -349,7 +344,7 @@ def test_write_results_without_plots(tiny_result, tmp_path):
     assert sorted(p.name for p in written) == OUTPUT_FILES
     assert all(p.parent == out and p.is_file() for p in written)
     assert [p.name for p in (tmp_path / "a").iterdir()] == ["b"]
-    scn = parse_scenario(yaml.safe_load((out / "scenario.yaml").read_text()))
+    scn = parse_scenario(load_yaml((out / "scenario.yaml").read_text()))
     # The input scenario, with the gains the controller actually used filled in.
     assert without_gains(scn) == without_gains(tiny_result.setup.scenario)
     assert scn.controller.gains.model_dump(exclude_none=True) == tiny_result.setup.gains
@@ -360,7 +355,7 @@ def test_written_scenario_keeps_infinite_gain_overrides(tmp_path):
     result = run_setup(build_setup(parse_scenario(data)))
     assert np.isposinf(result.setup.gains["upper_beta"]).all()
     write_results(result, tmp_path / "out", plots=False)
-    written = parse_scenario(yaml.safe_load((tmp_path / "out" / "scenario.yaml").read_text()))
+    written = parse_scenario(load_yaml((tmp_path / "out" / "scenario.yaml").read_text()))
     assert without_gains(written) == without_gains(result.setup.scenario)
     assert np.isposinf(written.controller.gains.upper_beta).all()
     assert build_setup(written).gains == result.setup.gains
@@ -468,7 +463,7 @@ def test_exponent_without_sign_is_a_number_and_reads_back_as_one(tmp_path):
     setup = build_setup(load_scenario(path))
     assert setup.contact.stiffness.stiffness == 3000.0
     write_results(run_setup(setup), tmp_path / "out", plots=False)
-    written = yaml.safe_load((tmp_path / "out" / "scenario.yaml").read_text())
+    written = load_yaml((tmp_path / "out" / "scenario.yaml").read_text())
     assert written["surface"]["stiffness_patch"]["stiffness"] == 3000.0
     again = build_setup(load_scenario(tmp_path / "out" / "scenario.yaml"))
     assert again.contact.stiffness.stiffness == 3000.0
@@ -505,7 +500,7 @@ def no_model(monkeypatch):
 def test_default_gain_design_never_reads_the_model(no_model, name):
     """The default design uses what each drive measures on its own (its response to a torque
     pulse), the rated torques and the control period; a run with it works. The simulator's
-    coupling check (adcc.coupling) reads the plant's mass matrix on purpose, outside the
+    coupling check (adcc.procedures.coupling) reads the plant's mass matrix on purpose, outside the
     controller: it is turned off here, and the design does not change with it."""
     from conftest import SCENARIO_DIR
 
@@ -527,7 +522,7 @@ def test_rough_inertia_model_reads_the_model_and_says_so(no_model):
 def test_identified_inertia_is_the_locked_joint_inertia_of_the_real_arm():
     """Each drive's measurement equals M_ii(q0) of the plant, payload included (an
     independent reference: Pinocchio's CRBA on the plant model)."""
-    from adcc.controllers.identification import identify_joints
+    from adcc.procedures.identification import identify_joints
 
     setup = build_setup(parse_scenario(short_scenario("ur5-plane-known-stiffness", duration=0.1)))
     measured = identify_joints(setup.robot, setup.q0, 1e-3)
@@ -589,7 +584,7 @@ def test_a_rough_guess_of_the_inertia_gives_a_stable_bounded_run(name, guess):
     says whether the servos chatter: where it fails (×10, and one flat number on the UR5 and
     Panda, whose wrists are 60× lighter) the torque jumps between the limits from one control
     period to the next, and the run is refused by default, naming the joints and the value."""
-    from adcc.controllers.identification import identify_joints
+    from adcc.procedures.identification import identify_joints
 
     base = build_setup(parse_scenario(short_scenario(name, duration=0.05)))
     true = identify_joints(base.robot, base.q0, 1e-3).inertia

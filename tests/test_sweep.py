@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
 
 from adcc.cli import main
 from adcc.exceptions import ConfigError
 from adcc.metrics import METRIC_NAMES
+from adcc.scenario import load_yaml
 from adcc.sweep import (
     TIMING_COLUMNS,
     apply_overrides,
@@ -56,6 +56,10 @@ MAIN = {
     "random": {"samples": 2, "seed": 3, "draws": {"robot.payload": {"uniform": [0.0, 1.0]}}},
     "controllers": ["adaptive_decentralized", "pd"],
 }
+
+#: The shipped planar2 surface point, and one out of the arm's reach (a build refuses it).
+NEAR = [0.45, 0.0, -0.45]
+FAR = [5.0, 0.0, -5.0]
 
 
 def call(argv: list[str]) -> tuple[int, str, str]:
@@ -155,7 +159,7 @@ def test_run_with_set_equals_the_edited_file(tmp_path):
     assert a["controller"] == "pd"
     for name in set(METRIC_NAMES) - {"wall_time", "realtime_factor"}:
         assert a[name] == b[name], name
-    used = yaml.safe_load((tmp_path / "a" / "scenario.yaml").read_text())
+    used = load_yaml((tmp_path / "a" / "scenario.yaml").read_text())
     assert used["task"]["duration"] == 0.25  # the last --set of a field wins
     assert used["surface"]["stiffness"] == 5.0e3
     t = np.load(tmp_path / "a" / "timeseries.npz")["t"]
@@ -338,13 +342,13 @@ def test_a_parsed_scenario_dumps_to_a_mapping_that_parses_to_itself(path):
     from adcc.compare import scenario_for
     from adcc.scenario import parse_scenario
 
-    data = yaml.safe_load(path.read_text())
+    data = load_yaml(path.read_text())
     for over in ({}, {"robot.payload": 0.3, "plant.disturbance.constant": 0.1,
                       "simulation.planning_rate": None}):  # fmt: skip
         scn = parse_scenario(apply_overrides(data, over))
         dump, _ = scenario_for(scn, scn.controller.type)
         kind = scn.controller.type
-        assert run_id(parse_scenario(dump).model_dump(), kind) == run_id(dump, kind)
+        assert run_id(parse_scenario(dump).model_dump(by_alias=True), kind) == run_id(dump, kind)
 
 
 def test_points_carry_the_values_they_say():
@@ -548,9 +552,9 @@ def test_an_edited_sweep_in_the_same_folder_replaces_the_set(main_sweep, tmp_pat
 
 def test_failed_runs_are_rows_and_the_sweep_goes_on(tmp_path):
     base = short_scenario(PLANAR2, NO_LIMITS, duration=0.1)
-    sweep = {
+    sweep = {  # the second surface point is out of reach: its build refuses the run
         "base": "base.yaml",
-        "grid": {"controller.gains": [{}, DIVERGING], "robot.initial_q": [None, [0.1]]},
+        "grid": {"controller.gains": [{}, DIVERGING], "surface.point": [NEAR, FAR]},
     }
     path = make_sweep(tmp_path, sweep, base)
     out = tmp_path / "out"
@@ -559,7 +563,8 @@ def test_failed_runs_are_rows_and_the_sweep_goes_on(tmp_path):
     assert rc == 0, stderr
     table = read_table(out)
     assert list(table["status"]) == ["ok", "refused", "diverged", "refused"]
-    assert table["message"][1].startswith("robot.initial_q: got [0.1], expected a list of 2")
+    assert table["message"][1].startswith("task.path: got "), table["message"][1]
+    assert "unreachable" in table["message"][1]
     assert "t = " in table["message"][2]
     assert table["force_rms_error"][[1, 3]].isna().all()
     assert "3 of 4 runs did not end ok" in stderr
@@ -847,8 +852,9 @@ def test_the_first_builds_are_checked_in_the_workers(tmp_path, monkeypatch):
     from adcc.sweep.execute import LocalPool
     from adcc.sweep.spec import build_error
 
+    # a point that only its build refuses (its spec is valid): the target is out of reach
     bad = make_sweep(tmp_path / "bad", {"base": "base.yaml", "controllers": ["pd", "pid"],
-                                        "grid": {"surface.stifness": [1e4]}})  # fmt: skip
+                                        "grid": {"surface.point": [FAR]}})  # fmt: skip
     good = make_sweep(tmp_path / "good", {"base": "base.yaml", "controllers": ["pd"]})
     runs = first_runs(expand(load_sweep(bad))) + first_runs(expand(load_sweep(good)))
     assert [r.controller for r in runs] == ["pd", "pid", "pd"]
@@ -886,8 +892,8 @@ def test_the_first_builds_are_checked_in_the_workers(tmp_path, monkeypatch):
     monkeypatch.setattr(spec_module, "build_error", not_here)
     rc, stdout, stderr = call(["sweep", str(bad), "--out", str(tmp_path / "o1")])
     assert rc == 2 and stderr.count("\n") == 1 and stdout == "", stderr
-    assert stderr.startswith("adcc: error: surface.stifness: got 10000.0, expected ")
-    assert "sweep point 0 of 1: surface.stifness=10000, controller pd" in stderr
+    assert stderr.startswith("adcc: error: task.path: got "), stderr
+    assert "sweep point 0 of 1: surface.point=[5.0, 0.0, -5.0], controller pd" in stderr
     assert not (tmp_path / "o1").exists()
     rc, _, stderr = call(["sweep", str(good), "--out", str(tmp_path / "o2"), "--quiet"])
     assert rc == 0, stderr

@@ -12,16 +12,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from adcc.run import run_setup
-from adcc.scenario import build_setup, merge_updates, parse_scenario
+from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def scenario(name: str, **updates):
-    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    data = load_yaml((SCENARIOS / f"{name}.yaml").read_text())
     return parse_scenario(merge_updates(data, updates))
 
 

@@ -13,11 +13,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from adcc.planning import UnknownStiffnessPlanner, predicted_residual
 from adcc.run import run_setup
-from adcc.scenario import build_setup, parse_scenario
+from adcc.scenario import build_setup, load_yaml, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 STIFFNESS = (1.0e3, 1.0e4, 1.0e5)
@@ -26,7 +25,7 @@ STIFFNESS = (1.0e3, 1.0e4, 1.0e5)
 def hold_scenario(robot: str, k_f: float, generator: dict, mode: str, duration: float):
     """Unknown-stiffness hold at 10 N on the shipped plane of ``robot`` (planar2 or ur5)."""
     name = {"planar2": "planar2-line-unknown-stiffness", "ur5": "ur5-plane-unknown-stiffness"}
-    data = yaml.safe_load((SCENARIOS / f"{name[robot]}.yaml").read_text())
+    data = load_yaml((SCENARIOS / f"{name[robot]}.yaml").read_text())
     data["surface"].pop("stiffness_patch", None)
     data["surface"]["stiffness"] = k_f
     data["task"] = {
@@ -108,7 +107,7 @@ def test_integral_generator_has_no_residual(k_f):
 def test_soft_patch_and_force_step_are_recovered():
     """The shipped UR5 scenario: k_f drops from 2e4 to 3e3 N/m on a patch, f_nd steps
     10 → 15 N; the estimated-stiffness generator brings the error back to zero after each."""
-    data = yaml.safe_load((SCENARIOS / "ur5-plane-unknown-stiffness.yaml").read_text())
+    data = load_yaml((SCENARIOS / "ur5-plane-unknown-stiffness.yaml").read_text())
     data["sensors"] = {"force": {}}
     res = run_setup(build_setup(parse_scenario(data)))
     r = res.record

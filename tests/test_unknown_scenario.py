@@ -10,13 +10,12 @@ import json
 
 import numpy as np
 import pytest
-import yaml
 
 from adcc.cli import main
 from adcc.planning import UnknownStiffnessPlanner, default_gain
 from adcc.planning.offline import PlannedReference
 from adcc.run import predicted_force_residual, run_setup
-from adcc.scenario import build_setup, parse_scenario
+from adcc.scenario import build_setup, load_yaml, parse_scenario
 from adcc.sensors import ForceSensor
 from adcc.surfaces import PatchStiffness
 from adcc.tasks.registry import make_force_profile
@@ -73,7 +72,7 @@ def test_shipped_unknown_scenario_validates_and_builds_its_generator_and_sensor(
     assert rc == 0, err
     assert err == ""
     assert "ok" in out
-    data = yaml.safe_load(path.read_text())
+    data = load_yaml(path.read_text())
     assert data["controller"]["stiffness"] == "unknown"
     setup = setup_of(data)
     planner = setup.reference
@@ -233,7 +232,7 @@ def paper_run(tmp_path_factory):
     path = write_yaml(d / "s.yaml", p2u())
     rc, _, err = call(["run", str(path), "--out", str(d / "out"), "--no-plots", "--quiet"])
     assert rc == 0, err
-    return d / "out", yaml.safe_load(path.read_text())
+    return d / "out", load_yaml(path.read_text())
 
 
 def test_run_reports_the_predicted_residual(paper_run):

@@ -71,6 +71,13 @@ F8_2D = types.float64[:, ::1]
 #: Pointer to float64 (arguments of the Pinocchio shim).
 F8P = types.CPointer(types.float64)
 
+
+def _index(t) -> bool:
+    """Whether a numba type can be an index of the intrinsics below: an integer, or a member of
+    an :class:`enum.IntEnum` (a named offset of :mod:`adcc.layout`)."""
+    return isinstance(t, types.Integer | types.IntEnumMember)
+
+
 _OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
 
 
@@ -89,7 +96,7 @@ def address(typingctx, arr, offset):
     """
     if not (isinstance(arr, types.Array) and arr.dtype == types.float64 and arr.ndim == 1
             and arr.layout == "C" and arr.mutable
-            and isinstance(offset, types.Integer)):  # fmt: skip
+            and _index(offset)):  # fmt: skip
         return None
 
     def codegen(context, builder, sig, args):
@@ -115,7 +122,7 @@ def view(typingctx, arr, start, stop):
     0 ≤ i ≤ j ≤ a.size is the caller's.
     """
     if not (isinstance(arr, types.Array) and arr.ndim == 1 and arr.layout == "C"
-            and isinstance(start, types.Integer) and isinstance(stop, types.Integer)):  # fmt: skip
+            and _index(start) and _index(stop)):  # fmt: skip
         return None
 
     def codegen(context, builder, sig, args):
@@ -136,7 +143,7 @@ def row(typingctx, arr, k):
     """``row(a, k)``: ``a[k]`` of a C-contiguous 2-D array as a 1-D view without reference
     counting (compiled code only; the conditions of :func:`view`, and 0 ≤ k < a.shape[0])."""
     if not (isinstance(arr, types.Array) and arr.ndim == 2 and arr.layout == "C"
-            and isinstance(k, types.Integer)):  # fmt: skip
+            and _index(k)):  # fmt: skip
         return None
     out_type = arr.copy(ndim=1, layout="C")
 

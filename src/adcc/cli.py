@@ -176,7 +176,7 @@ def _cmd_run(args) -> int:
     result = run_setup(setup, _Progress(f"adcc run {name}", not args.quiet))
     write_results(result, out, plots=not args.no_plots)
     if result.record.info.get("dynamics") == "python":
-        from adcc.engines import dynamics
+        from adcc import dynamics
 
         sys.stderr.write(
             "adcc: warning: Pinocchio is called through its Python bindings "
@@ -337,7 +337,7 @@ def _cmd_compare(args) -> int:
     write_comparison(study, out, plots=not args.no_plots)
     if any(row.result is not None and row.result.record.info.get("dynamics") == "python"
            for row in study.rows):  # fmt: skip
-        from adcc.engines import dynamics
+        from adcc import dynamics
 
         sys.stderr.write(
             "adcc: warning: Pinocchio is called through its Python bindings "

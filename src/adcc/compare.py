@@ -3,16 +3,15 @@
 For each controller named (a ``controller.type`` of :data:`adcc.controllers.CONTROLLERS`) the
 scenario is run with that type, on the same robot, surface, task, disturbance and seed:
 
-* ``controller.gains`` holds the gains of the scenario's own type; for another type only the
-  design keys (:data:`DESIGN_GAINS`: the rough inertia and the rated torque, which every
-  controller's default design reads) are kept, so that each controller runs on its own default
-  gains from the same information. The scenario's own type keeps all its gains, and so do
-  the per-joint servos that share the paper's gains (``pid``, ``dob_decentralized``,
-  ``adaptive_position`` beside ``adaptive_decentralized``): the servo with adaptation off is
-  then the same servo with the same gains.
-* a controller setting that the chosen type refuses (``controller.adaptation``, ``start``,
-  ``law``, ``model``: :data:`RESETTABLE`) is put back to its default for that type, and the
-  row says so.
+* ``controller`` keeps what the other type's spec has
+  (:func:`adcc.scenario.schema.with_controller`): of the gains, the design keys (the rough
+  inertia and the rated torque, which every controller's default design reads), so that each
+  controller runs on its own default gains from the same information; the scenario's own type
+  keeps all its gains, and so do the per-joint servos that share the paper's gains (tag
+  ``paper_gains``: ``pid``, ``dob_decentralized``, ``adaptive_position`` beside
+  ``adaptive_decentralized``): the servo with adaptation off is then the same servo with the
+  same gains. A setting the other type does not have (``adaptation``, ``law``, ``model``) is
+  dropped, and the row says so when it was set.
 * a setup that cannot be built (any :class:`~adcc.exceptions.AdccError`) is a row with status
   ``refused`` and the message; a run that stops early is a row ``diverged`` with its reason;
   the other controllers still run.
@@ -43,7 +42,7 @@ from numba import types
 from adcc._jit import F8, Kernel
 from adcc.exceptions import AdccError, ConfigError, SimulationError
 from adcc.metrics import METRIC_NAMES
-from adcc.signatures import CONTROL_STEP
+from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP, step_controller
 from adcc.types import Observation, Reference, pack_observation, pack_reference
 
 #: Statuses of a row.
@@ -90,12 +89,6 @@ def unit_of(metric: str) -> str | None:
 DATA_FILES = ("comparison.csv", "comparison.md")
 #: The overlay figures of a comparison folder (not written with ``plots=False``).
 FIGURES = ("compare-force.png", "compare-position.png", "compare-torque.png")
-#: Gains of ``controller.gains`` kept for every controller (they feed every default design).
-DESIGN_GAINS = ("rough_inertia", "rated_torque")
-#: Settings of ``controller`` put back to their default for a type that refuses them (e.g.
-#: ``adaptation: off`` for a controller that does not adapt, ``model: exact`` for one that has
-#: no model).
-RESETTABLE = ("adaptation", "start", "law", "model")
 
 #: Calls per timed batch, at least; a batch is lengthened until it takes
 #: :data:`MIN_BATCH_TIME`.
@@ -192,45 +185,15 @@ def parse_controllers(text: str) -> list[str]:
 
 
 def scenario_for(scn, kind: str) -> tuple[dict, str]:
-    """The scenario's mapping with ``controller.type: kind``, and a note of what changed.
+    """The scenario's mapping with ``controller.type: kind``, and a note of what changed
+    (:func:`adcc.scenario.schema.with_controller`)."""
+    from adcc.scenario.schema import with_controller
 
-    For another type than the scenario's own, the gains other than :data:`DESIGN_GAINS` are
-    dropped (they are the gains of the scenario's own type), except between the per-joint
-    servos that share the paper's gains (``adaptive_decentralized``, ``pid``,
-    ``dob_decentralized``, ``adaptive_position``: ``gain_names`` None), which keep them all.
-
-    Args:
-        scn: The scenario (:class:`~adcc.scenario.Scenario`).
-        kind: The controller type to run it with.
-    """
-    from adcc.controllers import CONTROLLERS
-
-    data = scn.model_dump()
-    ctrl = data["controller"]
-    note = []
-    own, other = CONTROLLERS.get(scn.controller.type), CONTROLLERS.get(kind)
-    # the per-joint servos' family (gain_names None: all of AdaptiveGains) shares its gains
-    family = own is not None and other is not None and own.gain_names is other.gain_names is None
-    if kind != scn.controller.type and not family:
-        gains = ctrl.get("gains") or {}
-        dropped = [k for k, v in gains.items() if v is not None and k not in DESIGN_GAINS]
-        ctrl["gains"] = {k: v for k, v in gains.items() if v is not None and k in DESIGN_GAINS}
-        if dropped:
-            note.append(f"controller.gains {', '.join(dropped)} of {scn.controller.type} "
-                        "not used")  # fmt: skip
-    ctrl["type"] = kind
-    return data, "; ".join(note)
+    return with_controller(scn, kind)
 
 
 def build_for(scn, kind: str):
     """The :class:`~adcc.scenario.RunSetup` of ``scn`` run with ``controller.type: kind``.
-
-    A setting of :data:`RESETTABLE` that ``kind`` refuses is put back to its default and the
-    setup built again (only for another type than the scenario's own).
-
-    Args:
-        scn: The scenario (:class:`~adcc.scenario.Scenario`).
-        kind: The controller type to run it with.
 
     Returns:
         (the setup, a note of what was changed in the scenario, or "").
@@ -243,37 +206,30 @@ def build_for(scn, kind: str):
     if kind == scn.controller.type:  # the scenario as it is: nothing to change or drop
         return build_setup(scn), ""
     data, note = scenario_for(scn, kind)
-    notes = [note] if note else []
-    defaults = type(scn.controller).model_fields
-    while True:
-        try:
-            return build_setup(parse_scenario(data)), "; ".join(notes)
-        except ConfigError as err:
-            key = str(err.field).removeprefix("controller.")
-            if (kind == scn.controller.type or key not in RESETTABLE or key not in defaults
-                    or data["controller"].get(key) == defaults[key].default):  # fmt: skip
-                raise
-            old, default = data["controller"][key], defaults[key].default
-            data["controller"][key] = default
-            notes.append(f"controller.{key}: {old!r} dropped ({kind} refuses it; the field "
-                         "is back at its default)")  # fmt: skip
-        except (TypeError, ValueError) as err:  # last-resort guard, as adcc validate's
-            raise ConfigError("scenario", scn.name, f"valid values for {kind} ({err})") from None
+    try:
+        return build_setup(parse_scenario(data)), note
+    except (TypeError, ValueError) as err:  # last-resort guard, as adcc validate's
+        if isinstance(err, ConfigError):
+            raise
+        raise ConfigError("scenario", scn.name, f"valid values for {kind} ({err})") from None
 
 
-def _repeat_step(step, p, s, obs, ref, dt, tau, sig, count):
-    """Call the control step ``count`` times; returns the OR of its return codes."""
+def _repeat_step(step, output, derivative, euler, p, s, obs, ref, dt, tau, sig, count):
+    """Run the control period ``count`` times (:func:`adcc.signatures.step_controller`, as the
+    loop does); returns the OR of the return codes."""
+    ds = np.empty(s.size)
     code = 0
     for _ in range(count):
-        code |= step(p, s, obs, ref, dt, tau, sig)
+        code |= step_controller(step, output, derivative, euler, p, s, obs, ref, dt, tau, sig, ds)
     return code
 
 
-#: The step law passed as a first-class function (as the loop receives it): one indirect call
-#: per step, the same for every controller, nothing inlined or hoisted out of the loop.
+#: The laws passed as first-class functions (as the loop receives them): an indirect call per
+#: law, the same for every controller, nothing inlined or hoisted out of the loop.
 _REPEAT = Kernel(
-    types.int64(types.FunctionType(CONTROL_STEP), F8, F8, F8, F8, types.float64, F8, F8,
-                types.int64),
+    types.int64(types.FunctionType(CONTROL_STEP), types.FunctionType(CONTROL_OUTPUT),
+                types.FunctionType(CONTROL_DERIVATIVE), types.boolean, F8, F8, F8, F8,
+                types.float64, F8, F8, types.int64),
     _repeat_step,
 )  # fmt: skip
 
@@ -343,14 +299,14 @@ def measure_step_cost(
     tau = np.zeros(c.n)
     sig = np.zeros(c.signal_size)
     run = _REPEAT.dispatcher
-    step = c.step_kernel.dispatcher
+    laws = c.laws()
     dt = float(dt)
     count = max(int(calls), 1)
-    run(step, p, s, obs, ref, dt, tau, sig, count)  # warm-up (and compile on first use)
+    run(*laws, p, s, obs, ref, dt, tau, sig, count)  # warm-up (and compile on first use)
     while count < MAX_STEP_CALLS:
         s[:] = s0
         t0 = perf_counter()
-        run(step, p, s, obs, ref, dt, tau, sig, count)
+        run(*laws, p, s, obs, ref, dt, tau, sig, count)
         if perf_counter() - t0 >= min_batch_time:
             break
         count *= 2
@@ -358,9 +314,9 @@ def measure_step_cost(
     for _ in range(max(int(batches), 1)):
         s[:] = s0
         t0 = perf_counter()
-        run(step, p, s, obs, ref, dt, tau, sig, 0)
+        run(*laws, p, s, obs, ref, dt, tau, sig, 0)
         t1 = perf_counter()
-        run(step, p, s, obs, ref, dt, tau, sig, count)
+        run(*laws, p, s, obs, ref, dt, tau, sig, count)
         t2 = perf_counter()
         net.append((t2 - t1) - (t1 - t0))
         gross.append(t2 - t1)

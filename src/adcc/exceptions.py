@@ -112,7 +112,17 @@ class ModelError(AdccError):
 
 
 class PlanningError(AdccError):
-    """A reference trajectory cannot be planned (unreachable or singular target)."""
+    """A reference trajectory cannot be planned (unreachable or singular target).
+
+    Args:
+        message: What failed, in words.
+        time: The time [s] of the target that failed, if the failure is at one (the builder
+            names the field behind it from this: the approach, or the path), else None.
+    """
+
+    def __init__(self, message: str, time: float | None = None):
+        super().__init__(message)
+        self.time = time
 
 
 class SimulationError(AdccError):
@@ -128,3 +138,7 @@ class FieldPlanningError(PlanningError, ConfigError):
     """A :class:`PlanningError` traced to the scenario field that caused it (``surface.point``,
     ``task.path``, ``task.approach.height``, ``controller.coupling_check``): still a
     PlanningError, and a one-line ConfigError message."""
+
+    def __init__(self, field: str, value: object, expected: str, hint: str | None = None):
+        ConfigError.__init__(self, field, value, expected, hint=hint)
+        self.time = None

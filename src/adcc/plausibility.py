@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from adcc.metrics import final_window, planned_no_contact
+from adcc.parts import BUMPLESS, NEEDS_MODEL, PLANS_CONTACT, READS_FORCE_SENSOR
 
 #: Share of the run for which a drive at its rating (or asked for more) is implausible.
 TORQUE_SHARE = 0.2
@@ -33,23 +34,17 @@ TORQUE_SHARE = 0.2
 CONTACT_SHARE = 0.5
 
 
-def reads_force_sensor(controller) -> bool:
-    """Whether a controller closes a loop on the measured force (its ``model_knowledge``
-    names the force sensor: ``hybrid``, ``parallel``, ``admittance``)."""
-    return "force sensor" in str(getattr(controller, "model_knowledge", ""))
-
-
 def _force_cause(setup) -> str:
     """The likely cause of a final force far from the wanted one, by what the law reads and
     knows (its class attributes: no controller internals)."""
     ctrl = setup.controller
-    if reads_force_sensor(ctrl) or setup.scenario.controller.stiffness == "unknown":
+    if READS_FORCE_SENSOR in ctrl.tags or setup.scenario.controller.stiffness == "unknown":
         return ("the force loop could not hold it: a biased force sensor above "
                 "controller.contact_force, a hard re-contact, or gains too high for the "
                 "physics step")  # fmt: skip
-    if not getattr(ctrl, "uses_contact", True):
+    if PLANS_CONTACT not in ctrl.tags:
         return f"{ctrl.name} is a position servo: its plan leaves out the contact"
-    if getattr(ctrl, "needs_model", False):
+    if NEEDS_MODEL in ctrl.tags:
         return ("the controller has no force loop and its model or plan is wrong, the "
                 "stiffness is far from what the plan assumed, or a disturbance is not "
                 "cancelled")  # fmt: skip
@@ -151,12 +146,10 @@ def run_warnings(setup, record, metrics: dict) -> list[str]:
         remedy = (
             "a slower task.approach" if approach > 0.0 else "a task.approach from above the surface"
         )
-        from adcc.controllers import CONTROLLERS
-
         kind = setup.scenario.controller.type
-        servo = getattr(CONTROLLERS.get(kind), "gain_names", ()) is None  # can start bumpless
+        servo = BUMPLESS in setup.controller.tags  # can start bumpless
         how = ""
-        if setup.scenario.controller.start == "zero" and servo:
+        if getattr(setup.scenario.controller, "start", None) == "zero" and servo:
             remedy += ", or controller.start: bumpless"
         elif not servo and getattr(setup.controller, "model_name", None) == "nominal":
             how = (f"{kind} starts from its own torque, computed with its nominal model, "

@@ -234,10 +234,10 @@ def scenario_as_used(result: RunResult) -> dict:
     start as :func:`_start` reports it (a law without an integral to preset starts from its
     own torque whatever ``controller.start`` says) and the model it was handed."""
     setup = result.setup
-    data = _plain(setup.scenario.model_dump())
+    data = _plain(setup.scenario.model_dump(by_alias=True))
     ctrl = data["controller"]
     ctrl["gains"] = _plain(setup.gains)
-    if getattr(setup.engine, "initial_torque", None) is None:
+    if "start" in ctrl and getattr(setup.engine, "initial_torque", None) is None:
         ctrl["start"] = "zero"
     name = getattr(setup.controller, "model_name", None)
     if name is not None:

@@ -7,7 +7,10 @@ that the loop reports as the reason it stopped.
 
 * controller step ``(p, s, obs, ref, dt, tau, sig) -> int``: τ for the coming period from the
   sensed Observation and the Reference (layouts in :mod:`adcc.types`), then advance ``s`` by
-  ``dt`` [s]; its own signals into ``sig``.
+  ``dt`` [s]; its own signals into ``sig``. A controller whose state follows its derivative
+  (or that has none) needs no step of its own: the period is its output, then an explicit
+  Euler step of its derivative (:func:`step_controller`, the same for the loop and the Python
+  methods).
 * controller output ``(p, s, obs, ref, tau, sig) -> int``: τ at the current state, ``s``
   unchanged (continuous mode).
 * controller derivative ``(p, s, obs, ref, ds) -> int``: ṡ (continuous mode).
@@ -28,9 +31,10 @@ that the loop reports as the reason it stopped.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import types
 
-from adcc._jit import F8, F8_2D
+from adcc._jit import F8, F8_2D, Kernel, inline
 
 #: What the sensor law returns when the Observation holds flagged (held) inputs.
 SENSE_HELD = -1
@@ -50,6 +54,9 @@ ENGINE_ACCELERATION = _i8(F8, F8, F8, F8, _f8, F8, F8)
 #: The loop's own signature (see :func:`adcc.sim.loop.run_loop`).
 LOOP = _i8(
     types.FunctionType(CONTROL_STEP),
+    types.FunctionType(CONTROL_OUTPUT),
+    types.FunctionType(CONTROL_DERIVATIVE),
+    types.boolean,  # the controller is stepped by its output and derivative (no step law)
     types.FunctionType(REFERENCE_STEP),
     types.FunctionType(SENSE),
     types.FunctionType(ENGINE_STEP),
@@ -75,4 +82,47 @@ CLOSED_LOOP = _i8(
     F8, F8,  # the Reference, held; a buffer for the controller's signals
     _f8, F8,  # t, y = [q, q̇, controller state]
     F8_2D,  # output: (1, m) ẏ, or (m, m) ∂ẏ/∂y
+)  # fmt: skip
+
+
+def _no_step(p, s, obs, ref, dt, tau, sig):
+    """The step of a controller that has none (never called: :func:`step_controller`)."""
+    return 5
+
+
+def _no_derivative(p, s, obs, ref, ds):
+    """The derivative of a controller without a state: nothing."""
+    return 0
+
+
+#: Stand-ins where a controller has no step law or no state (first-class function values).
+NO_STEP = Kernel(CONTROL_STEP, _no_step)
+NO_DERIVATIVE = Kernel(CONTROL_DERIVATIVE, _no_derivative)
+
+
+@inline
+def step_controller(step, output, derivative, euler, p, s, obs, ref, dt, tau, sig, ds):
+    """One control period of a controller: its own step law, or (``euler``) its output at the
+    current state and then an explicit Euler step of its state by its derivative,
+    s ← s + dt ṡ (``ds``: a workspace of the state's size). Returns the law's code."""
+    if not euler:
+        return step(p, s, obs, ref, dt, tau, sig)
+    code = output(p, s, obs, ref, tau, sig)
+    if code == 0 and s.size > 0:
+        code = derivative(p, s, obs, ref, ds)
+        for i in range(s.size):
+            s[i] += dt * ds[i]
+    return code
+
+
+def _controller_period(step, output, derivative, euler, p, s, obs, ref, dt, tau, sig):
+    ds = np.empty(s.size)
+    return step_controller(step, output, derivative, euler, p, s, obs, ref, dt, tau, sig, ds)
+
+
+#: :func:`step_controller` called from Python (what ``Controller.compute`` runs).
+CONTROLLER_PERIOD = Kernel(
+    _i8(types.FunctionType(CONTROL_STEP), types.FunctionType(CONTROL_OUTPUT),
+        types.FunctionType(CONTROL_DERIVATIVE), types.boolean, F8, F8, F8, F8, _f8, F8, F8),
+    _controller_period,
 )  # fmt: skip

@@ -1,5 +1,5 @@
 # a boolean in the stiffness patch
-# field: surface.stiffness_patch
+# field: surface.stiffness_patch.radius
 # exit: 2
 name: bad-input
 seed: 0

@@ -1,7 +1,7 @@
 # a misspelt surface field (stifness): the error suggests the field meant
 # field: surface.stifness
 # exit: 2
-# expect: did you mean 'stiffness' | 'gaps'
+# expect: did you mean 'stiffness' | stiffness_patch, gaps, extent
 name: bad-input
 seed: 0
 robot: {model: planar2, payload: 0.0}

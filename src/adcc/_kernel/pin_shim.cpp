@@ -1,6 +1,6 @@
 // adcc Pinocchio shim: a tiny plain-C API over Pinocchio's C++ for numba-compiled code.
 //
-// numba declares these functions as ExternalFunction symbols (adcc/engines/dynamics.py), so
+// numba declares these functions as ExternalFunction symbols (adcc/dynamics.py), so
 // the numba functions that call them are cached on disk. When this shim is not built, the same
 // symbols are provided by ctypes callbacks written with Pinocchio's Python bindings.
 //
@@ -272,7 +272,7 @@ long long adcc_pin_aba(long long h, const double * q, const double * v, const do
     const Index n = S->n;
     Vec out(qdd, n);
     // WORLD: ~10% faster than the default LOCAL, same result to round-off; the Python
-    // fallback uses the same convention (_ABA_CONVENTION in adcc/engines/dynamics.py)
+    // fallback uses the same convention (_ABA_CONVENTION in adcc/dynamics.py)
     out = pin::aba(S->model, S->data, CRef(CVec(q, n)), CRef(CVec(v, n)), CRef(CVec(tau, n)),
                    pin::Convention::WORLD);
   })

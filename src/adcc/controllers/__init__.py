@@ -1,4 +1,8 @@
-"""Joint-torque controllers and their registry."""
+"""Joint-torque controllers and their registry (:data:`CONTROLLERS`, ``controller.type``).
+
+Each controller module registers its class (``@CONTROLLERS.register``); importing this package
+imports them all.
+"""
 
 from adcc.controllers.adaptive_decentralized import (
     AdaptiveDecentralizedController,
@@ -7,7 +11,7 @@ from adcc.controllers.adaptive_decentralized import (
 from adcc.controllers.adaptive_position import AdaptivePositionController
 from adcc.controllers.admittance import AdmittanceController
 from adcc.controllers.computed_torque import ComputedTorqueController
-from adcc.controllers.controller import Controller
+from adcc.controllers.controller import Controller, ControllerSpec
 from adcc.controllers.design import ControllerDesign
 from adcc.controllers.dob import DOBDecentralizedController
 from adcc.controllers.gains import (
@@ -24,24 +28,7 @@ from adcc.controllers.parallel import ParallelController
 from adcc.controllers.pd import PDController
 from adcc.controllers.pd_gravity import PDGravityController
 from adcc.controllers.pid import PIDController
-
-#: Controller types by the name used in scenario files (``controller.type``).
-CONTROLLERS: dict[str, type[Controller]] = {
-    cls.name: cls
-    for cls in (
-        AdaptiveDecentralizedController,
-        PIDController,
-        PDController,
-        PDGravityController,
-        ComputedTorqueController,
-        ImpedanceController,
-        HybridController,
-        ParallelController,
-        AdmittanceController,
-        DOBDecentralizedController,
-        AdaptivePositionController,
-    )
-}
+from adcc.controllers.registry import CONTROLLERS
 
 __all__ = [
     "CONTROLLERS",
@@ -53,6 +40,7 @@ __all__ = [
     "ComputedTorqueController",
     "Controller",
     "ControllerDesign",
+    "ControllerSpec",
     "DOBDecentralizedController",
     "GainRules",
     "HybridController",

@@ -14,37 +14,54 @@ Parameters ``p``: ``[n, jp_0 (31), …, jp_{n−1} (31)]``; state ``s``: ``[js_0
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 
 from adcc._jit import inline, jit, kernel, stack_empty, view
 from adcc.controllers import adaptive_law as law
-from adcc.controllers.controller import Controller
-from adcc.controllers.gains import AdaptiveGains
+from adcc.controllers.controller import Controller, ControllerSpec
+from adcc.controllers.gains import AdaptiveGains, AdaptiveGainsSpec
+from adcc.controllers.registry import CONTROLLERS
+from adcc.layout import at, joint_layout
+from adcc.parts import BUMPLESS, HAS_ESTIMATES, JOINT_GAINS, PAPER_GAINS, PER_JOINT, PLANS_CONTACT
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
 from adcc.types import obs_torque
 
 JP = law.JOINT_PARAMS
 JS = law.JOINT_STATE
 JO = law.JOINT_OUTPUT
+OUT = law.OUT
+STATE = law.STATE
+
+#: The servo's signals, per joint: u, z, ρ̂, ε_eff (1 each), β̂ and d̂ (3 each).
+SIGNALS = joint_layout("AdaptiveSignals", u=(0, 1), z=(0, 1), rho=(0, 1), epsilon=(0, 1),
+                       beta_hat=(0, 3), d_hat=(0, 3))  # fmt: skip
+_S_U, _S_Z, _S_RHO, _S_EPS, _S_BETA, _S_D = (SIGNALS.coefficients(k) for k in SIGNALS.fields)
+
+
+#: The servo's parameters: ``[n, jp_0 (JP), …, jp_{n−1}]``; its state ``[js_0 (JS), …]``.
+PARAMS = joint_layout("AdaptiveParams", n=(1, 0), joints=(0, JP))
+_P_JOINTS = PARAMS.offset("joints", 0)
 
 
 @inline
 def _joint(p, s, i):
     """Joint i's gains (JP,) and state (JS,): views of the servo's parameters and state."""
-    return view(p, 1 + JP * i, 1 + JP * (i + 1)), view(s, JS * i, JS * (i + 1))
+    k = _P_JOINTS + JP * i
+    return view(p, k, k + JP), view(s, JS * i, JS * (i + 1))
 
 
 @jit
 def _put_signals(sig, i, n, out, js):
-    sig[i] = out[1]
-    sig[n + i] = out[2]
-    sig[2 * n + i] = out[3]
-    sig[3 * n + i] = out[4]
+    """Joint i's signals (:data:`SIGNALS`) from its output and its state after the step."""
+    sig[at(_S_U, n) + i] = out[OUT.u]
+    sig[at(_S_Z, n) + i] = out[OUT.z]
+    sig[at(_S_RHO, n) + i] = out[OUT.rho]
+    sig[at(_S_EPS, n) + i] = out[OUT.epsilon]
     for j in range(3):
-        sig[4 * n + 3 * i + j] = js[j]
-        sig[7 * n + 3 * i + j] = js[3 + j]
+        sig[at(_S_BETA, n) + 3 * i + j] = js[STATE.beta_hat + j]
+        sig[at(_S_D, n) + 3 * i + j] = js[STATE.d_hat + j]
 
 
 @kernel(CONTROL_STEP)
@@ -58,7 +75,7 @@ def adaptive_step(p, s, obs, ref, dt, tau, sig):
         jp, js = _joint(p, s, i)
         law.joint_step(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], obs[m + i], dt,
                        out, ds)  # fmt: skip
-        tau[i] = out[0]
+        tau[i] = out[OUT.tau]
         if sig.size > 0:
             _put_signals(sig, i, n, out, js)
     return 0
@@ -73,7 +90,7 @@ def adaptive_output(p, s, obs, ref, tau, sig):
     for i in range(n):
         jp, js = _joint(p, s, i)
         law.joint_output(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i], obs[m + i], out)
-        tau[i] = out[0]
+        tau[i] = out[OUT.tau]
         if sig.size > 0:
             _put_signals(sig, i, n, out, js)
     return 0
@@ -89,8 +106,8 @@ def adaptive_derivative(p, s, obs, ref, ds):
         jp, js = _joint(p, s, i)
         q, v, qd, vd = obs[1 + i], obs[1 + n + i], ref[i], ref[n + i]
         law.joint_output(jp, js, q, v, qd, vd, obs[m + i], out)
-        law.joint_rates(jp, js, q, v, qd, vd, out[2], out[3], out[5] > 0.0,
-                        view(ds, JS * i, JS * (i + 1)))  # fmt: skip
+        law.joint_rates(jp, js, q, v, qd, vd, out[OUT.z], out[OUT.rho],
+                        out[OUT.saturated] > 0.0, view(ds, JS * i, JS * (i + 1)))  # fmt: skip
     return 0
 
 
@@ -134,6 +151,24 @@ def _driven(z, rho, gain_limit, dead_zone, out):
 BOUND_SHARE = 0.2
 
 
+class AdaptiveServoSpec(ControllerSpec):
+    """``controller`` of the paper's servo and of its per-joint relatives (``pid``,
+    ``dob_decentralized``, ``adaptive_position``): the paper's gains and how the law is run."""
+
+    #: ``paper``: (3.13)–(3.16) as derived (ε → 0, no leakage, no projection); ``sampled``:
+    #: with the sampled-loop remedies (docs/derivation.md §6); ``auto``: ``sampled`` in
+    #: sampled mode, ``paper`` in continuous mode.
+    law: Literal["auto", "paper", "sampled"] = "auto"
+    #: ``off``: the same gains with the estimates frozen at their initial values (Γ = Γ̄ = 0,
+    #: σ = 0), to see what adaptation changes.
+    adaptation: Literal["on", "off"] = "on"
+    #: ``bumpless``: each servo starts from the torque its drive measured it holds at q0
+    #: (docs/derivation.md §8); ``zero``: from zero torque (the arm sags at the start).
+    start: Literal["bumpless", "zero"] = "bumpless"
+    gains: AdaptiveGainsSpec = AdaptiveGainsSpec()
+
+
+@CONTROLLERS.register
 class AdaptiveDecentralizedController(Controller):
     """Adaptive decentralized compliant controller of the paper, all joints at once.
 
@@ -144,6 +179,8 @@ class AdaptiveDecentralizedController(Controller):
     name = "adaptive_decentralized"
     namespace = "adaptive"
     model_knowledge = "nothing"
+    tags = frozenset({PLANS_CONTACT, PAPER_GAINS, HAS_ESTIMATES, BUMPLESS, PER_JOINT, JOINT_GAINS})
+    Spec = AdaptiveServoSpec
     signal_units: ClassVar[dict[str, str]] = {
         "u": "N·m",
         "z": "rad",
@@ -163,19 +200,17 @@ class AdaptiveDecentralizedController(Controller):
     def compute_params(self) -> np.ndarray:
         g = self.gains
         rows = [law.pack_joint_params(g.for_joint(i)) for i in range(g.n)]
-        return np.concatenate([[float(g.n)], *rows])
+        return np.concatenate([[float(g.n)], *rows])  # PARAMS
 
     def compute_initial_state(self) -> np.ndarray:
         n = self.n
-        return np.concatenate(
-            [law.initial_joint_state(self.params[1 + JP * i : 1 + JP * (i + 1)])
-             for i in range(n)]
-        )  # fmt: skip
+        k = _P_JOINTS
+        return np.concatenate([law.initial_joint_state(self.params[k + JP * i : k + JP * (i + 1)])
+                               for i in range(n)])  # fmt: skip
 
     def signal_shapes(self) -> dict[str, tuple[int, ...]]:
         n = self.n
-        return {"u": (n,), "z": (n,), "rho": (n,), "epsilon": (n,), "beta_hat": (n, 3),
-                "d_hat": (n, 3)}  # fmt: skip
+        return {k: (n,) if per == 1 else (n, per) for k, (_, per) in SIGNALS.fields.items()}
 
     def compute_initial_torque(self) -> np.ndarray:
         """τ at t0 with e = 0: u from the initial states (the bumpless start) [N·m]."""
@@ -183,9 +218,9 @@ class AdaptiveDecentralizedController(Controller):
         tau = np.zeros(self.n)
         state = self.compute_initial_state()
         for i in range(self.n):
-            jp = self.params[1 + JP * i : 1 + JP * (i + 1)]
+            jp = self.params[_P_JOINTS + JP * i : _P_JOINTS + JP * (i + 1)]
             law.joint_output(jp, state[JS * i : JS * (i + 1)], 0.0, 0.0, 0.0, 0.0, 0.0, out)
-            tau[i] = out[0]
+            tau[i] = out[OUT.tau]
         return tau
 
     def _joint_states(self) -> np.ndarray:
@@ -277,22 +312,22 @@ class AdaptiveDecentralizedController(Controller):
     @property
     def beta_hat(self) -> np.ndarray:
         """β̂_i, shape (n, 3) (a copy)."""
-        return self._joint_states()[:, 0:3].copy()
+        return self._joint_states()[:, STATE.beta_hat : STATE.beta_hat + 3].copy()
 
     @property
     def d_hat(self) -> np.ndarray:
         """d̂_i, shape (n, 3) (a copy)."""
-        return self._joint_states()[:, 3:6].copy()
+        return self._joint_states()[:, STATE.d_hat : STATE.d_hat + 3].copy()
 
     @property
     def epsilon(self) -> np.ndarray:
         """ε_i of (3.14), shape (n,) (a copy)."""
-        return self._joint_states()[:, 6].copy()
+        return self._joint_states()[:, STATE.epsilon].copy()
 
     @property
     def integral(self) -> np.ndarray:
         """∫e1 dt per joint, shape (n,) (a copy)."""
-        return self._joint_states()[:, 7].copy()
+        return self._joint_states()[:, STATE.integral].copy()
 
 
 class AdaptiveJointServo:
@@ -325,22 +360,22 @@ class AdaptiveJointServo:
     @property
     def beta_hat(self) -> np.ndarray:
         """β̂ (3,)."""
-        return self.state[0:3].copy()
+        return self.state[STATE.beta_hat : STATE.beta_hat + 3].copy()
 
     @property
     def d_hat(self) -> np.ndarray:
         """d̂ (3,)."""
-        return self.state[3:6].copy()
+        return self.state[STATE.d_hat : STATE.d_hat + 3].copy()
 
     @property
     def epsilon(self) -> float:
         """ε of (3.14)."""
-        return float(self.state[6])
+        return float(self.state[STATE.epsilon])
 
     @property
     def integral(self) -> float:
         """∫e1 dt [rad·s]."""
-        return float(self.state[7])
+        return float(self.state[STATE.integral])
 
     def compute_torque(self, q: float, v: float, q_d: float, v_d: float, dt: float,
                        tau_applied: float = 0.0) -> float:  # fmt: skip
@@ -351,4 +386,4 @@ class AdaptiveJointServo:
         """
         law.joint_step(self.params, self.state, float(q), float(v), float(q_d), float(v_d),
                        float(tau_applied), float(dt), self._out, self._ds)  # fmt: skip
-        return float(self._out[0])
+        return float(self._out[OUT.tau])

@@ -38,10 +38,22 @@ import math
 import numpy as np
 
 from adcc._jit import inline, view
+from adcc.layout import layout
 
-JOINT_PARAMS = 31
-JOINT_STATE = 8
-JOINT_OUTPUT = 6
+#: One joint's gains ``jp`` (module docstring).
+JOINT = layout(
+    "JointParams", kp=1, kd=1, gamma=1, gain_beta=3, gain_d=3, epsilon_decay=1, epsilon0=1,
+    beta0=3, d0=3, sigma=1, upper_beta=3, upper_d=3, gain_limit=1, integral_rate=1,
+    integral_limit=1, torque_limit=1, integral0=1, torque_step_limit=1, dead_zone=1,
+)  # fmt: skip
+#: One joint's state ``js``.
+STATE = layout("JointState", beta_hat=3, d_hat=3, epsilon=1, integral=1)
+#: One joint's output.
+OUT = layout("JointOutput", tau=1, u=1, z=1, rho=1, epsilon=1, saturated=1)
+
+JOINT_PARAMS = int(JOINT.size)
+JOINT_STATE = int(STATE.size)
+JOINT_OUTPUT = int(OUT.size)
 
 
 @inline
@@ -176,18 +188,21 @@ def joint_output(jp, js, q, v, q_d, v_d, tau_applied, out):
     """
     e1 = q - q_d
     e2 = v - v_d
-    z = compute_sliding_variable(e1, e2, jp[2], js[7], jp[25])
-    rho = compute_rho(view(js, 0, 3), view(js, 3, 6), q_d, v_d, q, v)
-    eps = compute_effective_epsilon(js[6], rho, jp[24])
+    z = compute_sliding_variable(e1, e2, jp[JOINT.gamma], js[STATE.integral],
+                                 jp[JOINT.integral_rate])  # fmt: skip
+    rho = compute_rho(view(js, STATE.beta_hat, STATE.beta_hat + 3),
+                      view(js, STATE.d_hat, STATE.d_hat + 3), q_d, v_d, q, v)  # fmt: skip
+    eps = compute_effective_epsilon(js[STATE.epsilon], rho, jp[JOINT.gain_limit])
     u = compute_compensation(z, rho, eps)
-    tau = u - jp[0] * e1 - jp[1] * e2
-    limit = jp[27]
-    out[0] = min(max(tau, -limit), limit)
-    out[5] = 1.0 if abs(tau) > limit or abs(out[0] - tau_applied) > jp[29] else 0.0
-    out[1] = u
-    out[2] = z
-    out[3] = rho
-    out[4] = eps
+    tau = u - jp[JOINT.kp] * e1 - jp[JOINT.kd] * e2
+    limit = jp[JOINT.torque_limit]
+    out[OUT.tau] = min(max(tau, -limit), limit)
+    step = abs(out[OUT.tau] - tau_applied) > jp[JOINT.torque_step_limit]
+    out[OUT.saturated] = 1.0 if abs(tau) > limit or step else 0.0
+    out[OUT.u] = u
+    out[OUT.z] = z
+    out[OUT.rho] = rho
+    out[OUT.epsilon] = eps
 
 
 @inline
@@ -210,31 +225,26 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, rho, saturated, ds):
         saturated: Whether the drive will not apply the law's torque (:func:`joint_output`).
         ds: (8,) output, laid out like the state.
     """
-    ds[6] = -jp[9] * js[6]
+    ds[STATE.epsilon] = -jp[JOINT.epsilon_decay] * js[STATE.epsilon]
     if saturated:
-        for j in range(6):
-            ds[j] = 0.0
-        ds[7] = 0.0
+        for j in range(6):  # β̂ and d̂
+            ds[STATE.beta_hat + j] = 0.0
+        ds[STATE.integral] = 0.0
         return
-    az = compute_adaptation_drive(z, rho, jp[24], jp[30])
-    sigma = jp[17]
-    w1 = abs(q_d)
-    w2 = abs(v_d)
-    p1 = abs(q)
-    p2 = abs(v)
-    rb0 = jp[3] * az * 1.0 - sigma * (js[0] - jp[11])
-    rb1 = jp[4] * az * w1 - sigma * (js[1] - jp[12])
-    rb2 = jp[5] * az * w2 - sigma * (js[2] - jp[13])
-    rd0 = jp[6] * az * 1.0 - sigma * (js[3] - jp[14])
-    rd1 = jp[7] * az * p1 - sigma * (js[4] - jp[15])
-    rd2 = jp[8] * az * p2 - sigma * (js[5] - jp[16])
-    ds[0] = compute_projection(js[0], rb0, jp[18])
-    ds[1] = compute_projection(js[1], rb1, jp[19])
-    ds[2] = compute_projection(js[2], rb2, jp[20])
-    ds[3] = compute_projection(js[3], rd0, jp[21])
-    ds[4] = compute_projection(js[4], rd1, jp[22])
-    ds[5] = compute_projection(js[5], rd2, jp[23])
-    ds[7] = compute_integral_rate(js[7], q - q_d, jp[25], jp[26])
+    az = compute_adaptation_drive(z, rho, jp[JOINT.gain_limit], jp[JOINT.dead_zone])
+    sigma = jp[JOINT.sigma]
+    # the regressors w(ξ_d,i) = (1, |q_d,i|, |q̇_d,i|) of (3.12) and φ_i = (1, |q_i|, |q̇_i|)
+    w = (1.0, abs(q_d), abs(v_d))
+    phi = (1.0, abs(q), abs(v))
+    for j in range(3):
+        b, d = STATE.beta_hat + j, STATE.d_hat + j
+        rb = jp[JOINT.gain_beta + j] * az * w[j] - sigma * (js[b] - jp[JOINT.beta0 + j])
+        rd = jp[JOINT.gain_d + j] * az * phi[j] - sigma * (js[d] - jp[JOINT.d0 + j])
+        ds[b] = compute_projection(js[b], rb, jp[JOINT.upper_beta + j])
+        ds[d] = compute_projection(js[d], rd, jp[JOINT.upper_d + j])
+    ds[STATE.integral] = compute_integral_rate(js[STATE.integral], q - q_d,
+                                               jp[JOINT.integral_rate],
+                                               jp[JOINT.integral_limit])  # fmt: skip
 
 
 @inline
@@ -253,36 +263,37 @@ def joint_step(jp, js, q, v, q_d, v_d, tau_applied, dt, out, ds):
         ds: (8,) workspace (receives the state derivative).
     """
     joint_output(jp, js, q, v, q_d, v_d, tau_applied, out)
-    joint_rates(jp, js, q, v, q_d, v_d, out[2], out[3], out[5] > 0.0, ds)
+    joint_rates(jp, js, q, v, q_d, v_d, out[OUT.z], out[OUT.rho], out[OUT.saturated] > 0.0, ds)
     for j in range(3):
-        js[j] = min(max(js[j] + dt * ds[j], 0.0), jp[18 + j])
-        js[3 + j] = min(max(js[3 + j] + dt * ds[3 + j], 0.0), jp[21 + j])
-    js[6] = js[6] * math.exp(-jp[9] * dt)
-    js[7] = clip_integral(js[7] + dt * ds[7], jp[25], jp[26])
+        b, d = STATE.beta_hat + j, STATE.d_hat + j
+        js[b] = min(max(js[b] + dt * ds[b], 0.0), jp[JOINT.upper_beta + j])
+        js[d] = min(max(js[d] + dt * ds[d], 0.0), jp[JOINT.upper_d + j])
+    js[STATE.epsilon] = js[STATE.epsilon] * math.exp(-jp[JOINT.epsilon_decay] * dt)
+    integral = js[STATE.integral] + dt * ds[STATE.integral]
+    js[STATE.integral] = clip_integral(integral, jp[JOINT.integral_rate],
+                                       jp[JOINT.integral_limit])  # fmt: skip
+
+
+#: What a joint's gain takes where :meth:`AdaptiveGains.for_joint` leaves it out.
+_DEFAULTS = {"torque_limit": np.inf, "integral0": 0.0, "torque_step_limit": np.inf,
+             "dead_zone": 0.0}  # fmt: skip
 
 
 def pack_joint_params(g: dict) -> np.ndarray:
-    """The (31,) gain vector of one joint from :meth:`AdaptiveGains.for_joint`'s dict."""
+    """The gain vector (:data:`JOINT`) of one joint from :meth:`AdaptiveGains.for_joint`'s
+    dict."""
     jp = np.empty(JOINT_PARAMS)
-    jp[0], jp[1], jp[2] = g["kp"], g["kd"], g["gamma"]
-    jp[3:6], jp[6:9] = g["gain_beta"], g["gain_d"]
-    jp[9], jp[10] = g["epsilon_decay"], g["epsilon0"]
-    jp[11:14], jp[14:17] = g["beta0"], g["d0"]
-    jp[17] = g["sigma"]
-    jp[18:21], jp[21:24] = g["upper_beta"], g["upper_d"]
-    jp[24], jp[25], jp[26] = g["gain_limit"], g["integral_rate"], g["integral_limit"]
-    jp[27] = g.get("torque_limit", np.inf)
-    jp[28] = g.get("integral0", 0.0)
-    jp[29] = g.get("torque_step_limit", np.inf)
-    jp[30] = g.get("dead_zone", 0.0)
+    for field, size in JOINT.sizes.items():
+        k = JOINT[field]
+        jp[k : k + size] = g[field] if field in g else _DEFAULTS[field]
     return jp
 
 
 def initial_joint_state(jp: np.ndarray) -> np.ndarray:
-    """The (8,) state of one joint at t0: β̂(t0), d̂(t0), ε(t0), ∫e1(t0)."""
+    """The state (:data:`STATE`) of one joint at t0: β̂(t0), d̂(t0), ε(t0), ∫e1(t0)."""
     js = np.zeros(JOINT_STATE)
-    js[0:3] = jp[11:14]
-    js[3:6] = jp[14:17]
-    js[6] = jp[10]
-    js[7] = jp[28]
+    js[STATE.beta_hat : STATE.beta_hat + 3] = jp[JOINT.beta0 : JOINT.beta0 + 3]
+    js[STATE.d_hat : STATE.d_hat + 3] = jp[JOINT.d0 : JOINT.d0 + 3]
+    js[STATE.epsilon] = jp[JOINT.epsilon0]
+    js[STATE.integral] = jp[JOINT.integral0]
     return js

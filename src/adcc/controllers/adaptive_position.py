@@ -14,15 +14,17 @@ give one).
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 from adcc.controllers.adaptive_decentralized import AdaptiveDecentralizedController
+from adcc.controllers.registry import CONTROLLERS
+from adcc.parts import BUMPLESS, HAS_ESTIMATES, JOINT_GAINS, PAPER_GAINS, PER_JOINT
 
 
+@CONTROLLERS.register
 class AdaptivePositionController(AdaptiveDecentralizedController):
     """The paper's per-joint law on a reference planned without the contact."""
 
     name = "adaptive_position"
     namespace = "adaptive"
-    #: The reference is planned without the contact depth (module docstring).
-    uses_contact: ClassVar[bool] = False
+    #: No ``plans_contact``: the reference is planned without the contact depth (module
+    #: docstring).
+    tags = frozenset({PAPER_GAINS, HAS_ESTIMATES, BUMPLESS, PER_JOINT, JOINT_GAINS})

@@ -17,7 +17,9 @@ Without contact (f_m ≤ f_contact, ``controller.contact_force``, default 0.2 N)
 the planned reference, not the outer loop, finds the surface again after a gap.
 
 Parameters: the shared head, then ``kp (n), kd (n), k_a [m/(N·s)], δ_max [m], f_contact [N]``;
-state ``[δ_a]``; signal ``shift`` [m] (δ_a).
+state ``[δ_a]``; signal ``shift`` [m] (δ_a). Gains (``controller.gains``): the inner PD ``kp``,
+``kd``, the outer pole ``force_bandwidth`` λ_a [1/s] (default ω/5 = 0.01/T) and ``max_shift``
+δ_max [m] (default 0.02).
 """
 
 from __future__ import annotations
@@ -25,12 +27,17 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
+from pydantic import Field
 
 from adcc._jit import jit, kernel
+from adcc.controllers.force_position import ForceLoopSpec
+from adcc.controllers.gains import JointPDGains, force_bandwidth_default
 from adcc.controllers.model_based import P_LAW, ModelBasedController, model_handle
+from adcc.controllers.registry import CONTROLLERS
 from adcc.controllers.task_space import CONTACT_FORCE, inward_normal
-from adcc.engines.dynamics import gravity, tool_kinematics
-from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+from adcc.dynamics import gravity, tool_kinematics
+from adcc.parts import NEEDS_MODEL, PLANS_CONTACT, READS_FORCE_SENSOR
+from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT
 from adcc.types import obs_fn
 
 
@@ -88,17 +95,6 @@ def admittance_output(p, s, obs, ref, tau, sig):
     return admittance_torque(p, s, obs, ref, shift_rate(p, s, obs, ref), tau)
 
 
-@kernel(CONTROL_STEP)
-def admittance_step(p, s, obs, ref, dt, tau, sig):
-    """Sampled step (signature CONTROL_STEP): the output, then δ_a advanced by dt."""
-    if sig.size > 0:
-        sig[0] = s[0]
-    rate = shift_rate(p, s, obs, ref)
-    code = admittance_torque(p, s, obs, ref, rate, tau)
-    s[0] += dt * rate
-    return code
-
-
 @kernel(CONTROL_DERIVATIVE)
 def admittance_derivative(p, s, obs, ref, ds):
     """d/dt of the state (signature CONTROL_DERIVATIVE)."""
@@ -106,6 +102,21 @@ def admittance_derivative(p, s, obs, ref, ds):
     return 0
 
 
+class AdmittanceGains(JointPDGains):
+    """``controller.gains`` of ``admittance``: the inner joint PD, the outer loop's pole and
+    its anti-windup bound."""
+
+    force_bandwidth: float | None = Field(None, gt=0.0, allow_inf_nan=False)
+    max_shift: float = Field(0.02, gt=0.0, allow_inf_nan=False)
+
+
+class AdmittanceSpec(ForceLoopSpec):
+    """``controller`` of ``admittance``."""
+
+    gains: AdmittanceGains = AdmittanceGains()
+
+
+@CONTROLLERS.register
 class AdmittanceController(ModelBasedController):
     """Outer force loop shifting the reference of an inner joint PD + gravity loop.
 
@@ -120,24 +131,33 @@ class AdmittanceController(ModelBasedController):
     name = "admittance"
     namespace = "admittance"
     model_knowledge = "gravity + force sensor"
-    step_kernel = admittance_step
+    tags = frozenset({PLANS_CONTACT, NEEDS_MODEL, READS_FORCE_SENSOR})
+    Spec = AdmittanceSpec
     output_kernel = admittance_output
     derivative_kernel = admittance_derivative
-    gain_names = ()
     signal_units: ClassVar[dict[str, str]] = {"shift": "m"}
 
     @classmethod
-    def from_design(cls, design) -> AdmittanceController:
+    def from_design(cls, design, spec=None) -> AdmittanceController:
         """The per-joint PD inside; k_a from the inner loop's stiffest Cartesian direction."""
+        spec = spec or cls.Spec()
         robot, g = design.model, design.gains
         J = robot.tool_jacobian(design.q0)[:3]
         compliance = J @ np.diag(1.0 / g.kp) @ J.T  # [m/N] of the inner loop at q0
         if robot.planar:
             compliance = compliance[np.ix_([0, 2], [0, 2])]
         c_min = float(np.linalg.eigvalsh(compliance)[0])
-        lam = 0.2 * 0.05 / design.control_period
+        own = spec.gains
+        lam = force_bandwidth_default(design.control_period) if own.force_bandwidth is None \
+            else float(own.force_bandwidth)  # fmt: skip
         k_a = lam * (1.0 / design.stiffness + c_min)
-        return cls(robot, g.kp, g.kd, k_a, 0.02, contact_force=design.contact_force)
+        new = cls(robot, g.kp, g.kd, k_a, float(own.max_shift), contact_force=spec.contact_force)
+        new.gains_used = {"force_bandwidth": lam, "max_shift": float(own.max_shift)}
+        return new
+
+    def compute_gains_used(self, design) -> dict:
+        """The design gains, the inner PD, λ_a and δ_max."""
+        return {**super().compute_gains_used(design), **getattr(self, "gains_used", {})}
 
     def __init__(self, robot, kp, kd, admittance: float, max_shift: float,
                  contact_force: float = CONTACT_FORCE):  # fmt: skip

@@ -8,8 +8,10 @@ outward normal at the tool as the surface frame reports it, and the contact forc
 hold, f_nd n_out, cancelled in advance. With an exact model the error dynamics are
 ë + K_D ė + K_P e = M⁻¹J_pᵀ(f − f_nd n_out): decoupled, and at rest f = f_nd only if the plan's
 depth is the right one (k_f known). K_P = ω², K_D = 2ω (per joint, [1/s²], [1/s]) at the
-per-joint design's ω = 0.05/T: the same bandwidth, now in acceleration units. The desired
-acceleration q̈_d is not fed forward (the Reference carries none; the shipped paths are slow).
+per-joint design's ω = 0.05/T: the same bandwidth, now in acceleration units
+(``controller.gains.bandwidth`` ω [rad/s] and ``damping_ratio`` ζ set K_P = ω², K_D = 2ζω). The
+desired acceleration q̈_d is not fed forward (the Reference carries none; the shipped paths are
+slow).
 
 Parameters: the shared head, then ``kp (n) [1/s²], kd (n) [1/s]``.
 """
@@ -19,10 +21,12 @@ from __future__ import annotations
 import numpy as np
 
 from adcc._jit import jit, kernel
-from adcc.controllers.model_based import P_LAW, ModelBasedController, model_handle
+from adcc.controllers.gains import BandwidthGains
+from adcc.controllers.model_based import P_LAW, ModelBasedController, ModelBasedSpec, model_handle
 from adcc.controllers.pd_gravity import _positive
-from adcc.engines.dynamics import rnea, tool_kinematics
-from adcc.signatures import CONTROL_OUTPUT, CONTROL_STEP
+from adcc.controllers.registry import CONTROLLERS
+from adcc.dynamics import rnea, tool_kinematics
+from adcc.signatures import CONTROL_OUTPUT
 from adcc.types import obs_frame
 
 
@@ -50,16 +54,17 @@ def computed_torque_torque(p, obs, ref, tau):
 
 @kernel(CONTROL_OUTPUT)
 def computed_torque_output(p, s, obs, ref, tau, sig):
-    """τ at the current state (signature CONTROL_OUTPUT)."""
+    """τ at the current state (signature CONTROL_OUTPUT); no state."""
     return computed_torque_torque(p, obs, ref, tau)
 
 
-@kernel(CONTROL_STEP)
-def computed_torque_step(p, s, obs, ref, dt, tau, sig):
-    """Sampled step (signature CONTROL_STEP): the output; no state."""
-    return computed_torque_torque(p, obs, ref, tau)
+class ComputedTorqueSpec(ModelBasedSpec):
+    """``controller`` of ``computed_torque``."""
+
+    gains: BandwidthGains = BandwidthGains()
 
 
+@CONTROLLERS.register
 class ComputedTorqueController(ModelBasedController):
     """Inverse dynamics on q_d with the wanted contact force fed forward.
 
@@ -72,16 +77,25 @@ class ComputedTorqueController(ModelBasedController):
     name = "computed_torque"
     namespace = "computed_torque"
     model_knowledge = "full model"
-    step_kernel = computed_torque_step
+    Spec = ComputedTorqueSpec
     output_kernel = computed_torque_output
-    gain_names = ()
 
     @classmethod
-    def from_design(cls, design) -> ComputedTorqueController:
-        """K_P = ω², K_D = 2ω with ω = 0.05/T (the per-joint design's bandwidth)."""
-        omega = 0.05 / design.control_period
+    def from_design(cls, design, spec=None) -> ComputedTorqueController:
+        """K_P = ω², K_D = 2ζω with ω = 0.05/T (the per-joint design's bandwidth) and ζ = 1
+        unless ``controller.gains`` says otherwise."""
+        gains = (spec or cls.Spec()).gains
+        omega = gains.omega(design.control_period)
         n = design.model.nq
-        return cls(design.model, np.full(n, omega**2), np.full(n, 2.0 * omega))
+        kd = 2.0 * gains.damping_ratio * omega
+        new = cls(design.model, np.full(n, omega**2), np.full(n, kd))
+        new.bandwidth, new.damping_ratio = omega, float(gains.damping_ratio)
+        return new
+
+    def compute_gains_used(self, design) -> dict:
+        """The design gains, ω [rad/s] and ζ [-]."""
+        return {**super().compute_gains_used(design), "bandwidth": self.bandwidth,
+                "damping_ratio": self.damping_ratio}  # fmt: skip
 
     def __init__(self, robot, kp, kd):
         n = robot.nq

@@ -14,18 +14,28 @@ the compiled loop call that same function. The simulation drives it in one of tw
 
 A decentralized controller never sees the plant: no mass, no stiffness, no model. A
 model-based controller is handed its own (nominal) robot model when it is built.
+
+A controller carries its own configuration: :attr:`Controller.Spec`, the ``controller``
+section of a scenario for this type (its gains, its settings); the scenario's ``controller``
+is the union of the registered controllers' specs, discriminated on ``type``
+(:data:`adcc.controllers.CONTROLLERS`). What a controller can do or needs is declared in its
+:attr:`Controller.tags` (:mod:`adcc.parts`), which the generic layers read instead of its name.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
 from adcc._jit import Kernel
+from adcc.controllers.design import ControllerDesign
+from adcc.controllers.gains import DesignGains
 from adcc.exceptions import ConfigError
-from adcc.parts import Part
+from adcc.parts import PLANS_CONTACT, Part
+from adcc.signatures import CONTROLLER_PERIOD, NO_DERIVATIVE, NO_STEP
+from adcc.spec import Spec
 from adcc.types import (
     Command,
     Observation,
@@ -35,6 +45,25 @@ from adcc.types import (
     pack_reference,
     reference_size,
 )
+
+
+class ControllerSpec(Spec):
+    """``controller``: the settings every controller type has.
+
+    A controller's own spec derives from this one and adds its gains (``gains``: a
+    :class:`~adcc.controllers.gains.DesignGains` subclass) and its settings.
+    """
+
+    #: The registry name; the scenario's union is discriminated on it.
+    type: str = "adaptive_decentralized"
+    #: ``known``: the controller is told k_f (the plan's depth f_nd/k_f, Theorem 3.1);
+    #: ``unknown``: the motion modification generator schedules the depth (Theorem 3.2).
+    stiffness: Literal["known", "unknown"] = "known"
+    #: What to do when the sampled-damping condition (S8) of docs/derivation.md §8 fails at a
+    #: planned posture (:mod:`adcc.procedures.coupling`): ``refuse`` (a one-line error before
+    #: the run), ``warn`` (run, and say so), ``off`` (do not check). (S3) failing only warns.
+    coupling_check: Literal["refuse", "warn", "off"] = "refuse"
+    gains: DesignGains = DesignGains()
 
 
 class Controller(Part, ABC):
@@ -58,17 +87,19 @@ class Controller(Part, ABC):
     name: ClassVar[str] = "controller"
     namespace: ClassVar[str] = "controller"
     model_knowledge: ClassVar[str] = "nothing"
-    step_kernel: ClassVar[Kernel]
+    #: What the controller is and needs (:mod:`adcc.parts`): ``plans_contact`` (its reference
+    #: is planned with the contact depth f_nd/k_f of (3.1)), ``needs_model``,
+    #: ``reads_force_sensor``, ``paper_gains``, ``has_estimates``, ``bumpless``, ``per_joint``.
+    tags: ClassVar[frozenset[str]] = frozenset({PLANS_CONTACT})
+    #: The ``controller`` section of a scenario for this type.
+    Spec: ClassVar[type[ControllerSpec]] = ControllerSpec
+    #: The compiled law: the output at the current state (CONTROL_OUTPUT), the state's
+    #: derivative (CONTROL_DERIVATIVE; None: no state) and, where one period is more than an
+    #: explicit Euler step of that derivative, a step of its own (CONTROL_STEP; None: the
+    #: loop steps the output and the derivative, :func:`adcc.signatures.step_controller`).
     output_kernel: ClassVar[Kernel]
     derivative_kernel: ClassVar[Kernel | None] = None
-    #: Names of the gains this controller takes from ``controller.gains`` (None: all of
-    #: :class:`~adcc.controllers.gains.AdaptiveGains`).
-    gain_names: ClassVar[tuple[str, ...] | None] = None
-    #: Whether the controller is handed its own model of the arm (``controller.model``).
-    needs_model: ClassVar[bool] = False
-    #: Whether its reference is planned with the contact (the depth f_nd/k_f of (3.1)); a pure
-    #: position servo's is not (``adaptive_position``).
-    uses_contact: ClassVar[bool] = True
+    step_kernel: ClassVar[Kernel | None] = None
 
     def __init__(self, n: int):
         self.n = int(n)
@@ -77,19 +108,50 @@ class Controller(Part, ABC):
         self.params = np.ascontiguousarray(self.compute_params(), dtype=np.float64)
         self.reset()
 
+    # -- what the generic layers ask --------------------------------------------------------
+    @classmethod
+    def has(cls, tag: str) -> bool:
+        """Whether the controller declares the capability ``tag`` (:attr:`tags`)."""
+        return tag in cls.tags
+
     @classmethod
     def from_gains(cls, gains) -> Controller:
         """The controller built from the default gain design (:func:`default_gains`)."""
         return cls(gains)
 
     @classmethod
-    def from_design(cls, design) -> Controller:
-        """The controller of the default design (a :class:`ControllerDesign`).
+    def from_design(cls, design: ControllerDesign, spec: ControllerSpec | None = None
+                    ) -> Controller:  # fmt: skip
+        """The controller of the default design (a :class:`ControllerDesign`) and its section
+        of the scenario (``spec``: its own gains and settings; None: the defaults).
 
         Per-joint controllers use the per-joint gains only (:meth:`from_gains`); model-based
         ones override this to use their model.
         """
         return cls.from_gains(design.gains)
+
+    @classmethod
+    def design_gains(cls, spec: ControllerSpec) -> dict[str, Any]:
+        """The gains of ``spec`` that the per-joint design takes (:class:`AdaptiveGains`
+        fields: a pd's kp and kd, the paper's servo's all), by name."""
+        return spec.gains.design_overrides()
+
+    def compute_gains_used(self, design: ControllerDesign) -> dict[str, Any]:
+        """The gains as this controller used them, by their names in ``controller.gains``
+        (written to the run folder's scenario.yaml: it reads back to the same controller).
+        Default: the design's rough inertias and rated torques, and the per-joint gains the
+        spec names."""
+        out: dict[str, Any] = {"rough_inertia": design.rough_inertia.tolist(),
+                               "rated_torque": design.rated_torque.tolist()}  # fmt: skip
+        fields = self.Spec.model_fields["gains"].annotation
+        names = getattr(fields, "model_fields", {})
+        for key in names:
+            if key in out:
+                continue
+            value = getattr(design.gains, key, None)
+            if value is not None:
+                out[key] = value.tolist() if isinstance(value, np.ndarray) else value
+        return out
 
     @abstractmethod
     def compute_params(self) -> np.ndarray:
@@ -118,12 +180,20 @@ class Controller(Part, ABC):
                               f"q_d and q̇_d of {self.n} joints")  # fmt: skip
         return obs, ref
 
+    def laws(self) -> tuple:
+        """(step, output, derivative, euler): the compiled laws as the loop calls them
+        (:func:`adcc.signatures.step_controller`; stand-ins where the controller has none)."""
+        cls = type(self)
+        return ((cls.step_kernel or NO_STEP).dispatcher, cls.output_kernel.dispatcher,
+                (cls.derivative_kernel or NO_DERIVATIVE).dispatcher,
+                cls.step_kernel is None)  # fmt: skip
+
     def compute(self, observation: Observation, reference: Reference, dt: float) -> Command:
         """One sampled control step: τ for the coming period, then the state advanced by dt [s]."""
         obs, ref = self._pack(observation, reference)
         tau = np.zeros(self.n)
         sig = np.zeros(self.signal_size)
-        self.step_kernel(self.params, self.state, obs, ref, float(dt), tau, sig)
+        CONTROLLER_PERIOD(*self.laws(), self.params, self.state, obs, ref, float(dt), tau, sig)
         return Command(tau, self.split_signals(sig))
 
     def compute_output(self, observation: Observation, reference: Reference) -> Command:
@@ -157,22 +227,6 @@ class Controller(Part, ABC):
             raise ConfigError("controller state", f"{x.size} values",
                               f"{self.state.size} values")  # fmt: skip
         self.state = x
-
-    def compute_metrics(self, record) -> dict[str, float]:
-        """This controller's own metrics of a finished run (a
-        :class:`~adcc.sim.record.RunRecord`), named ``namespace.name``; default none."""
-        return {}
-
-    def compute_warnings(self, record, metrics: dict) -> list[str]:
-        """What a user should look at in a finished run, as far as this controller's own
-        state goes (an estimate held at its bound); default none. ``metrics`` holds
-        :meth:`compute_metrics`' entries too."""
-        return []
-
-    def compute_notes(self, record, metrics: dict) -> list[str]:
-        """What this controller's own state did in a finished run that explains its results
-        but needs no action (estimates that never moved); default none."""
-        return []
 
     def describe(self) -> dict:
         """What the outputs say about this controller (name, what it knows)."""

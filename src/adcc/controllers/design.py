@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adcc.controllers.gains import AdaptiveGains
+from adcc.controllers.gains import AdaptiveGains, DesignGains
+
+__all__ = ["ControllerDesign", "DesignGains"]
 
 
 @dataclass(frozen=True)
@@ -35,8 +37,6 @@ class ControllerDesign:
         model_name: ``"exact"`` or ``"nominal"`` (what ``model`` is), or None.
         holding_torque: The torque (n,) [N·m] each drive measured it holds at q0 (the bumpless
             start), or None.
-        contact_force: A measured normal force at or below this [N] is no contact (the force
-            loops hold their integrals; ``controller.contact_force``).
     """
 
     gains: AdaptiveGains
@@ -49,4 +49,3 @@ class ControllerDesign:
     model: object = None
     model_name: str | None = None
     holding_torque: np.ndarray | None = None
-    contact_force: float = 0.2

@@ -31,24 +31,42 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
+from pydantic import Field
 
-from adcc._jit import jit, kernel
+from adcc._jit import jit, kernel, stack_empty, view
 from adcc.controllers import adaptive_law as law
 from adcc.controllers.adaptive_decentralized import (
-    JP,
+    JO,
     JS,
+    OUT,
+    PARAMS,
+    SIGNALS,
     AdaptiveDecentralizedController,
+    AdaptiveServoSpec,
+    _joint,
     _put_signals,
 )
-from adcc.controllers.gains import AdaptiveGains
+from adcc.controllers.gains import AdaptiveGains, AdaptiveGainsSpec
+from adcc.controllers.registry import CONTROLLERS
+from adcc.layout import at
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+from adcc.spec import Positive
 from adcc.types import obs_torque
+
+#: Where d̂ (n) follows the servo's signals (:data:`SIGNALS`).
+_S_DIST = SIGNALS.coefficients("size")
+#: Where the observer's m̄ (n) and L (n) follow the servo's parameters (:data:`PARAMS`).
+_P_OBSERVER = PARAMS.coefficients("size")
 
 
 @jit
 def _observer(p, s, obs, i, n):
-    """(d̂_i [N·m], ż_i) of joint i from its state, its q̇_i and its drive's τ_m,i."""
-    k = 1 + JP * n
+    """(d̂_i [N·m], ż_i) of joint i from its state, its q̇_i and its drive's τ_m,i.
+
+    The observer's parameters follow the servo's (``[n, jp_0 … jp_{n−1}]``): m̄ (n), then
+    L (n); its state z (n) follows the servo's states.
+    """
+    k = at(_P_OBSERVER, n)
     mbar = p[k + i]
     gain = p[k + n + i]
     z = s[JS * n + i]
@@ -63,20 +81,19 @@ def dob_step(p, s, obs, ref, dt, tau, sig):
     """Sampled step (signature CONTROL_STEP)."""
     n = int(p[0])
     m = obs_torque(n)
-    out = np.empty(law.JOINT_OUTPUT)
-    ds = np.empty(JS)
+    out = stack_empty(JO)
+    ds = stack_empty(JS)
     for i in range(n):
-        jp = p[1 + JP * i : 1 + JP * (i + 1)]
-        js = s[JS * i : JS * (i + 1)]
+        jp, js = _joint(p, s, i)
         d_hat, rate = _observer(p, s, obs, i, n)
         law.joint_step(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i],
                        obs[m + i] + d_hat, dt, out, ds)  # fmt: skip
-        limit = jp[27]
-        tau[i] = min(max(out[0] - d_hat, -limit), limit)
+        limit = jp[law.JOINT.torque_limit]
+        tau[i] = min(max(out[OUT.tau] - d_hat, -limit), limit)
         s[JS * n + i] += dt * rate
         if sig.size > 0:
             _put_signals(sig, i, n, out, js)
-            sig[10 * n + i] = d_hat
+            sig[at(_S_DIST, n) + i] = d_hat
     return 0
 
 
@@ -85,18 +102,17 @@ def dob_output(p, s, obs, ref, tau, sig):
     """Torque at the current state (signature CONTROL_OUTPUT)."""
     n = int(p[0])
     m = obs_torque(n)
-    out = np.empty(law.JOINT_OUTPUT)
+    out = stack_empty(JO)
     for i in range(n):
-        jp = p[1 + JP * i : 1 + JP * (i + 1)]
-        js = s[JS * i : JS * (i + 1)]
+        jp, js = _joint(p, s, i)
         d_hat, _ = _observer(p, s, obs, i, n)
         law.joint_output(jp, js, obs[1 + i], obs[1 + n + i], ref[i], ref[n + i],
                          obs[m + i] + d_hat, out)  # fmt: skip
-        limit = jp[27]
-        tau[i] = min(max(out[0] - d_hat, -limit), limit)
+        limit = jp[law.JOINT.torque_limit]
+        tau[i] = min(max(out[OUT.tau] - d_hat, -limit), limit)
         if sig.size > 0:
             _put_signals(sig, i, n, out, js)
-            sig[10 * n + i] = d_hat
+            sig[at(_S_DIST, n) + i] = d_hat
     return 0
 
 
@@ -105,19 +121,33 @@ def dob_derivative(p, s, obs, ref, ds):
     """State derivative (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
     m = obs_torque(n)
-    out = np.empty(law.JOINT_OUTPUT)
+    out = stack_empty(JO)
     for i in range(n):
-        jp = p[1 + JP * i : 1 + JP * (i + 1)]
-        js = s[JS * i : JS * (i + 1)]
+        jp, js = _joint(p, s, i)
         q, v, qd, vd = obs[1 + i], obs[1 + n + i], ref[i], ref[n + i]
         d_hat, rate = _observer(p, s, obs, i, n)
         law.joint_output(jp, js, q, v, qd, vd, obs[m + i] + d_hat, out)
-        law.joint_rates(jp, js, q, v, qd, vd, out[2], out[3], out[5] > 0.0,
-                        ds[JS * i : JS * (i + 1)])  # fmt: skip
+        law.joint_rates(jp, js, q, v, qd, vd, out[OUT.z], out[OUT.rho],
+                        out[OUT.saturated] > 0.0, view(ds, JS * i, JS * (i + 1)))  # fmt: skip
         ds[JS * n + i] = rate
     return 0
 
 
+class DOBGains(AdaptiveGainsSpec):
+    """``controller.gains`` of ``dob_decentralized``: the paper's servo's, and its observer's."""
+
+    #: L_i [1/s], the observer's bandwidth (one number or one per joint; default ω = 0.05/T,
+    #: the servo's: a faster observer is not covered by any check here).
+    observer_bandwidth: list[Positive] | Positive | None = Field(None)
+
+
+class DOBSpec(AdaptiveServoSpec):
+    """``controller`` of ``dob_decentralized``."""
+
+    gains: DOBGains = DOBGains()
+
+
+@CONTROLLERS.register
 class DOBDecentralizedController(AdaptiveDecentralizedController):
     """The paper's servo plus a per-joint disturbance observer (module docstring).
 
@@ -130,6 +160,7 @@ class DOBDecentralizedController(AdaptiveDecentralizedController):
 
     name = "dob_decentralized"
     namespace = "dob"
+    Spec = DOBSpec
     step_kernel = dob_step
     output_kernel = dob_output
     derivative_kernel = dob_derivative
@@ -139,8 +170,9 @@ class DOBDecentralizedController(AdaptiveDecentralizedController):
     }
 
     @classmethod
-    def from_design(cls, design) -> DOBDecentralizedController:
-        """The per-joint design's gains, L = ω, the observer started on the holding torque."""
+    def from_design(cls, design, spec=None) -> DOBDecentralizedController:
+        """The per-joint design's gains, L = ω (or ``gains.observer_bandwidth``), the observer
+        started on the holding torque."""
         g = design.gains
         n = g.n
         fields = {f: getattr(g, f) for f in AdaptiveGains.__dataclass_fields__}
@@ -149,8 +181,10 @@ class DOBDecentralizedController(AdaptiveDecentralizedController):
             beta0[:, 0] = np.minimum(np.sqrt(g.epsilon0 * g.gain_limit), g.upper_beta[:, 0])
         fields.update(beta0=beta0, integral0=np.zeros(n))
         hold = np.zeros(n) if design.holding_torque is None else design.holding_torque
-        omega = 0.05 / design.control_period
-        return cls(AdaptiveGains(**fields), design.rough_inertia, np.full(n, omega), -hold)
+        given = None if spec is None else spec.gains.observer_bandwidth
+        bandwidth = np.broadcast_to(np.asarray(0.05 / design.control_period if given is None
+                                               else given, dtype=float), (n,)).copy()  # fmt: skip
+        return cls(AdaptiveGains(**fields), design.rough_inertia, bandwidth, -hold)
 
     def __init__(self, gains: AdaptiveGains, inertia, bandwidth, disturbance0):
         self.observer_inertia = np.asarray(inertia, dtype=float)
@@ -174,3 +208,8 @@ class DOBDecentralizedController(AdaptiveDecentralizedController):
 
     def _joint_states(self) -> np.ndarray:
         return self.state[: JS * self.n].reshape(self.n, JS)
+
+    def compute_gains_used(self, design) -> dict:
+        """The servo's gains and the observer's bandwidth L [1/s]."""
+        return {**super().compute_gains_used(design),
+                "observer_bandwidth": self.observer_bandwidth.tolist()}  # fmt: skip

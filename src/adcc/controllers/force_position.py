@@ -14,10 +14,13 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
+from pydantic import Field
 
 from adcc._jit import kernel
-from adcc.controllers.model_based import ModelBasedController
+from adcc.controllers.gains import ForceLoopGains, force_bandwidth_default
+from adcc.controllers.model_based import ModelBasedController, ModelBasedSpec
 from adcc.controllers.task_space import (
+    CONTACT_FORCE,
     force_gains,
     force_gains_of,
     force_integral_rate,
@@ -25,8 +28,9 @@ from adcc.controllers.task_space import (
     force_position_torque,
     task_space_gains,
 )
-from adcc.planning.ik import task_rows
-from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
+from adcc.parts import NEEDS_MODEL, PLANS_CONTACT, READS_FORCE_SENSOR
+from adcc.robots import task_rows
+from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT
 from adcc.types import obs_fn
 
 
@@ -39,23 +43,28 @@ def force_position_output(p, s, obs, ref, tau, sig):
     return code
 
 
-@kernel(CONTROL_STEP)
-def force_position_step(p, s, obs, ref, dt, tau, sig):
-    """Sampled step (signature CONTROL_STEP): the output, then ∫(f_nd − f_m) advanced by dt."""
-    code, f_cmd = force_position_torque(p, s, obs, ref, tau)
-    if sig.size > 0:
-        sig[0] = f_cmd
-    n = int(p[0])
-    s[0] += dt * force_integral_rate(force_gains_of(p), s[0], ref[2 * n + 2], obs[obs_fn(n)])
-    return code
-
-
 @kernel(CONTROL_DERIVATIVE)
 def force_position_derivative(p, s, obs, ref, ds):
     """d/dt of the state (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
     ds[0] = force_integral_rate(force_gains_of(p), s[0], ref[2 * n + 2], obs[obs_fn(n)])
     return 0
+
+
+class ForceLoopSpec(ModelBasedSpec):
+    """``controller`` of a controller with a force loop (``hybrid``, ``parallel``,
+    ``admittance``)."""
+
+    #: The force loop's no-contact threshold [N]: at or below this measured normal force it
+    #: holds its integral (over a gap); set it above the force sensor's noise and bias. The
+    #: generator has its own, ``controller.generator.contact_force`` (the same default).
+    contact_force: float = Field(CONTACT_FORCE, gt=0.0)
+
+
+class ForcePositionSpec(ForceLoopSpec):
+    """``controller`` of ``hybrid`` and ``parallel``."""
+
+    gains: ForceLoopGains = ForceLoopGains()
 
 
 class ForcePositionController(ModelBasedController):
@@ -73,10 +82,10 @@ class ForcePositionController(ModelBasedController):
     #: 1: the position loop acts off the normal only (hybrid); 0: everywhere (parallel).
     select: ClassVar[float] = 0.0
     model_knowledge = "gravity + force sensor"
-    step_kernel = force_position_step
+    tags = frozenset({PLANS_CONTACT, NEEDS_MODEL, READS_FORCE_SENSOR})
+    Spec = ForcePositionSpec
     output_kernel = force_position_output
     derivative_kernel = force_position_derivative
-    gain_names = ()
     signal_units: ClassVar[dict[str, str]] = {"force_command": "N"}
 
     @classmethod
@@ -85,14 +94,28 @@ class ForcePositionController(ModelBasedController):
         raise NotImplementedError
 
     @classmethod
-    def from_design(cls, design) -> ForcePositionController:
-        """K = ω²Λ₀, D = 2ωΛ₀ at q0; the force PI of :func:`force_gains` for k_n."""
+    def from_design(cls, design, spec=None) -> ForcePositionController:
+        """K = ω²Λ₀, D = 2ζωΛ₀ at q0; the force PI of :func:`force_gains` for k_n."""
+        spec = spec or cls.Spec()
+        g = spec.gains
         robot = design.model
         rows = task_rows(robot)
-        K, D = task_space_gains(robot, design.q0, rows, design.control_period)
-        gains = force_gains(design.stiffness, cls.normal_stiffness(K, rows),
-                            design.control_period, contact_force=design.contact_force)  # fmt: skip
-        return cls(robot, K, D, design.gains.kp, design.gains.kd, gains)
+        omega = g.omega(design.control_period)
+        K, D = task_space_gains(robot, design.q0, rows, omega, g.damping_ratio)
+        lam = force_bandwidth_default(design.control_period) if g.force_bandwidth is None \
+            else float(g.force_bandwidth)  # fmt: skip
+        gains = force_gains(design.stiffness, cls.normal_stiffness(K, rows), lam,
+                            limit=g.force_limit, contact_force=spec.contact_force,
+                            proportional=g.force_proportional)  # fmt: skip
+        new = cls(robot, K, D, design.gains.kp, design.gains.kd, gains)
+        new.gains_used = {"bandwidth": omega, "damping_ratio": float(g.damping_ratio),
+                          "force_bandwidth": lam, "force_limit": float(g.force_limit),
+                          "force_proportional": float(g.force_proportional)}  # fmt: skip
+        return new
+
+    def compute_gains_used(self, design) -> dict:
+        """The design gains, the null-space PD, ω, ζ and the force loop's gains."""
+        return {**super().compute_gains_used(design), **getattr(self, "gains_used", {})}
 
     def __init__(self, robot, stiffness, damping, kp, kd, force_gains):
         self.stiffness = np.asarray(stiffness, dtype=float)

@@ -30,10 +30,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+from pydantic import Field, ValidationInfo, field_validator
 
 from adcc.exceptions import ConfigError
+from adcc.spec import PerJointPositive, Spec, expect, joints, per_joint_length, refuse
 
 
 def _valid(values: list[float], positive: bool, allow_inf: bool) -> bool:
@@ -278,7 +281,7 @@ def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
     Industrial drives start from the torque they already produce (brake release with the
     holding torque measured, or an integrator preset: Åström & Hägglund, *Advanced PID
     Control*, ch. 3, "bumpless transfer"). Here each drive's measured holding torque τ_h,i
-    (the static torque of :mod:`adcc.controllers.identification`) sets
+    (the static torque of :mod:`adcc.procedures.identification`) sets
     β̂_i,1(t0) = max(|τ_h,i| + h_i, √(ε_i(t0) k_max,i)), so that ρ̂_i(t0) ≥ |τ_h,i| (the state
     starts inside the boundary layer, where adaptation rests), with a headroom
     h_i = min(k_max,i Δ_i, ½ (τ_r,i − |τ_h,i|)): Δ_i (the noise dead zone, (S10)) between the
@@ -368,3 +371,203 @@ def round_up_inertia(diagonal, significant: int = 1) -> np.ndarray:
     exp = np.floor(np.log10(d)) - (significant - 1)
     scale = 10.0**exp
     return np.round(np.ceil(d / scale - 1e-9) * scale, 12)
+
+
+#: How :class:`AdaptiveGains` checks each gain a scenario may set: (shape, > 0, inf allowed),
+#: shape ``vec`` (one per joint) or ``mat`` (3 per joint); the spec checks with the same rules.
+GAIN_RULES = {
+    "kp": ("vec", True, False), "kd": ("vec", True, False), "gamma": ("scalar", True, False),
+    "gain_beta": ("mat", False, False), "gain_d": ("mat", False, False),
+    "epsilon_decay": ("vec", True, False), "epsilon0": ("vec", True, False),
+    "beta0": ("mat", False, False), "d0": ("mat", False, False),
+    "sigma": ("vec", False, False), "upper_beta": ("mat", False, True),
+    "upper_d": ("mat", False, True), "gain_limit": ("vec", True, True),
+    "integral_rate": ("vec", False, False), "integral_limit": ("vec", True, True),
+    "integral0": ("any", False, False), "dead_zone": ("vec", False, False),
+}  # fmt: skip
+
+
+def check_gain(name: str, value, n: int | None) -> str | None:
+    """Why ``value`` is not a valid gain ``name`` of an n-joint servo (:data:`GAIN_RULES`, the
+    checks of :class:`AdaptiveGains`), or None."""
+    shape, positive, allow_inf = GAIN_RULES[name]
+    if any(isinstance(v, float) and math.isnan(v) for v in _flat(value)):
+        return "NaN"
+    size = n or (len(value) if isinstance(value, list) else 1)
+    try:
+        if shape == "vec":
+            _vec(name, value, size, positive, allow_inf)
+        elif shape == "mat":
+            _mat(name, value, size, allow_inf)
+        elif shape == "scalar":
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(name, value, "a finite number > 0 [s]")
+        else:
+            arr = np.asarray(value, dtype=float)
+            if arr.ndim > 1 or (arr.ndim == 1 and arr.shape != (size,)) \
+                    or not np.isfinite(arr).all():  # fmt: skip
+                raise ConfigError(name, value, f"a number or a list of {size} finite numbers")
+    except ConfigError as err:
+        return err.expected
+    return None
+
+
+def _flat(value):
+    if isinstance(value, list):
+        for v in value:
+            yield from _flat(v)
+    else:
+        yield value
+
+
+#: A gain of 3 per joint: one number (all), 3 numbers (each joint), or n rows of 3.
+Triple = float | list[float] | list[list[float]]
+
+
+class DesignGains(Spec):
+    """``controller.gains`` that every controller takes: what its default design starts from.
+
+    Infinite values are allowed where a gain means "no limit" (``.inf``); NaN never is.
+    """
+
+    model_config = Spec.model_config | {"allow_inf_nan": True}
+
+    #: m̄_i [kg·m²]: a guess (one number or one per joint), ``identify`` (the default: each
+    #: drive measures it, :mod:`adcc.procedures.identification`) or ``model`` (diag M(q0) of
+    #: the arm's model without payload, rounded up: reads the model, asked for by name).
+    rough_inertia: PerJointPositive | Literal["identify", "model"] | None = Field(
+        None, json_schema_extra=expect("'identify', 'model', or a number > 0 or a list of "
+                                       "numbers > 0, one per joint [kg·m²]"))  # fmt: skip
+    #: τ_r,i [N·m] (default: the arm's rated torques, the URDF's effort limits).
+    rated_torque: PerJointPositive | None = None
+
+    @field_validator("rough_inertia", "rated_torque")
+    @classmethod
+    def _design_values(cls, value, info: ValidationInfo):
+        """Finite values > 0, one per joint."""
+        if value is None or isinstance(value, str):
+            return value
+        values = value if isinstance(value, list) else [value]
+        if not all(np.isfinite(v) and v > 0 for v in values):
+            raise refuse("a number > 0 or a list of numbers > 0, one per joint")
+        why = per_joint_length(value, joints(info), "numbers > 0")
+        if why:
+            raise refuse(why)
+        return value
+
+    def design_overrides(self) -> dict:
+        """The gains given that the per-joint design (:class:`AdaptiveGains`) takes, by name
+        (``rough_inertia`` and ``rated_torque`` feed the design itself: not among them)."""
+        names = set(AdaptiveGains.__dataclass_fields__) - {"torque_limit", "torque_step_limit"}
+        return {k: v for k, v in self.model_dump().items() if k in names and v is not None}
+
+
+class AdaptiveGainsSpec(DesignGains):
+    """``controller.gains`` of the paper's servo and its per-joint relatives (every gain
+    optional; the defaults come from the rules of this module's docstring).
+
+    Infinite values are allowed where they mean "no limit" (``upper_beta``, ``upper_d``,
+    ``gain_limit``, ``integral_limit``: ``.inf``, as the paper's law has); NaN never.
+    """
+
+    kp: list[float] | float | None = None
+    kd: list[float] | float | None = None
+    gamma: float | None = None
+    gain_beta: Triple | None = None
+    gain_d: Triple | None = None
+    epsilon_decay: list[float] | float | None = None
+    epsilon0: list[float] | float | None = None
+    beta0: Triple | None = None
+    d0: Triple | None = None
+    sigma: list[float] | float | None = None
+    upper_beta: Triple | None = None
+    upper_d: Triple | None = None
+    gain_limit: list[float] | float | None = None
+    integral_rate: list[float] | float | None = None
+    integral_limit: list[float] | float | None = None
+    integral0: list[float] | float | None = None
+    #: Δ_i [rad], the noise dead zone of the adaptation (docs/derivation.md §6.5, (S10)): one
+    #: number or one per joint; ``auto`` (the default, null): with the sampled law, from each
+    #: joint's own encoder (``sensors.encoders``), 3 σ of the noise it puts on z, 0 with ideal
+    #: encoders; the paper's pure law (``controller.law: paper``) has no Δ.
+    dead_zone: list[float] | float | Literal["auto"] | None = None
+
+    @field_validator(*GAIN_RULES)
+    @classmethod
+    def _gain_values(cls, value, info: ValidationInfo):
+        """The checks of :class:`AdaptiveGains`, for the arm of the scenario."""
+        if value is None or (isinstance(value, str) and info.field_name == "dead_zone"):
+            return value
+        why = check_gain(info.field_name, value, joints(info))
+        if why == "NaN":
+            raise refuse(_describe_rule(info.field_name), ".nan is not a gain (.inf is: no limit)")
+        if why:
+            raise refuse(why)
+        return value
+
+
+def _describe_rule(name: str) -> str:
+    shape, positive, allow_inf = GAIN_RULES[name]
+    bound = "> 0" if positive else ">= 0"
+    inf = " (.inf: no limit)" if allow_inf else ""
+    if shape == "mat":
+        return f"a number {bound}, 3 numbers or a row of 3 per joint{inf}"
+    if shape == "scalar":
+        return f"a number {bound}"
+    return f"a number {bound} or a list of numbers {bound}, one per joint{inf}"
+
+
+class JointPDGains(DesignGains):
+    """``controller.gains`` of a joint PD (``pd``, ``pd_gravity``; the null-space PD of the
+    task-space laws): K_P [N·m/rad] and K_D [N·m·s/rad], one number or one per joint; default
+    the paper's servo's rule (K_P = m̄ ω², K_D = 2 m̄ ω)."""
+
+    kp: list[float] | float | None = None
+    kd: list[float] | float | None = None
+
+    @field_validator("kp", "kd")
+    @classmethod
+    def _pd_values(cls, value, info: ValidationInfo):
+        """Finite values > 0, one per joint."""
+        if value is None:
+            return value
+        why = check_gain(info.field_name, value, joints(info))
+        if why == "NaN":
+            raise refuse(_describe_rule(info.field_name))
+        if why:
+            raise refuse(why)
+        return value
+
+
+class BandwidthGains(DesignGains):
+    """``controller.gains`` of a law tuned by one bandwidth: ω [rad/s] (default 0.05/T, the
+    per-joint design's) and the damping ratio ζ [-] (default 1: critically damped)."""
+
+    bandwidth: float | None = Field(None, gt=0.0, allow_inf_nan=False)
+    damping_ratio: float = Field(1.0, gt=0.0, allow_inf_nan=False)
+
+    def omega(self, control_period: float) -> float:
+        """ω [rad/s]: the given bandwidth, or the per-joint design's 0.05/T."""
+        return 0.05 / control_period if self.bandwidth is None else float(self.bandwidth)
+
+
+class TaskSpaceGains(BandwidthGains, JointPDGains):
+    """``controller.gains`` of a task-space law (``impedance``, ``hybrid``, ``parallel``):
+    K = ω²Λ₀ and D = 2ζωΛ₀ at the start posture (``bandwidth`` ω, ``damping_ratio`` ζ), and
+    the joint PD (``kp``, ``kd``) that holds a redundant arm's self-motion in the null space."""
+
+
+def force_bandwidth_default(control_period: float) -> float:
+    """λ [1/s] of the force loops by default: ω/5 of the per-joint design (0.2 · 0.05/T)."""
+    return 0.2 * 0.05 / control_period
+
+
+class ForceLoopGains(TaskSpaceGains):
+    """``controller.gains`` of a task-space law with a force PI loop (``hybrid``,
+    ``parallel``): its pole λ_f (``force_bandwidth`` [1/s], default ω/5 = 0.01/T), its
+    anti-windup bound (``force_limit`` [N], default 100) and its proportional gain
+    (``force_proportional`` k_fp [-], default 0: the feedforward f_nd carries it)."""
+
+    force_bandwidth: float | None = Field(None, gt=0.0, allow_inf_nan=False)
+    force_limit: float = Field(100.0, gt=0.0)
+    force_proportional: float = Field(0.0, ge=0.0, allow_inf_nan=False)

@@ -19,8 +19,10 @@ from __future__ import annotations
 import numpy as np
 
 from adcc.controllers.force_position import ForcePositionController
+from adcc.controllers.registry import CONTROLLERS
 
 
+@CONTROLLERS.register
 class HybridController(ForcePositionController):
     """Hybrid position/force control with the selection in the surface frame."""
 

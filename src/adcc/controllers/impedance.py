@@ -19,15 +19,17 @@ from __future__ import annotations
 import numpy as np
 
 from adcc._jit import jit, kernel
-from adcc.controllers.model_based import ModelBasedController
+from adcc.controllers.gains import TaskSpaceGains
+from adcc.controllers.model_based import ModelBasedController, ModelBasedSpec
+from adcc.controllers.registry import CONTROLLERS
 from adcc.controllers.task_space import (
     CONTACT_FORCE,
     force_position_params,
     force_position_torque,
     task_space_gains,
 )
-from adcc.planning.ik import task_rows
-from adcc.signatures import CONTROL_OUTPUT, CONTROL_STEP
+from adcc.robots import task_rows
+from adcc.signatures import CONTROL_OUTPUT
 
 
 @jit
@@ -43,16 +45,17 @@ def impedance_torque(p, obs, ref, tau):
 
 @kernel(CONTROL_OUTPUT)
 def impedance_output(p, s, obs, ref, tau, sig):
-    """τ at the current state (signature CONTROL_OUTPUT)."""
+    """τ at the current state (signature CONTROL_OUTPUT); no state."""
     return impedance_torque(p, obs, ref, tau)
 
 
-@kernel(CONTROL_STEP)
-def impedance_step(p, s, obs, ref, dt, tau, sig):
-    """Sampled step (signature CONTROL_STEP): the output; no state."""
-    return impedance_torque(p, obs, ref, tau)
+class ImpedanceSpec(ModelBasedSpec):
+    """``controller`` of ``impedance``."""
+
+    gains: TaskSpaceGains = TaskSpaceGains()
 
 
+@CONTROLLERS.register
 class ImpedanceController(ModelBasedController):
     """Cartesian impedance with its rest point f_nd K⁻¹ inside the surface.
 
@@ -66,16 +69,23 @@ class ImpedanceController(ModelBasedController):
     name = "impedance"
     namespace = "impedance"
     model_knowledge = "gravity"
-    step_kernel = impedance_step
+    Spec = ImpedanceSpec
     output_kernel = impedance_output
-    gain_names = ()
 
     @classmethod
-    def from_design(cls, design) -> ImpedanceController:
-        """K = ω²Λ₀, D = 2ωΛ₀ at q0; the null-space PD of the per-joint design."""
+    def from_design(cls, design, spec=None) -> ImpedanceController:
+        """K = ω²Λ₀, D = 2ζωΛ₀ at q0; the null-space PD of the per-joint design."""
+        g = (spec or cls.Spec()).gains
         robot = design.model
-        K, D = task_space_gains(robot, design.q0, task_rows(robot), design.control_period)
-        return cls(robot, K, D, design.gains.kp, design.gains.kd)
+        omega = g.omega(design.control_period)
+        K, D = task_space_gains(robot, design.q0, task_rows(robot), omega, g.damping_ratio)
+        new = cls(robot, K, D, design.gains.kp, design.gains.kd)
+        new.gains_used = {"bandwidth": omega, "damping_ratio": float(g.damping_ratio)}
+        return new
+
+    def compute_gains_used(self, design) -> dict:
+        """The design gains, the null-space PD, ω and ζ."""
+        return {**super().compute_gains_used(design), **getattr(self, "gains_used", {})}
 
     def __init__(self, robot, stiffness, damping, kp, kd):
         self.stiffness = np.asarray(stiffness, dtype=float)

@@ -5,27 +5,29 @@ inertia) and the whole state at every joint. Each one is handed **its own** mode
 built (``controller.model``: ``nominal`` — the arm without payload, link masses scaled by
 ``controller.model_mass_scale`` — or ``exact`` — the plant's parameters, payload included),
 never the plant object, and evaluates it in compiled code through a Pinocchio handle of its
-own (:mod:`adcc.engines.dynamics`).
+own (:mod:`adcc.dynamics`).
 
 Parameter layout shared by the subclasses (``p``)::
 
     0 n    1 handle (int64 bits)    2 m (task rows)    3:9 task rows (then −1)    9: the law's own
 
-The task rows are those the arm controls (:func:`adcc.planning.ik.task_rows`): 6 for a spatial
+The task rows are those the arm controls (:func:`adcc.robots.task_rows`): 6 for a spatial
 arm with 6 or more joints, 3 for fewer, x, z (+ the angle about y) for planar arms.
 """
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
+from adcc import dynamics
 from adcc._jit import float_bits, jit
-from adcc.controllers.controller import Controller
-from adcc.engines import dynamics
-from adcc.engines.dynamics import copy_fields
-from adcc.planning.ik import task_rows
+from adcc.controllers.controller import Controller, ControllerSpec
+from adcc.dynamics import copy_fields
+from adcc.parts import NEEDS_MODEL, PLANS_CONTACT
+from adcc.robots import task_rows
 
 #: Offset of the law's own parameters.
 P_LAW = 9
@@ -37,6 +39,15 @@ def model_handle(p):
     return float_bits(p[1])
 
 
+class ModelBasedSpec(ControllerSpec):
+    """``controller`` of a centralized controller: what model of the arm it is handed."""
+
+    #: ``nominal`` (the arm without payload, link masses and inertias scaled by
+    #: ``model_mass_scale``) or ``exact`` (the plant's parameters at t0, payload included).
+    model: Literal["exact", "nominal"] = "nominal"
+    model_mass_scale: float = Field(0.9, gt=0.0)
+
+
 class ModelBasedController(Controller):
     """A controller with its own model of the arm, evaluated in compiled code.
 
@@ -45,7 +56,8 @@ class ModelBasedController(Controller):
             exact, never the plant object).
     """
 
-    needs_model: ClassVar[bool] = True
+    tags: ClassVar[frozenset[str]] = frozenset({PLANS_CONTACT, NEEDS_MODEL})
+    Spec: ClassVar[type[ControllerSpec]] = ModelBasedSpec
 
     def __init__(self, robot):
         self.robot = robot

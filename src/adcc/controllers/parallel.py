@@ -18,8 +18,10 @@ from __future__ import annotations
 import numpy as np
 
 from adcc.controllers.force_position import ForcePositionController
+from adcc.controllers.registry import CONTROLLERS
 
 
+@CONTROLLERS.register
 class ParallelController(ForcePositionController):
     """Parallel force/position control: position PD everywhere, force PI along the normal."""
 

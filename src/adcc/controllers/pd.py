@@ -1,9 +1,10 @@
 """Joint PD on the reference, no model: τ = −K_P (q − q_d) − K_D (q̇ − q̇_d).
 
 The plainest decentralized servo, and the first controller beside the paper's: it needs no
-change to the loop (it is a compiled law of the CONTROL_STEP signature with its own parameter
-vector), which is what the loop's interfaces promise. Its gains follow the same rule as the
-paper's servo (docs/derivation.md, "Default gains"): K_P = m̄ ω², K_D = 2 m̄ ω.
+change to the loop (it is a compiled law of the CONTROL_OUTPUT signature with its own parameter
+vector, stepped by the loop as a law without a state), which is what the loop's interfaces
+promise. Its gains follow the same rule as the paper's servo (docs/derivation.md, "Default
+gains"): K_P = m̄ ω², K_D = 2 m̄ ω, or ``controller.gains.kp``, ``kd``.
 
 Parameters ``p``: ``[n, kp (n), kd (n)]``; no state; no signals.
 """
@@ -13,9 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from adcc._jit import jit, kernel
-from adcc.controllers.controller import Controller
+from adcc.controllers.controller import Controller, ControllerSpec
+from adcc.controllers.gains import JointPDGains
+from adcc.controllers.registry import CONTROLLERS
 from adcc.exceptions import ConfigError
-from adcc.signatures import CONTROL_OUTPUT, CONTROL_STEP
+from adcc.parts import JOINT_GAINS, PER_JOINT, PLANS_CONTACT
+from adcc.signatures import CONTROL_OUTPUT
 
 
 @jit
@@ -28,18 +32,18 @@ def compute_pd_torque(p, obs, ref, tau):
 
 @kernel(CONTROL_OUTPUT)
 def pd_output(p, s, obs, ref, tau, sig):
-    """τ at the current state (signature CONTROL_OUTPUT)."""
+    """τ at the current state (signature CONTROL_OUTPUT); no state to advance."""
     compute_pd_torque(p, obs, ref, tau)
     return 0
 
 
-@kernel(CONTROL_STEP)
-def pd_step(p, s, obs, ref, dt, tau, sig):
-    """Sampled step: the output; no state to advance (signature CONTROL_STEP)."""
-    compute_pd_torque(p, obs, ref, tau)
-    return 0
+class PDSpec(ControllerSpec):
+    """``controller`` of ``pd``."""
+
+    gains: JointPDGains = JointPDGains()
 
 
+@CONTROLLERS.register
 class PDController(Controller):
     """Joint PD without any model.
 
@@ -51,9 +55,9 @@ class PDController(Controller):
     name = "pd"
     namespace = "pd"
     model_knowledge = "nothing"
-    step_kernel = pd_step
+    tags = frozenset({PLANS_CONTACT, PER_JOINT, JOINT_GAINS})
+    Spec = PDSpec
     output_kernel = pd_output
-    gain_names = ("kp", "kd")
 
     @classmethod
     def from_gains(cls, gains) -> PDController:

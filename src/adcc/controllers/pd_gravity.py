@@ -14,10 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from adcc._jit import jit, kernel
-from adcc.controllers.model_based import P_LAW, ModelBasedController, model_handle
-from adcc.engines.dynamics import gravity
+from adcc.controllers.gains import JointPDGains
+from adcc.controllers.model_based import P_LAW, ModelBasedController, ModelBasedSpec, model_handle
+from adcc.controllers.registry import CONTROLLERS
+from adcc.dynamics import gravity
 from adcc.exceptions import ConfigError
-from adcc.signatures import CONTROL_OUTPUT, CONTROL_STEP
+from adcc.parts import JOINT_GAINS, NEEDS_MODEL, PLANS_CONTACT
+from adcc.signatures import CONTROL_OUTPUT
 
 
 @jit
@@ -34,16 +37,17 @@ def pd_gravity_torque(p, obs, ref, tau):
 
 @kernel(CONTROL_OUTPUT)
 def pd_gravity_output(p, s, obs, ref, tau, sig):
-    """τ at the current state (signature CONTROL_OUTPUT)."""
+    """τ at the current state (signature CONTROL_OUTPUT); no state."""
     return pd_gravity_torque(p, obs, ref, tau)
 
 
-@kernel(CONTROL_STEP)
-def pd_gravity_step(p, s, obs, ref, dt, tau, sig):
-    """Sampled step (signature CONTROL_STEP): the output; no state."""
-    return pd_gravity_torque(p, obs, ref, tau)
+class PDGravitySpec(ModelBasedSpec):
+    """``controller`` of ``pd_gravity``."""
+
+    gains: JointPDGains = JointPDGains()
 
 
+@CONTROLLERS.register
 class PDGravityController(ModelBasedController):
     """Joint PD + gravity compensation from the controller's own model.
 
@@ -56,12 +60,12 @@ class PDGravityController(ModelBasedController):
     name = "pd_gravity"
     namespace = "pd_gravity"
     model_knowledge = "gravity"
-    step_kernel = pd_gravity_step
+    tags = frozenset({PLANS_CONTACT, NEEDS_MODEL, JOINT_GAINS})
+    Spec = PDGravitySpec
     output_kernel = pd_gravity_output
-    gain_names = ("kp", "kd")
 
     @classmethod
-    def from_design(cls, design) -> PDGravityController:
+    def from_design(cls, design, spec=None) -> PDGravityController:
         """K_P, K_D of the per-joint design; ĝ from the design's model."""
         return cls(design.model, design.gains.kp, design.gains.kd)
 

@@ -11,13 +11,18 @@ from __future__ import annotations
 
 from adcc.controllers.adaptive_decentralized import AdaptiveDecentralizedController
 from adcc.controllers.gains import AdaptiveGains
+from adcc.controllers.registry import CONTROLLERS
+from adcc.parts import BUMPLESS, JOINT_GAINS, PAPER_GAINS, PER_JOINT, PLANS_CONTACT
 
 
+@CONTROLLERS.register
 class PIDController(AdaptiveDecentralizedController):
     """The paper's per-joint servo with its estimates frozen at their initial values."""
 
     name = "pid"
     namespace = "pid"
+    #: Its estimates are frozen: no ``has_estimates``.
+    tags = frozenset({PLANS_CONTACT, PAPER_GAINS, BUMPLESS, PER_JOINT, JOINT_GAINS})
 
     @classmethod
     def from_gains(cls, gains: AdaptiveGains) -> PIDController:

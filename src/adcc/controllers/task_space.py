@@ -23,8 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from adcc._jit import jit
-from adcc.controllers.model_based import model_handle
-from adcc.engines.dynamics import gravity, log3, tool_kinematics
+from adcc.controllers.model_based import P_LAW, model_handle
+from adcc.dynamics import gravity, log3, tool_kinematics
 from adcc.linalg import add_null_projection, add_residual, factor_damped_gram
 from adcc.types import obs_fn, obs_frame
 
@@ -128,12 +128,11 @@ def task_space_inertia(robot, q0, rows) -> np.ndarray:
     return np.linalg.inv(J @ np.linalg.solve(M, J.T))
 
 
-def task_space_gains(robot, q0, rows, control_period: float, bandwidth_factor: float = 0.05):
-    """(K, D) (m, m) each: ω² Λ₀ and 2ω Λ₀ with ω = bandwidth_factor / T (module docstring)."""
-    omega = bandwidth_factor / control_period
+def task_space_gains(robot, q0, rows, omega: float, damping_ratio: float = 1.0):
+    """(K, D) (m, m) each: ω² Λ₀ and 2ζω Λ₀ (module docstring; ω [rad/s], ζ [-])."""
     lam = task_space_inertia(robot, q0, rows)
     lam = 0.5 * (lam + lam.T)
-    return omega**2 * lam, 2.0 * omega * lam
+    return omega**2 * lam, 2.0 * damping_ratio * omega * lam
 
 
 @jit
@@ -161,29 +160,30 @@ def force_integral_rate(gains, integral, f_nd, f_m):
     return rate
 
 
-def force_gains(stiffness: float, normal_stiffness: float, control_period: float,
-                limit: float = 100.0,
-                contact_force: float = CONTACT_FORCE) -> np.ndarray:  # fmt: skip
+def force_gains(stiffness: float, normal_stiffness: float, bandwidth: float,
+                limit: float = 100.0, contact_force: float = CONTACT_FORCE,
+                proportional: float = 0.0) -> np.ndarray:  # fmt: skip
     """[k_fp, k_fi, limit, f_contact] of the force PI loops (hybrid, parallel),
     docs/controllers.md.
 
     The force loop is closed through the arm and the surface: quasi-statically a wrench f_cmd
     along the normal gives f = k_f / (k_n + k_f) · f_cmd (k_n: the position loop's stiffness
     along the normal, 0 for the hybrid law), so k_fi = λ_f (k_n + k_f) / k_f puts the force
-    loop's pole at λ_f = ω / 5 whatever the stiffness; k_fp = 0 (the feedforward f_nd carries
-    the proportional part); |k_fi ∫| ≤ limit [N] (anti-windup).
+    loop's pole at λ_f (default ω / 5) whatever the stiffness; k_fp = 0 by default (the
+    feedforward f_nd carries the proportional part); |k_fi ∫| ≤ limit [N] (anti-windup).
 
     Args:
         stiffness: k_f [N/m] (known, or the generator's guess).
         normal_stiffness: k_n [N/m].
-        control_period: T [s].
+        bandwidth: λ_f [1/s] (:func:`~adcc.controllers.gains.force_bandwidth_default`).
         limit: Anti-windup bound on the integral's force [N].
         contact_force: f_contact [N] (``controller.contact_force``, default
             :data:`CONTACT_FORCE`): at or below it the integral is held and the hybrid law's
             position loop acts along the normal too (:func:`force_position_torque`).
+        proportional: k_fp [-].
     """
-    lam = 0.2 * 0.05 / control_period
-    return np.array([0.0, lam * (normal_stiffness + stiffness) / stiffness, limit,
+    lam = bandwidth
+    return np.array([proportional, lam * (normal_stiffness + stiffness) / stiffness, limit,
                      contact_force])  # fmt: skip
 
 
@@ -209,7 +209,7 @@ def force_position_torque(p, s, obs, ref, tau):
     code = task_errors(p, obs, ref, e, de, Jx, tau)  # τ ← ĝ(q)
     nr = np.empty(m)
     inward_normal(p, obs, nr)
-    k0 = 9  # P_LAW of adcc.controllers.model_based
+    k0 = P_LAW
     Fk = np.empty(m)
     Fd = np.empty(m)
     matvec(p[k0 : k0 + m * m], e, Fk)
@@ -237,7 +237,7 @@ def force_gains_of(p):
     """The slice [k_fp, k_fi, limit, f_contact] of a force/position parameter vector."""
     n = int(p[0])
     m = int(p[2])
-    k = 9 + 2 * m * m + 2 * n
+    k = P_LAW + 2 * m * m + 2 * n
     return p[k : k + 4]
 
 

@@ -11,13 +11,83 @@ the engine today (:class:`adcc.engines.pinocchio_engine.PinocchioEngine`); anoth
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import ConfigDict, Field, ValidationInfo, field_validator
 
 from adcc._jit import Kernel
 from adcc.exceptions import ConfigError, ModelError
+from adcc.sim.disturbance import DisturbanceSpec, FrictionSpec
+from adcc.spec import Spec, expect, joints, per_joint_length, refuse
 from adcc.types import Observation, observation_size, unpack_observation
+
+_Positive = Annotated[float, Field(gt=0.0)]
+
+
+class PayloadChangeSpec(Spec):
+    """One entry of ``plant.payload_changes``: from ``time`` [s] on, the payload is ``payload``
+    [kg] (a part picked up or put down)."""
+
+    time: float = Field(ge=0.0)
+    payload: float = Field(ge=0.0)
+
+
+class PlantSpec(Spec):
+    """``plant``: what acts on the arm besides the controller.
+
+    ``link_mass_scale``: the real arm's link masses and inertias are this factor (one number or
+    one per link) times the model's (the payload is not scaled); the controllers' design
+    inputs and the nominal model stay what they were (``controller.model: exact`` sees it).
+    """
+
+    disturbance: DisturbanceSpec = DisturbanceSpec()
+    payload_changes: list[PayloadChangeSpec] = Field(default_factory=list)
+    link_mass_scale: list[_Positive] | _Positive = 1.0
+    friction: FrictionSpec = FrictionSpec()
+
+
+def _limits(expected: str):
+    def check(cls, value, info: ValidationInfo):
+        if value is None or isinstance(value, str):
+            return value
+        values = value if isinstance(value, list) else [value]
+        if any(v != v or v <= 0 for v in values):  # NaN or not > 0
+            raise refuse(expected)
+        why = per_joint_length(value, joints(info))
+        if why:
+            raise refuse(expected.replace("a list of numbers > 0, one per joint", why))
+        return value
+
+    return check
+
+
+class ActuatorsSpec(Spec):
+    """``actuators``: the drives' limits; the plant receives the limited torque.
+
+    ``torque_limit``: ``urdf`` (the URDF's effort limits, the registry's stated limits for the
+    planar arms), one number or one per joint [N·m], or null for none; ``torque_rate_limit``:
+    null (none), one number or one per joint [N·m/s] (sampled mode).
+    """
+
+    model_config = ConfigDict(allow_inf_nan=True)
+    torque_limit: Literal["urdf"] | list[float] | float | None = Field(
+        "urdf", json_schema_extra=expect("'urdf', null, or a number > 0 or a list of numbers > 0, "
+                                         "one per joint [N·m]"))  # fmt: skip
+    torque_rate_limit: list[float] | float | None = Field(
+        None, json_schema_extra=expect("null, or a number > 0 or a list of numbers > 0, one per "
+                                       "joint [N·m/s]"))  # fmt: skip
+
+    _torque = field_validator("torque_limit")(
+        classmethod(
+            _limits("'urdf', null, or a number > 0 or a list of numbers > 0, one per joint [N·m]")
+        )
+    )
+    _rate = field_validator("torque_rate_limit")(
+        classmethod(
+            _limits("null, or a number > 0 or a list of numbers > 0, one per joint [N·m/s]")
+        )
+    )
 
 
 class Engine(ABC):
@@ -31,6 +101,8 @@ class Engine(ABC):
     """
 
     name: ClassVar[str] = "engine"
+    #: The integrators ``simulation.integrator`` may name for this engine.
+    integrators: ClassVar[tuple[str, ...]] = ()
     step_kernel: ClassVar[Kernel]
     observe_kernel: ClassVar[Kernel]
     acceleration_kernel: ClassVar[Kernel]
@@ -97,7 +169,7 @@ class Engine(ABC):
         """``steps`` periods of h [s] from time t [s] under the held τ [N·m], one physics step
         per period; the joint positions after each, (steps, n) [rad].
 
-        What a drive records during a pulse test (:mod:`adcc.controllers.identification`).
+        What a drive records during a pulse test (:mod:`adcc.procedures.identification`).
         Engines may override it with one compiled call.
 
         Raises:

@@ -5,7 +5,7 @@ M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f(q) + d(t, q, q̇) + τ_f(q̇)
 
 with f the unilateral contact force of (2.4) on the tool (our sign convention: f = k_f δ n_out,
 see :mod:`adcc.contact`). The rigid-body algorithms are Pinocchio's (ABA and frame kinematics,
-called from compiled code through :mod:`adcc.engines.dynamics`); contact, disturbance and the
+called from compiled code through :mod:`adcc.dynamics`); contact, disturbance and the
 integrators are the compiled laws of :mod:`adcc.contact`, :mod:`adcc.sim.disturbance` and
 :mod:`adcc.sim.integrators`. The joint friction τ_f,i = −b_i q̇_i − f_c,i tanh(q̇_i / v_s,i)
 (:class:`adcc.sim.disturbance.JointFriction`) is a stiff law near q̇ = 0: where its slope
@@ -52,16 +52,17 @@ import math
 
 import numpy as np
 
+from adcc import dynamics
 from adcc._jit import address, float_bits, inline, jit, kernel, view
 from adcc.contact import ContactModel, contact_force
-from adcc.engines import dynamics
-from adcc.engines.base import Engine
-from adcc.engines.dynamics import (
+from adcc.dynamics import (
     pin_aba_first_pass,
     pin_aba_tool_force,
     pin_rnea,
     pin_tool_kinematics,
 )
+from adcc.engines.base import Engine
+from adcc.engines.registry import ENGINES
 from adcc.exceptions import ConfigError, ModelError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
 from adcc.sim.disturbance import (
@@ -405,6 +406,7 @@ def _same_kinematics(a, b) -> bool:
                                          mb.jointPlacements, strict=True))  # fmt: skip
 
 
+@ENGINES.register
 class PinocchioEngine(Engine):
     """The arm on Pinocchio in contact with a compliant surface.
 
@@ -422,6 +424,7 @@ class PinocchioEngine(Engine):
     """
 
     name = "pinocchio"
+    integrators = tuple(INTEGRATORS)
     step_kernel = pin_engine_step
     observe_kernel = pin_engine_observe
     acceleration_kernel = pin_engine_acceleration

@@ -68,12 +68,15 @@ Kernels: :func:`generator_reset`, :func:`generator_rate`, :func:`generator_updat
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from numba import types
+from pydantic import Field
 
 from adcc._jit import F8, jit
 from adcc.exceptions import ConfigError
+from adcc.spec import Spec
 
 VARIANTS = ("paper", "integral", "estimated_stiffness")
 
@@ -327,6 +330,23 @@ def generator_hold(p, s, latch, rate):
 
 
 # ------------------------------------------------------------------------------ class
+
+
+class GeneratorSpec(Spec):
+    """``controller.generator``: the motion modification generator (3.33), unknown stiffness."""
+
+    lambda_f: float = Field(1.0, ge=0.0)
+    gain: float | None = Field(None, gt=0.0)
+    #: The default leaves no residual force error; ``paper`` is (3.33) as printed, for study.
+    variant: Literal["paper", "integral", "estimated_stiffness"] = "estimated_stiffness"
+    max_depth: float = Field(0.02, gt=0.0)
+    stiffness_guess: float = Field(1.0e4, gt=0.0)
+    estimator_time: float = Field(0.2, gt=0.0)
+    #: No-contact rule (docs/derivation.md, "the generator without contact"): a measured force
+    #: at most ``contact_force`` [N] is no contact; after a loss under a wanted force the depth
+    #: is held, at most search_force / k̂_f deeper than at the last contact (search_force [N]).
+    contact_force: float = Field(0.2, gt=0.0)
+    search_force: float = Field(1.0, ge=0.0)
 
 
 class MotionModificationGenerator:

@@ -17,16 +17,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcc import dynamics
 from adcc._jit import jit
-from adcc.engines import dynamics
-from adcc.engines.dynamics import log3, tool_kinematics
+from adcc.dynamics import log3, tool_kinematics
 from adcc.exceptions import PlanningError
 from adcc.linalg import (
     add_null_projection,
     apply_damped_pinv,
     factor_damped_gram,
 )
-from adcc.robots import Robot
+from adcc.robots import Robot, task_rows
 
 #: Status codes of :func:`ik_solve`.
 IK_OK, IK_UNREACHABLE, IK_FAILED = 0, 1, 2
@@ -214,13 +214,6 @@ def ik_velocity(h, rows, q, twist, out):
     return code
 
 
-def task_rows(robot: Robot) -> np.ndarray:
-    """Indices of the rows of the 6-D tool twist [v; ω] that the task controls."""
-    if robot.planar:
-        return np.array([0, 2, 4] if robot.orientation_dim >= 1 else [0, 2])
-    return np.arange(6) if robot.orientation_dim >= 3 else np.arange(3)
-
-
 class InverseKinematics:
     """Warm-started Newton/DLS inverse kinematics of the tool pose.
 
@@ -304,13 +297,15 @@ class InverseKinematics:
             raise PlanningError(
                 f"t = {t:.4f} s: target tool position {np.round(p_d, 5).tolist()} m is "
                 f"unreachable (task error {enorm:.2e} after "
-                f"{self.max_iterations} iterations); move the surface or the path closer"
+                f"{self.max_iterations} iterations); move the surface or the path closer",
+                time=t,
             )
         if s_min < self.min_singular_value:
             raise PlanningError(
                 f"t = {t:.4f} s: target tool position {np.round(p_d, 5).tolist()} m is at a "
                 f"singular configuration (smallest singular value {s_min:.2e} < "
-                f"{self.min_singular_value:g}); move the target away from the workspace boundary"
+                f"{self.min_singular_value:g}); move the target away from the workspace boundary",
+                time=t,
             )
         r = self.robot
         if (q < r.lower - 1e-9).any() or (q > r.upper + 1e-9).any():
@@ -318,7 +313,8 @@ class InverseKinematics:
             raise PlanningError(
                 f"t = {t:.4f} s: target tool position {np.round(p_d, 5).tolist()} m needs joint "
                 f"{r.joint_names[k]} at {q[k]:.4f} rad, outside [{r.lower[k]:.4f}, "
-                f"{r.upper[k]:.4f}]"
+                f"{r.upper[k]:.4f}]",
+                time=t,
             )
         return q
 

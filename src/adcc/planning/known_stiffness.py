@@ -13,7 +13,7 @@ import numpy as np
 
 from adcc._jit import jit
 from adcc.contact import ContactModel
-from adcc.engines.dynamics import tool_kinematics
+from adcc.dynamics import tool_kinematics
 from adcc.exceptions import PlanningError
 from adcc.linalg import add_null_projection, factor_damped_gram
 from adcc.planning.ik import IK_OK, InverseKinematics, ik_buffers, ik_solve_into, min_norm_rate_into
@@ -249,7 +249,7 @@ class KnownStiffnessPlanner:
                      ik.min_singular_value, q_d, v_d, depth, p_d, info)  # fmt: skip
         code, k = int(info[0]), int(info[1])
         if code != PLAN_OK:
-            raise PlanningError(self._explain(code, times[k], p_d[k], info))
+            raise PlanningError(self._explain(code, times[k], p_d[k], info), time=float(times[k]))
         if ik.redundant and n_samples > 1:
             add_null_space_rates(ik.handle, ik.rows, q_d, v_d, 1.0 / self.rate)
         return ReferenceTrajectory(t=times, q_d=q_d, v_d=v_d, x_cd=x_cd, f_nd=f_nd,

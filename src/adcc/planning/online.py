@@ -77,9 +77,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from adcc import dynamics
 from adcc._jit import float_bits, inline, jit, kernel
-from adcc.engines import dynamics
-from adcc.engines.dynamics import copy_fields, pin_log3, pin_tool_kinematics
+from adcc.dynamics import copy_fields, pin_log3, pin_tool_kinematics
 from adcc.exceptions import ConfigError, PlanningError
 from adcc.linalg import add_null_projection, apply_damped_pinv, cholesky_factor, factor_damped_gram
 from adcc.planning.base import ReferenceSource
@@ -479,11 +479,11 @@ class UnknownStiffnessPlanner(ReferenceSource):
         if code == 0:
             return
         if code == CODE_NON_FINITE:
-            raise PlanningError(f"t = {t:.4f} s: the online reference became non-finite")
+            raise PlanningError(f"t = {t:.4f} s: the online reference became non-finite", time=t)
         if not self.target.planar:  # raises with the target's message if the target failed
             self.target.compute_pose(row[1:3], self.generator.depth + row[5], t)
         raise PlanningError(f"t = {t:.4f} s: the planner's kinematics failed "
-                            f"({dynamics.last_error()})")  # fmt: skip
+                            f"({dynamics.last_error()})", time=t)  # fmt: skip
 
     def check_plausibility(self, record) -> list[str]:
         """The generator's depth at its guard ``max_depth`` at the end of the run."""

@@ -184,7 +184,8 @@ class ToolTarget:
         if code == TARGET_AXIS_NORMAL:
             raise PlanningError(
                 f"t = {t:.4f} s: the tool reference axis {self.reference_axis.tolist()} is normal "
-                f"to the surface at x_c = {xc.tolist()}; choose another initial posture"
+                f"to the surface at x_c = {xc.tolist()}; choose another initial posture",
+                time=t,
             )
         return p, R, tw
 

@@ -301,12 +301,31 @@ ROBOTS: dict[str, Callable[..., Robot]] = {
     "panda": _panda,
 }
 
+#: The joints of each registered robot (known without building it: a scenario's per-joint
+#: lists are checked against it before anything is built).
+JOINTS = {"planar2": 2, "planar3": 3, "ur5": 6, "panda": 7}
+#: The registered robots that move in the world x–z plane (their paths have one coordinate).
+PLANAR = frozenset({"planar2", "planar3"})
+
 _DESCRIPTIONS = {
     "planar2": PLANAR2_DESCRIPTION,
     "planar3": PLANAR3_DESCRIPTION,
     "ur5": UR5_DESCRIPTION,
     "panda": PANDA_DESCRIPTION,
 }
+
+
+def joint_count(model: str | None = None, urdf: str | None = None) -> int | None:
+    """The number of joints of a registered robot or of a URDF file (parsed, cached), or None
+    if it cannot be told without an error (which building the robot then reports)."""
+    if model is not None:
+        return JOINTS.get(model)
+    if urdf is None:
+        return None
+    try:
+        return int(_parse_urdf(Path(urdf).expanduser()).nq)
+    except (ModelError, OSError):
+        return None
 
 
 def robot_names() -> list[str]:

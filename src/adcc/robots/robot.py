@@ -398,6 +398,15 @@ class Robot:
         return self.data.oMf[self.tool_frame_id].translation.copy(), jac
 
 
+def task_rows(robot: Robot) -> np.ndarray:
+    """Indices of the rows of the 6-D tool twist [v; ω] that the arm's task controls: all six
+    for a spatial arm with 6 or more joints, the translation for fewer, x, z (and the angle
+    about y) for a planar arm."""
+    if robot.planar:
+        return np.array([0, 2, 4] if robot.orientation_dim >= 1 else [0, 2])
+    return np.arange(6) if robot.orientation_dim >= 3 else np.arange(3)
+
+
 def scale_masses(robot: Robot, factor) -> Robot:
     """A copy of ``robot`` whose link masses and inertias are scaled by ``factor``.
 

@@ -17,12 +17,15 @@ configuration and owns the seeded noise stream.
 from __future__ import annotations
 
 import math
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field, ValidationInfo, field_validator
 
 from adcc._jit import inline
 from adcc.exceptions import ConfigError
 from adcc.sensors.filters import low_pass
+from adcc.spec import Spec, expect, joints, per_joint_length, refuse
 
 #: The velocities an encoder set can report (``sensors.encoders.velocity``).
 VELOCITY_MODES = ("true", "differenced")
@@ -77,6 +80,43 @@ def _per_joint(value, n: int, field: str, what: str) -> np.ndarray:
 #: The largest encoder step or noise accepted [rad] (5.7°): more is a unit slip (bits typed
 #: for radians), not an encoder.
 MAX_ENCODER_ERROR = 0.1
+
+
+_NonNegative = Annotated[float, Field(ge=0.0)]
+
+
+class EncodersSpec(Spec):
+    """``sensors.encoders``: the joint encoders: ``resolution`` (quantization step [rad]) and
+    ``noise_std`` [rad], one or one per joint; ``velocity``: ``true`` (the drive reports q̇)
+    or ``differenced`` ((q_k − q_{k−1})/T of the sensed positions), low-pass filtered at
+    ``velocity_cutoff_hz`` [Hz] if set."""
+
+    resolution: list[_NonNegative] | _NonNegative = 0.0
+    noise_std: list[_NonNegative] | _NonNegative = 0.0
+    #: ``true`` (a YAML boolean, or the string) or ``differenced``; stored as the string.
+    velocity: Literal["true", "differenced"] = Field(
+        "true", json_schema_extra=expect("true (the drive reports the velocity) or differenced")
+    )
+    velocity_cutoff_hz: float | None = Field(None, gt=0.0)
+
+    @field_validator("velocity", mode="before")
+    @classmethod
+    def _velocity_true(cls, value):
+        """``velocity: true`` (a YAML boolean) is the mode ``"true"``; false names no mode."""
+        if value is True:
+            return "true"
+        if value is False:
+            raise refuse("true (the drive reports the velocity) or differenced",
+                         "false is not a velocity source")  # fmt: skip
+        return value
+
+    @field_validator("resolution", "noise_std")
+    @classmethod
+    def _per_joint(cls, value, info: ValidationInfo):
+        why = per_joint_length(value, joints(info), "numbers >= 0 [rad]")
+        if why:
+            raise refuse(why)
+        return value
 
 
 class Encoders:

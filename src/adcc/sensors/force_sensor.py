@@ -41,10 +41,12 @@ import math
 
 import numpy as np
 from numba import types
+from pydantic import Field
 
 from adcc._jit import F8, jit
 from adcc.exceptions import ConfigError
 from adcc.sensors.filters import low_pass
+from adcc.spec import Spec
 
 # -- parameter layout ---------------------------------------------------------------------------
 #: Index of the bias [N] in the parameter vector.
@@ -139,6 +141,18 @@ def force_sensor_measure(p, s, force, noise, dt):
             return s[SENSOR_STATE_BUFFER]  # the first sample, held until the line is full
         return s[SENSOR_STATE_BUFFER + w]  # the oldest of the d + 1 samples: k − d
     return x
+
+
+class ForceSensorSpec(Spec):
+    """``sensors.force``: the tool force sensor: noise [N], bias [N], low-pass cut-off [Hz],
+    delay [control samples], and its ``rate`` [Hz] (null: the control rate; else a rate that
+    divides it: a new reading every control_rate/rate samples, held in between)."""
+
+    noise_std: float = Field(0.0, ge=0.0)
+    bias: float = 0.0
+    cutoff_hz: float | None = Field(None, gt=0.0)
+    delay_steps: int = Field(0, ge=0)
+    rate: float | None = Field(None, gt=0.0)
 
 
 class ForceSensor:

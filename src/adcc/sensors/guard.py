@@ -42,10 +42,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field, StrictBool, ValidationInfo, field_validator
 
 from adcc.exceptions import ConfigError
+from adcc.spec import Spec, joints, per_joint_length, refuse
 
 #: Bits of ``sensor.flags``: what the guard found at a sample, and what it did.
 FORCE_NONFINITE = 1
@@ -76,6 +79,67 @@ FAULT_FORCE_FROZEN = 2.0
 FAULT_ENCODER_JUMP = 3.0
 #: Floats per entry of the fault table: kind, first sample, end sample (excluded), joint, jump.
 FAULT_ROW = 5
+
+
+class ForceDropoutSpec(Spec):
+    """One entry of ``faults.force_dropout``: from ``start`` [s] for ``duration`` [s] the force
+    sensor reads NaN (``reading: nan``) or stays frozen (``reading: frozen``)."""
+
+    start: float = Field(gt=0.0)
+    duration: float = Field(gt=0.0)
+    reading: Literal["nan", "frozen"] = "nan"
+
+
+class EncoderGlitchSpec(Spec):
+    """One entry of ``faults.encoder_glitch``: at ``time`` [s] one sample of joint ``joint``
+    (0-based) reads ``jump`` [rad] off."""
+
+    time: float = Field(gt=0.0)
+    joint: int = Field(ge=0)
+    jump: float
+
+    @field_validator("joint")
+    @classmethod
+    def _a_joint(cls, value, info: ValidationInfo):
+        n = joints(info)
+        if n is not None and value >= n:
+            raise refuse(f"a joint of the arm, 0 to {n - 1}")
+        return value
+
+
+_Speed = Annotated[float, Field(gt=0.0)]
+
+
+class GuardSpec(Spec):
+    """``faults.guard``: the input guard between the sensors and the controller.
+
+    ``encoder_check``: reject impossible joint-position jumps: ``auto`` (on when the encoders
+    are not ideal or a glitch is configured: an ideal encoder cannot glitch), ``on``, ``off``;
+    ``max_joint_speed`` [rad/s] (null: the URDF's velocity limits); ``stale_after`` [s] (null:
+    three force sensor periods); ``resync_after`` [samples].
+    """
+
+    enabled: StrictBool = True
+    encoder_check: Literal["auto", "on", "off"] = "auto"
+    max_joint_speed: list[_Speed] | _Speed | None = None
+    stale_after: float | None = Field(None, gt=0.0)
+    resync_after: int = Field(5, ge=1)
+
+    @field_validator("max_joint_speed")
+    @classmethod
+    def _per_joint(cls, value, info: ValidationInfo):
+        why = per_joint_length(value, joints(info), "speeds [rad/s]")
+        if why:
+            raise refuse(why)
+        return value
+
+
+class FaultsSpec(Spec):
+    """``faults``: sensor faults injected into a run, and the guard that handles them."""
+
+    force_dropout: list[ForceDropoutSpec] = Field(default_factory=list)
+    encoder_glitch: list[EncoderGlitchSpec] = Field(default_factory=list)
+    guard: GuardSpec = GuardSpec()
 
 
 @dataclass(frozen=True)

@@ -43,8 +43,13 @@ import numpy as np
 from adcc._jit import kernel, view
 from adcc.exceptions import ConfigError
 from adcc.parts import Part
-from adcc.sensors.encoders import Encoders, encoder_position, encoder_velocity
-from adcc.sensors.force_sensor import SENSOR_N_PARAMS, ForceSensor, force_sensor_measure
+from adcc.sensors.encoders import Encoders, EncodersSpec, encoder_position, encoder_velocity
+from adcc.sensors.force_sensor import (
+    SENSOR_N_PARAMS,
+    ForceSensor,
+    ForceSensorSpec,
+    force_sensor_measure,
+)
 from adcc.sensors.guard import (
     ENCODER_REJECTED,
     ENCODER_RESYNC,
@@ -59,6 +64,7 @@ from adcc.sensors.guard import (
     Guard,
 )
 from adcc.signatures import SENSE, SENSE_HELD
+from adcc.spec import Spec
 from adcc.types import obs_fn, obs_force, obs_frame, observation_size
 
 # -- parameter header (the offsets of the sections follow) ---------------------------------------
@@ -198,6 +204,13 @@ def sense(p, s, obs_true, noise, dt, obs, sig):
     if flags & HOLD_MASK:
         return SENSE_HELD
     return 0
+
+
+class SensorsSpec(Spec):
+    """``sensors``: what the controller measures: the tool force, the joint encoders."""
+
+    force: ForceSensorSpec = ForceSensorSpec()
+    encoders: EncodersSpec = EncodersSpec()
 
 
 class SensorSuite(Part):

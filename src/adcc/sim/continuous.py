@@ -19,8 +19,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from adcc import dynamics
 from adcc._jit import kernel
-from adcc.engines import dynamics
 from adcc.exceptions import AdccError
 from adcc.signatures import CONTROL_DERIVATIVE
 from adcc.sim.closed_loop import compiled_closed_loop

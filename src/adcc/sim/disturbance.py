@@ -16,11 +16,59 @@ Joint friction (``plant.friction``, :class:`JointFriction`) is a plant law of it
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field, ValidationInfo, field_validator
 
 from adcc._jit import inline
 from adcc.exceptions import ConfigError
+from adcc.spec import Spec, joints, per_joint_length, refuse
+
+_Positive = Annotated[float, Field(gt=0.0)]
+_NonNegative = Annotated[float, Field(ge=0.0)]
+
+
+def _per_joint_check(value, info: ValidationInfo):
+    why = per_joint_length(value, joints(info))
+    if why:
+        raise refuse(why)
+    return value
+
+
+class SineSpec(Spec):
+    """``plant.disturbance.sine``: a(t) = amplitude sin(2π t / period) per joint."""
+
+    amplitude: list[float] | float
+    period: list[_Positive] | _Positive
+
+    _joints = field_validator("amplitude", "period")(_per_joint_check)
+
+
+class DisturbanceSpec(Spec):
+    """``plant.disturbance``: d¹, d², d³ of (2.2) per joint, and a time-varying sine."""
+
+    constant: list[float] | float | None = None
+    position: list[float] | float | None = None
+    velocity: list[float] | float | None = None
+    sine: SineSpec | None = None
+
+    _joints = field_validator("constant", "position", "velocity")(_per_joint_check)
+
+
+class FrictionSpec(Spec):
+    """``plant.friction``: τ_f,i = −b_i q̇_i − f_c,i tanh(q̇_i / v_s) of each joint.
+
+    ``viscous`` b [N·m·s/rad] and ``coulomb`` f_c [N·m]: one number or one per joint, ≥ 0;
+    ``smoothing_velocity`` v_s [rad/s] > 0 (one or per joint) of the tanh.
+    """
+
+    viscous: list[_NonNegative] | _NonNegative = 0.0
+    coulomb: list[_NonNegative] | _NonNegative = 0.0
+    smoothing_velocity: list[_Positive] | _Positive = 0.01
+
+    _joints = field_validator("viscous", "coulomb", "smoothing_velocity")(_per_joint_check)
+
 
 #: Length of the disturbance's parameter block per joint: [d¹, d², d³, a, ω] (each n long).
 PARAMS_PER_JOINT = 5

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from adcc._jit import Kernel, inline, jit, row
-from adcc.signatures import LOOP, SENSE_HELD
+from adcc.signatures import LOOP, SENSE_HELD, step_controller
 from adcc.types import observation_size, reference_size
 
 #: Why a run stopped (``status[0]``); 0 = it did not.
@@ -62,7 +62,8 @@ def _finite(a):
 
 
 def run_loop(
-    control_step, reference_step, sense, engine_step, engine_observe,
+    control_step, control_output, control_derivative, euler,
+    reference_step, sense, engine_step, engine_observe,
     cp, cs, rp, rs, rows, sp, ss, noise, ep, ex, ew,
     T, h, n_sub, v_max, k0, k1,
     rec_obs, rec_ref, rec_tau, rec_c, rec_r, rec_s, status,
@@ -70,7 +71,10 @@ def run_loop(
     """Run control periods k0 … k1−1; returns the number of periods recorded.
 
     Args:
-        control_step, reference_step, sense, engine_step, engine_observe: The compiled laws.
+        control_step, control_output, control_derivative: The controller's compiled laws.
+        euler: True if the controller has no step law of its own: a period is its output and
+            an explicit Euler step of its derivative (:func:`adcc.signatures.step_controller`).
+        reference_step, sense, engine_step, engine_observe: The other parts' compiled laws.
         cp, cs: Controller parameters and state.
         rp, rs, rows: Reference source parameters, state, and its precomputed rows (N, m).
         sp, ss, noise: Sensor parameters, state, and its pre-drawn noise (N, m).
@@ -89,6 +93,7 @@ def run_loop(
     tau = np.zeros(n)
     held_state = np.empty(cs.size)
     held_ref = np.empty(rs.size)
+    ds = np.empty(cs.size)
     for k in range(k0, k1):
         t = k * T
         held = False
@@ -118,7 +123,8 @@ def run_loop(
             if held:
                 for i in range(cs.size):
                     held_state[i] = cs[i]
-            code = control_step(cp, cs, obs, ref, T, tau, row(rec_c, k))
+            code = step_controller(control_step, control_output, control_derivative, euler,
+                                   cp, cs, obs, ref, T, tau, row(rec_c, k), ds)  # fmt: skip
             if held:
                 for i in range(cs.size):
                     cs[i] = held_state[i]

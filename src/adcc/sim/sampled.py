@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from adcc.engines import dynamics
+from adcc import dynamics
 from adcc.exceptions import ConfigError
 from adcc.sim.integrators import compute_n_steps
 from adcc.sim.loop import STATUS_REASONS, compiled_loop
@@ -143,7 +143,7 @@ def simulate_sampled(
     rec_s = np.zeros((N, sensors.signal_size))
     status = np.zeros(2)
     loop = compiled_loop()
-    laws = (controller.step_kernel.dispatcher, reference.step_kernel.dispatcher,
+    laws = (*controller.laws(), reference.step_kernel.dispatcher,
             sensors.step_kernel.dispatcher, engine.step_kernel.dispatcher,
             engine.observe_kernel.dispatcher)  # fmt: skip
     wall0 = time.perf_counter()

@@ -67,7 +67,7 @@ class ResidualStudy:
 
 def _base(scn: Scenario, duration: float | None) -> dict:
     """The study's base scenario mapping: unknown stiffness, the ``paper`` generator."""
-    data = scn.model_dump()
+    data = scn.model_dump(by_alias=True)
     data["surface"].pop("stiffness_patch", None)
     gen = dict(data["controller"].get("generator") or {})
     gen.update(variant="paper")

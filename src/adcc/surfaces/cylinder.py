@@ -6,10 +6,14 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
+from pydantic import Field
 
+from adcc.spec import Vector3
 from adcc.surfaces.kernels import CYLINDER
+from adcc.surfaces.registry import SURFACES
 from adcc.surfaces.surface import (
     Surface,
+    SurfaceSpec,
     _as_direction,
     _as_point,
     _as_positive,
@@ -19,6 +23,17 @@ from adcc.surfaces.surface import (
 __all__ = ["Cylinder"]
 
 
+class CylinderSpec(SurfaceSpec):
+    """``surface`` of shape ``cylinder``."""
+
+    #: A point of the axis, world frame [m] (the origin of s).
+    point: Vector3
+    #: Axis direction [-]; normalised.
+    axis: Vector3
+    radius: float = Field(gt=0.0)
+
+
+@SURFACES.register
 class Cylinder(Surface):
     """Infinite solid cylinder of radius ``R`` around the line ``point + s·axis``.
 
@@ -51,6 +66,7 @@ class Cylinder(Surface):
     """
 
     name: ClassVar[str] = "cylinder"
+    Spec = CylinderSpec
 
     def __init__(self, point: Any, axis: Any, radius: float):
         self.point = _as_point(point, "surface.point")

@@ -6,12 +6,24 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from adcc.spec import Vector3
 from adcc.surfaces.kernels import PLANE
-from adcc.surfaces.surface import Surface, _as_direction, _as_point, _frozen_params
+from adcc.surfaces.registry import SURFACES
+from adcc.surfaces.surface import Surface, SurfaceSpec, _as_direction, _as_point, _frozen_params
 
 __all__ = ["Plane"]
 
 
+class PlaneSpec(SurfaceSpec):
+    """``surface`` of shape ``plane``."""
+
+    #: A point of the plane, world frame [m]; the origin of its coordinates.
+    point: Vector3
+    #: Outward normal (out of the material) [-]; normalised.
+    normal: Vector3
+
+
+@SURFACES.register
 class Plane(Surface):
     """Infinite plane through ``point`` with outward unit normal ``normal``.
 
@@ -45,6 +57,7 @@ class Plane(Surface):
     """
 
     name: ClassVar[str] = "plane"
+    Spec = PlaneSpec
 
     def __init__(self, point: Any, normal: Any):
         self.point = _as_point(point, "surface.point")

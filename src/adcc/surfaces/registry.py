@@ -2,57 +2,33 @@
 
 from __future__ import annotations
 
-import difflib
-import inspect
 from typing import Any
 
-from adcc.exceptions import ConfigError
-from adcc.surfaces.cylinder import Cylinder
-from adcc.surfaces.plane import Plane
-from adcc.surfaces.sphere import Sphere
+from adcc.registry import Registry
 from adcc.surfaces.surface import Surface
 
 __all__ = ["SURFACES", "make_surface"]
 
-SURFACES: dict[str, type[Surface]] = {"plane": Plane, "sphere": Sphere, "cylinder": Cylinder}
+#: Surface shapes by the name of ``surface.shape``; each shape registers itself where it is
+#: defined (``@SURFACES.register``), another package through ``adcc.surfaces``.
+SURFACES: Registry[type[Surface]] = Registry("surface", "surface.shape", Surface,
+                                             "adcc.surfaces")  # fmt: skip
 
 
-def make_surface(shape: str, *, also: tuple[str, ...] = (), **params: Any) -> Surface:
-    """Build a surface from its registry name and constructor parameters.
+def make_surface(shape: str, **params: Any) -> Surface:
+    """Build a surface from its registry name and parameters, checked by the shape's spec.
 
     Args:
-        shape: One of the keys of :data:`SURFACES` ("plane", "sphere", "cylinder").
-        also: The other fields of the caller's surface section (named, with the shape's own
-            parameters, in the error about an unknown parameter).
-        **params: Keyword arguments of the shape's constructor, e.g.
-            ``make_surface("sphere", center=[0, 0, 0], radius=0.3)``.
-
-    Returns:
-        The surface.
+        shape: A name of :data:`SURFACES` ("plane", "sphere", "cylinder").
+        **params: The shape's parameters, e.g. ``make_surface("sphere", center=[0, 0, 0],
+            radius=0.3)``.
 
     Raises:
-        ConfigError: If the shape is unknown, a parameter is missing or unexpected
-            (``surface.<shape>``), or a parameter value is invalid.
+        ConfigError: An unknown shape, or a missing, unknown or invalid parameter.
     """
-    try:
-        cls = SURFACES[shape]
-    except (KeyError, TypeError):
-        raise ConfigError("surface.shape", shape, f"one of {sorted(SURFACES)}") from None
-    sig = inspect.signature(cls)
-    allowed = list(sig.parameters)
-    for key, value in params.items():
-        if key not in allowed:
-            close = difflib.get_close_matches(key, [*allowed, *also], n=1)
-            hint = f"shape {shape!r} takes {allowed}"
-            if also:
-                hint += f"; every surface has {list(also)}"
-            if close:
-                hint = f"did you mean {close[0]!r}? " + hint
-            raise ConfigError(f"surface.{key}", value,
-                              f"a parameter of shape {shape!r}" + (" or a field of every surface"
-                                                                   if also else ""),
-                              hint=hint)  # fmt: skip
-    missing = [k for k, p in sig.parameters.items() if p.default is p.empty and k not in params]
-    if missing:
-        raise ConfigError(f"surface.{missing[0]}", None, f"a value for shape {shape!r}")
-    return cls(**params)
+    from adcc.validation import validate
+
+    cls = SURFACES.resolve(shape)
+    spec = validate(SURFACES.spec(shape), {"shape": shape, "stiffness": 1.0, **params},
+                    prefix=("surface",))  # fmt: skip
+    return cls(**spec.shape_values())

@@ -6,10 +6,13 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
+from pydantic import Field
 
 from adcc.exceptions import ConfigError
+from adcc.spec import Vector3
 from adcc.surfaces.kernels import SPHERE
-from adcc.surfaces.surface import Surface, _as_point, _as_positive, _frozen_params
+from adcc.surfaces.registry import SURFACES
+from adcc.surfaces.surface import Surface, SurfaceSpec, _as_point, _as_positive, _frozen_params
 
 __all__ = ["POLE_MARGIN", "Sphere"]
 
@@ -19,6 +22,15 @@ __all__ = ["POLE_MARGIN", "Sphere"]
 POLE_MARGIN = 0.2
 
 
+class SphereSpec(SurfaceSpec):
+    """``surface`` of shape ``sphere``."""
+
+    #: Centre, world frame [m].
+    center: Vector3
+    radius: float = Field(gt=0.0)
+
+
+@SURFACES.register
 class Sphere(Surface):
     """Sphere of centre ``c`` and radius ``R``; the material fills the ball.
 
@@ -48,6 +60,7 @@ class Sphere(Surface):
     """
 
     name: ClassVar[str] = "sphere"
+    Spec = SphereSpec
 
     def __init__(self, center: Any, radius: float):
         self.center = _as_point(center, "surface.center")

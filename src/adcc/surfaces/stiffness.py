@@ -30,14 +30,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydantic import ConfigDict, Field
 
 from adcc._jit import inline, jit
 from adcc.exceptions import ConfigError
+from adcc.spec import Spec
 
 __all__ = [
     "KP_SIZE",
     "MAX_GAPS",
+    "PatchSpec",
     "PatchStiffness",
+    "RegionSpec",
     "SurfaceRegions",
     "constant_stiffness_params",
     "stiffness_at",
@@ -160,6 +164,35 @@ def _stiffness_of(kp: np.ndarray, x_c) -> float:
     if xc.shape != (2,):
         raise ValueError(f"expected surface coordinates of shape (2,), got shape {xc.shape}")
     return stiffness_at(kp, xc)
+
+
+class PatchSpec(Spec):
+    """``surface.stiffness_patch``: a disc of surface coordinates of another stiffness
+    (:class:`PatchStiffness`): ``center`` [m] (2; a planar arm's one), ``radius`` [m],
+    ``stiffness`` [N/m] inside, ``blend`` [m] the width of its C² edge."""
+
+    center: list[float] = Field([0.0, 0.0], min_length=1, max_length=2)
+    radius: float = Field(gt=0.0)
+    stiffness: float = Field(gt=0.0)
+    blend: float = Field(0.01, gt=0.0)
+
+
+class RegionSpec(Spec):
+    """A region of surface coordinates ``{from, to[, axis]}`` [m] (:class:`SurfaceRegions`):
+    numbers give the band ``from < x_c[axis] < to`` (axis 1, the default, or 2), lists of two
+    numbers the rectangle between two corners."""
+
+    model_config = ConfigDict(populate_by_name=True)
+    lower: float | list[float] = Field(alias="from")
+    upper: float | list[float] = Field(alias="to")
+    axis: int | None = None
+
+    def as_mapping(self) -> dict:
+        """``{from, to[, axis]}`` as the file writes it."""
+        out: dict = {"from": self.lower, "to": self.upper}
+        if self.axis is not None:
+            out["axis"] = self.axis
+        return out
 
 
 class PatchStiffness:

@@ -27,8 +27,10 @@ from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
 import numpy as np
+from pydantic import Field, model_validator
 
 from adcc.exceptions import ConfigError
+from adcc.spec import Spec
 from adcc.surfaces.kernels import (
     SP_SIZE,
     coordinates_array,
@@ -39,6 +41,7 @@ from adcc.surfaces.kernels import (
     surface_point,
     surface_point_velocity,
 )
+from adcc.surfaces.stiffness import PatchSpec, RegionSpec, SurfaceRegions
 
 __all__ = ["Surface"]
 
@@ -134,6 +137,52 @@ def _frozen_params(values: list[float]) -> np.ndarray:
     return sp
 
 
+class SurfaceSpec(Spec):
+    """``surface``: its shape and that shape's parameters [m], the stiffness k_f [N/m], and
+    where it is softer or absent (surface coordinates [m]).
+
+    ``stiffness_patch``: a disc of another stiffness; ``gaps: [{from, to[, axis]}]`` (at most
+    4) and ``extent: {from, to[, axis]}``: no surface inside a gap or outside the extent
+    (k_f = 0 there; :class:`~adcc.surfaces.stiffness.SurfaceRegions`). A shape's own spec adds
+    its parameters; the scenario's ``surface`` is the union of the shapes' specs on ``shape``.
+    """
+
+    shape: str
+    stiffness: float = Field(gt=0.0)
+    stiffness_patch: PatchSpec | None = None
+    gaps: list[RegionSpec] | None = None
+    extent: RegionSpec | None = None
+
+    @model_validator(mode="after")
+    def _checked(self):
+        """The shape's and the regions' own checks (their constructors'), without a run."""
+        self.build()
+        if self.gaps is not None or self.extent is not None:
+            SurfaceRegions(self.stiffness, self.region_values("gaps"),
+                           self.region_values("extent"))  # fmt: skip
+        return self
+
+    def region_values(self, key: str):
+        """``gaps`` (a list) or ``extent`` as plain mappings with ``from`` (or None)."""
+        value = getattr(self, key)
+        if value is None:
+            return None
+        if isinstance(value, list):
+            return [r.as_mapping() for r in value]
+        return value.as_mapping()
+
+    def shape_values(self) -> dict[str, Any]:
+        """The shape's own parameters (its constructor's arguments)."""
+        common = set(SurfaceSpec.model_fields)
+        return {k: v for k, v in self.model_dump().items() if k not in common}
+
+    def build(self) -> Surface:
+        """The surface of this spec (its class in :data:`~adcc.surfaces.registry.SURFACES`)."""
+        from adcc.surfaces.registry import SURFACES
+
+        return SURFACES.resolve(self.shape)(**self.shape_values())
+
+
 class Surface(ABC):
     """Abstract smooth contact surface φ(r) = δ with a 2-D coordinate chart.
 
@@ -148,6 +197,8 @@ class Surface(ABC):
     """
 
     name: ClassVar[str] = ""
+    #: The ``surface`` section of a scenario for this shape (its parameters).
+    Spec: ClassVar[type[SurfaceSpec]] = SurfaceSpec
     _sp: np.ndarray
 
     def kernel_params(self) -> np.ndarray:

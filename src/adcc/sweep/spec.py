@@ -481,7 +481,7 @@ def expand(spec: SweepSpec, points: int | None = None) -> list[SweepRun]:
                     # under its own type the mapping is the parsed scenario's dump, which parses
                     # to itself (a test holds it): no second parse (about 0.2 s per 1,000 points)
                     same = kind == scn.controller.type
-                    dump = adapted if same else parse_scenario(adapted).model_dump()
+                    dump = adapted if same else parse_scenario(adapted).model_dump(by_alias=True)
                     rid = run_id(dump, kind)
                     if rid in seen:
                         why = f"point {k} repeats point {seen[rid]}"

@@ -13,10 +13,20 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydantic import Field
 
 from adcc.exceptions import ConfigError
+from adcc.spec import Spec
 from adcc.tasks.force_profile import ForceProfile, _smoothstep
 from adcc.tasks.path import Path
+
+
+class ApproachSpec(Spec):
+    """``task.approach``: start ``height`` [m] above the first contact point and descend at a
+    mean ``speed`` [m/s] before the task."""
+
+    height: float = Field(gt=0.0)
+    speed: float = Field(gt=0.0)
 
 
 class Approach:

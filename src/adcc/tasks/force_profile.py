@@ -16,14 +16,20 @@ import math
 import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
+from pydantic import model_validator
 
 from adcc.exceptions import ConfigError
+from adcc.registry import Registry
+from adcc.spec import Spec
 
 __all__ = [
+    "FORCE_PROFILES",
     "ConstantForce",
     "ForceProfile",
+    "ForceProfileSpec",
     "RampForce",
     "SineForce",
     "StepsForce",
@@ -99,12 +105,33 @@ def _as_float_array(field: str, value: object) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 # Profiles
 # --------------------------------------------------------------------------------------
+class ForceProfileSpec(Spec):
+    """``task.force``: a profile name and that profile's parameters [N], [s]; the scenario's
+    ``task.force`` is the union of the registered profiles' specs on ``profile``."""
+
+    profile: str
+
+    @model_validator(mode="after")
+    def _checked(self):
+        """The profile's own checks (its constructor's), without a run."""
+        self.build()
+        return self
+
+    def build(self) -> ForceProfile:
+        """The profile of this spec."""
+        return FORCE_PROFILES.resolve(self.profile)(**self.arguments())
+
+
 class ForceProfile(ABC):
     """Base class of a wanted normal force magnitude f_nd(t) [N].
 
     Subclasses implement the vectorised :meth:`_values`, :meth:`_derivatives` and
-    :meth:`_second_derivatives`; the public ``compute_*`` methods wrap them.
+    :meth:`_second_derivatives`; the public ``compute_*`` methods wrap them, and declare their
+    parameters in :attr:`Spec`.
     """
+
+    name: ClassVar[str] = ""
+    Spec: ClassVar[type[ForceProfileSpec]] = ForceProfileSpec
 
     @abstractmethod
     def _values(self, t: np.ndarray) -> np.ndarray:
@@ -174,6 +201,21 @@ class ForceProfile(ABC):
         return np.asarray(self._derivatives(np.asarray(t, dtype=float)), dtype=float)
 
 
+#: Force profiles by the name of ``task.force.profile``; each registers itself where it is
+#: defined (``@FORCE_PROFILES.register``), another package through ``adcc.force_profiles``.
+FORCE_PROFILES: Registry[type[ForceProfile]] = Registry(
+    "force profile", "task.force.profile", ForceProfile, "adcc.force_profiles"
+)
+
+
+class ConstantForceSpec(ForceProfileSpec):
+    """``task.force`` of profile ``constant``."""
+
+    #: f_nd [N], ≥ 0.
+    value: float
+
+
+@FORCE_PROFILES.register
 class ConstantForce(ForceProfile):
     """Constant wanted normal force f_nd(t) = value.
 
@@ -183,6 +225,9 @@ class ConstantForce(ForceProfile):
     Raises:
         ConfigError: ``task.force.value`` is not a finite number > 0.
     """
+
+    name = "constant"
+    Spec = ConstantForceSpec
 
     def __init__(self, value: float):
         self.value = _as_force(f"{_FIELD}.value", value)
@@ -200,6 +245,18 @@ class ConstantForce(ForceProfile):
         return f"ConstantForce(value={self.value!r})"
 
 
+class RampForceSpec(ForceProfileSpec):
+    """``task.force`` of profile ``ramp``."""
+
+    #: f_nd at t ≤ 0 [N].
+    start: float
+    #: f_nd at t ≥ duration [N].
+    end: float
+    #: The rise [s].
+    duration: float
+
+
+@FORCE_PROFILES.register
 class RampForce(ForceProfile):
     """Smooth rise (or fall) from ``start`` to ``end`` over [0, duration], then hold ``end``.
 
@@ -215,6 +272,9 @@ class RampForce(ForceProfile):
     Raises:
         ConfigError: A field (``task.force.start``, ``.end``, ``.duration``) is invalid.
     """
+
+    name = "ramp"
+    Spec = RampForceSpec
 
     def __init__(self, start: float, end: float, duration: float):
         self.start = _as_force(f"{_FIELD}.start", start)
@@ -237,6 +297,18 @@ class RampForce(ForceProfile):
         return f"RampForce(start={self.start!r}, end={self.end!r}, duration={self.duration!r})"
 
 
+class SineForceSpec(ForceProfileSpec):
+    """``task.force`` of profile ``sine``."""
+
+    #: Mean [N].
+    mean: float
+    #: Amplitude [N].
+    amplitude: float
+    #: Period [s].
+    period: float
+
+
+@FORCE_PROFILES.register
 class SineForce(ForceProfile):
     """Sinusoidal force f_nd(t) = mean + amplitude·sin(2πt/period).
 
@@ -248,6 +320,9 @@ class SineForce(ForceProfile):
     Raises:
         ConfigError: A field (``task.force.mean``, ``.amplitude``, ``.period``) is invalid.
     """
+
+    name = "sine"
+    Spec = SineForceSpec
 
     def __init__(self, mean: float, amplitude: float, period: float):
         self.mean = _as_force(f"{_FIELD}.mean", mean)
@@ -277,6 +352,18 @@ class SineForce(ForceProfile):
         )
 
 
+class StepsForceSpec(ForceProfileSpec):
+    """``task.force`` of profile ``steps``."""
+
+    #: Start times of the levels [s].
+    times: list[float]
+    #: The levels [N].
+    values: list[float]
+    #: Length of each transition [s].
+    smoothing: float = 0.1
+
+
+@FORCE_PROFILES.register
 class StepsForce(ForceProfile):
     """Piecewise-constant force levels joined by smooth (C²) transitions.
 
@@ -305,6 +392,9 @@ class StepsForce(ForceProfile):
     Raises:
         ConfigError: A field (``task.force.times``, ``.values``, ``.smoothing``) is invalid.
     """
+
+    name = "steps"
+    Spec = StepsForceSpec
 
     def __init__(self, times: Sequence[float], values: Sequence[float], smoothing: float = 0.1):
         times_arr = _as_float_array(f"{_FIELD}.times", times)

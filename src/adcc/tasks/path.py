@@ -11,20 +11,26 @@ All evaluations are vectorised: :meth:`Path.compute_array` maps an array of ``n`
 
 from __future__ import annotations
 
+import inspect
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 
 from adcc.exceptions import ConfigError
+from adcc.registry import Registry
+from adcc.spec import Spec
 from adcc.tasks.force_profile import _as_float, _as_float_array, _as_positive, _smoothstep
 
 __all__ = [
+    "PATHS",
     "CirclePath",
     "HoldPath",
     "LinePath",
     "Path",
+    "PathSpec",
     "SinePath",
 ]
 
@@ -58,6 +64,23 @@ def _as_point(name: str, value: object, dim: int | None = None) -> np.ndarray:
     return arr
 
 
+class PathSpec(Spec):
+    """``task.path``: a profile name and that path's parameters [m], [s] in surface
+    coordinates; the scenario's ``task.path`` is the union of the registered paths' specs on
+    ``profile``. A path that travels over the task takes ``task.duration`` as its own (it has
+    no duration field); the task's spec builds it with that duration to check it."""
+
+    profile: str
+
+    def build(self, duration: float) -> Path:
+        """The path of this spec for a task of ``duration`` [s]."""
+        cls = PATHS.resolve(self.profile)
+        params = self.arguments()
+        if "duration" in inspect.signature(cls).parameters:
+            params["duration"] = duration
+        return cls(**params)
+
+
 class Path(ABC):
     """Base class of a wanted path x_cd(t) in surface coordinates [m].
 
@@ -68,6 +91,9 @@ class Path(ABC):
     Args:
         dim: Number of surface coordinates, 1 (planar arm) or 2 (spatial arm).
     """
+
+    name: ClassVar[str] = ""
+    Spec: ClassVar[type[PathSpec]] = PathSpec
 
     def __init__(self, dim: int):
         self._dim = int(dim)
@@ -145,6 +171,19 @@ class Path(ABC):
         return np.asarray(self._velocities(np.asarray(t_array, dtype=float)), dtype=float)
 
 
+#: Paths by the name of ``task.path.profile``; each registers itself where it is defined
+#: (``@PATHS.register``), another package through ``adcc.paths``.
+PATHS: Registry[type[Path]] = Registry("path", "task.path.profile", Path, "adcc.paths")
+
+
+class HoldPathSpec(PathSpec):
+    """``task.path`` of profile ``hold``."""
+
+    #: The point held [m] (1 or 2 surface coordinates).
+    at: list[float]
+
+
+@PATHS.register
 class HoldPath(Path):
     """Hold one point: x_cd(t) = at.
 
@@ -154,6 +193,9 @@ class HoldPath(Path):
     Raises:
         ConfigError: ``task.path.at`` is invalid.
     """
+
+    name = "hold"
+    Spec = HoldPathSpec
 
     def __init__(self, at: Sequence[float]):
         self.at = _as_point("at", at)
@@ -172,6 +214,16 @@ class HoldPath(Path):
         return f"HoldPath(at={self.at.tolist()!r})"
 
 
+class LinePathSpec(PathSpec):
+    """``task.path`` of profile ``line``."""
+
+    #: First point [m] (1 or 2 surface coordinates).
+    start: list[float]
+    #: Last point [m], reached at the end of the task.
+    end: list[float]
+
+
+@PATHS.register
 class LinePath(Path):
     """Straight line from ``start`` to ``end``, travelled once, then hold ``end``.
 
@@ -187,6 +239,9 @@ class LinePath(Path):
     Raises:
         ConfigError: A field (``task.path.start``, ``.end``, ``.duration``) is invalid.
     """
+
+    name = "line"
+    Spec = LinePathSpec
 
     def __init__(self, start: Sequence[float], end: Sequence[float], duration: float):
         self.start = _as_point("start", start)
@@ -215,6 +270,18 @@ class LinePath(Path):
         )
 
 
+class CirclePathSpec(PathSpec):
+    """``task.path`` of profile ``circle``."""
+
+    #: Centre [m] (2 surface coordinates).
+    center: list[float]
+    #: Radius [m].
+    radius: float
+    #: Time of one turn [s].
+    period: float
+
+
+@PATHS.register
 class CirclePath(Path):
     """Circle x_cd(t) = center + radius·(cos 2πt/T, sin 2πt/T), T = period (2-D only).
 
@@ -229,6 +296,9 @@ class CirclePath(Path):
     Raises:
         ConfigError: A field (``task.path.center``, ``.radius``, ``.period``) is invalid.
     """
+
+    name = "circle"
+    Spec = CirclePathSpec
 
     def __init__(self, center: Sequence[float], radius: float, period: float):
         self.center = _as_point("center", center)
@@ -263,6 +333,20 @@ class CirclePath(Path):
         )
 
 
+class SinePathSpec(PathSpec):
+    """``task.path`` of profile ``sine``."""
+
+    #: First point of the line [m].
+    start: list[float]
+    #: Last point of the line [m].
+    end: list[float]
+    #: Amplitude across the line [m].
+    amplitude: float
+    #: Period [s].
+    period: float
+
+
+@PATHS.register
 class SinePath(Path):
     """Line from ``start`` to ``end`` with a sine oscillation across it.
 
@@ -286,6 +370,9 @@ class SinePath(Path):
         ConfigError: A field (``task.path.start``, ``.end``, ``.amplitude``, ``.period``,
             ``.duration``) is invalid.
     """
+
+    name = "sine"
+    Spec = SinePathSpec
 
     def __init__(
         self,

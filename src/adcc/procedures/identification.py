@@ -189,7 +189,7 @@ def _centred(pulses, centre: float, amp: float, limit: float):
 
 
 def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
-                    duration: float = 0.02) -> JointIdentification:  # fmt: skip
+                    duration: float = 0.02, engine=None) -> JointIdentification:  # fmt: skip
     """Each drive's pulse experiment (module docstring) on the plant ``robot`` at q0.
 
     Args:
@@ -199,6 +199,8 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
         control_period: The drives' sample time T [s] (encoder samples every T).
         amplitude: Pulse A as a fraction of each joint's rated torque.
         duration: Length of each pulse [s] (short: the joint moves a few mrad).
+        engine: The engine class the pulses run on (an :class:`~adcc.engines.base.Engine`
+            with ``rollouts_from``: the scenario's ``simulation.engine``); default Pinocchio's.
 
     Returns:
         The measured inertias, static loads and Coulomb friction.
@@ -206,7 +208,8 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
     Raises:
         ConfigError: a drive could not measure its inertia (no motion, or a non-positive fit).
     """
-    from adcc.engines.pinocchio_engine import PinocchioEngine
+    if engine is None:
+        from adcc.engines.pinocchio_engine import PinocchioEngine as engine
 
     q0 = np.asarray(q0, dtype=float)
     n = robot.nq
@@ -216,12 +219,12 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
     amp = amplitude * np.asarray(robot.rated_torque, dtype=float)
     limit = 0.5 * np.asarray(robot.rated_torque, dtype=float)  # the check's largest pulse
     for i in range(n):
-        engine = PinocchioEngine(_locked(robot, q0, i), free_space)
+        plant = engine(_locked(robot, q0, i), free_space)
         qi = q0[i : i + 1]
 
-        def pulses(us, cubic=True, engine=engine, qi=qi):
+        def pulses(us, cubic=True, plant=plant, qi=qi):
             taus = np.reshape(np.asarray(us, dtype=float), (-1, 1))
-            return _pulses(engine, qi, taus, 0, steps, control_period, cubic)
+            return _pulses(plant, qi, taus, 0, steps, control_period, cubic)
 
         acc = pulses([amp[i], -amp[i]], cubic=False)
         gap = acc[0] - acc[1]
@@ -247,14 +250,14 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
             inertia[i], static[i], coulomb[i] = check
     # Second pass, brakes released: every drive holds its static torque, drive i adds ±A.
     # Its joint then accelerates by (M⁻¹)_ii (±A) at first: the inertia its servo drives.
-    engine = PinocchioEngine(robot, free_space)
+    plant = engine(robot, free_space)
     effective = np.zeros(n)
     for i in range(n):
 
         def pulses(us, cubic=True, i=i):
             taus = np.tile(static, (len(us), 1))
             taus[:, i] += np.asarray(us, dtype=float)
-            return _pulses(engine, q0, taus, i, steps, control_period, cubic)
+            return _pulses(plant, q0, taus, i, steps, control_period, cubic)
 
         acc = pulses([amp[i], -amp[i]], cubic=False)
         gap = acc[0] - acc[1]

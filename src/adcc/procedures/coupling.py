@@ -27,9 +27,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from adcc import dynamics
 from adcc._jit import jit
-from adcc.engines import dynamics
-from adcc.engines.dynamics import crba
+from adcc.dynamics import crba
 
 #: What ``controller.coupling_check`` may say.
 COUPLING_POLICIES = ("refuse", "warn", "off")

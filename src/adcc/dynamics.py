@@ -139,7 +139,7 @@ _NO_SHIM = "the Pinocchio shim was not built (no C++ compiler at install time)"
 
 
 def _shim_path() -> str | None:
-    here = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "_kernel")
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "_kernel")
     paths = sorted(glob.glob(os.path.join(here, "_pin_shim*.so")))
     paths += sorted(glob.glob(os.path.join(here, "_pin_shim*.pyd")))
     return paths[0] if paths else None
