@@ -14,7 +14,7 @@ import pytest
 from adcc.cli import main
 from adcc.planning import UnknownStiffnessPlanner, default_gain
 from adcc.planning.offline import PlannedReference
-from adcc.run import predicted_force_residual, run_setup
+from adcc.run import run_setup
 from adcc.scenario import build_setup, load_yaml, parse_scenario
 from adcc.sensors import ForceSensor
 from adcc.surfaces import PatchStiffness
@@ -269,7 +269,20 @@ def test_predicted_residual_with_an_explicit_gain(tmp_path):
     setup = setup_of(data)
     f_end = setup.force.compute(DURATION)
     expected = f_end * 2.5 / (2.5 + 3e-4 * 1.0e4)
-    assert predicted_force_residual(setup) == pytest.approx(expected, rel=1e-12)
+    # the planner's report hook, on the run's info (the plant's k_f = 1e4 N/m, read after it)
+    info = {"contact_stiffness": float(setup.contact.stiffness), "duration": setup.duration}
+    got = setup.reference.compute_metrics(_Info(info))["force_residual_predicted"]
+    assert float(setup.contact.stiffness) == 1.0e4 and setup.duration == DURATION
+    assert got == pytest.approx(expected, rel=1e-12)
+    # and the run reports the same number (metrics.json's force_residual_predicted)
+    assert run_setup(setup).metrics["force_residual_predicted"] == got
+
+
+class _Info:
+    """A record's info alone (what the planner's residual hook reads)."""
+
+    def __init__(self, info):
+        self.info = info
 
 
 @pytest.mark.parametrize(

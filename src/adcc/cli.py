@@ -175,24 +175,11 @@ def _cmd_run(args) -> int:
     _check_out(out)
     result = run_setup(setup, _Progress(f"adcc run {name}", not args.quiet))
     write_results(result, out, plots=not args.no_plots)
-    if result.record.info.get("dynamics") == "python":
-        from adcc import dynamics
-
-        sys.stderr.write(
-            "adcc: warning: Pinocchio is called through its Python bindings "
-            f"({dynamics.fallback_reason()}); the run is slower than with the compiled shim "
-            "(reinstall with a C++ compiler: pip install .)\n"
-        )
     coupling = setup.coupling
     if coupling is not None and not coupling.proof_holds:
         sys.stderr.write(f"adcc: warning: coupling check: {coupling.describe()}\n")
-    damped = result.record.info.get("damped_steps")
-    if damped:
-        sys.stderr.write(
-            f"adcc: warning: the online planner passed near a singularity: its pseudo-inverse "
-            f"was damped in {damped} control steps, first at t = "
-            f"{result.record.info['first_damped_time']:.4f} s\n"
-        )
+    for line in result.warnings:  # the generic checks' and the parts' (adcc.report)
+        sys.stderr.write(f"adcc: warning: {line}\n")
     m = result.metrics
     rec = result.record
     if rec.status != "ok":
@@ -202,8 +189,6 @@ def _cmd_run(args) -> int:
             f"up to then are in {out}/ (lower the gains or the physics step)\n"
         )
         return EXIT_DIVERGED
-    for line in result.warnings:  # adcc.plausibility.run_warnings
-        sys.stderr.write(f"adcc: warning: {line}\n")
     settled = m["force_settling_time"] <= float(rec.t[-1]) if rec.t.size else False
     settling = (f"settling {m['force_settling_time']:.3g} s" if settled
                 else "never settled within 5 % of f_nd")  # fmt: skip
@@ -225,13 +210,7 @@ def _cmd_run(args) -> int:
         print(
             f"  {int(m['fault_events'])} input guard events ({', '.join(kinds)}): {out}/events.json"
         )
-    if "force_residual_predicted" in m:
-        print(
-            f"  the paper's generator (3.33) leaves a steady force error "
-            f"f_nd·λ_f/(λ_f + κ_f·k_f) = {m['force_residual_predicted']:.4g} N by design "
-            "(controller.generator.variant: estimated_stiffness or integral removes it)"
-        )
-    for line in result.notes:
+    for line in (*result.report.summary, *result.notes):
         print(f"  {line}")
     print(f"wrote {out}/")
     if result.implausible:

@@ -2,11 +2,11 @@
 tags and the hooks through which it reports on a finished run.
 
 A part (a controller, a reference source, the sensors, an engine) writes its own signals into a
-flat vector per control instant; the record keeps them as ``namespace.name``. After the run the
-generic layers (:mod:`adcc.report`) ask every part for its metrics, warnings, notes, plausibility
-reasons, figures, overlays on the shared figures and summary lines through the ``compute_*``
-hooks below, and never name a part's signal themselves. What a part is or needs is declared in
-its :attr:`Part.tags`, read instead of its name or its attributes:
+flat vector per control instant; the record keeps them as ``namespace.name``. After the run
+:func:`adcc.report.compute_report` asks every part for its metrics, events, warnings, notes,
+plausibility reasons, figures, overlays on the shared figures and summary lines through the
+``compute_*`` hooks below; the generic layers never name a part's signal themselves. What a
+part is or needs is declared in its :attr:`Part.tags`, read instead of its name or attributes:
 
 * :data:`PLANS_CONTACT`: its reference is planned with the contact depth (f_nd/k_f, (3.1));
 * :data:`NEEDS_MODEL`: it is handed its own model of the arm (``controller.model``);
@@ -59,7 +59,8 @@ TAGS = (PLANS_CONTACT, NEEDS_MODEL, READS_FORCE_SENSOR, PAPER_GAINS, HAS_ESTIMAT
 
 
 class Overlay(NamedTuple):
-    """A curve a part adds to one of the run's shared figures (``force.png``, ...).
+    """A curve a part adds to one of the run's shared figures (:data:`adcc.plots.FIGURES`:
+    on ``force.png`` its upper axes, the force).
 
     Attributes:
         figure: The figure's file name, e.g. ``"force.png"``.
@@ -130,6 +131,11 @@ class Part:
         named ``namespace.name`` (or a name of the README's metric table that this part
         alone defines, e.g. ``force_residual_predicted``); default none."""
         return {}
+
+    def compute_events(self, record) -> list[dict]:
+        """Events of a finished run that ``events.json`` lists (dicts with ``time`` [s] and
+        ``kind``; the input guard's); default none."""
+        return []
 
     def compute_warnings(self, record, metrics: dict) -> list[str]:
         """What a user should look at in a finished run, as far as this part's own state

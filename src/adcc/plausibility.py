@@ -14,9 +14,8 @@ task; any reason makes the run's status ``"implausible"`` (``metrics.json``: ``s
   counting only unplanned loss (``contact_lost_unplanned_time``: a gap of the surface under
   the wanted path, or a wanted zero force, is planned);
 * the force ends further from the wanted force than the wanted force itself (last 10 %);
-* a part says its own state is at a guard (the reference source's
-  :meth:`~adcc.planning.base.ReferenceSource.check_plausibility`: the generator's depth at
-  ``max_depth``).
+* and, added by :func:`adcc.report.compute_report`, what a part says of its own state
+  (:meth:`adcc.parts.Part.compute_plausibility`: the generator's depth at ``max_depth``).
 
 Each reason says what was measured and names the likely cause.
 """
@@ -102,7 +101,6 @@ def check_plausibility(setup, record, metrics: dict) -> list[str]:
     if wanted > 0.0 and error > wanted:
         reasons.append(f"the force ends {error:.4g} N off the wanted {wanted:.4g} N "
                        f"({_force_cause(setup)})")  # fmt: skip
-    reasons += list(setup.reference.check_plausibility(record))
     return reasons
 
 
@@ -121,10 +119,10 @@ def run_warnings(setup, record, metrics: dict) -> list[str]:
     limits, a mean f_n − f_nd over the last 10 % where a force is wanted (not over a planned
     gap; as ``force_final_bias`` otherwise) more than :data:`FORCE_MISS_SHARE` of the wanted
     force off (not the paper's generator's designed residual), a chattering torque
-    (:data:`CHATTER_RATE`), and
-    the controller's own (:meth:`~adcc.controllers.controller.Controller.compute_warnings`:
-    estimates on their bounds). ``metrics.json`` keeps them (``warnings``), ``adcc run`` prints
-    them, a sweep's or a comparison's row carries them in its message.
+    (:data:`CHATTER_RATE`); :func:`adcc.report.compute_report` adds the parts' own
+    (:meth:`adcc.parts.Part.compute_warnings`: estimates on their bounds, a damped
+    pseudo-inverse, the Python dynamics). ``metrics.json`` keeps them (``warnings``),
+    ``adcc run`` prints them, a sweep's or a comparison's row carries them in its message.
 
     Args:
         setup: The run's :class:`~adcc.scenario.RunSetup`.
@@ -198,5 +196,4 @@ def run_warnings(setup, record, metrics: dict) -> list[str]:
             "(sensors.encoders: noise_std, resolution, velocity), or gains too high for the "
             "control rate"
         )
-    out += list(setup.controller.compute_warnings(record, metrics))
     return out

@@ -1,4 +1,10 @@
-"""Figures of a run (PNG, matplotlib's Agg backend: no screen needed)."""
+"""Figures of a run (PNG, matplotlib's Agg backend: no screen needed).
+
+:func:`plot_run` draws the figures every run has from the record's core signals, adds the
+curves the parts overlay on them and draws the parts' own figures (both from the run's
+:class:`~adcc.report.RunReport`): it names no part's signal. A part draws with :func:`line`
+and :func:`semilogy`, which reduce long series to their envelope.
+"""
 
 from __future__ import annotations
 
@@ -6,16 +12,17 @@ from pathlib import Path
 
 import numpy as np
 
-#: File names of the figures every run writes (a contract of the output folder); a controller
-#: with adaptive estimates adds ``adaptive_estimates.png``, unknown-stiffness runs add
-#: ``generator.png`` (scheduled depth, measured force).
+#: File names of the figures every run writes (a contract of the output folder); the parts add
+#: their own (:meth:`adcc.parts.Part.compute_figures`): a controller with adaptive estimates
+#: ``adaptive_estimates.png``, the unknown-stiffness planner ``generator.png``.
 FIGURES = (
     "force.png",
     "position_error.png",
     "joint_errors.png",
     "torques.png",
 )
-#: Every figure a run may write (the contract of the output folder).
+#: Every figure the shipped parts may write (the contract of the output folder; a folder
+#: written without the list of files in its metrics.json is read with it).
 ALL_FIGURES = (*FIGURES, "adaptive_estimates.png", "generator.png")
 
 
@@ -53,12 +60,14 @@ def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
     return tt, yy
 
 
-def _line(ax, t, y, *args, **kwargs):
+def line(ax, t, y, *args, **kwargs):
+    """``ax.plot`` of (t, y) reduced to its :func:`envelope`."""
     tt, yy = envelope(t, y)
     return ax.plot(tt, yy, *args, **kwargs)
 
 
-def _semilogy(ax, t, y, *args, **kwargs):
+def semilogy(ax, t, y, *args, **kwargs):
+    """``ax.semilogy`` of (t, y) reduced to its :func:`envelope`."""
     tt, yy = envelope(t, y)
     return ax.semilogy(tt, yy, *args, **kwargs)
 
@@ -73,8 +82,15 @@ def _save(fig, folder: Path, name: str) -> str:
     return name
 
 
+def _overlay(ax, overlays, figure: str) -> None:
+    for o in overlays:
+        if o.figure == figure:
+            line(ax, o.t, o.y, o.style, lw=1.2, label=o.label)
+
+
 def plot_run(result, folder: str | Path) -> list[str]:
-    """Write the figures of :data:`FIGURES` into ``folder``; returns their file names."""
+    """Write the figures of :data:`FIGURES` and the parts' own into ``folder``; returns their
+    file names."""
     plt = _pyplot()
     folder = Path(folder)
     r = result.record
@@ -90,17 +106,13 @@ def plot_run(result, folder: str | Path) -> list[str]:
         for k, (t0, t1) in enumerate(spans):
             label = "path over no surface (planned)" if k == 0 and ax is a1 else None
             ax.axvspan(t0, t1, color="0.85", lw=0, zorder=0, label=label)
-    _line(a1, t, r.f_nd, "k--", lw=1.5, label="wanted $f_{nd}$")
-    _line(a1, t, r.f_n, "C0", lw=1.2, label="contact $f_n$")
-    residual = result.metrics.get("force_residual_predicted")
-    if residual is not None and r.f_nd[-1] > 0:  # the paper's generator: its steady state
-        ratio = 1.0 - residual / r.f_nd[-1]  # κ_f k_f / (λ_f + κ_f k_f)
-        _line(a1, t, ratio * r.f_nd, "C2:", lw=1.2,
-              label=f"paper's predicted steady force ({ratio:.3g}·$f_{{nd}}$)")  # fmt: skip
+    line(a1, t, r.f_nd, "k--", lw=1.5, label="wanted $f_{nd}$")
+    line(a1, t, r.f_n, "C0", lw=1.2, label="contact $f_n$")
+    _overlay(a1, result.report.overlays, "force.png")
     a1.set_ylabel("normal force [N]")
     a1.set_title(f"{name}: contact force")
     a1.legend(loc="best")
-    _line(a2, t, r.f_n - r.f_nd, "C3", lw=1.0)
+    line(a2, t, r.f_n - r.f_nd, "C3", lw=1.0)
     a2.axhline(0.0, color="k", lw=0.5)
     a2.set_ylabel("$f_n - f_{nd}$ [N]")
     a2.set_xlabel("time [s]")
@@ -111,7 +123,8 @@ def plot_run(result, folder: str | Path) -> list[str]:
 
     err = wrap_difference(r.x_c - r.x_cd, r.info.get("chart_period", ()))
     for j in range(err.shape[1]):
-        _line(ax, t, err[:, j] * 1e3, label=f"$x_{{c,{j + 1}}} - x_{{cd,{j + 1}}}$")
+        line(ax, t, err[:, j] * 1e3, label=f"$x_{{c,{j + 1}}} - x_{{cd,{j + 1}}}$")
+    _overlay(ax, result.report.overlays, "position_error.png")
     ax.set_ylabel("complementary position error [mm]")
     ax.set_xlabel("time [s]")
     ax.set_title(f"{name}: position error along the surface")
@@ -121,7 +134,8 @@ def plot_run(result, folder: str | Path) -> list[str]:
     fig, ax = plt.subplots(figsize=(8, 4))
     e1 = r.q - r.q_d
     for j in range(e1.shape[1]):
-        _line(ax, t, e1[:, j], lw=1.0, label=f"joint {j + 1}")
+        line(ax, t, e1[:, j], lw=1.0, label=f"joint {j + 1}")
+    _overlay(ax, result.report.overlays, "joint_errors.png")
     ax.set_ylabel("$q - q_d$ [rad]")
     ax.set_xlabel("time [s]")
     ax.set_title(f"{name}: joint tracking errors")
@@ -130,43 +144,14 @@ def plot_run(result, folder: str | Path) -> list[str]:
 
     fig, ax = plt.subplots(figsize=(8, 4))
     for j in range(r.tau.shape[1]):
-        _line(ax, t, r.tau[:, j], lw=1.0, label=f"joint {j + 1}")
+        line(ax, t, r.tau[:, j], lw=1.0, label=f"joint {j + 1}")
+    _overlay(ax, result.report.overlays, "torques.png")
     ax.set_ylabel("torque τ [N·m]")
     ax.set_xlabel("time [s]")
     ax.set_title(f"{name}: joint torques")
     ax.legend(loc="best", ncol=2, fontsize=8)
     names.append(_save(fig, folder, "torques.png"))
 
-    beta, d_hat, eps = (r.signal(f"adaptive.{k}") for k in ("beta_hat", "d_hat", "epsilon"))
-    if beta is not None:  # a controller with adaptive estimates
-        fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-        for j in range(beta.shape[1]):
-            _line(a1, t, beta[:, j, 0], lw=1.0, label=f"joint {j + 1}")
-            _line(a2, t, d_hat[:, j, 0], lw=1.0)
-            _semilogy(a3, t, np.maximum(eps[:, j], 1e-300), lw=1.0)
-        a1.set_ylabel(r"$\hat\beta_{i,1}$ [N·m]")
-        a1.legend(loc="best", ncol=2, fontsize=8)
-        a1.set_title(f"{name}: adaptive estimates and boundary layer")
-        a2.set_ylabel(r"$\hat d_{i,1}$ [N·m]")
-        a3.set_ylabel(r"$\varepsilon_i$ in use [N·m·rad]")
-        a3.set_xlabel("time [s]")
-        names.append(_save(fig, folder, "adaptive_estimates.png"))
-
-    depth_d = r.signal("generator.depth_d")
-    if depth_d is not None:  # unknown stiffness: the generator's state
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-        _line(a1, t, depth_d * 1e3, "k--", lw=1.5, label=r"scheduled $\delta_d$")
-        _line(a1, t, r.delta * 1e3, "C0", lw=1.0, label=r"depth $\delta$")
-        a1.set_ylabel("depth [mm]")
-        a1.set_title(f"{name}: motion modification generator")
-        a1.legend(loc="best")
-        f_m = r.signal("sensor.f_n")
-        if f_m is not None:
-            _line(a2, t, f_m, "C7", lw=0.6, label="measured")
-        _line(a2, t, r.f_n, "C0", lw=1.2, label="true $f_n$")
-        _line(a2, t, r.f_nd, "k--", lw=1.5, label="wanted $f_{nd}$")
-        a2.set_ylabel("normal force [N]")
-        a2.set_xlabel("time [s]")
-        a2.legend(loc="best")
-        names.append(_save(fig, folder, "generator.png"))
+    for figure in result.report.figures:
+        names.append(_save(figure.draw(plt), folder, figure.name))
     return names

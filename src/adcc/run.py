@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from adcc.exceptions import ConfigError
-from adcc.metrics import compute_metrics, transition_info
-from adcc.planning import predicted_residual
+from adcc.metrics import transition_info
+from adcc.report import RunReport, compute_report
 from adcc.scenario import (
     TUNING_SOURCES,
     RunSetup,
@@ -39,21 +39,39 @@ class RunResult:
     Attributes:
         setup: The objects the run was built from.
         record: Time series at the control (record) rate.
-        metrics: The metrics of ``metrics.json``.
+        report: What the run says about itself (:class:`adcc.report.RunReport`): metrics,
+            plausibility, warnings, notes, summary lines, events, the parts' figures.
     """
 
     setup: RunSetup
     record: RunRecord
-    metrics: dict[str, float]
-    #: Why a finished run is implausible (:mod:`adcc.plausibility`); empty if it is not.
-    implausible: tuple[str, ...] = ()
-    #: What the sensors' input guard found and did (:func:`adcc.sensors.guard.fault_events`).
-    events: tuple[dict, ...] = ()
-    #: What a user should look at in a finished run (:func:`adcc.plausibility.run_warnings`).
-    warnings: tuple[str, ...] = ()
-    #: What the controller's own state did that explains the results, needing no action
-    #: (:meth:`~adcc.controllers.controller.Controller.compute_notes`).
-    notes: tuple[str, ...] = ()
+    report: RunReport
+
+    @property
+    def metrics(self) -> dict[str, float]:
+        """The numeric metrics of ``metrics.json`` (:attr:`RunReport.metrics`); the run's
+        status and description are in :attr:`status` and :meth:`metrics_json`."""
+        return self.report.metrics
+
+    @property
+    def implausible(self) -> tuple[str, ...]:
+        """Why a finished run is implausible (:mod:`adcc.plausibility`, the parts' own)."""
+        return self.report.implausible
+
+    @property
+    def events(self) -> tuple[dict, ...]:
+        """What the sensors' input guard found and did (``events.json``)."""
+        return self.report.events
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What a user should look at in a finished run."""
+        return self.report.warnings
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """What a part's own state did that explains the results, needing no action."""
+        return self.report.notes
 
     @property
     def status(self) -> str:
@@ -62,9 +80,16 @@ class RunResult:
             return self.record.status
         return "implausible" if self.implausible else "ok"
 
+    def metrics_json(self) -> dict:
+        """What ``metrics.json`` holds (but its list of files): :func:`describe_run` (status,
+        versions, controller, engine, ...) and every metric."""
+        out = describe_run(self)
+        out.update(self.metrics)
+        return out
+
 
 def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) -> RunResult:
-    """Simulate a built setup in its scenario's mode and compute the metrics.
+    """Simulate a built setup in its scenario's mode and report on it.
 
     A run that diverges is a result, not an exception: its record ends where it stopped and
     the metrics say ``"status": "diverged"`` with the reason and the time.
@@ -94,53 +119,11 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
         )  # fmt: skip
     record.info["approach_time"] = setup.duration - scn.task.duration
     record.info.update(transition_info(setup))  # chart periods and gaps for the metrics
-    metrics = compute_metrics(record)
-    if record.status == "ok":
-        metrics.update(setup.controller.compute_metrics(record))  # ``namespace.name``
-    residual = predicted_force_residual(setup)
-    if residual is not None:
-        metrics["force_residual_predicted"] = residual
-    events = tuple(run_events(setup, record))
-    metrics["fault_events"] = len(events)
-    reasons, warnings, notes = (), (), ()
-    if record.status == "ok":
-        from adcc.plausibility import check_plausibility, run_warnings
-
-        reasons = tuple(check_plausibility(setup, record, metrics))
-        warnings = tuple(run_warnings(setup, record, metrics))
-        notes = tuple(setup.controller.compute_notes(record, metrics))
-    return RunResult(setup=setup, record=record, metrics=metrics, implausible=reasons,
-                     events=events, warnings=warnings, notes=notes)  # fmt: skip
-
-
-def run_events(setup: RunSetup, record: RunRecord) -> list[dict]:
-    """The input guard's events of a run (``events.json``), from its recorded flags."""
-    from adcc.sensors.guard import fault_events
-
-    flags = record.signal("sensor.flags")
-    if flags is None:
-        return []
-    return fault_events(record.t, flags, record.signal("sensor.rejected"),
-                        getattr(setup.robot, "joint_names", None))  # fmt: skip
-
-
-def predicted_force_residual(setup: RunSetup) -> float | None:
-    """|f_n − f_nd| [N] that the paper's generator leaves in steady state, when it applies.
-
-    The closed form f_nd λ_f / (λ_f + κ_f k_f) (docs/derivation.md §10) holds for the
-    ``paper`` variant on a constant stiffness, with f_nd taken at the end of the run; None
-    otherwise.
-    """
-    scn = setup.scenario
-    if scn.controller.stiffness != "unknown":
-        return None
-    gen = getattr(setup.reference, "generator", None)
-    if gen is None:
-        return None
-    if gen.variant != "paper" or callable(setup.contact.stiffness):
-        return None
-    f_end = setup.force.compute(setup.duration)
-    return abs(predicted_residual(f_end, gen.lambda_f, gen.gain, float(setup.contact.stiffness)))
+    record.info["scenario"] = scn.name
+    record.info["duration"] = setup.duration
+    stiffness = setup.contact.stiffness  # the plant's, for the reports after the run
+    record.info["contact_stiffness"] = None if callable(stiffness) else float(stiffness)
+    return RunResult(setup=setup, record=record, report=compute_report(setup, record))
 
 
 def run_scenario(
@@ -304,8 +287,7 @@ def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) ->
 
             names += plot_run(result, tmp)
         names.append("metrics.json")  # last: its list of files marks the set complete
-        metrics = describe_run(result)
-        metrics.update(result.metrics)
+        metrics = result.metrics_json()
         metrics[FILES_KEY] = sorted(names)
         (tmp / "metrics.json").write_text(
             json.dumps(metrics, indent=2, default=_json_default) + "\n"

@@ -24,7 +24,15 @@ from adcc.controllers.controller import Controller, ControllerSpec
 from adcc.controllers.gains import AdaptiveGains, AdaptiveGainsSpec
 from adcc.controllers.registry import CONTROLLERS
 from adcc.layout import at, joint_layout
-from adcc.parts import BUMPLESS, HAS_ESTIMATES, JOINT_GAINS, PAPER_GAINS, PER_JOINT, PLANS_CONTACT
+from adcc.parts import (
+    BUMPLESS,
+    HAS_ESTIMATES,
+    JOINT_GAINS,
+    PAPER_GAINS,
+    PER_JOINT,
+    PLANS_CONTACT,
+    Figure,
+)
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
 from adcc.types import obs_torque
 
@@ -258,6 +266,8 @@ class AdaptiveDecentralizedController(Controller):
         time during which some estimate (β̂ or d̂) sat on its projection bound (``upper_beta``,
         ``upper_d``; finite and positive ones). None for a law that does not adapt
         (adaptation off, pid)."""
+        if record.status != "ok":  # (a record that stopped early: no share of a run)
+            return {}
         est = self._estimates(record)
         t = record.t
         z = record.signals.get(f"{self.namespace}.z")
@@ -308,6 +318,33 @@ class AdaptiveDecentralizedController(Controller):
         return ["the adaptive estimates did not move in this run: the servos' state stayed "
                 "inside the floored boundary layer, where the adaptation law is zero; they "
                 "move when the load changes (docs/adaptation.md)"]  # fmt: skip
+
+    def compute_figures(self, record, metrics: dict) -> list[Figure]:
+        """``adaptive_estimates.png``: β̂_i1, d̂_i1 and the boundary layer ε_i in use."""
+        ns = self.namespace
+        beta, d_hat, eps = (record.signal(f"{ns}.{k}") for k in ("beta_hat", "d_hat", "epsilon"))
+        if beta is None or d_hat is None or eps is None:
+            return []
+        title = record.info.get("scenario", "")
+
+        def draw(plt):
+            from adcc.plots import line, semilogy
+
+            t = record.t
+            fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+            for j in range(beta.shape[1]):
+                line(a1, t, beta[:, j, 0], lw=1.0, label=f"joint {j + 1}")
+                line(a2, t, d_hat[:, j, 0], lw=1.0)
+                semilogy(a3, t, np.maximum(eps[:, j], 1e-300), lw=1.0)
+            a1.set_ylabel(r"$\hat\beta_{i,1}$ [N·m]")
+            a1.legend(loc="best", ncol=2, fontsize=8)
+            a1.set_title(f"{title}: adaptive estimates and boundary layer")
+            a2.set_ylabel(r"$\hat d_{i,1}$ [N·m]")
+            a3.set_ylabel(r"$\varepsilon_i$ in use [N·m·rad]")
+            a3.set_xlabel("time [s]")
+            return fig
+
+        return [Figure("adaptive_estimates.png", draw)]
 
     @property
     def beta_hat(self) -> np.ndarray:

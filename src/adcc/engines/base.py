@@ -18,6 +18,7 @@ from pydantic import ConfigDict, Field, ValidationInfo, field_validator
 
 from adcc._jit import Kernel
 from adcc.exceptions import ConfigError, ModelError
+from adcc.parts import Part
 from adcc.sim.disturbance import DisturbanceSpec, FrictionSpec
 from adcc.spec import Spec, expect, joints, per_joint_length, refuse
 from adcc.types import Observation, observation_size, unpack_observation
@@ -90,7 +91,7 @@ class ActuatorsSpec(Spec):
     )
 
 
-class Engine(ABC):
+class Engine(Part, ABC):
     """A simulated plant: reset, step under a held torque, observe.
 
     Attributes:
@@ -101,6 +102,7 @@ class Engine(ABC):
     """
 
     name: ClassVar[str] = "engine"
+    namespace: ClassVar[str] = "engine"
     #: The integrators ``simulation.integrator`` may name for this engine.
     integrators: ClassVar[tuple[str, ...]] = ()
     step_kernel: ClassVar[Kernel]

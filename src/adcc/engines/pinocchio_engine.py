@@ -487,6 +487,14 @@ class PinocchioEngine(Engine):
         super().reset(q, qdot)
         self.params[_lambda_at(self.n)] = self.friction_stiffness(q)
 
+    def compute_warnings(self, record, metrics: dict) -> list[str]:
+        """Pinocchio called through its Python bindings (no compiled shim): a slower run."""
+        if record.info.get("dynamics") != "python":
+            return []
+        return ["Pinocchio is called through its Python bindings "
+                f"({dynamics.fallback_reason()}); the run is slower than with the compiled shim "
+                "(reinstall with a C++ compiler: pip install .)"]  # fmt: skip
+
     def friction_stiffness(self, q) -> float:
         """λ_f [1/s]: 1.5 λ_max(M(q)⁻¹ diag(b + f_c/v_s)) of the plant at q; 0 without friction."""
         if not self.friction.active:

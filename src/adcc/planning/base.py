@@ -85,8 +85,3 @@ class ReferenceSource(Part, ABC):
     def info(self) -> dict:
         """Scalars worth reporting after a run (e.g. singular-configuration events)."""
         return {}
-
-    def check_plausibility(self, record) -> list[str]:
-        """Reasons why the run is implausible as far as this source's own state goes
-        (:mod:`adcc.plausibility`); default none."""
-        return []

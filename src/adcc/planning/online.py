@@ -95,6 +95,7 @@ from adcc.planning.generator import (
     generator_stiffness_estimate,
     generator_update_contact,
     generator_update_estimate,
+    predicted_residual,
 )
 from adcc.planning.ik import InverseKinematics
 from adcc.planning.posture import choose_posture
@@ -485,7 +486,92 @@ class UnknownStiffnessPlanner(ReferenceSource):
         raise PlanningError(f"t = {t:.4f} s: the planner's kinematics failed "
                             f"({dynamics.last_error()})", time=t)  # fmt: skip
 
-    def check_plausibility(self, record) -> list[str]:
+    # -- report hooks (adcc.report) -------------------------------------------------------------
+    def _residual(self, record) -> float | None:
+        """|f_n − f_nd| [N] that the paper's generator leaves in steady state, when it applies.
+
+        The closed form f_nd λ_f / (λ_f + κ_f k_f) (docs/derivation.md §10) holds for the
+        ``paper`` variant on a constant stiffness (``record.info["contact_stiffness"]``, the
+        plant's, read after the run for the report only), with f_nd taken at the end of the
+        run; None otherwise.
+        """
+        gen = self.generator
+        k_f = record.info.get("contact_stiffness")
+        duration = record.info.get("duration")
+        if gen.variant != "paper" or k_f is None or duration is None:
+            return None
+        f_end = self.force.compute(duration)
+        return abs(predicted_residual(f_end, gen.lambda_f, gen.gain, float(k_f)))
+
+    def compute_metrics(self, record) -> dict[str, float]:
+        """``force_residual_predicted`` [N] where the paper's closed form applies."""
+        residual = self._residual(record)
+        return {} if residual is None else {"force_residual_predicted": residual}
+
+    def compute_summary(self, record, metrics: dict) -> list[str]:
+        """The steady force error the paper's generator leaves by design."""
+        residual = metrics.get("force_residual_predicted")
+        if residual is None:
+            return []
+        return [
+            f"the paper's generator (3.33) leaves a steady force error "
+            f"f_nd·λ_f/(λ_f + κ_f·k_f) = {residual:.4g} N by design "
+            "(controller.generator.variant: estimated_stiffness or integral removes it)"
+        ]
+
+    def compute_warnings(self, record, metrics: dict) -> list[str]:
+        """Rate evaluations with a damped pseudo-inverse (near a singularity)."""
+        damped = record.info.get("damped_steps")
+        if not damped:
+            return []
+        return [f"the online planner passed near a singularity: its pseudo-inverse was damped "
+                f"in {damped} control steps, first at t = "
+                f"{record.info['first_damped_time']:.4f} s"]  # fmt: skip
+
+    def compute_overlays(self, record, metrics: dict) -> list:
+        """The paper's predicted steady force on ``force.png``."""
+        from adcc.parts import Overlay
+
+        residual = metrics.get("force_residual_predicted")
+        if residual is None or record.f_nd.size == 0 or not record.f_nd[-1] > 0:
+            return []
+        ratio = 1.0 - residual / record.f_nd[-1]  # κ_f k_f / (λ_f + κ_f k_f)
+        return [Overlay("force.png", f"paper's predicted steady force ({ratio:.3g}·$f_{{nd}}$)",
+                        record.t, ratio * record.f_nd, "C2:")]  # fmt: skip
+
+    def compute_figures(self, record, metrics: dict) -> list:
+        """``generator.png``: the scheduled depth δ_d against the depth, and the force the
+        generator was driven by (measured, where the sensors report it) against f_n, f_nd."""
+        from adcc.parts import Figure
+
+        depth_d = record.signal(f"{self.namespace}.depth_d")
+        if depth_d is None:
+            return []
+        f_m = record.signal("sensor.f_n")  # what the generator read (3.33)
+        title = record.info.get("scenario", "")
+
+        def draw(plt):
+            from adcc.plots import line
+
+            t = record.t
+            fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+            line(a1, t, depth_d * 1e3, "k--", lw=1.5, label=r"scheduled $\delta_d$")
+            line(a1, t, record.delta * 1e3, "C0", lw=1.0, label=r"depth $\delta$")
+            a1.set_ylabel("depth [mm]")
+            a1.set_title(f"{title}: motion modification generator")
+            a1.legend(loc="best")
+            if f_m is not None:
+                line(a2, t, f_m, "C7", lw=0.6, label="measured")
+            line(a2, t, record.f_n, "C0", lw=1.2, label="true $f_n$")
+            line(a2, t, record.f_nd, "k--", lw=1.5, label="wanted $f_{nd}$")
+            a2.set_ylabel("normal force [N]")
+            a2.set_xlabel("time [s]")
+            a2.legend(loc="best")
+            return fig
+
+        return [Figure("generator.png", draw)]
+
+    def compute_plausibility(self, record, metrics: dict) -> list[str]:
         """The generator's depth at its guard ``max_depth`` at the end of the run."""
         depth = record.signals.get("generator.depth_d")
         if depth is None or depth.size == 0:

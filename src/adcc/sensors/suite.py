@@ -62,6 +62,7 @@ from adcc.sensors.guard import (
     HOLD_MASK,
     INPUT_NONFINITE,
     Guard,
+    fault_events,
 )
 from adcc.signatures import SENSE, SENSE_HELD
 from adcc.spec import Spec
@@ -323,6 +324,15 @@ class SensorSuite(Part):
         if not self.encoders.noise_std.any():
             return np.ascontiguousarray(f)  # the law reads no encoder column
         return np.ascontiguousarray(np.hstack([f, self.encoders.draw_noise(n_samples)]))
+
+    def compute_events(self, record) -> list[dict]:
+        """The input guard's events of a run (``events.json``), from its recorded flags
+        (:func:`adcc.sensors.guard.fault_events`)."""
+        flags = record.signal(f"{self.namespace}.flags")
+        if flags is None:
+            return []
+        return fault_events(record.t, flags, record.signal(f"{self.namespace}.rejected"),
+                            record.info.get("joint_names"))  # fmt: skip
 
     def signal_shapes(self) -> dict[str, tuple[int, ...]]:
         """``f_n`` [N] and ``flags``; ``rejected`` (n) with the encoder check or glitches;
