@@ -62,7 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
                        "value is read as YAML; repeatable)")  # fmt: skip
 
     p_val = sub.add_parser("validate", help="check a scenario file without running it")
-    p_val.add_argument("scenario", help="scenario YAML file")
+    p_val.add_argument("scenario", nargs="?", help="scenario YAML file")
+    p_val.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                       help="override a scenario field, as adcc run --set")  # fmt: skip
+    p_val.add_argument("--schema", action="store_true",
+                       help="print the JSON Schema of a scenario file (every registered part) "
+                       "and exit")  # fmt: skip
 
     sub.add_parser("robots", help="list the robot models of the registry")
 
@@ -258,9 +263,22 @@ def _build(scn, path):
 
 
 def _cmd_validate(args) -> int:
-    from adcc.scenario import input_warnings, validate_file
+    from adcc.scenario import input_warnings, load_scenario
 
-    setup = validate_file(args.scenario)
+    if args.schema:
+        import json
+
+        from adcc.scenario import scenario_json_schema
+
+        print(json.dumps(scenario_json_schema(), indent=2))
+        return EXIT_OK
+    if args.scenario is None:
+        from adcc.exceptions import ConfigError
+
+        raise ConfigError("scenario", None, "a scenario YAML file (or --schema)")
+    scn = _scenario_with_overrides(args.scenario, args.set) if args.set else \
+        load_scenario(args.scenario)  # fmt: skip
+    setup = _build(scn, args.scenario)
     for line in input_warnings(setup):
         sys.stderr.write(f"adcc: warning: {line}\n")
     s = setup.scenario

@@ -176,9 +176,12 @@ def parse_controllers(text: str) -> list[str]:
     if not any(names):
         raise ConfigError("--controllers", text, f"a comma-separated list of {known}")
     for name in names:
-        if name not in CONTROLLERS:
+        try:  # a registered name, an installed plugin's or an import path (module:Class)
+            CONTROLLERS.resolve(name)
+        except ConfigError:
             raise ConfigError("--controllers", text, f"names of {known} separated by commas",
-                              hint=f"{name!r} is not a controller type")  # fmt: skip
+                              hint=f"{name!r} is not a controller type (nor a module:Class "
+                              "import path of one)") from None  # fmt: skip
     if len(set(names)) != len(names):
         raise ConfigError("--controllers", text, "each controller once")
     return names

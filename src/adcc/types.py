@@ -100,6 +100,18 @@ def reference_size(n):
 
 # offsets of the flat Observation (functions of n, usable in compiled code)
 @inline
+def obs_q(n):
+    """Offset of q (n) in the flat Observation (t is at 0)."""
+    return 1
+
+
+@inline
+def obs_qdot(n):
+    """Offset of q̇ (n) in the flat Observation."""
+    return 1 + n
+
+
+@inline
 def obs_force(n):
     """Offset of f (3) in the flat Observation."""
     return 1 + 2 * n
@@ -139,6 +151,37 @@ def obs_position(n):
 def obs_torque(n):
     """Offset of τ_m (n) in the flat Observation."""
     return 20 + 2 * n
+
+
+# offsets of the flat Reference
+@inline
+def ref_q_d(n):
+    """Offset of q_d (n) in the flat Reference."""
+    return 0
+
+
+@inline
+def ref_qdot_d(n):
+    """Offset of q̇_d (n) in the flat Reference."""
+    return n
+
+
+@inline
+def ref_x_cd(n):
+    """Offset of x_cd (2) in the flat Reference."""
+    return 2 * n
+
+
+@inline
+def ref_f_nd(n):
+    """Offset of f_nd in the flat Reference."""
+    return 2 * n + 2
+
+
+@inline
+def ref_depth_d(n):
+    """Offset of δ_d in the flat Reference."""
+    return 2 * n + 3
 
 
 def pack_observation(o: Observation) -> np.ndarray:

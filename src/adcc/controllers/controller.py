@@ -140,15 +140,19 @@ class Controller(Part, ABC):
         """The gains as this controller used them, by their names in ``controller.gains``
         (written to the run folder's scenario.yaml: it reads back to the same controller).
         Default: the design's rough inertias and rated torques, and the per-joint gains the
-        spec names."""
+        spec names: as the design made them, or, for a gain of this controller's own, as its
+        section of the scenario (:attr:`spec`, set by the builder) gives it."""
         out: dict[str, Any] = {"rough_inertia": design.rough_inertia.tolist(),
                                "rated_torque": design.rated_torque.tolist()}  # fmt: skip
         fields = self.Spec.model_fields["gains"].annotation
         names = getattr(fields, "model_fields", {})
+        own = getattr(getattr(self, "spec", None), "gains", None)
         for key in names:
             if key in out:
                 continue
             value = getattr(design.gains, key, None)
+            if value is None and own is not None:
+                value = getattr(own, key, None)
             if value is not None:
                 out[key] = value.tolist() if isinstance(value, np.ndarray) else value
         return out

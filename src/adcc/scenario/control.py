@@ -172,4 +172,5 @@ def build_controller(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=
     cls = CONTROLLERS.resolve(scn.controller.type)
     controller = cls.from_design(design, scn.controller)
     controller.model_name = design.model_name
+    controller.spec = scn.controller  # its section of the scenario, as validated
     return controller, controller.compute_gains_used(design)

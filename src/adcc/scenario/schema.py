@@ -197,8 +197,8 @@ def scenario_model():
 
 
 def _import_paths(data) -> None:
-    """Register the parts a scenario names by import path (``module:Class``) before its
-    union is assembled (their registries import them)."""
+    """Register the parts a scenario names by import path (``module:Class``) or that an
+    installed package declares as an entry point, before its union is assembled."""
     for registry, path in ((CONTROLLERS, ("controller", "type")), (SURFACES, ("surface", "shape")),
                            (FORCE_PROFILES, ("task", "force", "profile")),
                            (PATHS, ("task", "path", "profile"))):  # fmt: skip
@@ -207,6 +207,8 @@ def _import_paths(data) -> None:
             node = node.get(key) if isinstance(node, dict) else None
         if isinstance(node, str) and ":" in node:
             registry.resolve(node)
+        elif isinstance(node, str) and node not in registry:
+            registry.load_entry_points()  # a plugin's name (an unknown one: the union says)
 
 
 def parse_scenario(data: Any):
@@ -273,9 +275,11 @@ def _renames(old: dict, new: dict) -> bool:
 
 
 def scenario_json_schema() -> dict:
-    """The JSON Schema of a scenario file, with every registered part
-    (``adcc validate --schema``)."""
-    return scenario_model().model_json_schema(by_alias=True)
+    """The JSON Schema of a scenario file, with every registered part and each field's
+    description (``adcc validate --schema``; :mod:`adcc.scenario.fields`)."""
+    from adcc.scenario.fields import scenario_json_schema as schema
+
+    return schema()
 
 
 #: Gains of ``controller.gains`` every controller takes (they feed every default design).
