@@ -233,3 +233,31 @@ def test_a_controller_of_an_installed_packages_entry_point(tmp_path, monkeypatch
                        "--quiet"])  # fmt: skip
     assert rc in (0, 4), err
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["controller"] == "plugin_pd"
+
+
+def test_the_walkthrough_of_docs_extending_md_is_this_controller(tmp_path, monkeypatch,
+                                                                 registry_snapshot):  # fmt: skip
+    """The code of docs/extending.md §1-3, written to a module of its own and imported, gives
+    the torque of the controller above (the page cannot drift from what runs)."""
+    import importlib
+    import re
+    from pathlib import Path
+
+    from adcc.types import make_observation, make_reference
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "extending.md").read_text()
+    body = page[: page.index("## 4. Run it")]
+    code = "\n\n".join(re.findall(r"```python\n(.*?)```", body, flags=re.S))
+    (tmp_path / "walkthrough_pd.py").write_text(code)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    doc = importlib.import_module("walkthrough_pd")
+    assert CONTROLLERS["clipped_pd"] is doc.ClippedPD  # its decorator registered it
+    limit = np.array([3.0, 1.0])
+    obs = make_observation(0.0, q=[0.31, -0.2], qdot=[0.5, 0.1])
+    ref = make_reference(q_d=[0.30, -0.25], qdot_d=[0.0, 0.0])
+    got = doc.ClippedPD(200.0, 25.0, limit).compute(obs, ref, dt=1e-3)
+    want = ClippedPD(200.0, 25.0, limit).compute(obs, ref, dt=1e-3)
+    np.testing.assert_array_equal(got.tau, want.tau)
+    u = -200.0 * np.array([0.01, 0.05]) - 25.0 * np.array([0.5, 0.1])
+    np.testing.assert_allclose(want.tau, np.clip(u, -limit, limit), rtol=1e-14)
+    assert got.signals["clipped"] == want.signals["clipped"] == 1.0
