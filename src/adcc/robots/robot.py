@@ -77,6 +77,26 @@ def _vector(value, n: int, field: str, *, positive: bool = False) -> np.ndarray:
     return arr
 
 
+def _payload(payload, rated_payload) -> float:
+    """``robot.payload`` [kg] as a float, checked with ``rated_payload`` [kg] (None: none)."""
+    try:
+        payload_f = float(payload)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError("robot.payload", payload, "a number >= 0 [kg]") from exc
+    if isinstance(payload, bool) or not np.isfinite(payload_f) or payload_f < 0.0:
+        raise ConfigError(
+            "robot.payload", payload, "a finite number >= 0 [kg]", "the payload is a mass"
+        )
+    if rated_payload is not None and not (
+        not isinstance(rated_payload, bool)
+        and isinstance(rated_payload, (int, float))
+        and np.isfinite(rated_payload)
+        and rated_payload > 0.0
+    ):
+        raise ConfigError("robot.rated_payload", rated_payload, "a finite number > 0 [kg]")
+    return payload_f
+
+
 class Robot:
     """A fixed-base, all-revolute robot arm backed by a Pinocchio model.
 
@@ -156,22 +176,7 @@ class Robot:
                 f"unknown tool frame {tool_frame!r} in model {model.name!r}; "
                 f"available frames ({len(names)}): {shown}"
             )
-        try:
-            payload_f = float(payload)
-        except (TypeError, ValueError) as exc:
-            raise ConfigError("robot.payload", payload, "a number >= 0 [kg]") from exc
-        if isinstance(payload, bool) or not np.isfinite(payload_f) or payload_f < 0.0:
-            raise ConfigError(
-                "robot.payload", payload, "a finite number >= 0 [kg]", "the payload is a mass"
-            )
-
-        if rated_payload is not None and not (
-            not isinstance(rated_payload, bool)
-            and isinstance(rated_payload, (int, float))
-            and np.isfinite(rated_payload)
-            and rated_payload > 0.0
-        ):
-            raise ConfigError("robot.rated_payload", rated_payload, "a finite number > 0 [kg]")
+        payload_f = _payload(payload, rated_payload)
         self.rated_payload: float | None = None if rated_payload is None else float(rated_payload)
         self.name: str = str(name if name is not None else model.name)
         self.description: str = str(description)
@@ -199,35 +204,7 @@ class Robot:
             raise ConfigError("robot.orientation_dim", orientation_dim, "0, 1 or 3")
         self.orientation_dim: int = int(orientation_dim)
 
-        def limit(value, default, field: str, positive: bool) -> np.ndarray:
-            if value is None:
-                arr = np.array(default, dtype=np.float64).reshape(-1)
-                bad = [not math.isfinite(v) or (positive and v <= 0.0) for v in arr.tolist()]
-                if arr.shape != (n,) or any(bad):
-                    k = bad.index(True) if any(bad) else 0
-                    raise ModelError(
-                        f"model {self.model.name!r}: unusable {field} {arr.tolist()} "
-                        f"(joint {self.joint_names[k]!r}) "
-                        "(hint: set <limit effort=... velocity=...> in the URDF)"
-                    )
-                return arr
-            return _vector(value, n, f"robot.{field}", positive=positive)
-
-        self.rated_torque: np.ndarray = limit(
-            rated_torque, self.model.effortLimit, "rated_torque", True
-        )
-        self.velocity_limit: np.ndarray = limit(
-            velocity_limit, self.model.velocityLimit, "velocity_limit", True
-        )
-        self.lower: np.ndarray = limit(lower, self.model.lowerPositionLimit, "lower", False)
-        self.upper: np.ndarray = limit(upper, self.model.upperPositionLimit, "upper", False)
-        if not np.all(self.lower < self.upper):
-            k = int(np.argmax(~(self.lower < self.upper)))
-            raise ModelError(
-                f"model {self.model.name!r}: empty joint range for joint "
-                f"{self.joint_names[k]!r}: lower={self.lower[k]} >= upper={self.upper[k]} "
-                "(hint: set <limit lower=... upper=...> in the URDF)"
-            )
+        self._set_limits(rated_torque, velocity_limit, lower, upper)
         if q_rest is None:
             self.q_rest: np.ndarray = np.clip(np.zeros(n), self.lower, self.upper)
         else:
@@ -242,6 +219,40 @@ class Robot:
         # Preallocated work buffer of the hot path (generalized force of f_tool).
         self._tau_buf = np.zeros(n)
         self._strict_lower = _strict_lower(n)
+
+    def _limit(self, value, default, field: str, positive: bool) -> np.ndarray:
+        """``value`` as (n,) (``robot.<field>``), or the model's own limit when None."""
+        n = self.nq
+        if value is None:
+            arr = np.array(default, dtype=np.float64).reshape(-1)
+            bad = [not math.isfinite(v) or (positive and v <= 0.0) for v in arr.tolist()]
+            if arr.shape != (n,) or any(bad):
+                k = bad.index(True) if any(bad) else 0
+                raise ModelError(
+                    f"model {self.model.name!r}: unusable {field} {arr.tolist()} "
+                    f"(joint {self.joint_names[k]!r}) "
+                    "(hint: set <limit effort=... velocity=...> in the URDF)"
+                )
+            return arr
+        return _vector(value, n, f"robot.{field}", positive=positive)
+
+    def _set_limits(self, rated_torque, velocity_limit, lower, upper) -> None:
+        """The drives' ratings [N·m], speed limits [rad/s] and joint ranges [rad]: as given,
+        or the URDF's."""
+        m = self.model
+        self.rated_torque: np.ndarray = self._limit(rated_torque, m.effortLimit, "rated_torque",
+                                                    True)  # fmt: skip
+        self.velocity_limit: np.ndarray = self._limit(velocity_limit, m.velocityLimit,
+                                                      "velocity_limit", True)  # fmt: skip
+        self.lower: np.ndarray = self._limit(lower, m.lowerPositionLimit, "lower", False)
+        self.upper: np.ndarray = self._limit(upper, m.upperPositionLimit, "upper", False)
+        if not np.all(self.lower < self.upper):
+            k = int(np.argmax(~(self.lower < self.upper)))
+            raise ModelError(
+                f"model {m.name!r}: empty joint range for joint "
+                f"{self.joint_names[k]!r}: lower={self.lower[k]} >= upper={self.upper[k]} "
+                "(hint: set <limit lower=... upper=...> in the URDF)"
+            )
 
     def __repr__(self) -> str:
         return (

@@ -40,7 +40,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from adcc._jit import kernel, view
+from adcc._jit import inline, kernel, view
 from adcc.exceptions import ConfigError
 from adcc.parts import Part
 from adcc.sensors.encoders import Encoders, EncodersSpec, encoder_position, encoder_velocity
@@ -77,32 +77,27 @@ _S_K, _S_COUNT, _S_HELD, _S_LAST_NEW, _S_STARTED = range(5)
 _S_BASE = 8
 
 
-@kernel(SENSE)
-def sense(p, s, obs_true, noise, dt, obs, sig):
-    """The sensed Observation (signature SENSE); returns SENSE_HELD if an input was flagged."""
+#: What the helpers of :func:`sense` return when the first sample is not finite (the run
+#: cannot start: SENSE's code 7).
+_NO_START = -1
+
+
+@inline
+def _sense_encoders(p, s, obs_true, noise, dt, obs, sig, k, first):
+    """The encoders' q, q̇ into ``obs``, through the guard on the positions; the flags set, or
+    :data:`_NO_START`."""
     n = int(p[_P_N])
-    ratio = int(p[_P_RATIO])
     differenced = p[_P_DIFF] > 0.0
     cutoff = p[_P_CUTOFF]
     guard = p[_P_GUARD] > 0.0
     check_q = p[_P_CHECK_Q] > 0.0
     n_faults = int(p[_P_NFAULTS])
-    pf = int(p[_P_FORCE])
     pe = int(p[_P_ENC])
     pz = int(p[_P_FAULTS])
     sig_rej = int(p[_P_SIG_REJ])  # offset of ``rejected`` in sig (-1: not recorded)
-    sig_q = int(p[_P_SIG_Q])  # offset of ``q`` (then ``qdot``) in sig (-1: not recorded)
-    k = int(s[_S_K])
-    first = s[_S_STARTED] == 0.0
     s_prev, s_y, s_qg, s_vg, s_rej = _S_BASE, _S_BASE + n, _S_BASE + 2 * n, _S_BASE + 3 * n, (
         _S_BASE + 4 * n)  # fmt: skip
-    s_obs = _S_BASE + 5 * n
-    s_force = s_obs + observation_size(n)
-    size = obs_true.size
-    for i in range(size):
-        obs[i] = obs_true[i]
     flags = 0
-    # -- encoders, the guard on the positions, velocities
     for i in range(n):
         w = noise[1 + i] if noise.size > 1 + i else 0.0  # no column: no encoder noise
         qi = encoder_position(obs_true[1 + i], w, p[pe + n + i], p[pe + i])
@@ -114,7 +109,7 @@ def sense(p, s, obs_true, noise, dt, obs, sig):
         rej = 0.0
         if first:
             if guard and not np.isfinite(qi):
-                return 7
+                return _NO_START
         else:
             pred = s[s_qg + i] + dt * s[s_vg + i]
             bad = not np.isfinite(qi)
@@ -146,7 +141,18 @@ def sense(p, s, obs_true, noise, dt, obs, sig):
         s[s_vg + i] = vi
         if sig_rej >= 0:
             sig[sig_rej + i] = rej
-    # -- the force sensor at its rate, its dropouts
+    return flags
+
+
+@inline
+def _sense_force(p, s, obs_true, noise, dt, obs, k):
+    """The force sensor at its rate, with its dropouts, into ``obs`` (f_n and the vector f)."""
+    n = int(p[_P_N])
+    ratio = int(p[_P_RATIO])
+    n_faults = int(p[_P_NFAULTS])
+    pf = int(p[_P_FORCE])
+    pz = int(p[_P_FAULTS])
+    s_force = _S_BASE + 5 * n + observation_size(n)
     kf = obs_fn(n)
     f_true = obs_true[kf]
     f_m = force_sensor_measure(view(p, pf, pf + SENSOR_N_PARAMS), view(s, s_force, s.size), f_true,
@@ -175,27 +181,57 @@ def sense(p, s, obs_true, noise, dt, obs, sig):
         r = obs_frame(n)
         for a in range(3):
             obs[j + a] = f_out * obs_true[r + 3 * a + 2]  # column n_out of the row-major frame
-    if guard:
-        # -- the guard on the force and the rest
-        if not np.isfinite(f_out):
+
+
+@inline
+def _guard_rest(p, s, obs, k, first, flags):
+    """The guard on the force and on the rest of ``obs``: what is not finite is held at the
+    last good Observation; the flags set, or :data:`_NO_START`."""
+    n = int(p[_P_N])
+    s_obs = _S_BASE + 5 * n
+    kf = obs_fn(n)
+    j = obs_force(n)
+    size = obs.size
+    if not np.isfinite(obs[kf]):
+        if first:
+            return _NO_START
+        for a in range(3):
+            obs[j + a] = s[s_obs + j + a]
+        obs[kf] = s[s_obs + kf]
+        flags |= FORCE_NONFINITE
+    if k - s[_S_LAST_NEW] > p[_P_STALE]:
+        flags |= FORCE_STALE
+    for i in range(size):
+        if not np.isfinite(obs[i]):
             if first:
-                return 7
-            for a in range(3):
-                obs[j + a] = s[s_obs + j + a]
-            obs[kf] = s[s_obs + kf]
-            flags |= FORCE_NONFINITE
-        if k - s[_S_LAST_NEW] > p[_P_STALE]:
-            flags |= FORCE_STALE
-        for i in range(size):
-            if not np.isfinite(obs[i]):
-                if first:
-                    return 7
-                obs[i] = s[s_obs + i]
-                flags |= INPUT_NONFINITE
-        for i in range(size):
-            s[s_obs + i] = obs[i]
+                return _NO_START
+            obs[i] = s[s_obs + i]
+            flags |= INPUT_NONFINITE
+    for i in range(size):
+        s[s_obs + i] = obs[i]
+    return flags
+
+
+@kernel(SENSE)
+def sense(p, s, obs_true, noise, dt, obs, sig):
+    """The sensed Observation (signature SENSE); returns SENSE_HELD if an input was flagged."""
+    n = int(p[_P_N])
+    sig_q = int(p[_P_SIG_Q])  # offset of ``q`` (then ``qdot``) in sig (-1: not recorded)
+    k = int(s[_S_K])
+    first = s[_S_STARTED] == 0.0
+    for i in range(obs_true.size):
+        obs[i] = obs_true[i]
+    flags = _sense_encoders(p, s, obs_true, noise, dt, obs, sig, k, first)
+    if flags == _NO_START:
+        return 7
+    _sense_force(p, s, obs_true, noise, dt, obs, k)
+    if p[_P_GUARD] > 0.0:
+        flags = _guard_rest(p, s, obs, k, first, flags)
+        if flags == _NO_START:
+            return 7
     s[_S_K] = k + 1.0
     s[_S_STARTED] = 1.0
+    kf = obs_fn(n)
     sig[0] = obs[kf]
     sig[1] = flags
     if sig_q >= 0:
