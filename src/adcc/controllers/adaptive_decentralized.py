@@ -173,6 +173,8 @@ class AdaptiveServoSpec(ControllerSpec):
     #: ``bumpless``: each servo starts from the torque its drive measured it holds at q0
     #: (docs/derivation.md §8); ``zero``: from zero torque (the arm sags at the start).
     start: Literal["bumpless", "zero"] = "bumpless"
+    #: The paper's per-joint gains; each one left out follows the rules of adcc.controllers.gains
+    #: (docs/derivation.md §8).
     gains: AdaptiveGainsSpec = AdaptiveGainsSpec()
 
 

@@ -106,13 +106,18 @@ class AdmittanceGains(JointPDGains):
     """``controller.gains`` of ``admittance``: the inner joint PD, the outer loop's pole and
     its anti-windup bound."""
 
+    #: λ_a [1/s], the outer force loop's pole (k_a = λ_a (1/k_f + c_min)); null: ω/5 = 0.01/T.
     force_bandwidth: float | None = Field(None, gt=0.0, allow_inf_nan=False)
+    #: δ_max [m], the anti-windup bound on δ_a, the outer loop's shift of the reference along the
+    #: inward normal.
     max_shift: float = Field(0.02, gt=0.0, allow_inf_nan=False)
 
 
 class AdmittanceSpec(ForceLoopSpec):
     """``controller`` of ``admittance``."""
 
+    #: The inner joint PD (kp, kd), the outer loop's pole λ_a (force_bandwidth) and its bound δ_max
+    #: (max_shift).
     gains: AdmittanceGains = AdmittanceGains()
 
 

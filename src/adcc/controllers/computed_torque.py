@@ -61,6 +61,7 @@ def computed_torque_output(p, s, obs, ref, tau, sig):
 class ComputedTorqueSpec(ModelBasedSpec):
     """``controller`` of ``computed_torque``."""
 
+    #: ω and ζ of K_P = ω², K_D = 2ζω [1/s², 1/s], and the design inputs.
     gains: BandwidthGains = BandwidthGains()
 
 

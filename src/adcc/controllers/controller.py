@@ -63,6 +63,8 @@ class ControllerSpec(Spec):
     #: planned posture (:mod:`adcc.procedures.coupling`): ``refuse`` (a one-line error before
     #: the run), ``warn`` (run, and say so), ``off`` (do not check). (S3) failing only warns.
     coupling_check: Literal["refuse", "warn", "off"] = "refuse"
+    #: ``controller.gains``: what the type's default design starts from (m̄_i, τ_r,i) and its own
+    #: gains, each optional.
     gains: DesignGains = DesignGains()
 
 

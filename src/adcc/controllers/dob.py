@@ -144,6 +144,7 @@ class DOBGains(AdaptiveGainsSpec):
 class DOBSpec(AdaptiveServoSpec):
     """``controller`` of ``dob_decentralized``."""
 
+    #: The servo's gains (those of adaptive_decentralized) and the observer's bandwidth L_i.
     gains: DOBGains = DOBGains()
 
 

@@ -64,6 +64,8 @@ class ForceLoopSpec(ModelBasedSpec):
 class ForcePositionSpec(ForceLoopSpec):
     """``controller`` of ``hybrid`` and ``parallel``."""
 
+    #: The task-space tuning (ω, ζ), the null-space joint PD and the force PI loop (λ_f, its bound,
+    #: k_fp).
     gains: ForceLoopGains = ForceLoopGains()
 
 

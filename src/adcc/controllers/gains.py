@@ -470,21 +470,51 @@ class AdaptiveGainsSpec(DesignGains):
     ``gain_limit``, ``integral_limit``: ``.inf``, as the paper's law has); NaN never.
     """
 
+    #: K_P,i of (3.5) [N·m/rad], one number or one per joint; null: m̄_i ω² with ω = 0.05/T
+    #: (docs/derivation.md §8).
     kp: list[float] | float | None = None
+    #: K_D,i of (3.5) [N·m·s/rad], one number or one per joint; null: 2 m̄_i ω (critically damped).
     kd: list[float] | float | None = None
+    #: γ of the sliding variable z = e1 + γ e2 (N6) [s], one for all joints; null: 2/ω.
     gamma: float | None = None
+    #: Γ_i of (3.15), the adaptation rates of β̂_i [N·m/(rad·s), N·m/(rad²·s), N·m·s/(rad²·s)], one
+    #: number, 3 numbers (each joint) or a row of 3 per joint; null: 200 τ_r,i each.
     gain_beta: Triple | None = None
+    #: Γ̄_i of (3.16), the adaptation rates of d̂_i (units and shapes of gain_beta); null: 200 τ_r,i
+    #: each.
     gain_d: Triple | None = None
+    #: g_i of (3.14) [1/s], the decay rate of ε_i, one number or one per joint; null: 2.
     epsilon_decay: list[float] | float | None = None
+    #: ε_i(t0) of (3.14) [N·m·rad], one number or one per joint; null: 1e-3 τ_r,i.
     epsilon0: list[float] | float | None = None
+    #: β̂_i(t0), the first estimate of β of (3.12) [N·m, N·m/rad, N·m·s/rad], one number, 3 numbers
+    #: (each joint) or a row of 3 per joint; null: 0, with start: bumpless β̂_i,1(t0) holding the
+    #: drive's holding torque.
     beta0: Triple | None = None
+    #: d̂_i(t0), the first estimate of d_i of (2.2) [N·m, N·m/rad, N·m·s/rad], one number, 3 numbers
+    #: (each joint) or a row of 3 per joint; null: 0.
     d0: Triple | None = None
+    #: σ_i [1/s], the leakage of the σ-modification (docs/derivation.md §6.2), one number or one per
+    #: joint; null: 0.05 with the sampled law, 0 (the paper's) with law: paper.
     sigma: list[float] | float | None = None
+    #: Projection bound of each entry of β̂_i (units of beta0; .inf: none; §6.2), one number, 3
+    #: numbers (each joint) or a row of 3 per joint; null: τ_r,i with the sampled law, .inf with
+    #: law: paper.
     upper_beta: Triple | None = None
+    #: Projection bound of each entry of d̂_i (units of d0; .inf: none; §6.2), one number, 3 numbers
+    #: (each joint) or a row of 3 per joint; null: τ_r,i with the sampled law, .inf with law: paper.
     upper_d: Triple | None = None
+    #: k_max,i [N·m/rad], the boundary layer's gain limit (§6.1, (S6)), one number or one per joint,
+    #: .inf: none; null: 0.05 m̄_i/(γ T) with the sampled law, .inf (ε_i → 0) with law: paper.
     gain_limit: list[float] | float | None = None
+    #: κ_I,i [1/s] of the integral sliding variable z = e1 + γ e2 + κ_I ∫e1 (§6.3), one number or
+    #: one per joint; null: 0.2 ω with the sampled law, 0 (the paper's z, N6) with law: paper.
     integral_rate: list[float] | float | None = None
+    #: Anti-windup bound on |κ_I,i ∫e1| [rad], one number or one per joint, .inf: none; null: τ_r,i
+    #: / k_max,i with the sampled law, .inf with law: paper.
     integral_limit: list[float] | float | None = None
+    #: ∫e1(t0) [rad·s], one number or one per joint; null: 0, with start: bumpless and the sampled
+    #: law −τ_h,i/(k_max,i κ_I,i), so that the first torque holds the arm (dob_decentralized: 0).
     integral0: list[float] | float | None = None
     #: Δ_i [rad], the noise dead zone of the adaptation (docs/derivation.md §6.5, (S10)): one
     #: number or one per joint; ``auto`` (the default, null): with the sampled law, from each
@@ -522,7 +552,10 @@ class JointPDGains(DesignGains):
     task-space laws): K_P [N·m/rad] and K_D [N·m·s/rad], one number or one per joint; default
     the paper's servo's rule (K_P = m̄ ω², K_D = 2 m̄ ω)."""
 
+    #: K_P,i [N·m/rad] of the joint PD (the task-space laws': in the null space), one number or one
+    #: per joint; null: m̄_i ω² with ω = 0.05/T.
     kp: list[float] | float | None = None
+    #: K_D,i [N·m·s/rad] of the joint PD, one number or one per joint; null: 2 m̄_i ω.
     kd: list[float] | float | None = None
 
     @field_validator("kp", "kd")
@@ -543,7 +576,10 @@ class BandwidthGains(DesignGains):
     """``controller.gains`` of a law tuned by one bandwidth: ω [rad/s] (default 0.05/T, the
     per-joint design's) and the damping ratio ζ [-] (default 1: critically damped)."""
 
+    #: ω [rad/s] the law is tuned for (computed_torque: K_P = ω², K_D = 2ζω; task-space laws: K =
+    #: ω²Λ₀, D = 2ζωΛ₀); null: 0.05/T, the per-joint design's.
     bandwidth: float | None = Field(None, gt=0.0, allow_inf_nan=False)
+    #: ζ [-] of that tuning (K_D = 2ζω, D = 2ζωΛ₀); 1: critically damped.
     damping_ratio: float = Field(1.0, gt=0.0, allow_inf_nan=False)
 
     def omega(self, control_period: float) -> float:
@@ -568,6 +604,10 @@ class ForceLoopGains(TaskSpaceGains):
     anti-windup bound (``force_limit`` [N], default 100) and its proportional gain
     (``force_proportional`` k_fp [-], default 0: the feedforward f_nd carries it)."""
 
+    #: λ_f [1/s], the pole of the force PI loop (k_fi = λ_f (k_n + k_f) / k_f); null: ω/5 = 0.01/T.
     force_bandwidth: float | None = Field(None, gt=0.0, allow_inf_nan=False)
+    #: Anti-windup bound [N] on the force loop's integral term |k_fi ∫(f_nd − f_m) dt|.
     force_limit: float = Field(100.0, gt=0.0)
+    #: k_fp [-], the force loop's proportional gain on f_nd − f_m; 0: none (the feedforward f_nd
+    #: carries it).
     force_proportional: float = Field(0.0, ge=0.0, allow_inf_nan=False)

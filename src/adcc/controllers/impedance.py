@@ -52,6 +52,8 @@ def impedance_output(p, s, obs, ref, tau, sig):
 class ImpedanceSpec(ModelBasedSpec):
     """``controller`` of ``impedance``."""
 
+    #: K = ω²Λ₀, D = 2ζωΛ₀ at the start posture (bandwidth, damping_ratio) and the null-space joint
+    #: PD (kp, kd).
     gains: TaskSpaceGains = TaskSpaceGains()
 
 

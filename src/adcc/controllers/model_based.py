@@ -45,6 +45,8 @@ class ModelBasedSpec(ControllerSpec):
     #: ``nominal`` (the arm without payload, link masses and inertias scaled by
     #: ``model_mass_scale``) or ``exact`` (the plant's parameters at t0, payload included).
     model: Literal["exact", "nominal"] = "nominal"
+    #: Factor [-] on the link masses and inertias of the nominal model (model: nominal, which has no
+    #: payload); not used with model: exact.
     model_mass_scale: float = Field(0.9, gt=0.0)
 
 

@@ -40,6 +40,7 @@ def pd_output(p, s, obs, ref, tau, sig):
 class PDSpec(ControllerSpec):
     """``controller`` of ``pd``."""
 
+    #: K_P, K_D of the joint PD (default: the paper's servo's rule) and the design inputs.
     gains: JointPDGains = JointPDGains()
 
 

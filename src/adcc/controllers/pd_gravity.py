@@ -44,6 +44,7 @@ def pd_gravity_output(p, s, obs, ref, tau, sig):
 class PDGravitySpec(ModelBasedSpec):
     """``controller`` of ``pd_gravity``."""
 
+    #: K_P, K_D of the joint PD (default: the paper's servo's rule) and the design inputs.
     gains: JointPDGains = JointPDGains()
 
 

@@ -30,7 +30,10 @@ class PayloadChangeSpec(Spec):
     """One entry of ``plant.payload_changes``: from ``time`` [s] on, the payload is ``payload``
     [kg] (a part picked up or put down)."""
 
+    #: Run time [s] from which the payload applies (t = 0 at the start of the run, approach
+    #: included).
     time: float = Field(ge=0.0)
+    #: The payload [kg] from then on, a point mass at the tool frame (in place of robot.payload).
     payload: float = Field(ge=0.0)
 
 
@@ -42,9 +45,14 @@ class PlantSpec(Spec):
     inputs and the nominal model stay what they were (``controller.model: exact`` sees it).
     """
 
+    #: The input disturbance d of (2.1), in the class (2.2) (default: none).
     disturbance: DisturbanceSpec = DisturbanceSpec()
+    #: Payload steps during the run, at increasing times (default: none).
     payload_changes: list[PayloadChangeSpec] = Field(default_factory=list)
+    #: Factor [-] on the real arm's link masses and inertias, one number or one per link; 1: the
+    #: model's.
     link_mass_scale: list[_Positive] | _Positive = 1.0
+    #: Joint friction τ_f,i = −b_i q̇_i − f_c,i tanh(q̇_i / v_s,i) (default: none).
     friction: FrictionSpec = FrictionSpec()
 
 
@@ -72,9 +80,13 @@ class ActuatorsSpec(Spec):
     """
 
     model_config = ConfigDict(allow_inf_nan=True)
+    #: τ_max,i [N·m], the most each drive applies (the plant gets the limited torque), one number or
+    #: one per joint; ``urdf``: the arm's effort limits (the URDF's); null: none.
     torque_limit: Literal["urdf"] | list[float] | float | None = Field(
         "urdf", json_schema_extra=expect("'urdf', null, or a number > 0 or a list of numbers > 0, "
                                          "one per joint [N·m]"))  # fmt: skip
+    #: The most each drive's torque can change [N·m/s] (sampled mode), one number or one per joint;
+    #: null: none.
     torque_rate_limit: list[float] | float | None = Field(
         None, json_schema_extra=expect("null, or a number > 0 or a list of numbers > 0, one per "
                                        "joint [N·m/s]"))  # fmt: skip

@@ -335,17 +335,27 @@ def generator_hold(p, s, latch, rate):
 class GeneratorSpec(Spec):
     """``controller.generator``: the motion modification generator (3.33), unknown stiffness."""
 
+    #: λ_f [1/s] of (3.33): δ_d's pull towards 0 (paper, > 0 there) or towards f_nd/k̂_f
+    #: (estimated_stiffness); integral has none.
     lambda_f: float = Field(1.0, ge=0.0)
+    #: κ_f [m/(N·s)], the hidden gain of (3.33) (paper, integral), or α [1/s] (estimated_stiffness);
+    #: null: κ_f = 0.1/(T·10⁶ N/m), α = 0.03/T (docs/derivation.md §10.3).
     gain: float | None = Field(None, gt=0.0)
     #: The default leaves no residual force error; ``paper`` is (3.33) as printed, for study.
     variant: Literal["paper", "integral", "estimated_stiffness"] = "estimated_stiffness"
+    #: Anti-windup bound on |δ_d| [m] (integral); a safety clamp for the other variants.
     max_depth: float = Field(0.02, gt=0.0)
+    #: k̂_f(t0) [N/m], the first stiffness estimate (estimated_stiffness; the others' k̂_f in the
+    #: no-contact hold), and the k_f the controllers' design uses.
     stiffness_guess: float = Field(1.0e4, gt=0.0)
+    #: Time constant [s] of the averages ⟨fδ⟩, ⟨δ²⟩ whose ratio is k̂_f (estimated_stiffness).
     estimator_time: float = Field(0.2, gt=0.0)
     #: No-contact rule (docs/derivation.md, "the generator without contact"): a measured force
     #: at most ``contact_force`` [N] is no contact; after a loss under a wanted force the depth
     #: is held, at most search_force / k̂_f deeper than at the last contact (search_force [N]).
     contact_force: float = Field(0.2, gt=0.0)
+    #: f_s [N]: after a contact loss under a wanted force, δ_d goes at most f_s/k̂_f deeper than at
+    #: the last contact (0: frozen).
     search_force: float = Field(1.0, ge=0.0)
 
 

@@ -67,17 +67,29 @@ class SimulationSpec(Spec):
     ``planning_rate`` left out (or null) is the mode's :data:`PLANNING_RATES` entry.
     """
 
+    #: ``sampled``: the controller runs once per control period (zero-order hold), the plant in
+    #: physics_dt steps; ``continuous``: both in one ODE (the theorems' setting).
     mode: Literal["sampled", "continuous"] = "sampled"
+    #: 1/T [Hz], the controller's rate; in continuous mode the rate of the record and the one the
+    #: gains are designed for.
     control_rate: float = Field(1000.0, gt=0.0)
+    #: The plant's integrator step [s] (sampled mode), a divisor of 1/control_rate; null: one step
+    #: per control period.
     physics_dt: float | None = Field(None, gt=0.0)
     #: One of the engine's integrators (``pinocchio``: ``rk4``, ``euler``).
     integrator: str = "rk4"
+    #: Kept for old scenario files: ``auto`` and ``compiled`` both run the one compiled loop.
     backend: Literal["auto", "compiled"] = "auto"
     #: A name of the engine registry (``pinocchio``).
     engine: str = "pinocchio"
+    #: Rate [Hz] of the plan with known stiffness (IK samples joined by cubic Hermite splines,
+    #: docs/derivation.md §9); null: 100 Hz sampled, 200 Hz continuous.
     planning_rate: float = Field(PLANNING_RATES["sampled"], gt=0.0)
+    #: scipy's solve_ivp method in continuous mode.
     solver: Literal["Radau", "BDF", "LSODA"] = "Radau"
+    #: Relative tolerance [-] of the continuous mode's solver.
     rtol: float = Field(1e-7, gt=0.0)
+    #: Absolute tolerance of the continuous mode's solver (in the units of each state entry).
     atol: float = Field(1e-9, gt=0.0)
 
     @model_validator(mode="before")
@@ -107,7 +119,11 @@ class TaskBase(Spec):
     """``task``: duration [s], wanted force [N], wanted path in surface coordinates [m], and
     an optional approach from free space (its time comes before ``duration``)."""
 
+    #: Length of the task [s], after the approach if there is one; the force profile's and the
+    #: path's times start with it.
     duration: float = Field(gt=0.0)
+    #: A descent from free space before the task; null: none, the tool starts at the path's first
+    #: point, on the surface.
     approach: ApproachSpec | None = None
 
     @model_validator(mode="after")
@@ -124,12 +140,21 @@ class ScenarioBase(Spec):
     name: str = Field(min_length=1, max_length=100, pattern=r"^\w[\w.+=@-]*$",
                       json_schema_extra=expect("a name: letters, digits and . _ - + = @, at "
                                                "most 100 characters (not a path)"))  # fmt: skip
+    #: Seed of the run's np.random.Generator (the sensors' noise): the same seed gives the same run.
     seed: int = Field(0, ge=0)
+    #: The arm: a registered model or a URDF with a tool frame.
     robot: RobotSpec
+    #: What the controller measures: the tool force and the joint encoders (default: ideal).
     sensors: SensorsSpec = SensorsSpec()
+    #: Sensor faults injected into the run, and the input guard that handles them (default: no
+    #: faults).
     faults: FaultsSpec = FaultsSpec()
+    #: What acts on the arm besides the controller: disturbance, friction, payload changes, link
+    #: mass error (default: none).
     plant: PlantSpec = PlantSpec()
+    #: The drives' torque and torque-rate limits.
     actuators: ActuatorsSpec = ActuatorsSpec()
+    #: Mode, rates, steps, engine, integrator and solver.
     simulation: SimulationSpec = SimulationSpec()
 
     @model_validator(mode="before")

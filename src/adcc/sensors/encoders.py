@@ -91,12 +91,17 @@ class EncodersSpec(Spec):
     or ``differenced`` ((q_k − q_{k−1})/T of the sensed positions), low-pass filtered at
     ``velocity_cutoff_hz`` [Hz] if set."""
 
+    #: Quantization step r [rad] of the reported positions, one number or one per joint; 0: none.
     resolution: list[_NonNegative] | _NonNegative = 0.0
+    #: Standard deviation σ [rad] of the positions' Gaussian noise (seeded by seed), one number or
+    #: one per joint; 0: none.
     noise_std: list[_NonNegative] | _NonNegative = 0.0
     #: ``true`` (a YAML boolean, or the string) or ``differenced``; stored as the string.
     velocity: Literal["true", "differenced"] = Field(
         "true", json_schema_extra=expect("true (the drive reports the velocity) or differenced")
     )
+    #: Cut-off [Hz] of a first-order low-pass on the differenced velocity (velocity: differenced
+    #: only); null: none.
     velocity_cutoff_hz: float | None = Field(None, gt=0.0)
 
     @field_validator("velocity", mode="before")

@@ -148,10 +148,16 @@ class ForceSensorSpec(Spec):
     delay [control samples], and its ``rate`` [Hz] (null: the control rate; else a rate that
     divides it: a new reading every control_rate/rate samples, held in between)."""
 
+    #: Standard deviation [N] of the additive Gaussian noise (seeded by seed); 0: none.
     noise_std: float = Field(0.0, ge=0.0)
+    #: Constant offset [N] added to the reading.
     bias: float = 0.0
+    #: Cut-off [Hz] of a first-order low-pass on the reading; null: none.
     cutoff_hz: float | None = Field(None, gt=0.0)
+    #: Delay of the reading [control samples]; 0: none.
     delay_steps: int = Field(0, ge=0)
+    #: The sensor's rate [Hz], dividing the control rate (a new reading every control_rate/rate
+    #: samples, held between); null: the control rate.
     rate: float | None = Field(None, gt=0.0)
 
 

@@ -85,8 +85,12 @@ class ForceDropoutSpec(Spec):
     """One entry of ``faults.force_dropout``: from ``start`` [s] for ``duration`` [s] the force
     sensor reads NaN (``reading: nan``) or stays frozen (``reading: frozen``)."""
 
+    #: Run time [s] at which the dropout starts (inside the run, approach included).
     start: float = Field(gt=0.0)
+    #: How long it lasts [s].
     duration: float = Field(gt=0.0)
+    #: ``nan``: the sensor sends invalid data; ``frozen``: it stops updating (its last sample
+    #: stays).
     reading: Literal["nan", "frozen"] = "nan"
 
 
@@ -94,8 +98,11 @@ class EncoderGlitchSpec(Spec):
     """One entry of ``faults.encoder_glitch``: at ``time`` [s] one sample of joint ``joint``
     (0-based) reads ``jump`` [rad] off."""
 
+    #: Run time [s] of the glitching sample (inside the run, approach included).
     time: float = Field(gt=0.0)
+    #: The joint whose encoder glitches (0-based).
     joint: int = Field(ge=0)
+    #: How far [rad] that one sample reads off.
     jump: float
 
     @field_validator("joint")
@@ -119,10 +126,18 @@ class GuardSpec(Spec):
     three force sensor periods); ``resync_after`` [samples].
     """
 
+    #: false: no checks (a NaN reaches the controller, which stops the run).
     enabled: StrictBool = True
+    #: Reject impossible joint-position jumps: ``auto`` (on when the encoders are not ideal or a
+    #: glitch is configured), ``on``, ``off``.
     encoder_check: Literal["auto", "on", "off"] = "auto"
+    #: v_max,i [rad/s]: a position further than v_max,i T (+ a noise margin) from q + T q̇ is
+    #: rejected; one number or one per joint; null: the URDF's velocity limits.
     max_joint_speed: list[_Speed] | _Speed | None = None
+    #: Age [s] beyond which a force with no newer sample is stale; null: three force sensor periods.
     stale_after: float | None = Field(None, gt=0.0)
+    #: Rejections in a row [samples] after which a joint's reading is accepted (a real step of the
+    #: encoder's zero).
     resync_after: int = Field(5, ge=1)
 
     @field_validator("max_joint_speed")
@@ -137,8 +152,11 @@ class GuardSpec(Spec):
 class FaultsSpec(Spec):
     """``faults``: sensor faults injected into a run, and the guard that handles them."""
 
+    #: Force sensor dropouts (default: none).
     force_dropout: list[ForceDropoutSpec] = Field(default_factory=list)
+    #: One-sample encoder glitches (default: none).
     encoder_glitch: list[EncoderGlitchSpec] = Field(default_factory=list)
+    #: The input guard between the sensors and the controller.
     guard: GuardSpec = GuardSpec()
 
 

@@ -210,7 +210,9 @@ def sense(p, s, obs_true, noise, dt, obs, sig):
 class SensorsSpec(Spec):
     """``sensors``: what the controller measures: the tool force, the joint encoders."""
 
+    #: The tool force sensor (default: ideal).
     force: ForceSensorSpec = ForceSensorSpec()
+    #: The joint encoders (default: ideal).
     encoders: EncodersSpec = EncodersSpec()
 
 

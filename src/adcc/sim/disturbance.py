@@ -39,7 +39,9 @@ def _per_joint_check(value, info: ValidationInfo):
 class SineSpec(Spec):
     """``plant.disturbance.sine``: a(t) = amplitude sin(2π t / period) per joint."""
 
+    #: a_i [N·m], one number or one per joint.
     amplitude: list[float] | float
+    #: P_i [s] > 0, one number or one per joint.
     period: list[_Positive] | _Positive
 
     _joints = field_validator("amplitude", "period")(_per_joint_check)
@@ -48,9 +50,14 @@ class SineSpec(Spec):
 class DisturbanceSpec(Spec):
     """``plant.disturbance``: d¹, d², d³ of (2.2) per joint, and a time-varying sine."""
 
+    #: d¹_i of (2.2) [N·m], a constant torque, one number or one per joint; null: 0.
     constant: list[float] | float | None = None
+    #: d²_i of (2.2) [N·m/rad], the term d²_i q_i, one number or one per joint; null: 0.
     position: list[float] | float | None = None
+    #: d³_i of (2.2) [N·m·s/rad], the term d³_i q̇_i (> 0: anti-damping), one number or one per
+    #: joint; null: 0.
     velocity: list[float] | float | None = None
+    #: a_i sin(2π t / P_i) [N·m], a time-varying load that no constant estimate cancels; null: none.
     sine: SineSpec | None = None
 
     _joints = field_validator("constant", "position", "velocity")(_per_joint_check)
@@ -63,8 +70,12 @@ class FrictionSpec(Spec):
     ``smoothing_velocity`` v_s [rad/s] > 0 (one or per joint) of the tanh.
     """
 
+    #: b_i [N·m·s/rad] ≥ 0, one number or one per joint; 0: none.
     viscous: list[_NonNegative] | _NonNegative = 0.0
+    #: f_c,i [N·m] ≥ 0, one number or one per joint; 0: none.
     coulomb: list[_NonNegative] | _NonNegative = 0.0
+    #: v_s,i [rad/s] of the tanh that smooths the Coulomb term, one number or one per joint (a
+    #: smaller one needs more physics steps).
     smoothing_velocity: list[_Positive] | _Positive = 0.01
 
     _joints = field_validator("viscous", "coulomb", "smoothing_velocity")(_per_joint_check)

@@ -30,6 +30,7 @@ class CylinderSpec(SurfaceSpec):
     point: Vector3
     #: Axis direction [-]; normalised.
     axis: Vector3
+    #: R [m]; the material is inside.
     radius: float = Field(gt=0.0)
 
 

@@ -27,6 +27,7 @@ class SphereSpec(SurfaceSpec):
 
     #: Centre, world frame [m].
     center: Vector3
+    #: R [m]; the material fills the ball.
     radius: float = Field(gt=0.0)
 
 

@@ -171,9 +171,14 @@ class PatchSpec(Spec):
     (:class:`PatchStiffness`): ``center`` [m] (2; a planar arm's one), ``radius`` [m],
     ``stiffness`` [N/m] inside, ``blend`` [m] the width of its C² edge."""
 
+    #: Centre of the disc in surface coordinates [m] (2; a planar arm's 1).
     center: list[float] = Field([0.0, 0.0], min_length=1, max_length=2)
+    #: Radius [m] of the fully patched disc.
     radius: float = Field(gt=0.0)
+    #: k_f inside the disc [N/m].
     stiffness: float = Field(gt=0.0)
+    #: Width [m] of the ring outside the disc over which k_f goes over to the surface's (C², a
+    #: quintic smoothstep).
     blend: float = Field(0.01, gt=0.0)
 
 
@@ -183,8 +188,13 @@ class RegionSpec(Spec):
     numbers the rectangle between two corners."""
 
     model_config = ConfigDict(populate_by_name=True)
+    #: ``from`` [m]: a number, the band's lower edge on x_c[axis]; or 2 numbers, a corner of the
+    #: rectangle.
     lower: float | list[float] = Field(alias="from")
+    #: ``to`` [m]: the band's upper edge (> from), or the rectangle's opposite corner (each
+    #: coordinate > from's).
     upper: float | list[float] = Field(alias="to")
+    #: The coordinate of a band: 1 (x_c1) or 2 (x_c2); null: 1; not with corner lists.
     axis: int | None = None
 
     def as_mapping(self) -> dict:

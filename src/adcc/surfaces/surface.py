@@ -147,10 +147,17 @@ class SurfaceSpec(Spec):
     its parameters; the scenario's ``surface`` is the union of the shapes' specs on ``shape``.
     """
 
+    #: The registry name of the shape (``plane``, ``sphere``, ``cylinder`` or a plugin's); the
+    #: surface union is discriminated on it.
     shape: str
+    #: k_f of (2.4) [N/m], the contact stiffness (outside stiffness_patch).
     stiffness: float = Field(gt=0.0)
+    #: A disc of surface coordinates of another stiffness; null: k_f is the same everywhere.
     stiffness_patch: PatchSpec | None = None
+    #: Regions of surface coordinates (at most 4) with no surface (k_f = 0); null: none.
     gaps: list[RegionSpec] | None = None
+    #: The region of surface coordinates outside which there is no surface (k_f = 0); null:
+    #: unbounded.
     extent: RegionSpec | None = None
 
     @model_validator(mode="after")

@@ -25,7 +25,10 @@ class ApproachSpec(Spec):
     """``task.approach``: start ``height`` [m] above the first contact point and descend at a
     mean ``speed`` [m/s] before the task."""
 
+    #: Start height [m] of the tool above the surface at the path's first point.
     height: float = Field(gt=0.0)
+    #: Mean descent speed [m/s]: the approach lasts height/speed (a quintic smoothstep, peak 1.875×
+    #: speed).
     speed: float = Field(gt=0.0)
 
 

@@ -109,6 +109,8 @@ class ForceProfileSpec(Spec):
     """``task.force``: a profile name and that profile's parameters [N], [s]; the scenario's
     ``task.force`` is the union of the registered profiles' specs on ``profile``."""
 
+    #: The registry name of the wanted force f_nd(t) of (3.1) (``constant``, ``ramp``, ``sine``,
+    #: ``steps`` or a plugin's).
     profile: str
 
     @model_validator(mode="after")

@@ -70,6 +70,8 @@ class PathSpec(Spec):
     ``profile``. A path that travels over the task takes ``task.duration`` as its own (it has
     no duration field); the task's spec builds it with that duration to check it."""
 
+    #: The registry name of the path x_cd(t) (``hold``, ``line``, ``circle``, ``sine`` or a
+    #: plugin's).
     profile: str
 
     def build(self, duration: float) -> Path:
