@@ -510,8 +510,8 @@ class AdaptiveGainsSpec(DesignGains):
     #: κ_I,i [1/s] of the integral sliding variable z = e1 + γ e2 + κ_I ∫e1 (§6.3), one number or
     #: one per joint; null: 0.2 ω with the sampled law, 0 (the paper's z, N6) with law: paper.
     integral_rate: list[float] | float | None = None
-    #: Anti-windup bound on |κ_I,i ∫e1| [rad], one number or one per joint, .inf: none; null: τ_r,i
-    #: / k_max,i with the sampled law, .inf with law: paper.
+    #: Anti-windup bound on |κ_I,i ∫e1| [rad], one number or one per joint, .inf: none; null:
+    #: τ_r,i / k_max,i with the sampled law, .inf with law: paper.
     integral_limit: list[float] | float | None = None
     #: ∫e1(t0) [rad·s], one number or one per joint; null: 0, with start: bumpless and the sampled
     #: law −τ_h,i/(k_max,i κ_I,i), so that the first torque holds the arm (dob_decentralized: 0).
@@ -552,8 +552,8 @@ class JointPDGains(DesignGains):
     task-space laws): K_P [N·m/rad] and K_D [N·m·s/rad], one number or one per joint; default
     the paper's servo's rule (K_P = m̄ ω², K_D = 2 m̄ ω)."""
 
-    #: K_P,i [N·m/rad] of the joint PD (the task-space laws': in the null space), one number or one
-    #: per joint; null: m̄_i ω² with ω = 0.05/T.
+    #: K_P,i [N·m/rad] of the joint PD (task-space laws: on the null space; admittance: its inner
+    #: loop), one number or one per joint; null: m̄_i ω² with ω = 0.05/T.
     kp: list[float] | float | None = None
     #: K_D,i [N·m·s/rad] of the joint PD, one number or one per joint; null: 2 m̄_i ω.
     kd: list[float] | float | None = None
@@ -576,8 +576,8 @@ class BandwidthGains(DesignGains):
     """``controller.gains`` of a law tuned by one bandwidth: ω [rad/s] (default 0.05/T, the
     per-joint design's) and the damping ratio ζ [-] (default 1: critically damped)."""
 
-    #: ω [rad/s] the law is tuned for (computed_torque: K_P = ω², K_D = 2ζω; task-space laws: K =
-    #: ω²Λ₀, D = 2ζωΛ₀); null: 0.05/T, the per-joint design's.
+    #: ω [rad/s] the law is tuned for (computed_torque: K_P = ω², K_D = 2ζω; task-space laws:
+    #: K = ω²Λ₀, D = 2ζωΛ₀); null: 0.05/T, the per-joint design's.
     bandwidth: float | None = Field(None, gt=0.0, allow_inf_nan=False)
     #: ζ [-] of that tuning (K_D = 2ζω, D = 2ζωΛ₀); 1: critically damped.
     damping_ratio: float = Field(1.0, gt=0.0, allow_inf_nan=False)
