@@ -184,19 +184,46 @@ def _registry_versions() -> tuple[int, ...]:
     return tuple(r.version for r in (CONTROLLERS, SURFACES, FORCE_PROFILES, PATHS))
 
 
+_FORCE_TEXT = (
+    "The wanted normal force f_nd(t) [N]: a profile of task.force.profile "
+    "(constant, ramp, steps, sine, ...)."
+)
+_PATH_TEXT = (
+    "The wanted path x_cd(t) along the surface, in its coordinates [m]: a profile of "
+    "task.path.profile (line, circle, sine, hold, ...)."
+)
+_GENERATOR_TEXT = (
+    "The motion modification generator (3.33) of controller.stiffness: unknown "
+    "(null: its defaults); its stiffness_guess is also the k_f every default "
+    "design uses then."
+)
+_SURFACE_TEXT = (
+    "The compliant surface: surface.shape (plane, sphere, cylinder, ...), its "
+    "geometry [m] and stiffness k_f [N/m] of (2.4)."
+)
+_TASK_TEXT = "What the tool should do: duration [s], force profile, path, optional approach."
+_CONTROLLER_TEXT = (
+    "The controller: controller.type and its own settings and gains (default: "
+    "the paper's servo, adaptive_decentralized)."
+)
+
+
 @functools.lru_cache(maxsize=4)
 def _assemble(versions: tuple[int, ...]):
     """The scenario model for the registries at these versions."""
     del versions  # the cache key
-    task = create_model("TaskSpec", __base__=TaskBase, __module__=__name__,
-                        force=(FORCE_PROFILES.union(), ...),
-                        path=(PATHS.union(), ...))  # fmt: skip
+    task = create_model(
+        "TaskSpec", __base__=TaskBase, __module__=__name__,
+        force=(FORCE_PROFILES.union(), Field(..., description=_FORCE_TEXT)),
+        path=(PATHS.union(), Field(..., description=_PATH_TEXT)),
+    )  # fmt: skip
     task.__doc__ = TaskBase.__doc__
     members = []
     for name in CONTROLLERS.names():
         spec = CONTROLLERS.spec(name)
         member = create_model(spec.__name__, __base__=spec, __module__=spec.__module__,
-                              generator=(GeneratorSpec | None, None))  # fmt: skip
+                              generator=(GeneratorSpec | None,
+                                         Field(None, description=_GENERATOR_TEXT)))  # fmt: skip
         member.tag_field = "type"
         member.__doc__ = spec.__doc__
         members.append(member)
@@ -208,8 +235,9 @@ def _assemble(versions: tuple[int, ...]):
                    if m.model_fields["type"].default == DEFAULT_CONTROLLER)  # fmt: skip
     model = create_model(
         "Scenario", __base__=ScenarioBase, __module__=__name__,
-        surface=(SURFACES.union(), ...), task=(task, ...),
-        controller=(union, Field(default_factory=default)),
+        surface=(SURFACES.union(), Field(..., description=_SURFACE_TEXT)),
+        task=(task, Field(..., description=_TASK_TEXT)),
+        controller=(union, Field(default_factory=default, description=_CONTROLLER_TEXT)),
     )  # fmt: skip
     model.__doc__ = ScenarioBase.__doc__
     return model
