@@ -78,7 +78,13 @@ def cell(row: str, kind: str) -> tuple[str, dict]:
 
 
 def main() -> None:
-    kinds = sorted(CONTROLLERS)
+    # the paper's servo and its per-joint relatives first, then the centralized laws, then the
+    # two servos without a force goal (docs/practice.md's column order); any other registered
+    # controller after them
+    order = ("adaptive_decentralized", "pid", "dob_decentralized", "pd_gravity", "computed_torque",
+             "impedance", "hybrid", "parallel", "admittance", "pd",
+             "adaptive_position")  # fmt: skip
+    kinds = [k for k in order if k in CONTROLLERS] + sorted(set(CONTROLLERS) - set(order))
     t0 = time.perf_counter()
     table, rows = {}, []
     for row in ROWS:
