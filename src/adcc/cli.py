@@ -247,10 +247,8 @@ def _scenario_with_overrides(path: str, assignments: list[str]):
     Raises:
         ConfigError: a bad assignment, file or field (before anything is simulated).
     """
-    import yaml
-
     from adcc.exceptions import ConfigError
-    from adcc.scenario import load_yaml, parse_scenario, read_scenario_text
+    from adcc.scenario import YAMLError, load_yaml, parse_scenario, read_scenario_text
     from adcc.sweep.spec import apply_overrides, parse_assignment
 
     overrides = dict(parse_assignment(text) for text in assignments)  # the last one wins
@@ -258,7 +256,7 @@ def _scenario_with_overrides(path: str, assignments: list[str]):
     text = read_scenario_text(p)  # size cap, UTF-8, as for a file without --set
     try:
         data = load_yaml(text, source=str(p))
-    except yaml.YAMLError:
+    except YAMLError:
         raise ConfigError("scenario", str(p), "valid YAML") from None
     if not isinstance(data, dict):
         raise ConfigError("scenario", type(data).__name__, "a mapping of fields")

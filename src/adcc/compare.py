@@ -35,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from time import perf_counter
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numba import types
@@ -43,6 +44,9 @@ from adcc._jit import F8, Kernel
 from adcc.exceptions import AdccError, ConfigError, SimulationError
 from adcc.metrics import METRIC_NAMES
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP, step_controller
+
+if TYPE_CHECKING:
+    from adcc.run import RunResult
 from adcc.types import Observation, Reference, pack_observation, pack_reference
 
 #: Statuses of a row.
@@ -129,7 +133,7 @@ class ComparisonRow:
     metrics: dict[str, float]
     model_knowledge: str
     step_cost_us: float
-    result: object | None = field(default=None, repr=False, compare=False)
+    result: RunResult | None = field(default=None, repr=False, compare=False)
 
     def values(self) -> dict[str, object]:
         """The row by column of :data:`COLUMNS` (None where a value does not apply)."""
@@ -420,7 +424,7 @@ def _md_number(value) -> str:
     return "—" if value is None or not math.isfinite(value) else f"{value:.4g}"
 
 
-def _md_text(text: str) -> str:
+def _md_text(text: object) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
@@ -520,7 +524,7 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
         ok_lo, ok_hi = math.inf, -math.inf
         clipped = False
         for i, row in ran:
-            r = row.result.record
+            r = cast("RunResult", row.result).record  # a row that ran
             y = np.max(np.abs(r.tau) / rated(row), axis=1) if get is None else get(r)
             label = row.controller
             stop = float(r.t[-1] if r.stop_time is None else r.stop_time)
@@ -535,7 +539,9 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
                 ax.axvline(stop, color=f"C{i % 10}", ls=":", lw=1.0)
                 clipped = True
         if name == "compare-force.png":
-            r = max((row.result.record for _, row in ran), key=lambda rec: rec.t.size)
+            r = max(
+                (cast("RunResult", row.result).record for _, row in ran), key=lambda rec: rec.t.size
+            )
             ax.plot(*envelope(r.t, r.f_nd), "k--", lw=1.5, label="wanted $f_{nd}$")
             ok_lo, ok_hi = min(ok_lo, float(np.min(r.f_nd))), max(ok_hi, float(np.max(r.f_nd)))
         if name == "compare-torque.png":

@@ -33,6 +33,7 @@ import ctypes
 import glob
 import os
 import threading
+from typing import TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +42,8 @@ from numba import types
 
 from adcc._jit import F8P, jit
 from adcc.exceptions import ModelError
+
+_T = TypeVar("_T")
 
 __all__ = [
     "BAD_ARGUMENTS",
@@ -253,7 +256,7 @@ class _PythonBackend:
         self.registry: dict[int, _Entry] = {}
         self.next_handle = 1
         self.errors = threading.local()
-        self.views: dict[tuple[int, int], np.ndarray] = {}
+        self.views: dict[tuple[int | None, int], np.ndarray] = {}
 
     # -- Python API --------------------------------------------------------------------------
 
@@ -304,7 +307,8 @@ class _PythonBackend:
                 raise ValueError("null array pointer")
             if len(self.views) >= _VIEW_CACHE_SIZE:
                 self.views.clear()
-            a = np.frombuffer((ctypes.c_double * n).from_address(addr), dtype=np.float64)
+            buf = (ctypes.c_double * n).from_address(addr)
+            a = np.frombuffer(buf, dtype=np.float64)  # type: ignore[call-overload]  # ctypes buffer
             self.views[key] = a
         return a
 
@@ -533,7 +537,7 @@ class Handle:
             self.value = 0
 
 
-def copy_fields(obj, memo):
+def copy_fields(obj: _T, memo: dict) -> _T:
     """A deep copy of ``obj`` field by field (for parts that rebind a handle after copying)."""
     import copy
 

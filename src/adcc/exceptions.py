@@ -8,6 +8,8 @@ still one readable line, and building it costs no more than the line.
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 #: The longest echo of a bad value in a message [characters].
 ECHO_LIMIT = 120
 
@@ -39,7 +41,7 @@ def _brief(value: object, room: int, depth: int) -> str:
     if tolist is not None and type(value).__module__ == "numpy":
         size = getattr(value, "size", 1)
         if size > 64:  # only the first items (a huge array is never converted whole)
-            flat = value.reshape(-1)[:8].tolist()
+            flat = cast(Any, value).reshape(-1)[:8].tolist()
             return _brief_items(flat, "[", "]", room, depth, size)
         value = tolist()
     if isinstance(value, str):

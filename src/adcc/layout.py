@@ -19,14 +19,17 @@ constant ``L_NAME = layout.coefficients(name)``.
 from __future__ import annotations
 
 from enum import IntEnum
+from typing import Any
 
 from adcc._jit import inline
 
 __all__ = ["JointLayout", "at", "joint_layout", "layout"]
 
 
-def layout(name: str, **sizes: int) -> type[IntEnum]:
+def layout(name: str, **sizes: int) -> Any:
     """An IntEnum of the offsets of fields of the given sizes, in order; ``size``: the total.
+
+    Typed ``Any``: the members are made at run time, so a type checker cannot see them.
 
     Args:
         name: The layout's name (the enum's).

@@ -28,10 +28,13 @@ from __future__ import annotations
 
 import importlib
 import importlib.metadata
-from collections.abc import Callable, Iterator, Mapping
-from typing import Any, Generic, TypeVar
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from adcc.exceptions import ConfigError
+
+if TYPE_CHECKING:
+    from adcc.spec import Spec
 
 T = TypeVar("T", bound=type)
 
@@ -180,7 +183,7 @@ class Registry(Mapping[str, T], Generic[T]):
         return dict(self._members)
 
     # -- specs ------------------------------------------------------------------------------
-    def spec(self, name: str):
+    def spec(self, name: str) -> type[Spec]:
         """The spec of member ``name`` as a member of the union: its class's ``Spec`` with the
         tag field a one-value Literal (:func:`adcc.spec.tagged`; made once per class)."""
         from adcc.spec import tagged
@@ -192,7 +195,7 @@ class Registry(Mapping[str, T], Generic[T]):
             self._specs[name] = made
         return made[1]
 
-    def union(self, names=None):
+    def union(self, names: Iterable[str] | None = None) -> Any:
         """The discriminated union (on :attr:`tag`) of the members' specs (``names``: these
         members only; default all), an annotation for a pydantic field."""
         from typing import Annotated, Union

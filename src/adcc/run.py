@@ -15,6 +15,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -71,7 +72,7 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
     """
     scn = setup.scenario
     sim = scn.simulation
-    common = dict(
+    common: dict[str, Any] = dict(
         engine=setup.engine, controller=setup.controller, reference=setup.reference,
         duration=setup.duration, q0=setup.q0, coordinate_index=setup.coordinate_index,
         v_max=None, progress=progress,
@@ -102,7 +103,9 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
         metrics["force_residual_predicted"] = residual
     events = tuple(run_events(setup, record))
     metrics["fault_events"] = len(events)
-    reasons, warnings, notes = (), (), ()
+    reasons: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
     if record.status == "ok":
         from adcc.plausibility import check_plausibility, run_warnings
 
@@ -283,17 +286,15 @@ def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) ->
     try:
         names = []
         with open(tmp / "timeseries.npz", "wb") as fh:
-            np.savez(fh, **result.record.arrays())
+            np.savez(fh, **result.record.arrays())  # type: ignore[arg-type]  # numpy stubs: allow_pickle
         names.append("timeseries.npz")
         (tmp / "units.json").write_text(
             json.dumps(result.record.all_units(), indent=2, ensure_ascii=False) + "\n"
         )
         names.append("units.json")
-        import yaml
+        from adcc.scenario import dump_yaml
 
-        (tmp / "scenario.yaml").write_text(
-            yaml.safe_dump(scenario_as_used(result), sort_keys=False)
-        )
+        (tmp / "scenario.yaml").write_text(dump_yaml(scenario_as_used(result)))
         names.append("scenario.yaml")
         (tmp / "events.json").write_text(  # every run: [] when nothing happened
             json.dumps(list(result.events), indent=2, ensure_ascii=False) + "\n"

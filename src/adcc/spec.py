@@ -22,6 +22,7 @@ from __future__ import annotations
 from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, create_model
+from pydantic.json_schema import JsonDict
 from pydantic_core import PydanticCustomError
 
 __all__ = [
@@ -77,7 +78,7 @@ class Spec(BaseModel):
         return out
 
 
-def expect(text: str) -> dict[str, str]:
+def expect(text: str) -> JsonDict:
     """``json_schema_extra`` that says in words what a field takes (the error's "expected")."""
     return {"expected": text}
 

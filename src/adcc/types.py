@@ -20,9 +20,10 @@ A controller gets the Observation as its sensors report it and the Reference, an
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc._jit import inline
 
@@ -87,56 +88,56 @@ class Command(NamedTuple):
 
 
 @inline
-def observation_size(n):
+def observation_size(n: int) -> int:
     """Length of the flat Observation of an n-joint arm."""
     return 3 * n + 20
 
 
 @inline
-def reference_size(n):
+def reference_size(n: int) -> int:
     """Length of the flat Reference of an n-joint arm."""
     return 2 * n + 4
 
 
 # offsets of the flat Observation (functions of n, usable in compiled code)
 @inline
-def obs_force(n):
+def obs_force(n: int) -> int:
     """Offset of f (3) in the flat Observation."""
     return 1 + 2 * n
 
 
 @inline
-def obs_fn(n):
+def obs_fn(n: int) -> int:
     """Offset of f_n in the flat Observation."""
     return 4 + 2 * n
 
 
 @inline
-def obs_frame(n):
+def obs_frame(n: int) -> int:
     """Offset of R_s (9) in the flat Observation."""
     return 5 + 2 * n
 
 
 @inline
-def obs_xc(n):
+def obs_xc(n: int) -> int:
     """Offset of x_c (2) in the flat Observation."""
     return 14 + 2 * n
 
 
 @inline
-def obs_depth(n):
+def obs_depth(n: int) -> int:
     """Offset of δ in the flat Observation."""
     return 16 + 2 * n
 
 
 @inline
-def obs_position(n):
+def obs_position(n: int) -> int:
     """Offset of p (3) in the flat Observation."""
     return 17 + 2 * n
 
 
 @inline
-def obs_torque(n):
+def obs_torque(n: int) -> int:
     """Offset of τ_m (n) in the flat Observation."""
     return 20 + 2 * n
 
@@ -166,15 +167,24 @@ def observation_fields(n: int) -> dict[str, slice | int]:
 def unpack_observation(x: np.ndarray, n: int) -> Observation:
     """:class:`Observation` of a flat layout (copies)."""
     x = np.array(x, dtype=float)
-    values = {k: x[where] for k, where in observation_fields(n).items()}
+    values: dict[str, Any] = {k: x[where] for k, where in observation_fields(n).items()}
     for key in ("t", "f_n", "depth"):
         values[key] = float(values[key])
     values["frame"] = values["frame"].reshape(3, 3)
     return Observation(**values)
 
 
-def make_observation(t, q, qdot, force=None, frame=None, x_c=None, depth=0.0, position=None,
-                     torque=None):  # fmt: skip
+def make_observation(
+    t: float,
+    q: ArrayLike,
+    qdot: ArrayLike,
+    force: ArrayLike | None = None,
+    frame: ArrayLike | None = None,
+    x_c: ArrayLike | None = None,
+    depth: float = 0.0,
+    position: ArrayLike | None = None,
+    torque: ArrayLike | None = None,
+) -> Observation:
     """An :class:`Observation` with defaults for what a joint-space test does not need."""
     f = np.zeros(3) if force is None else np.asarray(force, float)
     return Observation(
@@ -198,7 +208,13 @@ def unpack_reference(x: np.ndarray, n: int) -> Reference:
                      f_nd=float(x[2 * n + 2]), depth_d=float(x[2 * n + 3]))  # fmt: skip
 
 
-def make_reference(q_d, qdot_d, x_cd=None, f_nd=0.0, depth_d=0.0) -> Reference:
+def make_reference(
+    q_d: ArrayLike,
+    qdot_d: ArrayLike,
+    x_cd: ArrayLike | None = None,
+    f_nd: float = 0.0,
+    depth_d: float = 0.0,
+) -> Reference:
     """A :class:`Reference` with defaults for what a joint-space test does not need."""
     return Reference(q_d=np.asarray(q_d, float), qdot_d=np.asarray(qdot_d, float),
                      x_cd=np.zeros(2) if x_cd is None else np.asarray(x_cd, float),

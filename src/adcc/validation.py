@@ -18,11 +18,14 @@ from __future__ import annotations
 import difflib
 import re
 import types
-from typing import Annotated, Any, Literal, Union, get_args, get_origin
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
 
 from adcc.exceptions import ConfigError, Said
+
+if TYPE_CHECKING:
+    from adcc.spec import Spec
 
 __all__ = ["describe", "dotted", "validate", "value_at"]
 
@@ -95,7 +98,7 @@ def _members(ann) -> list:
     return [ann]
 
 
-def union_members(ann) -> dict[str, type[BaseModel]] | None:
+def union_members(ann: Any) -> dict[str, type[Spec]] | None:
     """The members of a discriminated union of models by their tag, or None if ``ann`` is
     not one (each member's discriminator is a one-value Literal)."""
     members = _members(ann)
@@ -210,7 +213,8 @@ def _walk(root, loc) -> tuple[tuple, Any, Any]:
         item of a list of mappings (``plant.payload_changes.0.time``); its ``FieldInfo`` (None
         if the location is not a field); the model that holds it).
     """
-    model, path, info, holder = root, [], None, root
+    path: list[Any] = []
+    model, info, holder = root, None, root
     items = list(loc)
     while items and model is not None:
         key = items.pop(0)
@@ -318,6 +322,7 @@ def format_error(err: ValidationError, root, data: Any = None, prefix: tuple = (
         return error
     path, info, _ = _walk(root, loc)
     full = (*prefix, *path)
+    hint: str | None
     if kind in ("extra_forbidden", "invalid_key"):
         parent = _model_at(root, data, path)
         key = loc[-1] if loc else "?"

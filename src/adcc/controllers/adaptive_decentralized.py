@@ -14,7 +14,7 @@ Parameters ``p``: ``[n, jp_0 (31), …, jp_{n−1} (31)]``; state ``s``: ``[js_0
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
@@ -180,7 +180,7 @@ class AdaptiveDecentralizedController(Controller):
     namespace = "adaptive"
     model_knowledge = "nothing"
     tags = frozenset({PLANS_CONTACT, PAPER_GAINS, HAS_ESTIMATES, BUMPLESS, PER_JOINT, JOINT_GAINS})
-    Spec = AdaptiveServoSpec
+    Spec: ClassVar[type[ControllerSpec]] = AdaptiveServoSpec
     signal_units: ClassVar[dict[str, str]] = {
         "u": "N·m",
         "z": "rad",
@@ -345,7 +345,7 @@ class AdaptiveJointServo:
     """
 
     def __init__(self, **params):
-        one = {k: (np.asarray(v, dtype=float)[None] if k != "gamma" else v)
+        one: dict[str, Any] = {k: (np.asarray(v, dtype=float)[None] if k != "gamma" else v)
                for k, v in params.items()}  # fmt: skip
         checked = AdaptiveGains(**one)  # the same checks as for n joints
         self.params = law.pack_joint_params(checked.for_joint(0))

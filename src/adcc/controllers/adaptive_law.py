@@ -57,7 +57,9 @@ JOINT_OUTPUT = int(OUT.size)
 
 
 @inline
-def compute_sliding_variable(e1, e2, gamma, integral, integral_rate):
+def compute_sliding_variable(
+    e1: float, e2: float, gamma: float, integral: float, integral_rate: float
+) -> float:
     """z = e1 + γ e2 + κ_I ∫e1 dt [rad].
 
     With κ_I = 0 this is N6 of the paper. κ_I > 0 gives the integral sliding variable of
@@ -76,7 +78,9 @@ def compute_sliding_variable(e1, e2, gamma, integral, integral_rate):
 
 
 @inline
-def compute_rho(beta_hat, d_hat, q_d, v_d, q, v):
+def compute_rho(
+    beta_hat: np.ndarray, d_hat: np.ndarray, q_d: float, v_d: float, q: float, v: float
+) -> float:
     """Compensation magnitude ρ̂_i = β̂_iᵀ w(ξ_d,i) + d̂_iᵀ φ_i [N·m], eq. (3.13).
 
     The regressors are w(ξ_d,i) = (1, |q_d,i|, |q̇_d,i|) of (3.12) and φ_i = (1, |q_i|, |q̇_i|)
@@ -93,7 +97,7 @@ def compute_rho(beta_hat, d_hat, q_d, v_d, q, v):
 
 
 @inline
-def compute_effective_epsilon(epsilon, rho, gain_limit):
+def compute_effective_epsilon(epsilon: float, rho: float, gain_limit: float) -> float:
     """Boundary-layer parameter actually used: ε_eff = max(ε_i, ρ̂_i² / k_max,i) [N·m·rad].
 
     Inside the boundary layer (3.13) is the linear law u = −(ρ̂²/ε) z, a gain ρ̂²/ε [N·m/rad]
@@ -105,7 +109,7 @@ def compute_effective_epsilon(epsilon, rho, gain_limit):
 
 
 @inline
-def compute_compensation(z, rho, epsilon):
+def compute_compensation(z: float, rho: float, epsilon: float) -> float:
     """Smoothed sliding compensation u_i, eq. (3.13) with the sign corrected [N·m].
 
     u_i = −ρ̂_i² z_i / ε_i          if ρ̂_i |z_i| ≤ ε_i   (boundary layer)
@@ -120,7 +124,7 @@ def compute_compensation(z, rho, epsilon):
 
 
 @inline
-def compute_adaptation_drive(z, rho, gain_limit, dead_zone):
+def compute_adaptation_drive(z: float, rho: float, gain_limit: float, dead_zone: float) -> float:
     """|z|_Φ,Δ = max(|z| − Φ − Δ, 0), Φ = ρ̂ / k_max: how far z is outside layer and noise [rad].
 
     With the boundary-layer floor, holding a static load needs |z| up to Φ = ρ̂/k_max (inside
@@ -142,7 +146,7 @@ def compute_adaptation_drive(z, rho, gain_limit, dead_zone):
 
 
 @inline
-def compute_projection(estimate, rate, upper):
+def compute_projection(estimate: float, rate: float, upper: float) -> float:
     """Projection of an adaptive law onto the interval [0, upper].
 
     A rate that would push the estimate out of the interval at its bound is set to zero
@@ -154,7 +158,7 @@ def compute_projection(estimate, rate, upper):
 
 
 @inline
-def compute_integral_rate(integral, e1, integral_rate, limit):
+def compute_integral_rate(integral: float, e1: float, integral_rate: float, limit: float) -> float:
     """d/dt ∫e1 with anti-windup: zero when |κ_I ∫e1| is at ``limit`` [rad] and e1 pushes out."""
     a = integral_rate * integral
     if (a >= limit and e1 > 0) or (a <= -limit and e1 < 0):
@@ -163,7 +167,7 @@ def compute_integral_rate(integral, e1, integral_rate, limit):
 
 
 @inline
-def clip_integral(integral, integral_rate, limit):
+def clip_integral(integral: float, integral_rate: float, limit: float) -> float:
     """∫e1 clipped so that |κ_I ∫e1| ≤ limit (after an Euler step that overshot it)."""
     if integral_rate <= 0:
         return integral
@@ -172,7 +176,16 @@ def clip_integral(integral, integral_rate, limit):
 
 
 @inline
-def joint_output(jp, js, q, v, q_d, v_d, tau_applied, out):
+def joint_output(
+    jp: np.ndarray,
+    js: np.ndarray,
+    q: float,
+    v: float,
+    q_d: float,
+    v_d: float,
+    tau_applied: float,
+    out: np.ndarray,
+) -> None:
     """One joint's torque at its current state (3.5), (3.13); the state is not changed.
 
     Args:
@@ -206,7 +219,18 @@ def joint_output(jp, js, q, v, q_d, v_d, tau_applied, out):
 
 
 @inline
-def joint_rates(jp, js, q, v, q_d, v_d, z, rho, saturated, ds):
+def joint_rates(
+    jp: np.ndarray,
+    js: np.ndarray,
+    q: float,
+    v: float,
+    q_d: float,
+    v_d: float,
+    z: float,
+    rho: float,
+    saturated: bool,
+    ds: np.ndarray,
+) -> None:
     """Time derivative of one joint's state: (3.15), (3.16), (3.14) and the integral.
 
     β̂̇_i = Γ_i |z_i|_Φ,Δ w(ξ_d,i) − σ_i (β̂_i − β̂_i,0),
@@ -248,7 +272,18 @@ def joint_rates(jp, js, q, v, q_d, v_d, z, rho, saturated, ds):
 
 
 @inline
-def joint_step(jp, js, q, v, q_d, v_d, tau_applied, dt, out, ds):
+def joint_step(
+    jp: np.ndarray,
+    js: np.ndarray,
+    q: float,
+    v: float,
+    q_d: float,
+    v_d: float,
+    tau_applied: float,
+    dt: float,
+    out: np.ndarray,
+    ds: np.ndarray,
+) -> None:
     """One sampled control period of one joint: the torque to hold, then advance the state.
 
     β̂, d̂ and ∫e1 take an explicit-Euler step of dt [s] and are clipped to their bounds (which

@@ -133,6 +133,8 @@ class AdmittanceController(ModelBasedController):
     model_knowledge = "gravity + force sensor"
     tags = frozenset({PLANS_CONTACT, NEEDS_MODEL, READS_FORCE_SENSOR})
     Spec = AdmittanceSpec
+    #: The design's task-space gains (set by ``from_design``).
+    gains_used: dict[str, float]
     output_kernel = admittance_output
     derivative_kernel = admittance_derivative
     signal_units: ClassVar[dict[str, str]] = {"shift": "m"}

@@ -78,6 +78,9 @@ class ComputedTorqueController(ModelBasedController):
     namespace = "computed_torque"
     model_knowledge = "full model"
     Spec = ComputedTorqueSpec
+    #: ω [rad/s] and ζ of the design (set by ``from_design``).
+    bandwidth: float
+    damping_ratio: float
     output_kernel = computed_torque_output
 
     @classmethod

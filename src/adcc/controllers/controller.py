@@ -93,6 +93,8 @@ class Controller(Part, ABC):
     tags: ClassVar[frozenset[str]] = frozenset({PLANS_CONTACT})
     #: The ``controller`` section of a scenario for this type.
     Spec: ClassVar[type[ControllerSpec]] = ControllerSpec
+    #: The model a model-based design was handed (set by the scenario; unset: none).
+    model_name: str | None
     #: The compiled law: the output at the current state (CONTROL_OUTPUT), the state's
     #: derivative (CONTROL_DERIVATIVE; None: no state) and, where one period is more than an
     #: explicit Euler step of that derivative, a step of its own (CONTROL_STEP; None: the

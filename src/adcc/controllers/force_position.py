@@ -84,6 +84,8 @@ class ForcePositionController(ModelBasedController):
     model_knowledge = "gravity + force sensor"
     tags = frozenset({PLANS_CONTACT, NEEDS_MODEL, READS_FORCE_SENSOR})
     Spec = ForcePositionSpec
+    #: The design's task-space gains (set by ``from_design``).
+    gains_used: dict[str, float]
     output_kernel = force_position_output
     derivative_kernel = force_position_derivative
     signal_units: ClassVar[dict[str, str]] = {"force_command": "N"}

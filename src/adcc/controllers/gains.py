@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator
@@ -117,18 +117,18 @@ class AdaptiveGains:
     gain_d: np.ndarray
     epsilon_decay: np.ndarray
     epsilon0: np.ndarray
-    beta0: np.ndarray = field(default=None)  # type: ignore[assignment]
-    d0: np.ndarray = field(default=None)  # type: ignore[assignment]
-    sigma: np.ndarray = field(default=None)  # type: ignore[assignment]
-    upper_beta: np.ndarray = field(default=None)  # type: ignore[assignment]
-    upper_d: np.ndarray = field(default=None)  # type: ignore[assignment]
-    gain_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
-    integral_rate: np.ndarray = field(default=None)  # type: ignore[assignment]
-    integral_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
-    torque_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
-    integral0: np.ndarray = field(default=None)  # type: ignore[assignment]
-    torque_step_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
-    dead_zone: np.ndarray = field(default=None)  # type: ignore[assignment]
+    beta0: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    d0: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    sigma: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    upper_beta: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    upper_d: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    gain_limit: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    integral_rate: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    integral_limit: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    torque_limit: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    integral0: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    torque_step_limit: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    dead_zone: np.ndarray = field(default=None)  # type: ignore[arg-type]
 
     def __post_init__(self):
         n = np.size(self.kp)
@@ -266,11 +266,11 @@ def default_gains(
         epsilon_decay=np.full(n, rules.epsilon_decay),
         epsilon0=rules.epsilon0_factor * tr,
         sigma=np.full(n, rules.sigma if sampled else 0.0),
-        upper_beta=np.repeat(tr[:, None], 3, axis=1) if sampled else None,
-        upper_d=np.repeat(tr[:, None], 3, axis=1) if sampled else None,
-        gain_limit=k_max if sampled else None,
-        integral_rate=rules.integral_factor * omega if sampled else None,
-        integral_limit=tr / k_max if sampled else None,
+        upper_beta=np.repeat(tr[:, None], 3, axis=1) if sampled else None,  # type: ignore[arg-type]  # None: the default
+        upper_d=np.repeat(tr[:, None], 3, axis=1) if sampled else None,  # type: ignore[arg-type]  # None: the default
+        gain_limit=k_max if sampled else None,  # type: ignore[arg-type]  # None: the default
+        integral_rate=rules.integral_factor * omega if sampled else None,  # type: ignore[arg-type]  # None: the default
+        integral_limit=tr / k_max if sampled else None,  # type: ignore[arg-type]  # None: the default
         torque_limit=tr if torque_limit is None else torque_limit,
     )
 
@@ -498,9 +498,10 @@ class AdaptiveGainsSpec(DesignGains):
         """The checks of :class:`AdaptiveGains`, for the arm of the scenario."""
         if value is None or (isinstance(value, str) and info.field_name == "dead_zone"):
             return value
-        why = check_gain(info.field_name, value, joints(info))
+        name = cast(str, info.field_name)  # a field validator's: always set
+        why = check_gain(name, value, joints(info))
         if why == "NaN":
-            raise refuse(_describe_rule(info.field_name), ".nan is not a gain (.inf is: no limit)")
+            raise refuse(_describe_rule(name), ".nan is not a gain (.inf is: no limit)")
         if why:
             raise refuse(why)
         return value
@@ -531,9 +532,10 @@ class JointPDGains(DesignGains):
         """Finite values > 0, one per joint."""
         if value is None:
             return value
-        why = check_gain(info.field_name, value, joints(info))
+        name = cast(str, info.field_name)  # a field validator's: always set
+        why = check_gain(name, value, joints(info))
         if why == "NaN":
-            raise refuse(_describe_rule(info.field_name))
+            raise refuse(_describe_rule(name))
         if why:
             raise refuse(why)
         return value

@@ -70,6 +70,8 @@ class ImpedanceController(ModelBasedController):
     namespace = "impedance"
     model_knowledge = "gravity"
     Spec = ImpedanceSpec
+    #: The design's task-space gains (set by ``from_design``).
+    gains_used: dict[str, float]
     output_kernel = impedance_output
 
     @classmethod

@@ -20,6 +20,8 @@ a square J_x, J_xᵀ D J_x = 2ω M, the joint damping of the per-joint design on
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from adcc._jit import jit
@@ -28,9 +30,20 @@ from adcc.dynamics import gravity, log3, tool_kinematics
 from adcc.linalg import add_null_projection, add_residual, factor_damped_gram
 from adcc.types import obs_fn, obs_frame
 
+if TYPE_CHECKING:
+    from adcc.robots import Robot
+
 
 @jit
-def task_errors(p, obs, ref, e, de, Jx, g):
+def task_errors(
+    p: np.ndarray,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    e: np.ndarray,
+    de: np.ndarray,
+    Jx: np.ndarray,
+    g: np.ndarray,
+) -> int:
     """e = x_d − x (m,), ė = ẋ_d − ẋ (m,), J_x(q) (m, n) and g(q) (n,) [N·m].
 
     Args:
@@ -72,7 +85,7 @@ def task_errors(p, obs, ref, e, de, Jx, g):
 
 
 @jit
-def inward_normal(p, obs, nr):
+def inward_normal(p: np.ndarray, obs: np.ndarray, nr: np.ndarray) -> None:
     """The surface's inward normal −n_out on the task rows (m,): zero on rotation rows."""
     n = int(p[0])
     m = int(p[2])
@@ -83,7 +96,7 @@ def inward_normal(p, obs, nr):
 
 
 @jit
-def add_wrench(Jx, F, tau):
+def add_wrench(Jx: np.ndarray, F: np.ndarray, tau: np.ndarray) -> None:
     """τ += J_xᵀ F."""
     m, n = Jx.shape
     for j in range(n):
@@ -94,7 +107,14 @@ def add_wrench(Jx, F, tau):
 
 
 @jit
-def add_null_space_pd(Jx, kp, kd, obs, ref, tau):
+def add_null_space_pd(
+    Jx: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     """τ += (I − J_xᵀ(J_xJ_xᵀ)⁻¹J_x)(K_P(q_d − q) + K_D(q̇_d − q̇)) for n > m (else nothing)."""
     m, n = Jx.shape
     if n <= m:
@@ -111,7 +131,7 @@ def add_null_space_pd(Jx, kp, kd, obs, ref, tau):
 
 
 @jit
-def matvec(A, x, out):
+def matvec(A: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = A x for A (m, m) stored flat row-major in a parameter slice."""
     m = out.size
     for a in range(m):
@@ -121,14 +141,16 @@ def matvec(A, x, out):
         out[a] = v
 
 
-def task_space_inertia(robot, q0, rows) -> np.ndarray:
+def task_space_inertia(robot: Robot, q0: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """Λ₀ = (J_x M⁻¹ J_xᵀ)⁻¹ (m, m) of the controller's model at q0 [kg, kg·m, kg·m²]."""
     J = robot.tool_jacobian(q0)[np.asarray(rows)]
     M = robot.mass_matrix(q0)
     return np.linalg.inv(J @ np.linalg.solve(M, J.T))
 
 
-def task_space_gains(robot, q0, rows, omega: float, damping_ratio: float = 1.0):
+def task_space_gains(
+    robot: Robot, q0: np.ndarray, rows: np.ndarray, omega: float, damping_ratio: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
     """(K, D) (m, m) each: ω² Λ₀ and 2ζω Λ₀ (module docstring; ω [rad/s], ζ [-])."""
     lam = task_space_inertia(robot, q0, rows)
     lam = 0.5 * (lam + lam.T)
@@ -136,7 +158,7 @@ def task_space_gains(robot, q0, rows, omega: float, damping_ratio: float = 1.0):
 
 
 @jit
-def force_command(gains, integral, f_nd, f_m):
+def force_command(gains: np.ndarray, integral: float, f_nd: float, f_m: float) -> float:
     """f_cmd = f_nd + k_fp (f_nd − f_m) + k_fi ∫(f_nd − f_m) [N]; gains = [k_fp, k_fi, limit]."""
     return f_nd + gains[0] * (f_nd - f_m) + gains[1] * integral
 
@@ -147,7 +169,7 @@ CONTACT_FORCE = 0.2
 
 
 @jit
-def force_integral_rate(gains, integral, f_nd, f_m):
+def force_integral_rate(gains: np.ndarray, integral: float, f_nd: float, f_m: float) -> float:
     """d/dt ∫(f_nd − f_m) [N], held where |k_fi ∫| is at ``limit`` [N] and the error pushes out,
     and held without contact (f_m ≤ gains[3] [N]: the error of a force that nothing can give
     would wind the loop up over a gap; the reference, not the loop, finds the surface)."""
@@ -188,7 +210,9 @@ def force_gains(stiffness: float, normal_stiffness: float, bandwidth: float,
 
 
 @jit
-def force_position_torque(p, s, obs, ref, tau):
+def force_position_torque(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray
+) -> tuple[int, float]:
     """τ of the force/position laws; returns (code, f_cmd [N]).
 
     F = S̄ (K e + D ė) + P D ė + f_cmd n_in with P = n_in n_inᵀ on the task rows and
@@ -233,7 +257,7 @@ def force_position_torque(p, s, obs, ref, tau):
 
 
 @jit
-def force_gains_of(p):
+def force_gains_of(p: np.ndarray) -> np.ndarray:
     """The slice [k_fp, k_fi, limit, f_contact] of a force/position parameter vector."""
     n = int(p[0])
     m = int(p[2])
@@ -241,7 +265,7 @@ def force_gains_of(p):
     return p[k : k + 4]
 
 
-def force_position_params(ctrl, select: float) -> np.ndarray:
+def force_position_params(ctrl: Any, select: float) -> np.ndarray:
     """The parameter vector of a force/position law (layout of :func:`force_position_torque`)."""
     return np.concatenate([ctrl.compute_head(), ctrl.stiffness.ravel(), ctrl.damping.ravel(),
                            ctrl.kp, ctrl.kd, ctrl.force_gains, [select]])  # fmt: skip

@@ -11,9 +11,11 @@ the engine today (:class:`adcc.engines.pinocchio_engine.PinocchioEngine`); anoth
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Annotated, ClassVar, Literal
+from collections.abc import Callable
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import ConfigDict, Field, ValidationInfo, field_validator
 
 from adcc._jit import Kernel
@@ -47,7 +49,7 @@ class PlantSpec(Spec):
     friction: FrictionSpec = FrictionSpec()
 
 
-def _limits(expected: str):
+def _limits(expected: str) -> Callable[..., Any]:
     def check(cls, value, info: ValidationInfo):
         if value is None or isinstance(value, str):
             return value
@@ -117,7 +119,7 @@ class Engine(ABC):
         """Length of the state: [q (n), q̇ (n), then the engine's own (e.g. the actuators')]."""
         return 2 * self.n
 
-    def reset(self, q, qdot=None) -> None:
+    def reset(self, q: ArrayLike, qdot: ArrayLike | None = None) -> None:
         """Put the plant at joint positions q [rad] and velocities q̇ [rad/s] (default 0).
 
         The engine's own states start at zero, except the torque the actuators applied last,
@@ -133,7 +135,7 @@ class Engine(ABC):
         if qdot is not None:
             self.state[n : 2 * n] = np.asarray(qdot, dtype=float)
 
-    def joint_vector(self, value, name: str = "tau") -> np.ndarray:
+    def joint_vector(self, value: ArrayLike, name: str = "tau") -> np.ndarray:
         """``value`` as the contiguous float64 (n,) array the compiled laws read.
 
         Raises:
@@ -155,7 +157,7 @@ class Engine(ABC):
         """Joint velocities (n,) [rad/s] (a copy)."""
         return self.state[self.n : 2 * self.n].copy()
 
-    def step(self, tau, n_substeps: int, h: float, t: float = 0.0) -> int:
+    def step(self, tau: ArrayLike, n_substeps: int, h: float, t: float = 0.0) -> int:
         """Integrate n_substeps steps of h [s] from time t [s] under the held torque τ [N·m].
 
         Returns:
@@ -165,7 +167,7 @@ class Engine(ABC):
         return int(self.step_kernel(self.params, self.state, self.workspace, tau, float(t),
                                     float(h), int(n_substeps)))  # fmt: skip
 
-    def rollout(self, tau, steps: int, h: float, t: float = 0.0) -> np.ndarray:
+    def rollout(self, tau: ArrayLike, steps: int, h: float, t: float = 0.0) -> np.ndarray:
         """``steps`` periods of h [s] from time t [s] under the held τ [N·m], one physics step
         per period; the joint positions after each, (steps, n) [rad].
 
@@ -189,7 +191,7 @@ class Engine(ABC):
         self.observe_kernel(self.params, self.state, self.workspace, float(t), obs)
         return unpack_observation(obs, self.n)
 
-    def holding_torque(self, q) -> np.ndarray:
+    def holding_torque(self, q: ArrayLike) -> np.ndarray:
         """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,).
 
         What a drive measures when its brake releases under a holding loop at q (the plant
@@ -197,7 +199,9 @@ class Engine(ABC):
         """
         raise NotImplementedError(f"{type(self).__name__} does not report its holding torque")
 
-    def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:
+    def compute_applied_torque(
+        self, tau: ArrayLike, previous: ArrayLike | None = None, period: float = 0.0
+    ) -> np.ndarray:
         """The torque the drives apply for a command τ [N·m] (default: no actuator limits).
 
         Args:
@@ -208,7 +212,7 @@ class Engine(ABC):
         return np.array(tau, dtype=float)
 
     @abstractmethod
-    def acceleration(self, t: float, q, qdot, tau) -> np.ndarray:
+    def acceleration(self, t: float, q: ArrayLike, qdot: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """q̈ (n,) [rad/s²] at (t, q, q̇) under τ (the state is not changed)."""
 
     def describe(self) -> dict:

@@ -51,6 +51,7 @@ import itertools
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc._jit import address, float_bits, inline, jit, kernel, view
@@ -189,7 +190,15 @@ def _dynamics_handle(p, t):
 
 
 @inline
-def pin_acceleration(p, q, v, tau, t, w, qdd):
+def pin_acceleration(
+    p: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    t: float,
+    w: np.ndarray,
+    qdd: np.ndarray,
+) -> int:
     """q̈ of (2.1) at (q, q̇) under τ: contact force on the tool, disturbance, friction, ABA.
 
     Args:
@@ -223,7 +232,9 @@ def pin_acceleration(p, q, v, tau, t, w, qdd):
 
 
 @inline
-def apply_actuator_limits(p, tau, previous, period, out):
+def apply_actuator_limits(
+    p: np.ndarray, tau: np.ndarray, previous: np.ndarray, period: float, out: np.ndarray
+) -> None:
     """The torque the drives apply for a commanded τ: rate limit, then magnitude limit.
 
     Args:
@@ -245,7 +256,9 @@ def apply_actuator_limits(p, tau, previous, period, out):
 
 
 @inline
-def engine_step(p, x, w, tau, t, h, n_sub):
+def engine_step(
+    p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray, t: float, h: float, n_sub: int
+) -> int:
     """Integrate the plant over n_sub steps of h under the held τ; 0, or 8 (Pinocchio failed).
 
     Each step of h is split into m = ⌈h λ_f⌉ equal steps where the friction is stiff (module
@@ -279,7 +292,9 @@ def engine_step(p, x, w, tau, t, h, n_sub):
 
 
 @kernel(ENGINE_STEP)
-def pin_engine_step(p, x, w, tau, t, h, n_sub):
+def pin_engine_step(
+    p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray, t: float, h: float, n_sub: int
+) -> int:
     """:func:`engine_step` as the loop's compiled law (signature ENGINE_STEP)."""
     return engine_step(p, x, w, tau, t, h, n_sub)
 
@@ -315,7 +330,9 @@ def _rollouts(p, x, w, x0, taus, h, steps, out):
 
 
 @kernel(ENGINE_OBSERVE)
-def pin_engine_observe(p, x, w, t, obs):
+def pin_engine_observe(
+    p: np.ndarray, x: np.ndarray, w: np.ndarray, t: float, obs: np.ndarray
+) -> int:
     """The true Observation at x (signature ENGINE_OBSERVE).
 
     Its pose comes from ABA's first pass on the handle of the arm at t, which the first RK4
@@ -345,7 +362,15 @@ def pin_engine_observe(p, x, w, t, obs):
 
 
 @kernel(ENGINE_ACCELERATION)
-def pin_engine_acceleration(p, q, v, tau, t, w, qdd):
+def pin_engine_acceleration(
+    p: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    t: float,
+    w: np.ndarray,
+    qdd: np.ndarray,
+) -> int:
     """q̈ at (q, q̇) under the commanded τ, limited to ±τ_max (signature ENGINE_ACCELERATION)."""
     n = int(p[0])
     applied = w[17 + 7 * n : 17 + 8 * n]
@@ -482,12 +507,12 @@ class PinocchioEngine(Engine):
             new.params[k0 + k] = h.as_float()
         return new
 
-    def reset(self, q, qdot=None) -> None:
+    def reset(self, q: ArrayLike, qdot: ArrayLike | None = None) -> None:
         """Put the plant at (q, q̇) (see :meth:`Engine.reset`); λ_f is set for the posture q."""
         super().reset(q, qdot)
         self.params[_lambda_at(self.n)] = self.friction_stiffness(q)
 
-    def friction_stiffness(self, q) -> float:
+    def friction_stiffness(self, q: ArrayLike) -> float:
         """λ_f [1/s]: 1.5 λ_max(M(q)⁻¹ diag(b + f_c/v_s)) of the plant at q; 0 without friction."""
         if not self.friction.active:
             return 0.0
@@ -495,7 +520,7 @@ class PinocchioEngine(Engine):
         m = self.robot.mass_matrix(np.asarray(q, dtype=float))
         return 1.5 * float(np.linalg.eigvalsh(s[:, None] * np.linalg.inv(m) * s[None, :])[-1])
 
-    def holding_torque(self, q) -> np.ndarray:
+    def holding_torque(self, q: ArrayLike) -> np.ndarray:
         """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,).
 
         What the drives measure when their brakes release at the start (the plant reports it:
@@ -506,13 +531,15 @@ class PinocchioEngine(Engine):
         _holding_torque(self.params, self.joint_vector(q, "q"), self.workspace, out)
         return out
 
-    def compute_applied_torque(self, tau, previous=None, period: float = 0.0) -> np.ndarray:
+    def compute_applied_torque(
+        self, tau: ArrayLike, previous: ArrayLike | None = None, period: float = 0.0
+    ) -> np.ndarray:
         out = np.zeros(self.n)
         prev = np.zeros(self.n) if previous is None else self.joint_vector(previous, "previous")
         _applied(self.params, self.joint_vector(tau), prev, float(period), out)
         return out
 
-    def rollout(self, tau, steps: int, h: float, t: float = 0.0) -> np.ndarray:
+    def rollout(self, tau: ArrayLike, steps: int, h: float, t: float = 0.0) -> np.ndarray:
         """:meth:`Engine.rollout` in one compiled call (the same step law, the same numbers)."""
         out = np.zeros((int(steps), self.n))
         code = _rollout(self.params, self.state, self.workspace, self.joint_vector(tau),
@@ -521,7 +548,7 @@ class PinocchioEngine(Engine):
             raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
         return out
 
-    def rollouts_from(self, q, taus, steps: int, h: float) -> np.ndarray:
+    def rollouts_from(self, q: ArrayLike, taus: ArrayLike, steps: int, h: float) -> np.ndarray:
         """:meth:`rollout` from rest at q under each row of ``taus`` (P, n) [N·m] in turn, in
         one compiled call (the same numbers as P pairs of :meth:`reset` and :meth:`rollout`).
 
@@ -540,7 +567,7 @@ class PinocchioEngine(Engine):
             raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
         return out
 
-    def acceleration(self, t: float, q, qdot, tau) -> np.ndarray:
+    def acceleration(self, t: float, q: ArrayLike, qdot: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """q̈ (n,) [rad/s²] at (t, q, q̇) under τ, after the actuator limits (state unchanged)."""
         qdd = np.zeros(self.n)
         self.acceleration_kernel(

@@ -16,6 +16,7 @@ well-defined function of the target. Warm-starting from the previous sample keep
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc._jit import jit
@@ -36,7 +37,7 @@ RATE_SIGMA = 1e-3
 
 
 @jit
-def ik_buffers(m, n):
+def ik_buffers(m: int, n: int) -> tuple[np.ndarray, ...]:
     """Work arrays of :func:`compute_task_error_into` and :func:`ik_solve_into` for m task
     rows and n joints (allocated once by a caller that solves many targets)."""
     return (np.empty(3), np.empty((3, 3)), np.empty((6, n)), np.empty((3, 3)), np.empty(3),
@@ -54,7 +55,15 @@ def _norm(a):
 
 
 @jit
-def compute_task_error(h, rows, q, p_d, R_d, err, J):
+def compute_task_error(
+    h: int,
+    rows: np.ndarray,
+    q: np.ndarray,
+    p_d: np.ndarray,
+    R_d: np.ndarray,
+    err: np.ndarray,
+    J: np.ndarray,
+) -> int:
     """Task error [p_d − p; log₃(R_d Rᵀ)] restricted to ``rows`` (m,) and the task Jacobian.
 
     Args:
@@ -73,7 +82,16 @@ def compute_task_error(h, rows, q, p_d, R_d, err, J):
 
 
 @jit
-def compute_task_error_into(h, rows, q, p_d, R_d, err, J, buf):
+def compute_task_error_into(
+    h: int,
+    rows: np.ndarray,
+    q: np.ndarray,
+    p_d: np.ndarray,
+    R_d: np.ndarray,
+    err: np.ndarray,
+    J: np.ndarray,
+    buf: tuple[np.ndarray, ...],
+) -> int:
     """:func:`compute_task_error` with the work arrays ``buf`` of :func:`ik_buffers`."""
     n = q.size
     p, R, J6, E, w, e6 = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5]
@@ -94,8 +112,23 @@ def compute_task_error_into(h, rows, q, p_d, R_d, err, J, buf):
 
 
 @jit
-def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
-                      max_iterations, damping, null_gain, J, sigma_check):  # fmt: skip
+def ik_solve_jacobian(
+    h: int,
+    rows: np.ndarray,
+    p_d: np.ndarray,
+    R_d: np.ndarray,
+    q: np.ndarray,
+    q_rest: np.ndarray,
+    redundant: bool,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tolerance: float,
+    max_iterations: int,
+    damping: float,
+    null_gain: float,
+    J: np.ndarray,
+    sigma_check: float,
+) -> tuple[int, float, float]:
     """Newton / damped least squares on the task error, warm-started at q (updated in place).
 
     Δq = J⁺ e (+ (I − J⁺J) k_null (q_rest − q) for redundant arms), J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹
@@ -118,8 +151,24 @@ def ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tol
 
 
 @jit
-def ik_solve_into(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
-                  max_iterations, damping, null_gain, J, sigma_check, buf):  # fmt: skip
+def ik_solve_into(
+    h: int,
+    rows: np.ndarray,
+    p_d: np.ndarray,
+    R_d: np.ndarray,
+    q: np.ndarray,
+    q_rest: np.ndarray,
+    redundant: bool,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tolerance: float,
+    max_iterations: int,
+    damping: float,
+    null_gain: float,
+    J: np.ndarray,
+    sigma_check: float,
+    buf: tuple[np.ndarray, ...],
+) -> tuple[int, float, float]:
     """:func:`ik_solve_jacobian` with the work arrays ``buf`` of :func:`ik_buffers`."""
     n = q.size
     m = rows.size
@@ -159,8 +208,21 @@ def ik_solve_into(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, toleran
 
 
 @jit
-def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, max_iterations,
-             damping, null_gain):  # fmt: skip
+def ik_solve(
+    h: int,
+    rows: np.ndarray,
+    p_d: np.ndarray,
+    R_d: np.ndarray,
+    q: np.ndarray,
+    q_rest: np.ndarray,
+    redundant: bool,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tolerance: float,
+    max_iterations: int,
+    damping: float,
+    null_gain: float,
+) -> tuple[int, float, float]:
     """:func:`ik_solve_jacobian` without the Jacobian: (status, error norm, σ_min)."""
     J = np.empty((rows.size, q.size))
     return ik_solve_jacobian(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance,
@@ -168,7 +230,7 @@ def ik_solve(h, rows, p_d, R_d, q, q_rest, redundant, lower, upper, tolerance, m
 
 
 @jit
-def min_norm_rate(J, b, out):
+def min_norm_rate(J: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out (n,): the minimum-norm solution of J x = b, J (m, n).
 
     Where every singular value of J exceeds :data:`RATE_SIGMA` (a Cholesky test), Jᵀ(JJᵀ)⁻¹b
@@ -180,7 +242,9 @@ def min_norm_rate(J, b, out):
 
 
 @jit
-def min_norm_rate_into(J, b, out, A, L, y):
+def min_norm_rate_into(
+    J: np.ndarray, b: np.ndarray, out: np.ndarray, A: np.ndarray, L: np.ndarray, y: np.ndarray
+) -> None:
     """:func:`min_norm_rate` with work arrays A (m·m), L (m·m), y (m)."""
     m, n = J.shape
     if not (
@@ -195,7 +259,7 @@ def min_norm_rate_into(J, b, out, A, L, y):
 
 
 @jit
-def ik_velocity(h, rows, q, twist, out):
+def ik_velocity(h: int, rows: np.ndarray, q: np.ndarray, twist: np.ndarray, out: np.ndarray) -> int:
     """q̇_d = J_x⁺(q) ẋ_d (minimum norm, least squares) into out (n,) [rad/s]
     (:func:`min_norm_rate`)."""
     n = q.size
@@ -264,7 +328,9 @@ class InverseKinematics:
             self._handle = dynamics.Handle(self.robot.model, int(self.robot.tool_frame_id))
         return self._handle.value
 
-    def compute_error(self, q, p_d, R_d) -> tuple[np.ndarray, np.ndarray]:
+    def compute_error(
+        self, q: ArrayLike, p_d: ArrayLike, R_d: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Task error (m,) and task Jacobian (m, n) at q."""
         err = np.empty(self.m)
         J = np.empty((self.m, self.robot.nq))
@@ -273,7 +339,9 @@ class InverseKinematics:
                            np.ascontiguousarray(R_d, dtype=float), err, J)  # fmt: skip
         return err, J
 
-    def solve(self, p_d, R_d, q_guess, t: float = 0.0) -> np.ndarray:
+    def solve(
+        self, p_d: ArrayLike, R_d: ArrayLike, q_guess: ArrayLike, t: float = 0.0
+    ) -> np.ndarray:
         """Joint positions that put the tool at (p_d, R_d).
 
         Args:
@@ -318,7 +386,7 @@ class InverseKinematics:
             )
         return q
 
-    def compute_velocity(self, q, twist) -> np.ndarray:
+    def compute_velocity(self, q: ArrayLike, twist: ArrayLike) -> np.ndarray:
         """q̇_d = J_x⁺(q_d) ẋ_d (n,) [rad/s] from the desired tool twist (6,) [m/s, rad/s]
         (minimum norm, least squares: also at a singular q_d).
 

@@ -254,17 +254,17 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
     effective = np.zeros(n)
     for i in range(n):
 
-        def pulses(us, cubic=True, i=i):
+        def released(us, cubic=True, i=i):
             taus = np.tile(static, (len(us), 1))
             taus[:, i] += np.asarray(us, dtype=float)
             return _pulses(plant, q0, taus, i, steps, control_period, cubic)
 
-        acc = pulses([amp[i], -amp[i]], cubic=False)
+        acc = released([amp[i], -amp[i]], cubic=False)
         gap = acc[0] - acc[1]
         effective[i] = 2.0 * amp[i] / gap if np.isfinite(gap) and gap > 0 else inertia[i]
         if coulomb[i] > 0.0:  # friction: the two-level check around the static torque
             check = _centred(
-                lambda us, pulses=pulses, c=static[i]: pulses([u - c for u in us]),
+                lambda us, pulses=released, c=static[i]: pulses([u - c for u in us]),
                 static[i], amp[i], limit[i],
             )  # fmt: skip
             if check is not None:

@@ -16,11 +16,15 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import pinocchio as pin
 
 from adcc.exceptions import ConfigError, ModelError
+
+if TYPE_CHECKING:
+    from adcc.sim.disturbance import JointFriction
 
 __all__ = ["Robot"]
 
@@ -187,7 +191,7 @@ class Robot:
         self.data: pin.Data = self.model.createData()
         #: Joint friction of the plant (:class:`adcc.sim.disturbance.JointFriction`), set by
         #: the scenario (``plant.friction``); None: none. Plant only: no controller reads it.
-        self.friction = None
+        self.friction: JointFriction | None = None
 
         n = int(self.model.nv)
         self.nq: int = n
@@ -441,7 +445,7 @@ def scale_masses(robot: Robot, factor) -> Robot:
                           f"a number > 0 or a list of {n} numbers > 0")  # fmt: skip
     new = copy.copy(robot)
     new.model = robot.model.copy()
-    payload_joint, point = -1, None
+    payload_joint, point = -1, cast(Any, None)  # the payload (pin.Inertia) if there is one
     if robot.payload > 0.0:
         frame = robot.model.frames[robot.tool_frame_id]
         payload_joint = frame.parentJoint

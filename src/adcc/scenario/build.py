@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -31,6 +32,7 @@ from adcc.planning import (
 from adcc.planning.base import ReferenceSource
 from adcc.planning.generator import GeneratorSpec
 from adcc.planning.offline import PlannedReference
+from adcc.planning.targets import ToolTarget
 from adcc.procedures.coupling import CouplingCheck, check_coupling
 from adcc.robots import Robot
 from adcc.scenario.checks import run_duration
@@ -73,7 +75,7 @@ class RunSetup:
             or None (``controller.coupling_check: off``, or a controller without joint gains).
     """
 
-    scenario: object
+    scenario: Any  # an instance of scenario_model(), whose fields the registries compose
     robot: Robot
     surface: Surface
     contact: ContactModel
@@ -142,7 +144,8 @@ def build_task(scn):
 
 
 def build_reference(scn, nominal: Robot, contact: ContactModel, force, path, approach,
-                    q_init) -> tuple[ReferenceSource, object, tuple]:  # fmt: skip
+                    q_init) -> tuple[PlannedReference | UnknownStiffnessPlanner, ToolTarget,
+                                     tuple]:  # fmt: skip
     """(the reference source, its tool target, (times, postures) it plans) of the scenario.
 
     Known stiffness: planned before the run by IK with the kinematics of the arm as the user
@@ -165,11 +168,11 @@ def build_reference(scn, nominal: Robot, contact: ContactModel, force, path, app
         gen_spec["gain"] = default_gain(gen_spec["variant"], 1.0 / sim.control_rate)
     generator = MotionModificationGenerator(**gen_spec)
     with _planning_fields(scn, approach):
-        planner = UnknownStiffnessPlanner(nominal, contact.surface, force, path, generator,
-                                          q_start=q_init, posture=scn.robot.posture,
-                                          approach=approach)  # fmt: skip
-    q0 = planner.q_initial.copy() if q_init is None else q_init
-    return planner, planner.target, (np.zeros(1), q0[None, :])
+        online = UnknownStiffnessPlanner(nominal, contact.surface, force, path, generator,
+                                         q_start=q_init, posture=scn.robot.posture,
+                                         approach=approach)  # fmt: skip
+    q0 = online.q_initial.copy() if q_init is None else q_init
+    return online, online.target, (np.zeros(1), q0[None, :])
 
 
 def check_postures(scn, robot: Robot, controller, gains: dict, planned) -> CouplingCheck | None:

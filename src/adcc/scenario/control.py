@@ -14,6 +14,8 @@ loop's pole).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, cast
+
 import numpy as np
 
 from adcc.controllers import CONTROLLERS, ControllerDesign, bumpless_start, default_gains
@@ -22,6 +24,9 @@ from adcc.exceptions import ConfigError
 from adcc.parts import NEEDS_MODEL
 from adcc.robots import Robot, scale_masses
 from adcc.scenario.plant import build_plant, build_torque_limit
+
+if TYPE_CHECKING:
+    from adcc.procedures.identification import JointIdentification
 
 __all__ = ["TUNING_SOURCES", "build_controller", "build_design", "build_gains", "tuning_source"]
 
@@ -104,11 +109,12 @@ def build_gains(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None,
             overrides[key] = _per_joint(key, overrides[key], n)
     # the user's gains first, so that Δ and the bumpless start are made with the gains in use
     # (γ, k_max, κ_I); the values the start sets (β̂(t0), ∫e1(t0)) are the user's if given
-    late = {k: overrides.pop(k) for k in ("beta0", "integral0") if k in overrides}
-    fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
+    late: dict[str, Any] = {k: overrides.pop(k) for k in ("beta0", "integral0") if k in overrides}
+    fields: dict[str, Any] = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(overrides)
     base = AdaptiveGains(**fields)
     dead_zone = getattr(g, "dead_zone", None)
+    dz: np.ndarray | float
     if dead_zone not in (None, "auto"):  # Δ (S10): before the start, which leaves headroom Δ
         dz = _per_joint("dead_zone", dead_zone, n)
     elif law == "sampled":  # each joint's own noise floor (the paper's pure law has no Δ)
@@ -118,9 +124,12 @@ def build_gains(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None,
     else:
         dz = 0.0
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
-    base = AdaptiveGains(**(fields | {"dead_zone": np.broadcast_to(dz, (n,)).copy()}))
+    fields["dead_zone"] = np.broadcast_to(dz, (n,)).copy()
+    base = AdaptiveGains(**fields)
     if getattr(ctrl, "start", "bumpless") == "bumpless":  # a user's beta0 / integral0 win
-        base = bumpless_start(base, measured.static_torque if holding is None else holding)
+        held = (holding if holding is not None
+                else cast(JointIdentification, measured).static_torque)  # fmt: skip
+        base = bumpless_start(base, held)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(late)
     rate_limit = scn.actuators.torque_rate_limit

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -24,10 +25,13 @@ MAX_VALUES = 100_000
 #: The deepest nesting of mappings and lists in a YAML text.
 MAX_DEPTH = 50
 
+#: The error of a text that is not YAML (what :func:`load_yaml` raises for it).
+YAMLError = yaml.YAMLError
+
 _YAML_BASE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when installed: faster
 
 
-class _Loader(_YAML_BASE):
+class _Loader(_YAML_BASE):  # type: ignore[misc, valid-type]  # a base chosen at import
     """Safe YAML loader with the scalars of YAML 1.2 (core schema): no tag runs code.
 
     PyYAML follows YAML 1.1, where an exponent needs a sign (``3.0e3`` is a string),
@@ -138,6 +142,11 @@ def load_yaml(text: str, source: str = "the YAML text"):
         raise ConfigError("scenario", source, f"at most {MAX_DEPTH} levels of nesting") from None
     finally:
         loader.dispose()
+
+
+def dump_yaml(data: Any) -> str:
+    """YAML text of plain data (mappings, lists, scalars), keys in their order (safe: no tags)."""
+    return yaml.safe_dump(data, sort_keys=False)
 
 
 def _decode(raw: bytes, source: str) -> str:

@@ -4,11 +4,13 @@ engine (``simulation.engine``) with the disturbance and the payload changes."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from adcc.contact import ContactModel
+from adcc.engines.base import Engine
 from adcc.engines.registry import ENGINES
 from adcc.exceptions import ConfigError, FieldModelError, ModelError
 from adcc.robots import Robot, load_robot, load_urdf, robot_names, scale_masses
@@ -163,7 +165,8 @@ def build_engine(scn, robot: Robot, contact: ContactModel, q0: np.ndarray):
                                    d.sine.period if d.sine else None)  # fmt: skip
     changes = [(c.time, build_plant(scn, payload=c.payload)) for c in scn.plant.payload_changes]
     sim = scn.simulation
-    engine = ENGINES.resolve(sim.engine)(
+    engine_cls: Callable[..., Engine] = ENGINES.resolve(sim.engine)  # its own constructor
+    engine = engine_cls(
         robot, contact, disturbance, integrator=sim.integrator,
         torque_limit=build_torque_limit(scn, robot),
         torque_rate_limit=scn.actuators.torque_rate_limit, changes=changes,

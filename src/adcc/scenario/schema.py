@@ -172,12 +172,13 @@ def _assemble(versions: tuple[int, ...]):
         spec = CONTROLLERS.spec(name)
         member = create_model(spec.__name__, __base__=spec, __module__=spec.__module__,
                               generator=(GeneratorSpec | None, None))  # fmt: skip
-        member.tag_field = "type"
+        # (pydantic's mypy plugin types the made class without its base's class variables)
+        member.tag_field = "type"  # type: ignore[attr-defined]
         member.__doc__ = spec.__doc__
         members.append(member)
     from typing import Annotated, Union
 
-    union = members[0] if len(members) == 1 else \
+    union: Any = members[0] if len(members) == 1 else \
         Annotated[Union[tuple(members)], Field(discriminator="type")]  # noqa: UP007  # fmt: skip
     default = next(m for m in members
                    if m.model_fields["type"].default == DEFAULT_CONTROLLER)  # fmt: skip
@@ -244,7 +245,7 @@ def validate_section(name: str, data: Any, joints: int | None = None):
         from pydantic import ValidationError
 
         if isinstance(err, ValidationError):
-            holder = create_model("Section", **{name: (field.annotation, ...)})
+            holder = create_model("Section", **{name: (field.annotation, ...)})  # type: ignore[call-overload]
             raise format_error(err, holder, {name: data}) from None
         raise
 
@@ -303,7 +304,7 @@ def with_controller(scn, kind: str) -> tuple[dict, str]:
         return data, ""
     own, other = CONTROLLERS.resolve(scn.controller.type), CONTROLLERS.resolve(kind)
     spec = CONTROLLERS.spec(kind)
-    gains_spec = spec.model_fields["gains"].annotation
+    gains_spec: Any = spec.model_fields["gains"].annotation
     family = PAPER_GAINS in own.tags and PAPER_GAINS in other.tags
     keep = set(gains_spec.model_fields) if family else set(DESIGN_GAINS)
     gains = ctrl.get("gains") or {}

@@ -327,7 +327,7 @@ class SensorSuite(Part):
     def signal_shapes(self) -> dict[str, tuple[int, ...]]:
         """``f_n`` [N] and ``flags``; ``rejected`` (n) with the encoder check or glitches;
         ``q``, ``qdot`` (n) with non-ideal encoders or glitches."""
-        shapes = {"f_n": (), "flags": ()}
+        shapes: dict[str, tuple[int, ...]] = {"f_n": (), "flags": ()}
         glitches = bool((self.faults[:, 0] == FAULT_ENCODER_JUMP).any())
         if self.guard.encoder_check or glitches:
             shapes["rejected"] = (self.n,)

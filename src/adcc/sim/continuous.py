@@ -174,11 +174,12 @@ def simulate_continuous(
         rec_applied[k] = engine.compute_applied_torque(tau)
         if reference.signal_size:
             rec_r[k] = reference.compute_signals(t_rec[k], obs)
-    signals, units = {}, {}
+    signals: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
     for part, flat in ((controller, rec_c), (reference, rec_r)):
-        sig, unit = prefixed_signals(part, flat)
-        signals.update(sig)
-        units.update(unit)
+        part_signals, part_units = prefixed_signals(part, flat)
+        signals.update(part_signals)
+        units.update(part_units)
     if progress is not None and reason is None:
         progress(1.0)
     simulated = float(t_rec[-1]) if reason and n_rec else duration

@@ -11,6 +11,7 @@ non-ideal encoders).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -103,7 +104,8 @@ def build_record(t, obs, ref, tau, tau_applied, n, coordinate_index, signals, un
     """
     ci = np.asarray(coordinate_index)
     o = observation_fields(n)
-    xc = np.arange(o["x_c"].start, o["x_c"].stop)[ci]
+    x_c = cast(slice, o["x_c"])
+    xc = np.arange(x_c.start, x_c.stop)[ci]
     # views into the loop's records where a slice gives one (the records are fresh per run
     # and nothing else holds them: a copy would cost more than the metrics)
     return RunRecord(

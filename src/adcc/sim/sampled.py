@@ -54,7 +54,7 @@ def _interrupt_between_chunks():
     and where SIGINT is not ignored, the signal only sets a flag, which the caller checks after
     each chunk. Yields the flag (call it; ``ignored``: SIGINT is not this run's to handle).
     """
-    hit = []
+    hit: list[int] = []
 
     class _Flag:
         ignored = False

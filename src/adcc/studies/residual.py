@@ -18,12 +18,18 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from adcc.exceptions import ConfigError
 from adcc.planning import predicted_residual
 from adcc.scenario import Scenario, build_setup, parse_scenario
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from adcc.planning import UnknownStiffnessPlanner
 
 #: The swept fields of the study (the columns of its results.parquet).
 STIFFNESS_FIELD = "surface.stiffness"
@@ -56,8 +62,8 @@ class ResidualStudy:
     simulated: np.ndarray
     predicted: np.ndarray
     mode: str
-    status: np.ndarray | None = None
-    table: object = None
+    status: np.ndarray
+    table: pd.DataFrame | None = None
 
     @property
     def relative_error(self) -> np.ndarray:
@@ -132,7 +138,7 @@ def run_residual_study(
     ls = np.asarray(spec.grid[LAMBDA_FIELD])
     # κ_f and f_nd at the end: the same for every point (the design does not read k_f)
     first = build_setup(parse_scenario(runs[0].scenario))
-    gain = float(first.reference.generator.gain)
+    gain = float(cast("UnknownStiffnessPlanner", first.reference).generator.gain)
     f_nd = float(first.force.compute(first.scenario.task.duration))
 
     class _Count:  # the sweep's progress interface, reporting (done, total)
@@ -151,8 +157,9 @@ def run_residual_study(
     if out is None:
         tmp = Path(tempfile.mkdtemp(prefix="adcc-residual-"))
     try:
-        table, _ = execute(runs, Path(out) if out is not None else tmp, spec.fields, False,
-                           workers=workers, progress=_Count)  # fmt: skip
+        folder = Path(out) if out is not None else cast(Path, tmp)
+        table, _ = execute(runs, folder, spec.fields, False, workers=workers,
+                           progress=_Count)  # fmt: skip
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)

@@ -44,7 +44,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from adcc._jit import inline, jit
+
+#: A point or a vector in compiled code: three floats.
+Vec3 = tuple[float, float, float]
+#: A chart: p, n_out, ∂p/∂x_c1, ∂p/∂x_c2, ∂n_out/∂x_c1, ∂n_out/∂x_c2.
+Chart = tuple[Vec3, Vec3, Vec3, Vec3, Vec3, Vec3]
 
 __all__ = [
     "CYLINDER",
@@ -75,7 +82,9 @@ _NAN = math.nan
 
 
 @inline
-def plane_depth_normal(sp, x, y, z):
+def plane_depth_normal(
+    sp: np.ndarray, x: float, y: float, z: float
+) -> tuple[float, float, float, float]:
     """Plane depth ``δ = (point - r)·n_out`` [m] and the (constant) normal."""
     nx = sp[4]
     ny = sp[5]
@@ -84,7 +93,7 @@ def plane_depth_normal(sp, x, y, z):
 
 
 @inline
-def plane_coordinates(sp, x, y, z):
+def plane_coordinates(sp: np.ndarray, x: float, y: float, z: float) -> tuple[float, float]:
     """Plane coordinates ``((r - point)·t1, (r - point)·t2)`` [m]."""
     dx = x - sp[1]
     dy = y - sp[2]
@@ -93,7 +102,7 @@ def plane_coordinates(sp, x, y, z):
 
 
 @jit
-def plane_chart(sp, a, b):
+def plane_chart(sp: np.ndarray, a: float, b: float) -> Chart:
     """Plane chart ``p = point + a·t1 + b·t2``, constant normal and tangents, ∂n = 0."""
     p = (
         sp[1] + a * sp[7] + b * sp[10],
@@ -109,7 +118,9 @@ def plane_chart(sp, a, b):
 
 
 @inline
-def sphere_depth_normal(sp, x, y, z):
+def sphere_depth_normal(
+    sp: np.ndarray, x: float, y: float, z: float
+) -> tuple[float, float, float, float]:
     """Sphere depth ``R - ‖r - c‖`` [m] and normal ``(r - c)/‖r - c‖`` (``+z`` at the centre)."""
     dx = x - sp[1]
     dy = y - sp[2]
@@ -122,7 +133,7 @@ def sphere_depth_normal(sp, x, y, z):
 
 
 @inline
-def sphere_coordinates(sp, x, y, z):
+def sphere_coordinates(sp: np.ndarray, x: float, y: float, z: float) -> tuple[float, float]:
     """Sphere arc-length coordinates ``(R·a, R·b)`` [m] (``(0, 0)`` at the centre)."""
     dx = x - sp[1]
     dy = y - sp[2]
@@ -132,7 +143,7 @@ def sphere_coordinates(sp, x, y, z):
 
 
 @jit
-def sphere_chart(sp, xc1, xc2):
+def sphere_chart(sp: np.ndarray, xc1: float, xc2: float) -> Chart:
     """Sphere chart ``p = c + R·d(a, b)``, ``n_out = d``, with ``(a, b) = x_c / R``."""
     R = sp[4]
     a = xc1 / R
@@ -168,7 +179,9 @@ def _cylinder_radial(sp, x, y, z):
 
 
 @inline
-def cylinder_depth_normal(sp, x, y, z):
+def cylinder_depth_normal(
+    sp: np.ndarray, x: float, y: float, z: float
+) -> tuple[float, float, float, float]:
     """Cylinder depth ``R - ρ`` [m] and radial normal ``v/‖v‖`` (``e1`` on the axis)."""
     _, vx, vy, vz = _cylinder_radial(sp, x, y, z)
     rho = math.sqrt(vx * vx + vy * vy + vz * vz)
@@ -179,7 +192,7 @@ def cylinder_depth_normal(sp, x, y, z):
 
 
 @inline
-def cylinder_coordinates(sp, x, y, z):
+def cylinder_coordinates(sp: np.ndarray, x: float, y: float, z: float) -> tuple[float, float]:
     """Cylinder coordinates ``(R·θ, s)`` [m] with ``θ = atan2(v·e2, v·e1)``."""
     s, vx, vy, vz = _cylinder_radial(sp, x, y, z)
     theta = math.atan2(
@@ -189,7 +202,7 @@ def cylinder_coordinates(sp, x, y, z):
 
 
 @jit
-def cylinder_chart(sp, xc1, s):
+def cylinder_chart(sp: np.ndarray, xc1: float, s: float) -> Chart:
     """Cylinder chart ``p = point + s·axis + R·n``, ``n = cos θ·e1 + sin θ·e2``, θ = x_c1/R."""
     R = sp[13]
     theta = xc1 / R
@@ -251,7 +264,7 @@ def _chart(sp, xc1, xc2):
 
 
 @inline
-def surface_depth_normal(sp, r, n_out):
+def surface_depth_normal(sp: np.ndarray, r: np.ndarray, n_out: np.ndarray) -> float:
     """Contact depth and outward unit normal (:meth:`Surface.compute_depth_and_normal`).
 
     Args:
@@ -267,7 +280,7 @@ def surface_depth_normal(sp, r, n_out):
 
 
 @inline
-def surface_coordinates(sp, r, xc_out):
+def surface_coordinates(sp: np.ndarray, r: np.ndarray, xc_out: np.ndarray) -> None:
     """Surface coordinates of the surface point nearest ``r`` (:meth:`compute_coordinates`).
 
     Args:
@@ -279,7 +292,7 @@ def surface_coordinates(sp, r, xc_out):
 
 
 @jit
-def coordinates_array(sp, r_points, out):
+def coordinates_array(sp: np.ndarray, r_points: np.ndarray, out: np.ndarray) -> None:
     """Surface coordinates of many points (e.g. a recorded tool trajectory).
 
     Args:
@@ -293,7 +306,14 @@ def coordinates_array(sp, r_points, out):
 
 
 @jit
-def surface_chart(sp, xc, p_out, n_out, dp_out, dn_out):
+def surface_chart(
+    sp: np.ndarray,
+    xc: np.ndarray,
+    p_out: np.ndarray,
+    n_out: np.ndarray,
+    dp_out: np.ndarray,
+    dn_out: np.ndarray,
+) -> None:
     """Chart and its first derivatives (:meth:`Surface._evaluate_chart`).
 
     Args:
@@ -315,7 +335,7 @@ def surface_chart(sp, xc, p_out, n_out, dp_out, dn_out):
 
 
 @jit
-def surface_point(sp, xc, depth, p_out):
+def surface_point(sp: np.ndarray, xc: np.ndarray, depth: float, p_out: np.ndarray) -> None:
     """Point of coordinates ``x_c`` and depth δ (:meth:`Surface.compute_point`).
 
     Args:
@@ -330,7 +350,7 @@ def surface_point(sp, xc, depth, p_out):
 
 
 @jit
-def surface_frame(sp, xc, R_out):
+def surface_frame(sp: np.ndarray, xc: np.ndarray, R_out: np.ndarray) -> None:
     """Contact frame at the surface point of ``x_c`` (:meth:`Surface.compute_frame`).
 
     The columns are ``t1 = ∂p/∂x_c1`` made orthogonal to ``n_out`` and normalised,
@@ -368,7 +388,14 @@ def surface_frame(sp, xc, R_out):
 
 
 @jit
-def surface_point_velocity(sp, xc, xc_dot, depth, depth_dot, v_out):
+def surface_point_velocity(
+    sp: np.ndarray,
+    xc: np.ndarray,
+    xc_dot: np.ndarray,
+    depth: float,
+    depth_dot: float,
+    v_out: np.ndarray,
+) -> None:
     """Time derivative of :func:`surface_point` (:meth:`Surface.compute_point_velocity`).
 
     Args:

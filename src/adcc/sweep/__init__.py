@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from adcc.sweep.spec import (
     SweepRun,
@@ -32,6 +33,9 @@ from adcc.sweep.spec import (
 )
 from adcc.sweep.store import RESULTS, STATUSES, TIMING_COLUMNS, read_table
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 
 @dataclass(frozen=True)
 class SweepResult:
@@ -43,7 +47,7 @@ class SweepResult:
         written: Paths of the summary files and figures.
     """
 
-    table: object
+    table: pd.DataFrame
     ran: int
     written: list[Path]
 

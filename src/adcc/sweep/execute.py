@@ -33,6 +33,7 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from time import perf_counter
+from typing import Protocol, cast
 
 from adcc.exceptions import SimulationError
 from adcc.sweep.spec import SweepRun
@@ -428,7 +429,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
     if not tasks:
         return
     own = pool is None
-    if own:
+    if pool is None:
         pool = LocalPool(min(workers, len(tasks)))
     elif pool._sent:  # a check's answers still in the pipes would be read as rows
         pool.checked()
@@ -480,7 +481,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
                     except (EOFError, OSError):
                         row = None
                     if row is None:  # the worker died holding this task
-                        task = w.task
+                        task = cast(dict, w.task)  # a busy worker's
                         w.proc.join(timeout=1)
                         code = w.proc.exitcode
                         replace(w)
@@ -592,6 +593,14 @@ def _dask_result(fut, task: dict) -> dict:
 # ------------------------------------------------------------------------------ progress
 
 
+class Progress(Protocol):
+    """What :func:`execute` reports to: one ``update`` per finished run, then ``close``."""
+
+    def update(self, row: dict) -> None: ...
+
+    def close(self) -> None: ...
+
+
 class SweepProgress:
     """Progress of a sweep on stderr: a tqdm bar on a terminal, plain lines in a log.
 
@@ -689,7 +698,7 @@ def execute(
     workers: int | None = None,
     client=None,
     keep_series: bool = False,
-    progress: Callable[[int, int], SweepProgress] | None = None,
+    progress: Callable[[int, int], Progress] | None = None,
     pool: LocalPool | None = None,
 ):
     """Run what the journal in ``out`` does not hold yet, journal each run, write the table.

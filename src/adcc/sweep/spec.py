@@ -339,7 +339,8 @@ def parse_sweep(data: Any, path: str | Path) -> SweepSpec:
         if not _unique(values):
             raise ConfigError(f"grid.{name}", values, "each value once")
         grid[name] = values
-    samples, seed, draws = 0, 0, ()
+    draws: tuple[Draw, ...] = ()
+    samples, seed = 0, 0
     if data.get("random") is not None:
         samples, seed, draws = _parse_random(data["random"])
     for d in draws:

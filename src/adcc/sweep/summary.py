@@ -335,7 +335,7 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
             ax.set_ylabel(fy, fontsize=7)
         bar = fig.colorbar(im, ax=list(axes[i]), shrink=0.8)
         bar.ax.tick_params(labelsize=7)
-        bar.formatter.set_useOffset(False)
+        bar.formatter.set_useOffset(False)  # type: ignore[attr-defined]  # a ScalarFormatter
     fig.savefig(path, dpi=80, format="png")
     plt.close(fig)
 
