@@ -18,7 +18,9 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numba
 from numba import types
@@ -82,7 +84,7 @@ _OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
 
 
 @intrinsic
-def address(typingctx, arr, offset):
+def address(typingctx: Any, arr: Any, offset: Any) -> Any:
     """``address(a, i)``: pointer to ``a[i]`` of a contiguous, writable 1-D float64 array, for
     the Pinocchio shim's arguments (compiled code only).
 
@@ -109,7 +111,7 @@ def address(typingctx, arr, offset):
 
 
 @intrinsic
-def view(typingctx, arr, start, stop):
+def view(typingctx: Any, arr: Any, start: Any, stop: Any) -> Any:
     """``view(a, i, j)``: ``a[i:j]`` of a contiguous 1-D array without reference counting
     (compiled code only).
 
@@ -139,7 +141,7 @@ def view(typingctx, arr, start, stop):
 
 
 @intrinsic
-def row(typingctx, arr, k):
+def row(typingctx: Any, arr: Any, k: Any) -> Any:
     """``row(a, k)``: ``a[k]`` of a C-contiguous 2-D array as a 1-D view without reference
     counting (compiled code only; the conditions of :func:`view`, and 0 ≤ k < a.shape[0])."""
     if not (isinstance(arr, types.Array) and arr.ndim == 2 and arr.layout == "C"
@@ -161,7 +163,7 @@ def row(typingctx, arr, k):
 
 
 @intrinsic
-def stack_empty(typingctx, size):
+def stack_empty(typingctx: Any, size: Any) -> Any:
     """``stack_empty(k)``: an uninitialised float64 array of k elements (an integer literal or
     a module constant) on the stack of the compiled function that calls it (compiled code
     only): a scratch array without the heap allocation, the freeing and the atomic reference
@@ -188,7 +190,7 @@ def stack_empty(typingctx, size):
 
 
 @intrinsic
-def float_bits(typingctx, x):
+def float_bits(typingctx: Any, x: Any) -> Any:
     """``float_bits(x)``: the int64 whose bits are those of the float64 x (how parameter
     vectors carry a handle; compiled code only): ``p[i:i+1].view(np.int64)[0]`` without the
     two reference-counted views."""
@@ -201,7 +203,7 @@ def float_bits(typingctx, x):
     return types.int64(x), codegen
 
 
-def inline(func):
+def inline(func: Callable[..., Any]) -> Any:
     """``jit`` for a small helper of a hot path: inlined into its compiled callers.
 
     numba keeps a call between two compiled functions, with reference counting of every array
@@ -212,7 +214,7 @@ def inline(func):
     return numba.njit(inline="always", **_OPTIONS)(func)
 
 
-def jit(*args, **kwargs):
+def jit(*args: Any, **kwargs: Any) -> Any:
     """``numba.njit`` with adcc's options (cached, numpy error model).
 
     Used bare (``@jit``: lazy, compiled for the argument types of the first call) or with a
@@ -248,7 +250,7 @@ class Kernel:
         self._dispatcher = None
 
     @property
-    def dispatcher(self):
+    def dispatcher(self) -> Any:
         """The compiled function (compiled or loaded from the cache on first access)."""
         if self._dispatcher is None:
             self._dispatcher = jit(self.signature)(self.py_func)
@@ -258,7 +260,7 @@ class Kernel:
         return self.dispatcher(*args)
 
 
-def kernel(signature):
+def kernel(signature: Any) -> Callable[[Callable[..., Any]], Kernel]:
     """Decorator: a :class:`Kernel` of ``signature``."""
 
     def wrap(func):

@@ -586,7 +586,7 @@ def _joints(h, q):
 
 
 @jit
-def tool_kinematics(h, q, p, R, J):
+def tool_kinematics(h: int, q: np.ndarray, p: np.ndarray, R: np.ndarray, J: np.ndarray) -> int:
     """Tool placement and Jacobian at q (forward kinematics included).
 
     Args:
@@ -610,7 +610,7 @@ def tool_kinematics(h, q, p, R, J):
 
 
 @jit
-def tool_pose(h, q, p, R):
+def tool_pose(h: int, q: np.ndarray, p: np.ndarray, R: np.ndarray) -> int:
     """Tool placement at q (forward kinematics included; cheaper than :func:`tool_kinematics`).
 
     Args:
@@ -631,7 +631,7 @@ def tool_pose(h, q, p, R):
 
 
 @jit
-def aba(h, q, v, tau, qdd):
+def aba(h: int, q: np.ndarray, v: np.ndarray, tau: np.ndarray, qdd: np.ndarray) -> int:
     """Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (Pinocchio's ABA).
 
     Args:
@@ -654,7 +654,7 @@ def aba(h, q, v, tau, qdd):
 
 
 @jit
-def aba_first_pass(h, q, v, p, R):
+def aba_first_pass(h: int, q: np.ndarray, v: np.ndarray, p: np.ndarray, R: np.ndarray) -> int:
     """ABA's first pass at (q, q̇), which holds the forward kinematics: the tool placement.
 
     The pass stays in the handle: the next :func:`aba_tool_force` at exactly this (q, q̇)
@@ -682,7 +682,9 @@ def aba_first_pass(h, q, v, p, R):
 
 
 @jit
-def aba_tool_force(h, q, v, tau, f, qdd):
+def aba_tool_force(
+    h: int, q: np.ndarray, v: np.ndarray, tau: np.ndarray, f: np.ndarray, qdd: np.ndarray
+) -> int:
     """q̈ of M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f (Pinocchio's ABA, external force).
 
     The force acts on the tool frame's origin; it enters ABA as the external spatial force
@@ -711,7 +713,7 @@ def aba_tool_force(h, q, v, tau, f, qdd):
 
 
 @jit
-def rnea(h, q, v, a, tau):
+def rnea(h: int, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: np.ndarray) -> int:
     """Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (Pinocchio's RNEA).
 
     Args:
@@ -734,7 +736,7 @@ def rnea(h, q, v, a, tau):
 
 
 @jit
-def gravity(h, q, g):
+def gravity(h: int, q: np.ndarray, g: np.ndarray) -> int:
     """Generalized gravity g(q).
 
     Args:
@@ -755,7 +757,7 @@ def gravity(h, q, g):
 
 
 @jit
-def crba(h, q, M):
+def crba(h: int, q: np.ndarray, M: np.ndarray) -> int:
     """Joint-space inertia matrix M(q) (Pinocchio's CRBA), both triangles filled.
 
     Args:
@@ -776,7 +778,7 @@ def crba(h, q, M):
 
 
 @jit
-def log3(R, w):
+def log3(R: np.ndarray, w: np.ndarray) -> int:
     """Rotation vector w = log3(R) (Pinocchio's log3).
 
     Args:

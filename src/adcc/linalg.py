@@ -18,7 +18,7 @@ from adcc._jit import jit
 
 
 @jit
-def cholesky_factor(A, L, m):
+def cholesky_factor(A: np.ndarray, L: np.ndarray, m: int) -> bool:
     """Lower Cholesky factor L of the m×m matrix A (both flat, row-major); False if A is not
     positive definite."""
     for j in range(m):
@@ -38,7 +38,7 @@ def cholesky_factor(A, L, m):
 
 
 @jit
-def cholesky_solve(L, b, m):
+def cholesky_solve(L: np.ndarray, b: np.ndarray, m: int) -> None:
     """b ← (L Lᵀ)⁻¹ b in place (L flat, row-major m×m; first m entries of b)."""
     for i in range(m):
         v = b[i]
@@ -53,7 +53,7 @@ def cholesky_solve(L, b, m):
 
 
 @jit
-def singular_values_at_least(J, sigma):
+def singular_values_at_least(J: np.ndarray, sigma: float) -> bool:
     """True if every singular value of J (m, n), m ≤ n, exceeds σ: JJᵀ − σ²I is positive
     definite (one small Cholesky factorization, no eigenvalues)."""
     m = J.shape[0]
@@ -61,7 +61,7 @@ def singular_values_at_least(J, sigma):
 
 
 @jit
-def factor_damped_gram(J, lam2, A, L):
+def factor_damped_gram(J: np.ndarray, lam2: float, A: np.ndarray, L: np.ndarray) -> bool:
     """A = JJᵀ + λ²I (m×m, flat row-major) of a task Jacobian J (m, n), and its Cholesky
     factor L; False where A is not positive definite to round-off (at a singularity).
 
@@ -81,7 +81,9 @@ def factor_damped_gram(J, lam2, A, L):
 
 
 @jit
-def add_null_projection(J, L, z, y, out, m, n):
+def add_null_projection(
+    J: np.ndarray, L: np.ndarray, z: np.ndarray, y: np.ndarray, out: np.ndarray, m: int, n: int
+) -> None:
     """out += (I − J⁺J) z (n,), with L from :func:`factor_damped_gram`; y (m,) is work."""
     for a in range(m):
         v = 0.0
@@ -93,7 +95,9 @@ def add_null_projection(J, L, z, y, out, m, n):
 
 
 @jit
-def add_residual(J, c, z, out, m, n):
+def add_residual(
+    J: np.ndarray, c: np.ndarray, z: np.ndarray, out: np.ndarray, m: int, n: int
+) -> None:
     """out += z − Jᵀc (n,): the part of z outside J's row space when c solves JJᵀc = Jz."""
     for j in range(n):
         v = z[j]
@@ -103,7 +107,9 @@ def add_residual(J, c, z, out, m, n):
 
 
 @jit
-def apply_damped_pinv(J, L, e, y, out, m, n):
+def apply_damped_pinv(
+    J: np.ndarray, L: np.ndarray, e: np.ndarray, y: np.ndarray, out: np.ndarray, m: int, n: int
+) -> None:
     """out = Jᵀ (LLᵀ)⁻¹ e (n,), with L the Cholesky factor of JJᵀ + λ²I; y (m,) is work."""
     for a in range(m):
         y[a] = e[a]

@@ -26,9 +26,12 @@ its :attr:`Part.tags`, read instead of its name or its attributes:
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, NamedTuple
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from adcc.sim.record import RunRecord
 
 __all__ = [
     "BUMPLESS",
@@ -125,34 +128,34 @@ class Part:
         return out
 
     # -- report hooks (adcc.report asks every part after a run) ------------------------------
-    def compute_metrics(self, record) -> dict[str, float]:
+    def compute_metrics(self, record: RunRecord) -> dict[str, float]:
         """The part's own metrics of a finished run (a :class:`~adcc.sim.record.RunRecord`),
         named ``namespace.name`` (or a name of the README's metric table that this part
         alone defines, e.g. ``force_residual_predicted``); default none."""
         return {}
 
-    def compute_warnings(self, record, metrics: dict) -> list[str]:
+    def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
         """What a user should look at in a finished run, as far as this part's own state
         goes (an estimate held at its bound); ``metrics`` holds every part's metrics."""
         return []
 
-    def compute_notes(self, record, metrics: dict) -> list[str]:
+    def compute_notes(self, record: RunRecord, metrics: dict) -> list[str]:
         """What this part's own state did that explains the results but needs no action."""
         return []
 
-    def compute_plausibility(self, record, metrics: dict) -> list[str]:
+    def compute_plausibility(self, record: RunRecord, metrics: dict) -> list[str]:
         """Reasons why the run is implausible as far as this part's own state goes (a state
         at its guard); default none."""
         return []
 
-    def compute_summary(self, record, metrics: dict) -> list[str]:
+    def compute_summary(self, record: RunRecord, metrics: dict) -> list[str]:
         """Lines that ``adcc run`` prints under the run's summary line; default none."""
         return []
 
-    def compute_overlays(self, record, metrics: dict) -> list[Overlay]:
+    def compute_overlays(self, record: RunRecord, metrics: dict) -> list[Overlay]:
         """Curves the part adds to the run's shared figures; default none."""
         return []
 
-    def compute_figures(self, record, metrics: dict) -> list[Figure]:
+    def compute_figures(self, record: RunRecord, metrics: dict) -> list[Figure]:
         """Figures of the part's own (drawn only when figures are asked for); default none."""
         return []

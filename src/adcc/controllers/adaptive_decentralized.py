@@ -14,7 +14,7 @@ Parameters ``p``: ``[n, jp_0 (31), …, jp_{n−1} (31)]``; state ``s``: ``[js_0
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from adcc.layout import at, joint_layout
 from adcc.parts import BUMPLESS, HAS_ESTIMATES, JOINT_GAINS, PAPER_GAINS, PER_JOINT, PLANS_CONTACT
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
 from adcc.types import obs_torque
+
+if TYPE_CHECKING:
+    from adcc.sim.record import RunRecord
 
 JP = law.JOINT_PARAMS
 JS = law.JOINT_STATE
@@ -65,7 +68,15 @@ def _put_signals(sig, i, n, out, js):
 
 
 @kernel(CONTROL_STEP)
-def adaptive_step(p, s, obs, ref, dt, tau, sig):
+def adaptive_step(
+    p: np.ndarray,
+    s: np.ndarray,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    dt: float,
+    tau: np.ndarray,
+    sig: np.ndarray,
+) -> int:
     """Sampled step of the n joint servos (signature CONTROL_STEP)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -82,7 +93,9 @@ def adaptive_step(p, s, obs, ref, dt, tau, sig):
 
 
 @kernel(CONTROL_OUTPUT)
-def adaptive_output(p, s, obs, ref, tau, sig):
+def adaptive_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """Torque at the current state (signature CONTROL_OUTPUT)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -97,7 +110,9 @@ def adaptive_output(p, s, obs, ref, tau, sig):
 
 
 @kernel(CONTROL_DERIVATIVE)
-def adaptive_derivative(p, s, obs, ref, ds):
+def adaptive_derivative(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, ds: np.ndarray
+) -> int:
     """State derivative (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -250,7 +265,7 @@ class AdaptiveDecentralizedController(Controller):
         live = np.isfinite(ub) & (ub > 0.0)
         return np.where(live, ub, np.inf) * (1.0 - 1e-9)
 
-    def compute_metrics(self, record) -> dict[str, float]:
+    def compute_metrics(self, record: RunRecord) -> dict[str, float]:
         """``<namespace>.adapting_time`` [s]: the time during which the adaptation law of some
         joint was driven, i.e. its |z|_Φ,Δ (3.15)–(3.16), (S9)–(S10) was positive: z outside
         the floored boundary layer and the noise dead zone (where it is zero the estimates only
@@ -278,7 +293,7 @@ class AdaptiveDecentralizedController(Controller):
         return {f"{ns}.adapting_time": float(np.count_nonzero(driven) * dt),
                 f"{ns}.at_bound_time": float(np.count_nonzero(held) * dt)}  # fmt: skip
 
-    def compute_warnings(self, record, metrics: dict) -> list[str]:
+    def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
         """Estimates on their projection bounds for more than :data:`BOUND_SHARE` of the
         run: the compensation is capped there, not adapted."""
         held = metrics.get(f"{self.namespace}.at_bound_time", 0.0)
@@ -299,7 +314,7 @@ class AdaptiveDecentralizedController(Controller):
                 f"(raise controller.gains.{bound}, or the load is more than the bounds "
                 "allow)"]  # fmt: skip
 
-    def compute_notes(self, record, metrics: dict) -> list[str]:
+    def compute_notes(self, record: RunRecord, metrics: dict) -> list[str]:
         """Estimates that never moved: what a run under a constant load shows."""
         if f"{self.namespace}.adapting_time" not in metrics:  # a law that does not adapt
             return []

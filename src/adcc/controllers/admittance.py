@@ -24,7 +24,7 @@ state ``[δ_a]``; signal ``shift`` [m] (δ_a). Gains (``controller.gains``): the
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from pydantic import Field
@@ -40,9 +40,12 @@ from adcc.parts import NEEDS_MODEL, PLANS_CONTACT, READS_FORCE_SENSOR
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT
 from adcc.types import obs_fn
 
+if TYPE_CHECKING:
+    from adcc.controllers.design import ControllerDesign
+
 
 @jit
-def shift_rate(p, s, obs, ref):
+def shift_rate(p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray) -> float:
     """δ̇_a [m/s], held at ±δ_max, and held without contact (f_m ≤ f_contact: over a gap the
     outer loop would otherwise run the reference to δ_max into nothing)."""
     n = int(p[0])
@@ -57,7 +60,9 @@ def shift_rate(p, s, obs, ref):
 
 
 @jit
-def admittance_torque(p, s, obs, ref, rate, tau):
+def admittance_torque(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, rate: float, tau: np.ndarray
+) -> int:
     """τ of the inner loop on the shifted reference; returns the dynamics code."""
     n = int(p[0])
     m = int(p[2])
@@ -88,7 +93,9 @@ def admittance_torque(p, s, obs, ref, rate, tau):
 
 
 @kernel(CONTROL_OUTPUT)
-def admittance_output(p, s, obs, ref, tau, sig):
+def admittance_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """τ at the current state (signature CONTROL_OUTPUT)."""
     if sig.size > 0:
         sig[0] = s[0]
@@ -96,7 +103,9 @@ def admittance_output(p, s, obs, ref, tau, sig):
 
 
 @kernel(CONTROL_DERIVATIVE)
-def admittance_derivative(p, s, obs, ref, ds):
+def admittance_derivative(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, ds: np.ndarray
+) -> int:
     """d/dt of the state (signature CONTROL_DERIVATIVE)."""
     ds[0] = shift_rate(p, s, obs, ref)
     return 0
@@ -140,7 +149,11 @@ class AdmittanceController(ModelBasedController):
     signal_units: ClassVar[dict[str, str]] = {"shift": "m"}
 
     @classmethod
-    def from_design(cls, design, spec=None) -> AdmittanceController:
+    def from_design(
+        cls,
+        design: ControllerDesign,
+        spec: Any = None,  # a spec of cls.Spec, or None
+    ) -> AdmittanceController:
         """The per-joint PD inside; k_a from the inner loop's stiffest Cartesian direction."""
         spec = spec or cls.Spec()
         robot, g = design.model, design.gains
@@ -157,7 +170,7 @@ class AdmittanceController(ModelBasedController):
         new.gains_used = {"force_bandwidth": lam, "max_shift": float(own.max_shift)}
         return new
 
-    def compute_gains_used(self, design) -> dict:
+    def compute_gains_used(self, design: ControllerDesign) -> dict[str, Any]:
         """The design gains, the inner PD, λ_a and δ_max."""
         return {**super().compute_gains_used(design), **getattr(self, "gains_used", {})}
 

@@ -18,6 +18,8 @@ Parameters: the shared head, then ``kp (n) [1/s²], kd (n) [1/s]``.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from adcc._jit import jit, kernel
@@ -29,9 +31,12 @@ from adcc.dynamics import rnea, tool_kinematics
 from adcc.signatures import CONTROL_OUTPUT
 from adcc.types import obs_frame
 
+if TYPE_CHECKING:
+    from adcc.controllers.design import ControllerDesign
+
 
 @jit
-def computed_torque_torque(p, obs, ref, tau):
+def computed_torque_torque(p: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray) -> int:
     """τ (n,) [N·m] of the law; returns the dynamics code."""
     n = int(p[0])
     h = model_handle(p)
@@ -53,7 +58,9 @@ def computed_torque_torque(p, obs, ref, tau):
 
 
 @kernel(CONTROL_OUTPUT)
-def computed_torque_output(p, s, obs, ref, tau, sig):
+def computed_torque_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """τ at the current state (signature CONTROL_OUTPUT); no state."""
     return computed_torque_torque(p, obs, ref, tau)
 
@@ -84,7 +91,11 @@ class ComputedTorqueController(ModelBasedController):
     output_kernel = computed_torque_output
 
     @classmethod
-    def from_design(cls, design, spec=None) -> ComputedTorqueController:
+    def from_design(
+        cls,
+        design: ControllerDesign,
+        spec: Any = None,  # a spec of cls.Spec, or None
+    ) -> ComputedTorqueController:
         """K_P = ω², K_D = 2ζω with ω = 0.05/T (the per-joint design's bandwidth) and ζ = 1
         unless ``controller.gains`` says otherwise."""
         gains = (spec or cls.Spec()).gains
@@ -95,7 +106,7 @@ class ComputedTorqueController(ModelBasedController):
         new.bandwidth, new.damping_ratio = omega, float(gains.damping_ratio)
         return new
 
-    def compute_gains_used(self, design) -> dict:
+    def compute_gains_used(self, design: ControllerDesign) -> dict[str, Any]:
         """The design gains, ω [rad/s] and ζ [-]."""
         return {**super().compute_gains_used(design), "bandwidth": self.bandwidth,
                 "damping_ratio": self.damping_ratio}  # fmt: skip

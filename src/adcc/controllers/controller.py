@@ -31,7 +31,7 @@ import numpy as np
 
 from adcc._jit import Kernel
 from adcc.controllers.design import ControllerDesign
-from adcc.controllers.gains import DesignGains
+from adcc.controllers.gains import AdaptiveGains, DesignGains
 from adcc.exceptions import ConfigError
 from adcc.parts import PLANS_CONTACT, Part
 from adcc.signatures import CONTROLLER_PERIOD, NO_DERIVATIVE, NO_STEP
@@ -117,9 +117,9 @@ class Controller(Part, ABC):
         return tag in cls.tags
 
     @classmethod
-    def from_gains(cls, gains) -> Controller:
+    def from_gains(cls, gains: AdaptiveGains) -> Controller:
         """The controller built from the default gain design (:func:`default_gains`)."""
-        return cls(gains)
+        return cls(gains)  # type: ignore[arg-type]  # (a subclass whose constructor takes gains)
 
     @classmethod
     def from_design(cls, design: ControllerDesign, spec: ControllerSpec | None = None
@@ -206,7 +206,9 @@ class Controller(Part, ABC):
         self.output_kernel(self.params, self.state, obs, ref, tau, sig)
         return Command(tau, self.split_signals(sig))
 
-    def compute_state_derivative(self, observation: Observation, reference: Reference):
+    def compute_state_derivative(
+        self, observation: Observation, reference: Reference
+    ) -> np.ndarray:
         """Time derivative of the flat state at the current state (continuous mode)."""
         obs, ref = self._pack(observation, reference)
         ds = np.zeros(self.state.size)

@@ -10,6 +10,7 @@ plant object itself).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -46,6 +47,6 @@ class ControllerDesign:
     stiffness: float
     stiffness_known: bool
     q0: np.ndarray
-    model: object = None
+    model: Any = None  # a Robot for a model-based design, else None
     model_name: str | None = None
     holding_torque: np.ndarray | None = None

@@ -28,7 +28,7 @@ the servo's (8 per joint), then ``z (n)``; signals: the servo's and ``disturbanc
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from pydantic import Field
@@ -52,6 +52,9 @@ from adcc.layout import at
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
 from adcc.spec import Positive
 from adcc.types import obs_torque
+
+if TYPE_CHECKING:
+    from adcc.controllers.design import ControllerDesign
 
 #: Where d̂ (n) follows the servo's signals (:data:`SIGNALS`).
 _S_DIST = SIGNALS.coefficients("size")
@@ -77,7 +80,15 @@ def _observer(p, s, obs, i, n):
 
 
 @kernel(CONTROL_STEP)
-def dob_step(p, s, obs, ref, dt, tau, sig):
+def dob_step(
+    p: np.ndarray,
+    s: np.ndarray,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    dt: float,
+    tau: np.ndarray,
+    sig: np.ndarray,
+) -> int:
     """Sampled step (signature CONTROL_STEP)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -98,7 +109,9 @@ def dob_step(p, s, obs, ref, dt, tau, sig):
 
 
 @kernel(CONTROL_OUTPUT)
-def dob_output(p, s, obs, ref, tau, sig):
+def dob_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """Torque at the current state (signature CONTROL_OUTPUT)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -117,7 +130,9 @@ def dob_output(p, s, obs, ref, tau, sig):
 
 
 @kernel(CONTROL_DERIVATIVE)
-def dob_derivative(p, s, obs, ref, ds):
+def dob_derivative(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, ds: np.ndarray
+) -> int:
     """State derivative (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -170,7 +185,11 @@ class DOBDecentralizedController(AdaptiveDecentralizedController):
     }
 
     @classmethod
-    def from_design(cls, design, spec=None) -> DOBDecentralizedController:
+    def from_design(
+        cls,
+        design: ControllerDesign,
+        spec: Any = None,  # a spec of cls.Spec, or None
+    ) -> DOBDecentralizedController:
         """The per-joint design's gains, L = ω (or ``gains.observer_bandwidth``), the observer
         started on the holding torque."""
         g = design.gains
@@ -209,7 +228,7 @@ class DOBDecentralizedController(AdaptiveDecentralizedController):
     def _joint_states(self) -> np.ndarray:
         return self.state[: JS * self.n].reshape(self.n, JS)
 
-    def compute_gains_used(self, design) -> dict:
+    def compute_gains_used(self, design: ControllerDesign) -> dict[str, Any]:
         """The servo's gains and the observer's bandwidth L [1/s]."""
         return {**super().compute_gains_used(design),
                 "observer_bandwidth": self.observer_bandwidth.tolist()}  # fmt: skip

@@ -11,7 +11,7 @@ State ``[∫(f_nd − f_m) dt]``; signal ``force_command`` [N] (f_cmd).
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from pydantic import Field
@@ -33,9 +33,14 @@ from adcc.robots import task_rows
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT
 from adcc.types import obs_fn
 
+if TYPE_CHECKING:
+    from adcc.controllers.design import ControllerDesign
+
 
 @kernel(CONTROL_OUTPUT)
-def force_position_output(p, s, obs, ref, tau, sig):
+def force_position_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """τ at the current state (signature CONTROL_OUTPUT)."""
     code, f_cmd = force_position_torque(p, s, obs, ref, tau)
     if sig.size > 0:
@@ -44,7 +49,9 @@ def force_position_output(p, s, obs, ref, tau, sig):
 
 
 @kernel(CONTROL_DERIVATIVE)
-def force_position_derivative(p, s, obs, ref, ds):
+def force_position_derivative(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, ds: np.ndarray
+) -> int:
     """d/dt of the state (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
     ds[0] = force_integral_rate(force_gains_of(p), s[0], ref[2 * n + 2], obs[obs_fn(n)])
@@ -96,7 +103,11 @@ class ForcePositionController(ModelBasedController):
         raise NotImplementedError
 
     @classmethod
-    def from_design(cls, design, spec=None) -> ForcePositionController:
+    def from_design(
+        cls,
+        design: ControllerDesign,
+        spec: Any = None,  # a spec of cls.Spec, or None
+    ) -> ForcePositionController:
         """K = ω²Λ₀, D = 2ζωΛ₀ at q0; the force PI of :func:`force_gains` for k_n."""
         spec = spec or cls.Spec()
         g = spec.gains
@@ -115,7 +126,7 @@ class ForcePositionController(ModelBasedController):
                           "force_proportional": float(g.force_proportional)}  # fmt: skip
         return new
 
-    def compute_gains_used(self, design) -> dict:
+    def compute_gains_used(self, design: ControllerDesign) -> dict[str, Any]:
         """The design gains, the null-space PD, ω, ζ and the force loop's gains."""
         return {**super().compute_gains_used(design), **getattr(self, "gains_used", {})}
 

@@ -30,9 +30,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, cast
+from typing import Any, Literal, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import Field, ValidationInfo, field_validator
 
 from adcc.exceptions import ConfigError
@@ -222,12 +223,12 @@ LAWS = ("paper", "sampled")
 
 
 def default_gains(
-    rough_inertia,
-    rated_torque,
+    rough_inertia: ArrayLike,
+    rated_torque: ArrayLike,
     control_period: float,
     law: str = "sampled",
     rules: GainRules | None = None,
-    torque_limit=None,
+    torque_limit: np.ndarray | None = None,
 ) -> AdaptiveGains:
     """Default gains from rough inertias, rated torques and the control period.
 
@@ -275,7 +276,7 @@ def default_gains(
     )
 
 
-def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
+def bumpless_start(gains: AdaptiveGains, holding_torque: ArrayLike) -> AdaptiveGains:
     """The gains with initial states that make each servo apply its drive's holding torque.
 
     Industrial drives start from the torque they already produce (brake release with the
@@ -319,8 +320,8 @@ def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
 def noise_dead_zone(
     gamma: float,
     control_period: float,
-    position_noise=0.0,
-    resolution=0.0,
+    position_noise: ArrayLike = 0.0,
+    resolution: ArrayLike = 0.0,
     velocity: str = "true",
     velocity_cutoff_hz: float | None = None,
     factor: float = GainRules.dead_zone_factor,
@@ -361,7 +362,7 @@ def noise_dead_zone(
     return factor * (sp + gamma * sv)
 
 
-def round_up_inertia(diagonal, significant: int = 1) -> np.ndarray:
+def round_up_inertia(diagonal: ArrayLike, significant: int = 1) -> np.ndarray:
     """Round inertias up to ``significant`` figures, with a floor of 1e-3 kg·m².
 
     What a drive reports of what it measured (two figures, :mod:`identification`), or what a
@@ -387,7 +388,7 @@ GAIN_RULES = {
 }  # fmt: skip
 
 
-def check_gain(name: str, value, n: int | None) -> str | None:
+def check_gain(name: str, value: Any, n: int | None) -> str | None:
     """Why ``value`` is not a valid gain ``name`` of an n-joint servo (:data:`GAIN_RULES`, the
     checks of :class:`AdaptiveGains`), or None."""
     shape, positive, allow_inf = GAIN_RULES[name]

@@ -16,6 +16,8 @@ loop (K_P, K_D: the null-space joint PD of a redundant arm).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from adcc._jit import jit, kernel
@@ -31,9 +33,12 @@ from adcc.controllers.task_space import (
 from adcc.robots import task_rows
 from adcc.signatures import CONTROL_OUTPUT
 
+if TYPE_CHECKING:
+    from adcc.controllers.design import ControllerDesign
+
 
 @jit
-def impedance_torque(p, obs, ref, tau):
+def impedance_torque(p: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray) -> int:
     """τ (n,) [N·m] of the law; returns the dynamics code.
 
     The force/position wrench law with no force loop (k_fp = k_fi = 0, so f_cmd = f_nd) and
@@ -44,7 +49,9 @@ def impedance_torque(p, obs, ref, tau):
 
 
 @kernel(CONTROL_OUTPUT)
-def impedance_output(p, s, obs, ref, tau, sig):
+def impedance_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """τ at the current state (signature CONTROL_OUTPUT); no state."""
     return impedance_torque(p, obs, ref, tau)
 
@@ -75,7 +82,11 @@ class ImpedanceController(ModelBasedController):
     output_kernel = impedance_output
 
     @classmethod
-    def from_design(cls, design, spec=None) -> ImpedanceController:
+    def from_design(
+        cls,
+        design: ControllerDesign,
+        spec: Any = None,  # a spec of cls.Spec, or None
+    ) -> ImpedanceController:
         """K = ω²Λ₀, D = 2ζωΛ₀ at q0; the null-space PD of the per-joint design."""
         g = (spec or cls.Spec()).gains
         robot = design.model
@@ -85,7 +96,7 @@ class ImpedanceController(ModelBasedController):
         new.gains_used = {"bandwidth": omega, "damping_ratio": float(g.damping_ratio)}
         return new
 
-    def compute_gains_used(self, design) -> dict:
+    def compute_gains_used(self, design: ControllerDesign) -> dict[str, Any]:
         """The design gains, the null-space PD, ω and ζ."""
         return {**super().compute_gains_used(design), **getattr(self, "gains_used", {})}
 

@@ -34,7 +34,7 @@ P_LAW = 9
 
 
 @jit
-def model_handle(p):
+def model_handle(p: np.ndarray) -> int:
     """The controller's own dynamics handle from its parameters."""
     return float_bits(p[1])
 

@@ -11,6 +11,8 @@ Parameters ``p``: ``[n, kp (n), kd (n)]``; no state; no signals.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from adcc._jit import jit, kernel
@@ -21,9 +23,12 @@ from adcc.exceptions import ConfigError
 from adcc.parts import JOINT_GAINS, PER_JOINT, PLANS_CONTACT
 from adcc.signatures import CONTROL_OUTPUT
 
+if TYPE_CHECKING:
+    from adcc.controllers.gains import AdaptiveGains
+
 
 @jit
-def compute_pd_torque(p, obs, ref, tau):
+def compute_pd_torque(p: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray) -> None:
     """τ_i = −K_P,i (q_i − q_d,i) − K_D,i (q̇_i − q̇_d,i) [N·m], each joint on its own."""
     n = int(p[0])
     for i in range(n):
@@ -31,7 +36,9 @@ def compute_pd_torque(p, obs, ref, tau):
 
 
 @kernel(CONTROL_OUTPUT)
-def pd_output(p, s, obs, ref, tau, sig):
+def pd_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """τ at the current state (signature CONTROL_OUTPUT); no state to advance."""
     compute_pd_torque(p, obs, ref, tau)
     return 0
@@ -60,7 +67,7 @@ class PDController(Controller):
     output_kernel = pd_output
 
     @classmethod
-    def from_gains(cls, gains) -> PDController:
+    def from_gains(cls, gains: AdaptiveGains) -> PDController:
         """K_P and K_D of the default design (the paper's servo's rule)."""
         return cls(gains.kp, gains.kd)
 

@@ -11,6 +11,8 @@ Parameters: the shared head (:mod:`adcc.controllers.model_based`), then ``kp (n)
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from adcc._jit import jit, kernel
@@ -22,9 +24,13 @@ from adcc.exceptions import ConfigError
 from adcc.parts import JOINT_GAINS, NEEDS_MODEL, PLANS_CONTACT
 from adcc.signatures import CONTROL_OUTPUT
 
+if TYPE_CHECKING:
+    from adcc.controllers.controller import ControllerSpec
+    from adcc.controllers.design import ControllerDesign
+
 
 @jit
-def pd_gravity_torque(p, obs, ref, tau):
+def pd_gravity_torque(p: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray) -> int:
     """τ (n,) [N·m] of the law; returns the dynamics code."""
     n = int(p[0])
     q = np.ascontiguousarray(obs[1 : 1 + n])
@@ -36,7 +42,9 @@ def pd_gravity_torque(p, obs, ref, tau):
 
 
 @kernel(CONTROL_OUTPUT)
-def pd_gravity_output(p, s, obs, ref, tau, sig):
+def pd_gravity_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """τ at the current state (signature CONTROL_OUTPUT); no state."""
     return pd_gravity_torque(p, obs, ref, tau)
 
@@ -65,7 +73,9 @@ class PDGravityController(ModelBasedController):
     output_kernel = pd_gravity_output
 
     @classmethod
-    def from_design(cls, design, spec=None) -> PDGravityController:
+    def from_design(
+        cls, design: ControllerDesign, spec: ControllerSpec | None = None
+    ) -> PDGravityController:
         """K_P, K_D of the per-joint design; ĝ from the design's model."""
         return cls(design.model, design.gains.kp, design.gains.kd)
 

@@ -106,6 +106,8 @@ class Engine(ABC):
     #: The integrators ``simulation.integrator`` may name for this engine.
     integrators: ClassVar[tuple[str, ...]] = ()
     step_kernel: ClassVar[Kernel]
+    #: The torque the drives hold at t0 (set for a bumpless start; unset: zero) [N·m] (n,).
+    initial_torque: np.ndarray
     observe_kernel: ClassVar[Kernel]
     acceleration_kernel: ClassVar[Kernel]
 

@@ -151,7 +151,7 @@ def predicted_residual(f_nd: float, lambda_f: float, gain: float, stiffness: flo
 
 
 @jit
-def generator_reset(p, s):
+def generator_reset(p: np.ndarray, s: np.ndarray) -> None:
     """δ_d = 0 (3.33) and the stiffness averages back to the guess, in place.
 
     ⟨δ²⟩ starts at min_depth·min_depth and ⟨fδ⟩ at stiffness_guess·min_depth·min_depth (the
@@ -168,7 +168,7 @@ def generator_reset(p, s):
 
 
 @jit
-def generator_stiffness_estimate(p, s):
+def generator_stiffness_estimate(p: np.ndarray, s: np.ndarray) -> float:
     """k̂_f = ⟨fδ⟩ / ⟨δ²⟩ [N/m] (meaningful for ``estimated_stiffness``).
 
     Args:
@@ -182,7 +182,7 @@ def generator_stiffness_estimate(p, s):
 
 
 @jit
-def generator_rate(p, s, f_nd, f_m):
+def generator_rate(p: np.ndarray, s: np.ndarray, f_nd: float, f_m: float) -> float:
     """δ̇_d [m/s] at the state ``s``; zero where it would push |δ_d| past max_depth.
 
     Args:
@@ -212,7 +212,9 @@ def generator_rate(p, s, f_nd, f_m):
 
 
 @jit
-def generator_update_estimate(p, s, f_m, depth_measured, dt):
+def generator_update_estimate(
+    p: np.ndarray, s: np.ndarray, f_m: float, depth_measured: float, dt: float
+) -> None:
     """Exponentially weighted least squares of f = k δ over samples in contact, in place.
 
     Only ``estimated_stiffness`` updates; samples with depth_measured < min_depth or
@@ -237,7 +239,9 @@ def generator_update_estimate(p, s, f_m, depth_measured, dt):
 
 
 @jit
-def generator_estimate_derivative(p, s, f_m, depth_measured, out2):
+def generator_estimate_derivative(
+    p: np.ndarray, s: np.ndarray, f_m: float, depth_measured: float, out2: np.ndarray
+) -> None:
     """Continuous-mode d/dt of (⟨fδ⟩, ⟨δ²⟩) [N·m/s, m²/s], the limit of the sampled update.
 
     Zero unless ``estimated_stiffness`` with depth_measured >= min_depth and
@@ -264,7 +268,7 @@ def generator_estimate_derivative(p, s, f_m, depth_measured, out2):
 
 
 @jit
-def generator_advance(p, s, rate, dt):
+def generator_advance(p: np.ndarray, s: np.ndarray, rate: float, dt: float) -> None:
     """δ_d ← δ_d + dt·rate (explicit Euler), clamped to ±max_depth, in place.
 
     Args:
@@ -283,7 +287,9 @@ def generator_advance(p, s, rate, dt):
 
 
 @jit
-def generator_update_contact(p, s, latch, f_nd, f_m):
+def generator_update_contact(
+    p: np.ndarray, s: np.ndarray, latch: np.ndarray, f_nd: float, f_m: float
+) -> None:
     """The contact latch after a sample (module docstring, "No contact"), in place.
 
     Args:
@@ -306,7 +312,7 @@ def generator_update_contact(p, s, latch, f_nd, f_m):
 
 
 @jit
-def generator_hold(p, s, latch, rate):
+def generator_hold(p: np.ndarray, s: np.ndarray, latch: np.ndarray, rate: float) -> float:
     """δ̇_d under the no-contact rule: min(rate, 0) while holding at δ_d ≥ δ_c + f_s / k̂_f.
 
     Args:

@@ -16,7 +16,16 @@ from adcc.signatures import REFERENCE_STEP
 
 
 @kernel(REFERENCE_STEP)
-def table_step(p, s, obs, row, t, dt, ref, sig):
+def table_step(
+    p: np.ndarray,
+    s: np.ndarray,
+    obs: np.ndarray,
+    row: np.ndarray,
+    t: float,
+    dt: float,
+    ref: np.ndarray,
+    sig: np.ndarray,
+) -> int:
     """The Reference is the precomputed row (signature REFERENCE_STEP)."""
     for i in range(ref.size):
         ref[i] = row[i]

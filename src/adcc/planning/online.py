@@ -278,7 +278,16 @@ def online_rates(p, s, q_d, row, t, f_m, out):
 
 
 @kernel(REFERENCE_STEP)
-def online_step(p, s, obs, row, t, dt, ref, sig):
+def online_step(
+    p: np.ndarray,
+    s: np.ndarray,
+    obs: np.ndarray,
+    row: np.ndarray,
+    t: float,
+    dt: float,
+    ref: np.ndarray,
+    sig: np.ndarray,
+) -> int:
     """One control period of the planner (signature REFERENCE_STEP).
 
     Updates the stiffness estimate from the sensed force and depth, writes the Reference

@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from adcc.exceptions import ConfigError, ModelError
 
@@ -255,7 +257,7 @@ class Robot:
 
     # ------------------------------------------------------------------ dynamics
 
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> np.ndarray:
         """Joint-space inertia matrix.
 
         Args:
@@ -272,7 +274,7 @@ class Robot:
         m[lower] = m.T[lower]
         return m
 
-    def coriolis_matrix(self, q, v) -> np.ndarray:
+    def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Coriolis/centrifugal matrix with ``Ṁ − 2C`` skew-symmetric.
 
         Args:
@@ -286,7 +288,7 @@ class Robot:
         v = np.asarray(v, dtype=np.float64)
         return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, v))
 
-    def gravity(self, q) -> np.ndarray:
+    def gravity(self, q: ArrayLike) -> np.ndarray:
         """Generalized gravity torque.
 
         Args:
@@ -298,7 +300,7 @@ class Robot:
         q = np.asarray(q, dtype=np.float64)
         return np.array(pin.computeGeneralizedGravity(self.model, self.data, q))
 
-    def nonlinear_effects(self, q, v) -> np.ndarray:
+    def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Coriolis, centrifugal and gravity torques.
 
         Args:
@@ -312,7 +314,13 @@ class Robot:
         v = np.asarray(v, dtype=np.float64)
         return np.array(pin.nonLinearEffects(self.model, self.data, q, v))
 
-    def forward_dynamics(self, q, v, tau, f_tool=None) -> np.ndarray:
+    def forward_dynamics(
+        self,
+        q: np.ndarray | Sequence[float],
+        v: np.ndarray | Sequence[float],
+        tau: np.ndarray | Sequence[float],
+        f_tool: np.ndarray | Sequence[float] | None = None,
+    ) -> np.ndarray:
         """Joint accelerations of the plant (simulation hot path).
 
         Solves ``M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f_tool`` with Pinocchio's ABA.
@@ -353,7 +361,7 @@ class Robot:
 
     # ---------------------------------------------------------------- kinematics
 
-    def tool_pose(self, q) -> tuple[np.ndarray, np.ndarray]:
+    def tool_pose(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Pose of the tool frame in the world frame.
 
         Args:
@@ -367,7 +375,7 @@ class Robot:
         pose = pin.updateFramePlacement(self.model, self.data, self.tool_frame_id)
         return np.array(pose.translation), np.array(pose.rotation)
 
-    def tool_jacobian(self, q) -> np.ndarray:
+    def tool_jacobian(self, q: ArrayLike) -> np.ndarray:
         """Frame Jacobian of the tool in LOCAL_WORLD_ALIGNED axes.
 
         Args:
@@ -383,7 +391,7 @@ class Robot:
             pin.computeFrameJacobian(self.model, self.data, q, self.tool_frame_id, _LWA)
         )
 
-    def tool_position_and_jacobian(self, q) -> tuple[np.ndarray, np.ndarray]:
+    def tool_position_and_jacobian(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Tool position and Jacobian in one kinematics pass (used by IK and the contact model).
 
         Args:
@@ -411,7 +419,7 @@ def task_rows(robot: Robot) -> np.ndarray:
     return np.arange(6) if robot.orientation_dim >= 3 else np.arange(3)
 
 
-def scale_masses(robot: Robot, factor) -> Robot:
+def scale_masses(robot: Robot, factor: ArrayLike) -> Robot:
     """A copy of ``robot`` whose link masses and inertias are scaled by ``factor``.
 
     The centres of mass and the kinematics are kept; the payload (a point mass at the tool,

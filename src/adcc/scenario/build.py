@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from pathlib import Path
 
 import numpy as np
 
@@ -38,6 +38,7 @@ from adcc.robots import Robot
 from adcc.scenario.checks import run_duration
 from adcc.scenario.control import build_controller
 from adcc.scenario.plant import build_contact, build_engine, build_plant, build_robot
+from adcc.scenario.schema import Scenario
 from adcc.scenario.sensing import build_sensors
 from adcc.sensors import ForceSensor
 from adcc.sensors.suite import SensorSuite
@@ -75,7 +76,7 @@ class RunSetup:
             or None (``controller.coupling_check: off``, or a controller without joint gains).
     """
 
-    scenario: Any  # an instance of scenario_model(), whose fields the registries compose
+    scenario: Scenario
     robot: Robot
     surface: Surface
     contact: ContactModel
@@ -132,7 +133,7 @@ def _planning_fields(scn, approach: Approach | None) -> Iterator[None]:
 _NO_FORCE = make_force_profile("constant", value=0.0)
 
 
-def build_task(scn):
+def build_task(scn: Scenario) -> tuple[ForceProfile, TaskPath, Approach | None]:
     """(f_nd(t), x_cd(t), the approach or None) of ``task``: with an approach, the task's
     profiles start after the descent."""
     force = scn.task.force.build()
@@ -143,9 +144,15 @@ def build_task(scn):
     return DelayedForce(force, approach.duration), DelayedPath(path, approach.duration), approach
 
 
-def build_reference(scn, nominal: Robot, contact: ContactModel, force, path, approach,
-                    q_init) -> tuple[PlannedReference | UnknownStiffnessPlanner, ToolTarget,
-                                     tuple]:  # fmt: skip
+def build_reference(
+    scn: Scenario,
+    nominal: Robot,
+    contact: ContactModel,
+    force: ForceProfile,
+    path: TaskPath,
+    approach: Approach | None,
+    q_init: np.ndarray | None,
+) -> tuple[PlannedReference | UnknownStiffnessPlanner, ToolTarget, tuple]:
     """(the reference source, its tool target, (times, postures) it plans) of the scenario.
 
     Known stiffness: planned before the run by IK with the kinematics of the arm as the user
@@ -175,7 +182,9 @@ def build_reference(scn, nominal: Robot, contact: ContactModel, force, path, app
     return online, online.target, (np.zeros(1), q0[None, :])
 
 
-def check_postures(scn, robot: Robot, controller, gains: dict, planned) -> CouplingCheck | None:
+def check_postures(
+    scn: Scenario, robot: Robot, controller: Controller, gains: dict, planned: tuple
+) -> CouplingCheck | None:
     """The coupling check of the planned postures (``controller.coupling_check``), for a
     controller of joint gains; refused, when it fails, with the likely cause named."""
     ctrl = scn.controller
@@ -206,7 +215,7 @@ def check_postures(scn, robot: Robot, controller, gains: dict, planned) -> Coupl
     )  # fmt: skip
 
 
-def build_setup(scn) -> RunSetup:
+def build_setup(scn: Scenario) -> RunSetup:
     """Build robot, surface, task, reference source, controller, sensors and engine of a
     validated scenario (:func:`adcc.scenario.schema.parse_scenario`).
 
@@ -242,7 +251,7 @@ def build_setup(scn) -> RunSetup:
                     coupling)  # fmt: skip
 
 
-def validate_file(path) -> RunSetup:
+def validate_file(path: str | Path) -> RunSetup:
     """Load a scenario and build everything a run needs, without simulating."""
     from adcc.scenario.load import load_scenario
 

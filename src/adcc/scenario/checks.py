@@ -9,11 +9,16 @@ the sensors and faults against the run's length.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from adcc.controllers import CONTROLLERS
 from adcc.exceptions import ConfigError
 from adcc.parts import PLANS_CONTACT
+
+if TYPE_CHECKING:
+    from adcc.scenario.schema import Scenario
 
 __all__ = ["MAX_SAMPLES", "MAX_SUBSTEPS", "check_scenario", "run_duration"]
 
@@ -24,13 +29,13 @@ MAX_SAMPLES = 1_000_000
 MAX_SUBSTEPS = 10_000
 
 
-def run_duration(scn) -> float:
+def run_duration(scn: Scenario) -> float:
     """Simulated time [s]: the approach (``height / speed``), then ``task.duration``."""
     task = scn.task
     return (task.approach.height / task.approach.speed if task.approach else 0.0) + task.duration
 
 
-def check_scenario(scn) -> None:
+def check_scenario(scn: Scenario) -> None:
     """Every check of this module, in the order a user would fix them."""
     check_sizes(scn)
     check_robot(scn)
@@ -40,7 +45,7 @@ def check_scenario(scn) -> None:
     check_sensors(scn)
 
 
-def check_sizes(scn) -> None:
+def check_sizes(scn: Scenario) -> None:
     """Refuse a run that would allocate more than :data:`MAX_SAMPLES` samples or take more
     than :data:`MAX_SUBSTEPS` physics steps per control period, naming the field to change."""
     sim, task = scn.simulation, scn.task
@@ -90,7 +95,7 @@ def check_sizes(scn) -> None:
         compute_n_steps(1.0 / rate, sim.physics_dt or 1.0 / rate)
 
 
-def check_robot(scn) -> None:
+def check_robot(scn: Scenario) -> None:
     """One arm: a registered model or a URDF with a tool frame, and a start posture of its
     joints."""
     spec = scn.robot
@@ -125,7 +130,7 @@ def _planar(scn) -> bool:
     return scn.robot.planar if scn.robot.model is None else scn.robot.model in PLANAR
 
 
-def check_task(scn) -> None:
+def check_task(scn: Scenario) -> None:
     """The path has as many coordinates as the arm moves in, and keeps off a chart's
     singular set (a sphere's poles)."""
     path = scn.task.path.build(scn.task.duration)
@@ -139,7 +144,7 @@ def check_task(scn) -> None:
         surface.check_path(path.compute_array(np.linspace(0.0, scn.task.duration, 401)))
 
 
-def check_controller(scn) -> None:
+def check_controller(scn: Scenario) -> None:
     """The controller's type against the stiffness knowledge and the simulation mode."""
     ctrl = scn.controller
     cls = CONTROLLERS.resolve(ctrl.type)
@@ -153,7 +158,7 @@ def check_controller(scn) -> None:
                           hint="a pure position servo has no way to reach the force")  # fmt: skip
 
 
-def check_plant(scn) -> None:
+def check_plant(scn: Scenario) -> None:
     """What continuous mode cannot take, and the payload changes inside the run."""
     sim = scn.simulation
     rate_limit = scn.actuators.torque_rate_limit
@@ -173,7 +178,7 @@ def check_plant(scn) -> None:
                           f"one number or a list of {n} numbers > 0 (one per link)")  # fmt: skip
 
 
-def check_sensors(scn) -> None:
+def check_sensors(scn: Scenario) -> None:
     """The sensors and faults as the sensor suite takes them (its constructors' checks), and
     only ideal ones in continuous mode."""
     from adcc.scenario.sensing import build_sensors

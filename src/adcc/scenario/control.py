@@ -26,6 +26,11 @@ from adcc.robots import Robot, scale_masses
 from adcc.scenario.plant import build_plant, build_torque_limit
 
 if TYPE_CHECKING:
+    from adcc.controllers import Controller
+    from adcc.engines.base import Engine
+    from adcc.scenario.schema import Scenario
+
+if TYPE_CHECKING:
     from adcc.procedures.identification import JointIdentification
 
 __all__ = ["TUNING_SOURCES", "build_controller", "build_design", "build_gains", "tuning_source"]
@@ -35,7 +40,7 @@ TUNING_SOURCES = {"identify": "identified by the drives", "model": "model (diag 
                   "guess": "user's guess"}  # fmt: skip
 
 
-def tuning_source(scn) -> str:
+def tuning_source(scn: Scenario) -> str:
     """``identify``, ``model`` or ``guess``: what the gain design was given."""
     value = scn.controller.gains.rough_inertia
     return "identify" if value is None else value if isinstance(value, str) else "guess"
@@ -51,14 +56,20 @@ def _per_joint(name: str, value, n: int) -> np.ndarray:
     return arr
 
 
-def build_rough_inertia(scn, robot: Robot, nominal: Robot, q0: np.ndarray, measured):
+def build_rough_inertia(
+    scn: Scenario,
+    robot: Robot,
+    nominal: Robot,
+    q0: np.ndarray,
+    measured: JointIdentification | None,
+) -> np.ndarray:
     """m̄ (n,) [kg·m²] of the gain design: measured by the drives, a guess, or the model.
 
     Only ``rough_inertia: model`` reads a mass matrix, and it is asked for by name.
     """
     source = tuning_source(scn)
     if source == "identify":
-        return round_up_inertia(measured.inertia, significant=2)
+        return round_up_inertia(cast(JointIdentification, measured).inertia, significant=2)
     if source == "model":
         return round_up_inertia(np.diag(nominal.mass_matrix(q0)))
     return _per_joint("rough_inertia", scn.controller.gains.rough_inertia, robot.nq)
@@ -71,7 +82,14 @@ def _law(scn) -> str:
     return law
 
 
-def build_gains(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None, engine=None):
+def build_gains(
+    scn: Scenario,
+    robot: Robot,
+    nominal: Robot,
+    q0: np.ndarray,
+    holding: np.ndarray | None = None,
+    engine: type[Engine] | None = None,
+) -> tuple[AdaptiveGains, np.ndarray, np.ndarray]:
     """The per-joint gains: defaults from rough inertia, rated torque and control period, then
     the spec's per-joint gains, the dead zone, the bumpless start and the rate limit.
 
@@ -153,8 +171,14 @@ def _controller_model(scn, nominal: Robot):
     return scale_masses(nominal, ctrl.model_mass_scale), "nominal"
 
 
-def build_design(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None,
-                 engine=None) -> ControllerDesign:  # fmt: skip
+def build_design(
+    scn: Scenario,
+    robot: Robot,
+    nominal: Robot,
+    q0: np.ndarray,
+    holding: np.ndarray | None = None,
+    engine: type[Engine] | None = None,
+) -> ControllerDesign:
     """The :class:`ControllerDesign` of a scenario (module docstring)."""
     gains, rough, rated = build_gains(scn, robot, nominal, q0, holding, engine)
     ctrl = scn.controller
@@ -173,8 +197,14 @@ def build_design(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None
                             )  # fmt: skip
 
 
-def build_controller(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None,
-                     engine=None):  # fmt: skip
+def build_controller(
+    scn: Scenario,
+    robot: Robot,
+    nominal: Robot,
+    q0: np.ndarray,
+    holding: np.ndarray | None = None,
+    engine: type[Engine] | None = None,
+) -> tuple[Controller, dict[str, Any]]:
     """The controller of ``controller.type`` (its spec: ``scn.controller``) from the design,
     and its gains as used (names → values, the run folder's scenario.yaml)."""
     design = build_design(scn, robot, nominal, q0, holding, engine)

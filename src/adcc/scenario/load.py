@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from adcc.exceptions import ConfigError, Said
 from adcc.validation import dotted as _dotted
+
+if TYPE_CHECKING:
+    from adcc.scenario.schema import Scenario
 
 #: The largest scenario file adcc reads [bytes] (a scenario is a few kB).
 MAX_FILE_BYTES = 1_000_000
@@ -119,7 +122,7 @@ def _check_nodes(root: yaml.Node, source: str) -> None:
             stack.append((child, (*path, name)))
 
 
-def load_yaml(text: str, source: str = "the YAML text"):
+def load_yaml(text: str, source: str = "the YAML text") -> Any:
     """Parse YAML text with the scenario loader (safe: no tag runs code; YAML 1.2 scalars).
 
     Args:
@@ -203,7 +206,7 @@ def _yaml_problem(err: yaml.YAMLError) -> str:
     return f"parse error at {where}" + (f": {problem}" if problem else "")
 
 
-def load_scenario(path: str | Path):
+def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a YAML scenario file.
 
     Raises:

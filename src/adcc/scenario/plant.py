@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -20,10 +21,14 @@ from adcc.sim.disturbance import InputDisturbance, JointFriction
 from adcc.surfaces import PatchStiffness
 from adcc.surfaces.stiffness import SurfaceRegions
 
+if TYPE_CHECKING:
+    from adcc.robots.spec import RobotSpec
+    from adcc.scenario.schema import Scenario
+
 __all__ = ["build_contact", "build_engine", "build_plant", "build_robot", "build_torque_limit"]
 
 
-def build_plant(scn, payload: float | None = None) -> Robot:
+def build_plant(scn: Scenario, payload: float | None = None) -> Robot:
     """The real arm: ``robot`` with ``plant.link_mass_scale`` and ``plant.friction``.
 
     Args:
@@ -55,7 +60,7 @@ def _check_friction_steps(scn, engine, q0) -> None:
                       "control period (the smoothed Coulomb law is stiff near q̇ = 0)")  # fmt: skip
 
 
-def build_robot(spec, payload: float | None = None) -> Robot:
+def build_robot(spec: RobotSpec, payload: float | None = None) -> Robot:
     """The arm of a ``robot`` spec (``payload`` overrides the spec's)."""
     m = spec.payload if payload is None else payload
     if (spec.model is None) == (spec.urdf is None):
@@ -78,7 +83,7 @@ def build_robot(spec, payload: float | None = None) -> Robot:
     if not spec.tool_frame:
         raise ConfigError("robot.tool_frame", None, "a frame name of the URDF")
     try:
-        robot = load_urdf(spec.urdf, spec.tool_frame, payload=m, planar=spec.planar)
+        robot = load_urdf(cast(str, spec.urdf), spec.tool_frame, payload=m, planar=spec.planar)
     except ModelError as err:
         raise _urdf_error(spec, err) from None
     axes = joint_axes(robot.model)
@@ -110,7 +115,7 @@ def _urdf_error(spec, err: ModelError) -> FieldModelError:
                            hint=str(err))  # fmt: skip
 
 
-def build_stiffness(scn, robot: Robot):
+def build_stiffness(scn: Scenario, robot: Robot) -> PatchStiffness | SurfaceRegions:
     """k_f [N/m], a :class:`PatchStiffness` of the surface coordinates (``stiffness_patch``),
     either of them with holes (``surface.gaps``, ``surface.extent``: :class:`SurfaceRegions`)."""
     stiffness = _build_patch(scn, robot)
@@ -133,12 +138,12 @@ def _build_patch(scn, robot: Robot):
                           blend=patch.blend)  # fmt: skip
 
 
-def build_contact(scn, robot: Robot) -> ContactModel:
+def build_contact(scn: Scenario, robot: Robot) -> ContactModel:
     """The surface of ``surface`` with its stiffness law (the plant's contact, (2.4))."""
     return ContactModel(scn.surface.build(), build_stiffness(scn, robot))
 
 
-def build_torque_limit(scn, robot: Robot) -> np.ndarray:
+def build_torque_limit(scn: Scenario, robot: Robot) -> np.ndarray:
     """τ_max (n,) [N·m] of the drives from ``actuators.torque_limit`` (inf: no limit)."""
     value = scn.actuators.torque_limit
     if value == "urdf":
@@ -154,7 +159,7 @@ def build_torque_limit(scn, robot: Robot) -> np.ndarray:
     return arr
 
 
-def build_engine(scn, robot: Robot, contact: ContactModel, q0: np.ndarray):
+def build_engine(scn: Scenario, robot: Robot, contact: ContactModel, q0: np.ndarray) -> Engine:
     """The engine of ``simulation.engine`` for the plant: the disturbance (2.2), the drives'
     limits and the payload changes; refused when its friction needs too many steps."""
 

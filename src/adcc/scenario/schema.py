@@ -19,7 +19,7 @@ reach, the coupling check, a drive that cannot identify its inertia) is a
 from __future__ import annotations
 
 import functools
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 from pydantic import Field, create_model, model_validator
 
@@ -131,6 +131,10 @@ class ScenarioBase(Spec):
     plant: PlantSpec = PlantSpec()
     actuators: ActuatorsSpec = ActuatorsSpec()
     simulation: SimulationSpec = SimulationSpec()
+    if TYPE_CHECKING:  # the sections scenario_model() composes from the registries
+        surface: Any
+        task: Any
+        controller: Any
 
     @model_validator(mode="before")
     @classmethod
@@ -191,7 +195,7 @@ def _assemble(versions: tuple[int, ...]):
     return model
 
 
-def scenario_model():
+def scenario_model() -> type[Scenario]:
     """The scenario's pydantic model with every registered part (rebuilt when a registry
     changes)."""
     return _assemble(_registry_versions())
@@ -210,7 +214,7 @@ def _import_paths(data) -> None:
             registry.resolve(node)
 
 
-def parse_scenario(data: Any):
+def parse_scenario(data: Any) -> Scenario:
     """Validate a mapping (parsed YAML) into a scenario (an instance of
     :func:`scenario_model`), without building it (module docstring).
 
@@ -231,12 +235,12 @@ def parse_scenario(data: Any):
     return validate(scenario_model(), data, context={"joints": joints})
 
 
-def validate_section(name: str, data: Any, joints: int | None = None):
+def validate_section(name: str, data: Any, joints: int | None = None) -> Any:
     """One top-level section (``surface``, ``controller``, ...) validated alone."""
     field = scenario_model().model_fields[name]
     from pydantic import TypeAdapter
 
-    adapter = TypeAdapter(field.annotation)
+    adapter: TypeAdapter[Any] = TypeAdapter(cast(Any, field.annotation))
     from adcc.validation import format_error
 
     try:
@@ -283,7 +287,7 @@ def scenario_json_schema() -> dict:
 DESIGN_GAINS = ("rough_inertia", "rated_torque")
 
 
-def with_controller(scn, kind: str) -> tuple[dict, str]:
+def with_controller(scn: Scenario, kind: str) -> tuple[dict, str]:
     """A scenario's mapping run with ``controller.type: kind``, and a note of what changed.
 
     The controller's section keeps what the other type's spec has: its settings, and of the

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from adcc.exceptions import ConfigError
@@ -11,11 +13,19 @@ from adcc.sensors.encoders import Encoders
 from adcc.sensors.guard import EncoderGlitch, ForceDropout, Guard, fault_table
 from adcc.sensors.suite import SensorSuite
 
+if TYPE_CHECKING:
+    from adcc.scenario.schema import Scenario
+
 __all__ = ["build_sensors"]
 
 
-def build_sensors(scn, n: int, duration: float, velocity_limit=None,
-                  rng: np.random.Generator | None = None) -> SensorSuite:  # fmt: skip
+def build_sensors(
+    scn: Scenario,
+    n: int,
+    duration: float,
+    velocity_limit: np.ndarray | None = None,
+    rng: np.random.Generator | None = None,
+) -> SensorSuite:
     """The sensor suite of a scenario: ``sensors`` (force sensor, its rate, the encoders) and
     ``faults`` (the injected faults and the input guard).
 
@@ -72,7 +82,7 @@ def build_sensors(scn, n: int, duration: float, velocity_limit=None,
     speed = velocity_limit if gs.max_joint_speed is None else gs.max_joint_speed
     if speed is None:
         speed = np.full(n, np.inf)
-    if np.ndim(speed) == 1 and len(speed) != n:
+    if np.ndim(speed) == 1 and np.size(speed) != n:
         raise ConfigError("faults.guard.max_joint_speed", gs.max_joint_speed,
                           f"one number or a list of {n} speeds [rad/s]")  # fmt: skip
     speed = np.broadcast_to(np.asarray(speed, dtype=float), (n,))

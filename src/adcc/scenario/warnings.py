@@ -3,6 +3,8 @@ validate`` and ``adcc run`` print before a run (and ``metrics.json`` keeps)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from adcc.parts import READS_FORCE_SENSOR
@@ -10,10 +12,13 @@ from adcc.planning.generator import GeneratorSpec
 from adcc.surfaces.charts import chart_points
 from adcc.surfaces.stiffness import _region_mask
 
+if TYPE_CHECKING:
+    from adcc.scenario.build import RunSetup
+
 __all__ = ["input_warnings"]
 
 
-def input_warnings(setup) -> list[str]:
+def input_warnings(setup: RunSetup) -> list[str]:
     """What in a valid scenario is likely not what the user meant (one line each, field first).
 
     * a force sensor whose bias and noise (|bias| + 3σ) reach the no-contact threshold of a

@@ -77,7 +77,15 @@ _S_BASE = 8
 
 
 @kernel(SENSE)
-def sense(p, s, obs_true, noise, dt, obs, sig):
+def sense(
+    p: np.ndarray,
+    s: np.ndarray,
+    obs_true: np.ndarray,
+    noise: np.ndarray,
+    dt: float,
+    obs: np.ndarray,
+    sig: np.ndarray,
+) -> int:
     """The sensed Observation (signature SENSE); returns SENSE_HELD if an input was flagged."""
     n = int(p[_P_N])
     ratio = int(p[_P_RATIO])
