@@ -42,7 +42,9 @@ _UNIT_STIFFNESS = constant_stiffness_params(1.0)
 
 
 @inline
-def contact_force(sp, kp, r, f_out, xc_out):
+def contact_force(
+    sp: np.ndarray, kp: np.ndarray, r: np.ndarray, f_out: np.ndarray, xc_out: np.ndarray
+) -> float:
     """Contact force of the surface on the tool, eq. (2.4) (the law of :class:`ContactModel`).
 
     Args:

@@ -95,7 +95,7 @@ def joint_layout(name: str, **fields: tuple[int, int]) -> JointLayout:
 
 
 @inline
-def at(coefficients, n):
+def at(coefficients: tuple[int, int], n: int) -> int:
     """The offset a + b·n of a :class:`JointLayout` field in compiled code, from the module
     constant ``(a, b)`` its :meth:`JointLayout.coefficients` gives."""
     return coefficients[0] + coefficients[1] * n

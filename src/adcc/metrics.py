@@ -40,10 +40,15 @@ Names are a public contract:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from adcc.sim.record import RunRecord
 from adcc.surfaces.charts import chart_points, wrap_difference
+
+if TYPE_CHECKING:
+    from adcc.scenario.build import RunSetup
 
 METRIC_NAMES = (
     "force_rms_error",
@@ -74,7 +79,7 @@ RECONTACT_WINDOW = 0.2
 NO_FORCE_SHARE = 0.05
 
 
-def transition_info(setup) -> dict:
+def transition_info(setup: RunSetup) -> dict:
     """What the metrics and the warnings need of a setup: the drives' ratings, the joints'
     names, chart periods and the surface's holes.
 

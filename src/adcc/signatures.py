@@ -31,6 +31,8 @@ that the loop reports as the reason it stopped.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import types
 
@@ -101,7 +103,20 @@ NO_DERIVATIVE = Kernel(CONTROL_DERIVATIVE, _no_derivative)
 
 
 @inline
-def step_controller(step, output, derivative, euler, p, s, obs, ref, dt, tau, sig, ds):
+def step_controller(
+    step: Any,
+    output: Any,
+    derivative: Any,
+    euler: bool,
+    p: np.ndarray,
+    s: np.ndarray,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    dt: float,
+    tau: np.ndarray,
+    sig: np.ndarray,
+    ds: np.ndarray,
+) -> int:
     """One control period of a controller: its own step law, or (``euler``) its output at the
     current state and then an explicit Euler step of its state by its derivative,
     s ← s + dt ṡ (``ds``: a workspace of the state's size). Returns the law's code."""

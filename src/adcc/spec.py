@@ -110,7 +110,7 @@ def joints(info: ValidationInfo) -> int | None:
     return None
 
 
-def per_joint_length(value, n: int | None, what: str = "numbers") -> str | None:
+def per_joint_length(value: Any, n: int | None, what: str = "numbers") -> str | None:
     """Why ``value`` (one number or a list) is not one per joint of an n-joint arm, or None."""
     if n is None or not isinstance(value, list) or len(value) == n:
         return None

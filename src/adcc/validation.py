@@ -35,7 +35,7 @@ def dotted(path: tuple, indices: bool = True) -> str:
     return ".".join(str(p) for p in path if indices or not isinstance(p, int))
 
 
-def value_at(data, path: tuple, default=None):
+def value_at(data: Any, path: tuple, default: Any = None) -> Any:
     """The value at ``path`` in nested mappings and lists, or ``default``."""
     node = data
     for key in path:
@@ -46,7 +46,9 @@ def value_at(data, path: tuple, default=None):
     return node
 
 
-def validate(model: type[BaseModel], data: Any, *, prefix: tuple = (), context=None):
+def validate(
+    model: type[BaseModel], data: Any, *, prefix: tuple = (), context: dict[str, Any] | None = None
+) -> Any:
     """``model.model_validate(data)`` with a one-line :class:`ConfigError` on failure.
 
     Args:
@@ -126,7 +128,7 @@ def _bounds(metadata) -> str:
     return (" " + " and ".join(parts)) if parts else ""
 
 
-def describe(ann, metadata=(), plural: bool = False) -> str:
+def describe(ann: Any, metadata: tuple = (), plural: bool = False) -> str:
     """What a value of type ``ann`` is, in words: ``a number > 0``, ``'known' or 'unknown'``."""
     ann, metadata = _flatten_annotated(ann, metadata)
     if ann is Any:
@@ -311,7 +313,9 @@ def _scalars(value):
             yield v
 
 
-def format_error(err: ValidationError, root, data: Any = None, prefix: tuple = ()) -> ConfigError:
+def format_error(
+    err: ValidationError, root: type[BaseModel], data: Any = None, prefix: tuple = ()
+) -> ConfigError:
     """The first error of pydantic as a :class:`ConfigError` in the user's words."""
     first = err.errors()[0]
     loc = tuple(first["loc"])

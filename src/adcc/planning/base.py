@@ -10,13 +10,16 @@ same way: ``reset``, then ``step(t, observation, dt)`` or the compiled loop.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from adcc._jit import Kernel
 from adcc.parts import Part
 from adcc.types import Observation, Reference, pack_observation, reference_size, unpack_reference
+
+if TYPE_CHECKING:
+    from adcc.sim.record import RunRecord
 
 
 class ReferenceSource(Part, ABC):
@@ -86,7 +89,7 @@ class ReferenceSource(Part, ABC):
         """Scalars worth reporting after a run (e.g. singular-configuration events)."""
         return {}
 
-    def check_plausibility(self, record) -> list[str]:
+    def check_plausibility(self, record: RunRecord) -> list[str]:
         """Reasons why the run is implausible as far as this source's own state goes
         (:mod:`adcc.plausibility`); default none."""
         return []

@@ -10,6 +10,7 @@ target is reported (with its time) before any time is spent simulating.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc._jit import jit
 from adcc.contact import ContactModel
@@ -37,9 +38,34 @@ PLAN_OK, PLAN_UNREACHABLE, PLAN_SINGULAR, PLAN_LIMITS, PLAN_JUMP, PLAN_AXIS = ra
 
 
 @jit
-def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q_start, dt,
-                 q_rest, redundant, lower, upper, tolerance, max_iterations, damping, null_gain,
-                 min_singular_value, q_out, v_out, depth_out, p_out, info):  # fmt: skip
+def plan_samples(
+    h: int,
+    rows: np.ndarray,
+    tp: np.ndarray,
+    kp: np.ndarray,
+    xc: np.ndarray,
+    xc_dot: np.ndarray,
+    f_nd: np.ndarray,
+    f_dot: np.ndarray,
+    offset: np.ndarray,
+    offset_dot: np.ndarray,
+    q_start: np.ndarray,
+    dt: float,
+    q_rest: np.ndarray,
+    redundant: bool,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tolerance: float,
+    max_iterations: int,
+    damping: float,
+    null_gain: float,
+    min_singular_value: float,
+    q_out: np.ndarray,
+    v_out: np.ndarray,
+    depth_out: np.ndarray,
+    p_out: np.ndarray,
+    info: np.ndarray,
+) -> int:
     """(3.1)–(3.2) at every planning sample: δ*_d = f_nd / k_f, the tool target, IK, q̇_d.
 
     Args:
@@ -112,7 +138,9 @@ def plan_samples(h, rows, tp, kp, xc, xc_dot, f_nd, f_dot, offset, offset_dot, q
 
 
 @jit
-def add_null_space_rates(h, rows, q_d, v_d, dt):
+def add_null_space_rates(
+    h: int, rows: np.ndarray, q_d: np.ndarray, v_d: np.ndarray, dt: float
+) -> None:
     """q̇_d += (I − J⁺J) q̇_fd: the self-motion rate that the minimum-norm J⁺ẋ_d leaves out.
 
     A redundant arm's q_d(t) keeps the posture error's null-space component at zero,
@@ -191,7 +219,7 @@ class KnownStiffnessPlanner:
         _, R0 = robot.tool_pose(self.q_start)
         self.target = ToolTarget(contact.surface, robot.planar, reference_axis=R0[:, 0])
 
-    def compute_depth(self, t: float, x_c) -> tuple[float, float]:
+    def compute_depth(self, t: float, x_c: ArrayLike) -> tuple[float, float]:
         """δ*_d (3.1) [m] and its rate [m/s] at time t."""
         kp = without_regions(self.contact.kernel_params()[1])  # the plan ignores gaps
         xc = np.ascontiguousarray(self.target.full_coordinates(x_c), dtype=float)

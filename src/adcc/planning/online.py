@@ -73,9 +73,10 @@ Continuous mode integrates the same rates: :meth:`UnknownStiffnessPlanner.comput
 from __future__ import annotations
 
 import math
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc._jit import float_bits, inline, jit, kernel
@@ -112,6 +113,9 @@ from adcc.types import (
     reference_size,
     unpack_reference,
 )
+
+if TYPE_CHECKING:
+    from adcc.sim.record import RunRecord
 
 __all__ = [
     "P_GENERATOR",
@@ -171,7 +175,15 @@ def _handle(p):
 
 
 @jit
-def online_rates(p, s, q_d, row, t, f_m, out):
+def online_rates(
+    p: np.ndarray,
+    s: np.ndarray,
+    q_d: np.ndarray,
+    row: np.ndarray,
+    t: float,
+    f_m: float,
+    out: np.ndarray,
+) -> int:
     """Rates of the planner state: q̇_d of (3.34) (corrected) and δ̇_d of (3.33).
 
     Counts a damped pseudo-inverse in ``s`` (and the time of the first); reads the generator
@@ -494,7 +506,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
         raise PlanningError(f"t = {t:.4f} s: the planner's kinematics failed "
                             f"({dynamics.last_error()})", time=t)  # fmt: skip
 
-    def check_plausibility(self, record) -> list[str]:
+    def check_plausibility(self, record: RunRecord) -> list[str]:
         """The generator's depth at its guard ``max_depth`` at the end of the run."""
         depth = record.signals.get("generator.depth_d")
         if depth is None or depth.size == 0:
@@ -519,7 +531,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
         return self.state[: self.n].copy()
 
     @q_d.setter
-    def q_d(self, value) -> None:
+    def q_d(self, value: ArrayLike) -> None:
         self.state[: self.n] = value
 
     @property
@@ -566,7 +578,9 @@ class UnknownStiffnessPlanner(ReferenceSource):
         """Set the ODE state ``[q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩]`` (the event counters are kept)."""
         self.state[: self.n + GENERATOR_N_STATE] = x[: self.n + GENERATOR_N_STATE]
 
-    def compute_state_derivative(self, t: float, f_m: float, depth_measured: float):
+    def compute_state_derivative(
+        self, t: float, f_m: float, depth_measured: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(d/dt of the ODE state (n + 3,), q_d (n,), q̇_d (n,)) at time t (ideal sensor).
 
         Args:

@@ -23,8 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from adcc.planning.ik import IK_OK, InverseKinematics, ik_solve
+from adcc.robots import Robot
 
 #: Radius of gyration L [m] of the unit masses of :func:`kinematic_coupling`.
 GYRATION_RADIUS = 0.3
@@ -37,7 +39,7 @@ LIMIT_MARGIN = 0.1
 TIE_TOLERANCE = 1e-9
 
 
-def kinematic_coupling(robot, q) -> float:
+def kinematic_coupling(robot: Robot, q: ArrayLike) -> float:
     """c(q): the kinematic stand-in for the coupling measure μ_min (module docstring) [-].
 
     Args:
@@ -63,7 +65,7 @@ def kinematic_coupling(robot, q) -> float:
     return float(np.linalg.eigvalsh(s[:, None] * K * s[None, :])[0])
 
 
-def choose_posture(ik: InverseKinematics, q_solution) -> np.ndarray:
+def choose_posture(ik: InverseKinematics, q_solution: np.ndarray) -> np.ndarray:
     """The posture on the self-motion of ``q_solution``'s tool pose with the largest c(q).
 
     Walks the one-dimensional self-motion (the task Jacobian's null space) both ways from the

@@ -16,7 +16,14 @@ from adcc._jit import jit
 
 
 @jit
-def hermite_evaluate(knots, y, dy, times, out_y, out_dy):
+def hermite_evaluate(
+    knots: np.ndarray,
+    y: np.ndarray,
+    dy: np.ndarray,
+    times: np.ndarray,
+    out_y: np.ndarray,
+    out_dy: np.ndarray,
+) -> None:
     """Cubic Hermite interpolation through (y, ẏ) at the knots, evaluated at ``times``.
 
     On [t_i, t_{i+1}], with h = t_{i+1} − t_i and s = (t − t_i)/h:

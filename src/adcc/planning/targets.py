@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc._jit import jit
 from adcc.exceptions import PlanningError
@@ -60,7 +61,17 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @jit
-def target_pose_twist(tp, xc, xc_dot, depth, depth_dot, work, p_out, R_out, twist_out):
+def target_pose_twist(
+    tp: np.ndarray,
+    xc: np.ndarray,
+    xc_dot: np.ndarray,
+    depth: float,
+    depth_dot: float,
+    work: np.ndarray,
+    p_out: np.ndarray,
+    R_out: np.ndarray,
+    twist_out: np.ndarray,
+) -> int:
     """Desired tool pose (p_d, R_d) and twist [ṗ_d; ω_d] (analytic; see the module docstring).
 
     Args:
@@ -164,7 +175,7 @@ class ToolTarget:
         """Parameter vector of :func:`target_pose_twist` (read only; module layout), (20,)."""
         return self._tp
 
-    def full_coordinates(self, x_c) -> np.ndarray:
+    def full_coordinates(self, x_c: ArrayLike) -> np.ndarray:
         """Surface coordinates as 2 numbers (planar arms: (x_c, 0))."""
         x_c = np.atleast_1d(np.asarray(x_c, dtype=float))
         if not self.planar:
@@ -189,7 +200,9 @@ class ToolTarget:
             )
         return p, R, tw
 
-    def compute_pose(self, x_c, depth: float, t: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def compute_pose(
+        self, x_c: ArrayLike, depth: float, t: float = 0.0
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Desired tool position p_d (3,) [m] and orientation R_d (3, 3).
 
         Args:
@@ -204,7 +217,9 @@ class ToolTarget:
         p, R, _ = self._evaluate(x_c, zero, depth, 0.0, t)
         return p, R
 
-    def compute_twist(self, x_c, x_c_dot, depth, depth_dot, t: float = 0.0) -> np.ndarray:
+    def compute_twist(
+        self, x_c: ArrayLike, x_c_dot: ArrayLike, depth: float, depth_dot: float, t: float = 0.0
+    ) -> np.ndarray:
         """Desired tool twist [ṗ_d; ω_d] (6,) [m/s, rad/s] in world axes (analytic).
 
         Args:

@@ -23,13 +23,17 @@ it. Its result goes to ``metrics.json`` (``coupling``).
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc._jit import jit
 from adcc.dynamics import crba
+
+if TYPE_CHECKING:
+    from adcc.robots import Robot
 
 #: What ``controller.coupling_check`` may say.
 COUPLING_POLICIES = ("refuse", "warn", "off")
@@ -123,7 +127,7 @@ def _crba_rows(h, postures, out):
     return 0
 
 
-def mass_matrices(robot, postures) -> np.ndarray:
+def mass_matrices(robot: Robot, postures: ArrayLike) -> np.ndarray:
     """M(q_k) (K, n, n) [kg·m²] of the plant's arm at the postures (K, n) [rad] (Pinocchio's
     CRBA from compiled code: one call from Python for all of them)."""
     from adcc.exceptions import ModelError
@@ -136,8 +140,14 @@ def mass_matrices(robot, postures) -> np.ndarray:
     return out
 
 
-def check_coupling(robot, times, postures, gains: dict, control_period: float,
-                   stride: int = 1) -> CouplingCheck | None:  # fmt: skip
+def check_coupling(
+    robot: Robot,
+    times: np.ndarray,
+    postures: np.ndarray,
+    gains: dict,
+    control_period: float,
+    stride: int = 1,
+) -> CouplingCheck | None:
     """ν, r and μ over the postures (module docstring).
 
     Args:

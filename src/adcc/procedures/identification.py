@@ -51,14 +51,20 @@ diagonal entry M_ii(q0) of the real arm, payload included.
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from adcc.contact import ContactModel
 from adcc.exceptions import ConfigError
 from adcc.surfaces import Plane
+
+if TYPE_CHECKING:
+    from adcc.engines.base import Engine
+    from adcc.robots import Robot
 
 
 class JointIdentification(NamedTuple):
@@ -188,8 +194,14 @@ def _centred(pulses, centre: float, amp: float, limit: float):
     return None
 
 
-def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
-                    duration: float = 0.02, engine=None) -> JointIdentification:  # fmt: skip
+def identify_joints(
+    robot: Robot,
+    q0: ArrayLike,
+    control_period: float,
+    amplitude: float = 0.05,
+    duration: float = 0.02,
+    engine: Callable[..., Engine] | None = None,
+) -> JointIdentification:
     """Each drive's pulse experiment (module docstring) on the plant ``robot`` at q0.
 
     Args:
@@ -209,7 +221,9 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
         ConfigError: a drive could not measure its inertia (no motion, or a non-positive fit).
     """
     if engine is None:
-        from adcc.engines.pinocchio_engine import PinocchioEngine as engine
+        from adcc.engines.pinocchio_engine import PinocchioEngine
+
+        engine = PinocchioEngine
 
     q0 = np.asarray(q0, dtype=float)
     n = robot.nq

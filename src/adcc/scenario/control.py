@@ -69,7 +69,7 @@ def build_rough_inertia(
     """
     source = tuning_source(scn)
     if source == "identify":
-        return round_up_inertia(cast(JointIdentification, measured).inertia, significant=2)
+        return round_up_inertia(cast("JointIdentification", measured).inertia, significant=2)
     if source == "model":
         return round_up_inertia(np.diag(nominal.mass_matrix(q0)))
     return _per_joint("rough_inertia", scn.controller.gains.rough_inertia, robot.nq)
@@ -146,7 +146,7 @@ def build_gains(
     base = AdaptiveGains(**fields)
     if getattr(ctrl, "start", "bumpless") == "bumpless":  # a user's beta0 / integral0 win
         held = (holding if holding is not None
-                else cast(JointIdentification, measured).static_torque)  # fmt: skip
+                else cast("JointIdentification", measured).static_torque)  # fmt: skip
         base = bumpless_start(base, held)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(late)

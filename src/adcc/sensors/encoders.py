@@ -32,7 +32,7 @@ VELOCITY_MODES = ("true", "differenced")
 
 
 @inline
-def encoder_position(q, noise, std, resolution):
+def encoder_position(q: float, noise: float, std: float, resolution: float) -> float:
     """The position [rad] a drive reports for the true q [rad].
 
     Args:
@@ -50,7 +50,9 @@ def encoder_position(q, noise, std, resolution):
 
 
 @inline
-def encoder_velocity(q, q_prev, y, first, cutoff_hz, dt):
+def encoder_velocity(
+    q: float, q_prev: float, y: float, first: bool, cutoff_hz: float, dt: float
+) -> float:
     """The differenced (and filtered) velocity [rad/s] of the accepted positions.
 
     Args:

@@ -15,13 +15,13 @@ from adcc._jit import inline
 
 
 @inline
-def low_pass_gain(cutoff_hz, dt):
+def low_pass_gain(cutoff_hz: float, dt: float) -> float:
     """a = 1 − exp(−2π f_c T) [-] of a filter of cut-off ``cutoff_hz`` [Hz] sampled every dt [s]."""
     return 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
 
 
 @inline
-def low_pass(y, x, cutoff_hz, dt):
+def low_pass(y: float, x: float, cutoff_hz: float, dt: float) -> float:
     """One step of the filter: the new output from the last one ``y`` and the input ``x``.
 
     Args:

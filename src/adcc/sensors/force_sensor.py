@@ -88,7 +88,7 @@ def force_sensor_state_size(delay_steps: int) -> int:
 
 
 @jit
-def force_sensor_reset(p, s):
+def force_sensor_reset(p: np.ndarray, s: np.ndarray) -> None:
     """Fresh state, in place: empty filter and delay line.
 
     Args:
@@ -100,7 +100,9 @@ def force_sensor_reset(p, s):
 
 
 @jit
-def force_sensor_measure(p, s, force, noise, dt):
+def force_sensor_measure(
+    p: np.ndarray, s: np.ndarray, force: float, noise: float, dt: float
+) -> float:
     """One sample [N] of the true normal force; updates the state in place.
 
     Args:

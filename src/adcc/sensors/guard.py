@@ -41,6 +41,7 @@ The flags are recorded per sample in the suite's signal ``sensor.flags`` (a bit 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated, Literal
 
@@ -180,7 +181,13 @@ class Guard:
     resync_after: int = 5
 
 
-def fault_table(n: int, duration: float, dt: float, dropouts=(), glitches=()) -> np.ndarray:
+def fault_table(
+    n: int,
+    duration: float,
+    dt: float,
+    dropouts: Sequence[ForceDropout] = (),
+    glitches: Sequence[EncoderGlitch] = (),
+) -> np.ndarray:
     """The faults as rows [kind, first sample, end sample, joint, jump] of the kernel.
 
     Args:
@@ -230,8 +237,12 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(d[0::2].tolist(), d[1::2].tolist(), strict=True))
 
 
-def fault_events(t: np.ndarray, flags: np.ndarray, rejected: np.ndarray | None = None,
-                 joint_names=None) -> list[dict]:  # fmt: skip
+def fault_events(
+    t: np.ndarray,
+    flags: np.ndarray,
+    rejected: np.ndarray | None = None,
+    joint_names: Sequence[str] | None = None,
+) -> list[dict]:
     """The events of a run from the guard's recorded flags, in time order.
 
     Each stretch of consecutive samples with one flag set is one event: ``time`` [s] (its first

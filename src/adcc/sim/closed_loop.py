@@ -12,6 +12,8 @@ online planner the solver differentiates by itself.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from adcc._jit import Kernel, jit
@@ -39,7 +41,22 @@ def _evaluate(observe, accel, output, derivative, ep, ex, ew, cp, cs, ref, t, y,
 _evaluate_jit = jit(_evaluate)
 
 
-def closed_loop(observe, accel, output, derivative, ep, ex, ew, cp, cs, ref, sig, t, y, out):
+def closed_loop(
+    observe: Any,
+    accel: Any,
+    output: Any,
+    derivative: Any,
+    ep: np.ndarray,
+    ex: np.ndarray,
+    ew: np.ndarray,
+    cp: np.ndarray,
+    cs: np.ndarray,
+    ref: np.ndarray,
+    sig: np.ndarray,
+    t: float,
+    y: np.ndarray,
+    out: np.ndarray,
+) -> int:
     """ẏ into out (1, m), or ∂ẏ/∂y into out (m, m) by forward differences."""
     n = int(ep[0])
     m = y.size
@@ -69,6 +86,6 @@ def closed_loop(observe, accel, output, derivative, ep, ex, ew, cp, cs, ref, sig
 _KERNEL = Kernel(CLOSED_LOOP, closed_loop)
 
 
-def compiled_closed_loop():
+def compiled_closed_loop() -> Any:
     """The compiled :func:`closed_loop` (compiled, or loaded from the cache, on first use)."""
     return _KERNEL.dispatcher

@@ -16,8 +16,10 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc._jit import kernel
@@ -28,6 +30,11 @@ from adcc.sim.record import RunRecord, build_record
 from adcc.sim.sampled import check_sizes, prefixed_signals
 from adcc.types import observation_size, reference_size
 
+if TYPE_CHECKING:
+    from adcc.controllers import Controller
+    from adcc.engines.base import Engine
+    from adcc.planning.base import ReferenceSource
+
 
 @kernel(CONTROL_DERIVATIVE)
 def _no_derivative(p, s, obs, ref, ds):
@@ -36,13 +43,13 @@ def _no_derivative(p, s, obs, ref, ds):
 
 
 def simulate_continuous(
-    engine,
-    controller,
-    reference,
+    engine: Engine,
+    controller: Controller,
+    reference: ReferenceSource,
     duration: float,
     record_rate: float,
     q0: np.ndarray,
-    coordinate_index,
+    coordinate_index: ArrayLike,
     v0: np.ndarray | None = None,
     v_max: np.ndarray | None = None,
     method: str = "Radau",

@@ -19,6 +19,7 @@ import math
 from typing import Annotated
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import Field, ValidationInfo, field_validator
 
 from adcc._jit import inline
@@ -75,7 +76,9 @@ PARAMS_PER_JOINT = 5
 
 
 @inline
-def compute_disturbance(dp, n, t, q, v, out):
+def compute_disturbance(
+    dp: np.ndarray, n: int, t: float, q: np.ndarray, v: np.ndarray, out: np.ndarray
+) -> None:
     """d_i(t, q, q̇) [N·m] of every joint into out (n,), from the block
     dp = [d¹, d², d³, a, ω = 2π/P] (5n,).
 
@@ -150,7 +153,7 @@ FRICTION_PER_JOINT = 3
 
 
 @inline
-def compute_friction(fp, n, v, out):
+def compute_friction(fp: np.ndarray, n: int, v: np.ndarray, out: np.ndarray) -> None:
     """τ_f,i = −b_i q̇_i − f_c,i tanh(q̇_i / v_s,i) [N·m] of every joint into out (n,), from
     fp = [b, f_c, v_s] (3n,) (all joints at once, as :func:`compute_disturbance`)."""
     for i in range(n):
@@ -204,7 +207,7 @@ class JointFriction:
         """The largest |∂τ_f,i/∂q̇_i| = b_i + f_c,i / v_s,i (at q̇_i = 0), (n,) [N·m·s/rad]."""
         return self.viscous + self.coulomb / self.smoothing_velocity
 
-    def subset(self, joints) -> JointFriction:
+    def subset(self, joints: ArrayLike) -> JointFriction:
         """The friction of some joints only (e.g. one joint with the others locked)."""
         idx = np.asarray(joints, dtype=int)
         return JointFriction(idx.size, self.viscous[idx], self.coulomb[idx],

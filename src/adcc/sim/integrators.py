@@ -63,7 +63,7 @@ def workspace_size(n: int) -> int:
 
 
 @inline
-def rk4_point(stage, h, q, v, iw):
+def rk4_point(stage: int, h: float, q: np.ndarray, v: np.ndarray, iw: np.ndarray) -> float:
     """Where stage ``stage`` (0…3) of classical RK4 evaluates q̈; returns its time offset [s].
 
     The point (q_s, v_s) is written into the workspace (:func:`stage_point`); the caller then
@@ -89,21 +89,21 @@ def rk4_point(stage, h, q, v, iw):
 
 
 @inline
-def stage_point(iw, n):
+def stage_point(iw: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """(q_s, v_s): the point of the current stage (views without an owner: compiled code
     only, never returned to Python)."""
     return view(iw, 0, n), view(iw, n, 2 * n)
 
 
 @inline
-def rk4_slot(stage, iw, n):
+def rk4_slot(stage: int, iw: np.ndarray, n: int) -> np.ndarray:
     """Where stage ``stage``'s q̈ goes (a_{stage+1}; a view without an owner: compiled code
     only, never returned to Python)."""
     return view(iw, (5 + stage) * n, (6 + stage) * n)
 
 
 @inline
-def rk4_finish(h, q, v, iw):
+def rk4_finish(h: float, q: np.ndarray, v: np.ndarray, iw: np.ndarray) -> None:
     """q ← q + h/6 (v + 2 v2 + 2 v3 + v4), q̇ ← q̇ + h/6 (a1 + 2 a2 + 2 a3 + a4), in place."""
     n = q.size
     c = h / 6.0
@@ -114,7 +114,7 @@ def rk4_finish(h, q, v, iw):
 
 
 @inline
-def euler_finish(h, q, v, a):
+def euler_finish(h: float, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
     """Symplectic (semi-implicit) Euler: q̇ ← q̇ + h q̈(q, q̇); q ← q + h q̇, in place."""
     for i in range(q.size):
         v[i] = v[i] + h * a[i]

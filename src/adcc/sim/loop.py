@@ -21,6 +21,8 @@ the offline plan, goes on along its path).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from adcc._jit import Kernel, inline, jit, row
@@ -62,12 +64,39 @@ def _finite(a):
 
 
 def run_loop(
-    control_step, control_output, control_derivative, euler,
-    reference_step, sense, engine_step, engine_observe,
-    cp, cs, rp, rs, rows, sp, ss, noise, ep, ex, ew,
-    T, h, n_sub, v_max, k0, k1,
-    rec_obs, rec_ref, rec_tau, rec_c, rec_r, rec_s, status,
-):  # fmt: skip
+    control_step: Any,
+    control_output: Any,
+    control_derivative: Any,
+    euler: bool,
+    reference_step: Any,
+    sense: Any,
+    engine_step: Any,
+    engine_observe: Any,
+    cp: np.ndarray,
+    cs: np.ndarray,
+    rp: np.ndarray,
+    rs: np.ndarray,
+    rows: np.ndarray,
+    sp: np.ndarray,
+    ss: np.ndarray,
+    noise: np.ndarray,
+    ep: np.ndarray,
+    ex: np.ndarray,
+    ew: np.ndarray,
+    T: float,
+    h: float,
+    n_sub: int,
+    v_max: np.ndarray,
+    k0: int,
+    k1: int,
+    rec_obs: np.ndarray,
+    rec_ref: np.ndarray,
+    rec_tau: np.ndarray,
+    rec_c: np.ndarray,
+    rec_r: np.ndarray,
+    rec_s: np.ndarray,
+    status: np.ndarray,
+) -> int:
     """Run control periods k0 … k1−1; returns the number of periods recorded.
 
     Args:
@@ -165,6 +194,6 @@ def run_loop(
 _KERNEL = Kernel(LOOP, run_loop)
 
 
-def compiled_loop():
+def compiled_loop() -> Any:
     """The compiled :func:`run_loop` (compiled, or loaded from the cache, on first use)."""
     return _KERNEL.dispatcher

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc.types import observation_fields
 
@@ -91,8 +92,21 @@ class RunRecord:
         return self.signals.get(name)
 
 
-def build_record(t, obs, ref, tau, tau_applied, n, coordinate_index, signals, units, info,
-                 status="ok", reason=None, stop_time=None) -> RunRecord:  # fmt: skip
+def build_record(
+    t: np.ndarray,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    tau: np.ndarray,
+    tau_applied: np.ndarray,
+    n: int,
+    coordinate_index: ArrayLike,
+    signals: dict[str, np.ndarray],
+    units: dict[str, str],
+    info: dict,
+    status: str = "ok",
+    reason: str | None = None,
+    stop_time: float | None = None,
+) -> RunRecord:
     """A :class:`RunRecord` from the flat records of the loop (layouts of :mod:`adcc.types`).
 
     Args:

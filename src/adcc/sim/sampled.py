@@ -15,8 +15,10 @@ import signal
 import threading
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc.exceptions import ConfigError
@@ -25,8 +27,15 @@ from adcc.sim.loop import STATUS_REASONS, compiled_loop
 from adcc.sim.record import RunRecord, build_record
 from adcc.types import observation_fields, observation_size, reference_size
 
+if TYPE_CHECKING:
+    from adcc.controllers import Controller
+    from adcc.engines.base import Engine
+    from adcc.parts import Part
+    from adcc.planning.base import ReferenceSource
+    from adcc.sensors.suite import SensorSuite
 
-def check_sizes(engine, *parts) -> None:
+
+def check_sizes(engine: Engine, *parts: Controller | ReferenceSource | SensorSuite) -> None:
     """Refuse parts built for another number of joints than the engine's arm.
 
     The compiled laws index their arrays by n without bounds checks, so a mismatch must stop
@@ -38,7 +47,7 @@ def check_sizes(engine, *parts) -> None:
                               f"{engine.n} joints, as the engine's arm")  # fmt: skip
 
 
-def prefixed_signals(part, flat) -> tuple[dict, dict]:
+def prefixed_signals(part: Part, flat: np.ndarray) -> tuple[dict, dict]:
     """A part's signals and units under its namespace (``namespace.name``)."""
     sig = {f"{part.namespace}.{k}": v for k, v in part.split_signals(flat).items()}
     units = {f"{part.namespace}.{k}": part.signal_units.get(k, "") for k in part.signal_shapes()}
@@ -77,15 +86,15 @@ def _interrupt_between_chunks():
 
 
 def simulate_sampled(
-    engine,
-    controller,
-    reference,
-    sensors,
+    engine: Engine,
+    controller: Controller,
+    reference: ReferenceSource,
+    sensors: SensorSuite,
     duration: float,
     control_rate: float,
     physics_dt: float,
     q0: np.ndarray,
-    coordinate_index,
+    coordinate_index: ArrayLike,
     v0: np.ndarray | None = None,
     v_max: np.ndarray | None = None,
     progress: Callable[[float], None] | None = None,

@@ -3,12 +3,15 @@ path given by the ones the arm follows."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["chart_points", "wrap_difference"]
 
 
-def wrap_difference(d: np.ndarray, period) -> np.ndarray:
+def wrap_difference(d: np.ndarray, period: np.ndarray | Sequence[float]) -> np.ndarray:
     """Coordinate differences d (N, k) [m] taken modulo each column's period (0: none)."""
     out = np.array(d, dtype=float)
     for j, p in enumerate(np.atleast_1d(period)[: out.shape[1]]):
@@ -17,7 +20,9 @@ def wrap_difference(d: np.ndarray, period) -> np.ndarray:
     return out
 
 
-def chart_points(x_c: np.ndarray, coordinate_index, period) -> np.ndarray:
+def chart_points(
+    x_c: np.ndarray, coordinate_index: ArrayLike, period: np.ndarray | Sequence[float]
+) -> np.ndarray:
     """Both surface coordinates (N, 2) [m] of a path given by its x_c columns (N, k), each
     angular one wrapped into its chart's period as the kernels report it (the surface's
     regions are tested on these)."""

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import ConfigDict, Field
 
 from adcc._jit import inline, jit
@@ -75,7 +76,7 @@ def _in_region(kp, o, xc, closed):
 
 
 @inline
-def surface_present(kp, xc):
+def surface_present(kp: np.ndarray, xc: np.ndarray) -> bool:
     """Whether there is surface at x_c (inside the extent and outside every gap).
 
     Args:
@@ -91,7 +92,7 @@ def surface_present(kp, xc):
 
 
 @inline
-def stiffness_at(kp, xc):
+def stiffness_at(kp: np.ndarray, xc: np.ndarray) -> float:
     """Contact stiffness k_f at surface coordinates ``x_c``.
 
     Args:
@@ -339,7 +340,7 @@ class SurfaceRegions:
         """Stiffness parameter vector (module docstring), read-only, shape (33,)."""
         return self._kp
 
-    def is_present(self, x_c) -> bool:
+    def is_present(self, x_c: ArrayLike) -> bool:
         """Whether there is surface at x_c (2,) [m]."""
         return bool(surface_present(self._kp, np.asarray(x_c, dtype=np.float64)))
 

@@ -162,7 +162,7 @@ class SurfaceSpec(Spec):
                            self.region_values("extent"))  # fmt: skip
         return self
 
-    def region_values(self, key: str):
+    def region_values(self, key: str) -> list[dict] | dict | None:
         """``gaps`` (a list) or ``extent`` as plain mappings with ``from`` (or None)."""
         value = getattr(self, key)
         if value is None:

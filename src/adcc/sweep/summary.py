@@ -30,10 +30,17 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc.sweep.store import STATUSES, TIMING_COLUMNS
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from adcc.sweep.spec import SweepSpec
 
 #: Metrics where larger is better (their worst value is the smallest).
 HIGHER_IS_BETTER = ("realtime_factor",)
@@ -47,13 +54,13 @@ STATS = ("median", "p95", "worst")
 FIGURE_PREFIX = "sweep-"
 
 
-def metric_names(table) -> list[str]:
+def metric_names(table: pd.DataFrame) -> list[str]:
     """The metric columns of a results table (between ``message`` and ``build_time``)."""
     cols = list(table.columns)
     return cols[cols.index("message") + 1 : cols.index("build_time")]
 
 
-def statistics(values, metric: str) -> dict[str, float]:
+def statistics(values: ArrayLike, metric: str) -> dict[str, float]:
     """Median, 95th percentile and worst of one metric's values (NaN left out)."""
     x = np.asarray(values, dtype=float)
     x = x[~np.isnan(x)]
@@ -68,12 +75,12 @@ def statistics(values, metric: str) -> dict[str, float]:
     return {"median": float(np.median(x)), "p95": float(p95), "worst": float(worst)}
 
 
-def controllers_of(table) -> list[str]:
+def controllers_of(table: pd.DataFrame) -> list[str]:
     """The controllers of a table in their order of first appearance."""
     return list(dict.fromkeys(table["controller"]))
 
 
-def summarize(table):
+def summarize(table: pd.DataFrame) -> pd.DataFrame:
     """The summary table (pandas DataFrame): one row per controller, the counts of each
     status (``runs``, ``ok``, ``diverged``, ``refused``, ``error``, and any other status a run
     reported), then ``<metric>_median``, ``<metric>_p95``, ``<metric>_worst`` of each metric."""
@@ -103,12 +110,14 @@ def _md_text(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def write_csv(summary, path: Path) -> None:
+def write_csv(summary: pd.DataFrame, path: Path) -> None:
     """``summary.csv``: the summary table, numbers with 6 significant digits."""
     summary.to_csv(path, index=False, float_format="%.6g")
 
 
-def write_markdown(table, summary, spec, path: Path, failures: int = 10) -> None:
+def write_markdown(
+    table: pd.DataFrame, summary: pd.DataFrame, spec: SweepSpec, path: Path, failures: int = 10
+) -> None:
     """``summary.md``: what was swept, the counts, the statistics, the first failures."""
     from adcc.compare import unit_of
 
@@ -213,7 +222,9 @@ def _grid(n: int) -> tuple[int, int]:
     return math.ceil(n / cols), cols
 
 
-def plot_versus(table, field: str, is_grid: bool, path: Path, log_draw: bool = False) -> None:
+def plot_versus(
+    table: pd.DataFrame, field: str, is_grid: bool, path: Path, log_draw: bool = False
+) -> None:
     """Every metric against one swept field (ok runs), one colour per controller; a log axis
     for a field drawn log-uniformly (``log_draw``) or spanning 20× or more."""
     import matplotlib.pyplot as plt
@@ -273,7 +284,7 @@ def _label(value) -> str:
     return f"{value:.3g}" if isinstance(value, float) else str(value)
 
 
-def plot_heatmap(table, fields: list[str], path: Path) -> None:
+def plot_heatmap(table: pd.DataFrame, fields: list[str], path: Path) -> None:
     """Median of the headline metrics over each cell of a two-field grid, per controller."""
     import matplotlib.pyplot as plt
 
@@ -340,7 +351,7 @@ def plot_heatmap(table, fields: list[str], path: Path) -> None:
     plt.close(fig)
 
 
-def plot_distributions(table, path: Path) -> None:
+def plot_distributions(table: pd.DataFrame, path: Path) -> None:
     """Empirical CDF of every metric over the ok runs, one line per controller."""
     import matplotlib.pyplot as plt
 
@@ -380,7 +391,7 @@ def plot_distributions(table, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_sweep(table, spec, folder: Path) -> list[str]:
+def plot_sweep(table: pd.DataFrame, spec: SweepSpec, folder: Path) -> list[str]:
     """Write the figures of a sweep into ``folder``; returns their names."""
     import matplotlib
 
@@ -404,7 +415,9 @@ def plot_sweep(table, spec, folder: Path) -> list[str]:
     return names
 
 
-def write_summary(table, spec, out: str | Path, plots: bool = True) -> list[Path]:
+def write_summary(
+    table: pd.DataFrame, spec: SweepSpec, out: str | Path, plots: bool = True
+) -> list[Path]:
     """Write summary.csv, summary.md and (``plots``) the figures into ``out``.
 
     All are written into a temporary folder first and moved in with :func:`os.replace` when

@@ -45,7 +45,7 @@ class Approach:
         self.speed = float(speed)
         self.duration = self.height / self.speed
 
-    def compute_offset_array(self, t: np.ndarray):
+    def compute_offset_array(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(depth offset [m], its rate [m/s]) at the times t: −height → 0 over the approach."""
         s, ds, _ = _smoothstep(np.asarray(t, dtype=float) / self.duration)
         return -self.height * (1.0 - s), self.height * ds / self.duration
