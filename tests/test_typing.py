@@ -70,33 +70,5 @@ def test_the_check_finds_untyped_public_functions():
 
 
 def test_public_functions_are_annotated():
-    missing = _all_untyped()
-    new = sorted(missing - NOT_YET_TYPED)
-    assert not new, f"public functions without annotations: {new}"
-    done = sorted(NOT_YET_TYPED - missing)
-    assert not done, f"typed now: remove from NOT_YET_TYPED: {done}"
-
-
-#: Public functions not annotated yet (this list only shrinks).
-NOT_YET_TYPED: set[str] = {
-    "adcc.compare:build_for",
-    "adcc.compare:describe_scenario",
-    "adcc.compare:measure_step_cost",
-    "adcc.compare:run_comparison",
-    "adcc.compare:sample_inputs",
-    "adcc.compare:scenario_for",
-    "adcc.plausibility:check_plausibility",
-    "adcc.plausibility:run_warnings",
-    "adcc.plots:envelope",
-    "adcc.plots:plot_run",
-    "adcc.run:controller_model_text",
-    "adcc.studies.residual:residual_sweep",
-    "adcc.studies.residual:run_residual_study",
-    "adcc.sweep.__init__:run_sweep",
-    "adcc.sweep.execute:dask_client",
-    "adcc.sweep.execute:execute",
-    "adcc.sweep.execute:run_dask",
-    "adcc.sweep.store:build_table",
-    "adcc.sweep.store:read_table",
-    "adcc.sweep.store:write_table",
-}
+    missing = sorted(_all_untyped())
+    assert not missing, f"public functions without annotations: {missing}"

@@ -44,10 +44,15 @@ from adcc._jit import F8, Kernel
 from adcc.exceptions import AdccError, ConfigError, SimulationError
 from adcc.metrics import METRIC_NAMES
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP, step_controller
+from adcc.types import Observation, Reference, pack_observation, pack_reference
+
+if TYPE_CHECKING:
+    from adcc.controllers import Controller
+    from adcc.scenario import RunSetup, Scenario
+    from adcc.sim.record import RunRecord
 
 if TYPE_CHECKING:
     from adcc.run import RunResult
-from adcc.types import Observation, Reference, pack_observation, pack_reference
 
 #: Statuses of a row.
 STATUSES = ("ok", "implausible", "diverged", "refused")
@@ -188,7 +193,7 @@ def parse_controllers(text: str) -> list[str]:
     return names
 
 
-def scenario_for(scn, kind: str) -> tuple[dict, str]:
+def scenario_for(scn: Scenario, kind: str) -> tuple[dict, str]:
     """The scenario's mapping with ``controller.type: kind``, and a note of what changed
     (:func:`adcc.scenario.schema.with_controller`)."""
     from adcc.scenario.schema import with_controller
@@ -196,7 +201,7 @@ def scenario_for(scn, kind: str) -> tuple[dict, str]:
     return with_controller(scn, kind)
 
 
-def build_for(scn, kind: str):
+def build_for(scn: Scenario, kind: str) -> tuple[RunSetup, str]:
     """The :class:`~adcc.scenario.RunSetup` of ``scn`` run with ``controller.type: kind``.
 
     Returns:
@@ -238,7 +243,9 @@ _REPEAT = Kernel(
 )  # fmt: skip
 
 
-def sample_inputs(setup, record, k: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+def sample_inputs(
+    setup: RunSetup, record: RunRecord, k: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Flat Observation and Reference of a record's instant ``k`` (default: the middle).
 
     The surface frame and both surface coordinates are recomputed from the recorded tool
@@ -267,7 +274,7 @@ def sample_inputs(setup, record, k: int | None = None) -> tuple[np.ndarray, np.n
 
 
 def measure_step_cost(
-    controller,
+    controller: Controller,
     obs: np.ndarray,
     ref: np.ndarray,
     dt: float,
@@ -364,7 +371,7 @@ def _row_for(scn, kind: str) -> ComparisonRow:
     return ComparisonRow(kind, "ok", message, metrics, knowledge, cost, result)
 
 
-def describe_scenario(scn) -> str:
+def describe_scenario(scn: Scenario) -> str:
     """One line about a scenario: robot, surface, stiffness knowledge, duration, mode."""
     robot = scn.robot.model or Path(scn.robot.urdf or "?").name
     return (f"robot {robot}, surface {scn.surface.shape}, {scn.controller.stiffness} "
@@ -373,7 +380,7 @@ def describe_scenario(scn) -> str:
 
 
 def run_comparison(
-    scn,
+    scn: Scenario,
     controllers: list[str],
     progress: Callable[[ComparisonRow, int, int], None] | None = None,
 ) -> Comparison:

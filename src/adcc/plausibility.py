@@ -23,10 +23,16 @@ Each reason says what was measured and names the likely cause.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from adcc.metrics import final_window, planned_no_contact
 from adcc.parts import BUMPLESS, NEEDS_MODEL, PLANS_CONTACT, READS_FORCE_SENSOR
+
+if TYPE_CHECKING:
+    from adcc.scenario import RunSetup
+    from adcc.sim.record import RunRecord
 
 #: Share of the run for which a drive at its rating (or asked for more) is implausible.
 TORQUE_SHARE = 0.2
@@ -54,7 +60,7 @@ def _force_cause(setup) -> str:
     )
 
 
-def check_plausibility(setup, record, metrics: dict) -> list[str]:
+def check_plausibility(setup: RunSetup, record: RunRecord, metrics: dict) -> list[str]:
     """The reasons why a finished run is implausible (empty: plausible).
 
     Args:
@@ -115,7 +121,7 @@ CHATTER_RATE = 10.0
 FORCE_MISS_SHARE = 0.2
 
 
-def run_warnings(setup, record, metrics: dict) -> list[str]:
+def run_warnings(setup: RunSetup, record: RunRecord, metrics: dict) -> list[str]:
     """What a user should look at in a finished run that is not implausible for it: a force
     peak above 1.25 × the largest wanted force + 1 N (with its likely cause), drives at their
     limits, a mean f_n − f_nd over the last 10 % where a force is wanted (not over a planned

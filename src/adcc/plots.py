@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from adcc.run import RunResult
 
 #: File names of the figures every run writes (a contract of the output folder); a controller
 #: with adaptive estimates adds ``adaptive_estimates.png``, unknown-stiffness runs add
@@ -33,7 +37,9 @@ def _pyplot():
 MAX_POINTS = 2000
 
 
-def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
+def envelope(
+    t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
+) -> tuple[np.ndarray, np.ndarray]:
     """(t, y) reduced to at most 2·max_points points that keep every bin's min and max.
 
     A figure 880 pixels wide cannot show more, and the envelope keeps what a user looks for
@@ -73,7 +79,7 @@ def _save(fig, folder: Path, name: str) -> str:
     return name
 
 
-def plot_run(result, folder: str | Path) -> list[str]:
+def plot_run(result: RunResult, folder: str | Path) -> list[str]:
     """Write the figures of :data:`FIGURES` into ``folder``; returns their file names."""
     plt = _pyplot()
     folder = Path(folder)
@@ -139,6 +145,7 @@ def plot_run(result, folder: str | Path) -> list[str]:
 
     beta, d_hat, eps = (r.signal(f"adaptive.{k}") for k in ("beta_hat", "d_hat", "epsilon"))
     if beta is not None:  # a controller with adaptive estimates
+        assert d_hat is not None and eps is not None  # recorded with beta_hat
         fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
         for j in range(beta.shape[1]):
             _line(a1, t, beta[:, j, 0], lw=1.0, label=f"joint {j + 1}")

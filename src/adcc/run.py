@@ -184,7 +184,7 @@ def _start(setup) -> str:
     return "bumpless" if initial is not None and np.any(np.asarray(initial) != 0.0) else "zero"
 
 
-def controller_model_text(setup) -> str:
+def controller_model_text(setup: RunSetup) -> str:
     """What model the controller was handed (``controller.model``), in words."""
     name = getattr(setup.controller, "model_name", None)
     if name is None:

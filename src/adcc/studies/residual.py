@@ -21,10 +21,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc.exceptions import ConfigError
 from adcc.planning import predicted_residual
 from adcc.scenario import Scenario, build_setup, parse_scenario
+
+if TYPE_CHECKING:
+    from adcc.sweep.spec import SweepRun, SweepSpec
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -86,7 +90,9 @@ def _base(scn: Scenario, duration: float | None) -> dict:
     return data
 
 
-def residual_sweep(scn: Scenario, stiffness, lambda_f, duration: float | None = None):
+def residual_sweep(
+    scn: Scenario, stiffness: ArrayLike, lambda_f: ArrayLike, duration: float | None = None
+) -> tuple[SweepSpec, list[SweepRun]]:
     """The study as a sweep: its :class:`~adcc.sweep.SweepSpec` and its expanded runs.
 
     Raises:
@@ -112,8 +118,8 @@ def residual_sweep(scn: Scenario, stiffness, lambda_f, duration: float | None = 
 
 def run_residual_study(
     scn: Scenario,
-    stiffness,
-    lambda_f,
+    stiffness: ArrayLike,
+    lambda_f: ArrayLike,
     duration: float | None = None,
     progress: Callable[[int, int], None] | None = None,
     out: str | Path | None = None,

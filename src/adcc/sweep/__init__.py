@@ -14,9 +14,10 @@ Library use::
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from adcc.sweep.spec import (
     SweepRun,
@@ -32,6 +33,9 @@ from adcc.sweep.spec import (
     set_field,
 )
 from adcc.sweep.store import RESULTS, STATUSES, TIMING_COLUMNS, read_table
+
+if TYPE_CHECKING:
+    from adcc.sweep.execute import LocalPool, Progress
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -56,13 +60,13 @@ def run_sweep(
     sweep: SweepSpec | str | Path,
     out: str | Path,
     workers: int | None = None,
-    client=None,
+    client: Any = None,
     keep_series: bool = False,
     plots: bool = True,
-    progress=None,
+    progress: Callable[[int, int], Progress] | None = None,
     runs: list[SweepRun] | None = None,
-    announce=None,
-    pool=None,
+    announce: Callable[[str], object] | None = None,
+    pool: LocalPool | None = None,
 ) -> SweepResult:
     """Run a sweep (what the folder's journal does not hold yet) and write its summaries.
 

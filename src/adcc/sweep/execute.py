@@ -33,11 +33,14 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from time import perf_counter
-from typing import Protocol, cast
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 from adcc.exceptions import SimulationError
 from adcc.sweep.spec import SweepRun
 from adcc.sweep.store import SERIES, Journal, atomic_write_bytes, build_table, write_table
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Environment of the workers: one BLAS/OpenMP thread each (the pool is the parallelism).
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -522,7 +525,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
 
 
 @contextlib.contextmanager
-def dask_client(scheduler: str, workers: int | None):
+def dask_client(scheduler: str, workers: int | None) -> Iterator[Any]:
     """A ``distributed.Client``: to the scheduler at ``scheduler``, or to a ``LocalCluster`` of
     ``workers`` processes (one thread each) when ``scheduler`` is ``local``.
 
@@ -561,7 +564,7 @@ def dask_client(scheduler: str, workers: int | None):
         client.close()
 
 
-def run_dask(tasks: list[dict], client, warm_first: bool = False) -> Iterator[dict]:
+def run_dask(tasks: list[dict], client: Any, warm_first: bool = False) -> Iterator[dict]:
     """Run tasks on a Dask cluster; yields rows as runs finish."""
     from distributed import as_completed
 
@@ -696,11 +699,11 @@ def execute(
     fields: list[str],
     random: bool,
     workers: int | None = None,
-    client=None,
+    client: Any = None,
     keep_series: bool = False,
     progress: Callable[[int, int], Progress] | None = None,
     pool: LocalPool | None = None,
-):
+) -> tuple[pd.DataFrame, int]:
     """Run what the journal in ``out`` does not hold yet, journal each run, write the table.
 
     Args:

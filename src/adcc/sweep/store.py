@@ -18,9 +18,12 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from adcc.sweep.spec import SweepRun
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 JOURNAL = ".journal"
 SERIES = "series"
@@ -139,7 +142,9 @@ def metric_columns(rows: list[dict]) -> list[str]:
     return [*METRIC_NAMES, *extra]
 
 
-def build_table(runs: list[SweepRun], rows: dict[str, dict], fields: list[str], random: bool):
+def build_table(
+    runs: list[SweepRun], rows: dict[str, dict], fields: list[str], random: bool
+) -> pd.DataFrame:
     """The results table (a pandas DataFrame) of the finished runs, in the sweep's order.
 
     Columns: ``point_id``, ``point``, ``sample`` (with random draws), ``controller``, the swept
@@ -181,7 +186,7 @@ def _float(value) -> float:
         return math.nan
 
 
-def write_table(df, out: Path) -> Path:
+def write_table(df: pd.DataFrame, out: Path) -> Path:
     """Write ``results.parquet`` atomically (temporary file beside it, then os.replace)."""
     path = Path(out) / RESULTS
     fd, tmp = tempfile.mkstemp(prefix=f".{RESULTS}.", suffix=".tmp", dir=out)
@@ -196,7 +201,7 @@ def write_table(df, out: Path) -> Path:
     return path
 
 
-def read_table(out: str | Path):
+def read_table(out: str | Path) -> pd.DataFrame:
     """``results.parquet`` of a sweep folder as a pandas DataFrame."""
     import pandas as pd
 
