@@ -20,7 +20,7 @@ a square J_x, J_xᵀ D J_x = 2ω M, the joint damping of the per-joint design on
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,6 +31,8 @@ from adcc.linalg import add_null_projection, add_residual, factor_damped_gram
 from adcc.types import obs_fn, obs_frame
 
 if TYPE_CHECKING:
+    from adcc.controllers.force_position import ForcePositionController
+    from adcc.controllers.impedance import ImpedanceController
     from adcc.robots import Robot
 
 
@@ -265,7 +267,9 @@ def force_gains_of(p: np.ndarray) -> np.ndarray:
     return p[k : k + 4]
 
 
-def force_position_params(ctrl: Any, select: float) -> np.ndarray:
+def force_position_params(
+    ctrl: ForcePositionController | ImpedanceController, select: float
+) -> np.ndarray:
     """The parameter vector of a force/position law (layout of :func:`force_position_torque`)."""
     return np.concatenate([ctrl.compute_head(), ctrl.stiffness.ravel(), ctrl.damping.ravel(),
                            ctrl.kp, ctrl.kd, ctrl.force_gains, [select]])  # fmt: skip
