@@ -35,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from time import perf_counter
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numba import types
@@ -44,6 +45,14 @@ from adcc.exceptions import AdccError, ConfigError, SimulationError
 from adcc.metrics import METRIC_NAMES
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP, step_controller
 from adcc.types import Observation, Reference, pack_observation, pack_reference
+
+if TYPE_CHECKING:
+    from adcc.controllers import Controller
+    from adcc.scenario import RunSetup, Scenario
+    from adcc.sim.record import RunRecord
+
+if TYPE_CHECKING:
+    from adcc.run import RunResult
 
 #: Statuses of a row.
 STATUSES = ("ok", "implausible", "diverged", "refused")
@@ -129,7 +138,7 @@ class ComparisonRow:
     metrics: dict[str, float]
     model_knowledge: str
     step_cost_us: float
-    result: object | None = field(default=None, repr=False, compare=False)
+    result: RunResult | None = field(default=None, repr=False, compare=False)
 
     def values(self) -> dict[str, object]:
         """The row by column of :data:`COLUMNS` (None where a value does not apply)."""
@@ -187,7 +196,7 @@ def parse_controllers(text: str) -> list[str]:
     return names
 
 
-def scenario_for(scn, kind: str) -> tuple[dict, str]:
+def scenario_for(scn: Scenario, kind: str) -> tuple[dict, str]:
     """The scenario's mapping with ``controller.type: kind``, and a note of what changed
     (:func:`adcc.scenario.schema.with_controller`)."""
     from adcc.scenario.schema import with_controller
@@ -195,7 +204,7 @@ def scenario_for(scn, kind: str) -> tuple[dict, str]:
     return with_controller(scn, kind)
 
 
-def build_for(scn, kind: str):
+def build_for(scn: Scenario, kind: str) -> tuple[RunSetup, str]:
     """The :class:`~adcc.scenario.RunSetup` of ``scn`` run with ``controller.type: kind``.
 
     Returns:
@@ -237,7 +246,9 @@ _REPEAT = Kernel(
 )  # fmt: skip
 
 
-def sample_inputs(setup, record, k: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+def sample_inputs(
+    setup: RunSetup, record: RunRecord, k: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Flat Observation and Reference of a record's instant ``k`` (default: the middle).
 
     The surface frame and both surface coordinates are recomputed from the recorded tool
@@ -266,7 +277,7 @@ def sample_inputs(setup, record, k: int | None = None) -> tuple[np.ndarray, np.n
 
 
 def measure_step_cost(
-    controller,
+    controller: Controller,
     obs: np.ndarray,
     ref: np.ndarray,
     dt: float,
@@ -363,7 +374,7 @@ def _row_for(scn, kind: str) -> ComparisonRow:
     return ComparisonRow(kind, "ok", message, metrics, knowledge, cost, result)
 
 
-def describe_scenario(scn) -> str:
+def describe_scenario(scn: Scenario) -> str:
     """One line about a scenario: robot, surface, stiffness knowledge, duration, mode."""
     robot = scn.robot.model or Path(scn.robot.urdf or "?").name
     return (f"robot {robot}, surface {scn.surface.shape}, {scn.controller.stiffness} "
@@ -372,7 +383,7 @@ def describe_scenario(scn) -> str:
 
 
 def run_comparison(
-    scn,
+    scn: Scenario,
     controllers: list[str],
     progress: Callable[[ComparisonRow, int, int], None] | None = None,
 ) -> Comparison:
@@ -423,7 +434,7 @@ def _md_number(value) -> str:
     return "—" if value is None or not math.isfinite(value) else f"{value:.4g}"
 
 
-def _md_text(text: str) -> str:
+def _md_text(text: object) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
@@ -523,7 +534,7 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
         ok_lo, ok_hi = math.inf, -math.inf
         clipped = False
         for i, row in ran:
-            r = row.result.record
+            r = cast("RunResult", row.result).record  # a row that ran
             y = np.max(np.abs(r.tau) / rated(row), axis=1) if get is None else get(r)
             label = row.controller
             stop = float(r.t[-1] if r.stop_time is None else r.stop_time)
@@ -538,7 +549,9 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
                 ax.axvline(stop, color=f"C{i % 10}", ls=":", lw=1.0)
                 clipped = True
         if name == "compare-force.png":
-            r = max((row.result.record for _, row in ran), key=lambda rec: rec.t.size)
+            r = max(
+                (cast("RunResult", row.result).record for _, row in ran), key=lambda rec: rec.t.size
+            )
             ax.plot(*envelope(r.t, r.f_nd), "k--", lw=1.5, label="wanted $f_{nd}$")
             ok_lo, ok_hi = min(ok_lo, float(np.min(r.f_nd))), max(ok_hi, float(np.max(r.f_nd)))
         if name == "compare-torque.png":

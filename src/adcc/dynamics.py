@@ -33,6 +33,7 @@ import ctypes
 import glob
 import os
 import threading
+from typing import TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +42,8 @@ from numba import types
 
 from adcc._jit import F8P, jit
 from adcc.exceptions import ModelError
+
+_T = TypeVar("_T")
 
 __all__ = [
     "BAD_ARGUMENTS",
@@ -253,7 +256,7 @@ class _PythonBackend:
         self.registry: dict[int, _Entry] = {}
         self.next_handle = 1
         self.errors = threading.local()
-        self.views: dict[tuple[int, int], np.ndarray] = {}
+        self.views: dict[tuple[int | None, int], np.ndarray] = {}
 
     # -- Python API --------------------------------------------------------------------------
 
@@ -304,7 +307,8 @@ class _PythonBackend:
                 raise ValueError("null array pointer")
             if len(self.views) >= _VIEW_CACHE_SIZE:
                 self.views.clear()
-            a = np.frombuffer((ctypes.c_double * n).from_address(addr), dtype=np.float64)
+            buf = (ctypes.c_double * n).from_address(addr)
+            a = np.frombuffer(buf, dtype=np.float64)  # type: ignore[call-overload]  # ctypes buffer
             self.views[key] = a
         return a
 
@@ -533,7 +537,7 @@ class Handle:
             self.value = 0
 
 
-def copy_fields(obj, memo):
+def copy_fields(obj: _T, memo: dict) -> _T:
     """A deep copy of ``obj`` field by field (for parts that rebind a handle after copying)."""
     import copy
 
@@ -582,7 +586,7 @@ def _joints(h, q):
 
 
 @jit
-def tool_kinematics(h, q, p, R, J):
+def tool_kinematics(h: int, q: np.ndarray, p: np.ndarray, R: np.ndarray, J: np.ndarray) -> int:
     """Tool placement and Jacobian at q (forward kinematics included).
 
     Args:
@@ -606,7 +610,7 @@ def tool_kinematics(h, q, p, R, J):
 
 
 @jit
-def tool_pose(h, q, p, R):
+def tool_pose(h: int, q: np.ndarray, p: np.ndarray, R: np.ndarray) -> int:
     """Tool placement at q (forward kinematics included; cheaper than :func:`tool_kinematics`).
 
     Args:
@@ -627,7 +631,7 @@ def tool_pose(h, q, p, R):
 
 
 @jit
-def aba(h, q, v, tau, qdd):
+def aba(h: int, q: np.ndarray, v: np.ndarray, tau: np.ndarray, qdd: np.ndarray) -> int:
     """Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (Pinocchio's ABA).
 
     Args:
@@ -650,7 +654,7 @@ def aba(h, q, v, tau, qdd):
 
 
 @jit
-def aba_first_pass(h, q, v, p, R):
+def aba_first_pass(h: int, q: np.ndarray, v: np.ndarray, p: np.ndarray, R: np.ndarray) -> int:
     """ABA's first pass at (q, q̇), which holds the forward kinematics: the tool placement.
 
     The pass stays in the handle: the next :func:`aba_tool_force` at exactly this (q, q̇)
@@ -678,7 +682,9 @@ def aba_first_pass(h, q, v, p, R):
 
 
 @jit
-def aba_tool_force(h, q, v, tau, f, qdd):
+def aba_tool_force(
+    h: int, q: np.ndarray, v: np.ndarray, tau: np.ndarray, f: np.ndarray, qdd: np.ndarray
+) -> int:
     """q̈ of M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f (Pinocchio's ABA, external force).
 
     The force acts on the tool frame's origin; it enters ABA as the external spatial force
@@ -707,7 +713,7 @@ def aba_tool_force(h, q, v, tau, f, qdd):
 
 
 @jit
-def rnea(h, q, v, a, tau):
+def rnea(h: int, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: np.ndarray) -> int:
     """Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (Pinocchio's RNEA).
 
     Args:
@@ -730,7 +736,7 @@ def rnea(h, q, v, a, tau):
 
 
 @jit
-def gravity(h, q, g):
+def gravity(h: int, q: np.ndarray, g: np.ndarray) -> int:
     """Generalized gravity g(q).
 
     Args:
@@ -751,7 +757,7 @@ def gravity(h, q, g):
 
 
 @jit
-def crba(h, q, M):
+def crba(h: int, q: np.ndarray, M: np.ndarray) -> int:
     """Joint-space inertia matrix M(q) (Pinocchio's CRBA), both triangles filled.
 
     Args:
@@ -772,7 +778,7 @@ def crba(h, q, M):
 
 
 @jit
-def log3(R, w):
+def log3(R: np.ndarray, w: np.ndarray) -> int:
     """Rotation vector w = log3(R) (Pinocchio's log3).
 
     Args:

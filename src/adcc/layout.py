@@ -19,14 +19,17 @@ constant ``L_NAME = layout.coefficients(name)``.
 from __future__ import annotations
 
 from enum import IntEnum
+from typing import Any
 
 from adcc._jit import inline
 
 __all__ = ["JointLayout", "at", "joint_layout", "layout"]
 
 
-def layout(name: str, **sizes: int) -> type[IntEnum]:
+def layout(name: str, **sizes: int) -> Any:
     """An IntEnum of the offsets of fields of the given sizes, in order; ``size``: the total.
+
+    Typed ``Any``: the members are made at run time, so a type checker cannot see them.
 
     Args:
         name: The layout's name (the enum's).
@@ -92,7 +95,7 @@ def joint_layout(name: str, **fields: tuple[int, int]) -> JointLayout:
 
 
 @inline
-def at(coefficients, n):
+def at(coefficients: tuple[int, int], n: int) -> int:
     """The offset a + b·n of a :class:`JointLayout` field in compiled code, from the module
     constant ``(a, b)`` its :meth:`JointLayout.coefficients` gives."""
     return coefficients[0] + coefficients[1] * n

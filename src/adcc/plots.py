@@ -9,8 +9,14 @@ and :func:`semilogy`, which reduce long series to their envelope.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
+from adcc.drawing import MAX_POINTS, envelope, line, semilogy
+
+if TYPE_CHECKING:
+    from adcc.run import RunResult
+
+__all__ = ["ALL_FIGURES", "FIGURES", "MAX_POINTS", "envelope", "line", "plot_run", "semilogy"]
 
 #: File names of the figures every run writes (a contract of the output folder); the parts add
 #: their own (:meth:`adcc.parts.Part.compute_figures`): a controller with adaptive estimates
@@ -36,42 +42,6 @@ def _pyplot():
     return plt
 
 
-#: Largest number of points drawn per line; longer series are drawn as their envelope.
-MAX_POINTS = 2000
-
-
-def envelope(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
-    """(t, y) reduced to at most 2·max_points points that keep every bin's min and max.
-
-    A figure 880 pixels wide cannot show more, and the envelope keeps what a user looks for
-    (the peak force at first contact, a spike) where plain subsampling could drop it.
-    """
-    y = np.asarray(y)
-    n = t.size
-    if n <= 2 * max_points:
-        return t, y
-    edges = np.linspace(0, n, max_points + 1).astype(int)
-    lo = np.minimum.reduceat(y, edges[:-1], axis=0)
-    hi = np.maximum.reduceat(y, edges[:-1], axis=0)
-    tt = np.repeat(t[edges[:-1]], 2)
-    yy = np.empty((2 * max_points, *y.shape[1:]))
-    yy[0::2] = lo
-    yy[1::2] = hi
-    return tt, yy
-
-
-def line(ax, t, y, *args, **kwargs):
-    """``ax.plot`` of (t, y) reduced to its :func:`envelope`."""
-    tt, yy = envelope(t, y)
-    return ax.plot(tt, yy, *args, **kwargs)
-
-
-def semilogy(ax, t, y, *args, **kwargs):
-    """``ax.semilogy`` of (t, y) reduced to its :func:`envelope`."""
-    tt, yy = envelope(t, y)
-    return ax.semilogy(tt, yy, *args, **kwargs)
-
-
 def _save(fig, folder: Path, name: str) -> str:
     plt = _pyplot()
     w, h = fig.get_size_inches()  # fixed margins in inches (tight_layout costs more)
@@ -88,7 +58,7 @@ def _overlay(ax, overlays, figure: str) -> None:
             line(ax, o.t, o.y, o.style, lw=1.2, label=o.label)
 
 
-def plot_run(result, folder: str | Path) -> list[str]:
+def plot_run(result: RunResult, folder: str | Path) -> list[str]:
     """Write the figures of :data:`FIGURES` and the parts' own into ``folder``; returns their
     file names."""
     plt = _pyplot()

@@ -19,9 +19,14 @@ Which hook runs when:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from adcc.metrics import compute_metrics
 from adcc.parts import Figure, Overlay
+
+if TYPE_CHECKING:
+    from adcc.scenario import RunSetup
+    from adcc.sim.record import RunRecord
 
 __all__ = ["RunReport", "compute_report"]
 
@@ -55,7 +60,7 @@ class RunReport:
     figures: tuple[Figure, ...] = ()
 
 
-def compute_report(setup, record) -> RunReport:
+def compute_report(setup: RunSetup, record: RunRecord) -> RunReport:
     """The report of a finished (or diverged) run.
 
     Args:

@@ -15,6 +15,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -96,7 +97,7 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
     """
     scn = setup.scenario
     sim = scn.simulation
-    common = dict(
+    common: dict[str, Any] = dict(
         engine=setup.engine, controller=setup.controller, reference=setup.reference,
         duration=setup.duration, q0=setup.q0, coordinate_index=setup.coordinate_index,
         v_max=None, progress=progress,
@@ -164,7 +165,7 @@ def _start(setup) -> str:
     return "bumpless" if initial is not None and np.any(np.asarray(initial) != 0.0) else "zero"
 
 
-def controller_model_text(setup) -> str:
+def controller_model_text(setup: RunSetup) -> str:
     """What model the controller was handed (``controller.model``), in words."""
     name = getattr(setup.controller, "model_name", None)
     if name is None:
@@ -266,17 +267,15 @@ def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) ->
     try:
         names = []
         with open(tmp / "timeseries.npz", "wb") as fh:
-            np.savez(fh, **result.record.arrays())
+            np.savez(fh, **result.record.arrays())  # type: ignore[arg-type]  # numpy stubs: allow_pickle
         names.append("timeseries.npz")
         (tmp / "units.json").write_text(
             json.dumps(result.record.all_units(), indent=2, ensure_ascii=False) + "\n"
         )
         names.append("units.json")
-        import yaml
+        from adcc.scenario import dump_yaml
 
-        (tmp / "scenario.yaml").write_text(
-            yaml.safe_dump(scenario_as_used(result), sort_keys=False)
-        )
+        (tmp / "scenario.yaml").write_text(dump_yaml(scenario_as_used(result)))
         names.append("scenario.yaml")
         (tmp / "events.json").write_text(  # every run: [] when nothing happened
             json.dumps(list(result.events), indent=2, ensure_ascii=False) + "\n"

@@ -18,11 +18,14 @@ from __future__ import annotations
 import difflib
 import re
 import types
-from typing import Annotated, Any, Literal, Union, get_args, get_origin
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
 
 from adcc.exceptions import ConfigError, Said
+
+if TYPE_CHECKING:
+    from adcc.spec import Spec
 
 __all__ = ["describe", "dotted", "validate", "value_at"]
 
@@ -32,7 +35,7 @@ def dotted(path: tuple, indices: bool = True) -> str:
     return ".".join(str(p) for p in path if indices or not isinstance(p, int))
 
 
-def value_at(data, path: tuple, default=None):
+def value_at(data: Any, path: tuple, default: Any = None) -> Any:
     """The value at ``path`` in nested mappings and lists, or ``default``."""
     node = data
     for key in path:
@@ -43,7 +46,9 @@ def value_at(data, path: tuple, default=None):
     return node
 
 
-def validate(model: type[BaseModel], data: Any, *, prefix: tuple = (), context=None):
+def validate(
+    model: type[BaseModel], data: Any, *, prefix: tuple = (), context: dict[str, Any] | None = None
+) -> Any:
     """``model.model_validate(data)`` with a one-line :class:`ConfigError` on failure.
 
     Args:
@@ -95,7 +100,7 @@ def _members(ann) -> list:
     return [ann]
 
 
-def union_members(ann) -> dict[str, type[BaseModel]] | None:
+def union_members(ann: Any) -> dict[str, type[Spec]] | None:
     """The members of a discriminated union of models by their tag, or None if ``ann`` is
     not one (each member's discriminator is a one-value Literal)."""
     members = _members(ann)
@@ -123,7 +128,7 @@ def _bounds(metadata) -> str:
     return (" " + " and ".join(parts)) if parts else ""
 
 
-def describe(ann, metadata=(), plural: bool = False) -> str:
+def describe(ann: Any, metadata: tuple = (), plural: bool = False) -> str:
     """What a value of type ``ann`` is, in words: ``a number > 0``, ``'known' or 'unknown'``."""
     ann, metadata = _flatten_annotated(ann, metadata)
     if ann is Any:
@@ -210,7 +215,8 @@ def _walk(root, loc) -> tuple[tuple, Any, Any]:
         item of a list of mappings (``plant.payload_changes.0.time``); its ``FieldInfo`` (None
         if the location is not a field); the model that holds it).
     """
-    model, path, info, holder = root, [], None, root
+    path: list[Any] = []
+    model, info, holder = root, None, root
     items = list(loc)
     while items and model is not None:
         key = items.pop(0)
@@ -307,7 +313,9 @@ def _scalars(value):
             yield v
 
 
-def format_error(err: ValidationError, root, data: Any = None, prefix: tuple = ()) -> ConfigError:
+def format_error(
+    err: ValidationError, root: type[BaseModel], data: Any = None, prefix: tuple = ()
+) -> ConfigError:
     """The first error of pydantic as a :class:`ConfigError` in the user's words."""
     first = err.errors()[0]
     loc = tuple(first["loc"])
@@ -318,6 +326,7 @@ def format_error(err: ValidationError, root, data: Any = None, prefix: tuple = (
         return error
     path, info, _ = _walk(root, loc)
     full = (*prefix, *path)
+    hint: str | None
     if kind in ("extra_forbidden", "invalid_key"):
         parent = _model_at(root, data, path)
         key = loc[-1] if loc else "?"

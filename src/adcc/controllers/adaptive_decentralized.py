@@ -14,7 +14,7 @@ Parameters ``p``: ``[n, jp_0 (31), …, jp_{n−1} (31)]``; state ``s``: ``[js_0
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
@@ -35,6 +35,9 @@ from adcc.parts import (
 )
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP
 from adcc.types import obs_torque
+
+if TYPE_CHECKING:
+    from adcc.sim.record import RunRecord
 
 JP = law.JOINT_PARAMS
 JS = law.JOINT_STATE
@@ -73,7 +76,15 @@ def _put_signals(sig, i, n, out, js):
 
 
 @kernel(CONTROL_STEP)
-def adaptive_step(p, s, obs, ref, dt, tau, sig):
+def adaptive_step(
+    p: np.ndarray,
+    s: np.ndarray,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    dt: float,
+    tau: np.ndarray,
+    sig: np.ndarray,
+) -> int:
     """Sampled step of the n joint servos (signature CONTROL_STEP)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -90,7 +101,9 @@ def adaptive_step(p, s, obs, ref, dt, tau, sig):
 
 
 @kernel(CONTROL_OUTPUT)
-def adaptive_output(p, s, obs, ref, tau, sig):
+def adaptive_output(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, tau: np.ndarray, sig: np.ndarray
+) -> int:
     """Torque at the current state (signature CONTROL_OUTPUT)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -105,7 +118,9 @@ def adaptive_output(p, s, obs, ref, tau, sig):
 
 
 @kernel(CONTROL_DERIVATIVE)
-def adaptive_derivative(p, s, obs, ref, ds):
+def adaptive_derivative(
+    p: np.ndarray, s: np.ndarray, obs: np.ndarray, ref: np.ndarray, ds: np.ndarray
+) -> int:
     """State derivative (signature CONTROL_DERIVATIVE)."""
     n = int(p[0])
     m = obs_torque(n)
@@ -190,7 +205,7 @@ class AdaptiveDecentralizedController(Controller):
     namespace = "adaptive"
     model_knowledge = "nothing"
     tags = frozenset({PLANS_CONTACT, PAPER_GAINS, HAS_ESTIMATES, BUMPLESS, PER_JOINT, JOINT_GAINS})
-    Spec = AdaptiveServoSpec
+    Spec: ClassVar[type[ControllerSpec]] = AdaptiveServoSpec
     signal_units: ClassVar[dict[str, str]] = {
         "u": "N·m",
         "z": "rad",
@@ -260,7 +275,7 @@ class AdaptiveDecentralizedController(Controller):
         live = np.isfinite(ub) & (ub > 0.0)
         return np.where(live, ub, np.inf) * (1.0 - 1e-9)
 
-    def compute_metrics(self, record) -> dict[str, float]:
+    def compute_metrics(self, record: RunRecord) -> dict[str, float]:
         """``<namespace>.adapting_time`` [s]: the time during which the adaptation law of some
         joint was driven, i.e. its |z|_Φ,Δ (3.15)–(3.16), (S9)–(S10) was positive: z outside
         the floored boundary layer and the noise dead zone (where it is zero the estimates only
@@ -290,7 +305,7 @@ class AdaptiveDecentralizedController(Controller):
         return {f"{ns}.adapting_time": float(np.count_nonzero(driven) * dt),
                 f"{ns}.at_bound_time": float(np.count_nonzero(held) * dt)}  # fmt: skip
 
-    def compute_warnings(self, record, metrics: dict) -> list[str]:
+    def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
         """Estimates on their projection bounds for more than :data:`BOUND_SHARE` of the
         run: the compensation is capped there, not adapted."""
         held = metrics.get(f"{self.namespace}.at_bound_time", 0.0)
@@ -311,7 +326,7 @@ class AdaptiveDecentralizedController(Controller):
                 f"(raise controller.gains.{bound}, or the load is more than the bounds "
                 "allow)"]  # fmt: skip
 
-    def compute_notes(self, record, metrics: dict) -> list[str]:
+    def compute_notes(self, record: RunRecord, metrics: dict) -> list[str]:
         """Estimates that never moved: what a run under a constant load shows."""
         if f"{self.namespace}.adapting_time" not in metrics:  # a law that does not adapt
             return []
@@ -321,7 +336,7 @@ class AdaptiveDecentralizedController(Controller):
                 "inside the floored boundary layer, where the adaptation law is zero; they "
                 "move when the load changes (docs/adaptation.md)"]  # fmt: skip
 
-    def compute_figures(self, record, metrics: dict) -> list[Figure]:
+    def compute_figures(self, record: RunRecord, metrics: dict) -> list[Figure]:
         """``adaptive_estimates.png``: β̂_i1, d̂_i1 and the boundary layer ε_i in use."""
         ns = self.namespace
         beta, d_hat, eps = (record.signal(f"{ns}.{k}") for k in ("beta_hat", "d_hat", "epsilon"))
@@ -329,8 +344,8 @@ class AdaptiveDecentralizedController(Controller):
             return []
         title = record.info.get("scenario", "")
 
-        def draw(plt):
-            from adcc.plots import line, semilogy
+        def draw(plt: Any) -> Any:
+            from adcc.drawing import line, semilogy
 
             t = record.t
             fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
@@ -384,7 +399,7 @@ class AdaptiveJointServo:
     """
 
     def __init__(self, **params):
-        one = {k: (np.asarray(v, dtype=float)[None] if k != "gamma" else v)
+        one: dict[str, Any] = {k: (np.asarray(v, dtype=float)[None] if k != "gamma" else v)
                for k, v in params.items()}  # fmt: skip
         checked = AdaptiveGains(**one)  # the same checks as for n joints
         self.params = law.pack_joint_params(checked.for_joint(0))

@@ -31,7 +31,7 @@ import numpy as np
 
 from adcc._jit import Kernel
 from adcc.controllers.design import ControllerDesign
-from adcc.controllers.gains import DesignGains
+from adcc.controllers.gains import AdaptiveGains, DesignGains
 from adcc.exceptions import ConfigError
 from adcc.parts import PLANS_CONTACT, Part
 from adcc.signatures import CONTROLLER_PERIOD, NO_DERIVATIVE, NO_STEP
@@ -95,6 +95,10 @@ class Controller(Part, ABC):
     tags: ClassVar[frozenset[str]] = frozenset({PLANS_CONTACT})
     #: The ``controller`` section of a scenario for this type.
     Spec: ClassVar[type[ControllerSpec]] = ControllerSpec
+    #: The model a model-based design was handed (set by the scenario; unset: none).
+    model_name: str | None
+    #: Its section of the scenario, as validated (set by the builder; None when built by hand).
+    spec: ControllerSpec | None = None
     #: The compiled law: the output at the current state (CONTROL_OUTPUT), the state's
     #: derivative (CONTROL_DERIVATIVE; None: no state) and, where one period is more than an
     #: explicit Euler step of that derivative, a step of its own (CONTROL_STEP; None: the
@@ -117,9 +121,9 @@ class Controller(Part, ABC):
         return tag in cls.tags
 
     @classmethod
-    def from_gains(cls, gains) -> Controller:
+    def from_gains(cls, gains: AdaptiveGains) -> Controller:
         """The controller built from the default gain design (:func:`default_gains`)."""
-        return cls(gains)
+        return cls(gains)  # type: ignore[arg-type]  # (a subclass whose constructor takes gains)
 
     @classmethod
     def from_design(cls, design: ControllerDesign, spec: ControllerSpec | None = None
@@ -210,7 +214,9 @@ class Controller(Part, ABC):
         self.output_kernel(self.params, self.state, obs, ref, tau, sig)
         return Command(tau, self.split_signals(sig))
 
-    def compute_state_derivative(self, observation: Observation, reference: Reference):
+    def compute_state_derivative(
+        self, observation: Observation, reference: Reference
+    ) -> np.ndarray:
         """Time derivative of the flat state at the current state (continuous mode)."""
         obs, ref = self._pack(observation, reference)
         ds = np.zeros(self.state.size)

@@ -30,9 +30,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import Field, ValidationInfo, field_validator
 
 from adcc.exceptions import ConfigError
@@ -117,18 +118,18 @@ class AdaptiveGains:
     gain_d: np.ndarray
     epsilon_decay: np.ndarray
     epsilon0: np.ndarray
-    beta0: np.ndarray = field(default=None)  # type: ignore[assignment]
-    d0: np.ndarray = field(default=None)  # type: ignore[assignment]
-    sigma: np.ndarray = field(default=None)  # type: ignore[assignment]
-    upper_beta: np.ndarray = field(default=None)  # type: ignore[assignment]
-    upper_d: np.ndarray = field(default=None)  # type: ignore[assignment]
-    gain_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
-    integral_rate: np.ndarray = field(default=None)  # type: ignore[assignment]
-    integral_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
-    torque_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
-    integral0: np.ndarray = field(default=None)  # type: ignore[assignment]
-    torque_step_limit: np.ndarray = field(default=None)  # type: ignore[assignment]
-    dead_zone: np.ndarray = field(default=None)  # type: ignore[assignment]
+    beta0: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    d0: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    sigma: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    upper_beta: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    upper_d: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    gain_limit: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    integral_rate: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    integral_limit: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    torque_limit: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    integral0: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    torque_step_limit: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    dead_zone: np.ndarray = field(default=None)  # type: ignore[arg-type]
 
     def __post_init__(self):
         n = np.size(self.kp)
@@ -222,12 +223,12 @@ LAWS = ("paper", "sampled")
 
 
 def default_gains(
-    rough_inertia,
-    rated_torque,
+    rough_inertia: ArrayLike,
+    rated_torque: ArrayLike,
     control_period: float,
     law: str = "sampled",
     rules: GainRules | None = None,
-    torque_limit=None,
+    torque_limit: np.ndarray | None = None,
 ) -> AdaptiveGains:
     """Default gains from rough inertias, rated torques and the control period.
 
@@ -266,16 +267,16 @@ def default_gains(
         epsilon_decay=np.full(n, rules.epsilon_decay),
         epsilon0=rules.epsilon0_factor * tr,
         sigma=np.full(n, rules.sigma if sampled else 0.0),
-        upper_beta=np.repeat(tr[:, None], 3, axis=1) if sampled else None,
-        upper_d=np.repeat(tr[:, None], 3, axis=1) if sampled else None,
-        gain_limit=k_max if sampled else None,
-        integral_rate=rules.integral_factor * omega if sampled else None,
-        integral_limit=tr / k_max if sampled else None,
+        upper_beta=np.repeat(tr[:, None], 3, axis=1) if sampled else None,  # type: ignore[arg-type]  # None: the default
+        upper_d=np.repeat(tr[:, None], 3, axis=1) if sampled else None,  # type: ignore[arg-type]  # None: the default
+        gain_limit=k_max if sampled else None,  # type: ignore[arg-type]  # None: the default
+        integral_rate=rules.integral_factor * omega if sampled else None,  # type: ignore[arg-type]  # None: the default
+        integral_limit=tr / k_max if sampled else None,  # type: ignore[arg-type]  # None: the default
         torque_limit=tr if torque_limit is None else torque_limit,
     )
 
 
-def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
+def bumpless_start(gains: AdaptiveGains, holding_torque: ArrayLike) -> AdaptiveGains:
     """The gains with initial states that make each servo apply its drive's holding torque.
 
     Industrial drives start from the torque they already produce (brake release with the
@@ -319,8 +320,8 @@ def bumpless_start(gains: AdaptiveGains, holding_torque) -> AdaptiveGains:
 def noise_dead_zone(
     gamma: float,
     control_period: float,
-    position_noise=0.0,
-    resolution=0.0,
+    position_noise: ArrayLike = 0.0,
+    resolution: ArrayLike = 0.0,
     velocity: str = "true",
     velocity_cutoff_hz: float | None = None,
     factor: float = GainRules.dead_zone_factor,
@@ -361,7 +362,7 @@ def noise_dead_zone(
     return factor * (sp + gamma * sv)
 
 
-def round_up_inertia(diagonal, significant: int = 1) -> np.ndarray:
+def round_up_inertia(diagonal: ArrayLike, significant: int = 1) -> np.ndarray:
     """Round inertias up to ``significant`` figures, with a floor of 1e-3 kg·m².
 
     What a drive reports of what it measured (two figures, :mod:`identification`), or what a
@@ -387,7 +388,7 @@ GAIN_RULES = {
 }  # fmt: skip
 
 
-def check_gain(name: str, value, n: int | None) -> str | None:
+def check_gain(name: str, value: Any, n: int | None) -> str | None:
     """Why ``value`` is not a valid gain ``name`` of an n-joint servo (:data:`GAIN_RULES`, the
     checks of :class:`AdaptiveGains`), or None."""
     shape, positive, allow_inf = GAIN_RULES[name]
@@ -528,9 +529,10 @@ class AdaptiveGainsSpec(DesignGains):
         """The checks of :class:`AdaptiveGains`, for the arm of the scenario."""
         if value is None or (isinstance(value, str) and info.field_name == "dead_zone"):
             return value
-        why = check_gain(info.field_name, value, joints(info))
+        name = cast(str, info.field_name)  # a field validator's: always set
+        why = check_gain(name, value, joints(info))
         if why == "NaN":
-            raise refuse(_describe_rule(info.field_name), ".nan is not a gain (.inf is: no limit)")
+            raise refuse(_describe_rule(name), ".nan is not a gain (.inf is: no limit)")
         if why:
             raise refuse(why)
         return value
@@ -564,9 +566,10 @@ class JointPDGains(DesignGains):
         """Finite values > 0, one per joint."""
         if value is None:
             return value
-        why = check_gain(info.field_name, value, joints(info))
+        name = cast(str, info.field_name)  # a field validator's: always set
+        why = check_gain(name, value, joints(info))
         if why == "NaN":
-            raise refuse(_describe_rule(info.field_name))
+            raise refuse(_describe_rule(name))
         if why:
             raise refuse(why)
         return value

@@ -10,13 +10,16 @@ same way: ``reset``, then ``step(t, observation, dt)`` or the compiled loop.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from adcc._jit import Kernel
 from adcc.parts import Part
 from adcc.types import Observation, Reference, pack_observation, reference_size, unpack_reference
+
+if TYPE_CHECKING:
+    pass
 
 
 class ReferenceSource(Part, ABC):

@@ -73,15 +73,17 @@ Continuous mode integrates the same rates: :meth:`UnknownStiffnessPlanner.comput
 from __future__ import annotations
 
 import math
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc._jit import float_bits, inline, jit, kernel
 from adcc.dynamics import copy_fields, pin_log3, pin_tool_kinematics
 from adcc.exceptions import ConfigError, PlanningError
 from adcc.linalg import add_null_projection, apply_damped_pinv, cholesky_factor, factor_damped_gram
+from adcc.parts import Figure, Overlay
 from adcc.planning.base import ReferenceSource
 from adcc.planning.generator import (
     GEN_MAX_DEPTH,
@@ -113,6 +115,9 @@ from adcc.types import (
     reference_size,
     unpack_reference,
 )
+
+if TYPE_CHECKING:
+    from adcc.sim.record import RunRecord
 
 __all__ = [
     "P_GENERATOR",
@@ -172,7 +177,15 @@ def _handle(p):
 
 
 @jit
-def online_rates(p, s, q_d, row, t, f_m, out):
+def online_rates(
+    p: np.ndarray,
+    s: np.ndarray,
+    q_d: np.ndarray,
+    row: np.ndarray,
+    t: float,
+    f_m: float,
+    out: np.ndarray,
+) -> int:
     """Rates of the planner state: q̇_d of (3.34) (corrected) and δ̇_d of (3.33).
 
     Counts a damped pseudo-inverse in ``s`` (and the time of the first); reads the generator
@@ -279,7 +292,16 @@ def online_rates(p, s, q_d, row, t, f_m, out):
 
 
 @kernel(REFERENCE_STEP)
-def online_step(p, s, obs, row, t, dt, ref, sig):
+def online_step(
+    p: np.ndarray,
+    s: np.ndarray,
+    obs: np.ndarray,
+    row: np.ndarray,
+    t: float,
+    dt: float,
+    ref: np.ndarray,
+    sig: np.ndarray,
+) -> int:
     """One control period of the planner (signature REFERENCE_STEP).
 
     Updates the stiffness estimate from the sensed force and depth, writes the Reference
@@ -487,7 +509,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
                             f"({dynamics.last_error()})", time=t)  # fmt: skip
 
     # -- report hooks (adcc.report) -------------------------------------------------------------
-    def _residual(self, record) -> float | None:
+    def _residual(self, record: RunRecord) -> float | None:
         """|f_n − f_nd| [N] that the paper's generator leaves in steady state, when it applies.
 
         The closed form f_nd λ_f / (λ_f + κ_f k_f) (docs/derivation.md §10) holds for the
@@ -503,12 +525,12 @@ class UnknownStiffnessPlanner(ReferenceSource):
         f_end = self.force.compute(duration)
         return abs(predicted_residual(f_end, gen.lambda_f, gen.gain, float(k_f)))
 
-    def compute_metrics(self, record) -> dict[str, float]:
+    def compute_metrics(self, record: RunRecord) -> dict[str, float]:
         """``force_residual_predicted`` [N] where the paper's closed form applies."""
         residual = self._residual(record)
         return {} if residual is None else {"force_residual_predicted": residual}
 
-    def compute_summary(self, record, metrics: dict) -> list[str]:
+    def compute_summary(self, record: RunRecord, metrics: dict) -> list[str]:
         """The steady force error the paper's generator leaves by design."""
         residual = metrics.get("force_residual_predicted")
         if residual is None:
@@ -519,7 +541,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
             "(controller.generator.variant: estimated_stiffness or integral removes it)"
         ]
 
-    def compute_warnings(self, record, metrics: dict) -> list[str]:
+    def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
         """Rate evaluations with a damped pseudo-inverse (near a singularity)."""
         damped = record.info.get("damped_steps")
         if not damped:
@@ -528,10 +550,8 @@ class UnknownStiffnessPlanner(ReferenceSource):
                 f"in {damped} control steps, first at t = "
                 f"{record.info['first_damped_time']:.4f} s"]  # fmt: skip
 
-    def compute_overlays(self, record, metrics: dict) -> list:
+    def compute_overlays(self, record: RunRecord, metrics: dict) -> list[Overlay]:
         """The paper's predicted steady force on ``force.png``."""
-        from adcc.parts import Overlay
-
         residual = metrics.get("force_residual_predicted")
         if residual is None or record.f_nd.size == 0 or not record.f_nd[-1] > 0:
             return []
@@ -539,19 +559,17 @@ class UnknownStiffnessPlanner(ReferenceSource):
         return [Overlay("force.png", f"paper's predicted steady force ({ratio:.3g}·$f_{{nd}}$)",
                         record.t, ratio * record.f_nd, "C2:")]  # fmt: skip
 
-    def compute_figures(self, record, metrics: dict) -> list:
+    def compute_figures(self, record: RunRecord, metrics: dict) -> list[Figure]:
         """``generator.png``: the scheduled depth δ_d against the depth, and the force the
         generator was driven by (measured, where the sensors report it) against f_n, f_nd."""
-        from adcc.parts import Figure
-
         depth_d = record.signal(f"{self.namespace}.depth_d")
         if depth_d is None:
             return []
         f_m = record.signal("sensor.f_n")  # what the generator read (3.33)
         title = record.info.get("scenario", "")
 
-        def draw(plt):
-            from adcc.plots import line
+        def draw(plt: Any) -> Any:
+            from adcc.drawing import line
 
             t = record.t
             fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -571,7 +589,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
 
         return [Figure("generator.png", draw)]
 
-    def compute_plausibility(self, record, metrics: dict) -> list[str]:
+    def compute_plausibility(self, record: RunRecord, metrics: dict) -> list[str]:
         """The generator's depth at its guard ``max_depth`` at the end of the run."""
         depth = record.signals.get("generator.depth_d")
         if depth is None or depth.size == 0:
@@ -596,7 +614,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
         return self.state[: self.n].copy()
 
     @q_d.setter
-    def q_d(self, value) -> None:
+    def q_d(self, value: ArrayLike) -> None:
         self.state[: self.n] = value
 
     @property
@@ -643,7 +661,9 @@ class UnknownStiffnessPlanner(ReferenceSource):
         """Set the ODE state ``[q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩]`` (the event counters are kept)."""
         self.state[: self.n + GENERATOR_N_STATE] = x[: self.n + GENERATOR_N_STATE]
 
-    def compute_state_derivative(self, t: float, f_m: float, depth_measured: float):
+    def compute_state_derivative(
+        self, t: float, f_m: float, depth_measured: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(d/dt of the ODE state (n + 3,), q_d (n,), q̇_d (n,)) at time t (ideal sensor).
 
         Args:

@@ -51,14 +51,20 @@ diagonal entry M_ii(q0) of the real arm, payload included.
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from adcc.contact import ContactModel
 from adcc.exceptions import ConfigError
 from adcc.surfaces import Plane
+
+if TYPE_CHECKING:
+    from adcc.engines.base import Engine
+    from adcc.robots import Robot
 
 
 class JointIdentification(NamedTuple):
@@ -188,8 +194,14 @@ def _centred(pulses, centre: float, amp: float, limit: float):
     return None
 
 
-def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
-                    duration: float = 0.02, engine=None) -> JointIdentification:  # fmt: skip
+def identify_joints(
+    robot: Robot,
+    q0: ArrayLike,
+    control_period: float,
+    amplitude: float = 0.05,
+    duration: float = 0.02,
+    engine: Callable[..., Engine] | None = None,
+) -> JointIdentification:
     """Each drive's pulse experiment (module docstring) on the plant ``robot`` at q0.
 
     Args:
@@ -209,7 +221,9 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
         ConfigError: a drive could not measure its inertia (no motion, or a non-positive fit).
     """
     if engine is None:
-        from adcc.engines.pinocchio_engine import PinocchioEngine as engine
+        from adcc.engines.pinocchio_engine import PinocchioEngine
+
+        engine = PinocchioEngine
 
     q0 = np.asarray(q0, dtype=float)
     n = robot.nq
@@ -254,17 +268,17 @@ def identify_joints(robot, q0, control_period: float, amplitude: float = 0.05,
     effective = np.zeros(n)
     for i in range(n):
 
-        def pulses(us, cubic=True, i=i):
+        def released(us, cubic=True, i=i):
             taus = np.tile(static, (len(us), 1))
             taus[:, i] += np.asarray(us, dtype=float)
             return _pulses(plant, q0, taus, i, steps, control_period, cubic)
 
-        acc = pulses([amp[i], -amp[i]], cubic=False)
+        acc = released([amp[i], -amp[i]], cubic=False)
         gap = acc[0] - acc[1]
         effective[i] = 2.0 * amp[i] / gap if np.isfinite(gap) and gap > 0 else inertia[i]
         if coulomb[i] > 0.0:  # friction: the two-level check around the static torque
             check = _centred(
-                lambda us, pulses=pulses, c=static[i]: pulses([u - c for u in us]),
+                lambda us, pulses=released, c=static[i]: pulses([u - c for u in us]),
                 static[i], amp[i], limit[i],
             )  # fmt: skip
             if check is not None:

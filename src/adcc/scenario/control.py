@@ -14,6 +14,8 @@ loop's pole).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, cast
+
 import numpy as np
 
 from adcc.controllers import CONTROLLERS, ControllerDesign, bumpless_start, default_gains
@@ -23,6 +25,14 @@ from adcc.parts import NEEDS_MODEL
 from adcc.robots import Robot, scale_masses
 from adcc.scenario.plant import build_plant, build_torque_limit
 
+if TYPE_CHECKING:
+    from adcc.controllers import Controller
+    from adcc.engines.base import Engine
+    from adcc.scenario.schema import Scenario
+
+if TYPE_CHECKING:
+    from adcc.procedures.identification import JointIdentification
+
 __all__ = ["TUNING_SOURCES", "build_controller", "build_design", "build_gains", "tuning_source"]
 
 #: Where the rough inertia of the gain design came from (``metrics.json`` ``tuning``).
@@ -30,7 +40,7 @@ TUNING_SOURCES = {"identify": "identified by the drives", "model": "model (diag 
                   "guess": "user's guess"}  # fmt: skip
 
 
-def tuning_source(scn) -> str:
+def tuning_source(scn: Scenario) -> str:
     """``identify``, ``model`` or ``guess``: what the gain design was given."""
     value = scn.controller.gains.rough_inertia
     return "identify" if value is None else value if isinstance(value, str) else "guess"
@@ -46,14 +56,20 @@ def _per_joint(name: str, value, n: int) -> np.ndarray:
     return arr
 
 
-def build_rough_inertia(scn, robot: Robot, nominal: Robot, q0: np.ndarray, measured):
+def build_rough_inertia(
+    scn: Scenario,
+    robot: Robot,
+    nominal: Robot,
+    q0: np.ndarray,
+    measured: JointIdentification | None,
+) -> np.ndarray:
     """m̄ (n,) [kg·m²] of the gain design: measured by the drives, a guess, or the model.
 
     Only ``rough_inertia: model`` reads a mass matrix, and it is asked for by name.
     """
     source = tuning_source(scn)
     if source == "identify":
-        return round_up_inertia(measured.inertia, significant=2)
+        return round_up_inertia(cast("JointIdentification", measured).inertia, significant=2)
     if source == "model":
         return round_up_inertia(np.diag(nominal.mass_matrix(q0)))
     return _per_joint("rough_inertia", scn.controller.gains.rough_inertia, robot.nq)
@@ -66,7 +82,14 @@ def _law(scn) -> str:
     return law
 
 
-def build_gains(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None, engine=None):
+def build_gains(
+    scn: Scenario,
+    robot: Robot,
+    nominal: Robot,
+    q0: np.ndarray,
+    holding: np.ndarray | None = None,
+    engine: type[Engine] | None = None,
+) -> tuple[AdaptiveGains, np.ndarray, np.ndarray]:
     """The per-joint gains: defaults from rough inertia, rated torque and control period, then
     the spec's per-joint gains, the dead zone, the bumpless start and the rate limit.
 
@@ -104,11 +127,12 @@ def build_gains(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None,
             overrides[key] = _per_joint(key, overrides[key], n)
     # the user's gains first, so that Δ and the bumpless start are made with the gains in use
     # (γ, k_max, κ_I); the values the start sets (β̂(t0), ∫e1(t0)) are the user's if given
-    late = {k: overrides.pop(k) for k in ("beta0", "integral0") if k in overrides}
-    fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
+    late: dict[str, Any] = {k: overrides.pop(k) for k in ("beta0", "integral0") if k in overrides}
+    fields: dict[str, Any] = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(overrides)
     base = AdaptiveGains(**fields)
     dead_zone = getattr(g, "dead_zone", None)
+    dz: np.ndarray | float
     if dead_zone not in (None, "auto"):  # Δ (S10): before the start, which leaves headroom Δ
         dz = _per_joint("dead_zone", dead_zone, n)
     elif law == "sampled":  # each joint's own noise floor (the paper's pure law has no Δ)
@@ -118,9 +142,12 @@ def build_gains(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None,
     else:
         dz = 0.0
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
-    base = AdaptiveGains(**(fields | {"dead_zone": np.broadcast_to(dz, (n,)).copy()}))
+    fields["dead_zone"] = np.broadcast_to(dz, (n,)).copy()
+    base = AdaptiveGains(**fields)
     if getattr(ctrl, "start", "bumpless") == "bumpless":  # a user's beta0 / integral0 win
-        base = bumpless_start(base, measured.static_torque if holding is None else holding)
+        held = (holding if holding is not None
+                else cast("JointIdentification", measured).static_torque)  # fmt: skip
+        base = bumpless_start(base, held)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(late)
     rate_limit = scn.actuators.torque_rate_limit
@@ -144,8 +171,14 @@ def _controller_model(scn, nominal: Robot):
     return scale_masses(nominal, ctrl.model_mass_scale), "nominal"
 
 
-def build_design(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None,
-                 engine=None) -> ControllerDesign:  # fmt: skip
+def build_design(
+    scn: Scenario,
+    robot: Robot,
+    nominal: Robot,
+    q0: np.ndarray,
+    holding: np.ndarray | None = None,
+    engine: type[Engine] | None = None,
+) -> ControllerDesign:
     """The :class:`ControllerDesign` of a scenario (module docstring)."""
     gains, rough, rated = build_gains(scn, robot, nominal, q0, holding, engine)
     ctrl = scn.controller
@@ -164,8 +197,14 @@ def build_design(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None
                             )  # fmt: skip
 
 
-def build_controller(scn, robot: Robot, nominal: Robot, q0: np.ndarray, holding=None,
-                     engine=None):  # fmt: skip
+def build_controller(
+    scn: Scenario,
+    robot: Robot,
+    nominal: Robot,
+    q0: np.ndarray,
+    holding: np.ndarray | None = None,
+    engine: type[Engine] | None = None,
+) -> tuple[Controller, dict[str, Any]]:
     """The controller of ``controller.type`` (its spec: ``scn.controller``) from the design,
     and its gains as used (names → values, the run folder's scenario.yaml)."""
     design = build_design(scn, robot, nominal, q0, holding, engine)

@@ -58,7 +58,7 @@ def field_comments(cls: type) -> dict[str, str]:
     return {k: v for k, v in out.items() if k in fields}
 
 
-def _models(annotation: Any, seen: dict[str, type]) -> None:
+def _models(annotation: Any, seen: dict[str, type[BaseModel]]) -> None:
     """Every pydantic model reachable from an annotation, by its schema name."""
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         name = annotation.__name__
@@ -72,8 +72,8 @@ def _models(annotation: Any, seen: dict[str, type]) -> None:
         _models(arg, seen)
 
 
-def _classes(model: type[BaseModel]) -> dict[str, type]:
-    seen: dict[str, type] = {}
+def _classes(model: type[BaseModel]) -> dict[str, type[BaseModel]]:
+    seen: dict[str, type[BaseModel]] = {}
     _models(model, seen)
     return seen
 
@@ -87,7 +87,7 @@ def scenario_json_schema() -> dict:
     schema = model.model_json_schema(by_alias=True)
     classes = _classes(model)
 
-    def fill(node: dict, cls: type | None) -> None:
+    def fill(node: dict, cls: type[BaseModel] | None) -> None:
         if cls is None:
             return
         comments = field_comments(cls)

@@ -10,11 +10,15 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from adcc.exceptions import ConfigError, Said
 from adcc.validation import dotted as _dotted
+
+if TYPE_CHECKING:
+    from adcc.scenario.schema import Scenario
 
 #: The largest scenario file adcc reads [bytes] (a scenario is a few kB).
 MAX_FILE_BYTES = 1_000_000
@@ -24,10 +28,13 @@ MAX_VALUES = 100_000
 #: The deepest nesting of mappings and lists in a YAML text.
 MAX_DEPTH = 50
 
+#: The error of a text that is not YAML (what :func:`load_yaml` raises for it).
+YAMLError = yaml.YAMLError
+
 _YAML_BASE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when installed: faster
 
 
-class _Loader(_YAML_BASE):
+class _Loader(_YAML_BASE):  # type: ignore[misc, valid-type]  # a base chosen at import
     """Safe YAML loader with the scalars of YAML 1.2 (core schema): no tag runs code.
 
     PyYAML follows YAML 1.1, where an exponent needs a sign (``3.0e3`` is a string),
@@ -115,7 +122,7 @@ def _check_nodes(root: yaml.Node, source: str) -> None:
             stack.append((child, (*path, name)))
 
 
-def load_yaml(text: str, source: str = "the YAML text"):
+def load_yaml(text: str, source: str = "the YAML text") -> Any:
     """Parse YAML text with the scenario loader (safe: no tag runs code; YAML 1.2 scalars).
 
     Args:
@@ -138,6 +145,11 @@ def load_yaml(text: str, source: str = "the YAML text"):
         raise ConfigError("scenario", source, f"at most {MAX_DEPTH} levels of nesting") from None
     finally:
         loader.dispose()
+
+
+def dump_yaml(data: Any) -> str:
+    """YAML text of plain data (mappings, lists, scalars), keys in their order (safe: no tags)."""
+    return yaml.safe_dump(data, sort_keys=False)
 
 
 def _decode(raw: bytes, source: str) -> str:
@@ -194,7 +206,7 @@ def _yaml_problem(err: yaml.YAMLError) -> str:
     return f"parse error at {where}" + (f": {problem}" if problem else "")
 
 
-def load_scenario(path: str | Path):
+def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a YAML scenario file.
 
     Raises:

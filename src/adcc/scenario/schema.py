@@ -19,7 +19,7 @@ reach, the coupling check, a drive that cannot identify its inertia) is a
 from __future__ import annotations
 
 import functools
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 from pydantic import Field, create_model, model_validator
 
@@ -156,6 +156,10 @@ class ScenarioBase(Spec):
     actuators: ActuatorsSpec = ActuatorsSpec()
     #: Mode, rates, steps, engine, integrator and solver.
     simulation: SimulationSpec = SimulationSpec()
+    if TYPE_CHECKING:  # the sections scenario_model() composes from the registries
+        surface: Any
+        task: Any
+        controller: Any
 
     @model_validator(mode="before")
     @classmethod
@@ -224,12 +228,12 @@ def _assemble(versions: tuple[int, ...]):
         member = create_model(spec.__name__, __base__=spec, __module__=spec.__module__,
                               generator=(GeneratorSpec | None,
                                          Field(None, description=_GENERATOR_TEXT)))  # fmt: skip
-        member.tag_field = "type"
+        member.tag_field = "type"  # type: ignore[attr-defined]  # (a Spec subclass made here)
         member.__doc__ = spec.__doc__
         members.append(member)
     from typing import Annotated, Union
 
-    union = members[0] if len(members) == 1 else \
+    union: Any = members[0] if len(members) == 1 else \
         Annotated[Union[tuple(members)], Field(discriminator="type")]  # noqa: UP007  # fmt: skip
     default = next(m for m in members
                    if m.model_fields["type"].default == DEFAULT_CONTROLLER)  # fmt: skip
@@ -243,7 +247,7 @@ def _assemble(versions: tuple[int, ...]):
     return model
 
 
-def scenario_model():
+def scenario_model() -> type[Scenario]:
     """The scenario's pydantic model with every registered part (rebuilt when a registry
     changes)."""
     return _assemble(_registry_versions())
@@ -264,7 +268,7 @@ def _import_paths(data) -> None:
             registry.load_entry_points()  # a plugin's name (an unknown one: the union says)
 
 
-def parse_scenario(data: Any):
+def parse_scenario(data: Any) -> Scenario:
     """Validate a mapping (parsed YAML) into a scenario (an instance of
     :func:`scenario_model`), without building it (module docstring).
 
@@ -285,12 +289,12 @@ def parse_scenario(data: Any):
     return validate(scenario_model(), data, context={"joints": joints})
 
 
-def validate_section(name: str, data: Any, joints: int | None = None):
+def validate_section(name: str, data: Any, joints: int | None = None) -> Any:
     """One top-level section (``surface``, ``controller``, ...) validated alone."""
     field = scenario_model().model_fields[name]
     from pydantic import TypeAdapter
 
-    adapter = TypeAdapter(field.annotation)
+    adapter: TypeAdapter[Any] = TypeAdapter(cast(Any, field.annotation))
     from adcc.validation import format_error
 
     try:
@@ -299,7 +303,7 @@ def validate_section(name: str, data: Any, joints: int | None = None):
         from pydantic import ValidationError
 
         if isinstance(err, ValidationError):
-            holder = create_model("Section", **{name: (field.annotation, ...)})
+            holder = create_model("Section", **{name: (field.annotation, ...)})  # type: ignore[call-overload]
             raise format_error(err, holder, {name: data}) from None
         raise
 
@@ -339,7 +343,7 @@ def scenario_json_schema() -> dict:
 DESIGN_GAINS = ("rough_inertia", "rated_torque")
 
 
-def with_controller(scn, kind: str) -> tuple[dict, str]:
+def with_controller(scn: Scenario, kind: str) -> tuple[dict, str]:
     """A scenario's mapping run with ``controller.type: kind``, and a note of what changed.
 
     The controller's section keeps what the other type's spec has: its settings, and of the
@@ -360,7 +364,7 @@ def with_controller(scn, kind: str) -> tuple[dict, str]:
         return data, ""
     own, other = CONTROLLERS.resolve(scn.controller.type), CONTROLLERS.resolve(kind)
     spec = CONTROLLERS.spec(kind)
-    gains_spec = spec.model_fields["gains"].annotation
+    gains_spec: Any = spec.model_fields["gains"].annotation
     family = PAPER_GAINS in own.tags and PAPER_GAINS in other.tags
     keep = set(gains_spec.model_fields) if family else set(DESIGN_GAINS)
     gains = ctrl.get("gains") or {}

@@ -36,7 +36,7 @@ sample more than before).
 from __future__ import annotations
 
 import math
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -67,6 +67,9 @@ from adcc.sensors.guard import (
 from adcc.signatures import SENSE, SENSE_HELD
 from adcc.spec import Spec
 from adcc.types import obs_fn, obs_force, obs_frame, observation_size
+
+if TYPE_CHECKING:
+    from adcc.sim.record import RunRecord
 
 # -- parameter header (the offsets of the sections follow) ---------------------------------------
 _P_N, _P_RATIO, _P_DIFF, _P_CUTOFF, _P_GUARD, _P_CHECK_Q, _P_STALE, _P_RESYNC = range(8)
@@ -213,7 +216,15 @@ def _guard_rest(p, s, obs, k, first, flags):
 
 
 @kernel(SENSE)
-def sense(p, s, obs_true, noise, dt, obs, sig):
+def sense(
+    p: np.ndarray,
+    s: np.ndarray,
+    obs_true: np.ndarray,
+    noise: np.ndarray,
+    dt: float,
+    obs: np.ndarray,
+    sig: np.ndarray,
+) -> int:
     """The sensed Observation (signature SENSE); returns SENSE_HELD if an input was flagged."""
     n = int(p[_P_N])
     sig_q = int(p[_P_SIG_Q])  # offset of ``q`` (then ``qdot``) in sig (-1: not recorded)
@@ -363,7 +374,7 @@ class SensorSuite(Part):
             return np.ascontiguousarray(f)  # the law reads no encoder column
         return np.ascontiguousarray(np.hstack([f, self.encoders.draw_noise(n_samples)]))
 
-    def compute_events(self, record) -> list[dict]:
+    def compute_events(self, record: RunRecord) -> list[dict]:
         """The input guard's events of a run (``events.json``), from its recorded flags
         (:func:`adcc.sensors.guard.fault_events`)."""
         flags = record.signal(f"{self.namespace}.flags")
@@ -375,7 +386,7 @@ class SensorSuite(Part):
     def signal_shapes(self) -> dict[str, tuple[int, ...]]:
         """``f_n`` [N] and ``flags``; ``rejected`` (n) with the encoder check or glitches;
         ``q``, ``qdot`` (n) with non-ideal encoders or glitches."""
-        shapes = {"f_n": (), "flags": ()}
+        shapes: dict[str, tuple[int, ...]] = {"f_n": (), "flags": ()}
         glitches = bool((self.faults[:, 0] == FAULT_ENCODER_JUMP).any())
         if self.guard.encoder_check or glitches:
             shapes["rejected"] = (self.n,)

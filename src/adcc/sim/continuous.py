@@ -16,8 +16,10 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc._jit import kernel
@@ -28,6 +30,11 @@ from adcc.sim.record import RunRecord, build_record
 from adcc.sim.sampled import check_sizes, prefixed_signals
 from adcc.types import observation_size, reference_size
 
+if TYPE_CHECKING:
+    from adcc.controllers import Controller
+    from adcc.engines.base import Engine
+    from adcc.planning.base import ReferenceSource
+
 
 @kernel(CONTROL_DERIVATIVE)
 def _no_derivative(p, s, obs, ref, ds):
@@ -36,13 +43,13 @@ def _no_derivative(p, s, obs, ref, ds):
 
 
 def simulate_continuous(
-    engine,
-    controller,
-    reference,
+    engine: Engine,
+    controller: Controller,
+    reference: ReferenceSource,
     duration: float,
     record_rate: float,
     q0: np.ndarray,
-    coordinate_index,
+    coordinate_index: ArrayLike,
     v0: np.ndarray | None = None,
     v_max: np.ndarray | None = None,
     method: str = "Radau",
@@ -174,11 +181,12 @@ def simulate_continuous(
         rec_applied[k] = engine.compute_applied_torque(tau)
         if reference.signal_size:
             rec_r[k] = reference.compute_signals(t_rec[k], obs)
-    signals, units = {}, {}
+    signals: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
     for part, flat in ((controller, rec_c), (reference, rec_r)):
-        sig, unit = prefixed_signals(part, flat)
-        signals.update(sig)
-        units.update(unit)
+        part_signals, part_units = prefixed_signals(part, flat)
+        signals.update(part_signals)
+        units.update(part_units)
     if progress is not None and reason is None:
         progress(1.0)
     simulated = float(t_rec[-1]) if reason and n_rec else duration

@@ -11,8 +11,10 @@ non-ideal encoders).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from adcc.types import observation_fields
 
@@ -90,8 +92,21 @@ class RunRecord:
         return self.signals.get(name)
 
 
-def build_record(t, obs, ref, tau, tau_applied, n, coordinate_index, signals, units, info,
-                 status="ok", reason=None, stop_time=None) -> RunRecord:  # fmt: skip
+def build_record(
+    t: np.ndarray,
+    obs: np.ndarray,
+    ref: np.ndarray,
+    tau: np.ndarray,
+    tau_applied: np.ndarray,
+    n: int,
+    coordinate_index: ArrayLike,
+    signals: dict[str, np.ndarray],
+    units: dict[str, str],
+    info: dict,
+    status: str = "ok",
+    reason: str | None = None,
+    stop_time: float | None = None,
+) -> RunRecord:
     """A :class:`RunRecord` from the flat records of the loop (layouts of :mod:`adcc.types`).
 
     Args:
@@ -103,7 +118,8 @@ def build_record(t, obs, ref, tau, tau_applied, n, coordinate_index, signals, un
     """
     ci = np.asarray(coordinate_index)
     o = observation_fields(n)
-    xc = np.arange(o["x_c"].start, o["x_c"].stop)[ci]
+    x_c = cast(slice, o["x_c"])
+    xc = np.arange(x_c.start, x_c.stop)[ci]
     # views into the loop's records where a slice gives one (the records are fresh per run
     # and nothing else holds them: a copy would cost more than the metrics)
     return RunRecord(

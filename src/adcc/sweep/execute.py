@@ -33,10 +33,14 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from time import perf_counter
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 from adcc.exceptions import SimulationError
 from adcc.sweep.spec import SweepRun
 from adcc.sweep.store import SERIES, Journal, atomic_write_bytes, build_table, write_table
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Environment of the workers: one BLAS/OpenMP thread each (the pool is the parallelism).
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -428,7 +432,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
     if not tasks:
         return
     own = pool is None
-    if own:
+    if pool is None:
         pool = LocalPool(min(workers, len(tasks)))
     elif pool._sent:  # a check's answers still in the pipes would be read as rows
         pool.checked()
@@ -480,7 +484,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
                     except (EOFError, OSError):
                         row = None
                     if row is None:  # the worker died holding this task
-                        task = w.task
+                        task = cast(dict, w.task)  # a busy worker's
                         w.proc.join(timeout=1)
                         code = w.proc.exitcode
                         replace(w)
@@ -521,7 +525,7 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
 
 
 @contextlib.contextmanager
-def dask_client(scheduler: str, workers: int | None):
+def dask_client(scheduler: str, workers: int | None) -> Iterator[Any]:
     """A ``distributed.Client``: to the scheduler at ``scheduler``, or to a ``LocalCluster`` of
     ``workers`` processes (one thread each) when ``scheduler`` is ``local``.
 
@@ -560,7 +564,7 @@ def dask_client(scheduler: str, workers: int | None):
         client.close()
 
 
-def run_dask(tasks: list[dict], client, warm_first: bool = False) -> Iterator[dict]:
+def run_dask(tasks: list[dict], client: Any, warm_first: bool = False) -> Iterator[dict]:
     """Run tasks on a Dask cluster; yields rows as runs finish."""
     from distributed import as_completed
 
@@ -590,6 +594,14 @@ def _dask_result(fut, task: dict) -> dict:
 
 
 # ------------------------------------------------------------------------------ progress
+
+
+class Progress(Protocol):
+    """What :func:`execute` reports to: one ``update`` per finished run, then ``close``."""
+
+    def update(self, row: dict) -> None: ...
+
+    def close(self) -> None: ...
 
 
 class SweepProgress:
@@ -687,11 +699,11 @@ def execute(
     fields: list[str],
     random: bool,
     workers: int | None = None,
-    client=None,
+    client: Any = None,
     keep_series: bool = False,
-    progress: Callable[[int, int], SweepProgress] | None = None,
+    progress: Callable[[int, int], Progress] | None = None,
     pool: LocalPool | None = None,
-):
+) -> tuple[pd.DataFrame, int]:
     """Run what the journal in ``out`` does not hold yet, journal each run, write the table.
 
     Args:
