@@ -501,3 +501,35 @@ def test_address_refuses_what_it_cannot_point_into():
                 read_only):  # fmt: skip
         with pytest.raises(TypingError):
             use(bad)
+
+
+def test_compile_elsewhere_compiles_in_a_child_and_the_kernel_waits(monkeypatch):
+    """On a cold cache the engine's laws compile in a child process (adcc._jit.compile_elsewhere):
+    the kernel waits for it and gives the same law; a child that fails leaves the kernel to
+    compile in this process."""
+    import adcc._jit as jitmod
+    from adcc.controllers.pd import pd_output
+
+    monkeypatch.setattr(jitmod, "cache_is_cold", lambda: True)
+    fresh = jitmod.Kernel(pd_output.signature, pd_output.py_func)
+    assert jitmod.compile_elsewhere([fresh])
+    child = fresh._pending
+    assert child is not None
+    p = np.array([2.0, 10.0, 20.0, 1.0, 2.0])
+    obs = np.zeros(3 * 2 + 20)
+    obs[1:3] = [0.1, -0.2]
+    ref = np.zeros(2 * 2 + 4)
+    tau, want = np.zeros(2), np.zeros(2)
+    fresh(p, np.zeros(0), obs, ref, tau, np.zeros(0))
+    assert fresh._pending is None and child.returncode == 0
+    pd_output(p, np.zeros(0), obs, ref, want, np.zeros(0))
+    np.testing.assert_array_equal(tau, want)
+    np.testing.assert_allclose(tau, [-10.0 * 0.1, -20.0 * -0.2])
+    assert not jitmod.compile_elsewhere([fresh])  # compiled: nothing to do
+    broken = jitmod.Kernel(pd_output.signature, pd_output.py_func)
+    broken.__module__ = "adcc.no_such_module"
+    assert jitmod.compile_elsewhere([broken])
+    child = broken._pending
+    broken(p, np.zeros(0), obs, ref, tau, np.zeros(0))
+    assert child.returncode != 0
+    np.testing.assert_array_equal(tau, want)

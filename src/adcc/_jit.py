@@ -16,8 +16,11 @@ serves every controller.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import os
 import shutil
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -241,6 +244,7 @@ class Kernel:
 
     def __init__(self, signature, func):
         self.signature = signature
+        self._pending: subprocess.Popen | None = None
         self.py_func = func
         self.__name__ = func.__name__
         self.__doc__ = func.__doc__
@@ -253,6 +257,9 @@ class Kernel:
     def dispatcher(self) -> Any:
         """The compiled function (compiled or loaded from the cache on first access)."""
         if self._dispatcher is None:
+            if self._pending is not None:  # compiled into the cache by a child process
+                self._pending.wait()
+                self._pending = None
             self._dispatcher = jit(self.signature)(self.py_func)
         return self._dispatcher
 
@@ -267,3 +274,34 @@ def kernel(signature: Any) -> Callable[[Callable[..., Any]], Kernel]:
         return Kernel(signature, func)
 
     return wrap
+
+
+def compile_elsewhere(kernels: list[Kernel]) -> bool:
+    """Compile ``kernels`` into the cache in a child process while this one goes on, when the
+    cache is cold (the first run after an install); True if a child was started.
+
+    numba compiles under one lock per process, so the laws of a run compile one after the
+    other; the heaviest independent ones (the engine's step, some 25 s alone) compile on the
+    other core instead. A kernel's :attr:`Kernel.dispatcher` waits for the child, then loads
+    what it cached; if the child failed, it compiles here as it would have.
+    """
+    todo = [k for k in kernels if k._dispatcher is None and k._pending is None]
+    if not todo or not cache_is_cold() or os.environ.get("ADCC_NO_BACKGROUND_COMPILE"):
+        return False
+    names = [f"{k.__module__}:{k.__qualname__}" for k in todo]
+    code = "import sys; from adcc._jit import _compile_named; _compile_named(sys.argv[1:])"
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", code, *names], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    except OSError:
+        return False
+    for k in todo:
+        k._pending = proc
+    return True
+
+
+def _compile_named(names: list[str]) -> None:
+    """The child of :func:`compile_elsewhere`: compile each ``module:qualname`` kernel."""
+    for name in names:
+        module, _, attr = name.partition(":")
+        getattr(importlib.import_module(module), attr).dispatcher  # noqa: B018  (compiles)

@@ -130,6 +130,13 @@ class Engine(Part, ABC):
     state: np.ndarray
     workspace: np.ndarray
 
+    @classmethod
+    def compiled_laws(cls, mode: str) -> list[Kernel]:
+        """The compiled laws a run in ``mode`` (``sampled``, ``continuous``) calls."""
+        if mode == "continuous":
+            return [cls.acceleration_kernel, cls.observe_kernel]
+        return [cls.step_kernel, cls.observe_kernel]
+
     @property
     def state_size(self) -> int:
         """Length of the state: [q (n), q̇ (n), then the engine's own (e.g. the actuators')]."""

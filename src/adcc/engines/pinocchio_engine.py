@@ -304,11 +304,15 @@ def pin_engine_step(
 
 
 @jit
-def _rollout(p, x, w, tau, t, h, steps, out):
-    """``steps`` periods of h from t under the held τ; q after each into out (steps, n)."""
+def _rollout(step, p, x, w, tau, t, h, steps, out):
+    """``steps`` periods of h from t under the held τ; q after each into out (steps, n).
+
+    ``step`` is the compiled ENGINE_STEP law (:data:`pin_engine_step`'s dispatcher), called as
+    the loop calls it: the step law is compiled once, not again inlined here.
+    """
     n = out.shape[1]
     for k in range(steps):
-        code = engine_step(p, x, w, tau, t + k * h, h, 1)
+        code = step(p, x, w, tau, t + k * h, h, 1)
         if code != 0:
             return code
         for i in range(n):
@@ -317,7 +321,7 @@ def _rollout(p, x, w, tau, t, h, steps, out):
 
 
 @jit
-def _rollouts(p, x, w, x0, taus, h, steps, out):
+def _rollouts(step, p, x, w, x0, taus, h, steps, out):
     """For each row of taus (P, n): from the state x0, ``steps`` periods of h from t = 0 under
     it held (:func:`_rollout`); q after each into out (P, steps, n)."""
     n = out.shape[2]
@@ -325,7 +329,7 @@ def _rollouts(p, x, w, x0, taus, h, steps, out):
         for i in range(x0.size):
             x[i] = x0[i]
         for s in range(steps):
-            code = engine_step(p, x, w, taus[k], s * h, h, 1)
+            code = step(p, x, w, taus[k], s * h, h, 1)
             if code != 0:
                 return code
             for i in range(n):
@@ -554,8 +558,8 @@ class PinocchioEngine(Engine):
     def rollout(self, tau: ArrayLike, steps: int, h: float, t: float = 0.0) -> np.ndarray:
         """:meth:`Engine.rollout` in one compiled call (the same step law, the same numbers)."""
         out = np.zeros((int(steps), self.n))
-        code = _rollout(self.params, self.state, self.workspace, self.joint_vector(tau),
-                        float(t), float(h), int(steps), out)  # fmt: skip
+        code = _rollout(pin_engine_step.dispatcher, self.params, self.state, self.workspace,
+                        self.joint_vector(tau), float(t), float(h), int(steps), out)  # fmt: skip
         if code != 0:
             raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
         return out
@@ -573,8 +577,8 @@ class PinocchioEngine(Engine):
         if taus.ndim != 2 or taus.shape[1] != self.n:
             raise ConfigError("tau", list(taus.shape), f"rows of {self.n} torques [N·m]")
         out = np.zeros((taus.shape[0], int(steps), self.n))
-        code = _rollouts(self.params, self.state, self.workspace, self.state.copy(), taus,
-                         float(h), int(steps), out)  # fmt: skip
+        code = _rollouts(pin_engine_step.dispatcher, self.params, self.state, self.workspace,
+                         self.state.copy(), taus, float(h), int(steps), out)  # fmt: skip
         if code != 0:
             raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
         return out

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from adcc._jit import compile_elsewhere
 from adcc.contact import ContactModel
 from adcc.controllers import CONTROLLERS, Controller
 from adcc.engines.base import Engine
@@ -225,6 +226,9 @@ def build_setup(scn: Scenario) -> RunSetup:
             for a value only the built arm can refuse (a friction too stiff for its physics
             step).
     """
+    engine_cls = ENGINES.resolve(scn.simulation.engine)
+    # the first run after an install: the engine's laws compile on the other core meanwhile
+    compile_elsewhere(engine_cls.compiled_laws(scn.simulation.mode))
     rng = np.random.default_rng(scn.seed)
     robot = build_plant(scn)
     nominal = build_robot(scn.robot, payload=0.0)
@@ -239,7 +243,6 @@ def build_setup(scn: Scenario) -> RunSetup:
                             rng=rng)  # fmt: skip
     engine = build_engine(scn, robot, contact, q0)
     # the drives measure the torque they hold when their brakes release at q0 (in contact)
-    engine_cls = ENGINES.resolve(scn.simulation.engine)
     controller, gains = build_controller(scn, robot, nominal, q0, engine.holding_torque(q0),
                                          engine=engine_cls)  # fmt: skip
     coupling = check_postures(scn, robot, controller, gains, planned)

@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from adcc._jit import inline, kernel, view
+from adcc._jit import jit, kernel, view
 from adcc.exceptions import ConfigError
 from adcc.parts import Part
 from adcc.sensors.encoders import Encoders, EncodersSpec, encoder_position, encoder_velocity
@@ -85,7 +85,7 @@ _S_BASE = 8
 _NO_START = -1
 
 
-@inline
+@jit
 def _sense_encoders(p, s, obs_true, noise, dt, obs, sig, k, first):
     """The encoders' q, q̇ into ``obs``, through the guard on the positions; the flags set, or
     :data:`_NO_START`."""
@@ -147,7 +147,7 @@ def _sense_encoders(p, s, obs_true, noise, dt, obs, sig, k, first):
     return flags
 
 
-@inline
+@jit
 def _sense_force(p, s, obs_true, noise, dt, obs, k):
     """The force sensor at its rate, with its dropouts, into ``obs`` (f_n and the vector f)."""
     n = int(p[_P_N])
@@ -186,7 +186,7 @@ def _sense_force(p, s, obs_true, noise, dt, obs, k):
             obs[j + a] = f_out * obs_true[r + 3 * a + 2]  # column n_out of the row-major frame
 
 
-@inline
+@jit
 def _guard_rest(p, s, obs, k, first, flags):
     """The guard on the force and on the rest of ``obs``: what is not finite is held at the
     last good Observation; the flags set, or :data:`_NO_START`."""
