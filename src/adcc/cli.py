@@ -249,15 +249,9 @@ def _scenario_with_overrides(path: str, assignments: list[str]):
 
 def _build(scn, path):
     """build_setup(scn), with any unexpected error as a ConfigError naming the file."""
-    from adcc.exceptions import ConfigError
-    from adcc.scenario import build_setup
+    from adcc.scenario.build import build_from
 
-    try:
-        return build_setup(scn)
-    except AdccError:
-        raise
-    except (TypeError, ValueError) as err:  # pragma: no cover - last-resort guard
-        raise ConfigError("scenario", str(path), f"valid values ({err})") from None
+    return build_from(scn, path)
 
 
 def _cmd_validate(args) -> int:

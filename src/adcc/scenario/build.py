@@ -254,14 +254,19 @@ def build_setup(scn: Scenario) -> RunSetup:
                     coupling)  # fmt: skip
 
 
-def validate_file(path: str | Path) -> RunSetup:
-    """Load a scenario and build everything a run needs, without simulating."""
-    from adcc.scenario.load import load_scenario
-
-    scn = load_scenario(path)
+def build_from(scn: Scenario, source: str | Path) -> RunSetup:
+    """:func:`build_setup`, with an unexpected error as a ConfigError naming ``source`` (the
+    file the scenario came from)."""
     try:
         return build_setup(scn)
     except AdccError:
         raise
     except (TypeError, ValueError) as err:  # pragma: no cover - last-resort guard
-        raise ConfigError("scenario", str(path), f"valid values ({err})") from None
+        raise ConfigError("scenario", str(source), f"valid values ({err})") from None
+
+
+def validate_file(path: str | Path) -> RunSetup:
+    """Load a scenario and build everything a run needs, without simulating."""
+    from adcc.scenario.load import load_scenario
+
+    return build_from(load_scenario(path), path)
