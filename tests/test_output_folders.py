@@ -23,6 +23,7 @@ from pathlib import Path
 
 import pytest
 
+import adcc.output
 import adcc.plots
 import adcc.run
 from adcc.cli import main
@@ -184,9 +185,9 @@ def test_a_failure_leaves_the_old_result_untouched(where, result, tmp_path, monk
     elif where == "interrupt-in-plots":
         monkeypatch.setattr(adcc.plots, "plot_run", _raise_in_plots(KeyboardInterrupt()))
     elif where == "exchange":  # the user's notes.txt was moved over: it must come back
-        monkeypatch.setattr(adcc.run, "_exchange", _raise_at_exchange)
+        monkeypatch.setattr(adcc.output, "_exchange", _raise_at_exchange)
     else:  # no exchange on this system, and the second rename fails
-        monkeypatch.setattr(adcc.run, "_exchange", lambda a, b: False)
+        monkeypatch.setattr(adcc.output, "_exchange", lambda a, b: False)
         real_rename = os.rename
 
         def rename(src, dst):
@@ -194,7 +195,7 @@ def test_a_failure_leaves_the_old_result_untouched(where, result, tmp_path, monk
                 raise OSError(5, "Input/output error", str(dst))
             return real_rename(src, dst)
 
-        monkeypatch.setattr(adcc.run.os, "rename", rename)
+        monkeypatch.setattr(adcc.output.os, "rename", rename)
     with pytest.raises((RuntimeError, KeyboardInterrupt, OSError)):
         write_results(result, out)
     assert snapshot(out) == before
@@ -203,7 +204,7 @@ def test_a_failure_leaves_the_old_result_untouched(where, result, tmp_path, monk
 
 def test_without_an_exchange_the_folder_is_replaced_by_two_renames(result, tmp_path, monkeypatch):
     out = tmp_path / "out"
-    monkeypatch.setattr(adcc.run, "_exchange", lambda a, b: False)
+    monkeypatch.setattr(adcc.output, "_exchange", lambda a, b: False)
     monkeypatch.setattr(adcc.plots, "plot_run", fake_plots(["force.png"]))
     write_results(result, out)
     (out / "notes.txt").write_text("mine")
@@ -243,7 +244,7 @@ def test_ctrl_c_during_a_run_ends_with_one_line_and_keeps_the_earlier_result(
 
 
 def test_ctrl_c_is_held_while_the_folders_are_swapped():
-    held = adcc.run._ctrl_c_deferred
+    held = adcc.output._ctrl_c_deferred
     reached = []
     with pytest.raises(KeyboardInterrupt), held():
         os.kill(os.getpid(), signal.SIGINT)
@@ -259,7 +260,7 @@ def _script(body: str) -> str:
         import os, signal, sys
         from pathlib import Path
         sys.path.insert(0, {str(REPO / "tests")!r})
-        import adcc.plots, adcc.run
+        import adcc.output, adcc.plots, adcc.run
         from adcc.run import run_setup, write_results
         from adcc.scenario import build_setup, parse_scenario
         from conftest import PLANAR2, short_scenario
@@ -298,7 +299,7 @@ def test_a_killed_run_leaves_the_old_result_and_the_next_run_cleans_up(
         """,
         # the new folder complete (the user's notes.txt linked into it), then the kill
         "swapping": """
-            adcc.run._exchange = die
+            adcc.output._exchange = die
             write_results(result, out, plots=False)
         """,
         # where no hard link can be made, notes.txt is moved over just before the swap
@@ -306,7 +307,7 @@ def test_a_killed_run_leaves_the_old_result_and_the_next_run_cleans_up(
             def no_link(*args, **kwargs):
                 raise PermissionError(1, "Operation not permitted")
             os.link = no_link
-            adcc.run._exchange = die
+            adcc.output._exchange = die
             write_results(result, out, plots=False)
         """,
         # no exchange: the old set moved aside, then the kill (the folder is missing)
@@ -316,8 +317,8 @@ def test_a_killed_run_leaves_the_old_result_and_the_next_run_cleans_up(
                 real(src, dst)
                 if Path(src) == out:
                     die()
-            adcc.run._exchange = lambda a, b: False
-            adcc.run.os.rename = rename
+            adcc.output._exchange = lambda a, b: False
+            adcc.output.os.rename = rename
             write_results(result, out, plots=False)
         """,
     }[when]
@@ -328,7 +329,7 @@ def test_a_killed_run_leaves_the_old_result_and_the_next_run_cleans_up(
         assert not (out / "notes.txt").exists()  # it waits in the new folder
     elif when != "between-renames":
         assert snapshot(out) == before
-    adcc.run._recover(out)  # what the next run does first
+    adcc.output.recover(out, adcc.run._adcc_names)  # what the next run does first
     assert snapshot(out) == before
     assert beside(out) == []
     write_results(result, out, plots=False)
@@ -339,7 +340,7 @@ def test_a_killed_run_leaves_the_old_result_and_the_next_run_cleans_up(
 def test_the_folders_of_running_processes_are_left_alone(result, tmp_path):
     out = tmp_path / "out"
     write_results(result, out, plots=False)
-    host = adcc.run._host_tag()
+    host = adcc.output._host_tag()
     sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
         running = tmp_path / f".out.adcc-new-{host}-{sleeper.pid}-0badcafe"
