@@ -733,11 +733,17 @@ def test_dask_local_cluster_gives_the_same_table(main_sweep, tmp_path):
 
 
 def test_residual_study_is_a_sweep_that_resumes(tmp_path):
-    """``adcc study residual`` runs its grid as a sweep: results.parquet with one row per
-    (k_f, λ_f), its force_final_bias is the study's simulated column, and a rerun in the same
-    folder runs nothing again and gives the same table."""
+    """``adcc study residual`` runs its grid as a sweep: results.parquet (written with the
+    study's files as one set) with one row per (k_f, λ_f), its force_final_bias is the study's
+    simulated column, and a rerun in the same folder runs nothing again and gives the same
+    table."""
     from adcc.scenario import parse_scenario
-    from adcc.studies.residual import LAMBDA_FIELD, STIFFNESS_FIELD, run_residual_study
+    from adcc.studies.residual import (
+        LAMBDA_FIELD,
+        STIFFNESS_FIELD,
+        run_residual_study,
+        write_residual_study,
+    )
 
     data = short_scenario("planar2-line-unknown-stiffness", {"simulation.physics_dt": 1e-3},
                           duration=DURATION)  # fmt: skip
@@ -747,6 +753,7 @@ def test_residual_study_is_a_sweep_that_resumes(tmp_path):
     study = run_residual_study(scn, [1e4, 1e5], [1.0, 3.0], progress=lambda d, n: seen.append(
         (d, n)), out=out, workers=2)  # fmt: skip
     assert seen[-1] == (4, 4)
+    write_residual_study(study, out)
     table = read_table(out)
     assert len(table) == 4 and set(table["status"]) == {"ok"}
     for _, row in table.iterrows():
@@ -763,6 +770,7 @@ def test_residual_study_is_a_sweep_that_resumes(tmp_path):
         (d, n)), out=out, workers=2)  # fmt: skip
     assert seen == []  # nothing ran again
     np.testing.assert_array_equal(again.simulated, study.simulated)
+    write_residual_study(again, out)
     pd.testing.assert_frame_equal(without_timing(read_table(out)), without_timing(table))
 
 

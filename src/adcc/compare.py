@@ -28,9 +28,6 @@ from __future__ import annotations
 import copy
 import csv
 import math
-import os
-import shutil
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -556,9 +553,10 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
 def write_comparison(comparison: Comparison, out_dir: str | Path, plots: bool = True) -> list[Path]:
     """Write ``comparison.csv``, ``comparison.md`` and (``plots``) the figures into a folder.
 
-    Everything is written into a temporary folder beside ``out_dir`` first and then moved in
-    with :func:`os.replace`; the files of an earlier comparison that this one does not write
-    (the figures after ``plots=False``) are removed, so the folder holds one comparison.
+    The comparison replaces an earlier one as a whole set (:func:`adcc.output.replace_folder`):
+    the folder holds the old set or the new one, never a mix, even after a ``kill -9``; the
+    figures of an earlier comparison that this one does not write (after ``plots=False``) are
+    gone with the old set, and every other entry of the folder (the user's) is kept.
 
     Args:
         comparison: The comparison (:func:`run_comparison`).
@@ -568,24 +566,15 @@ def write_comparison(comparison: Comparison, out_dir: str | Path, plots: bool = 
     Returns:
         The paths written.
     """
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", str(out), "a folder (an existing file is in the way)")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
-    try:
+    from adcc.output import replace_folder, static_names
+
+    def fill(tmp: Path) -> list[str]:
         write_csv(comparison, tmp / "comparison.csv")
         write_markdown(comparison, tmp / "comparison.md")
         names = list(DATA_FILES)
         if plots:
             names += plot_comparison(comparison, tmp)
-        out.mkdir(parents=True, exist_ok=True)
-        written = []
-        for name in names:
-            os.replace(tmp / name, out / name)
-            written.append(out / name)
-        for stale in set(FIGURES) - set(names):
-            (out / stale).unlink(missing_ok=True)
-        return written
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        return names
+
+    names = replace_folder(out_dir, fill, static_names((*DATA_FILES, *FIGURES)))
+    return [Path(out_dir) / name for name in names]

@@ -12,7 +12,6 @@ own summary is ``residual.csv``, ``residual.md`` and ``residual.png``.
 from __future__ import annotations
 
 import csv
-import os
 import shutil
 import tempfile
 from collections.abc import Callable
@@ -121,8 +120,9 @@ def run_residual_study(
         lambda_f: λ_f values [1/s].
         duration: Override of task.duration [s] (long enough to reach steady state).
         progress: Called with (runs done, runs total) as runs finish.
-        out: The sweep's folder (journal and results.parquet; a rerun resumes). Default: a
-            temporary folder, removed at the end.
+        out: The sweep's folder (its journal: a rerun resumes; :func:`write_residual_study`
+            writes results.parquet with the study's files). Default: a temporary folder,
+            removed at the end.
         workers: Local worker processes (default: the cores, at most one per run).
     """
     from adcc.sweep.execute import execute
@@ -171,26 +171,23 @@ def run_residual_study(
 
 
 def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path]:
-    """Write residual.csv, residual.md and residual.png into ``out_dir``.
+    """Write the study's set: results.parquet (its table, if it has one), residual.csv,
+    residual.md and residual.png, replacing the folder's earlier set as a whole
+    (:func:`adcc.sweep.store.write_set`: the old set or the new one, never a mix, even after a
+    ``kill -9``; the journal and the user's files are kept). Then the journal entries of runs
+    not in the table are removed.
 
-    All three are written into a temporary folder first and moved in only when all succeeded.
+    Returns:
+        The paths of the three residual files.
     """
     import matplotlib
+
+    from adcc.sweep.store import RESULTS, prune, write_set
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", str(out), "a folder (an existing file is in the way)")
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-
-    tmp = Path(tempfile.mkdtemp(prefix=".residual-", dir=out))
-
-    def atomic(name: str, write):
-        write(tmp / name)  # all files are written first, then moved in (below)
-        written.append(out / name)
 
     status = study.status
     if status is None:  # a study built by hand: its runs' statuses are not known
@@ -249,12 +246,13 @@ def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path
         fig.savefig(path, dpi=110, format="png")
         plt.close(fig)
 
-    try:
-        atomic("residual.csv", write_csv)
-        atomic("residual.md", write_md)
-        atomic("residual.png", write_png)
-        for path in written:
-            os.replace(tmp / path.name, path)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return written
+    def fill(tmp: Path) -> list[str]:
+        write_csv(tmp / "residual.csv")
+        write_md(tmp / "residual.md")
+        write_png(tmp / "residual.png")
+        return ["residual.csv", "residual.md", "residual.png"]
+
+    names = write_set(out, study.table, fill)
+    if study.table is not None:
+        prune(out, set(study.table["point_id"]))
+    return [out / name for name in names if name != RESULTS]

@@ -23,7 +23,6 @@ the others load the laws from the cache instead of compiling them all at once.
 from __future__ import annotations
 
 import contextlib
-import io
 import math
 import os
 import signal
@@ -36,7 +35,7 @@ from time import perf_counter
 
 from adcc.exceptions import SimulationError
 from adcc.sweep.spec import SweepRun
-from adcc.sweep.store import SERIES, Journal, atomic_write_bytes, build_table, write_table
+from adcc.sweep.store import JOURNAL_DEPTH, SERIES, Journal, build_table, write_table
 
 #: Environment of the workers: one BLAS/OpenMP thread each (the pool is the parallelism).
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -664,23 +663,6 @@ def _duration(seconds: float) -> str:
 # ------------------------------------------------------------------------------ the sweep
 
 
-def save_series(out: Path, row: dict) -> None:
-    """Write a run's series (``series/<point_id>.npz``, atomically) and ``series/units.json``."""
-    import json
-
-    import numpy as np
-
-    folder = Path(out) / SERIES
-    folder.mkdir(exist_ok=True)
-    buf = io.BytesIO()
-    np.savez(buf, **row.pop("series"))
-    atomic_write_bytes(folder / f"{row['point_id']}.npz", buf.getvalue())
-    units = row.pop("units", None)
-    if units is not None and not (folder / "units.json").exists():
-        text = json.dumps(units, indent=2, ensure_ascii=False) + "\n"
-        atomic_write_bytes(folder / "units.json", text.encode())
-
-
 def execute(
     runs: list[SweepRun],
     out: Path,
@@ -692,7 +674,10 @@ def execute(
     progress: Callable[[int, int], SweepProgress] | None = None,
     pool: LocalPool | None = None,
 ):
-    """Run what the journal in ``out`` does not hold yet, journal each run, write the table.
+    """Run what the journal in ``out`` does not hold yet and journal each run (the table of the
+    runs done is written as the folder's set every :data:`TABLE_EVERY` seconds and when the
+    sweep is interrupted; until then the folder keeps its earlier set; the final set is the
+    caller's, :func:`adcc.sweep.store.write_set`).
 
     Args:
         runs: Every run of the sweep (:func:`adcc.sweep.spec.expand`).
@@ -713,44 +698,40 @@ def execute(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    journal = Journal(out)
-    ids = {r.run_id for r in runs}
-    rows = {k: v for k, v in journal.load().items() if k in ids}
-    if keep_series:  # a run journaled without its series (an earlier sweep without the flag)
-        have = {p.stem for p in (out / SERIES).glob("*.npz")} if (out / SERIES).is_dir() else set()
-        rows = {k: v for k, v in rows.items() if k in have}
-    by_id = {r.run_id: r for r in runs}
-    if rows:  # a resumed sweep: the table of what is done, at once
-        write_table(build_table(runs, rows, fields, random), out)
-    todo = [task_of(r, keep_series) for r in runs if r.run_id not in rows]
-    reporter = progress(len(rows), len(runs)) if progress else None
-    warm = bool(todo) and cache_is_cold()
-    stream = run_dask(todo, client, warm) if client is not None else \
-        run_local(todo, workers or default_workers(), warm, pool=pool)  # fmt: skip
-    last_table = time.perf_counter()
-    try:
-        for row in stream:
-            run = by_id[row["point_id"]]
-            if "series" in row:
-                save_series(out, row)
-            row.update(point=run.point, sample=run.sample, params=run.params)
-            journal.add(row)
-            rows[run.run_id] = row
+    # a run's series is about 12 MiB (10 s UR5): fewer of those wait for the disk
+    with Journal(out, depth=8 if keep_series else JOURNAL_DEPTH) as journal:
+        ids = {r.run_id for r in runs}
+        rows = {k: v for k, v in journal.load().items() if k in ids}
+        if keep_series:  # a run journaled without its series (an earlier sweep without it)
+            folder = out / SERIES
+            have = {p.stem for p in folder.glob("*.npz")} if folder.is_dir() else set()
+            rows = {k: v for k, v in rows.items() if k in have}
+        by_id = {r.run_id: r for r in runs}
+        todo = [task_of(r, keep_series) for r in runs if r.run_id not in rows]
+        reporter = progress(len(rows), len(runs)) if progress else None
+        warm = bool(todo) and cache_is_cold()
+        stream = run_dask(todo, client, warm) if client is not None else \
+            run_local(todo, workers or default_workers(), warm, pool=pool)  # fmt: skip
+        last_table = time.perf_counter()
+        try:
+            for row in stream:
+                run = by_id[row["point_id"]]
+                series, units = row.pop("series", None), row.pop("units", None)
+                row.update(point=run.point, sample=run.sample, params=run.params)
+                journal.add(row, series, units)  # written and fsync'd by the journal's thread
+                rows[run.run_id] = row
+                if reporter is not None:
+                    reporter.update(row)
+                if time.perf_counter() - last_table > TABLE_EVERY:
+                    write_table(build_table(runs, rows, fields, random), out, journal)
+                    last_table = time.perf_counter()
+        finally:
             if reporter is not None:
-                reporter.update(row)
-            if time.perf_counter() - last_table > TABLE_EVERY:
-                write_table(build_table(runs, rows, fields, random), out)
-                last_table = time.perf_counter()
-    finally:
-        if reporter is not None:
-            reporter.close()
-        with contextlib.suppress(Exception):
-            close = getattr(stream, "close", None)
-            if close is not None:
-                close()
-        if len(rows) < len(runs):  # interrupted: what is done is in the table
-            write_table(build_table(runs, rows, fields, random), out)
-    table = build_table(runs, rows, fields, random)
-    write_table(table, out)
-    journal.prune(ids)
-    return table, len(todo)
+                reporter.close()
+            with contextlib.suppress(Exception):
+                close = getattr(stream, "close", None)
+                if close is not None:
+                    close()
+            if len(rows) < len(runs):  # interrupted: what is done is in the table
+                write_table(build_table(runs, rows, fields, random), out, journal)
+    return build_table(runs, rows, fields, random), len(todo)

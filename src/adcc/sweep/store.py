@@ -1,30 +1,54 @@
 """The results store of a sweep: a journal of finished runs and the table ``results.parquet``.
 
-Each finished run is one small JSON file ``.journal/<point_id>.json`` in the output folder,
-written beside its place and moved in with :func:`os.replace`: a run is in the journal whole or
-not at all, and a sweep killed at any moment (``kill -9``) loses only the runs that were still
-running. The table is made from the journal (:func:`build_table`) and written atomically as
-``results.parquet`` on start (a resumed sweep), every minute or so while running, and at the
-end; its rows are in the sweep's own order (point, then controller), so a resumed sweep ends
-with the same table as one that ran through. The journal stays (a rerun of a finished sweep
-skips every run); at the end, entries of runs that are no longer part of the sweep (an edited
-sweep file) are removed, so the folder describes one sweep.
+The folder has two parts:
+
+* The journal (``.journal/<point_id>.json``, one small JSON file per finished run) and, with
+  ``--keep-timeseries``, ``series/<point_id>.npz``: the sweep's working state, added to run by
+  run. A writer thread (:class:`Journal`) writes each file beside its place, fsyncs it, moves
+  it in with :func:`os.replace` and fsyncs the folder, off the path that hands runs to the
+  workers (a bounded queue; flushed before every table write and at the end or on an error).
+  A run is in the journal whole or not at all; ``kill -9`` loses only the runs still running
+  and those queued and not yet fsync'd (they run again on resume), and every entry written
+  before the kill stays readable, also after a power loss.
+* The set: ``results.parquet`` with ``summary.csv``, ``summary.md`` and the figures
+  (``sweep-*.png``) of a finished sweep, or ``residual.csv``, ``residual.md``,
+  ``residual.png`` of a finished study. It is replaced as a whole (:func:`write_set`,
+  :func:`adcc.output.replace_folder`: the journal, the series and the user's files are carried
+  over). While a sweep runs, the folder keeps its earlier set for the first minute; then
+  its set is the table of the runs done so far alone (written every minute or so, and when
+  the sweep is interrupted); at the end, the full table with the summaries. The table's rows
+  are in the sweep's own order (point, then controller), so a resumed sweep ends with the
+  same table as one that ran through.
+
+The journal stays (a rerun of a finished sweep skips every run); after the final set, entries
+of runs that are no longer part of the sweep (an edited sweep file) are removed
+(:func:`prune`), so the folder describes one sweep.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import os
+import queue
 import tempfile
+import threading
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from adcc.output import fsync_path
 from adcc.sweep.spec import SweepRun
 
 JOURNAL = ".journal"
 SERIES = "series"
 RESULTS = "results.parquet"
+#: The files of a sweep's or a study's set besides :data:`RESULTS` (with ``sweep-*.png``).
+SET_FILES = ("summary.csv", "summary.md", "residual.csv", "residual.md", "residual.png")
+#: Rows a journal holds in memory, waiting for the disk, before :meth:`Journal.add` waits.
+JOURNAL_DEPTH = 256
 #: Statuses of a row: ``ok``, ``diverged`` (the run stopped early: a non-finite state, a speed
 #: bound), ``refused`` (its setup could not be built: a value this point or controller does
 #: not accept, an unreachable target, the coupling check), ``error`` (an unexpected exception
@@ -45,12 +69,16 @@ def _umask() -> int:
 FILE_MODE = 0o666 & ~_umask()
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file beside it and :func:`os.replace`."""
+def atomic_write_bytes(path: Path, data: bytes, sync: bool = False) -> None:
+    """Write ``data`` to ``path`` through a temporary file beside it and :func:`os.replace`
+    (``sync``: the file fsync'd before it is moved in; the caller fsyncs the folder)."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+            if sync:
+                fh.flush()
+                os.fsync(fh.fileno())
         os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
@@ -59,18 +87,38 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
 
 class Journal:
-    """The finished runs of a sweep in ``<out>/.journal/`` (one JSON file per run).
+    """The finished runs of a sweep in ``<out>/.journal/`` (one JSON file per run), written and
+    fsync'd by a thread of its own.
+
+    :meth:`add` queues a row (and its series); the thread writes what is queued, fsyncs each
+    file, moves it in, and fsyncs the folders once per batch. A failed write is raised by the
+    next :meth:`add`, :meth:`flush` or :meth:`close`. Use as a context manager (or call
+    :meth:`close`): the rows queued are on the disk when it ends.
 
     Args:
         out: The sweep's output folder (created).
+        depth: Rows queued before :meth:`add` waits for the disk.
     """
 
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, depth: int = JOURNAL_DEPTH):
         self.out = Path(out)
         self.folder = self.out / JOURNAL
         self.folder.mkdir(parents=True, exist_ok=True)
         for stale in self.folder.glob(".*.tmp"):  # a write interrupted by a kill
             stale.unlink(missing_ok=True)
+        series = self.out / SERIES
+        if series.is_dir():
+            for stale in series.glob(".*.tmp"):
+                stale.unlink(missing_ok=True)
+        self._queue: queue.Queue = queue.Queue(maxsize=depth)
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+
+    def __enter__(self) -> Journal:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close(raise_error=exc[0] is None)
 
     def load(self) -> dict[str, dict]:
         """The rows in the journal by point id."""
@@ -84,10 +132,77 @@ class Journal:
                 rows[path.stem] = row
         return rows
 
-    def add(self, row: dict) -> None:
-        """Journal one finished run (whole or not at all)."""
+    def add(self, row: dict, series: dict | None = None, units: dict | None = None) -> None:
+        """Queue one finished run for the journal (whole or not at all), with its series
+        (``series/<point_id>.npz``, written before the row) and their units."""
+        self._raise()
         text = json.dumps(row, allow_nan=True, default=_plain)
-        atomic_write_bytes(self.folder / f"{row['point_id']}.json", text.encode())
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._write_all, name="adcc-journal",
+                                            daemon=True)  # fmt: skip
+            self._thread.start()
+        self._queue.put((row["point_id"], text.encode(), series, units))
+
+    def flush(self) -> None:
+        """Wait until every row queued is on the disk (fsync'd)."""
+        if self._thread is not None:
+            self._queue.join()
+        self._raise()
+
+    def close(self, raise_error: bool = True) -> None:
+        """Flush and end the writer thread (``raise_error``: raise a failed write)."""
+        if self._thread is not None:
+            self._queue.put(None)
+            self._thread.join()
+            self._thread = None
+        if raise_error:
+            self._raise()
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def _write_all(self) -> None:
+        """The writer thread: batches of what is queued, each file fsync'd, then its folders."""
+        while True:
+            batch = [self._queue.get()]
+            with contextlib.suppress(queue.Empty):
+                while len(batch) < 64:
+                    batch.append(self._queue.get_nowait())
+            try:
+                folders: set[Path] = set()
+                for item in batch:
+                    if item is not None and self._error is None:
+                        self._write(item, folders)
+                for folder in sorted(folders, key=lambda p: -len(p.parts)):
+                    fsync_path(folder)
+            except BaseException as err:  # raised in the caller's thread
+                self._error = err
+            finally:
+                for _ in batch:
+                    self._queue.task_done()
+            if any(item is None for item in batch):
+                return
+
+    def _write(self, item, folders: set[Path]) -> None:
+        point_id, text, series, units = item
+        if series is not None:
+            import numpy as np
+
+            folder = self.out / SERIES
+            if not folder.is_dir():
+                folder.mkdir()
+                folders.add(self.out)
+            buf = io.BytesIO()
+            np.savez(buf, **series)
+            atomic_write_bytes(folder / f"{point_id}.npz", buf.getvalue(), sync=True)
+            if units is not None and not (folder / "units.json").exists():
+                data = (json.dumps(units, indent=2, ensure_ascii=False) + "\n").encode()
+                atomic_write_bytes(folder / "units.json", data, sync=True)
+            folders.add(folder)
+        atomic_write_bytes(self.folder / f"{point_id}.json", text, sync=True)
+        folders.add(self.folder)
 
     def prune(self, keep: set[str]) -> None:
         """Remove the entries (and kept series) of runs that are not in ``keep``."""
@@ -181,19 +296,56 @@ def _float(value) -> float:
         return math.nan
 
 
-def write_table(df, out: Path) -> Path:
-    """Write ``results.parquet`` atomically (temporary file beside it, then os.replace)."""
-    path = Path(out) / RESULTS
-    fd, tmp = tempfile.mkstemp(prefix=f".{RESULTS}.", suffix=".tmp", dir=out)
-    os.close(fd)
-    try:
-        df.to_parquet(tmp, index=False)
-        os.chmod(tmp, FILE_MODE)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+def set_names(folder: Path) -> set[str]:
+    """The entries of a sweep folder that belong to its set (:data:`RESULTS`,
+    :data:`SET_FILES`, ``sweep-*.png``); the others are carried over to the next set."""
+    if not Path(folder).is_dir():
+        return set()
+    return {n for n in os.listdir(folder) if n == RESULTS or n in SET_FILES
+            or (n.startswith("sweep-") and n.endswith(".png"))}  # fmt: skip
+
+
+def write_set(
+    out: Path,
+    table=None,
+    fill: Callable[[Path], Iterable[str]] | None = None,
+    journal: Journal | None = None,
+) -> list[str]:
+    """Replace the folder's set as a whole (:func:`adcc.output.replace_folder`) by
+    ``results.parquet`` of ``table`` (unless None) and what ``fill`` writes into the new folder
+    (its names returned); the journal (flushed first: nothing is written into the folder
+    during the swap), the series and the user's files are carried over.
+
+    Returns:
+        The names written, ``results.parquet`` first.
+    """
+    from adcc.output import replace_folder
+
+    if journal is not None:
+        journal.flush()
+
+    def write(tmp: Path) -> list[str]:
+        names = []
+        if table is not None:
+            table.to_parquet(tmp / RESULTS, index=False)
+            names.append(RESULTS)
+        if fill is not None:
+            names += list(fill(tmp))
+        return names
+
+    return replace_folder(out, write, set_names)
+
+
+def write_table(df, out: Path, journal: Journal | None = None) -> Path:
+    """Write ``results.parquet`` alone as the folder's set (the table of a sweep still running;
+    the summaries of an earlier sweep go with the old set)."""
+    write_set(Path(out), df, journal=journal)
+    return Path(out) / RESULTS
+
+
+def prune(out: Path, keep: set[str]) -> None:
+    """Remove the journal entries and series of runs not in ``keep`` (after the final set)."""
+    Journal(out).prune(keep)
 
 
 def read_table(out: str | Path):

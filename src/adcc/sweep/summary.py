@@ -405,35 +405,29 @@ def plot_sweep(table, spec, folder: Path) -> list[str]:
 
 
 def write_summary(table, spec, out: str | Path, plots: bool = True) -> list[Path]:
-    """Write summary.csv, summary.md and (``plots``) the figures into ``out``.
-
-    All are written into a temporary folder first and moved in with :func:`os.replace` when
-    all succeeded; figures of an earlier sweep in ``out`` that this one does not make are
-    removed, so the folder describes one sweep.
+    """Write the sweep's final set: results.parquet, summary.csv, summary.md and (``plots``)
+    the figures, replacing the folder's earlier set as a whole
+    (:func:`adcc.sweep.store.write_set`: the old set or the new one, never a mix, even after a
+    ``kill -9``); figures of an earlier sweep that this one does not make are gone with it.
+    Then the journal entries of runs not in ``table`` are removed
+    (:func:`adcc.sweep.store.prune`), so the folder describes one sweep.
 
     Returns:
-        The paths written.
+        The paths written besides results.parquet.
     """
-    import os
-    import shutil
-    import tempfile
+    from adcc.sweep.store import RESULTS, prune, write_set
 
     out = Path(out)
-    tmp = Path(tempfile.mkdtemp(prefix=".summary-", dir=out))
-    try:
+
+    def fill(tmp: Path) -> list[str]:
         summary = summarize(table)
         write_csv(summary, tmp / "summary.csv")
         write_markdown(table, summary, spec, tmp / "summary.md")
         names = ["summary.csv", "summary.md"]
         if plots and len(table):
             names += plot_sweep(table, spec, tmp)
-        written = []
-        for name in names:
-            os.replace(tmp / name, out / name)
-            written.append(out / name)
-        for stale in out.glob(f"{FIGURE_PREFIX}*.png"):
-            if stale.name not in names:
-                stale.unlink(missing_ok=True)
-        return written
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        return names
+
+    names = write_set(out, table, fill)
+    prune(out, set(table["point_id"]))
+    return [out / name for name in names if name != RESULTS]
