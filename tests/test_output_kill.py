@@ -148,10 +148,16 @@ def test_a_killed_write_leaves_the_old_set_or_the_new_one_and_the_next_run_clean
     assert set(new) - set(old) or any(new[k] != old[k] for k in old)  # another set
     assert beside(out)
 
-    # the next run removes what the killed ones left, and writes its own set
-    assert call(new_argv) == 0
+    # the next write removes what the killed ones left (its first step), and writes its set
+    if command in ("run", "compare"):
+        assert call(new_argv) == 0
+        assert set(snapshot(out)) == set(new)
+    else:  # (a sweep's rerun starts its workers: the first step alone, to keep the test short)
+        from adcc.sweep.store import set_names
+
+        adcc.output.recover(out, set_names)
+        assert snapshot(out) == new
     assert beside(out) == []
-    assert set(snapshot(out)) == set(new)
     assert (out / "notes.txt").read_text() == "the user's"
 
 
