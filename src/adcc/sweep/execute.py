@@ -676,8 +676,8 @@ def execute(
 ):
     """Run what the journal in ``out`` does not hold yet and journal each run (the table of the
     runs done is written as the folder's set every :data:`TABLE_EVERY` seconds and when the
-    sweep is interrupted; until then the folder keeps its earlier set; the final set is the
-    caller's, :func:`adcc.sweep.store.write_set`).
+    sweep is interrupted after a run finished; until then the folder keeps its earlier set; the
+    final set is the caller's, :func:`adcc.sweep.store.write_set`).
 
     Args:
         runs: Every run of the sweep (:func:`adcc.sweep.spec.expand`).
@@ -713,6 +713,7 @@ def execute(
         stream = run_dask(todo, client, warm) if client is not None else \
             run_local(todo, workers or default_workers(), warm, pool=pool)  # fmt: skip
         last_table = time.perf_counter()
+        fresh = 0  # runs finished now
         try:
             for row in stream:
                 run = by_id[row["point_id"]]
@@ -720,6 +721,7 @@ def execute(
                 row.update(point=run.point, sample=run.sample, params=run.params)
                 journal.add(row, series, units)  # written and fsync'd by the journal's thread
                 rows[run.run_id] = row
+                fresh += 1
                 if reporter is not None:
                     reporter.update(row)
                 if time.perf_counter() - last_table > TABLE_EVERY:
@@ -732,6 +734,6 @@ def execute(
                 close = getattr(stream, "close", None)
                 if close is not None:
                     close()
-            if len(rows) < len(runs):  # interrupted: what is done is in the table
+            if fresh and len(rows) < len(runs):  # interrupted: what is done is in the table
                 write_table(build_table(runs, rows, fields, random), out, journal)
     return build_table(runs, rows, fields, random), len(todo)
