@@ -9,7 +9,9 @@ workers): ``--rows`` rows of a typical size (a 10 s UR5 run's row, about 2 KB of
    the caller pays, ``close`` waits for the last fsync.
 
 Run in a folder on the disk the sweeps write to (default: a temporary folder under ``$TMPDIR``).
-Usage: python benchmarks/bench_journal.py [--rows 1000] [--dir DIR]
+A row comes every ``--gap`` seconds in 3. (faster than the fsyncs, the bounded queue fills and
+``add`` waits for the disk). Usage: python benchmarks/bench_journal.py [--rows 500]
+[--gap 0.02] [--dir DIR]
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ def caller_writes(folder: Path, rows: list[dict], sync: bool) -> float:
     return time.perf_counter() - t0
 
 
-def thread_writes(folder: Path, rows: list[dict]) -> tuple[float, float]:
+def thread_writes(folder: Path, rows: list[dict], gap: float) -> tuple[float, float]:
     journal = Journal(folder)
     in_add = 0.0
     t0 = time.perf_counter()
@@ -50,14 +52,16 @@ def thread_writes(folder: Path, rows: list[dict]) -> tuple[float, float]:
         t = time.perf_counter()
         journal.add(r)
         in_add += time.perf_counter() - t
-        time.sleep(0.0005)  # the caller's other work between two rows (it waits on the pool)
+        time.sleep(gap)  # the caller's other work between two rows (it waits on the pool)
     journal.close()
     return in_add, time.perf_counter() - t0
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rows", type=int, default=1000)
+    ap.add_argument("--rows", type=int, default=500)
+    ap.add_argument("--gap", type=float, default=0.02,
+                    help="between two rows [s] (0.02; a 1,000-run sweep: 0.057)")  # fmt: skip
     ap.add_argument("--dir", default=None, help="where to write (default: $TMPDIR)")
     args = ap.parse_args(argv)
     rows = [row(i) for i in range(args.rows)]
@@ -66,14 +70,15 @@ def main(argv=None) -> int:
         tmp = Path(tmp)
         plain = caller_writes(tmp / "plain", rows, sync=False)
         synced = caller_writes(tmp / "synced", rows, sync=True)
-        in_add, total = thread_writes(tmp / "thread", rows)
+        in_add, total = thread_writes(tmp / "thread", rows, args.gap)
         assert len(Journal(tmp / "thread").load()) == n
     print(f"{n} rows of {len(json.dumps(rows[0]))} bytes")
     print(f"  caller writes, no fsync:      {plain:.3f} s ({plain / n * 1e3:.3f} ms a row)")
     print(f"  caller writes and fsyncs:     {synced:.3f} s ({synced / n * 1e3:.3f} ms a row)")
     print(f"  journal thread fsyncs:        caller {in_add:.3f} s in add() "
-          f"({in_add / n * 1e3:.3f} ms a row); all on disk after {total:.3f} s "
-          f"(with {n * 0.5e-3:.1f} s of the caller's own work between rows)")  # fmt: skip
+          f"({in_add / n * 1e3:.3f} ms a row, {args.gap * 1e3:g} ms apart); all on disk "
+          f"after {total:.3f} s "
+          f"(with {n * args.gap:.1f} s of the caller's own work between rows)")  # fmt: skip
     return 0
 
 
