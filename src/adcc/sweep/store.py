@@ -206,14 +206,7 @@ class Journal:
 
     def prune(self, keep: set[str]) -> None:
         """Remove the entries (and kept series) of runs that are not in ``keep``."""
-        for path in self.folder.glob("*.json"):
-            if path.stem not in keep:
-                path.unlink(missing_ok=True)
-        series = self.out / SERIES
-        if series.is_dir():
-            for path in series.glob("*.npz"):
-                if path.stem not in keep:
-                    path.unlink(missing_ok=True)
+        prune(self.out, keep)
 
 
 def _plain(obj):
@@ -344,8 +337,13 @@ def write_table(df, out: Path, journal: Journal | None = None) -> Path:
 
 
 def prune(out: Path, keep: set[str]) -> None:
-    """Remove the journal entries and series of runs not in ``keep`` (after the final set)."""
-    Journal(out).prune(keep)
+    """Remove the journal entries and series of runs not in ``keep`` (after the final set; a
+    folder without a journal is left as it is)."""
+    for folder, suffix in ((Path(out) / JOURNAL, ".json"), (Path(out) / SERIES, ".npz")):
+        if folder.is_dir():
+            for path in folder.glob(f"*{suffix}"):
+                if path.stem not in keep:
+                    path.unlink(missing_ok=True)
 
 
 def read_table(out: str | Path):
