@@ -52,10 +52,11 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import types
 from numpy.typing import ArrayLike
 
 from adcc import dynamics
-from adcc._jit import address, float_bits, inline, jit, kernel, view
+from adcc._jit import F8, F8_2D, address, float_bits, inline, jit, kernel, view
 from adcc.contact import ContactModel, contact_force
 from adcc.dynamics import (
     pin_aba_first_pass,
@@ -303,7 +304,15 @@ def pin_engine_step(
     return engine_step(p, x, w, tau, t, h, n_sub)
 
 
-@jit
+#: Signatures of the rollouts: the compiled ENGINE_STEP law is an argument (a first-class
+#: function, as the loop takes it), so the step is compiled once, not inlined here again.
+_ROLLOUT = types.int64(types.FunctionType(ENGINE_STEP), F8, F8, F8, F8, types.float64,
+                       types.float64, types.int64, F8_2D)  # fmt: skip
+_ROLLOUTS = types.int64(types.FunctionType(ENGINE_STEP), F8, F8, F8, F8, F8_2D, types.float64,
+                        types.int64, types.float64[:, :, ::1])  # fmt: skip
+
+
+@kernel(_ROLLOUT)
 def _rollout(step, p, x, w, tau, t, h, steps, out):
     """``steps`` periods of h from t under the held τ; q after each into out (steps, n).
 
@@ -320,7 +329,7 @@ def _rollout(step, p, x, w, tau, t, h, steps, out):
     return 0
 
 
-@jit
+@kernel(_ROLLOUTS)
 def _rollouts(step, p, x, w, x0, taus, h, steps, out):
     """For each row of taus (P, n): from the state x0, ``steps`` periods of h from t = 0 under
     it held (:func:`_rollout`); q after each into out (P, steps, n)."""

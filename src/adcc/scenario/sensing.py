@@ -19,6 +19,30 @@ if TYPE_CHECKING:
 __all__ = ["build_sensors"]
 
 
+def build_guard(
+    scn: Scenario, n: int, encoders: Encoders, velocity_limit: np.ndarray | None
+) -> Guard:
+    """The input guard of ``faults.guard``: its speed bound (default the arm's joint speed
+    limits, ``velocity_limit``) and whether it checks the encoders (``auto``: with non-ideal
+    encoders or an encoder fault)."""
+    faults = scn.faults
+    gs = faults.guard
+    speed = velocity_limit if gs.max_joint_speed is None else gs.max_joint_speed
+    if speed is None:
+        speed = np.full(n, np.inf)
+    if np.ndim(speed) == 1 and np.size(speed) != n:
+        raise ConfigError("faults.guard.max_joint_speed", gs.max_joint_speed,
+                          f"one number or a list of {n} speeds [rad/s]")  # fmt: skip
+    speed = np.broadcast_to(np.asarray(speed, dtype=float), (n,))
+    speed = np.where(np.isfinite(speed) & (speed > 0), speed, 100.0)  # no limit: the runaway's
+    check = gs.encoder_check == "on" or (
+        gs.encoder_check == "auto" and (not encoders.ideal or bool(faults.encoder_glitch))
+    )
+    guard = Guard(enabled=gs.enabled, encoder_check=check, max_joint_speed=speed,
+                  stale_after=gs.stale_after, resync_after=gs.resync_after)  # fmt: skip
+    return guard
+
+
 def build_sensors(
     scn: Scenario,
     n: int,
@@ -78,20 +102,7 @@ def build_sensors(
         [ForceDropout(d.start, d.duration, d.reading) for d in faults.force_dropout],
         [EncoderGlitch(g.time, g.joint, g.jump) for g in faults.encoder_glitch],
     )  # fmt: skip
-    gs = faults.guard
-    speed = velocity_limit if gs.max_joint_speed is None else gs.max_joint_speed
-    if speed is None:
-        speed = np.full(n, np.inf)
-    if np.ndim(speed) == 1 and np.size(speed) != n:
-        raise ConfigError("faults.guard.max_joint_speed", gs.max_joint_speed,
-                          f"one number or a list of {n} speeds [rad/s]")  # fmt: skip
-    speed = np.broadcast_to(np.asarray(speed, dtype=float), (n,))
-    speed = np.where(np.isfinite(speed) & (speed > 0), speed, 100.0)  # no limit: the runaway's
-    check = gs.encoder_check == "on" or (
-        gs.encoder_check == "auto" and (not encoders.ideal or bool(faults.encoder_glitch))
-    )
-    guard = Guard(enabled=gs.enabled, encoder_check=check, max_joint_speed=speed,
-                  stale_after=gs.stale_after, resync_after=gs.resync_after)  # fmt: skip
+    guard = build_guard(scn, n, encoders, velocity_limit)
     suite = SensorSuite(n, force_sensor, encoders, dt=dt, force_rate=spec.force.rate,
                         faults=table, guard=guard)  # fmt: skip
     if sim.mode == "continuous" and not suite.ideal:

@@ -23,7 +23,6 @@ the others load the laws from the cache instead of compiling them all at once.
 from __future__ import annotations
 
 import contextlib
-import io
 import math
 import os
 import signal
@@ -37,7 +36,7 @@ from typing import TYPE_CHECKING, Any, Protocol, cast
 
 from adcc.exceptions import SimulationError
 from adcc.sweep.spec import SweepRun
-from adcc.sweep.store import SERIES, Journal, atomic_write_bytes, build_table, write_table
+from adcc.sweep.store import JOURNAL_DEPTH, SERIES, Journal, build_table, write_table
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -416,6 +415,78 @@ class LocalPool:
         self.close()
 
 
+class _Feeder:
+    """The state of :func:`run_local`: the queue of tasks, the pool's workers (replaced in place
+    when one dies) and the counts that tell a worker that cannot start from a run that kills
+    it."""
+
+    def __init__(self, pool: LocalPool, tasks: list[dict], hold: bool):
+        self.ctx = pool.ctx
+        self.ws = pool.workers
+        self.queue = deque(tasks)
+        self.hold = hold  # the first task alone (a cold compile cache: one worker compiles)
+        self.finished = 0  # runs finished by any worker
+        self.tries: dict[str, int] = {}  # workers that died holding a run, by point id
+        self.idle_deaths = 0  # workers found dead before they were given a run, since the last
+
+    def replace(self, w: Any) -> None:
+        w.proc.join(timeout=1)
+        w.conn.close()
+        with _worker_env():
+            self.ws[self.ws.index(w)] = _Worker(self.ctx)
+
+    def feed(self) -> None:
+        """Give every idle worker a run (a replaced one too)."""
+        ws, queue = self.ws, self.queue
+        again = True
+        while again:
+            again = False
+            for w in list(ws):
+                if w.task is not None or not queue or (self.hold and any(x.task for x in ws)):
+                    continue
+                if w.give(queue[0]):
+                    queue.popleft()
+                    continue
+                code = w.proc.exitcode  # it died idle (in its start-up, or between runs)
+                self.replace(w)
+                self.idle_deaths += 1
+                if self.idle_deaths >= START_FAILURES:  # in a row: they cannot start
+                    raise SimulationError(
+                        f"the local worker processes die before they are given a run "
+                        f"({self.idle_deaths} in a row, exit code {code}); run the sweep from a "
+                        "script file or the adcc command, or use --scheduler"
+                    )  # fmt: skip
+                again = True
+
+    def died(self, w: Any) -> dict | None:
+        """A worker died holding its task: the task again (None) or its failed row."""
+        task = cast(dict, w.task)  # a busy worker's
+        w.proc.join(timeout=1)
+        code = w.proc.exitcode
+        self.replace(w)
+        self.tries[task["point_id"]] = self.tries.get(task["point_id"], 0) + 1
+        if not self.finished:  # no worker has finished a run: they cannot start?
+            if sum(self.tries.values()) >= START_FAILURES:
+                raise SimulationError(
+                    f"the local worker processes die before finishing any run "
+                    f"(exit code {code}); run the sweep from a script file or "
+                    "the adcc command, or use --scheduler"
+                )  # fmt: skip
+            self.queue.appendleft(task)
+            return None
+        if self.tries[task["point_id"]] < 2 and w.finished == 0:
+            self.queue.appendleft(task)  # a fresh worker: give the run a second try
+            return None
+        return failed_row(task, "error", f"the worker process died (exit code {code}) during "
+                          "this run")  # fmt: skip
+
+    def done(self, w: Any) -> None:
+        w.task = None
+        w.finished += 1
+        self.finished += 1
+        self.idle_deaths = 0
+
+
 def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
               pool: LocalPool | None = None) -> Iterator[dict]:  # fmt: skip
     """Run tasks on a pool of ``workers`` local processes; yields rows as runs finish.
@@ -436,44 +507,10 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
         pool = LocalPool(min(workers, len(tasks)))
     elif pool._sent:  # a check's answers still in the pipes would be read as rows
         pool.checked()
-    ctx = pool.ctx
-    queue = deque(tasks)
-    ws = pool.workers  # replaced in place when one dies
+    feeder = _Feeder(pool, tasks, warm_first)
+    ws = feeder.ws
     try:
-        hold = warm_first
-        finished = 0  # runs finished by any worker
-        tries: dict[str, int] = {}  # workers that died holding a run, by point id
-        idle_deaths = 0  # workers found dead before they were given a run, since the last run
-
-        def replace(w) -> None:
-            w.proc.join(timeout=1)
-            w.conn.close()
-            with _worker_env():
-                ws[ws.index(w)] = _Worker(ctx)
-
-        def feed():
-            nonlocal idle_deaths
-            again = True
-            while again:  # until every idle worker holds a run (a replaced one too)
-                again = False
-                for w in list(ws):
-                    if w.task is not None or not queue or (hold and any(x.task for x in ws)):
-                        continue
-                    if w.give(queue[0]):
-                        queue.popleft()
-                        continue
-                    code = w.proc.exitcode  # it died idle (in its start-up, or between runs)
-                    replace(w)
-                    idle_deaths += 1
-                    if idle_deaths >= START_FAILURES:  # in a row: they cannot start
-                        raise SimulationError(
-                            f"the local worker processes die before they are given a run "
-                            f"({idle_deaths} in a row, exit code {code}); run the sweep from a "
-                            "script file or the adcc command, or use --scheduler"
-                        )  # fmt: skip
-                    again = True
-
-        feed()
+        feeder.feed()
         while any(w.task is not None for w in ws):
             busy = [w for w in ws if w.task is not None]
             ready = wait([w.conn for w in busy] + [w.proc.sentinel for w in busy])
@@ -484,34 +521,15 @@ def run_local(tasks: list[dict], workers: int, warm_first: bool = False,
                     except (EOFError, OSError):
                         row = None
                     if row is None:  # the worker died holding this task
-                        task = cast(dict, w.task)  # a busy worker's
-                        w.proc.join(timeout=1)
-                        code = w.proc.exitcode
-                        replace(w)
-                        tries[task["point_id"]] = tries.get(task["point_id"], 0) + 1
-                        if not finished:  # no worker has finished a run: they cannot start?
-                            if sum(tries.values()) >= START_FAILURES:
-                                raise SimulationError(
-                                    f"the local worker processes die before finishing any run "
-                                    f"(exit code {code}); run the sweep from a script file or "
-                                    "the adcc command, or use --scheduler"
-                                )  # fmt: skip
-                            queue.appendleft(task)
+                        row = feeder.died(w)
+                        if row is None:  # given again
                             continue
-                        if tries[task["point_id"]] < 2 and w.finished == 0:
-                            queue.appendleft(task)  # a fresh worker: give the run a second try
-                            continue
-                        row = failed_row(task, "error", f"the worker process died (exit code "
-                                         f"{code}) during this run")  # fmt: skip
                     else:
-                        w.task = None
-                        w.finished += 1
-                        finished += 1
-                        idle_deaths = 0
-                    hold = False
-                    feed()  # the next run starts while the caller journals this one
+                        feeder.done(w)
+                    feeder.hold = False
+                    feeder.feed()  # the next run starts while the caller journals this one
                     yield row
-            feed()
+            feeder.feed()
     finally:
         for w in ws:
             if w.task is not None:  # interrupted: do not wait for its run
@@ -676,23 +694,6 @@ def _duration(seconds: float) -> str:
 # ------------------------------------------------------------------------------ the sweep
 
 
-def save_series(out: Path, row: dict) -> None:
-    """Write a run's series (``series/<point_id>.npz``, atomically) and ``series/units.json``."""
-    import json
-
-    import numpy as np
-
-    folder = Path(out) / SERIES
-    folder.mkdir(exist_ok=True)
-    buf = io.BytesIO()
-    np.savez(buf, **row.pop("series"))
-    atomic_write_bytes(folder / f"{row['point_id']}.npz", buf.getvalue())
-    units = row.pop("units", None)
-    if units is not None and not (folder / "units.json").exists():
-        text = json.dumps(units, indent=2, ensure_ascii=False) + "\n"
-        atomic_write_bytes(folder / "units.json", text.encode())
-
-
 def execute(
     runs: list[SweepRun],
     out: Path,
@@ -704,7 +705,10 @@ def execute(
     progress: Callable[[int, int], Progress] | None = None,
     pool: LocalPool | None = None,
 ) -> tuple[pd.DataFrame, int]:
-    """Run what the journal in ``out`` does not hold yet, journal each run, write the table.
+    """Run what the journal in ``out`` does not hold yet and journal each run (the table of the
+    runs done is written as the folder's set every :data:`TABLE_EVERY` seconds and when the
+    sweep is interrupted after a run finished; until then the folder keeps its earlier set; the
+    final set is the caller's, :func:`adcc.sweep.store.write_set`).
 
     Args:
         runs: Every run of the sweep (:func:`adcc.sweep.spec.expand`).
@@ -725,44 +729,42 @@ def execute(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    journal = Journal(out)
-    ids = {r.run_id for r in runs}
-    rows = {k: v for k, v in journal.load().items() if k in ids}
-    if keep_series:  # a run journaled without its series (an earlier sweep without the flag)
-        have = {p.stem for p in (out / SERIES).glob("*.npz")} if (out / SERIES).is_dir() else set()
-        rows = {k: v for k, v in rows.items() if k in have}
-    by_id = {r.run_id: r for r in runs}
-    if rows:  # a resumed sweep: the table of what is done, at once
-        write_table(build_table(runs, rows, fields, random), out)
-    todo = [task_of(r, keep_series) for r in runs if r.run_id not in rows]
-    reporter = progress(len(rows), len(runs)) if progress else None
-    warm = bool(todo) and cache_is_cold()
-    stream = run_dask(todo, client, warm) if client is not None else \
-        run_local(todo, workers or default_workers(), warm, pool=pool)  # fmt: skip
-    last_table = time.perf_counter()
-    try:
-        for row in stream:
-            run = by_id[row["point_id"]]
-            if "series" in row:
-                save_series(out, row)
-            row.update(point=run.point, sample=run.sample, params=run.params)
-            journal.add(row)
-            rows[run.run_id] = row
+    # a run's series is about 12 MiB (10 s UR5): fewer of those wait for the disk
+    with Journal(out, depth=8 if keep_series else JOURNAL_DEPTH) as journal:
+        ids = {r.run_id for r in runs}
+        rows = {k: v for k, v in journal.load().items() if k in ids}
+        if keep_series:  # a run journaled without its series (an earlier sweep without it)
+            folder = out / SERIES
+            have = {p.stem for p in folder.glob("*.npz")} if folder.is_dir() else set()
+            rows = {k: v for k, v in rows.items() if k in have}
+        by_id = {r.run_id: r for r in runs}
+        todo = [task_of(r, keep_series) for r in runs if r.run_id not in rows]
+        reporter = progress(len(rows), len(runs)) if progress else None
+        warm = bool(todo) and cache_is_cold()
+        stream = run_dask(todo, client, warm) if client is not None else \
+            run_local(todo, workers or default_workers(), warm, pool=pool)  # fmt: skip
+        last_table = time.perf_counter()
+        fresh = 0  # runs finished now
+        try:
+            for row in stream:
+                run = by_id[row["point_id"]]
+                series, units = row.pop("series", None), row.pop("units", None)
+                row.update(point=run.point, sample=run.sample, params=run.params)
+                journal.add(row, series, units)  # written and fsync'd by the journal's thread
+                rows[run.run_id] = row
+                fresh += 1
+                if reporter is not None:
+                    reporter.update(row)
+                if time.perf_counter() - last_table > TABLE_EVERY:
+                    write_table(build_table(runs, rows, fields, random), out, journal)
+                    last_table = time.perf_counter()
+        finally:
             if reporter is not None:
-                reporter.update(row)
-            if time.perf_counter() - last_table > TABLE_EVERY:
-                write_table(build_table(runs, rows, fields, random), out)
-                last_table = time.perf_counter()
-    finally:
-        if reporter is not None:
-            reporter.close()
-        with contextlib.suppress(Exception):
-            close = getattr(stream, "close", None)
-            if close is not None:
-                close()
-        if len(rows) < len(runs):  # interrupted: what is done is in the table
-            write_table(build_table(runs, rows, fields, random), out)
-    table = build_table(runs, rows, fields, random)
-    write_table(table, out)
-    journal.prune(ids)
-    return table, len(todo)
+                reporter.close()
+            with contextlib.suppress(Exception):
+                close = getattr(stream, "close", None)
+                if close is not None:
+                    close()
+            if fresh and len(rows) < len(runs):  # interrupted: what is done is in the table
+                write_table(build_table(runs, rows, fields, random), out, journal)
+    return build_table(runs, rows, fields, random), len(todo)
