@@ -1,41 +1,189 @@
-"""Speed of the continuous mode on the shipped scenario (UR5, 4 s, Radau).
+"""Speed of the continuous mode on six runs that are not shipped scenarios (Radau).
 
-Prints the solver's wall time, the number of right-hand side and Jacobian evaluations, and
-the final force error. The compiled forward-difference Jacobian (adcc.sim.closed_loop) is what
-makes the difference: before it, 74 % of the right-hand side calls were SciPy's own
-finite-difference columns (23,032 calls, 3.2 s on this machine).
+Both stiffness cases, the disturbance terms of (2.2), payloads, 8-15 s, UR5 and Panda. Prints
+per case the solver's wall time, the right-hand sides and compiled Jacobians, the final force
+error and the status; ``--old DIR`` runs the same cases in another checkout (its ``src`` on
+PYTHONPATH, in a subprocess) and prints its times beside them.
 
-Usage: python benchmarks/bench_continuous.py [--repeat 1]
+The stall this guards against: the compiled Jacobian's fixed forward-difference step
+√eps·max(1, |y_j|) spanned the boundary layer once ε had decayed (half-width ε/ρ̂ ~ 10⁻⁹ rad
+against a step of 2·10⁻⁸ rad), so its columns missed the layer's gain ρ̂²/ε by up to 80 %, and
+Radau's Newton iterations failed step after step (``ur5-known-8s``: 6.4 s → 6.8 s took over
+300 s). The step is now searched per column (:mod:`adcc.sim.closed_loop`).
+
+Measured on the 2-core machine of the brief (``--old /work/wt-cont-old``, the checkout of
+4adc526, whose continuous mode is Python over Pinocchio with SciPy's own Jacobian), wall time
+of the solve [s], new / 4adc526:
+
+==========================  =========  =========  ==========================================
+case                        new [s]    4adc526    note
+==========================  =========  =========  ==========================================
+see the commit message and the report of the commit that added this table
+==========================  =========  =========  ==========================================
+
+Usage: python benchmarks/bench_continuous.py [--old DIR] [--cases a,b] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
+import json
+import os
+import subprocess
 import sys
-from pathlib import Path
 
-from adcc.run import run_setup
-from adcc.scenario import build_setup, load_scenario
+UR5_PLANE = {"shape": "plane", "point": [0.45, 0.1, 0.40], "normal": [0, 0, 1],
+             "stiffness": 1.0e4}  # fmt: skip
+PANDA_SPHERE = {"shape": "sphere", "center": [0.35, 0.0, 0.2], "radius": 0.25,
+                "stiffness": 5.0e3}  # fmt: skip
+DIST = {"constant": 0.2, "position": 0.05, "velocity": 0.02}
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENARIO = ROOT / "scenarios" / "ur5-plane-known-stiffness-continuous.yaml"
+
+def _case(name, robot, surface, duration, force, path, controller, disturbance=None):
+    data = {"name": name, "seed": 0, "robot": robot, "surface": surface,
+            "task": {"duration": duration, "force": force, "path": path},
+            "controller": controller, "simulation": {"mode": "continuous", "control_rate": 200}}  # fmt: skip
+    if disturbance:
+        data["plant"] = {"disturbance": disturbance}
+    return data
+
+
+UR5_LINE = {"profile": "line", "start": [0.0, 0.0], "end": [0.1, 0.0]}
+PANDA_LINE = {"profile": "line", "start": [-0.05, 0.0], "end": [0.05, 0.0]}
+RAMP = {"profile": "ramp", "start": 2.0, "end": 10.0, "duration": 1.0}
+KNOWN = {"type": "adaptive_decentralized", "stiffness": "known"}
+
+
+def _unknown(**generator):
+    return {"type": "adaptive_decentralized", "stiffness": "unknown", "generator": generator}
+
+
+#: The benchmark's cases (none is a shipped scenario).
+CASES = {
+    "ur5-known-8s": _case(
+        "ur5-known-8s",
+        {"model": "ur5", "payload": 0.8},
+        UR5_PLANE,
+        8.0,
+        RAMP,
+        UR5_LINE,
+        KNOWN,
+        DIST,
+    ),
+    "ur5-known-12s-heavy": _case(
+        "ur5-known-12s-heavy",
+        {"model": "ur5", "payload": 1.5},
+        UR5_PLANE,
+        12.0,
+        {"profile": "ramp", "start": 2.0, "end": 15.0, "duration": 2.0},
+        UR5_LINE,
+        KNOWN,
+        {"constant": 0.5, "position": 0.1, "velocity": 0.05},
+    ),
+    "panda-known-10s": _case(
+        "panda-known-10s",
+        {"model": "panda", "payload": 0.5},
+        PANDA_SPHERE,
+        10.0,
+        {"profile": "ramp", "start": 2.0, "end": 8.0, "duration": 1.0},
+        PANDA_LINE,
+        KNOWN,
+        DIST,
+    ),
+    "ur5-unknown-paper-12s": _case(
+        "ur5-unknown-paper-12s",
+        {"model": "ur5", "payload": 0.5},
+        UR5_PLANE,
+        12.0,
+        {"profile": "constant", "value": 10.0},
+        UR5_LINE,
+        _unknown(variant="paper", lambda_f=50.0),
+        DIST,
+    ),
+    "ur5-unknown-estimated-8s": _case(
+        "ur5-unknown-estimated-8s",
+        {"model": "ur5", "payload": 0.8},
+        UR5_PLANE,
+        8.0,
+        {"profile": "constant", "value": 10.0},
+        UR5_LINE,
+        _unknown(variant="estimated_stiffness", lambda_f=1.0, stiffness_guess=1.0e4),
+        DIST,
+    ),
+    "panda-unknown-integral-10s": _case(
+        "panda-unknown-integral-10s",
+        {"model": "panda", "payload": 0.3},
+        PANDA_SPHERE,
+        10.0,
+        {"profile": "ramp", "start": 2.0, "end": 8.0, "duration": 1.0},
+        PANDA_LINE,
+        _unknown(variant="integral", lambda_f=0.0, gain=1.0e-3, max_depth=0.01),
+        DIST,
+    ),
+}
+
+
+def run_case(data: dict) -> dict:
+    """Run one case in this interpreter: wall time [s], evaluations, final force error, status."""
+    from adcc.run import run_setup
+    from adcc.scenario import build_setup, parse_scenario
+
+    warm = copy.deepcopy(data)  # compile or load the cached laws outside the timing
+    warm["task"]["duration"] = 0.05
+    run_setup(build_setup(parse_scenario(warm)))
+    res = run_setup(build_setup(parse_scenario(copy.deepcopy(data))))
+    info = res.record.info
+    return {"wall": info["wall_time"], "rhs": info.get("rhs_evaluations"),
+            "jac": info.get("jacobian_evaluations"), "status": res.record.status,
+            "reason": res.record.reason, "simulated": info.get("duration"),
+            "force_final_error": res.metrics.get("force_final_error")}  # fmt: skip
+
+
+def _run_elsewhere(tree: str, names: list[str]) -> dict:
+    env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
+    out = {}
+    for name in names:
+        code = ("import json, sys; sys.path.insert(0, %r); import bench_continuous as b; "
+                "print(json.dumps(b.run_case(b.CASES[%r])))") % (os.path.dirname(__file__), name)  # fmt: skip
+        proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, cwd=tree)  # fmt: skip
+        lines = proc.stdout.strip().splitlines()
+        out[name] = (
+            json.loads(lines[-1])
+            if proc.returncode == 0 and lines
+            else {"status": "failed", "reason": proc.stderr.strip().splitlines()[-1:]}
+        )
+    return out
+
+
+def _fmt(r: dict | None) -> str:
+    if r is None:
+        return ""
+    if r.get("status") == "failed":
+        return f"failed: {r.get('reason')}"
+    err = r.get("force_final_error")
+    return (f"{r['wall']:7.2f} s  {r['status']:<8} rhs {r['rhs']}  jac {r['jac']}  "
+            f"|e_f| {err:.3g} N" + (f"  ({r['reason']} at {r['simulated']:.2f} s)"
+                                    if r["status"] != "ok" else ""))  # fmt: skip
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=1, help="timed runs (best is kept)")
+    ap.add_argument("--old", help="another checkout whose src to time the same cases with")
+    ap.add_argument("--cases", help="comma-separated case names (default: all)")
+    ap.add_argument("--json", action="store_true", help="print the results as JSON")
     args = ap.parse_args(argv)
-    scn = load_scenario(SCENARIO)
-    run_setup(build_setup(scn))  # warm-up: compile or load the cached laws
-    best = None
-    for _ in range(args.repeat):
-        res = run_setup(build_setup(scn))
-        if best is None or res.record.info["wall_time"] < best.record.info["wall_time"]:
-            best = res
-    info = best.record.info
-    print(f"wall {info['wall_time']:.2f} s, {info['rhs_evaluations']} right-hand sides, "
-          f"{info['jacobian_evaluations']} compiled Jacobians, force final error "
-          f"{best.metrics['force_final_error']:.4g} N, status {best.record.status}")  # fmt: skip
+    names = args.cases.split(",") if args.cases else list(CASES)
+    new = {name: run_case(CASES[name]) for name in names}
+    old = _run_elsewhere(args.old, names) if args.old else {}
+    if args.json:
+        print(json.dumps({"new": new, "old": old}, indent=1))
+        return 0
+    for name in names:
+        print(f"{name:<28} new {_fmt(new[name])}")
+        if name in old:
+            print(f"{'':<28} old {_fmt(old[name])}")
     return 0
 
 

@@ -322,43 +322,63 @@ def test_damped_steps_are_counted_near_a_singular_target():
 # ----------------------------------------------------------------- Python API, compiled use
 
 
-def test_continuous_mode_api_agrees_with_the_step(ur5):
+def test_continuous_mode_rate_law_agrees_with_the_step(ur5):
+    """The rate law (REFERENCE_RATE) of the continuous mode: the step's q̇_d and δ̇_d, the
+    limit of the estimate's update, the Reference of the step, and no change of the state."""
     planner = ur5_sphere_planner(ur5)
     n = ur5.nq
-    x = planner.get_state()
-    assert x.shape == (n + 3,)
-    x[:n] += 0.01
-    x[n] = 1e-3
-    planner.set_state(x)
-    np.testing.assert_array_equal(planner.get_state(), x)
-    deriv, q_d, v_d = planner.compute_state_derivative(0.3, 6.0, 8e-4)
-    np.testing.assert_array_equal(q_d, x[:n])
-    v2, rate = planner.compute_rates(0.3, q_d, 6.0)
-    np.testing.assert_array_equal(v_d, v2)
-    np.testing.assert_array_equal(deriv[:n], v_d)
-    assert deriv[n] == rate
+    planner.state[:n] += 0.01
+    planner.state[n] = 1e-3
+    x = planner.state.copy()
+    obs = pack_observation(observation(x[:n], 6.0, 8e-4, 0.3))
+    ref_c, dr = planner.compute_rate(0.3, obs)
+    np.testing.assert_array_equal(planner.state, x)  # the state is not changed
+    assert dr.shape == planner.state.shape
+    v_d, rate = planner.compute_rates(0.3, x[:n], 6.0)
+    np.testing.assert_array_equal(dr[:n], v_d)
+    assert dr[n] == rate
     tau = planner.generator.estimator_time
     want = [(6.0 * 8e-4 - x[n + 1]) / tau, (8e-4**2 - x[n + 2]) / tau]
-    np.testing.assert_allclose(deriv[n + 1 :], want, rtol=1e-14)
-    # the sampled step at the same state: same q̇_d up to the estimate's update of this step
-    ref = planner.step(0.3, observation(q_d, 6.0, 0.0), DT)  # depth 0: no estimate update
-    np.testing.assert_array_equal(ref.qdot_d, v_d)
-    # the ODE form over the whole state (the event entries are not integrated)
-    planner.set_state(x)
-    obs = pack_observation(observation(x[:n], 6.0, 8e-4, 0.3))
-    ref_c, dr = planner.compute_continuous(0.3, obs)
-    assert dr.shape == planner.state.shape
-    np.testing.assert_array_equal(dr[: n + 3], deriv)
-    np.testing.assert_array_equal(dr[n + 3 :], 0.0)
+    np.testing.assert_allclose(dr[n + 1 : n + 3], want, rtol=1e-14)
+    np.testing.assert_array_equal(dr[n + 3 :], 0.0)  # counters and latch: not integrated
     np.testing.assert_array_equal(ref_c[:n], x[:n])
     np.testing.assert_array_equal(ref_c[n : 2 * n], v_d)
     np.testing.assert_array_equal(
         ref_c[2 * n :], [*planner.compute_rows([0.3])[0, 1:3], 10.0, 1e-3]
     )
+    # the sampled step at the same state: the same Reference (depth 0: no estimate update)
+    planner.state[:] = x
+    ref = planner.step(0.3, observation(x[:n], 6.0, 0.0), DT)
+    np.testing.assert_array_equal(ref.qdot_d, v_d)
+    np.testing.assert_array_equal(ref.q_d, ref_c[:n])
     assert planner.record() == {
         "depth_d": planner.generator.depth,
         "stiffness_estimate": planner.generator.stiffness_estimate,
     }
+
+
+def test_continuous_guards_update_the_latch_as_the_sampled_periods(ur5):
+    """Crossing the contact guard: losing contact under a wanted force sets the hold with
+    δ_c = δ_d at the loss; contact again ends it; the wanted force gone ends it too."""
+    planner = ur5_sphere_planner(ur5)
+    n = ur5.nq
+    gen = planner.generator
+    row = planner.compute_rows([0.3])[0]
+    obs = pack_observation(observation(planner.q_d, 6.0, 8e-4, 0.3))
+    planner.start_continuous(obs, row)
+    values, dirs = planner.guards(obs, row)
+    assert values[0] == pytest.approx(6.0 - gen.contact_force)
+    assert list(dirs) == [-1.0, 0.0]  # in contact: watch for its end; no hold yet
+    planner.state[n] = 2e-4  # δ_d at the loss
+    planner.cross_guard(0, obs, row)
+    assert gen.holding and gen.latch[1] == 2e-4
+    assert list(planner.guards(obs, row)[1]) == [1.0, -1.0]
+    planner.cross_guard(0, obs, row)  # contact again
+    assert not gen.holding
+    planner.cross_guard(0, obs, row)  # lost again, then the wanted force goes
+    assert gen.holding
+    planner.cross_guard(1, obs, row)
+    assert not gen.holding
 
 
 def _drive(step, p, s, obs, rows, dt, refs, sigs):

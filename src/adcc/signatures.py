@@ -17,6 +17,9 @@ that the loop reports as the reason it stopped.
 * reference step ``(p, s, obs, row, t, dt, ref, sig) -> int``: the Reference at t from the
   sensed Observation and ``row``, the open-loop task values at t precomputed by the source
   (e.g. f_nd, x_cd); then advance its own state by dt.
+* reference rate ``(p, s, obs, row, t, ref, ds) -> int``: the Reference at t and ṡ, the
+  derivative of the source's state, ``s`` unchanged but for its event counters (continuous
+  mode; entries that are not integrated get 0).
 * sensor ``(p, s, obs_true, noise, dt, obs_sensed, sig) -> int``: what the sensors report;
   ``noise`` holds this sample's standard-normal draws (drawn beforehand from the scenario's
   seeded generator). Besides 0 it may return :data:`SENSE_HELD`: an input was flagged by the
@@ -46,6 +49,7 @@ CONTROL_STEP = _i8(F8, F8, F8, F8, _f8, F8, F8)
 CONTROL_OUTPUT = _i8(F8, F8, F8, F8, F8, F8)
 CONTROL_DERIVATIVE = _i8(F8, F8, F8, F8, F8)
 REFERENCE_STEP = _i8(F8, F8, F8, F8, _f8, _f8, F8, F8)
+REFERENCE_RATE = _i8(F8, F8, F8, F8, _f8, F8, F8)
 SENSE = _i8(F8, F8, F8, F8, _f8, F8, F8)
 ENGINE_STEP = _i8(F8, F8, F8, F8, _f8, _f8, _i8)
 ENGINE_OBSERVE = _i8(F8, F8, F8, _f8, F8)
@@ -77,10 +81,12 @@ CLOSED_LOOP = _i8(
     types.FunctionType(ENGINE_ACCELERATION),
     types.FunctionType(CONTROL_OUTPUT),
     types.FunctionType(CONTROL_DERIVATIVE),
+    types.FunctionType(REFERENCE_RATE),
     F8, F8, F8,  # engine p, x (work copy), w
     F8, F8,  # controller p, s (work copy)
-    F8, F8,  # the Reference, held; a buffer for the controller's signals
-    _f8, F8,  # t, y = [q, q̇, controller state]
+    F8, F8, F8,  # reference p, s (work copy), its row at t
+    _f8, F8,  # t, y = [q, q̇, controller state, reference state]
+    F8, F8, F8, F8,  # outputs at y: Observation, Reference, τ, the controller's signals
     F8_2D,  # output: (1, m) ẏ, or (m, m) ∂ẏ/∂y
 )  # fmt: skip
 

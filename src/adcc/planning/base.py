@@ -15,6 +15,7 @@ from typing import ClassVar
 import numpy as np
 
 from adcc._jit import Kernel
+from adcc.exceptions import PlanningError
 from adcc.parts import Part
 from adcc.types import Observation, Reference, pack_observation, reference_size, unpack_reference
 
@@ -25,12 +26,15 @@ class ReferenceSource(Part, ABC):
     Attributes:
         namespace: Prefix of the source's own signals in the record.
         step_kernel: The compiled law (REFERENCE_STEP).
+        rate_kernel: The compiled rate law of the continuous mode (REFERENCE_RATE).
         n: Number of joints.
         params, state: Flat float64 arrays of the law.
     """
 
     namespace: ClassVar[str] = "reference"
     step_kernel: ClassVar[Kernel]
+    #: The compiled rate law of the continuous mode (REFERENCE_RATE).
+    rate_kernel: ClassVar[Kernel]
     #: True if the Reference depends on time only (not on the Observation nor on a state).
     open_loop: ClassVar[bool] = False
 
@@ -59,16 +63,39 @@ class ReferenceSource(Part, ABC):
                          float(dt), ref, sig)  # fmt: skip
         return unpack_reference(ref, self.n)
 
-    def compute_continuous(self, t: float, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Continuous mode: (flat Reference, state derivative) at t [s] for the true flat obs.
+    def compute_rate(self, t: float, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous mode: (flat Reference, state derivative) at t [s] for the flat obs.
 
-        The default serves sources without a state (a planned table).
+        Calls the compiled rate law (REFERENCE_RATE) on a copy of the state, the law that the
+        compiled closed loop (:mod:`adcc.sim.closed_loop`) composes.
         """
         row = np.ascontiguousarray(self.compute_rows(np.array([float(t)]))[0])
         ref = np.zeros(reference_size(self.n))
-        sig = np.zeros(self.signal_size)
-        self.step_kernel(self.params, self.state, obs, row, float(t), 0.0, ref, sig)
-        return ref, np.zeros(self.state.size)
+        ds = np.zeros(self.state.size)
+        code = self.rate_kernel(self.params, self.state.copy(),
+                                np.ascontiguousarray(obs, dtype=np.float64), row, float(t), ref,
+                                ds)  # fmt: skip
+        if code != 0:
+            raise PlanningError(f"t = {t:.4f} s: the reference source failed (code {code})",
+                                time=t)  # fmt: skip
+        return ref, ds
+
+    # -- continuous mode: guards of the source's discrete state (default: none) --------------
+    @property
+    def event_entries(self) -> slice:
+        """Entries of the state that count events (not integrated; none by default)."""
+        return slice(0, 0)
+
+    def guards(self, obs: np.ndarray, row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Values and directions (+1 up, −1 down, 0 not watched) of the source's guards: where
+        one crosses zero, the solver stops and :meth:`cross_guard` updates the state."""
+        return np.zeros(0), np.zeros(0)
+
+    def cross_guard(self, i: int, obs: np.ndarray, row: np.ndarray) -> None:
+        """The state after guard i is crossed (in place)."""
+
+    def start_continuous(self, obs: np.ndarray, row: np.ndarray) -> None:
+        """The discrete state at t0 from the first Observation (in place)."""
 
     def compute_signals(self, t: float, obs: np.ndarray) -> np.ndarray:
         """The source's own signals at t [s] for the flat Observation, its state unchanged.

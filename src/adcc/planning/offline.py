@@ -12,12 +12,20 @@ import numpy as np
 from adcc._jit import kernel
 from adcc.planning.base import ReferenceSource
 from adcc.planning.reference import ReferenceTrajectory
-from adcc.signatures import REFERENCE_STEP
+from adcc.signatures import REFERENCE_RATE, REFERENCE_STEP
 
 
 @kernel(REFERENCE_STEP)
 def table_step(p, s, obs, row, t, dt, ref, sig):
     """The Reference is the precomputed row (signature REFERENCE_STEP)."""
+    for i in range(ref.size):
+        ref[i] = row[i]
+    return 0
+
+
+@kernel(REFERENCE_RATE)
+def table_rate(p, s, obs, row, t, ref, ds):
+    """The Reference is the precomputed row; no state (signature REFERENCE_RATE)."""
     for i in range(ref.size):
         ref[i] = row[i]
     return 0
@@ -35,6 +43,7 @@ class PlannedReference(ReferenceSource):
 
     namespace = "planner"
     step_kernel = table_step
+    rate_kernel = table_rate
     open_loop = True
 
     def __init__(self, trajectory: ReferenceTrajectory, force, path, target):
@@ -50,20 +59,6 @@ class PlannedReference(ReferenceSource):
     def q_initial(self) -> np.ndarray:
         """q_d(t0) [rad]."""
         return self.trajectory.q_d[0].copy()
-
-    def compute_continuous(self, t: float, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The Reference at one instant t [s] (the row itself: no state, no kernel call).
-
-        The solver asks for it at every right-hand side evaluation, so the scalar profile
-        methods are used here rather than the vectorized path.
-        """
-        tr = self.trajectory
-        q_d, v_d = tr.interpolate(t)
-        full = np.zeros(2)
-        full[self.target.coordinate_index] = self.path.compute(t)
-        depth = float(np.interp(t, tr.t, tr.depth_d))
-        row = np.concatenate([q_d, v_d, full, [self.force.compute(t), depth]])
-        return row, np.zeros(0)
 
     def compute_rows(self, t: np.ndarray) -> np.ndarray:
         t = np.asarray(t, dtype=float)

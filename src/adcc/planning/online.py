@@ -65,9 +65,12 @@ never the plant's. Linear algebra is allocation-light: σ_min ≥ σ̄ is decide
 factorization of J_xJ_xᵀ − σ̄²I (the eigenvalues of J_xJ_xᵀ, ``np.linalg.eigvalsh``, are only
 computed when it fails), and both solves use a Cholesky factor of J_xJ_xᵀ + λ²I.
 
-Continuous mode integrates the same rates: :meth:`UnknownStiffnessPlanner.compute_continuous`
-(the whole state) or :meth:`~UnknownStiffnessPlanner.compute_state_derivative` (the ODE part
-[q_d, δ_d, ⟨fδ⟩, ⟨δ²⟩]).
+Continuous mode integrates the same rates: :func:`online_rate` (signature REFERENCE_RATE) gives
+the Reference and the state's derivative, which the compiled closed loop
+(:mod:`adcc.sim.closed_loop`) calls; the latch is not integrated but changes where contact
+starts or ends (:meth:`UnknownStiffnessPlanner.guards`,
+:meth:`~UnknownStiffnessPlanner.cross_guard`: solver events, :mod:`adcc.sim.continuous`), so
+that the hold engages as in the sampled loop.
 """
 
 from __future__ import annotations
@@ -88,8 +91,10 @@ from adcc.planning.generator import (
     GENERATOR_N_LATCH,
     GENERATOR_N_PARAMS,
     GENERATOR_N_STATE,
+    LATCH_CONTACT,
     MotionModificationGenerator,
     generator_advance,
+    generator_estimate_derivative,
     generator_hold,
     generator_rate,
     generator_stiffness_estimate,
@@ -100,7 +105,7 @@ from adcc.planning.ik import InverseKinematics
 from adcc.planning.posture import choose_posture
 from adcc.planning.targets import TP_SIZE, TW_SHAPE, ToolTarget, target_pose_twist
 from adcc.robots import Robot
-from adcc.signatures import REFERENCE_STEP
+from adcc.signatures import REFERENCE_RATE, REFERENCE_STEP
 from adcc.surfaces import Surface
 from adcc.tasks import ForceProfile, Path
 from adcc.types import (
@@ -119,6 +124,7 @@ __all__ = [
     "P_TARGET",
     "ROW_SIZE",
     "UnknownStiffnessPlanner",
+    "online_rate",
     "online_rates",
     "online_step",
 ]
@@ -277,6 +283,18 @@ def online_rates(p, s, q_d, row, t, f_m, out):
     return 0
 
 
+@inline
+def _put_reference(n, s, rates, row, ref):
+    """The Reference ``[q_d, q̇_d, x_cd, f_nd, δ_d (+ the approach offset)]`` at the state s."""
+    for i in range(n):
+        ref[i] = s[i]
+        ref[n + i] = rates[i]
+    ref[2 * n] = row[1]
+    ref[2 * n + 1] = row[2]
+    ref[2 * n + 2] = row[0]
+    ref[2 * n + 3] = s[n] + row[5]
+
+
 @kernel(REFERENCE_STEP)
 def online_step(p, s, obs, row, t, dt, ref, sig):
     """One control period of the planner (signature REFERENCE_STEP).
@@ -303,13 +321,7 @@ def online_step(p, s, obs, row, t, dt, ref, sig):
     code = online_rates(p, s, s[:n], row, t, f_m, out)
     if code != 0:
         return code
-    for i in range(n):
-        ref[i] = s[i]
-        ref[n + i] = out[i]
-    ref[2 * n] = row[1]
-    ref[2 * n + 1] = row[2]
-    ref[2 * n + 2] = row[0]
-    ref[2 * n + 3] = gs[0] + row[5]  # δ_d (+ the approach offset) before it advances
+    _put_reference(n, s, out, row, ref)  # δ_d (+ the approach offset) before it advances
     finite = True
     for i in range(n):
         s[i] += dt * out[i]
@@ -317,6 +329,32 @@ def online_step(p, s, obs, row, t, dt, ref, sig):
             finite = False
     generator_advance(gp, gs, out[n], dt)
     return 0 if finite else CODE_NON_FINITE
+
+
+@kernel(REFERENCE_RATE)
+def online_rate(p, s, obs, row, t, ref, ds):
+    """The Reference at t and the state's derivative (signature REFERENCE_RATE, continuous).
+
+    The same rates as :func:`online_step`: ``ds = [q̇_d (n), δ̇_d (under the no-contact hold
+    of the latch in s), d⟨fδ⟩/dt, d⟨δ²⟩/dt (the limit of the estimate's update), 0 …]``; the
+    event counters and the latch are not integrated (the latch changes at the contact guards,
+    :mod:`adcc.sim.continuous`). A damped pseudo-inverse is counted in s.
+
+    Returns:
+        0, or :data:`CODE_FAILED` if the rates could not be evaluated.
+    """
+    n = int(p[_N])
+    gp = p[_GP : _GP + GENERATOR_N_PARAMS]
+    gs = s[n : n + GENERATOR_N_STATE]
+    code = online_rates(p, s, s[:n], row, t, obs[obs_fn(n)], ds)
+    if code != 0:
+        return code
+    _put_reference(n, s, ds, row, ref)
+    generator_estimate_derivative(gp, gs, obs[obs_fn(n)], obs[obs_depth(n)],
+                                  ds[n + 1 : n + GENERATOR_N_STATE])  # fmt: skip
+    for i in range(n + GENERATOR_N_STATE, s.size):
+        ds[i] = 0.0
+    return 0
 
 
 class UnknownStiffnessPlanner(ReferenceSource):
@@ -356,6 +394,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
     namespace = "generator"
     signal_units: ClassVar[dict[str, str]] = {"depth_d": "m", "stiffness_estimate": "N/m"}
     step_kernel = online_step
+    rate_kernel = online_rate
 
     def __init__(
         self,
@@ -548,48 +587,47 @@ class UnknownStiffnessPlanner(ReferenceSource):
                     t, row)  # fmt: skip
         return out[: self.n], float(out[self.n])
 
-    # -- continuous mode: ODE state [q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩] ----------------------------------
-    def get_state(self) -> np.ndarray:
-        """The ODE state ``[q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩]`` (a copy)."""
-        return self.state[: self.n + GENERATOR_N_STATE].copy()
+    # -- continuous mode: the latch changes where contact starts or ends ----------------------
+    @property
+    def event_entries(self) -> slice:
+        """The damped-step counter and the time of the first (not integrated)."""
+        return slice(self.n + GENERATOR_N_STATE, self.n + GENERATOR_N_STATE + 2)
 
-    def set_state(self, x: np.ndarray) -> None:
-        """Set the ODE state ``[q_d (n), δ_d, ⟨fδ⟩, ⟨δ²⟩]`` (the event counters are kept)."""
-        self.state[: self.n + GENERATOR_N_STATE] = x[: self.n + GENERATOR_N_STATE]
+    def guards(self, obs: np.ndarray, row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The latch's guards at the flat Observation and row: (values, directions).
 
-    def compute_state_derivative(self, t: float, f_m: float, depth_measured: float):
-        """(d/dt of the ODE state (n + 3,), q_d (n,), q̇_d (n,)) at time t (ideal sensor).
-
-        Args:
-            t: Time [s].
-            f_m: Measured normal force [N].
-            depth_measured: Depth of the tool from the kinematics and the surface geometry [m].
+        ``[f_m − f_c, f_nd − f_c]``: where the first crosses zero in its direction, contact
+        starts (+1, from no contact) or ends (−1); where the second falls through zero while
+        the generator holds, the wanted force is gone and the hold ends. Direction 0: not
+        watched.
         """
-        q_d = self.q_d
-        v_d, rate = self.compute_rates(t, q_d, f_m)
-        ds = self.generator.estimate_derivative(f_m, depth_measured)  # generator kernel
-        return np.concatenate([v_d, [rate], ds]), q_d, v_d
+        f_c = self.generator.contact_force
+        latch = self.generator.latch
+        values = np.array([obs[obs_fn(self.n)] - f_c, row[0] - f_c])
+        contact = latch[LATCH_CONTACT] != 0.0
+        return values, np.array([-1.0 if contact else 1.0, -1.0 if self.generator.holding else 0.0])
 
-    def compute_continuous(self, t: float, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Continuous mode: (flat Reference, d/dt of the whole state (n + 5,)) at t [s].
+    def cross_guard(self, i: int, obs: np.ndarray, row: np.ndarray) -> None:
+        """The latch after guard i is crossed, in place (:func:`generator_update_contact`).
 
-        Args:
-            t: Time [s].
-            obs: The flat Observation (continuous mode: the true one, an ideal sensor).
-
-        Returns:
-            The Reference ``[q_d, q̇_d, x_cd, f_nd, δ_d]`` and the state derivative
-            ``[q̇_d, δ̇_d, d⟨fδ⟩/dt, d⟨δ²⟩/dt, 0, 0]`` (the event entries are not integrated).
+        At the crossing the measured force is f_c: the last instant in contact (f_m just
+        above f_c, which sets δ_c = δ_d) and then the first without (f_m = f_c), the law of
+        the sampled loop's periods applied at the two sides of the crossing.
         """
-        n = self.n
-        obs = np.asarray(obs, dtype=np.float64)
-        f_m, depth = float(obs[obs_fn(n)]), float(obs[obs_depth(n)])
-        deriv, q_d, v_d = self.compute_state_derivative(t, f_m, depth)
-        row = self.compute_rows(np.array([float(t)]))[0]
-        ref = np.concatenate([q_d, v_d, row[1:3], [row[0], self.generator.depth + row[5]]])
-        dr = np.zeros(self.state.size)
-        dr[: n + GENERATOR_N_STATE] = deriv
-        return ref, dr
+        f_c = self.generator.contact_force
+        above = math.nextafter(f_c, math.inf)
+        if i == 0:
+            if self.generator.latch[LATCH_CONTACT] != 0.0:  # contact ends
+                self.generator.update_contact(row[0], above)
+                self.generator.update_contact(row[0], f_c)
+            else:  # contact starts
+                self.generator.update_contact(row[0], above)
+        else:  # no force wanted any more
+            self.generator.update_contact(f_c, min(float(obs[obs_fn(self.n)]), f_c))
+
+    def start_continuous(self, obs: np.ndarray, row: np.ndarray) -> None:
+        """The latch at t0 from the first Observation, as the sampled loop's first period."""
+        self.generator.update_contact(row[0], obs[obs_fn(self.n)])
 
     def record(self) -> dict[str, float]:
         """The signals at this instant: ``depth_d`` [m], ``stiffness_estimate`` [N/m]."""

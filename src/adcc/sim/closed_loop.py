@@ -1,13 +1,30 @@
 """The closed loop's right-hand side and its Jacobian, compiled (continuous mode).
 
-For y = [q, q̇, controller state] and a Reference held at its value at t:
+For y = [q, q̇, controller state s_c, reference state s_r] and the open-loop task values at t
+(the reference source's row, a function of t only):
 
-    ẏ = [q̇, q̈(q, q̇, τ), ṡ_c],   τ = controller output(s_c, observation(q, q̇), reference)
+    obs = observation(q, q̇),   ref, ṡ_r = reference rate(s_r, obs, row),
+    τ = controller output(s_c, obs, ref),
+    ẏ = [q̇, q̈(q, q̇, τ), controller derivative(s_c, obs, ref), ṡ_r]
 
-The Jacobian ∂ẏ/∂y is taken by forward differences inside compiled code, one column per
-state, so that the stiff solver's Newton iterations do not call Python once per column. It
-holds the Reference fixed: exact for a planned reference (which does not depend on y); for an
-online planner the solver differentiates by itself.
+composed here once, from the same compiled laws that the sampled loop calls (the engine's
+observation and acceleration, the controller's output and derivative, the reference source's
+rate law: :mod:`adcc.signatures`); nothing of it is restated in Python.
+
+The Jacobian ∂ẏ/∂y is taken by differences inside compiled code, one column per state, so
+that the stiff solver's Newton iterations do not call Python once per column. The closed loop
+is only piecewise smooth: the boundary layer of (3.13) is a kink of τ in z at ρ̂|z| = ε, of
+half-width ε/ρ̂ in q, which the decay (3.14) makes as thin as 10⁻⁹ rad, while a fixed step
+√eps·max(1, |y_j|) is 1.5·10⁻⁸ rad and more: it then spans the layer, the difference sees
+the slope outside it (≈ 0) instead of ρ̂²/ε inside, Radau's Newton iteration cannot
+converge, and the solver cuts its step until it stalls (``benchmarks/bench_continuous.py``;
+the same holds for ε's own column once ε < 10⁻⁶). So each column is a central difference
+whose step is chosen: the forward and the backward differences are compared, and while they
+disagree by more than :data:`AGREEMENT` of the column's size the step is cut by 100 (up to
+:data:`CUTS` times, and only while the agreement improves at least twofold: where the kink is
+at y itself, |q̇_i| at q̇_i = 0 or |z_i| at z_i = 0, no step resolves it, and the average of
+the two one-sided slopes is kept). On a smooth column the first step agrees and the column
+costs two evaluations.
 """
 
 from __future__ import annotations
@@ -16,52 +33,99 @@ import numpy as np
 
 from adcc._jit import Kernel, jit
 from adcc.signatures import CLOSED_LOOP
-from adcc.types import observation_size
+
+#: The first step of a column: √eps · max(1, |y_j|).
+SQRT_EPS = 1.4901161193847656e-08
+#: A column is accepted when its forward and backward differences agree to this fraction.
+AGREEMENT = 1.0e-3
+#: At most this many cuts of the step by :data:`CUT` per column.
+CUTS = 5
+CUT = 1.0e-2
 
 
-def _evaluate(observe, accel, output, derivative, ep, ex, ew, cp, cs, ref, t, y, dy, obs, tau,
-              sig):  # fmt: skip
+@jit
+def _evaluate(observe, accel, output, derivative, rate, ep, ex, ew, cp, cs, rp, rs, row, t, y,
+              dy, obs, ref, tau, sig):  # fmt: skip
+    """ẏ into dy at (t, y); obs, ref, τ and the controller's signals at y. Returns a code."""
     n = int(ep[0])
-    m = y.size
+    nc = cs.size
+    nr = rs.size
     for i in range(2 * n):
         ex[i] = y[i]
-    for i in range(m - 2 * n):
+    for i in range(nc):
         cs[i] = y[2 * n + i]
-    observe(ep, ex, ew, t, obs)
-    output(cp, cs, obs, ref, tau, sig)
+    for i in range(nr):
+        rs[i] = y[2 * n + nc + i]
+    code = observe(ep, ex, ew, t, obs)
+    if code != 0:
+        return code
+    code = rate(rp, rs, obs, row, t, ref, dy[2 * n + nc :])
+    if code != 0:
+        return code
+    code = output(cp, cs, obs, ref, tau, sig)
+    if code != 0:
+        return code
     for i in range(n):
         dy[i] = y[n + i]
-    accel(ep, y[:n], y[n : 2 * n], tau, t, ew, dy[n : 2 * n])
-    if m > 2 * n:
-        derivative(cp, cs, obs, ref, dy[2 * n :])
+    code = accel(ep, y[:n], y[n : 2 * n], tau, t, ew, dy[n : 2 * n])
+    if code != 0:
+        return code
+    if nc > 0:
+        code = derivative(cp, cs, obs, ref, dy[2 * n : 2 * n + nc])
+    return code
 
 
-_evaluate_jit = jit(_evaluate)
+def closed_loop(observe, accel, output, derivative, rate, ep, ex, ew, cp, cs, rp, rs, row, t, y,
+                obs, ref, tau, sig, out):  # fmt: skip
+    """ẏ into out (1, m), or ∂ẏ/∂y into out (m, m) (module docstring); obs, ref, τ, sig at y.
 
-
-def closed_loop(observe, accel, output, derivative, ep, ex, ew, cp, cs, ref, sig, t, y, out):
-    """ẏ into out (1, m), or ∂ẏ/∂y into out (m, m) by forward differences."""
-    n = int(ep[0])
+    Returns:
+        0, or the code of the law that failed.
+    """
     m = y.size
-    obs = np.empty(observation_size(n))
-    tau = np.empty(n)
     f0 = np.empty(m)
-    _evaluate_jit(observe, accel, output, derivative, ep, ex, ew, cp, cs, ref, t, y, f0, obs,
-                  tau, sig)  # fmt: skip
-    if out.shape[0] == 1:
+    code = _evaluate(observe, accel, output, derivative, rate, ep, ex, ew, cp, cs, rp, rs, row,
+                     t, y, f0, obs, ref, tau, sig)  # fmt: skip
+    if code != 0 or out.shape[0] == 1:
         for i in range(m):
             out[0, i] = f0[i]
-        return 0
+        return code
+    # scratch outputs for the perturbed evaluations (obs, ref, τ, sig keep their values at y)
+    o2, r2, t2, s2 = np.empty(obs.size), np.empty(ref.size), np.empty(tau.size), np.empty(sig.size)
     yp = y.copy()
-    f1 = np.empty(m)
+    fp = np.empty(m)
+    fm = np.empty(m)
     for j in range(m):
-        h = 1.4901161193847656e-08 * max(1.0, abs(y[j]))
-        yp[j] = y[j] + h
-        h = yp[j] - y[j]
-        _evaluate_jit(observe, accel, output, derivative, ep, ex, ew, cp, cs, ref, t, yp, f1,
-                      obs, tau, sig)  # fmt: skip
-        for i in range(m):
-            out[i, j] = (f1[i] - f0[i]) / h
+        h = SQRT_EPS * max(1.0, abs(y[j]))
+        best = np.inf
+        for _ in range(CUTS + 1):
+            yp[j] = y[j] + h
+            hp = yp[j] - y[j]
+            code = _evaluate(observe, accel, output, derivative, rate, ep, ex, ew, cp, cs, rp,
+                             rs, row, t, yp, fp, o2, r2, t2, s2)  # fmt: skip
+            if code != 0:
+                return code
+            yp[j] = y[j] - h
+            hm = y[j] - yp[j]
+            code = _evaluate(observe, accel, output, derivative, rate, ep, ex, ew, cp, cs, rp,
+                             rs, row, t, yp, fm, o2, r2, t2, s2)  # fmt: skip
+            if code != 0:
+                return code
+            gap, size = 0.0, 0.0
+            for i in range(m):
+                a = (fp[i] - f0[i]) / hp
+                b = (f0[i] - fm[i]) / hm
+                gap = max(gap, abs(a - b))
+                size = max(size, abs(a), abs(b))
+            miss = gap / size if size > 0.0 else 0.0
+            if not miss < 0.5 * best:  # no better with a smaller step: a kink at y itself
+                break  # (or rounding): keep the best step's column
+            best = miss
+            for i in range(m):
+                out[i, j] = (fp[i] - fm[i]) / (hp + hm)
+            if miss <= AGREEMENT:
+                break
+            h *= CUT
         yp[j] = y[j]
     return 0
 

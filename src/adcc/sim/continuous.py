@@ -3,9 +3,16 @@
 This is the setting of Theorems 3.1/3.2: the controller acts continuously, ε_i(t) decays as in
 (3.14), and the closed loop becomes stiff as ε_i shrinks (the boundary-layer gain ρ̂²/ε grows
 without bound), so a stiff-capable implicit solver is used (Radau IIA by default; BDF and
-LSODA are available). The state is x = [q, q̇, controller state, reference state]; the
-right-hand side evaluates the same compiled laws as the sampled loop (the controller's output
-and state derivative, the engine's acceleration). The sensors are ideal.
+LSODA are available). The state is y = [q, q̇, controller state, reference state]; its
+right-hand side and Jacobian are one compiled function (:mod:`adcc.sim.closed_loop`) of the
+same compiled laws as the sampled loop; Python only gives it the reference source's row at t
+(the open-loop task values, as the sampled loop's precomputed rows). The sensors are ideal.
+
+A reference source's discrete state (the generator's no-contact latch) is not integrated: it
+changes where one of the source's guards crosses zero (contact starts or ends, the wanted
+force goes), which the solver finds as a terminal event; the source updates its state there
+(:meth:`~adcc.planning.base.ReferenceSource.cross_guard`) and the integration restarts from
+that point. So the generator's hold engages in continuous mode as in the sampled loop.
 
 The solve runs in chunks: progress is reported between them, and a chunk that fails (a
 non-finite state, a solver failure) ends the run as ``"diverged"`` with what was recorded.
@@ -20,19 +27,119 @@ from collections.abc import Callable
 import numpy as np
 
 from adcc import dynamics
-from adcc._jit import kernel
-from adcc.exceptions import AdccError
-from adcc.signatures import CONTROL_DERIVATIVE
+from adcc.exceptions import AdccError, SimulationError
+from adcc.signatures import NO_DERIVATIVE
 from adcc.sim.closed_loop import compiled_closed_loop
 from adcc.sim.record import RunRecord, build_record
 from adcc.sim.sampled import check_sizes, prefixed_signals
 from adcc.types import observation_size, reference_size
 
+#: At most this many guard crossings per chunk (beyond: the run is stopped as chattering).
+MAX_CROSSINGS = 1000
 
-@kernel(CONTROL_DERIVATIVE)
-def _no_derivative(p, s, obs, ref, ds):
-    """A controller without a state has no derivative."""
-    return 0
+
+class ClosedLoopODE:
+    """The closed loop as an ODE for SciPy: y0, ẏ, ∂ẏ/∂y and the guards' events.
+
+    The parts are reset and y0 = [q0, v0, controller state, reference state] is built, with
+    the reference source's discrete state at t0 (:meth:`ReferenceSource.start_continuous`).
+    :meth:`rhs` and :meth:`jac` are the one compiled function of :mod:`adcc.sim.closed_loop`;
+    after a call, :attr:`obs`, :attr:`ref`, :attr:`tau` and :attr:`sig` hold the Observation,
+    the Reference, τ and the controller's signals at that y.
+
+    Args:
+        engine, controller, reference, q0, v0: As in :func:`simulate_continuous`.
+    """
+
+    def __init__(self, engine, controller, reference, q0, v0=None):
+        check_sizes(engine, controller, reference)
+        self.engine, self.controller, self.reference = engine, controller, reference
+        n = self.n = engine.n
+        controller.reset()
+        reference.reset()
+        engine.reset(q0, v0)
+        v0 = np.zeros(n) if v0 is None else np.asarray(v0, float)
+        self.obs = np.zeros(observation_size(n))
+        self.ref = np.zeros(reference_size(n))
+        self.tau = np.zeros(n)
+        self.sig = np.zeros(controller.signal_size)
+        #: Where the reference state starts in y.
+        self.m = 2 * n + controller.state.size
+        self.counts = {"rhs": 0, "jac": 0, "crossings": 0}
+        self._closed = compiled_closed_loop()
+        self._laws = (engine.observe_kernel.dispatcher, engine.acceleration_kernel.dispatcher,
+                      controller.output_kernel.dispatcher,
+                      (controller.derivative_kernel or NO_DERIVATIVE).dispatcher,
+                      reference.rate_kernel.dispatcher)  # fmt: skip
+        self._ex = engine.state.copy()
+        #: The reference state's work copy (what the rate law counted at the last call).
+        self.rs = reference.state.copy()
+        self._parts = (engine.params, self._ex, engine.workspace, controller.params,
+                       controller.state.copy(), reference.params, self.rs)  # fmt: skip
+        y0 = np.concatenate([np.asarray(q0, float), v0, controller.state, reference.state])
+        reference.start_continuous(self.observe(0.0, y0), self.row(0.0))
+        y0[self.m :] = reference.state
+        self.y0 = y0
+        self._f = np.zeros((1, y0.size))
+        self._j = np.zeros((y0.size, y0.size))
+
+    def row(self, t: float) -> np.ndarray:
+        """The reference source's row at t [s] (its open-loop task values)."""
+        return np.ascontiguousarray(self.reference.compute_rows(np.array([float(t)]))[0])
+
+    def evaluate(self, t: float, y: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """ẏ into out (1, M) or ∂ẏ/∂y into out (M, M) at (t, y); obs, ref, τ, sig at y.
+
+        Raises:
+            SimulationError: A law failed.
+        """
+        code = self._closed(*self._laws, *self._parts, self.row(t), float(t),
+                            np.ascontiguousarray(y, dtype=float), self.obs, self.ref, self.tau,
+                            self.sig, out)  # fmt: skip
+        if code != 0:
+            raise SimulationError(f"t = {float(t):.4f} s: a law failed (code {code})")
+        return out
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """ẏ at (t, y)."""
+        self.counts["rhs"] += 1
+        return self.evaluate(t, y, self._f)[0].copy()
+
+    def jac(self, t: float, y: np.ndarray) -> np.ndarray:
+        """∂ẏ/∂y at (t, y) (:mod:`adcc.sim.closed_loop`)."""
+        self.counts["jac"] += 1
+        return self.evaluate(t, y, self._j).copy()
+
+    def observe(self, t: float, y: np.ndarray) -> np.ndarray:
+        """The true flat Observation at (t, y) (into :attr:`obs`)."""
+        self._ex[: 2 * self.n] = y[: 2 * self.n]
+        self.engine.observe_kernel(self.engine.params, self._ex, self.engine.workspace,
+                                   float(t), self.obs)  # fmt: skip
+        return self.obs
+
+    def events(self) -> list:
+        """The solver's terminal events for the source's guards in its present state."""
+        _, dirs = self.reference.guards(self.obs, self.row(0.0))
+        evs = []
+        for i, d in enumerate(dirs):
+            if d == 0.0:
+                continue
+
+            def g(t, y, i=i):
+                return float(self.reference.guards(self.observe(t, y), self.row(t))[0][i])
+
+            g.terminal, g.direction, g.index = True, float(d), i
+            evs.append(g)
+        return evs
+
+    def cross(self, g, t: float, y: np.ndarray) -> np.ndarray:
+        """y after the guard of event g crossed at t: the source's state updated."""
+        y = np.array(y, dtype=float)
+        self.reference.state[:] = y[self.m :]
+        self.reference.cross_guard(g.index, self.observe(t, y), self.row(t))
+        y[self.m :] = self.reference.state
+        self.counts["crossings"] += 1
+        return y
 
 
 def simulate_continuous(
@@ -65,58 +172,11 @@ def simulate_continuous(
     """
     from scipy.integrate import solve_ivp
 
-    check_sizes(engine, controller, reference)
-    n = engine.n
-    controller.reset()
-    reference.reset()
-    engine.reset(q0, v0)
-    nc = controller.state.size
-    v0 = np.zeros(n) if v0 is None else np.asarray(v0, float)
+    ode = ClosedLoopODE(engine, controller, reference, q0, v0)
+    n, m = ode.n, ode.m
     vmax = np.full(n, 100.0) if v_max is None else np.asarray(v_max, float)
-    y0 = np.concatenate([np.asarray(q0, float), v0, controller.state, reference.state])
-    obs = np.zeros(observation_size(n))
-    tau = np.zeros(n)
-    sig = np.zeros(controller.signal_size)
-    m = 2 * n + nc
-    jac_out = np.zeros((m, m))
-    counts = {"rhs": 0, "jac": 0}
-    closed = compiled_closed_loop()
-    laws = (engine.observe_kernel.dispatcher, engine.acceleration_kernel.dispatcher,
-            controller.output_kernel.dispatcher,
-            (controller.derivative_kernel or _no_derivative).dispatcher)  # fmt: skip
-    ex = engine.state.copy()
-    cs = controller.state.copy()
-
-    def evaluate(t, y):
-        """Observation, Reference and torque at (t, y), for the record and the reference."""
-        engine.state[: 2 * n] = y[: 2 * n]
-        controller.state[:] = y[2 * n : m]
-        reference.state[:] = y[m:]
-        engine.observe_kernel(engine.params, engine.state, engine.workspace, float(t), obs)
-        ref, dr = reference.compute_continuous(t, obs)
-        controller.output_kernel(controller.params, controller.state, obs, ref, tau, sig)
-        return ref, dr
-
-    qdd = np.zeros(n)
-    ds = np.zeros(nc)
-
-    def rhs(t, y):
-        counts["rhs"] += 1
-        ref, dr = evaluate(t, y)
-        engine.acceleration_kernel(engine.params, engine.state[:n], engine.state[n : 2 * n], tau,
-                                   float(t), engine.workspace, qdd)  # fmt: skip
-        if controller.derivative_kernel is not None:
-            controller.derivative_kernel(controller.params, controller.state, obs, ref, ds)
-        return np.concatenate([y[n : 2 * n], qdd, ds, dr])
-
-    def jac(t, y):
-        counts["jac"] += 1
-        ref, _ = evaluate(t, y)
-        closed(*laws, engine.params, ex, engine.workspace, controller.params, cs, ref, sig,
-               float(t), np.ascontiguousarray(y[:m]), jac_out)  # fmt: skip
-        return jac_out.copy()
-
-    use_jac = reference.open_loop and method in ("Radau", "BDF")
+    use_jac = method in ("Radau", "BDF")
+    y0 = ode.y0
     N = round(duration * record_rate)
     t_eval = np.arange(N) / record_rate
     t_end = t_eval[-1] if N > 1 else duration
@@ -127,24 +187,43 @@ def simulate_continuous(
     y = y0
     for ta, tb in itertools.pairwise(bounds):
         sel = t_eval[(t_eval > ta) & (t_eval <= tb)]
-        extra = sel.size == 0 or sel[-1] < tb  # the chunk's end, to restart from exactly tb
-        te = np.append(sel, tb) if extra else sel
-        try:
-            sol = solve_ivp(rhs, (ta, tb), y, method=method, t_eval=te, rtol=rtol, atol=atol,
-                            max_step=max_step, jac=jac if use_jac else None)  # fmt: skip
-        except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
-            reason, stop = f"the {method} solver failed: {err}", float(ta)
+        t0 = ta
+        crossings = 0
+        while True:
+            todo = sel[sel > t0]
+            extra = todo.size == 0 or todo[-1] < tb  # the chunk's end, to restart from exactly tb
+            te = np.append(todo, tb) if extra else todo
+            evs = ode.events()
+            try:
+                sol = solve_ivp(ode.rhs, (t0, tb), y, method=method, t_eval=te, rtol=rtol,
+                                atol=atol, max_step=max_step, jac=ode.jac if use_jac else None,
+                                events=evs or None)  # fmt: skip
+            except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
+                reason, stop = f"the {method} solver failed: {err}", float(t0)
+                break
+            sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
+            sol_y = sol_y.reshape(y.size, -1)
+            k = int(np.count_nonzero(np.isin(sol_t, todo)))
+            if k:
+                ys.append(sol_y[:, :k].T)
+                ts.append(sol_t[:k])
+            if sol.status == 1:  # a guard crossed: the source's state changes, then go on
+                hit = next(j for j, g in enumerate(evs) if len(sol.t_events[j]))
+                t0 = float(sol.t_events[hit][0])
+                y = ode.cross(evs[hit], t0, sol.y_events[hit][0])
+                crossings += 1
+                if crossings > MAX_CROSSINGS:
+                    reason, stop = "the contact guards chattered (too many crossings)", t0
+                    break
+                continue
+            if not sol.success:
+                reason = f"the {method} solver failed: {sol.message}"
+                stop = float(sol_t[-1]) if sol_t.size else float(t0)
+                break
+            y = sol_y[:, -1]
             break
-        sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
-        k = min(sol_t.size, sel.size)
-        if k:
-            ys.append(sol_y.reshape(y.size, -1)[:, :k].T)
-            ts.append(sol_t[:k])
-        if not sol.success:
-            reason = f"the {method} solver failed: {sol.message}"
-            stop = float(sol_t[-1]) if sol_t.size else float(ta)
+        if reason is not None:
             break
-        y = sol_y.reshape(y.size, -1)[:, -1]
         if not np.isfinite(y).all():
             reason, stop = "the state became non-finite", float(tb)
             break
@@ -168,12 +247,22 @@ def simulate_continuous(
     rec_applied = np.zeros((n_rec, n))
     rec_c = np.zeros((n_rec, controller.signal_size))
     rec_r = np.zeros((n_rec, reference.signal_size))
+    # the source's event counters count at the recorded instants, not at the solver's stages
+    counters = reference.event_entries
+    carried = reference.compute_initial_state()[counters]
     for k in range(n_rec):
-        ref, _ = evaluate(t_rec[k], Y[k])
-        rec_obs[k], rec_ref[k], rec_tau[k], rec_c[k] = obs, ref, tau, sig
-        rec_applied[k] = engine.compute_applied_torque(tau)
+        yk = Y[k].copy()
+        yk[m:][counters] = carried
+        ode.evaluate(t_rec[k], yk, np.zeros((1, yk.size)))
+        carried = ode.rs[counters].copy()
+        rec_obs[k], rec_ref[k], rec_tau[k], rec_c[k] = ode.obs, ode.ref, ode.tau, ode.sig
+        rec_applied[k] = engine.compute_applied_torque(ode.tau)
         if reference.signal_size:
-            rec_r[k] = reference.compute_signals(t_rec[k], obs)
+            reference.state[:] = yk[m:]
+            rec_r[k] = reference.compute_signals(t_rec[k], ode.obs)
+    if n_rec:
+        reference.state[:] = Y[-1, m:]
+    reference.state[counters] = carried
     signals, units = {}, {}
     for part, flat in ((controller, rec_c), (reference, rec_r)):
         sig, unit = prefixed_signals(part, flat)
@@ -183,7 +272,8 @@ def simulate_continuous(
         progress(1.0)
     simulated = float(t_rec[-1]) if reason and n_rec else duration
     info = {"mode": "continuous", "wall_time": wall, "duration": simulated, "method": method,
-            "rhs_evaluations": counts["rhs"], "jacobian_evaluations": counts["jac"],
+            "rhs_evaluations": ode.counts["rhs"], "jacobian_evaluations": ode.counts["jac"],
+            "guard_crossings": ode.counts["crossings"],
             "compiled_jacobian": use_jac, "record_rate": record_rate,
             "backend": "compiled laws, scipy solver", "dynamics": dynamics.backend()}  # fmt: skip
     info.update(reference.info())

@@ -1,0 +1,108 @@
+"""Continuous mode: the compiled Jacobian along whole runs, and the generator's hold.
+
+* The compiled Jacobian (:mod:`adcc.sim.closed_loop`) is checked column by column against
+  central differences whose step is searched (the pair of consecutive steps that agree best)
+  at states along runs: a thin boundary layer (ε down to 10⁻⁸ after seconds of (3.14)), the
+  disturbance terms of (2.2), and contact transitions of the online planner. At the thin-layer
+  states a fixed step √eps·max(1, |y_j|) (the Jacobian before) is off by far more than the
+  tolerance, so the check can fail.
+* The shipped gap scenario runs in both modes (ideal sensors: continuous mode takes no others)
+  and the generator holds its depth in the gap in both, to the same value.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
+from adcc.sim.continuous import ClosedLoopODE
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+#: A column of the compiled Jacobian agrees with the reference to this fraction of its size.
+JACOBIAN_TOLERANCE = 1.0e-3
+
+
+def setup_of(name: str, **updates):
+    data = load_yaml((SCENARIOS / f"{name}.yaml").read_text())
+    return build_setup(parse_scenario(merge_updates(data, copy.deepcopy(updates))))
+
+
+def reference_column(ode, t, y, j):
+    """(∂ẏ/∂y_j by central differences at the best-agreeing step, their disagreement)."""
+    scale = max(abs(y[j]), 1.0)
+    cols = []
+    for k in range(3, 14):
+        h = scale * 10.0**-k
+        yp, ym = y.copy(), y.copy()
+        yp[j] += h
+        ym[j] -= h
+        cols.append((ode.rhs(t, yp) - ode.rhs(t, ym)) / (yp[j] - ym[j]))
+    best, miss = None, np.inf
+    for a, b in zip(cols, cols[1:], strict=False):
+        size = max(np.abs(a).max(), np.abs(b).max())
+        d = np.abs(a - b).max() / size if size > 0 else 0.0
+        if d < miss:
+            best, miss = b, d
+    return best, miss
+
+
+def fixed_step_column(ode, t, y, j):
+    """The column of a forward difference with the fixed step √eps·max(1, |y_j|)."""
+    yp = y.copy()
+    yp[j] += 1.4901161193847656e-08 * max(1.0, abs(y[j]))
+    return (ode.rhs(t, yp) - ode.rhs(t, y)) / (yp[j] - y[j])
+
+
+def check_jacobian(ode, t, y):
+    """Worst relative error of the compiled Jacobian's columns, and of the fixed step's."""
+    J = ode.jac(t, y)
+    worst, worst_fixed = 0.0, 0.0
+    for j in range(y.size):
+        col, miss = reference_column(ode, t, y, j)
+        size = np.abs(col).max()
+        if miss > 1e-6 or size == 0.0:  # a kink at y itself: no derivative to compare with
+            continue
+        worst = max(worst, np.abs(J[:, j] - col).max() / size)
+        worst_fixed = max(worst_fixed, np.abs(fixed_step_column(ode, t, y, j) - col).max() / size)
+    return worst, worst_fixed
+
+
+def states_along(ode, times, **kw):
+    sol = solve_ivp(ode.rhs, (0.0, times[-1]), ode.y0, method="Radau", t_eval=times, rtol=1e-7,
+                    atol=1e-9, max_step=0.01, jac=ode.jac, **kw)  # fmt: skip
+    assert sol.success, sol.message
+    return sol.t, sol.y.T
+
+
+def test_compiled_jacobian_along_a_known_stiffness_run():
+    """UR5, 0.8 kg payload, the three disturbance terms of (2.2), ε decaying for 6.5 s."""
+    setup = setup_of("ur5-plane-known-stiffness-continuous", task={"duration": 6.5},
+                     robot={"model": "ur5", "payload": 0.8})  # fmt: skip
+    ode = ClosedLoopODE(setup.engine, setup.controller, setup.reference, setup.q0)
+    eps = slice(6, ode.m - 2 * ode.n, 8)  # ε_i in the controller's state (8 per joint)
+    ts, ys = states_along(ode, [0.05, 1.0, 3.0, 6.5])
+    thin = 0
+    for t, y in zip(ts, ys, strict=True):
+        worst, worst_fixed = check_jacobian(ode, t, y)
+        assert worst <= JACOBIAN_TOLERANCE, (t, worst)
+        if y[2 * ode.n :][eps].min() < 1e-6:  # a thin boundary layer
+            thin += 1
+            assert worst_fixed > 100 * JACOBIAN_TOLERANCE, (t, worst_fixed)
+    assert thin >= 1
+
+
+def test_compiled_jacobian_across_contact_transitions():
+    """The online planner (unknown stiffness) on the gap scenario, before, in and after the
+    gap: the planner's state, its rate law and the latch's hold in the Jacobian."""
+    setup = setup_of("ur5-plane-gap", sensors={}, simulation={"mode": "continuous",
+                                                              "control_rate": 200.0})  # fmt: skip
+    ode = ClosedLoopODE(setup.engine, setup.controller, setup.reference, setup.q0)
+    ts, ys = states_along(ode, [0.5, 3.99])
+    for t, y in zip(ts, ys, strict=True):
+        worst, _ = check_jacobian(ode, t, y)
+        assert worst <= JACOBIAN_TOLERANCE, (t, worst)
