@@ -43,7 +43,8 @@ DIST = {"constant": 0.2, "position": 0.05, "velocity": 0.02}
 def _case(name, robot, surface, duration, force, path, controller, disturbance=None):
     data = {"name": name, "seed": 0, "robot": robot, "surface": surface,
             "task": {"duration": duration, "force": force, "path": path},
-            "controller": controller, "simulation": {"mode": "continuous", "control_rate": 200}}  # fmt: skip
+            "controller": controller,
+            "simulation": {"mode": "continuous", "control_rate": 200}}  # fmt: skip
     if disturbance:
         data["plant"] = {"disturbance": disturbance}
     return data
@@ -144,8 +145,9 @@ def _run_elsewhere(tree: str, names: list[str]) -> dict:
     env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
     out = {}
     for name in names:
-        code = ("import json, sys; sys.path.insert(0, %r); import bench_continuous as b; "
-                "print(json.dumps(b.run_case(b.CASES[%r])))") % (os.path.dirname(__file__), name)  # fmt: skip
+        here = os.path.dirname(os.path.abspath(__file__))
+        code = (f"import json, sys; sys.path.insert(0, {here!r}); import bench_continuous as b; "
+                f"print(json.dumps(b.run_case(b.CASES[{name!r}])))")  # fmt: skip
         proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                               text=True, cwd=tree)  # fmt: skip
         lines = proc.stdout.strip().splitlines()

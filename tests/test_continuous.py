@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import copy
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,19 @@ def setup_of(name: str, **updates):
     return build_setup(parse_scenario(merge_updates(data, copy.deepcopy(updates))))
 
 
+def gap_data(mode: str) -> dict:
+    """The shipped gap scenario in a mode, with ideal sensors (continuous mode takes no others)."""
+    data = load_yaml((SCENARIOS / "ur5-plane-gap.yaml").read_text())
+    data.pop("sensors")
+    if mode == "continuous":
+        data["simulation"] = {"mode": "continuous", "control_rate": 200.0}
+    return data
+
+
+def continuous_gap_setup():
+    return build_setup(parse_scenario(gap_data("continuous")))
+
+
 def reference_column(ode, t, y, j):
     """(∂ẏ/∂y_j by central differences at the best-agreeing step, their disagreement)."""
     scale = max(abs(y[j]), 1.0)
@@ -43,7 +57,7 @@ def reference_column(ode, t, y, j):
         ym[j] -= h
         cols.append((ode.rhs(t, yp) - ode.rhs(t, ym)) / (yp[j] - ym[j]))
     best, miss = None, np.inf
-    for a, b in zip(cols, cols[1:], strict=False):
+    for a, b in itertools.pairwise(cols):
         size = max(np.abs(a).max(), np.abs(b).max())
         d = np.abs(a - b).max() / size if size > 0 else 0.0
         if d < miss:
@@ -99,8 +113,7 @@ def test_compiled_jacobian_along_a_known_stiffness_run():
 def test_compiled_jacobian_across_contact_transitions():
     """The online planner (unknown stiffness) on the gap scenario, before, in and after the
     gap: the planner's state, its rate law and the latch's hold in the Jacobian."""
-    setup = setup_of("ur5-plane-gap", sensors={}, simulation={"mode": "continuous",
-                                                              "control_rate": 200.0})  # fmt: skip
+    setup = continuous_gap_setup()
     ode = ClosedLoopODE(setup.engine, setup.controller, setup.reference, setup.q0)
     ts, ys = states_along(ode, [0.5, 3.99])
     for t, y in zip(ts, ys, strict=True):

@@ -20,11 +20,12 @@ the slope outside it (≈ 0) instead of ρ̂²/ε inside, Radau's Newton iterati
 converge, and the solver cuts its step until it stalls (``benchmarks/bench_continuous.py``;
 the same holds for ε's own column once ε < 10⁻⁶). So each column is a central difference
 whose step is chosen: the forward and the backward differences are compared, and while they
-disagree by more than :data:`AGREEMENT` of the column's size the step is cut by 100 (up to
-:data:`CUTS` times, and only while the agreement improves at least twofold: where the kink is
-at y itself, |q̇_i| at q̇_i = 0 or |z_i| at z_i = 0, no step resolves it, and the average of
-the two one-sided slopes is kept). On a smooth column the first step agrees and the column
-costs two evaluations.
+disagree by more than :data:`AGREEMENT` of the column's size the step is cut by 100, up to
+:data:`CUTS` times (10⁻¹⁶ max(1, |y_j|), for a layer as thin as 10⁻¹³ rad: ε ~ 10⁻¹¹) or
+until a smaller step agrees worse than a step that already agreed to :data:`ROUNDING`
+(rounding has set in); the step that agreed best is kept. Where the kink is at y itself
+(|q̇_i| at q̇_i = 0, |z_i| at z_i = 0: at t0) no step resolves it and the average of the two
+one-sided slopes is kept. On a smooth column the first step agrees: two evaluations.
 """
 
 from __future__ import annotations
@@ -38,9 +39,11 @@ from adcc.signatures import CLOSED_LOOP
 SQRT_EPS = 1.4901161193847656e-08
 #: A column is accepted when its forward and backward differences agree to this fraction.
 AGREEMENT = 1.0e-3
-#: At most this many cuts of the step by :data:`CUT` per column.
-CUTS = 5
+#: At most this many cuts of the step by :data:`CUT` per column (down to 10⁻¹⁶ max(1, |y_j|)).
+CUTS = 4
 CUT = 1.0e-2
+#: Once a step agrees to this fraction, a smaller one that agrees worse stops the search.
+ROUNDING = 0.05
 
 
 @jit
@@ -118,14 +121,17 @@ def closed_loop(observe, accel, output, derivative, rate, ep, ex, ew, cp, cs, rp
                 gap = max(gap, abs(a - b))
                 size = max(size, abs(a), abs(b))
             miss = gap / size if size > 0.0 else 0.0
-            if not miss < 0.5 * best:  # no better with a smaller step: a kink at y itself
-                break  # (or rounding): keep the best step's column
-            best = miss
-            for i in range(m):
-                out[i, j] = (fp[i] - fm[i]) / (hp + hm)
+            if miss < best:
+                best = miss
+                for i in range(m):
+                    out[i, j] = (fp[i] - fm[i]) / (hp + hm)
+            elif best <= ROUNDING:  # no better with a smaller step: rounding has set in
+                break
             if miss <= AGREEMENT:
                 break
             h *= CUT
+            if y[j] + h == y[j] or y[j] - h == y[j]:  # the step is below y_j's last digit
+                break
         yp[j] = y[j]
     return 0
 
