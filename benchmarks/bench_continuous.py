@@ -32,6 +32,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 UR5_PLANE = {"shape": "plane", "point": [0.45, 0.1, 0.40], "normal": [0, 0, 1],
              "stiffness": 1.0e4}  # fmt: skip
@@ -133,11 +134,20 @@ def run_case(data: dict) -> dict:
     warm = copy.deepcopy(data)  # compile or load the cached laws outside the timing
     warm["task"]["duration"] = 0.05
     run_setup(build_setup(parse_scenario(warm)))
-    res = run_setup(build_setup(parse_scenario(copy.deepcopy(data))))
+    done = [0.0]
+    t0 = time.perf_counter()
+    try:
+        res = run_setup(build_setup(parse_scenario(copy.deepcopy(data))),
+                        progress=lambda f: done.__setitem__(0, f))  # fmt: skip
+    except Exception as err:  # 4adc526 raised where a solve failed
+        return {"wall": time.perf_counter() - t0, "rhs": None, "jac": None, "status": "raised",
+                "reason": repr(err)[:80], "simulated": done[0] * data["task"]["duration"],
+                "force_final_error": float("nan")}  # fmt: skip
     info = res.record.info
     return {"wall": info["wall_time"], "rhs": info.get("rhs_evaluations"),
-            "jac": info.get("jacobian_evaluations"), "status": res.record.status,
-            "reason": res.record.reason, "simulated": info.get("duration"),
+            "jac": info.get("jacobian_evaluations"),
+            "status": getattr(res.record, "status", "ok"),  # (4adc526 raised instead)
+            "reason": getattr(res.record, "reason", None), "simulated": info.get("duration"),
             "force_final_error": res.metrics.get("force_final_error")}  # fmt: skip
 
 

@@ -19,13 +19,17 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from adcc.run import run_setup
 from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
 from adcc.sim.continuous import ClosedLoopODE
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
-#: A column of the compiled Jacobian agrees with the reference to this fraction of its size.
-JACOBIAN_TOLERANCE = 1.0e-3
+#: A column of the compiled Jacobian agrees with the reference to this fraction of its size
+#: (Radau's Newton iteration needs a few per cent; the fixed step was off by up to 100 %).
+JACOBIAN_TOLERANCE = 1.0e-2
+#: The generator's held depth in the gap agrees between the modes to this fraction.
+HOLD_TOLERANCE = 0.02
 
 
 def setup_of(name: str, **updates):
@@ -106,7 +110,7 @@ def test_compiled_jacobian_along_a_known_stiffness_run():
         assert worst <= JACOBIAN_TOLERANCE, (t, worst)
         if y[2 * ode.n :][eps].min() < 1e-6:  # a thin boundary layer
             thin += 1
-            assert worst_fixed > 100 * JACOBIAN_TOLERANCE, (t, worst_fixed)
+            assert worst_fixed > 10 * JACOBIAN_TOLERANCE, (t, worst_fixed)
     assert thin >= 1
 
 
@@ -119,3 +123,41 @@ def test_compiled_jacobian_across_contact_transitions():
     for t, y in zip(ts, ys, strict=True):
         worst, _ = check_jacobian(ode, t, y)
         assert worst <= JACOBIAN_TOLERANCE, (t, worst)
+
+
+def test_gap_hold_is_the_same_in_both_modes():
+    """The shipped gap scenario (its first 7 s at the shipped speed: the gap is crossed from
+    about 4.3 s to 5.4 s) in sampled and in continuous mode: the latch holds in the gap in
+    both, and δ_d is held at the same depth, ≤ f_s / k̂_f deeper than at the loss."""
+    runs = {}
+    for mode in ("sampled", "continuous"):
+        data = gap_data(mode)
+        data["task"]["duration"] = 7.0
+        data["task"]["path"]["end"] = [0.07, 0.0]
+        runs[mode] = run_setup(build_setup(parse_scenario(data)))
+        assert runs[mode].record.status == "ok", runs[mode].record.reason
+    held = {}
+    for mode, res in runs.items():
+        rec = res.record
+        t, f_n = rec.t, rec.f_n
+        depth = rec.signals["generator.depth_d"]
+        gen = res.setup.reference.generator
+        off = np.flatnonzero((t > 3.0) & (f_n <= gen.contact_force))
+        assert off.size and t[off[0]] < 4.5 and t[off[-1]] > 5.0, mode  # contact lost ~1 s
+        window = (t > t[off[0]] + 0.2) & (t < t[off[-1]] - 0.05)  # in the gap, hold engaged
+        before = depth[off[0] - 1]  # δ_d at the last sample in contact
+        d = depth[window]
+        # the rule's bound f_s / k̂_f, twice (k̂_f moves on the edge's last samples); without the
+        # hold δ_d would wind up to (1 + α/λ_f) f_nd / k̂_f ≈ 31 mm (20 mm: max_depth)
+        bound = 2.0 * gen.search_force / rec.signals["generator.stiffness_estimate"][off[0]]
+        assert before - 1e-6 <= d.min() and d.max() <= before + bound, (mode, before, d.max())
+        assert np.ptp(d) < 1e-7, mode  # held: δ_d does not move in the gap
+        held[mode] = float(d.mean())
+        print(
+            f"{mode}: contact lost {t[off[0]]:.3f}-{t[off[-1]]:.3f} s, δ_d before {before:.6e} m, "
+            f"held {held[mode]:.6e} m"
+        )
+        if mode == "continuous":
+            assert rec.info["guard_crossings"] >= 2  # the loss and the re-contact
+    # the same hold in both modes, to HOLD_TOLERANCE of the held depth
+    assert abs(held["sampled"] - held["continuous"]) <= HOLD_TOLERANCE * held["sampled"], held

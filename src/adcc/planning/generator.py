@@ -30,7 +30,8 @@ the depth that gave f_nd, and the re-contact force is about k_f δ_c + f_s ≈ f
 free space and after a wanted zero force the generator seeks the surface as (3.33) does
 (the search also ends a hold that a loss of the last fraction of a newton started just as
 the wanted force came back). Samples with f_m ≤ f_c do not update k̂_f. The latch is
-updated at each control period (sampled mode); in continuous mode it stays clear.
+updated at each control period (sampled mode), or where contact starts or ends (continuous
+mode: :meth:`adcc.planning.online.UnknownStiffnessPlanner.cross_guard` at solver events).
 
 The laws are written once, as compiled kernels over float64 vectors (nopython, allocation-free,
 callable from numba code); :class:`MotionModificationGenerator` validates the configuration,

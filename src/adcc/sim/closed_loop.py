@@ -31,6 +31,8 @@ one-sided slopes is kept. On a smooth column the first step agrees: two evaluati
 from __future__ import annotations
 
 import numpy as np
+from numba.core.types import WrapperAddressProtocol
+from numba.experimental.function_type import _get_wrapper_address
 
 from adcc._jit import Kernel, jit
 from adcc.signatures import CLOSED_LOOP
@@ -137,6 +139,36 @@ def closed_loop(observe, accel, output, derivative, rate, ep, ex, ew, cp, cs, rp
 
 
 _KERNEL = Kernel(CLOSED_LOOP, closed_loop)
+
+
+class BoundLaw(WrapperAddressProtocol):
+    """A compiled law as a first-class function value whose address is resolved once.
+
+    Passing a numba dispatcher as a first-class function argument makes numba resolve its
+    address at every call (about 0.05 ms per law: 0.24 ms of the 0.46 ms of one right-hand
+    side of the five laws here, called some 10⁴ times per run); this value carries the address
+    (numba's wrapper address protocol).
+
+    Args:
+        dispatcher: The compiled law (``Kernel.dispatcher``).
+        signature: Its numba signature.
+    """
+
+    def __init__(self, dispatcher, signature):
+        self._signature = signature
+        self._address = _get_wrapper_address(dispatcher, signature)
+        self.dispatcher = dispatcher  # keeps the compiled code alive
+
+    def __wrapper_address__(self) -> int:
+        return self._address
+
+    def signature(self):
+        return self._signature
+
+
+def bind_laws(*laws):
+    """:class:`BoundLaw` values of (dispatcher, signature) pairs, in order."""
+    return tuple(BoundLaw(d, sig) for d, sig in laws)
 
 
 def compiled_closed_loop():

@@ -28,8 +28,15 @@ import numpy as np
 
 from adcc import dynamics
 from adcc.exceptions import AdccError, SimulationError
-from adcc.signatures import NO_DERIVATIVE
-from adcc.sim.closed_loop import compiled_closed_loop
+from adcc.signatures import (
+    CONTROL_DERIVATIVE,
+    CONTROL_OUTPUT,
+    ENGINE_ACCELERATION,
+    ENGINE_OBSERVE,
+    NO_DERIVATIVE,
+    REFERENCE_RATE,
+)
+from adcc.sim.closed_loop import bind_laws, compiled_closed_loop
 from adcc.sim.record import RunRecord, build_record
 from adcc.sim.sampled import check_sizes, prefixed_signals
 from adcc.types import observation_size, reference_size
@@ -67,10 +74,13 @@ class ClosedLoopODE:
         self.m = 2 * n + controller.state.size
         self.counts = {"rhs": 0, "jac": 0, "crossings": 0}
         self._closed = compiled_closed_loop()
-        self._laws = (engine.observe_kernel.dispatcher, engine.acceleration_kernel.dispatcher,
-                      controller.output_kernel.dispatcher,
-                      (controller.derivative_kernel or NO_DERIVATIVE).dispatcher,
-                      reference.rate_kernel.dispatcher)  # fmt: skip
+        self._laws = bind_laws(
+            (engine.observe_kernel.dispatcher, ENGINE_OBSERVE),
+            (engine.acceleration_kernel.dispatcher, ENGINE_ACCELERATION),
+            (controller.output_kernel.dispatcher, CONTROL_OUTPUT),
+            ((controller.derivative_kernel or NO_DERIVATIVE).dispatcher, CONTROL_DERIVATIVE),
+            (reference.rate_kernel.dispatcher, REFERENCE_RATE),
+        )
         self._ex = engine.state.copy()
         #: The reference state's work copy (what the rate law counted at the last call).
         self.rs = reference.state.copy()
