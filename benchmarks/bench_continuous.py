@@ -11,15 +11,34 @@ against a step of 2·10⁻⁸ rad), so its columns missed the layer's gain ρ̂�
 Radau's Newton iterations failed step after step (``ur5-known-8s``: 6.4 s → 6.8 s took over
 300 s). The step is now searched per column (:mod:`adcc.sim.closed_loop`).
 
-Measured on the 2-core machine of the brief (``--old /work/wt-cont-old``, the checkout of
-4adc526, whose continuous mode is Python over Pinocchio with SciPy's own Jacobian), wall time
-of the solve [s], new / 4adc526:
+Measured at commit 2251a3b on the brief's 2-core machine, shared with other sessions (load 2-6),
+against ``/work/wt-cont-old``, the checkout of 4adc526 (continuous mode in Python over
+Pinocchio, SciPy's own Jacobian; it raises where the solve fails). Wall time of the solve [s]:
 
-==========================  =========  =========  ==========================================
-case                        new [s]    4adc526    note
-==========================  =========  =========  ==========================================
-see the commit message and the report of the commit that added this table
-==========================  =========  =========  ==========================================
+==========================  ==============================  ==================================
+case                        this commit                     4adc526
+==========================  ==============================  ==================================
+ur5-known-8s                6.14 ok (9,199 rhs, 211 jac),   7.45 and 7.86 ok (9,684 rhs),
+                            |e_f| 2.16e-6 N                 |e_f| 2.17e-6 N
+ur5-unknown-estimated-8s    6.11 ok (10,501 rhs, 426 jac,   raised (NaN in Radau's LU) at
+                            1 guard crossing), 4.2e-7 N     7.42 s after 11.1
+ur5-known-12s-heavy         9.6 s after 5.5, then about     raised at 9.81 s after 5.1
+                            0.06 s simulated per s: NOT
+                            finished (stopped after 2 min)
+ur5-unknown-paper-12s       8.4 s after 9.9, then stalled:  raised at 9.20 s after 15.5
+                            NOT finished
+panda-known-10s             9.0 s after 51, then stalled:   raised at 1.62 s after 6.2
+                            NOT finished in 600 s
+panda-unknown-integral-10s  9.0 s after 18, then stalled:   raised in its 0.05 s warm-up run
+                            NOT finished in 600 s
+==========================  ==============================  ==================================
+
+Left (the three stalls): once ε_i < 10⁻⁹ (t ≳ 9 s with ε(t0) and g of the shipped gains) Radau
+needs steps of ~2·10⁻⁴ s and an LU per step although the Jacobian is right to 4·10⁻⁴ there
+(``tests/test_continuous.py``) and the joints are inside their layers (ρ̂|z|/ε = 0.03-0.3); at
+9.6 s of ``ur5-known-12s-heavy`` 0.1 s takes 1.6 s with the compiled Jacobian or with SciPy's, and
+LSODA fails. z of joints 2 and 3 oscillates against each other at the step scale: a fast coupled
+mode of the layer gain ρ̂²/ε ~ 10¹³ N·m/rad, not yet understood.
 
 Usage: python benchmarks/bench_continuous.py [--old DIR] [--cases a,b] [--json]
 """
