@@ -37,8 +37,12 @@ Left (the three stalls): once ε_i < 10⁻⁹ (t ≳ 9 s with ε(t0) and g of th
 needs steps of ~2·10⁻⁴ s and an LU per step although the Jacobian is right to 4·10⁻⁴ there
 (``tests/test_continuous.py``) and the joints are inside their layers (ρ̂|z|/ε = 0.03-0.3); at
 9.6 s of ``ur5-known-12s-heavy`` 0.1 s takes 1.6 s with the compiled Jacobian or with SciPy's, and
-LSODA fails. z of joints 2 and 3 oscillates against each other at the step scale: a fast coupled
-mode of the layer gain ρ̂²/ε ~ 10¹³ N·m/rad, not yet understood.
+LSODA fails, BDF takes 39 s. z of joints 2 and 3 oscillates against each other at the step scale:
+a fast coupled mode of the layer gain ρ̂²/ε ~ 10¹³ N·m/rad. The step is set by the absolute
+tolerance: from the same state, Radau with rtol 1e-5 and atol 1e-7 does the 0.1 s in 0.027 s (139
+right-hand sides, 14 LU), with rtol 1e-5 and atol 1e-9 it does not finish in 250 s, nor with atol
+1e-7 on q̇ only or on the controller's state only; which components need which tolerance is not
+yet found.
 
 Usage: python benchmarks/bench_continuous.py [--old DIR] [--cases a,b] [--json]
 """
