@@ -510,7 +510,7 @@ def test_compile_elsewhere_compiles_in_a_child_and_the_kernel_waits(monkeypatch)
     import adcc._jit as jitmod
     from adcc.controllers.pd import pd_output
 
-    monkeypatch.setattr(jitmod, "cache_is_cold", lambda: True)
+    monkeypatch.setattr(jitmod, "_is_cached", lambda k: False)
     fresh = jitmod.Kernel(pd_output.signature, pd_output.py_func)
     assert jitmod.compile_elsewhere([fresh])
     child = fresh._pending

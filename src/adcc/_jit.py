@@ -278,15 +278,17 @@ def kernel(signature: Any) -> Callable[[Callable[..., Any]], Kernel]:
 
 def compile_elsewhere(kernels: list[Kernel]) -> bool:
     """Compile ``kernels`` into the cache in a child process while this one goes on, when the
-    cache is cold (the first run after an install); True if a child was started.
+    cache does not hold them yet (the first run after an install); True if a child was
+    started.
 
     numba compiles under one lock per process, so the laws of a run compile one after the
     other; the heaviest independent ones (the engine's step, some 25 s alone) compile on the
     other core instead. A kernel's :attr:`Kernel.dispatcher` waits for the child, then loads
     what it cached; if the child failed, it compiles here as it would have.
     """
-    todo = [k for k in kernels if k._dispatcher is None and k._pending is None]
-    if not todo or not cache_is_cold() or os.environ.get("ADCC_NO_BACKGROUND_COMPILE"):
+    todo = [k for k in kernels if k._dispatcher is None and k._pending is None
+            and not _is_cached(k)]  # fmt: skip
+    if not todo or os.environ.get("ADCC_NO_BACKGROUND_COMPILE"):
         return False
     names = [f"{k.__module__}:{k.__qualname__}" for k in todo]
     code = "import sys; from adcc._jit import _compile_named; _compile_named(sys.argv[1:])"
@@ -298,6 +300,13 @@ def compile_elsewhere(kernels: list[Kernel]) -> bool:
     for k in todo:
         k._pending = proc
     return True
+
+
+def _is_cached(k: Kernel) -> bool:
+    """Whether numba's cache holds an index for the kernel (``<file>.<qualname>-<line>.*.nbi``)."""
+    stem = Path(k.py_func.__code__.co_filename).stem
+    pattern = f"{stem}.{k.__qualname__}-*.nbi"
+    return any(Path(numba.config.CACHE_DIR).rglob(pattern))
 
 
 def _compile_named(names: list[str]) -> None:
