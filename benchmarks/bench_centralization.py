@@ -42,7 +42,7 @@ from adcc.controllers.model_based import model_handle
 from adcc.dynamics import crba, gravity, rnea, tool_kinematics
 from adcc.robots import Robot
 from adcc.robots.planar import build_planar_model
-from adcc.signatures import CONTROL_OUTPUT, CONTROL_STEP
+from adcc.signatures import CONTROL_OUTPUT, CONTROL_STEP, CONTROLLER_PERIOD
 from adcc.types import make_observation, make_reference, pack_observation, pack_reference
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -131,7 +131,7 @@ def first_step(ctrl, obs, ref) -> tuple[np.ndarray, int]:
     s = ctrl.compute_initial_state().astype(np.float64)
     tau = np.zeros(ctrl.n)
     sig = np.zeros(ctrl.signal_size)
-    code = int(ctrl.step_kernel(ctrl.params, s, obs, ref, CONTROL_PERIOD, tau, sig))
+    code = int(CONTROLLER_PERIOD(*ctrl.laws(), ctrl.params, s, obs, ref, CONTROL_PERIOD, tau, sig))
     return tau, code
 
 
