@@ -15,6 +15,8 @@ it.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
 import time
 from pathlib import Path
@@ -493,6 +495,10 @@ def main(argv: list[str] | None = None) -> int:
     except AdccError as err:
         sys.stderr.write(f"adcc: error: {err}\n")
         return EXIT_USAGE
+    except BrokenPipeError:  # stdout closed early (``adcc validate --schema | head``): done
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
     except OSError as err:  # a file or folder the user named cannot be read or written
         sys.stderr.write(f"adcc: error: {err.filename or ''}: {err.strerror or err}\n")
         return EXIT_USAGE
