@@ -174,6 +174,9 @@ def _cmd_run(args) -> int:
         load_scenario(args.scenario)  # fmt: skip
     if cache_is_cold() and not args.quiet:  # after the schema check: a bad file says one line
         sys.stderr.write(COMPILING)
+    from adcc.scenario.build import compile_ahead
+
+    compile_ahead(scn)  # the first run after an install: the engine compiles meanwhile
     setup = _build(scn, args.scenario)
     for line in input_warnings(setup):  # warnings are not progress: --quiet keeps them
         sys.stderr.write(f"adcc: warning: {line}\n")

@@ -127,7 +127,10 @@ def run_scenario(
     scenario: Scenario | str | Path, progress: Callable[[float], None] | None = None
 ) -> RunResult:
     """Load (if a path), build and simulate a scenario."""
+    from adcc.scenario.build import compile_ahead
+
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    compile_ahead(scn)
     return run_setup(build_setup(scn), progress)
 
 

@@ -227,8 +227,6 @@ def build_setup(scn: Scenario) -> RunSetup:
             step).
     """
     engine_cls = ENGINES.resolve(scn.simulation.engine)
-    # the first run after an install: the engine's laws compile on the other core meanwhile
-    compile_elsewhere(engine_cls.compiled_laws(scn.simulation.mode))
     rng = np.random.default_rng(scn.seed)
     robot = build_plant(scn)
     nominal = build_robot(scn.robot, payload=0.0)
@@ -252,6 +250,14 @@ def build_setup(scn: Scenario) -> RunSetup:
     return RunSetup(scn, robot, contact.surface, contact, force, path, reference, controller,
                     engine, sensors, q0, target.coordinate_index, gains, rng, duration,
                     coupling)  # fmt: skip
+
+
+def compile_ahead(scn: Scenario) -> bool:
+    """Before a run is built: on a cache without them, the engine's laws compile in a child
+    process (:func:`adcc._jit.compile_elsewhere`) while this one plans the reference. Only
+    where a run follows (``adcc run``, :func:`adcc.run.run_scenario`), not for a validation."""
+    engine_cls = ENGINES.resolve(scn.simulation.engine)
+    return compile_elsewhere(engine_cls.compiled_laws(scn.simulation.mode))
 
 
 def build_from(scn: Scenario, source: str | Path) -> RunSetup:
