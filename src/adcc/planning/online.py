@@ -183,6 +183,40 @@ def _handle(p):
 
 
 @jit
+def _factor_damped(Jm, sigma, A, L, events, t):
+    """Cholesky factor L of A = J_x J_xᵀ + λ²I, damped only where σ_min(J_x) < σ̄.
+
+    σ_min ≥ σ̄ iff J_x J_xᵀ − σ̄²I is positive definite (no eigenvalues needed); otherwise
+    λ² = σ̄² − σ_min², and the damped step is counted in ``events[0]`` (the time of the first
+    in ``events[1]``).
+
+    Args:
+        Jm: J_x, shape (m, n); sigma: σ̄; A, L: (m·m,) outputs, row-major.
+        events: The planner's two event entries; t: time [s].
+
+    Returns:
+        False if A could not be factored.
+    """
+    m = Jm.shape[0]
+    sigma2 = sigma * sigma
+    ok = factor_damped_gram(Jm, -sigma2, A, L)
+    for a in range(m):
+        A[a * m + a] += sigma2
+    if ok:
+        cholesky_factor(A, L, m)
+        return True
+    lam_min = np.linalg.eigvalsh(A.reshape((m, m)))[0]
+    s2_min = max(lam_min, 0.0)  # σ_min²
+    if s2_min < sigma2:
+        for a in range(m):
+            A[a * m + a] += sigma2 - s2_min  # damping λ² = σ̄² − σ_min²
+        events[0] += 1.0
+        if events[1] < 0.0:
+            events[1] = t
+    return cholesky_factor(A, L, m)
+
+
+@jit
 def online_rates(
     p: np.ndarray,
     s: np.ndarray,
@@ -266,25 +300,10 @@ def online_rates(
         y[a] = tw[r] + kc * e * (s_lin if r < 3 else s_ang)  # ẋ_d + K_c e_x (bounded)
         for j in range(n):
             Jx[a * n + j] = J[r * n + j]
-    # J_x J_xᵀ; σ_min ≥ σ̄ iff J_x J_xᵀ − σ̄²I is positive definite (no eigenvalues needed)
+    # J_x J_xᵀ (+ λ²I where σ_min < σ̄) and its Cholesky factor
     Jm = Jx[: m * n].reshape((m, n))
-    sigma2 = p[_SIGMA] * p[_SIGMA]
-    ok = factor_damped_gram(Jm, -sigma2, A, L)
-    for a in range(m):
-        A[a * m + a] += sigma2
-    if not ok:
-        lam_min = np.linalg.eigvalsh(A.reshape((m, m)))[0]
-        s2_min = max(lam_min, 0.0)  # σ_min²
-        if s2_min < sigma2:
-            for a in range(m):
-                A[a * m + a] += sigma2 - s2_min  # damping λ² = σ̄² − σ_min²
-            s[n + GENERATOR_N_STATE] += 1.0
-            if s[n + GENERATOR_N_STATE + 1] < 0.0:
-                s[n + GENERATOR_N_STATE + 1] = t
-        if not cholesky_factor(A, L, m):
-            return CODE_FAILED
-    else:
-        cholesky_factor(A, L, m)
+    if not _factor_damped(Jm, p[_SIGMA], A, L, s[n + GENERATOR_N_STATE :], t):
+        return CODE_FAILED
     # q̇_d = J_xᵀ (J_xJ_xᵀ + λ²I)⁻¹ (ẋ_d + K_c e_x)        (3.34), corrected
     apply_damped_pinv(Jm, L, y, c, out, m, n)
     if p[_REDUNDANT] != 0.0:

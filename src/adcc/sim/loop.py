@@ -44,8 +44,9 @@ STATUS_REASONS = {
 
 @jit
 def _reason(code, default):
-    """A part's own code when it names a reason of :data:`STATUS_REASONS`, else the part's."""
-    return code if 1 <= code <= 8 else default
+    """0 for 0; a part's own code when it names a reason of :data:`STATUS_REASONS`; else the
+    part's reason ``default``."""
+    return code if 0 <= code <= 8 else default
 
 
 @inline
@@ -61,6 +62,35 @@ def _finite(a):
         if not np.isfinite(a[i]):
             return False
     return True
+
+
+@jit
+def _stop(status, code, t, k):
+    """Writes why and when the run stopped into ``status``; returns the periods recorded, k."""
+    status[0] = code
+    status[1] = t
+    return k
+
+
+@jit
+def _output_reason(ref, tau):
+    """Why the period's outputs stop the run: 4 (non-finite Reference), 3 (torque) or 0."""
+    if not _finite(ref):
+        return 4
+    if not _finite(tau):
+        return 3
+    return 0
+
+
+@jit
+def _state_reason(ex, v_max, n):
+    """Why the engine's new state stops the run: 1 (non-finite), 2 (a runaway joint) or 0."""
+    if not _finite(ex):
+        return 1
+    for i in range(n):
+        if abs(ex[n + i]) > v_max[i]:
+            return 2
+    return 0
 
 
 def run_loop(
@@ -126,68 +156,40 @@ def run_loop(
     for k in range(k0, k1):
         t = k * T
         held = False
-        code = engine_observe(ep, ex, ew, t, obs_true)
+        code = _reason(engine_observe(ep, ex, ew, t, obs_true), 8)
         if code == 0:
             code = sense(sp, ss, obs_true, row(noise, k), T, obs, row(rec_s, k))
-            if code == SENSE_HELD:
-                held = True
-                code = 0
-            elif code != 0:
-                code = _reason(code, 7)
-        else:
-            code = _reason(code, 8)
+            held = code == SENSE_HELD
+            code = 0 if held else _reason(code, 7)
         if code == 0:
             if held:
-                for i in range(rs.size):
-                    held_ref[i] = rs[i]
-            code = reference_step(rp, rs, obs, row(rows, k), t, T, ref, row(rec_r, k))
+                _put(held_ref, rs)
+            code = _reason(reference_step(rp, rs, obs, row(rows, k), t, T, ref, row(rec_r, k)), 6)
             if held and rs.size > 0:  # a feed hold: q_d stands still, so q̇_d = 0
-                for i in range(rs.size):
-                    rs[i] = held_ref[i]
+                _put(rs, held_ref)
                 for i in range(n):
                     ref[n + i] = 0.0
-            if code != 0:
-                code = _reason(code, 6)
         if code == 0:
             if held:
-                for i in range(cs.size):
-                    held_state[i] = cs[i]
+                _put(held_state, cs)
             code = step_controller(control_step, control_output, control_derivative, euler,
                                    cp, cs, obs, ref, T, tau, row(rec_c, k), ds)  # fmt: skip
+            code = _reason(code, 5)
             if held:
-                for i in range(cs.size):
-                    cs[i] = held_state[i]
-            if code != 0:
-                code = _reason(code, 5)
+                _put(cs, held_state)
         if code != 0:
-            status[0] = code
-            status[1] = t
-            return k
+            return _stop(status, code, t, k)
         _put(row(rec_obs, k), obs_true)
         _put(row(rec_ref, k), ref)
         _put(row(rec_tau, k), tau)
-        if not _finite(ref):
-            status[0] = 4
-            status[1] = t
-            return k + 1
-        if not _finite(tau):
-            status[0] = 3
-            status[1] = t
-            return k + 1
-        code = engine_step(ep, ex, ew, tau, t, h, n_sub)
+        code = _output_reason(ref, tau)
         if code != 0:
-            status[0] = _reason(code, 8)
-            status[1] = t + T
-            return k + 1
-        if not _finite(ex):
-            status[0] = 1
-            status[1] = t + T
-            return k + 1
-        for i in range(n):
-            if abs(ex[n + i]) > v_max[i]:
-                status[0] = 2
-                status[1] = t + T
-                return k + 1
+            return _stop(status, code, t, k + 1)
+        code = _reason(engine_step(ep, ex, ew, tau, t, h, n_sub), 8)
+        if code == 0:
+            code = _state_reason(ex, v_max, n)
+        if code != 0:
+            return _stop(status, code, t + T, k + 1)
     return k1
 
 

@@ -174,8 +174,32 @@ def simulate_sampled(
             if progress is not None:
                 progress(k1 / N)
     wall = time.perf_counter() - wall0
+    records = (t_k, rec_obs, rec_ref, rec_tau, rec_c, rec_r, rec_s)
+    return _finish(engine, controller, reference, sensors, records, done, status, T, duration,
+                   control_rate, h, wall, coordinate_index)  # fmt: skip
+
+
+def _finish(
+    engine: Engine,
+    controller: Controller,
+    reference: ReferenceSource,
+    sensors: SensorSuite,
+    records: tuple[np.ndarray, ...],
+    done: int,
+    status: np.ndarray,
+    T: float,
+    duration: float,
+    control_rate: float,
+    h: float,
+    wall: float,
+    coordinate_index: ArrayLike,
+) -> RunRecord:
+    """The :class:`RunRecord` of a finished (or stopped) loop: the kept rows, the torque the
+    drives applied, the parts' signals under their namespaces and the run's info."""
+    t_k, rec_obs, rec_ref, rec_tau, rec_c, rec_r, rec_s = records
+    n = engine.n
     code = int(status[0])
-    m = done if code else N
+    m = done if code else t_k.size
     # the torque the drives applied in period k is what they report at k + 1
     last = np.zeros(observation_size(n))
     engine.observe_kernel(engine.params, engine.state, engine.workspace, float(m * T), last)
