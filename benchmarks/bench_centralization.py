@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _doc_blocks import measured_on
 
 from adcc._jit import jit, kernel
 from adcc.compare import measure_step_cost
@@ -447,7 +448,7 @@ def main(argv=None) -> int:
     over = ", ".join(f"{name} {max(r.values()):.2f} (n = {max(r, key=r.get)})"
                      for name, r in load.items() if r and max(r.values()) > 1.0)  # fmt: skip
     block = "\n".join([
-        f"Measured on {_machine()}, {time.strftime('%Y-%m-%d')}: the least of {args.rounds} "
+        f"Measured at {measured_on()}, {time.strftime('%Y-%m-%d')}: the least of {args.rounds} "
         f"rounds per cell,",
         f"and of up to {EXTRA_ROUNDS} more where the two least differed by more than "
         f"{SETTLED:.0%}.",
@@ -470,13 +471,6 @@ def main(argv=None) -> int:
         print(f"\nwrote {FIGURE.relative_to(ROOT)} and {DOC.relative_to(ROOT)}")
     print(f"({time.perf_counter() - t0:.0f} s)")
     return 0
-
-
-def _machine() -> str:
-    import os
-    import platform
-
-    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores"
 
 
 if __name__ == "__main__":

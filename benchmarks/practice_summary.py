@@ -15,17 +15,23 @@ payload 0.5 kg, the (2.2) disturbance) and slides 10 cm. Each row changes one th
 
 Cells: final force error [N] (mean |f_n − f_nd| over the last 10 %), with the run's status when
 it is not ``ok``; for the gap the re-contact peak [N] follows a slash. Writes
-``docs/figures/practice-summary.csv`` and prints a Markdown table.
+``docs/figures/practice-summary.csv`` and the table of docs/practice.md (a generated block,
+``benchmarks/_doc_blocks.py``), which ``tests/test_docs_figures.py`` checks against the csv and
+against fresh runs of some rows.
 
-Usage: python benchmarks/practice_summary.py
+Usage: python benchmarks/practice_summary.py [--check]
 """
 
 from __future__ import annotations
 
+import argparse
 import csv
 import math
+import sys
 import time
+from pathlib import Path
 
+from _doc_blocks import read_block, write_block
 from _util import ROOT, load_with
 
 from adcc.compare import build_for
@@ -34,6 +40,9 @@ from adcc.exceptions import AdccError
 from adcc.run import run_setup
 
 BASE = "ur5-plane-known-stiffness"
+PAGE = ROOT / "docs" / "practice.md"
+BLOCK = "practice-summary"
+CSV = ROOT / "docs" / "figures" / "practice-summary.csv"
 RATED = [150.0, 150.0, 150.0, 28.0, 28.0, 28.0]  # [N·m] the UR5's effort limits (URDF)
 ROWS = {
     "ideal": {},
@@ -53,15 +62,28 @@ ROWS = {
 }  # fmt: skip
 
 
-def cell(row: str, kind: str) -> tuple[str, dict]:
-    """One run: (the table's cell, the csv row)."""
+def cell_text(row: str, out: dict) -> str:
+    """The table's cell of one run's csv row (3 significant digits)."""
+    status = out["status"]
+    if status == "refused":
+        return "refused"
+    text = f"{float(out['force_final_error']):.3g}"
+    if row.startswith("gap"):
+        text += f" / {float(out['recontact_force_peak']):.3g}"
+    if status != "ok":
+        text += " (impl.)" if status == "implausible" else f" ({status})"
+    return text
+
+
+def run_cell(row: str, kind: str) -> dict:
+    """One run: its csv row."""
     out = {"row": row, "controller": kind}
     try:
         setup, _ = build_for(load_with(BASE, **ROWS[row]), kind)
     except AdccError as err:
         out["status"] = "refused"
         out["message"] = str(err).splitlines()[0]
-        return "refused", out
+        return out
     res = run_setup(setup)
     m = res.metrics
     status = res.record.status if res.record.status != "ok" else (
@@ -69,40 +91,59 @@ def cell(row: str, kind: str) -> tuple[str, dict]:
     out.update(status=status, force_final_error=m["force_final_error"],
                force_peak=m["force_peak"], recontact_force_peak=m.get("recontact_force_peak"),
                max_torque=m["max_torque"], fault_events=m.get("fault_events"))  # fmt: skip
-    text = f"{m['force_final_error']:.3g}"
-    if row.startswith("gap"):
-        text += f" / {m['recontact_force_peak']:.3g}"
-    if status != "ok":
-        text += " (impl.)" if status == "implausible" else f" ({status})"
-    return text, out
+    return out
 
 
-def main() -> None:
-    # the paper's servo and its per-joint relatives first, then the centralized laws, then the
-    # two servos without a force goal (docs/practice.md's column order); any other registered
-    # controller after them
+def kinds() -> list[str]:
+    """The table's columns: the paper's servo and its per-joint relatives first, then the
+    centralized laws, then the two servos without a force goal; any other registered
+    controller after them."""
     order = ("adaptive_decentralized", "pid", "dob_decentralized", "pd_gravity", "computed_torque",
              "impedance", "hybrid", "parallel", "admittance", "pd",
              "adaptive_position")  # fmt: skip
-    kinds = [k for k in order if k in CONTROLLERS] + sorted(set(CONTROLLERS) - set(order))
+    return [k for k in order if k in CONTROLLERS] + sorted(set(CONTROLLERS) - set(order))
+
+
+def table(rows: list[dict]) -> str:
+    """The Markdown table (the page's block) of the csv rows."""
+    by = {(r["row"], r["controller"]): r for r in rows}
+    cols = kinds()
+    lines = ["| | " + " | ".join(f"`{k}`" for k in cols) + " |", "|---" * (len(cols) + 1) + "|"]
+    for row in ROWS:
+        lines.append(f"| {row} | " + " | ".join(cell_text(row, by[row, k]) for k in cols) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def read_csv(path: Path = CSV) -> list[dict]:
+    """The csv rows the script wrote."""
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="run, and print the cells that differ from the page (exit 1 if any)",
+    )
+    args = ap.parse_args()
     t0 = time.perf_counter()
-    table, rows = {}, []
-    for row in ROWS:
-        for kind in kinds:
-            table[row, kind], out = cell(row, kind)
-            rows.append(out)
+    rows = [run_cell(row, kind) for row in ROWS for kind in kinds()]
     print(f"{len(rows)} runs in {time.perf_counter() - t0:.0f} s\n")
-    print("| | " + " | ".join(f"`{k}`" for k in kinds) + " |")
-    print("|---" * (len(kinds) + 1) + "|")
-    for row in ROWS:
-        print(f"| {row} | " + " | ".join(table[row, k] for k in kinds) + " |")
-    path = ROOT / "docs" / "figures" / "practice-summary.csv"
+    text = table(rows)
+    print(text)
+    if args.check:
+        same = text == read_block(PAGE, BLOCK)
+        print("the page's table reproduces" if same else "the page's table differs")
+        sys.exit(0 if same else 1)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ("row", "controller"), k))
-    with open(path, "w", newline="") as fh:
+    with open(CSV, "w", newline="") as fh:
         w = csv.DictWriter(fh, keys)
         w.writeheader()
         w.writerows(rows)
-    print(f"\nwrote {path.relative_to(ROOT)}")
+    write_block(PAGE, BLOCK, text)
+    print(f"wrote {CSV.relative_to(ROOT)} and the table of {PAGE.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":
