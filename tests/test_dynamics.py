@@ -20,6 +20,7 @@ import pytest
 from adcc import dynamics
 from adcc.exceptions import ModelError
 from adcc.robots import load_robot
+from conftest import REPO
 
 ROBOTS = ("ur5", "panda", "planar2")
 TOL = 1e-10
@@ -533,3 +534,29 @@ def test_compile_elsewhere_compiles_in_a_child_and_the_kernel_waits(monkeypatch)
     broken(p, np.zeros(0), obs, ref, tau, np.zeros(0))
     assert child.returncode != 0
     np.testing.assert_array_equal(tau, want)
+
+
+def test_compile_ahead_takes_every_law_a_sampled_run_calls(monkeypatch):
+    """compile_ahead hands the child the engine's laws first, then the loop, the sensors' law
+    and the controller's laws (not the reference source's: the parent plans with them); the
+    child finds a Kernel kept under another name than its law's (the loop's LOOP_KERNEL)."""
+    import adcc._jit as jitmod
+    import adcc.scenario.build as build
+    from adcc.controllers.adaptive_decentralized import AdaptiveDecentralizedController as C
+    from adcc.engines.pinocchio_engine import PinocchioEngine
+    from adcc.scenario import load_yaml, parse_scenario
+    from adcc.sensors.suite import SensorSuite
+    from adcc.sim.loop import LOOP_KERNEL
+
+    seen = []
+    monkeypatch.setattr(build, "compile_elsewhere", lambda ks: seen.append(list(ks)) or True)
+    data = load_yaml((REPO / "scenarios" / "ur5-plane-known-stiffness.yaml").read_text())
+    assert build.compile_ahead(parse_scenario(data))
+    want = [*PinocchioEngine.compiled_laws("sampled"), LOOP_KERNEL, SensorSuite.step_kernel,
+            C.step_kernel, C.output_kernel, C.derivative_kernel]  # fmt: skip
+    assert seen == [want]
+    cont = REPO / "scenarios" / "ur5-plane-known-stiffness-continuous.yaml"
+    build.compile_ahead(parse_scenario(load_yaml(cont.read_text())))
+    assert seen[1] == PinocchioEngine.compiled_laws("continuous")
+    jitmod._compile_named(["adcc.sim.loop:run_loop"])  # resolves to LOOP_KERNEL (cached)
+    assert LOOP_KERNEL._dispatcher is not None

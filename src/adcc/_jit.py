@@ -310,7 +310,19 @@ def _is_cached(k: Kernel) -> bool:
 
 
 def _compile_named(names: list[str]) -> None:
-    """The child of :func:`compile_elsewhere`: compile each ``module:qualname`` kernel."""
+    """The child of :func:`compile_elsewhere`: compile each ``module:qualname`` kernel (the
+    module's :class:`Kernel` of that law, whatever its name there); exit 1 if any failed."""
+    failed = False
     for name in names:
         module, _, attr = name.partition(":")
-        getattr(importlib.import_module(module), attr).dispatcher  # noqa: B018  (compiles)
+        try:
+            mod = importlib.import_module(module)
+            obj = getattr(mod, attr)
+            if not isinstance(obj, Kernel):  # a module keeps its Kernel under another name
+                obj = next(v for v in vars(mod).values()
+                           if isinstance(v, Kernel) and v.py_func is obj)  # fmt: skip
+            obj.dispatcher  # noqa: B018  (compiles into the cache)
+        except Exception:  # the parent compiles what the child could not; go on
+            failed = True
+    if failed:
+        sys.exit(1)

@@ -253,11 +253,23 @@ def build_setup(scn: Scenario) -> RunSetup:
 
 
 def compile_ahead(scn: Scenario) -> bool:
-    """Before a run is built: on a cache without them, the engine's laws compile in a child
-    process (:func:`adcc._jit.compile_elsewhere`) while this one plans the reference. Only
-    where a run follows (``adcc run``, :func:`adcc.run.run_scenario`), not for a validation."""
-    engine_cls = ENGINES.resolve(scn.simulation.engine)
-    return compile_elsewhere(engine_cls.compiled_laws(scn.simulation.mode))
+    """Before a run is built: on a cache without them, the laws the run will call compile in a
+    child process (:func:`adcc._jit.compile_elsewhere`) while this one plans the reference.
+
+    The engine's laws first (the builder's identification steps the engine), then, in sampled
+    mode, the loop, the sensors' law and the controller's laws; the reference source's laws
+    compile here, with the planning that calls the same helpers. Only where a run follows
+    (``adcc run``, :func:`adcc.run.run_scenario`), not for a validation.
+    """
+    sim = scn.simulation
+    kernels = list(ENGINES.resolve(sim.engine).compiled_laws(sim.mode))
+    if sim.mode == "sampled":
+        from adcc.sim.loop import LOOP_KERNEL
+
+        ctrl = CONTROLLERS.resolve(scn.controller.type)
+        laws = (ctrl.step_kernel, ctrl.output_kernel, ctrl.derivative_kernel)
+        kernels += [LOOP_KERNEL, SensorSuite.step_kernel, *(k for k in laws if k is not None)]
+    return compile_elsewhere(kernels)
 
 
 def build_from(scn: Scenario, source: str | Path) -> RunSetup:

@@ -193,9 +193,10 @@ def run_loop(
     return k1
 
 
-_KERNEL = Kernel(LOOP, run_loop)
+#: :func:`run_loop` as a :class:`~adcc._jit.Kernel` of :data:`~adcc.signatures.LOOP`.
+LOOP_KERNEL = Kernel(LOOP, run_loop)
 
 
 def compiled_loop() -> Any:
     """The compiled :func:`run_loop` (compiled, or loaded from the cache, on first use)."""
-    return _KERNEL.dispatcher
+    return LOOP_KERNEL.dispatcher
