@@ -139,7 +139,7 @@ def test_the_catalogue_is_large_and_covers_every_class():
     for path in CASES:
         classes.setdefault(path.name.split("-")[0], []).append(path.name)
     want = {"file", "name", "bool", "text", "nan", "inf", "range", "cap", "type", "urdf", "plan",
-            "out"}  # fmt: skip
+            "out", "option"}  # fmt: skip
     assert want <= set(classes), sorted(want - set(classes))
     for path in CASES:
         head = read_header(path)

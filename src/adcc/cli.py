@@ -342,8 +342,14 @@ def _cmd_compare(args) -> int:
     return EXIT_OK
 
 
+#: The most local workers per core (``--workers``): the runs are CPU-bound, so more than one
+#: per core only shares the cores; a few per core are allowed for a shared machine's test.
+WORKERS_PER_CORE = 4
+
+
 def _parse_workers(text: str | None) -> int | None:
     from adcc.exceptions import ConfigError
+    from adcc.sweep.execute import default_workers
 
     if text is None:
         return None
@@ -353,7 +359,27 @@ def _parse_workers(text: str | None) -> int | None:
         n = 0
     if n < 1:
         raise ConfigError("--workers", text, "an integer >= 1")
+    cores = default_workers()
+    if n > WORKERS_PER_CORE * cores:
+        raise ConfigError("--workers", text, f"at most {WORKERS_PER_CORE * cores} "
+                          f"({WORKERS_PER_CORE} per core; this machine gives {cores})",
+                          hint="the runs are CPU-bound: more workers than cores only share "
+                          "them")  # fmt: skip
     return n
+
+
+def _check_options(args) -> None:
+    """Refuse an empty ``--out`` or ``--scheduler`` and a bad ``--workers`` before anything
+    starts (a process, a file, an allocation)."""
+    from adcc.exceptions import ConfigError
+
+    for option in ("out", "scheduler"):
+        value = getattr(args, option, None)
+        if value is not None and not str(value).strip():
+            what = "a folder" if option == "out" else "a scheduler's address or local"
+            raise ConfigError(f"--{option}", value, what,
+                              hint=f"leave --{option} out for its default")  # fmt: skip
+    _parse_workers(getattr(args, "workers", None))
 
 
 def _cmd_sweep(args) -> int:
@@ -494,6 +520,7 @@ def main(argv: list[str] | None = None) -> int:
                "compare": _cmd_compare, "sweep": _cmd_sweep,
                "study": _cmd_study}[args.command]  # fmt: skip
     try:
+        _check_options(args)
         return handler(args)
     except AdccError as err:
         sys.stderr.write(f"adcc: error: {err}\n")

@@ -213,11 +213,24 @@ def load_scenario(path: str | Path) -> Scenario:
         ConfigError: the file is missing, too large, not UTF-8 or not YAML
             (:func:`read_scenario_text`, :func:`load_yaml`), or has a bad field.
     """
-    text = read_scenario_text(path)
-    try:
-        data = load_yaml(text, source=str(path))
-    except yaml.YAMLError as err:
-        raise ConfigError("scenario", str(path), f"valid YAML ({_yaml_problem(err)})") from None
+    data = read_yaml_file(path, "scenario")
     from adcc.scenario.schema import parse_scenario
 
     return parse_scenario(data)
+
+
+def read_yaml_file(path: str | Path, field: str) -> Any:
+    """The hardened YAML of a file the project reads (a scenario, a sweep file).
+
+    Raises:
+        ConfigError: named ``field``: the file is missing, too large, not UTF-8 or not YAML
+            (what is wrong and where: a duplicate key names the key and its line).
+    """
+    try:
+        text = read_scenario_text(path)
+    except ConfigError as err:  # the same checks, named for this file
+        raise ConfigError(field, err.value, err.expected, hint=err.hint) from None
+    try:
+        return load_yaml(text, source=str(path))
+    except yaml.YAMLError as err:
+        raise ConfigError(field, str(path), f"valid YAML ({_yaml_problem(err)})") from None

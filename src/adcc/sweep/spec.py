@@ -379,20 +379,12 @@ def load_sweep(path: str | Path) -> SweepSpec:
     Raises:
         ConfigError: missing file, not YAML, or a bad field.
     """
-    from adcc.scenario import load_yaml, read_scenario_text
+    from adcc.scenario.load import read_yaml_file
 
     p = Path(path)
     if not p.is_file():
         raise ConfigError("sweep", str(p), "an existing YAML file")
-    try:
-        text = read_scenario_text(p)
-    except ConfigError as err:  # the same checks, named for the sweep file
-        raise ConfigError("sweep", err.value, err.expected, hint=err.hint) from None
-    try:
-        data = load_yaml(text, source=str(p))
-    except Exception:  # yaml.YAMLError and its kin
-        raise ConfigError("sweep", str(p), "a file that reads as YAML") from None
-    return parse_sweep(data, p)
+    return parse_sweep(read_yaml_file(p, "sweep"), p)
 
 
 # ------------------------------------------------------------------------------ points
