@@ -76,8 +76,11 @@ def read_header(path: Path) -> dict:
 
 
 def materialise(path: Path, head: dict, folder: Path) -> Path:
-    """Copy the case (its repeats expanded) and the URDF folder into ``folder``."""
+    """Copy the case (its repeats expanded), the URDF folder and ``base.yaml`` (the valid
+    scenario every case edits, for the sweep files' ``base``) into ``folder``."""
     shutil.copytree(CATALOGUE / "urdf", folder / "urdf")
+    good = (CATALOGUE / "bool-payload.yaml").read_text().replace("payload: true", "payload: 0.5")
+    (folder / "base.yaml").write_text(good)
     data = path.read_bytes()
     repeats = json.loads(head.get("repeat", "{}"))
     if repeats:  # in the scenario's lines, not in the comment that says so

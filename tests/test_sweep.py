@@ -531,6 +531,33 @@ def test_rerun_skips_done_runs_and_reruns_missing_ones(main_sweep, tmp_path):
     assert (after["wall_time"][kept] == before["wall_time"][kept]).all()
 
 
+def test_damaged_journal_entries_are_run_again_and_named(main_sweep, tmp_path):
+    """Resume over a journal whose entries were damaged (a field missing, a field of the wrong
+    type, not a mapping, not JSON): those runs are done again, the announcement names them, no
+    traceback, and the table equals the undamaged one but for timings."""
+    import json
+
+    _, _, _, path, out = main_sweep
+    copy = tmp_path / "out"
+    subprocess.run(["cp", "-r", str(out), str(copy)], check=True)
+    before = read_table(copy)
+    ids = list(before["point_id"][:5])
+    journal = copy / ".journal"
+    rows = [json.loads((journal / f"{rid}.json").read_text()) for rid in ids]
+    del rows[0]["status"]
+    rows[1]["metrics"]["force_peak"] = "big"
+    rows[2]["controller"] = ["pd"]
+    for rid, row in zip(ids[:3], rows[:3], strict=True):
+        (journal / f"{rid}.json").write_text(json.dumps(row))
+    (journal / f"{ids[3]}.json").write_text("[1, 2]")
+    (journal / f"{ids[4]}.json").write_text("{not json")
+    said = []
+    again = run_sweep(path, copy, workers=1, plots=False, announce=said.append)
+    assert again.ran == 5
+    assert any(line.startswith("5 damaged journal entries") for line in said), said
+    pd.testing.assert_frame_equal(without_timing(read_table(copy)), without_timing(before))
+
+
 def test_an_edited_sweep_in_the_same_folder_replaces_the_set(main_sweep, tmp_path):
     _, _, _, path, out = main_sweep
     copy = tmp_path / "out"

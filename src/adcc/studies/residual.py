@@ -99,6 +99,7 @@ def residual_sweep(
             point that is not a valid scenario.
     """
     from adcc.sweep import SweepSpec, expand
+    from adcc.sweep.spec import check_budget
 
     ks = np.asarray(stiffness, dtype=float)
     ls = np.asarray(lambda_f, dtype=float)
@@ -112,6 +113,7 @@ def residual_sweep(
     base = _base(scn, duration)
     grid = {STIFFNESS_FIELD: [float(k) for k in ks], LAMBDA_FIELD: [float(v) for v in ls]}
     spec = SweepSpec(Path(f"{scn.name}-residual.yaml"), Path(f"{scn.name}.yaml"), base, grid)
+    check_budget(spec, "--stiffness/--lambda-f")
     return spec, expand(spec)
 
 

@@ -95,7 +95,7 @@ def run_sweep(
     runs = expand(spec) if runs is None else runs
     table, ran = execute(runs, Path(out), spec.fields, bool(spec.draws), workers=workers,
                          client=client, keep_series=keep_series, progress=progress,
-                         pool=pool)  # fmt: skip
+                         pool=pool, announce=announce)  # fmt: skip
     if pool is not None:  # the runs are done: the workers need not wait for the figures
         pool.close()
     if announce is not None:

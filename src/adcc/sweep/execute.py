@@ -704,6 +704,7 @@ def execute(
     keep_series: bool = False,
     progress: Callable[[int, int], Progress] | None = None,
     pool: LocalPool | None = None,
+    announce: Callable[[str], object] | None = None,
 ) -> tuple[pd.DataFrame, int]:
     """Run what the journal in ``out`` does not hold yet and journal each run (the table of the
     runs done is written as the folder's set every :data:`TABLE_EVERY` seconds and when the
@@ -721,6 +722,7 @@ def execute(
         progress: Called with (runs done before, total) to make the progress reporter.
         pool: Local workers started ahead (:class:`LocalPool`), used instead of new ones
             (without ``client``); the caller closes it.
+        announce: Called with a line when the journal held damaged entries.
 
     Returns:
         (the results table, the number of runs that were run now).
@@ -733,6 +735,10 @@ def execute(
     with Journal(out, depth=8 if keep_series else JOURNAL_DEPTH) as journal:
         ids = {r.run_id for r in runs}
         rows = {k: v for k, v in journal.load().items() if k in ids}
+        if journal.damaged and announce is not None:
+            names = ", ".join(journal.damaged[:3]) + (", ..." if len(journal.damaged) > 3 else "")
+            announce(f"{len(journal.damaged)} damaged journal entries ({names}): their runs "
+                     "are done again")  # fmt: skip
         if keep_series:  # a run journaled without its series (an earlier sweep without it)
             folder = out / SERIES
             have = {p.stem for p in folder.glob("*.npz")} if folder.is_dir() else set()

@@ -56,6 +56,10 @@ DISTRIBUTIONS = {
     "loguniform": "[a, b] with 0 < a < b",
     "normal": "[mean, std] with std >= 0",
 }
+#: The most runs a sweep (or a study) may describe: each run's validated scenario is kept in
+#: memory until it has run (a few kB each), and 100,000 runs of the 10 s UR5 scenario take
+#: about 1.5 h on two cores. Split a larger study into several sweeps (their stores resume).
+MAX_RUNS = 100_000
 #: Columns of results.parquet that a swept field may not be named like.
 RESERVED_COLUMNS = ("point_id", "point", "sample", "controller", "status", "message",
                     "build_time")  # fmt: skip
@@ -283,13 +287,15 @@ def _parse_random(raw: Any) -> tuple[int, int, tuple[Draw, ...]]:
             raise ConfigError(f"{where}.{kind}", args, "no such distribution",
                               hint=f"one of {list(DISTRIBUTIONS)}")  # fmt: skip
         ok = (isinstance(args, list) and len(args) == 2 and all(_number(x) for x in args)
-              and all(math.isfinite(x) for x in args))  # fmt: skip
+              and all(math.isfinite(x) for x in args)
+              and math.isfinite(float(args[1]) - float(args[0])))  # fmt: skip
         if ok:
             a, b = float(args[0]), float(args[1])
             ok = (a < b if kind == "uniform" else 0 < a < b if kind == "loguniform"
                   else b >= 0)  # fmt: skip
         if not ok:
-            raise ConfigError(f"{where}.{kind}", args, f"two finite numbers {DISTRIBUTIONS[kind]}")
+            raise ConfigError(f"{where}.{kind}", args, f"two finite numbers {DISTRIBUTIONS[kind]}",
+                          hint="b - a must be finite too")  # fmt: skip
         draws.append(Draw(name, kind, a, b))
     return samples, seed, tuple(draws)
 
@@ -328,9 +334,10 @@ def parse_sweep(data: Any, path: str | Path) -> SweepSpec:
         raise ConfigError("base", base, "a scenario file that reads as YAML") from None
     if not isinstance(base_data, dict):
         raise ConfigError("base", base, "a scenario file (a mapping of fields)")
-    grid_raw = data.get("grid") or {}
-    if not isinstance(grid_raw, dict):
-        raise ConfigError("grid", grid_raw, "a mapping {dotted.field: [values, ...]}")
+    grid_raw = data.get("grid", {})
+    if not isinstance(grid_raw, dict) or ("grid" in data and not grid_raw):
+        raise ConfigError("grid", grid_raw, "a non-empty mapping {dotted.field: [values, ...]}",
+                          hint="leave grid out to sweep draws or controllers only")  # fmt: skip
     grid = {}
     for name, values in grid_raw.items():
         _check_name(name, "grid")
@@ -370,7 +377,27 @@ def parse_sweep(data: Any, path: str | Path) -> SweepSpec:
                 hint="either list the controllers or sweep controller.type",
             )
         controllers = tuple(controllers)
-    return SweepSpec(path, base_path, base_data, grid, samples, seed, draws, controllers)
+    if not grid and not draws and controllers is None:
+        raise ConfigError("sweep", str(path), "a grid, random draws or controllers to vary",
+                          hint="to run the base scenario once, use adcc run")  # fmt: skip
+    spec = SweepSpec(path, base_path, base_data, grid, samples, seed, draws, controllers)
+    check_budget(spec)
+    return spec
+
+
+def check_budget(spec: SweepSpec, field: str | None = None) -> None:
+    """Refuse a sweep of more than :data:`MAX_RUNS` runs before anything is drawn or built,
+    naming the factor that asks for them (``field``, else the grid, ``random.samples`` or
+    ``controllers``, whichever is largest)."""
+    if spec.size <= MAX_RUNS:
+        return
+    points = math.prod(len(v) for v in spec.grid.values()) if spec.grid else 1
+    factors = {"grid": points, "random.samples": spec.samples if spec.draws else 1,
+               "controllers": len(spec.controllers or (None,))}  # fmt: skip
+    name = field or max(factors, key=lambda k: factors[k])
+    how = " × ".join(f"{v:,} ({k})" for k, v in factors.items() if v > 1)
+    raise ConfigError(name, f"{spec.size:,} runs", f"at most {MAX_RUNS:,} runs ({how})",
+                      hint="split the study into several sweeps")  # fmt: skip
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
@@ -452,6 +479,7 @@ def expand(spec: SweepSpec, points: int | None = None) -> list[SweepRun]:
 
     if points is not None and points <= 0:
         return []
+    check_budget(spec)
     draws = {d.field: d.sample(spec.seed, spec.samples) for d in spec.draws}
     combos = list(itertools.product(*spec.grid.values())) if spec.grid else [()]
     samples = range(spec.samples) if spec.draws else [None]

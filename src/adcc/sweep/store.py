@@ -107,6 +107,8 @@ class Journal:
         self.out = Path(out)
         self.folder = self.out / JOURNAL
         self.folder.mkdir(parents=True, exist_ok=True)
+        #: The journal files :meth:`load` found damaged (their runs are done again).
+        self.damaged: list[str] = []
         for stale in self.folder.glob(".*.tmp"):  # a write interrupted by a kill
             stale.unlink(missing_ok=True)
         series = self.out / SERIES
@@ -124,15 +126,19 @@ class Journal:
         self.close(raise_error=exc[0] is None)
 
     def load(self) -> dict[str, dict]:
-        """The rows in the journal by point id."""
+        """The rows in the journal by point id; a row that is not one (:func:`valid_row`) is
+        left out, so that its run is done again, and named in :attr:`damaged`."""
         rows = {}
         for path in sorted(self.folder.glob("*.json")):
             try:
                 row = json.loads(path.read_text())
-            except (OSError, ValueError):  # pragma: no cover - writes are atomic
+            except (OSError, ValueError):  # not JSON (writes are atomic: edited by hand)
+                self.damaged.append(path.name)
                 continue
-            if isinstance(row, dict) and row.get("point_id") == path.stem:
+            if valid_row(row, path.stem):
                 rows[path.stem] = row
+            else:  # damaged (edited, or from another version): the run is done again
+                self.damaged.append(path.name)
         return rows
 
     def add(self, row: dict, series: dict | None = None, units: dict | None = None) -> None:
@@ -210,6 +216,28 @@ class Journal:
     def prune(self, keep: set[str]) -> None:
         """Remove the entries (and kept series) of runs that are not in ``keep``."""
         prune(self.out, keep)
+
+
+def _number_or_none(value: Any) -> bool:
+    return value is None or (isinstance(value, int | float) and not isinstance(value, bool))
+
+
+def valid_row(row: Any, point_id: str) -> bool:
+    """Whether a journal entry is a finished run's row: a mapping with its ``point_id``, a
+    ``controller`` and a ``status`` (text), a text ``message`` if any, ``metrics`` a mapping of
+    names to numbers (or null) if any, and a number ``build_time`` if any."""
+    if not isinstance(row, dict) or row.get("point_id") != point_id:
+        return False
+    if not isinstance(row.get("controller"), str) or not isinstance(row.get("status"), str):
+        return False
+    if not isinstance(row.get("message", ""), str):
+        return False
+    metrics = row.get("metrics", {})
+    if not isinstance(metrics, dict) or not all(
+        isinstance(k, str) and _number_or_none(v) for k, v in metrics.items()
+    ):
+        return False
+    return _number_or_none(row.get("build_time"))
 
 
 def _plain(obj):
