@@ -124,13 +124,16 @@ def commands(head: dict, case: Path, folder: Path) -> list[list[str]]:
 @pytest.fixture(scope="module")
 def warm(tmp_path_factory):
     """Validate the scenario every case is an edit of (it is valid), with known and with
-    unknown stiffness, so that both planners' laws are compiled before the cases are timed."""
+    unknown stiffness and with a gap, so that both planners' laws and the surface regions' are
+    compiled before the cases are timed."""
     folder = tmp_path_factory.mktemp("warm")
     text = (CATALOGUE / "bool-payload.yaml").read_text().replace("payload: true", "payload: 0.5")
     unknown = "controller: {stiffness: unknown}\n"
-    for name, extra in (("good.yaml", ""), ("good-unknown.yaml", unknown)):
+    gap = text.replace("stiffness: 1.0e4}", "stiffness: 1.0e4, gaps: [{from: 0.02, to: 0.03}]}")
+    for name, body in (("good.yaml", text), ("good-unknown.yaml", text + unknown),
+                       ("good-gap.yaml", gap)):  # fmt: skip
         path = folder / name
-        path.write_text(text + extra)
+        path.write_text(body)
         rc, stdout, stderr = call(["validate", str(path)])
         assert rc == 0, stderr
         assert stdout.startswith(f"{path}: ok")

@@ -44,6 +44,7 @@ from adcc.scenario.sensing import build_sensors
 from adcc.sensors import ForceSensor
 from adcc.sensors.suite import SensorSuite
 from adcc.surfaces import Surface
+from adcc.surfaces.stiffness import SurfaceRegions
 from adcc.tasks import ForceProfile, make_force_profile
 from adcc.tasks import Path as TaskPath
 from adcc.tasks.approach import Approach, DelayedForce, DelayedPath
@@ -183,6 +184,46 @@ def build_reference(
     return online, online.target, (np.zeros(1), q0[None, :])
 
 
+#: Instants per second at which :func:`check_contact_happens` looks at the path.
+CONTACT_CHECK_RATE = 1000.0
+
+
+def check_contact_happens(
+    scn: Scenario,
+    contact: ContactModel,
+    force: ForceProfile,
+    path: TaskPath,
+    target: ToolTarget,
+    duration: float,
+) -> None:
+    """Refuse a task whose wanted contact never happens: wherever a force is wanted, the path
+    runs where the surface has a gap or beyond its extent (a run would report ``ok`` with no
+    force at all: the loss counts as planned). Names ``surface.extent`` when the extent alone
+    misses the path, else ``surface.gaps``."""
+    regions = contact.regions
+    if regions is None:
+        return
+    t = np.linspace(0.0, duration, max(2, int(duration * CONTACT_CHECK_RATE) + 1))
+    wanted = force.compute_array(t) > 0.0
+    if not wanted.any():
+        return
+    x = np.zeros((t.size, 2))
+    x[:, np.asarray(target.coordinate_index, dtype=int)] = path.compute_array(t).reshape(t.size, -1)
+    present = regions.present_array(x)
+    if (present & wanted).any():
+        return
+    surface = scn.surface
+    if surface.extent is not None:
+        inside = SurfaceRegions(regions.stiffness, (), surface.region_values("extent"))
+        if not (inside.present_array(x) & wanted).any():
+            raise ConfigError("surface.extent", surface.region_values("extent"),
+                              "a region the path enters while a force is wanted",
+                              hint="the tool would never touch the surface")  # fmt: skip
+    raise ConfigError("surface.gaps", surface.region_values("gaps"),
+                      "gaps that leave some of the path on the surface while a force is wanted",
+                      hint="the tool would never touch the surface")  # fmt: skip
+
+
 def check_postures(
     scn: Scenario, robot: Robot, controller: Controller, gains: dict, planned: tuple
 ) -> CouplingCheck | None:
@@ -236,6 +277,7 @@ def build_setup(scn: Scenario) -> RunSetup:
     duration = run_duration(scn)
     reference, target, planned = build_reference(scn, nominal, contact, force, path, approach,
                                                  q_init)  # fmt: skip
+    check_contact_happens(scn, contact, force, path, target, duration)
     q0 = reference.q_initial.copy() if q_init is None else q_init
     sensors = build_sensors(scn, robot.nq, duration, velocity_limit=robot.velocity_limit,
                             rng=rng)  # fmt: skip

@@ -1,0 +1,13 @@
+# an extent that misses the path (was: status ok, 0 N)
+# field: surface.extent
+# exit: 2
+# expect: never touch
+name: bad-input
+seed: 0
+robot: {model: planar2, payload: 0.5}
+surface: {shape: plane, point: [0.45, 0.0, -0.45], normal: [0, 0, 1], stiffness: 1.0e4, extent: {from: 0.5, to: 0.9}}
+task:
+  duration: 0.2
+  force: {profile: ramp, start: 2.0, end: 10.0, duration: 0.1}
+  path: {profile: line, start: [0.0], end: [0.05]}
+simulation: {mode: sampled, control_rate: 1000}

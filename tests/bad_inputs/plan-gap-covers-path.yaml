@@ -1,0 +1,13 @@
+# a gap that covers the whole path: the tool would never touch the surface (was: status ok, 0 N)
+# field: surface.gaps
+# exit: 2
+# expect: never touch
+name: bad-input
+seed: 0
+robot: {model: planar2, payload: 0.5}
+surface: {shape: plane, point: [0.45, 0.0, -0.45], normal: [0, 0, 1], stiffness: 1.0e4, gaps: [{from: -1.0, to: 1.0}]}
+task:
+  duration: 0.2
+  force: {profile: ramp, start: 2.0, end: 10.0, duration: 0.1}
+  path: {profile: line, start: [0.0], end: [0.05]}
+simulation: {mode: sampled, control_rate: 1000}
