@@ -246,6 +246,16 @@ def identify_joints(
         if np.isfinite(gap) and gap > 0:
             first = 2.0 * amp[i] / gap, -(2.0 * amp[i] / gap) * 0.5 * (acc[0] + acc[1])
         check = _centred(pulses, 0.0 if first is None else first[1], amp[i], limit[i])
+        if check is None and steps * control_period > 1.5 * duration:
+            # the pulse was stretched to 4 samples: the arm moved too far for the fit
+            raise ConfigError("simulation.control_rate", 1.0 / control_period,
+                              f"a higher rate: the drives' pulse test lasts at least 4 samples "
+                              f"(here {steps * control_period * 1e3:.0f} ms, {duration * 1e3:g} "
+                              f"ms at {4.0 / duration:g} Hz or faster), and joint "
+                              f"{robot.joint_names[i]} moved too far in it for a consistent "
+                              "fit",
+                              hint="or give controller.gains.rough_inertia [kg·m²]: no pulse "
+                              "test")  # fmt: skip
         if check is None:  # (never without friction on the registry's arms)
             raise ConfigError(
                 "controller.gains.rough_inertia", "identify",

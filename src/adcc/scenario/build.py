@@ -224,6 +224,30 @@ def check_contact_happens(
                       hint="the tool would never touch the surface")  # fmt: skip
 
 
+def check_approach_speed(
+    scn: Scenario, robot: Robot, planned: tuple, approach: Approach | None
+) -> None:
+    """Refuse an approach (``task.approach``) whose planned joint speeds exceed the arm's
+    limits (``robot.velocity_limit``), naming ``task.approach.speed``. Only a plan made before
+    the run (known stiffness) is checked; a task too fast after the approach runs and ends
+    ``implausible`` (:mod:`adcc.plausibility`)."""
+    times, postures = planned
+    limit = getattr(robot, "velocity_limit", None)
+    if approach is None or limit is None or len(times) < 2:
+        return
+    speed = np.abs(np.diff(postures, axis=0)) / np.diff(times)[:, None]
+    over = (speed > np.asarray(limit, dtype=float)[None, :]) & (
+        times[:-1, None] < approach.duration
+    )
+    if not over.any():
+        return
+    k, j = np.argwhere(over)[0]
+    raise ConfigError("task.approach.speed", approach.speed,
+                      f"a slower approach: joint {robot.joint_names[j]} would need "
+                      f"{speed[k, j]:.3g} rad/s at t = {times[k]:.3g} s, beyond its limit "
+                      f"{limit[j]:.3g} rad/s", hint="the arm could not follow it")  # fmt: skip
+
+
 def check_postures(
     scn: Scenario, robot: Robot, controller: Controller, gains: dict, planned: tuple
 ) -> CouplingCheck | None:
@@ -278,6 +302,7 @@ def build_setup(scn: Scenario) -> RunSetup:
     reference, target, planned = build_reference(scn, nominal, contact, force, path, approach,
                                                  q_init)  # fmt: skip
     check_contact_happens(scn, contact, force, path, target, duration)
+    check_approach_speed(scn, robot, planned, approach)
     q0 = reference.q_initial.copy() if q_init is None else q_init
     sensors = build_sensors(scn, robot.nq, duration, velocity_limit=robot.velocity_limit,
                             rng=rng)  # fmt: skip

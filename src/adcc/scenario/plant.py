@@ -40,6 +40,13 @@ def build_plant(scn: Scenario, payload: float | None = None) -> Robot:
     if isinstance(scale, list) or scale != 1.0:  # (a list: its length is checked)
         robot = scale_masses(robot, scale)
     f = scn.plant.friction
+    rated = np.asarray(robot.rated_torque, dtype=float)
+    coulomb = np.asarray(f.coulomb, dtype=float)  # (a list of another length: JointFriction's)
+    if coulomb.shape in ((), rated.shape) and (coulomb >= rated).any():  # a joint cannot move
+        raise ConfigError("plant.friction.coulomb", f.coulomb,
+                          f"less than each joint's rated torque {rated.round(3).tolist()} [N·m]",
+                          hint="a joint whose friction reaches its drive's rating cannot "
+                          "move")  # fmt: skip
     friction = JointFriction(robot.nq, f.viscous, f.coulomb, f.smoothing_velocity)
     robot.friction = friction if friction.active else None
     return robot
