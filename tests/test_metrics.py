@@ -215,3 +215,65 @@ def test_metrics_of_a_diverged_record_use_the_samples_up_to_the_stop():
     assert got["force_max_error"] == pytest.approx(1.0, rel=1e-12)
     assert got["force_settling_time"] == 121 * T
     assert got["position_final_error"] == pytest.approx(5.0e-3, rel=1e-9)
+
+
+def _transitions_record() -> RunRecord:
+    """A record whose contact history is known sample by sample (T = 5 ms, approach 0.1 s):
+
+    k 0-4 free flight, 5-14 the approach touches (f_n up to 100 N at k = 8), 15-24 off again
+    (still off when the task starts at k = 20: one loss), 25-59 contact (re-contact, 30 N at
+    k = 27), 60-69 off with no force wanted (planned), 70-99 contact, 100-119 over a gap of
+    the surface (δ > 0, no force: planned), 120-149 contact, 150-164 off where a force is
+    wanted (unplanned), 165- contact (45 N at k = 172)."""
+    k = np.arange(N)
+    on = np.zeros(N, dtype=bool)
+    for a, b in ((5, 15), (25, 60), (70, 100), (120, 150), (165, N)):
+        on[a:b] = True
+    f_nd = np.full(N, F_ND)
+    f_nd[60:70] = 0.0
+    f_n = np.where(on, F_ND, 0.0)
+    f_n[8], f_n[27], f_n[172] = 100.0, 30.0, 45.0
+    delta = np.where(on, 1.0e-3, -1.0e-4)
+    delta[100:120] = 1.0e-3  # the gap: below the surface's height, and no surface there
+    x_cd = np.column_stack([1.0e-3 * k, np.zeros(N)])  # k = 100 … 119 at 0.100 … 0.119 m
+    info = {"duration": DURATION, "wall_time": WALL, "mode": "sampled", "approach_time": 0.1,
+            "surface_regions": {"gaps": [[1.0, 0.0995, 0.1195, 0.0, 0.0]], "extent": None},
+            "chart_period": [0.0, 0.0], "coordinate_index": [0, 1]}  # fmt: skip
+    return make_record(f_n=f_n, f_nd=f_nd, delta=delta, x_cd=x_cd, x_c=x_cd.copy(), info=info)
+
+
+def test_contact_losses_planned_and_unplanned_and_the_recontact_peak_of_a_known_history():
+    """Counted by hand from the history above: lost after the approach 5 + 10 + 20 + 15
+    samples, of which 5 + 15 unplanned; four losses (the one the approach leaves, then at
+    k = 60, 100, 150); the largest force within 0.2 s of a re-contact is 45 N (the approach's
+    100 N touch is no re-contact, and precedes the task)."""
+    m = compute_metrics(_transitions_record())
+    assert m["contact_lost_time"] == pytest.approx(50 * T)
+    assert m["contact_lost_unplanned_time"] == pytest.approx(20 * T)
+    assert m["contact_losses"] == 4.0
+    assert m["recontact_force_peak"] == 45.0
+    assert m["force_peak"] == 100.0
+
+
+def test_a_recontact_peak_counts_only_within_its_window():
+    """The re-contact at k = 25 has the window k 25 … 64 (0.2 s = 40 samples): a 60 N reading
+    at k = 65 is outside every window, at k = 64 inside; without any loss the peak is 0."""
+    rec = _transitions_record()
+    rec.f_n[65] = 60.0
+    assert compute_metrics(rec)["recontact_force_peak"] == 45.0
+    rec.f_n[64] = 60.0
+    assert compute_metrics(rec)["recontact_force_peak"] == 60.0
+    steady = make_record()
+    steady.delta[:] = 1.0e-3
+    m = compute_metrics(steady)
+    assert m["contact_losses"] == 0.0 and m["recontact_force_peak"] == 0.0
+
+
+def test_saturation_time_counts_drives_at_their_limit_even_when_commanded_so():
+    """A servo that clips itself at τ_max commands what the drive applies: the limit reached
+    (info torque_limit) is saturation all the same; 12 such samples plus the 1 + 11 where the
+    drive fell short of the command."""
+    rec = make_record()
+    rec.info["torque_limit"] = [40.0, 40.0]
+    rec.tau[30:42, 0] = rec.tau_applied[30:42, 0] = -40.0
+    assert compute_metrics(rec)["saturation_time"] == pytest.approx((12 + 12) * T)

@@ -106,7 +106,7 @@ def test_a_force_further_off_than_wanted_is_implausible():
     assert result.metrics["force_final_error"] > 10.0
 
 
-def test_contact_lost_for_most_of_the_task_is_implausible():
+def test_the_contact_lost_rule_is_more_than_half_the_task_unplanned():
     """The rule on the metric: lost for more than half the task (after any approach) is a
     reason, half or less is not (no shipped arm loses contact that long, so the rule is checked
     on a real run's record with its contact_lost_time set)."""
@@ -122,6 +122,23 @@ def test_contact_lost_for_most_of_the_task_is_implausible():
     metrics = {**result.metrics, "contact_lost_time": 0.9, "contact_lost_unplanned_time": 0.1}
     reasons = check_plausibility(result.setup, result.record, metrics)
     assert not any(r.startswith("contact was lost for") for r in reasons)
+
+
+def test_a_run_thrown_off_the_surface_is_implausible_for_its_lost_contact():
+    """A real run that deserves the reason: a plain PD on planar2 under a 40 N·m load that
+    lifts the arm (its drives, rated 30 N·m, cannot hold it) leaves the surface for most of the
+    1 s task; contact_lost_unplanned_time is the count, made here from the record, of samples
+    with no contact (δ ≤ 0 or no force) where a force is wanted, and is the reason's number."""
+    edits = {"controller.type": "pd", "plant.disturbance.constant": -40.0}
+    result = result_of(short_scenario(PLANAR2, edits, 1.0))
+    rec = result.record
+    assert rec.status == "ok"
+    dt = (rec.t[-1] - rec.t[0]) / (rec.t.size - 1)
+    lost = ~((rec.delta > 0.0) & (rec.f_n > 0.0)) & (rec.f_nd > 0.05 * rec.f_nd.max())
+    assert result.metrics["contact_lost_unplanned_time"] == pytest.approx(lost.sum() * dt)
+    assert lost.sum() * dt > 0.5
+    [reason] = [r for r in result.implausible if r.startswith("contact was lost for")]
+    assert f"{lost.sum() * dt:.3g} s of the 1 s task" in reason
 
 
 def test_torque_beyond_the_rating_for_long_is_implausible():
