@@ -227,30 +227,62 @@ SENSOR_KINDS = {
     "force": {"sensors.force": {"noise_std": 0.2, "bias": 0.1, "cutoff_hz": 100.0,
                                 "delay_steps": 1, "rate": 250.0}},
 }  # fmt: skip
-_IDEAL: dict[str, object] = {}
 
 
-def _registry_run(kind: str | None, controller: str):
-    edits = {"controller.type": controller, **(SENSOR_KINDS[kind] if kind else {})}
-    return run_setup(_setup(edits, duration=0.4)).record
+def _low_pass(x: np.ndarray, cutoff_hz: float, dt: float, y0) -> np.ndarray:
+    """y_k = y_{k−1} + a (x_k − y_{k−1}), a = 1 − exp(−2π f_c T), y_0 = y0 (rows: samples)."""
+    a = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+    y = np.array(x, dtype=float)
+    y[0] = y0
+    for k in range(1, len(x)):
+        y[k] = y[k - 1] + a * (x[k] - y[k - 1])
+    return y
+
+
+def _sensed_by_the_equations(kind: str, rec, noise: np.ndarray):
+    """What the controller should have read, from the true record and the noise the scenario's
+    generators draw (q_m, q̇_m, f_m), by the equations of docs/practice.md and the sensor
+    modules: q_m = r⌊(q + σw)/r + ½⌋; q̇_m the low-pass of (q_m,k − q_m,k−1)/T, 0 at k = 0;
+    f_m the reading of f_n + b + σw through the low-pass (started on its first input), delayed
+    by d samples (the first held) and held for m = control_rate / rate samples."""
+    T = float(rec.t[1] - rec.t[0])
+    cfg = SENSOR_KINDS[kind]
+    if kind == "force":
+        c = cfg["sensors.force"]
+        x = rec.f_n + c["bias"] + c["noise_std"] * noise[:, 0]
+        y = _low_pass(x, c["cutoff_hz"], T, x[0])
+        d = c["delay_steps"]
+        y = np.r_[np.full(d, y[0]), y[: y.size - d]]
+        m = round(1.0 / (T * c["rate"]))
+        return rec.q, rec.qdot, y[(np.arange(y.size) // m) * m]
+    c = cfg["sensors.encoders"]
+    std = c.get("noise_std", 0.0)
+    r = c["resolution"]
+    q_m = r * np.floor((rec.q + (std * noise[:, 1:] if std else 0.0)) / r + 0.5)
+    if c.get("velocity") != "differenced":
+        return q_m, rec.qdot, rec.f_n
+    v = np.vstack([np.zeros((1, q_m.shape[1])), np.diff(q_m, axis=0) / T])
+    return q_m, _low_pass(v, c["velocity_cutoff_hz"], T, 0.0), rec.f_n
 
 
 @pytest.mark.parametrize("kind", sorted(SENSOR_KINDS))
 @pytest.mark.parametrize("controller", sorted(CONTROLLERS))
-def test_every_controller_runs_with_every_sensor(controller, kind):
-    """Finite, and within a few mrad and N of the same controller with ideal sensors."""
-    if controller not in _IDEAL:
-        _IDEAL[controller] = _registry_run(None, controller)
-    ideal = _IDEAL[controller]
-    rec = _registry_run(kind, controller)
+def test_every_controller_reads_what_each_sensor_equation_gives(controller, kind):
+    """In the closed loop of every controller, what the controller read (the suite's recorded
+    q, q̇, f_n) is, to round-off, each sensor's equation applied to the true record with the
+    noise the scenario's seeded generators draw (a fresh setup draws the same): a sensor that
+    truncates instead of rounding, filters before the bias, delays by one sample too many or
+    holds at the wrong rate fails here."""
+    edits = {"controller.type": controller, **SENSOR_KINDS[kind]}
+    rec = run_setup(_setup(edits, duration=0.4)).record
     assert rec.status == "ok", rec.reason
-    assert all(np.isfinite(a).all() for a in rec.arrays().values())
-    assert np.abs(rec.q - ideal.q).max() < 0.01  # [rad]
-    assert np.abs(rec.f_n - ideal.f_n)[100:].max() < 2.0  # [N], after the first 0.1 s
-    assert np.abs(rec.tau).max() < 3.0 * np.abs(ideal.tau).max() + 1.0
-    sensed = rec.signal("sensor.q")
+    noise = _setup(edits, duration=0.4).sensors.draw_noise(rec.t.size)
+    q_m, v_m, f_m = _sensed_by_the_equations(kind, rec, noise)
+    np.testing.assert_allclose(rec.signal("sensor.f_n"), f_m, rtol=0.0, atol=1e-12)
     if kind == "force":
-        assert sensed is None and np.abs(rec.signal("sensor.f_n") - rec.f_n).max() > 0.05
+        assert rec.signal("sensor.q") is None
     else:  # the controller really read imperfect positions
-        assert np.abs(sensed - rec.q).max() > 0
+        np.testing.assert_allclose(rec.signal("sensor.q"), q_m, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(rec.signal("sensor.qdot"), v_m, rtol=0.0, atol=1e-9)
+        assert np.abs(q_m - rec.q).max() > 0
     assert not rec.signal("sensor.flags").any()  # nothing here is a fault

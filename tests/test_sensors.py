@@ -1,10 +1,10 @@
 """Tests of the tool force sensor: ideal, bias, noise, low-pass filter, delay, reset, errors,
-and its compiled kernel (nopython, allocation-free, bit-identical to the former Python law)."""
+and its compiled kernel (nopython, allocation-free, to the bit the sensor's equations on the
+whole series)."""
 
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 import pytest
@@ -200,7 +200,11 @@ def test_non_finite_delay_raises_config_error(delay):
 
 
 class _ReferenceSensor:
-    """The Python implementation before the kernel (verbatim law): the bit-identity reference."""
+    """The sensor's equations on a whole series at once (module docstring of
+    adcc.sensors.force_sensor), not a stateful copy of the kernel: x_k = f_k + b + σ w_k with
+    w the generator's standard normals (drawn only with σ > 0); y_0 = x_0,
+    y_k = y_{k−1} + a_k (x_k − y_{k−1}), a_k = 1 − exp(−2π f_c T_k) (no filter: y = x);
+    out_k = y_{max(k − d, 0)}. ``measure`` replays that series sample by sample."""
 
     def __init__(self, noise_std=0.0, bias=0.0, cutoff_hz=None, delay_steps=0, rng=None):
         self.noise_std, self.bias = float(noise_std), float(bias)
@@ -211,23 +215,25 @@ class _ReferenceSensor:
 
     def reset(self):
         self.rng.bit_generator.state = self._rng_state
-        self._y = None
-        self._line = deque()
+        self._f: list[float] = []
+        self._dt: list[float] = []
+        self._w: list[float] = []
+
+    def series(self, forces, dts, w) -> np.ndarray:
+        x = np.asarray(forces, float) + self.bias + self.noise_std * np.asarray(w, float)
+        y = x.copy()
+        if self.cutoff_hz is not None:
+            a = 1.0 - np.exp(-2.0 * math.pi * self.cutoff_hz * np.asarray(dts, float))
+            for k in range(1, x.size):
+                y[k] = y[k - 1] + a[k] * (x[k] - y[k - 1])
+        k = np.arange(x.size)
+        return y[np.maximum(k - self.delay_steps, 0)]
 
     def measure(self, force, dt):
-        x = force + self.bias
-        if self.noise_std > 0:
-            x += self.noise_std * float(self.rng.standard_normal())
-        if self.cutoff_hz is not None:
-            a = 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * dt)
-            self._y = x if self._y is None else self._y + a * (x - self._y)
-            x = self._y
-        if self.delay_steps:
-            self._line.append(x)
-            if len(self._line) <= self.delay_steps:
-                return self._line[0]
-            return self._line.popleft()
-        return x
+        self._f.append(force)
+        self._dt.append(dt)
+        self._w.append(float(self.rng.standard_normal()) if self.noise_std > 0 else 0.0)
+        return float(self.series(self._f, self._dt, self._w)[-1])
 
 
 @jit
@@ -259,7 +265,7 @@ def _series(seed: int, n: int = 400):
 
 
 @pytest.mark.parametrize("cfg", CONFIGS)
-def test_measure_is_bit_identical_to_the_reference_implementation(cfg):
+def test_measure_is_bit_identical_to_the_equations_on_the_series(cfg):
     forces, dts = _series(len(cfg))
     new = ForceSensor(**cfg, rng=np.random.default_rng(42))
     old = _ReferenceSensor(**cfg, rng=np.random.default_rng(42))
