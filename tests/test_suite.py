@@ -7,6 +7,7 @@ Each robot presses a horizontal plane 1 mm below its tool at the rest posture wi
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from adcc.robots import load_robot, robot_names
@@ -17,7 +18,6 @@ DURATION = 0.2  # [s]
 CONTROL_RATE = 1000.0  # [Hz]
 STIFFNESS = 5.0e3  # [N/m]
 FORCE = 5.0  # [N]
-TORQUE_MARGIN = 3.0  # |τ_i| ≤ 3 τ_rated,i
 MAX_CONTACT_LOST = 0.01  # [s]
 
 
@@ -56,7 +56,9 @@ def test_registry_is_not_empty():
     assert {"planar2", "planar3", "ur5", "panda"} <= set(robot_names())
 
 
-def test_recorded_arrays_are_finite_and_shaped(two_runs):
+def test_the_record_contract_every_array_finite_one_row_per_sample(two_runs):
+    """A contract of the record (names, shapes, finiteness), and the recorded tool position
+    is Pinocchio's forward kinematics of the recorded q."""
     name, result, _ = two_runs
     robot = result.setup.robot
     N = round(DURATION * CONTROL_RATE)
@@ -70,6 +72,11 @@ def test_recorded_arrays_are_finite_and_shaped(two_runs):
     assert arrays["q"].shape == (N, robot.nq)
     assert arrays["x_c"].shape == (N, 1 if robot.planar else 2)
     assert all(np.isfinite(v) for v in result.metrics.values() if isinstance(v, float))
+    data = robot.model.createData()
+    for k in (0, N // 2, N - 1):
+        pin.framesForwardKinematics(robot.model, data, result.record.q[k])
+        tool = data.oMf[robot.tool_frame_id].translation
+        np.testing.assert_allclose(result.record.position[k], tool, atol=1e-12)
 
 
 def test_runs_are_deterministic(two_runs):
@@ -95,11 +102,27 @@ def test_force_is_the_contact_law(two_runs):
     np.testing.assert_array_equal(r.f_nd, FORCE)
 
 
-def test_torques_within_rated(two_runs):
+def test_the_bumpless_servo_holds_the_start_on_the_statics(two_runs):
+    """The task starts on the planned depth at rest and the servo starts bumpless on the
+    holding torque: the arm never moves, and the torque the drives apply is the statics of
+    the arm pressing with 5 N, g(q0) − J_p(q0)ᵀ f (Pinocchio's Python API here), to round-off
+    of the ratings. (It replaces a bound of 3× the rated torque that a servo clipping its own
+    command at the rating could never cross.)"""
     name, result, _ = two_runs
-    rated = result.setup.robot.rated_torque
-    ratio = np.max(np.abs(result.record.tau), axis=0) / rated
-    assert (ratio <= TORQUE_MARGIN).all(), f"{name}: |τ|/τ_rated = {ratio.round(2).tolist()}"
+    robot, rec = result.setup.robot, result.record
+    model = robot.model
+    data = model.createData()
+    q0 = rec.q[0]
+    pin.framesForwardKinematics(model, data, q0)
+    J = pin.computeFrameJacobian(model, data, q0, robot.tool_frame_id,
+                                 pin.LOCAL_WORLD_ALIGNED)[:3]  # fmt: skip
+    f = FORCE * np.array([0.0, 0.0, 1.0])  # the plane pushes the tool up
+    static = pin.computeGeneralizedGravity(model, data, q0) - J.T @ f
+    rated = np.asarray(robot.rated_torque, dtype=float)
+    assert np.abs(rec.q - q0).max() < 1e-12, name
+    np.testing.assert_allclose(rec.tau_applied, np.broadcast_to(static, rec.tau.shape),
+                               rtol=0.0, atol=1e-12 * rated.max())  # fmt: skip
+    np.testing.assert_allclose(rec.f_n, FORCE, rtol=1e-9)
 
 
 def test_joints_within_limits(two_runs):
@@ -109,16 +132,26 @@ def test_joints_within_limits(two_runs):
     assert (q >= robot.lower - 1e-6).all() and (q <= robot.upper + 1e-6).all(), name
 
 
-def test_continuous_mode_planar2_is_finite():
-    result = run(generic_scenario("planar2", mode="continuous"))
-    arrays = result.record.arrays()
-    N = round(DURATION * CONTROL_RATE)
-    for key, arr in arrays.items():
+def test_continuous_mode_planar2_converges_to_the_wanted_force():
+    """The paper's law in continuous mode (the theorems' setting; no bumpless start, so the
+    arm sags onto the plane first): every array finite, and after the first peak the force
+    error shrinks at every 50 ms to below a fifth of the peak's within 1 s (Theorem 3.1:
+    f_n → f_nd); a law that does not converge, or oscillates, crosses this."""
+    data = generic_scenario("planar2", mode="continuous")
+    data["task"]["duration"] = 1.0
+    result = run(data)
+    rec = result.record
+    assert rec.status == "ok", rec.reason
+    for key, arr in rec.arrays().items():
         assert np.isfinite(arr).all(), key
-        assert arr.shape[0] == N, key
-    assert result.record.info["mode"] == "continuous"
-    assert (result.record.delta > 0).all()
-    assert result.record.status == "ok", result.record.reason
+        assert arr.shape[0] == round(CONTROL_RATE), key
+    assert rec.info["mode"] == "continuous"
+    assert (rec.delta > 0).all()
+    error = np.abs(rec.f_n - FORCE)
+    peak = int(np.argmax(error))
+    every = error[peak::50]
+    assert (np.diff(every) < 0).all(), every.round(3)
+    assert every[-1] < 0.2 * error[peak]
     gain_limit = result.setup.controller.gains.gain_limit
     assert np.isposinf(gain_limit).all(), "auto law is the paper law"
     assert np.isposinf(result.setup.gains["gain_limit"]).all(), "and is reported as used"
