@@ -86,3 +86,22 @@ def allocates(dispatcher, sig) -> bool:
     fresh = numba.njit(sig, cache=False, error_model="numpy")(dispatcher.py_func)
     ir = fresh.inspect_llvm(sig.args)
     return "NRT_MemInfo_alloc" in ir or "NRT_Allocate" in ir
+
+
+def static_torque(setup, record, k: int = -1):
+    """g(q) − J_p(q)ᵀ f − d(t, q, q̇) [N·m] at sample k of a run: the torque that holds the plant
+    at rest there (its payload included; Pinocchio's Python API on the plant's model, the
+    recorded contact force, the plant's disturbance (2.2)); what the drives must apply once the
+    arm has settled, whatever the controller."""
+    import numpy as np
+    import pinocchio as pin
+
+    robot = setup.robot
+    model = robot.model
+    data = model.createData()
+    q = record.q[k]
+    pin.framesForwardKinematics(model, data, q)
+    J = pin.computeFrameJacobian(model, data, q, robot.tool_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    d = setup.engine.disturbance.compute(float(record.t[k]), q, record.qdot[k])
+    grav = pin.computeGeneralizedGravity(model, data, q)
+    return grav - J[:3].T @ np.asarray(record.contact_force[k]) - np.asarray(d)

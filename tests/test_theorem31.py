@@ -15,6 +15,7 @@ import pytest
 
 from adcc.run import run_setup
 from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
+from conftest import static_torque
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -79,9 +80,19 @@ def test_sampled_mode_bounded_60s(name, force_bound):
     assert (r.signal("adaptive.epsilon") > 0).all()
     u, rho = r.signal("adaptive.u"), r.signal("adaptive.rho")
     assert (np.abs(u) <= rho + 1e-12).all()  # |u| ≤ ρ̂ (3.13) ...
-    assert rho.max() < 10 * res.setup.robot.rated_torque.max()  # ... and ρ̂ is bounded
-    # torques bounded, no drift in the second half: the last 10 s are like 20–30 s
-    assert m["max_torque"] < 3 * res.setup.robot.rated_torque.max()
+    # ... with ρ̂_k = β̂ᵀ w(ξ_d) + d̂ᵀ φ (3.13) of the estimates before the step (recorded after it)
+    s0 = res.setup.controller.compute_initial_state().reshape(n, 8)
+    b_prev = np.concatenate([s0[None, :, 0:3], beta_hat[:-1]])
+    d_prev = np.concatenate([s0[None, :, 3:6], d_hat[:-1]])
+    w = np.stack([np.ones_like(r.q_d), np.abs(r.q_d), np.abs(r.qdot_d)], axis=-1)
+    phi = np.stack([np.ones_like(r.q), np.abs(r.q), np.abs(r.qdot)], axis=-1)
+    np.testing.assert_allclose(rho, (b_prev * w).sum(-1) + (d_prev * phi).sum(-1), rtol=1e-12,
+                               atol=1e-12)  # fmt: skip
+    # settled, not merely bounded: at the end the drives apply the plant's statics
+    # g(q) − J_pᵀ f − d (payload and disturbance included) to 1e-6 of their ratings (2e-9
+    # measured), and there is no drift in the second half: the last 10 s are like 20–30 s
+    rated = np.asarray(res.setup.robot.rated_torque)
+    assert (np.abs(r.tau_applied[-1] - static_torque(res.setup, r)) < 1e-6 * rated).all()
     late = r.t > 50.0
     mid = (r.t > 20.0) & (r.t < 30.0)
     assert np.abs(r.tau[late]).max() < 1.5 * np.abs(r.tau[mid]).max() + 1.0

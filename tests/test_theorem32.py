@@ -17,6 +17,7 @@ import pytest
 from adcc.planning import UnknownStiffnessPlanner, predicted_residual
 from adcc.run import run_setup
 from adcc.scenario import build_setup, load_yaml, parse_scenario
+from conftest import static_torque
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 STIFFNESS = (1.0e3, 1.0e4, 1.0e5)
@@ -68,7 +69,10 @@ def test_paper_generator_residual_matches_closed_form(mode, k_f, lambda_f):
     assert simulated == pytest.approx(predicted, rel=0.03)  # "within a few percent"
     assert res.metrics["force_residual_predicted"] == pytest.approx(abs(predicted), rel=1e-12)
     assert position < 1e-4  # complementary position converges
-    assert res.metrics["max_torque"] < 3 * setup.robot.rated_torque.max()
+    # at rest on the residual's depth: the drives apply the plant's statics (2e-9 of the
+    # ratings measured on the known-stiffness runs; 1e-5 allowed)
+    rated = np.asarray(setup.robot.rated_torque)
+    assert (np.abs(r.tau_applied[-1] - static_torque(setup, r)) < 1e-5 * rated).all()
     # the theorem's "sufficiently large λ_f" works against the residual: it grows with λ_f
     assert abs(predicted) > abs(predicted_residual(10.0, 0.5 * lambda_f, gen.gain, k_f))
 
