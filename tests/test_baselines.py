@@ -18,7 +18,7 @@ from adcc.controllers import CONTROLLERS
 from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
 from adcc.types import make_observation, make_reference
-from conftest import short_scenario
+from conftest import short_scenario, static_torque
 
 #: The registry names issue 8 fixes that exist so far (a contract).
 NAMES = ("adaptive_decentralized", "pid", "pd", "pd_gravity", "computed_torque", "impedance",
@@ -160,10 +160,15 @@ def test_the_baselines_run_in_continuous_mode(controller):
              "controller.model": "exact", "actuators.torque_rate_limit": None}  # fmt: skip
     data = short_scenario(SCENARIOS[0], edits, 2.0)
     data["simulation"].pop("physics_dt", None)
-    result = run_setup(build_setup(parse_scenario(data)))
+    setup = build_setup(parse_scenario(data))
+    result = run_setup(setup)
     assert result.record.status == "ok", result.record.reason
     if controller != "pd_gravity":
         assert result.metrics["force_final_error"] < 0.2
+    else:  # no force loop: at its static equilibrium (SciPy), 6.47 N here
+        want = _static_force(setup, with_gravity=True)
+        assert result.record.f_n[-1] == pytest.approx(want, rel=2e-3)
+        assert abs(want - 10.0) > 2.0
 
 
 ALL_ARMS = ("planar2-line-known-stiffness", "planar3-line-known-stiffness",
@@ -175,13 +180,17 @@ ALL_ARMS = ("planar2-line-known-stiffness", "planar3-line-known-stiffness",
 def test_every_default_design_holds_every_arm_of_the_registry(scenario, controller):
     """Each controller's default gains (nominal model for the model-based ones) on each arm of
     the registry: the run stays in contact, within the drives' ratings and without torque
-    chatter (per-period torque steps below 0.5 N·m in the second half)."""
+    chatter (per-period torque steps below 0.5 N·m in the second half), and settled on the slow
+    slide: at the end the drives apply the plant's statics g − J_pᵀ f − d to 1e-4 of their
+    ratings (7e-6 at most measured; saturation_time = 0 already says no drive reached its
+    limit, which a servo clipping its own command at the rating could not exceed anyway)."""
     data = short_scenario(scenario, {"controller.type": controller}, 3.0)
     result = run_setup(build_setup(parse_scenario(data)))
     rec, m = result.record, result.metrics
     assert rec.status == "ok", rec.reason
     assert m["saturation_time"] == 0.0
-    assert (np.abs(rec.tau) <= result.setup.robot.rated_torque).all()
+    rated = np.asarray(result.setup.robot.rated_torque)
+    assert (np.abs(rec.tau_applied[-1] - static_torque(result.setup, rec)) < 1e-4 * rated).all()
     assert np.abs(np.diff(rec.tau, axis=0))[rec.t.size // 2 :].max() < 0.5
     if CONTROLLERS[controller].has("plans_contact"):
         assert m["contact_lost_time"] == 0.0
