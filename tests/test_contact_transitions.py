@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from adcc.contact import ContactModel, contact_force
@@ -236,23 +237,75 @@ def test_a_wanted_force_to_zero_and_back():
     assert m["force_final_error"] <= 0.05 * F_D
 
 
+def _free_space_depth(setup, rec, k: int) -> float | None:
+    """How much deeper than δ_d the law holds the tool where nothing pushes back (over a gap,
+    at rest on the slow path), from its equation, the controller's gains and Pinocchio at q_k;
+    exact model, no disturbance. None for the paper's servo family (no closed form).
+
+    impedance, parallel, hybrid (S̄ = I without contact): Jᵀ(K e + f_cmd n_in) = 0, so
+    x = x_d + f_cmd K⁻¹ n_in: f_cmd n_inᵀK⁻¹n_in deeper; computed torque: K_P e = M⁻¹Jᵀ f_nd
+    n_out, f_nd n_inᵀJ K_P⁻¹M⁻¹Jᵀ n_in deeper; admittance: the held shift δ_a; a PD without
+    gravity compensation: K_P e = g(q), n_outᵀ J K_P⁻¹ g deeper; PD + exact gravity: 0."""
+    ctrl, name = setup.controller, setup.controller.name
+    robot = ctrl.robot if hasattr(ctrl, "robot") else setup.robot
+    model, data = robot.model, robot.model.createData()
+    q = rec.q[k]
+    pin.framesForwardKinematics(model, data, q)
+    J = pin.computeFrameJacobian(model, data, q, robot.tool_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    n_out = np.asarray(setup.scenario.surface.normal, dtype=float)
+    n_out /= np.linalg.norm(n_out)
+    n6 = np.concatenate([-n_out, np.zeros(3)])
+    if name in ("impedance", "parallel", "hybrid"):
+        f_cmd = rec.f_nd[k] if name == "impedance" else rec.signals[f"{name}.force_command"][k]
+        n_in = n6[list(ctrl.rows)]
+        return float(f_cmd * n_in @ np.linalg.solve(ctrl.stiffness, n_in))
+    if name == "computed_torque":
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        Jn = J[:3].T @ -n_out
+        return float(rec.f_nd[k] * Jn @ (np.linalg.solve(M, Jn) / ctrl.kp))
+    if name == "admittance":
+        return float(rec.signals["admittance.shift"][k])
+    if name == "pd":
+        g = pin.computeGeneralizedGravity(model, data, q)
+        return float(n_out @ J[:3] @ (g / ctrl.kp))
+    if name in ("pd_gravity", "adaptive_position"):
+        return 0.0
+    return None
+
+
 @pytest.mark.parametrize("controller", sorted(CONTROLLERS))
-def test_every_controller_stays_bounded_through_a_gap(controller):
-    """2 s on planar2 at the shipped path speed, a 1 cm gap: every signal finite, no
-    divergence, no force while the tool is over the gap and contact lost at least that long
-    (the re-contact peaks of each controller: benchmarks/practice_contact.py)."""
-    edits = {"controller.type": controller, "surface.gaps": [{"from": 0.015, "to": 0.025}]}
-    data = short_scenario(PLANAR2, edits, 2.0)
-    result = run(data)
+def test_every_controller_meets_the_far_edge_of_a_gap_as_its_law_says(controller):
+    """2 s on planar2 at the shipped path speed over a 1 cm gap (exact model, no disturbance).
+    Over the gap there is no force whoever pushes, so what tells controllers apart is the
+    depth each law holds the tool at where nothing pushes back, and the re-contact that
+    follows: the tool meets the far edge at that depth, so the re-contact peak is k_f times
+    it. Each law's depth is computed here from its equation (:func:`_free_space_depth`) and
+    must be met within 0.03 mm (the slow path's tracking lag: 0.012 mm at most measured), the
+    peak within 0.3 N of k_f times it; the paper's servo family (no closed form: its integral
+    and estimates still hold part of the contact force when the tool leaves) re-enters within
+    25 % of δ_d."""
+    edits = {"controller.type": controller, "surface.gaps": [{"from": 0.015, "to": 0.025}],
+             "plant.disturbance": {"constant": 0.0, "position": 0.0, "velocity": 0.0}}  # fmt: skip
+    if CONTROLLERS[controller].has("needs_model"):
+        edits["controller.model"] = "exact"
+    setup = build_setup(parse_scenario(short_scenario(PLANAR2, edits, 2.0)))
+    result = run_setup(setup)
     rec, m = result.record, result.metrics
     assert rec.status == "ok", rec.reason
-    for name, value in rec.arrays().items():
-        assert np.isfinite(np.asarray(value, dtype=float)).all(), name
     inside = (rec.x_c[:, 0] > 0.015) & (rec.x_c[:, 0] < 0.025)  # the tool over the gap
     over = float(np.count_nonzero(inside) * (rec.t[1] - rec.t[0]))
-    assert over > 0.1 and (rec.f_n[inside] == 0.0).all()  # no surface: no force, whoever pushes
-    assert over - LOST_TOL <= m["contact_lost_time"] and m["contact_losses"] >= 1.0
-    assert m["recontact_force_peak"] > 0.0
+    assert over > 0.1 and over - LOST_TOL <= m["contact_lost_time"] and m["contact_losses"] >= 1
+    k = int(np.flatnonzero(inside)[-1])  # the last sample over the gap: the depth it re-enters at
+    k_f = setup.scenario.surface.stiffness
+    extra = _free_space_depth(setup, rec, k)
+    if extra is None:
+        assert abs(rec.delta[k] - rec.depth_d[k]) <= 0.25 * rec.depth_d[k]
+        assert abs(m["recontact_force_peak"] - k_f * rec.depth_d[k]) <= 0.25 * rec.f_nd[k]
+        return
+    want = rec.depth_d[k] + extra
+    assert rec.delta[k] == pytest.approx(want, abs=3e-5), (rec.delta[k], want)
+    assert m["recontact_force_peak"] == pytest.approx(k_f * want, abs=0.3)
 
 
 # ------------------------------------------------------------------------------ charts
