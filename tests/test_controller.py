@@ -753,6 +753,9 @@ def test_pd_compute_leaves_no_state():
 
 
 def test_default_gains_follow_the_rules():
+    """The PD part by what it is for (a critically damped double pole at ω per joint); the
+    other defaults are the documented rules a scenario can rely on (a contract of
+    docs/derivation.md §8 and docs/fields.md)."""
     rules = GainRules(
         bandwidth_factor=0.07,
         gamma_factor=3.0,
@@ -772,8 +775,13 @@ def test_default_gains_follow_the_rules():
             assert getattr(g, name).shape == (6,), name
         for name in ("gain_beta", "gain_d", "beta0", "d0", "upper_beta", "upper_d"):
             assert getattr(g, name).shape == (6, 3), name
-        np.testing.assert_allclose(g.kp, ROUGH6 * omega**2, rtol=1e-14)
-        np.testing.assert_allclose(g.kd, 2 * ROUGH6 * omega, rtol=1e-14)
+        # what the rule is for: each joint's loop m̄ s² + K_D s + K_P has a double pole at −ω
+        # (critically damped at the bandwidth ω = 0.07/T), and its sampled damping
+        # ν = K_D T / m̄ = 2ωT (docs/derivation.md §8.1)
+        for i in range(6):
+            poles = np.roots([ROUGH6[i], g.kd[i], g.kp[i]])
+            np.testing.assert_allclose(poles, [-omega, -omega], rtol=1e-6)
+        np.testing.assert_allclose(g.kd * T / ROUGH6, 2.0 * omega * T, rtol=1e-14)
         assert g.gamma == pytest.approx(gamma, rel=1e-14)
         np.testing.assert_allclose(g.gain_beta, 50.0 * RATED6[:, None] * np.ones(3))
         np.testing.assert_allclose(g.gain_d, 50.0 * RATED6[:, None] * np.ones(3))

@@ -52,26 +52,40 @@ def test_variants_are_the_documented_three():
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_compute_rate_equals_the_variant_formula_at_random_states(variant):
+def test_each_variant_on_an_ideal_plant_is_the_geometric_sequence_of_its_recurrence(variant):
+    """At random gains, stiffnesses and start depths, the sampled generator on a plant that
+    tracks δ_d exactly (f_m = k δ_d) against the closed form of the linear recurrence its law
+    gives, δ_j = δ* + (δ_0 − δ*) ρ^j (docs/derivation.md §10), not the law restated:
+
+    * paper: ρ = 1 − T(λ_f + κ_f k), δ* = κ_f f_nd / (λ_f + κ_f k);
+    * integral: ρ = 1 − T κ_f k, δ* = f_nd / k (λ_f plays no part);
+    * estimated_stiffness with k̂_f held (no estimate update): ρ = 1 − T(αk/k̂ + λ_f),
+      δ* = f_nd (α + λ_f) / (αk + λ_f k̂).
+
+    A flipped sign, a dropped term or a swapped gain changes ρ or δ*."""
     rng = np.random.default_rng(VARIANTS.index(variant))
-    for _ in range(50):
+    for _ in range(20):
         lam = rng.uniform(0.1, 5.0)
-        gain = rng.uniform(1e-5, 1e-3) if variant != "estimated_stiffness" else rng.uniform(1, 50)
-        gen = MotionModificationGenerator(variant, lambda_f=lam, gain=gain, max_depth=0.05)
-        depth = rng.uniform(-0.049, 0.049)  # strictly inside the anti-windup bounds
-        gen.depth = depth
-        f_nd, f_m = rng.uniform(0.0, 20.0), rng.uniform(0.0, 20.0)
-        if variant == "paper":
-            expected = -lam * depth + gain * (f_nd - f_m)
-        elif variant == "integral":
-            expected = gain * (f_nd - f_m)  # no leak: λ_f is not part of the integral law
+        k = 10.0 ** rng.uniform(2.0, 5.0)
+        f_nd = rng.uniform(1.0, 20.0)
+        k_hat = k * rng.uniform(0.3, 3.0)
+        if variant == "estimated_stiffness":
+            gain = rng.uniform(1.0, 50.0)
+            rho = 1.0 - DT * (gain * k / k_hat + lam)
+            fixed = f_nd * (gain + lam) / (gain * k + lam * k_hat)
         else:
-            k_hat = rng.uniform(1e2, 1e6)
-            gen.s_dd = rng.uniform(1e-8, 1e-4)
-            gen.s_fd = k_hat * gen.s_dd
-            assert gen.stiffness_estimate == pytest.approx(k_hat, rel=1e-12)
-            expected = (gain / k_hat) * (f_nd - f_m) - lam * (depth - f_nd / k_hat)
-        assert gen.compute_rate(f_nd, f_m) == pytest.approx(expected, rel=1e-10, abs=1e-15)
+            gain = rng.uniform(0.05, 0.5) / (DT * k)  # κ_f k T in (0.05, 0.5): ρ in (0.5, 1)
+            rho = 1.0 - DT * ((lam if variant == "paper" else 0.0) + gain * k)
+            fixed = gain * f_nd / (lam + gain * k) if variant == "paper" else f_nd / k
+        gen = MotionModificationGenerator(variant, lambda_f=lam, gain=gain, max_depth=10.0,
+                                          stiffness_guess=k_hat)  # fmt: skip
+        start = rng.uniform(-2.0, 2.0) * fixed
+        gen.depth = start
+        for j in range(1, 60):
+            f_m = k * gen.depth
+            gen.advance(gen.compute_rate(f_nd, f_m), DT)
+            want = fixed + (start - fixed) * rho**j
+            assert gen.depth == pytest.approx(want, rel=1e-9, abs=1e-15 * abs(fixed)), (j, variant)
 
 
 def test_predicted_residual_closed_form():
@@ -361,8 +375,11 @@ def test_patch_stiffness_bad_base_raises_config_error(base):
 
 
 class _ReferenceGenerator:
-    """The Python laws before the kernels (verbatim): the reference for bit-identity; since
-    the no-contact rule, a sample with f_m <= contact_force (not 0) is no contact."""
+    """The generator's equations as the module docstring of adcc.planning.generator states
+    them, written here in their own form (not the kernels' code): δ̇_d of the variant, zero
+    where it would push |δ_d| past max_depth; δ_d ← clip(δ_d + T δ̇_d); the averages
+    ⟨·⟩ ← (1 − a)⟨·⟩ + a x with a = 1 − e^(−T/τ) on samples in contact (f_m > f_c, δ ≥ δ_min)
+    of estimated_stiffness; k̂_f = ⟨fδ⟩ / ⟨δ²⟩, started at the guess on δ_min."""
 
     def __init__(self, variant, lambda_f, gain, max_depth=0.02, stiffness_guess=1.0e4,
                  estimator_time=0.2, min_depth=1.0e-5, contact_force=0.2):  # fmt: skip
@@ -379,38 +396,25 @@ class _ReferenceGenerator:
         return self.s_fd / self.s_dd
 
     def compute_rate(self, f_nd, f_m):
-        if self.variant == "paper":
-            rate = -self.lambda_f * self.depth + self.gain * (f_nd - f_m)
-        elif self.variant == "integral":
-            rate = self.gain * (f_nd - f_m)
-        else:
+        error = f_nd - f_m
+        laws = {"paper": self.gain * error - self.lambda_f * self.depth,
+                "integral": self.gain * error}  # fmt: skip
+        rate = laws.get(self.variant)
+        if rate is None:  # estimated_stiffness: α/k̂ on the error, λ_f towards f_nd/k̂
             k = self.stiffness_estimate
-            rate = (self.gain / k) * (f_nd - f_m) - self.lambda_f * (self.depth - f_nd / k)
-        if (self.depth >= self.max_depth and rate > 0) or (
-            self.depth <= -self.max_depth and rate < 0
-        ):
-            return 0.0
-        return rate
+            rate = (self.gain * error + self.lambda_f * f_nd) / k - self.lambda_f * self.depth
+        outward = math.copysign(1.0, rate) == math.copysign(1.0, self.depth)
+        return 0.0 if abs(self.depth) >= self.max_depth and outward and rate != 0 else rate
 
     def update_estimate(self, f_m, depth_measured, dt):
-        if (self.variant != "estimated_stiffness" or depth_measured < self.min_depth
-                or f_m <= self.contact_force):  # fmt: skip
-            return
-        a = 1.0 - math.exp(-dt / self.estimator_time)
-        self.s_fd += a * (f_m * depth_measured - self.s_fd)
-        self.s_dd += a * (depth_measured * depth_measured - self.s_dd)
+        if self.variant == "estimated_stiffness" and depth_measured >= self.min_depth \
+                and f_m > self.contact_force:  # fmt: skip
+            a = -math.expm1(-dt / self.estimator_time)
+            self.s_fd = (1.0 - a) * self.s_fd + a * f_m * depth_measured
+            self.s_dd = (1.0 - a) * self.s_dd + a * depth_measured**2
 
     def advance(self, rate, dt):
-        self.depth = min(max(self.depth + dt * rate, -self.max_depth), self.max_depth)
-
-    def estimate_derivative(self, f_m, depth_measured):
-        """What UnknownStiffnessPlanner.compute_state_derivative computed inline."""
-        ds = np.zeros(2)
-        if (self.variant == "estimated_stiffness" and depth_measured >= self.min_depth
-                and f_m > self.contact_force):  # fmt: skip
-            ds = np.array([f_m * depth_measured - self.s_fd,
-                           depth_measured**2 - self.s_dd]) / self.estimator_time  # fmt: skip
-        return ds
+        self.depth = float(np.clip(self.depth + dt * rate, -self.max_depth, self.max_depth))
 
 
 def _noisy_plant_run(gen, k: float, steps: int, seed: int):
@@ -440,13 +444,20 @@ CASES = [
 
 @pytest.mark.parametrize(("variant", "kwargs"), CASES)
 @pytest.mark.parametrize("k", [1.0e3, 1.0e5])
-def test_generator_is_bit_identical_to_the_reference_laws(variant, kwargs, k):
+def test_generator_follows_its_equations_in_a_noisy_lagging_loop(variant, kwargs, k):
+    """3000 steps with a noisy force and a lagging depth (the clamp and the estimator reached),
+    against the equations in their own form (round-off differs, so to 1e-9, not bit for
+    bit)."""
     kw = dict(kwargs)
     kw.setdefault("gain", default_gain(variant, DT))
     new = MotionModificationGenerator(variant, **kw)
-    old = _ReferenceGenerator(variant, **kw)
-    assert np.array_equal(_noisy_plant_run(new, k, 3000, 1), _noisy_plant_run(old, k, 3000, 1))
-    assert new.stiffness_estimate == old.stiffness_estimate
+    ref = _ReferenceGenerator(variant, **kw)
+    got, want = _noisy_plant_run(new, k, 3000, 1), _noisy_plant_run(ref, k, 3000, 1)
+    scale = np.abs(want).max(axis=0)
+    for column in range(4):
+        np.testing.assert_allclose(got[:, column], want[:, column], rtol=0,
+                                   atol=1e-9 * scale[column] + 1e-300)  # fmt: skip
+    assert new.stiffness_estimate == pytest.approx(ref.stiffness_estimate, rel=1e-9)
 
 
 @jit
@@ -465,7 +476,7 @@ def _compiled_run(p, s, k, f_nd, dt, steps, out, dstate):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_compiled_caller_matches_the_python_methods(variant):
+def test_contract_the_kernels_run_from_compiled_code_as_the_methods_call_them(variant):
     k, steps = 2.0e4, 2000
     gen = MotionModificationGenerator(variant, lambda_f=1.0, gain=default_gain(variant, DT))
     p = gen.kernel_params()
@@ -485,19 +496,25 @@ def test_compiled_caller_matches_the_python_methods(variant):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_estimate_derivative_is_the_former_inline_continuous_law(variant):
+def test_estimate_derivative_is_the_limit_of_the_sampled_update(variant):
+    """The continuous law is d/dt of the sampled one: (update over dt − state)/dt → the
+    derivative as dt → 0 (a = 1 − e^(−dt/τ) ≈ dt/τ, so the difference is O(dt/τ)); zero where
+    the sampled update ignores the sample (out of contact, too shallow, another variant)."""
     rng = np.random.default_rng(17)
     gen = MotionModificationGenerator(variant, lambda_f=1.0, min_depth=1e-4, estimator_time=0.3)
-    ref = _ReferenceGenerator(variant, 1.0, gen.gain, min_depth=1e-4, estimator_time=0.3)
+    dt = 1e-8
     for _ in range(200):
-        gen.s_fd = ref.s_fd = rng.uniform(1e-6, 1e-2)
-        gen.s_dd = ref.s_dd = rng.uniform(1e-10, 1e-5)
-        f_m = rng.choice([rng.uniform(0.1, 30.0), 0.0, -1.0])
+        s_fd, s_dd = rng.uniform(1e-6, 1e-2), rng.uniform(1e-10, 1e-5)
+        f_m = rng.choice([rng.uniform(0.5, 30.0), 0.0, -1.0])
         depth = rng.choice([rng.uniform(1e-4, 1e-2), 5e-5, -1e-3])
-        expected = ref.estimate_derivative(f_m, depth)
-        np.testing.assert_allclose(gen.estimate_derivative(f_m, depth), expected, rtol=1e-15)
+        gen.s_fd, gen.s_dd = s_fd, s_dd
+        derivative = gen.estimate_derivative(f_m, depth)
+        gen.update_estimate(f_m, depth, dt)
+        difference = np.array([gen.s_fd - s_fd, gen.s_dd - s_dd]) / dt
+        np.testing.assert_allclose(derivative, difference, rtol=1e-6,
+                                   atol=1e-6 * np.abs(derivative).max() + 1e-300)  # fmt: skip
         if variant != "estimated_stiffness" or depth < 1e-4 or f_m <= 0:
-            assert np.array_equal(gen.estimate_derivative(f_m, depth), [0.0, 0.0])
+            assert np.array_equal(derivative, [0.0, 0.0])
 
 
 def test_kernel_params_and_state_layout():
