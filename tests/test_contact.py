@@ -233,7 +233,7 @@ def test_stiffness_parameter_vectors():
     assert math.isnan(stiffness_at(unknown, np.zeros(2)))
 
 
-def test_patch_stiffness_call_is_the_kernel():
+def test_contract_a_patch_called_is_its_kernel_and_holds_its_two_stiffnesses():
     patch = PatchStiffness(2.0e4, [0.05, -0.02], radius=0.015, stiffness=3.0e3, blend=0.01)
     rng = np.random.default_rng(21)
     for _ in range(200):

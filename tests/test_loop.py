@@ -473,14 +473,26 @@ def test_continuous_record_does_not_depend_on_chunks():
     ],
     ids=["two-samples", "online-planner"],
 )  # fmt: skip
-def test_continuous_mode_records_any_run(name, updates, samples):
+def test_continuous_mode_records_any_run_as_the_plants_state(name, updates, samples):
     """A run of fewer samples than ODE states, and one whose reference has a state (the online
-    planner's), are recorded like any other."""
+    planner's), are recorded like any other: every sample is the plant's state at its time,
+    consistent with itself (the tool position is Pinocchio's forward kinematics of the
+    recorded q, δ the textbook depth of that position, f_n = k_f max(δ, 0))."""
     setup = setup_of(name, **updates, simulation={"mode": "continuous", "control_rate": 200.0})
     record = run_setup(setup).record
     assert record.status == "ok", record.reason
     assert record.t.size == samples
     assert all(np.isfinite(a).all() for a in record.arrays().values())
+    robot = setup.robot
+    data = robot.model.createData()
+    k_f = setup.scenario.surface.stiffness
+    for k in range(record.t.size):
+        pin.framesForwardKinematics(robot.model, data, record.q[k])
+        tool = data.oMf[robot.tool_frame_id].translation
+        np.testing.assert_allclose(record.position[k], tool, atol=1e-12)
+        depth, _ = closed_form_contact(setup.surface, tool)
+        assert record.delta[k] == pytest.approx(depth, abs=1e-12)
+        assert record.f_n[k] == pytest.approx(k_f * max(depth, 0.0), rel=1e-9, abs=1e-9)
     assert record.f_n[-1] > 0
 
 

@@ -397,7 +397,9 @@ def test_user_urdf_attributes(urdf_path):
 # ------------------------------------------------------- determinism, finiteness, aliasing
 
 
-def test_deterministic_and_finite(robot, make_robot):
+def test_contract_two_robots_of_one_model_give_the_same_finite_numbers(robot, make_robot):
+    """A contract (each robot its own model and data, nothing shared or left over); the values
+    themselves are checked against Pinocchio's and finite differences by the tests above."""
     other = make_robot()  # a fresh robot with its own model and data
     for q, v in random_states(robot, seed=9, k=2):
         tau = np.ones(robot.nq)

@@ -422,7 +422,9 @@ def test_kernel_params_layout(shape):
 
 
 @pytest.mark.parametrize("shape", SHAPES)
-def test_kernels_are_callable_from_nopython_code_and_match_the_methods(shape):
+def test_contract_the_kernels_run_from_nopython_code_as_the_methods_call_them(shape):
+    """A contract (the methods wrap these kernels): the compiled loop can call each of them;
+    the geometry itself is checked against closed forms by the other tests here."""
     surf = _surface(shape)
     rng = np.random.default_rng(12)
     points = np.array(_near_points(shape, rng, 7))

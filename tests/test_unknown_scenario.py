@@ -209,10 +209,15 @@ def test_controller_and_initial_reference_do_not_depend_on_the_true_stiffness():
     assert (gs.variant, gs.lambda_f, gs.gain, gs.max_depth) == (
         gh.variant, gh.lambda_f, gh.gain, gh.max_depth,
     )  # fmt: skip
-    # ... yet the plant differs, so the runs do
+    # ... yet the plant differs, so the runs do, the way the generator's law says: it schedules
+    # a depth into the surface (δ_d > 0 once the force is measured) and, for the same force
+    # error, deeper into the softer surface (a wrong sign of the depth fails both)
     rs, rh = run_setup(soft).record, run_setup(hard).record
     assert not np.allclose(rs.f_n, rh.f_n, rtol=1e-3, atol=1e-3)
-    assert not np.array_equal(rs.signals["generator.depth_d"], rh.signals["generator.depth_d"])
+    ds, dh = rs.signals["generator.depth_d"], rh.signals["generator.depth_d"]
+    half = ds.size // 2
+    assert (ds[half:] > 0).all() and (dh[half:] > 0).all()
+    assert ds[-1] > 1.1 * dh[-1]  # 5.6e-5 against 4.4e-5 m after 0.3 s
 
 
 def test_known_stiffness_initial_reference_does_depend_on_the_stiffness():
