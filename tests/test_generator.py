@@ -570,3 +570,41 @@ def test_generator_kernels_are_allocation_free_and_python_uses_the_documented_ty
     gen.reset()
     assert gen.stiffness_estimate > 0
     assert kernel.signatures == [sig.args]
+
+
+@pytest.mark.parametrize("variant", ["integral", "estimated_stiffness"])
+def test_after_a_loss_the_depth_goes_at_most_the_search_force_deeper(variant):
+    """The no-contact rule (module docstring): lost under a wanted force, δ_d may go f_s / k̂_f
+    deeper than at the last contact (k̂_f: the estimate, or the guess for the others) and no
+    deeper, within one step; contact again ends the hold; after a wanted zero force the
+    generator seeks the surface instead (the depth runs on)."""
+    k_hat, f_s = 2.0e4, 1.5
+    gen = MotionModificationGenerator(variant, lambda_f=0.0, gain=default_gain(variant, DT),
+                                      stiffness_guess=k_hat, search_force=f_s)  # fmt: skip
+    assert gen.stiffness_estimate == pytest.approx(k_hat)
+    gen.depth = 1.0e-3
+    gen.update_contact(F_ND, F_ND)  # in contact at δ_c = 1 mm
+    assert not gen.holding
+
+    def lose(steps: int) -> float:
+        deepest = gen.depth
+        for _ in range(steps):
+            gen.update_contact(F_ND, 0.0)
+            rate = gen.hold(gen.compute_rate(F_ND, 0.0))
+            step = DT * rate
+            gen.advance(rate, DT)
+            deepest = max(deepest, gen.depth)
+        return deepest, step
+
+    deepest, last = lose(3000)
+    assert gen.holding and last == 0.0  # held: no longer moving
+    bound = 1.0e-3 + f_s / k_hat
+    assert bound <= deepest <= bound + DT * default_gain(variant, DT) * F_ND * (
+        1.0 if variant == "integral" else 1.0 / k_hat) + 1e-12  # fmt: skip
+    gen.update_contact(F_ND, F_ND)  # contact again: the hold ends
+    assert not gen.holding
+    gen.update_contact(0.0, 0.0)  # a wanted zero force: a planned loss, no hold
+    gen.update_contact(F_ND, 0.0)  # the force comes back before the surface: seek
+    assert not gen.holding
+    deepest, _ = lose(3000)
+    assert deepest > 2.0 * bound
