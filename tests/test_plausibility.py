@@ -146,8 +146,16 @@ def test_torque_beyond_the_rating_for_long_is_implausible():
     edits = {"robot.payload": 20.0, "actuators.torque_limit": None,
              "controller.coupling_check": "off"}  # fmt: skip
     result = result_of(short_scenario(PLANAR2, edits, 1.0))
-    assert any(r.startswith("the drives were at their rated torque or asked for more")
-               for r in result.implausible), result.implausible  # fmt: skip
+    start = "the drives were at their rated torque or asked for more"
+    [reason] = [r for r in result.implausible if r.startswith(start)]
+    # the run deserves it: counted here from the record, some drive was asked for more than
+    # its rating for more than a fifth of the run, and the reason reports that time
+    rec, rated = result.record, np.asarray(result.setup.robot.rated_torque)
+    dt = rec.t[1] - rec.t[0]
+    at = np.abs(rec.tau_applied) >= rated * (1.0 - 1e-9)  # at the rating, to round-off
+    beyond = (np.abs(rec.tau) > rated).any(axis=1) | at.any(axis=1)
+    assert beyond.sum() * dt > 0.2 * (rec.t[-1] + dt)
+    assert f"for {beyond.sum() * dt:.3g} s of" in reason
 
 
 def test_a_servo_that_clips_itself_at_the_rating_for_long_is_implausible():
