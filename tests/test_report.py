@@ -92,3 +92,28 @@ def test_the_engine_warns_of_python_dynamics():
     record.info["dynamics"] = "python"
     (line,) = engine.compute_warnings(record, result.metrics)
     assert "Python bindings" in line
+
+
+def test_a_librarys_warning_during_a_run_is_a_note_not_a_raw_line(monkeypatch, capsys):
+    """A warning a library raises while the loop runs (a scipy RuntimeWarning, say) is caught:
+    it becomes a note of the run, once with its count, and nothing reaches the terminal."""
+    import warnings
+
+    import adcc.sim.sampled as sampled
+
+    original = sampled.simulate_sampled
+
+    def noisy(**kwargs):
+        for _ in range(3):
+            warnings.warn("invalid value encountered in divide", RuntimeWarning, stacklevel=1)
+        return original(**kwargs)
+
+    monkeypatch.setattr(sampled, "simulate_sampled", noisy)
+    setup = build_setup(parse_scenario(short_scenario("planar2-line-known-stiffness", {}, 0.1)))
+    result = run_setup(setup)
+    assert result.record.status == "ok"
+    want = "RuntimeWarning from test_report: invalid value encountered in divide (3 times)"
+    assert want in result.notes
+    assert want in result.metrics_json()["notes"]
+    captured = capsys.readouterr()
+    assert "RuntimeWarning" not in captured.err + captured.out

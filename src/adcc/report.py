@@ -84,6 +84,7 @@ def compute_report(setup: RunSetup, record: RunRecord) -> RunReport:
         warnings = run_warnings(setup, record, metrics)
         notes = [n for part in parts for n in part.compute_notes(record, metrics)]
     warnings += [w for part in parts for w in part.compute_warnings(record, metrics)]
+    notes += list(record.info.get("library_warnings", ()))  # a library's warnings (adcc.run)
     return RunReport(
         metrics=metrics,
         implausible=tuple(implausible),

@@ -9,6 +9,7 @@ reads the record, and :func:`write_results` writes the output folder as a whole 
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,6 +86,17 @@ class RunResult:
         return out
 
 
+def library_notes(caught: list[warnings.WarningMessage]) -> list[str]:
+    """The warnings a library raised during a run, once each, as notes for metrics.json
+    (``<category> from <module>: <message>``, and how many times it came)."""
+    counts: dict[str, int] = {}
+    for w in caught:
+        module = Path(w.filename).stem
+        text = f"{w.category.__name__} from {module}: {' '.join(str(w.message).split())[:200]}"
+        counts[text] = counts.get(text, 0) + 1
+    return [t if n == 1 else f"{t} ({n} times)" for t, n in counts.items()]
+
+
 def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) -> RunResult:
     """Simulate a built setup in its scenario's mode and report on it.
 
@@ -98,22 +110,25 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
         duration=setup.duration, q0=setup.q0, coordinate_index=setup.coordinate_index,
         v_max=None, progress=progress,
     )  # fmt: skip
-    if sim.mode == "sampled":
-        from adcc.sim.sampled import simulate_sampled
+    with warnings.catch_warnings(record=True) as caught:  # a library's: a note, not a raw line
+        warnings.simplefilter("always")
+        if sim.mode == "sampled":
+            from adcc.sim.sampled import simulate_sampled
 
-        record = simulate_sampled(
-            sensors=setup.sensors,
-            control_rate=sim.control_rate,
-            physics_dt=sim.physics_dt or 1.0 / sim.control_rate,
-            **common,
-        )
-    else:
-        from adcc.sim.continuous import simulate_continuous
+            record = simulate_sampled(
+                sensors=setup.sensors,
+                control_rate=sim.control_rate,
+                physics_dt=sim.physics_dt or 1.0 / sim.control_rate,
+                **common,
+            )
+        else:
+            from adcc.sim.continuous import simulate_continuous
 
-        record = simulate_continuous(
-            record_rate=sim.control_rate, method=sim.solver, rtol=sim.rtol, atol=sim.atol,
-            **common,
-        )  # fmt: skip
+            record = simulate_continuous(
+                record_rate=sim.control_rate, method=sim.solver, rtol=sim.rtol, atol=sim.atol,
+                **common,
+            )  # fmt: skip
+    record.info["library_warnings"] = library_notes(caught)
     record.info["approach_time"] = setup.duration - scn.task.duration
     record.info.update(transition_info(setup))  # chart periods and gaps for the metrics
     record.info["scenario"] = scn.name
