@@ -15,6 +15,17 @@ SCENARIO_DIR = REPO / "scenarios"
 SHIPPED = sorted(SCENARIO_DIR.glob("*.yaml"))
 PLANAR2 = "planar2-line-known-stiffness"
 
+
+def designed_controllers() -> list[str]:
+    """The registered controller types a scenario can name by type alone (built from the
+    default design): every one but those built from files (tag ``from_files``: ``exported``,
+    checked against the built-in laws in tests/test_export.py)."""
+    from adcc.controllers import CONTROLLERS
+    from adcc.parts import FROM_FILES
+
+    return sorted(k for k in CONTROLLERS if not CONTROLLERS[k].has(FROM_FILES))
+
+
 #: Value of an edit that removes the key instead of setting it.
 DELETE = object()
 

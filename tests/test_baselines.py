@@ -18,7 +18,7 @@ from adcc.controllers import CONTROLLERS
 from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
 from adcc.types import make_observation, make_reference
-from conftest import short_scenario
+from conftest import designed_controllers, short_scenario
 
 #: The registry names issue 8 fixes that exist so far (a contract).
 NAMES = ("adaptive_decentralized", "pid", "pd", "pd_gravity", "computed_torque", "impedance",
@@ -114,7 +114,8 @@ def test_a_joint_pd_ends_at_its_static_equilibrium(scenario, controller):
 def test_per_joint_controllers_have_no_model_and_model_based_ones_their_own():
     """needs_model false: no model is built or handed over (a model field is refused);
     true: a Robot of its own, nominal by default (no payload, masses ×0.9), never the plant."""
-    for name, cls in CONTROLLERS.items():
+    for name in designed_controllers():
+        cls = CONTROLLERS[name]
         setup = setup_for(SCENARIOS[0], name, duration=0.05)
         ctrl = setup.controller
         if not cls.has("needs_model"):
@@ -171,7 +172,7 @@ ALL_ARMS = ("planar2-line-known-stiffness", "planar3-line-known-stiffness",
 
 
 @pytest.mark.parametrize("scenario", ALL_ARMS)
-@pytest.mark.parametrize("controller", sorted(CONTROLLERS))
+@pytest.mark.parametrize("controller", designed_controllers())
 def test_every_default_design_holds_every_arm_of_the_registry(scenario, controller):
     """Each controller's default gains (nominal model for the model-based ones) on each arm of
     the registry: the run stays in contact, within the drives' ratings and without torque

@@ -20,7 +20,6 @@ import numpy as np
 import pytest
 
 from adcc.contact import ContactModel, contact_force
-from adcc.controllers import CONTROLLERS
 from adcc.exceptions import ConfigError
 from adcc.metrics import wrap_difference
 from adcc.planning.generator import MotionModificationGenerator
@@ -28,7 +27,7 @@ from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
 from adcc.surfaces import Plane
 from adcc.surfaces.stiffness import KP_SIZE, SurfaceRegions, stiffness_at, without_regions
-from conftest import PLANAR2, apply_edits, load_shipped, short_scenario
+from conftest import PLANAR2, apply_edits, designed_controllers, load_shipped, short_scenario
 
 GAP = [{"from": 0.04, "to": 0.06}]
 #: |contact_lost_time − time of the path over the gap| [s].
@@ -236,7 +235,7 @@ def test_a_wanted_force_to_zero_and_back():
     assert m["force_final_error"] <= 0.05 * F_D
 
 
-@pytest.mark.parametrize("controller", sorted(CONTROLLERS))
+@pytest.mark.parametrize("controller", designed_controllers())
 def test_every_controller_stays_bounded_through_a_gap(controller):
     """2 s on planar2 at the shipped path speed, a 1 cm gap: every signal finite, no
     divergence, no force while the tool is over the gap and contact lost at least that long

@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from adcc.controllers import CONTROLLERS
 from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
-from conftest import SHIPPED, load_shipped, short_scenario
+from conftest import SHIPPED, designed_controllers, load_shipped, short_scenario
 
 
 def arrays_of(data) -> dict[str, np.ndarray]:
@@ -30,7 +29,7 @@ def test_a_shipped_scenario_reruns_bit_for_bit(path):
     assert_identical(arrays_of(data), arrays_of(data))
 
 
-@pytest.mark.parametrize("controller", sorted(CONTROLLERS))
+@pytest.mark.parametrize("controller", designed_controllers())
 def test_every_controller_reruns_bit_for_bit_with_a_noisy_sensor(controller):
     """Seeded force noise (sensors.force.noise_std) is drawn again the same; another seed
     gives other numbers."""

@@ -24,7 +24,7 @@ from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
 from adcc.sim.disturbance import JointFriction
 from adcc.surfaces import Plane
-from conftest import PLANAR2, short_scenario
+from conftest import PLANAR2, designed_controllers, short_scenario
 
 UR5 = "ur5-plane-known-stiffness"
 FREE_SPACE = ContactModel(Plane([0.0, 0.0, -1.0e3], [0.0, 0.0, 1.0]), 1.0)
@@ -257,7 +257,7 @@ def test_the_drives_identify_the_inertia_through_friction():
         identify_joints(robot, q0, 1e-3)
 
 
-@pytest.mark.parametrize("controller", sorted(CONTROLLERS))
+@pytest.mark.parametrize("controller", designed_controllers())
 def test_every_controller_runs_plausibly_with_friction(controller):
     """Viscous 0.2 N·m·s/rad and Coulomb 0.5 N·m on every joint of planar2: every controller's
     run finishes, and is plausible where it is without friction; one with a force loop or

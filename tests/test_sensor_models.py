@@ -13,7 +13,6 @@ import math
 import numpy as np
 import pytest
 
-from adcc.controllers import CONTROLLERS
 from adcc.exceptions import ConfigError
 from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
@@ -21,7 +20,7 @@ from adcc.sensors import ForceSensor
 from adcc.sensors.encoders import Encoders, encoder_position
 from adcc.sensors.suite import SensorSuite
 from adcc.types import obs_fn, obs_force, obs_frame, observation_size
-from conftest import short_scenario
+from conftest import designed_controllers, short_scenario
 
 N = 2  # joints of the synthetic Observations
 DT = 1.0e-3  # [s]
@@ -236,7 +235,7 @@ def _registry_run(kind: str | None, controller: str):
 
 
 @pytest.mark.parametrize("kind", sorted(SENSOR_KINDS))
-@pytest.mark.parametrize("controller", sorted(CONTROLLERS))
+@pytest.mark.parametrize("controller", designed_controllers())
 def test_every_controller_runs_with_every_sensor(controller, kind):
     """Finite, and within a few mrad and N of the same controller with ideal sensors."""
     if controller not in _IDEAL:

@@ -206,6 +206,33 @@ def float_bits(typingctx: Any, x: Any) -> Any:
     return types.int64(x), codegen
 
 
+@intrinsic
+def call_c4(typingctx: Any, addr: Any, a: Any, b: Any, c: Any, d: Any) -> Any:
+    """``call_c4(f, a, b, c, d)``: call the C function at address ``f`` (an int64, e.g. from
+    :func:`float_bits` of a parameter vector's entry), ``int f(double *, double *, double *,
+    double *)``, with four pointers (:func:`address`); returns its int as int64 (compiled code
+    only).
+
+    The address is a value, not a constant of the compiled code, so a law that calls a library
+    loaded at run time (the ``exported`` controller's servo) is cached like any other. The
+    caller must pass the address of a function of exactly that C signature, loaded for as long
+    as the call can happen.
+    """
+    if not (isinstance(addr, types.Integer) and all(x == F8P for x in (a, b, c, d))):
+        return None
+
+    def codegen(context, builder, sig, args):
+        from llvmlite import ir
+
+        dbl = ir.PointerType(ir.DoubleType())
+        fnty = ir.FunctionType(ir.IntType(32), [dbl, dbl, dbl, dbl])
+        fn = builder.inttoptr(args[0], ir.PointerType(fnty))
+        ret = builder.call(fn, list(args[1:]))
+        return builder.sext(ret, ir.IntType(64))
+
+    return types.int64(addr, a, b, c, d), codegen
+
+
 def inline(func: Callable[..., Any]) -> Any:
     """``jit`` for a small helper of a hot path: inlined into its compiled callers.
 

@@ -1,4 +1,5 @@
-"""Command-line interface: ``adcc run | validate | robots | compare | sweep | study residual``.
+"""Command-line interface: ``adcc run | validate | robots | compare | sweep | study residual |
+export``.
 
 Bad input (any :class:`adcc.AdccError`) prints one line ``adcc: error: …`` on stderr and exits
 with code 2, without a traceback and without writing into the output folder. A run that diverges
@@ -72,6 +73,14 @@ def build_parser() -> argparse.ArgumentParser:
                        "and exit")  # fmt: skip
 
     sub.add_parser("robots", help="list the robot models of the registry")
+
+    p_exp = sub.add_parser("export", help="write each joint's servo as code for a joint drive "
+                           "(C99: header, source, parameters, Makefile)")  # fmt: skip
+    p_exp.add_argument("scenario", help="scenario YAML file (a per-joint controller)")
+    p_exp.add_argument("--target", default="c", help="what to write: c (default)")
+    p_exp.add_argument("--out", required=True, help="output folder (replaced as a whole set)")
+    p_exp.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                       help="override a scenario field, as adcc run --set")  # fmt: skip
 
     p_cmp = sub.add_parser(
         "compare",
@@ -295,6 +304,25 @@ def _cmd_validate(args) -> int:
     return EXIT_OK
 
 
+def _cmd_export(args) -> int:
+    from adcc.exceptions import ConfigError
+    from adcc.export import TARGETS, export_scenario
+    from adcc.scenario import load_scenario
+
+    if args.target not in TARGETS:  # before anything is built
+        raise ConfigError("--target", args.target, f"one of {list(TARGETS)}")
+    scn = _scenario_with_overrides(args.scenario, args.set) if args.set else \
+        load_scenario(args.scenario)  # fmt: skip
+    setup = _build(scn, args.scenario)
+    files = export_scenario(setup, args.out, args.target)
+    print(
+        f"{scn.name}: {setup.controller.name}, {setup.controller.n} joint servos "
+        f"({len(files)} files; build: make -C {args.out})"
+    )
+    print(f"wrote {args.out}/")
+    return EXIT_OK
+
+
 def _cmd_robots(args) -> int:
     from adcc.robots import describe_robots
 
@@ -491,7 +519,7 @@ def main(argv: list[str] | None = None) -> int:
         sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
         sub.choices[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
     handler = {"run": _cmd_run, "validate": _cmd_validate, "robots": _cmd_robots,
-               "compare": _cmd_compare, "sweep": _cmd_sweep,
+               "compare": _cmd_compare, "sweep": _cmd_sweep, "export": _cmd_export,
                "study": _cmd_study}[args.command]  # fmt: skip
     try:
         return handler(args)

@@ -144,3 +144,20 @@ class FieldPlanningError(PlanningError, ConfigError):
     def __init__(self, field: str, value: object, expected: str, hint: str | None = None):
         ConfigError.__init__(self, field, value, expected, hint=hint)
         self.time = None
+
+
+class ExportError(ConfigError):
+    """An exported servo (``controller: {type: exported, from: DIR}``) cannot be used: one
+    line naming the field (``controller.from``, ``controller.compiler``)."""
+
+
+class ExportMissingError(ExportError):
+    """``controller.from`` does not name a folder written by ``adcc export --target c``."""
+
+
+class CompilerMissingError(ExportError):
+    """The C compiler (``controller.compiler``, ``$CC``, ``cc``) cannot be run."""
+
+
+class ExportCompileError(ExportError):
+    """The exported sources do not compile (the compiler's first error is in the message)."""

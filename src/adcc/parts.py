@@ -20,7 +20,10 @@ part is or needs is declared in its :attr:`Part.tags`, read instead of its name 
 * :data:`PER_JOINT`: each joint's law reads only that joint's signals (decentralized);
 * :data:`JOINT_GAINS`: its torque comes from joint gains of the per-joint design (K_D, and the
   sliding term's γ and k_max where it has them) acting on the coupled arm, so that the coupling
-  check of docs/derivation.md §8 applies to it.
+  check of docs/derivation.md §8 applies to it;
+* :data:`FROM_FILES`: it is built from files its section names (the ``exported`` controller's
+  ``controller.from``), not from the default design alone, so a scenario cannot name it by
+  its type only.
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ HAS_ESTIMATES = "has_estimates"
 BUMPLESS = "bumpless"
 PER_JOINT = "per_joint"
 JOINT_GAINS = "joint_gains"
+FROM_FILES = "from_files"
 #: Every tag adcc's generic layers read.
 TAGS = (PLANS_CONTACT, NEEDS_MODEL, READS_FORCE_SENSOR, PAPER_GAINS, HAS_ESTIMATES, BUMPLESS,
         PER_JOINT, JOINT_GAINS)  # fmt: skip

@@ -14,6 +14,7 @@ from adcc.controllers.computed_torque import ComputedTorqueController
 from adcc.controllers.controller import Controller, ControllerSpec
 from adcc.controllers.design import ControllerDesign
 from adcc.controllers.dob import DOBDecentralizedController
+from adcc.controllers.exported import ExportedController
 from adcc.controllers.gains import (
     AdaptiveGains,
     GainRules,
@@ -42,6 +43,7 @@ __all__ = [
     "ControllerDesign",
     "ControllerSpec",
     "DOBDecentralizedController",
+    "ExportedController",
     "GainRules",
     "HybridController",
     "ImpedanceController",

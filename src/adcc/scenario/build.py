@@ -244,7 +244,7 @@ def build_setup(scn: Scenario) -> RunSetup:
     controller, gains = build_controller(scn, robot, nominal, q0, engine.holding_torque(q0),
                                          engine=engine_cls)  # fmt: skip
     coupling = check_postures(scn, robot, controller, gains, planned)
-    if BUMPLESS in controller.tags and getattr(scn.controller, "start", None) == "bumpless":
+    if BUMPLESS in controller.tags and getattr(scn.controller, "start", "bumpless") == "bumpless":
         # the drives already hold the arm at t0 (this matters with a rate limit)
         engine.initial_torque = controller.compute_initial_torque()
     return RunSetup(scn, robot, contact.surface, contact, force, path, reference, controller,

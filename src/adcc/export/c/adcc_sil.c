@@ -1,0 +1,76 @@
+/* adcc_sil.c: the entry points adcc's simulator calls (controller type `exported`: software
+ * in the loop). A drive does not need this file. Every argument is a pointer, the inputs and
+ * outputs are double whatever adcc_real is:
+ *   in  = [q, qdot, q_d, qdot_d, tau_m, dt, stale]
+ *   out = [tau, u, z, rho, epsilon, disturbance, status]                                   */
+#include "adcc_params.h"
+#include "adcc_servo.h"
+
+/* [sizeof params, sizeof state, joints, sizeof adcc_real] */
+int adcc_sil_sizes(long *out)
+{
+    out[0] = (long)sizeof(adcc_servo_params);
+    out[1] = (long)sizeof(adcc_servo_state);
+    out[2] = (long)ADCC_N_JOINTS;
+    out[3] = (long)sizeof(adcc_real);
+    return 0;
+}
+
+/* Joint `joint`'s baked parameters (adcc_params.c) copied to dst. */
+int adcc_sil_params(int joint, adcc_servo_params *dst)
+{
+    if (joint < 0 || joint >= ADCC_N_JOINTS)
+        return 1;
+    *dst = adcc_joint_params[joint];
+    return 0;
+}
+
+int adcc_sil_init(const adcc_servo_params *p, adcc_servo_state *s)
+{
+    return adcc_servo_init(p, s);
+}
+
+static void unpack(const double *in, adcc_servo_input *x)
+{
+    x->q = (adcc_real)in[0];
+    x->qdot = (adcc_real)in[1];
+    x->q_d = (adcc_real)in[2];
+    x->qdot_d = (adcc_real)in[3];
+    x->tau_m = (adcc_real)in[4];
+    x->dt = (adcc_real)in[5];
+    x->stale = in[6] != 0.0;
+}
+
+static void pack(const adcc_servo_output *o, int status, double *out)
+{
+    out[0] = (double)o->tau;
+    out[1] = (double)o->u;
+    out[2] = (double)o->z;
+    out[3] = (double)o->rho;
+    out[4] = (double)o->epsilon;
+    out[5] = (double)o->disturbance;
+    out[6] = (double)status;
+}
+
+int adcc_sil_step(const adcc_servo_params *p, adcc_servo_state *s, const double *in, double *out)
+{
+    adcc_servo_input x;
+    adcc_servo_output o;
+    int status;
+    unpack(in, &x);
+    status = adcc_servo_step(p, s, &x, &o);
+    pack(&o, status, out);
+    return status;
+}
+
+int adcc_sil_output(const adcc_servo_params *p, adcc_servo_state *s, const double *in,
+                    double *out)
+{
+    adcc_servo_input x;
+    adcc_servo_output o;
+    int status;
+    unpack(in, &x);
+    status = adcc_servo_torque(p, s, &x, &o);
+    pack(&o, status, out);
+    return status;
+}
