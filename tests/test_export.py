@@ -84,6 +84,7 @@ CASES = {
                       1.0),
     "pid": (UR5, {"controller.type": "pid"}, 0.6),
     "dob": (UR5, {"controller.type": "dob_decentralized"}, 0.6),
+    "adaptive_position": (UR5, {"controller.type": "adaptive_position"}, 0.6),
     "planar2_unknown": ("planar2-line-unknown-stiffness", {}, 1.0),
 }
 # fmt: on

@@ -121,6 +121,12 @@ class Controller(Part, ABC):
         return tag in cls.tags
 
     @classmethod
+    def plans_contact(cls, spec: ControllerSpec | None = None) -> bool:
+        """Whether its reference is planned with the contact depth f_nd/k_f of (3.1): the tag
+        ``plans_contact``; a controller built from files (``exported``) says it from them."""
+        return PLANS_CONTACT in cls.tags
+
+    @classmethod
     def from_gains(cls, gains: AdaptiveGains) -> Controller:
         """The controller built from the default gain design (:func:`default_gains`)."""
         return cls(gains)  # type: ignore[arg-type]  # (a subclass whose constructor takes gains)

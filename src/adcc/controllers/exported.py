@@ -17,8 +17,10 @@ the C servo is a sampled law.
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -223,6 +225,25 @@ class ExportedController(Controller):
     signal_units: ClassVar[dict[str, str]] = {"status": "-", "u": "N·m", "z": "rad",
                                                "rho": "N·m", "epsilon": "N·m·rad",
                                                "disturbance": "N·m"}  # fmt: skip
+
+    @classmethod
+    def plans_contact(cls, spec: ControllerSpec | None = None) -> bool:
+        """As the exported controller's: an export of ``adaptive_position`` (params.json's
+        ``controller``) follows a reference planned without the contact."""
+        if not isinstance(spec, ExportedSpec):
+            return True
+        try:
+            info = json.loads((Path(spec.source) / "params.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):  # no export there: refused when it is built
+            return True
+        return info.get("controller") != "adaptive_position"
+
+    def __deepcopy__(self, memo: dict) -> ExportedController:
+        """A copy with its own parameters and state, sharing the loaded library."""
+        new = copy.copy(self)
+        new.params = self.params.copy()
+        new.state = self.state.copy()
+        return new
 
     @classmethod
     def from_design(cls, design: ControllerDesign, spec: ControllerSpec | None = None

@@ -23,7 +23,7 @@ from adcc.controllers import CONTROLLERS, Controller
 from adcc.engines.base import Engine
 from adcc.engines.registry import ENGINES
 from adcc.exceptions import AdccError, ConfigError, FieldPlanningError, PlanningError
-from adcc.parts import BUMPLESS, JOINT_GAINS, PLANS_CONTACT
+from adcc.parts import BUMPLESS, JOINT_GAINS
 from adcc.planning import (
     KnownStiffnessPlanner,
     MotionModificationGenerator,
@@ -162,7 +162,7 @@ def build_reference(
     """
     ctrl, sim = scn.controller, scn.simulation
     if ctrl.stiffness == "known":
-        plans_contact = PLANS_CONTACT in CONTROLLERS.resolve(ctrl.type).tags
+        plans_contact = CONTROLLERS.resolve(ctrl.type).plans_contact(ctrl)
         with _planning_fields(scn, approach):
             planner = KnownStiffnessPlanner(nominal, contact, force if plans_contact else _NO_FORCE,
                                             path, q_start=q_init, rate=sim.planning_rate,

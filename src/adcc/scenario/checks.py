@@ -15,7 +15,6 @@ import numpy as np
 
 from adcc.controllers import CONTROLLERS
 from adcc.exceptions import ConfigError
-from adcc.parts import PLANS_CONTACT
 
 if TYPE_CHECKING:
     from adcc.scenario.schema import Scenario
@@ -151,7 +150,7 @@ def check_controller(scn: Scenario) -> None:
     if ctrl.stiffness == "known" and ctrl.generator is not None:
         raise ConfigError("controller.generator", ctrl.generator.model_dump(exclude_unset=True),
                           "no generator with controller.stiffness: known")  # fmt: skip
-    if ctrl.stiffness == "unknown" and PLANS_CONTACT not in cls.tags:
+    if ctrl.stiffness == "unknown" and not cls.plans_contact(ctrl):
         raise ConfigError("controller.type", ctrl.type,
                           "a controller with a force loop or contact planning with "
                           "controller.stiffness: unknown",
