@@ -98,8 +98,12 @@ static void joint_advance(const adcc_servo_params *p, adcc_servo_state *s, adcc_
         s->beta_hat[j] = min2(max2(s->beta_hat[j] + dt * rb[j], ADCC_ZERO), p->upper_beta[j]);
         s->d_hat[j] = min2(max2(s->d_hat[j] + dt * rd[j], ADCC_ZERO), p->upper_d[j]);
     }
-    /* epsilon <- epsilon exp(-g dt)  (3.14), exactly */
-    s->epsilon = s->epsilon * ADCC_EXP(-p->epsilon_decay * dt);
+    /* epsilon <- epsilon exp(-g dt)  (3.14), exactly; exp only when dt changes */
+    if (dt != s->decay_dt) {
+        s->decay = ADCC_EXP(-p->epsilon_decay * dt);
+        s->decay_dt = dt;
+    }
+    s->epsilon = s->epsilon * s->decay;
     {
         adcc_real integral = s->integral + dt * ri;
         if (p->integral_rate > ADCC_ZERO) {
@@ -123,6 +127,9 @@ static void accept_inputs(const adcc_servo_state *s, const adcc_servo_input *in,
         x[1] = s->last[1];
         *held = 1;
     }
+    /* x - x is 0 for a finite x, NaN otherwise: one test for the usual sample */
+    if (finite((x[0] - x[0]) + (x[1] - x[1]) + (x[2] - x[2]) + (x[3] - x[3]) + (x[4] - x[4])))
+        return;
     for (k = 0; k < 5; k++) {
         if (!finite(x[k])) {
             x[k] = s->last[k];
@@ -173,6 +180,8 @@ int adcc_servo_init(const adcc_servo_params *p, adcc_servo_state *s)
     s->observer = p->disturbance0; /* d_hat_obs(t0) with qdot = 0 */
     for (j = 0; j < 5; j++)
         s->last[j] = ADCC_ZERO;
+    s->decay_dt = ADCC_ZERO; /* no sample time is 0: the first step computes exp */
+    s->decay = ADCC_ONE;
     return 0;
 }
 

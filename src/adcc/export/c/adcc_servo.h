@@ -70,6 +70,8 @@ typedef struct {
     adcc_real integral;          /* int(e1) dt [rad*s] */
     adcc_real observer;          /* the observer's state z_obs [N*m] */
     adcc_real last[5];           /* last good q, qdot, q_d, qdot_d, tau_m */
+    adcc_real decay_dt;          /* the sample time exp(-g dt) was last computed for [s] */
+    adcc_real decay;             /* exp(-g decay_dt): computed again only when dt changes */
 } adcc_servo_state;
 
 /* One sample's inputs: the joint's own signals only. */
