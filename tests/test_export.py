@@ -139,8 +139,9 @@ def _float_bound(builtin) -> dict[str, float]:
             "force_peak": k_f * reach * dq}  # fmt: skip
 
 
-@pytest.mark.parametrize("case", ["known", "payload"])
+@pytest.mark.parametrize("case", ["known", "payload", "unknown"])
 def test_the_float_servo_keeps_the_metrics_within_the_derived_bound(tmp_path, case):
+    """docs/hardware.md §2: position within R δq, force and peak within k_f R δq."""
     base, edits, duration = CASES[case]
     builtin, exported, _ = _pair(tmp_path, base, edits, duration, precision="float")
     assert exported.record.status == "ok" and exported.setup.controller.real_bytes == 4
