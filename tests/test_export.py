@@ -22,12 +22,14 @@ import pytest
 
 from adcc.cli import main
 from adcc.controllers import adaptive_law as law
-from adcc.controllers.exported import BAD_DT, HELD, SATURATED
+from adcc.controllers.exported import _P_HEAD as PARAM_HEAD
+from adcc.controllers.exported import BAD_DT, HELD, SATURATED, ExportedController
 from adcc.export import export_scenario
 from adcc.export.c import DT_MAX_PERIODS, param_fields
 from adcc.run import run_setup
 from adcc.scenario import parse_scenario
 from adcc.scenario.build import build_setup
+from adcc.types import make_observation, make_reference
 from conftest import apply_edits, short_scenario
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc)")
@@ -249,7 +251,8 @@ def test_the_export_is_the_design_the_loop_runs_and_plain_c(ur5_export):
         jp = p[1 + law.JOINT_PARAMS * i : 1 + law.JOINT_PARAMS * (i + 1)]
         flat = [v for k in law.JOINT.sizes for v in np.atleast_1d(joint["params"][k])]
         assert np.array_equal(np.array([float(v) for v in flat]), jp)  # "inf" reads back
-        table = ctrl.params[5 + ctrl._pw * i : 5 + ctrl._pw * i + law.JOINT_PARAMS]
+        k = PARAM_HEAD + ctrl._pw * i
+        table = ctrl.params[k : k + law.JOINT_PARAMS]
         assert np.array_equal(table, jp)
     assert sum(fields.values()) * 8 == ctrl.param_bytes
     work = folder.parent / "build"
@@ -268,6 +271,24 @@ def test_the_export_is_the_design_the_loop_runs_and_plain_c(ur5_export):
         defined = {name for kind, name in symbols if kind != "U"}
         undefined = {name for kind, name in symbols if kind == "U"} - defined
         assert undefined <= {"exp", "expf", "fabs", "fabsf"}, undefined
+
+
+def test_a_link_delay_applies_each_torque_d_periods_later(ur5_export):
+    """``link_delay: 3``: the controller's torques on an input sequence are those without the
+    delay three periods earlier, the first three the bumpless torque in flight at t0."""
+    _, folder, ctrl, rec = ur5_export
+    delayed = ExportedController(ctrl.library, ctrl.n, str(folder), link_delay=3)
+    plain = ExportedController(ctrl.library, ctrl.n, str(folder))
+    hold = plain.compute_initial_torque()
+    got, want = [], []
+    for k in range(40):
+        obs = make_observation(rec.t[k], q=rec.q[k], qdot=rec.qdot[k])
+        ref = make_reference(q_d=rec.q_d[k], qdot_d=rec.qdot_d[k])
+        got.append(delayed.compute(obs, ref, 1e-3).tau)
+        want.append(plain.compute(obs, ref, 1e-3).tau)
+    got, want = np.array(got), np.array(want)
+    assert np.array_equal(got[:3], np.tile(hold, (3, 1)))
+    assert np.array_equal(got[3:], want[:-3]) and not np.array_equal(got, want)
 
 
 def _cli(args, capsys):

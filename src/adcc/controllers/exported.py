@@ -8,8 +8,9 @@ per joint, each given only its own joint's q_i, q̇_i, q_d,i, q̇_d,i, τ_m,i an
 parameters are the export's own table (what the drive would run), not the scenario's design.
 
 Parameters ``p``: ``[n, step address, output address, words of a joint's parameters (pw),
-words of its state (sw), the joints' parameter structs (n pw words, raw bytes)]``; state: the
-joints' state structs (n sw words, raw bytes: floats in a ``float`` build). Signals per joint:
+words of its state (sw), the link delay d, the joints' parameter structs (n pw words, raw
+bytes)]``; state: the joints' state structs (n sw words, raw bytes: floats in a ``float``
+build), then with a link delay the queued torques (n d) and the queue's head. Signals per joint:
 ``status`` (the C step's bits: 1 saturated, 2 held input, 4 bad sample time), ``u``, ``z``,
 ``rho``, ``epsilon``, ``disturbance`` (the observer's d̂, 0 without one). Sampled mode only:
 the C servo is a sampled law.
@@ -58,7 +59,7 @@ SATURATED, HELD, BAD_DT = 1, 2, 4
 #: The signals, in the order of the C step's output after τ (``status`` is its last entry).
 SIGNAL_NAMES = ("status", "u", "z", "rho", "epsilon", "disturbance")
 _OUT_INDEX = (6, 1, 2, 3, 4, 5)  # where each signal is in the C step's output
-_P_HEAD = 5
+_P_HEAD = 6
 
 #: The libraries loaded in this process, by path (kept loaded: the loop calls into them).
 _LOADED: dict[str, ctypes.CDLL] = {}
@@ -74,6 +75,21 @@ def _inputs(inp, obs, ref, i, n, dt):
     inp[4] = obs[obs_torque(n) + i]
     inp[5] = dt
     inp[6] = 0.0
+
+
+@inline
+def _delayed(p, s, tau, n, sw):
+    """The link delay (``link_delay`` d periods): τ out is the one computed d periods ago; the
+    new τ joins the queue (state: n·sw joint words, then n·d queued torques, then the head)."""
+    d = int(p[5])
+    k0 = n * sw
+    head = int(s[k0 + n * d])
+    for i in range(n):
+        slot = k0 + d * i + head
+        old = s[slot]
+        s[slot] = tau[i]
+        tau[i] = old
+    s[k0 + n * d] = float((head + 1) % d)
 
 
 @inline
@@ -93,6 +109,8 @@ def _run(p, s, obs, ref, dt, tau, sig, which):
         if sig.size > 0:
             for k in range(6):
                 sig[k * n + i] = out[_OUT_INDEX[k]]
+    if which == 1 and p[5] > 0:
+        _delayed(p, s, tau, n, sw)
     return 0
 
 
@@ -128,6 +146,11 @@ class ExportedSpec(ControllerSpec):
     precision: Literal["double", "float"] = "double"
     #: The C compiler to run (a name on PATH or a path); null: $CC, else cc.
     compiler: str | None = None
+    #: Control periods between the computer that runs these servos and the drives (a servo
+    #: run centrally, as a ros2_control controller): the torque computed from the sample at
+    #: t_k is applied from t_k+d (the queue starts with the bumpless torque); 0: none (the
+    #: servos on the drives). docs/hardware.md §4.
+    link_delay: int = Field(0, ge=0, le=1000)
 
 
 def _compiler(spec: ExportedSpec) -> str:
@@ -253,10 +276,11 @@ class ExportedController(Controller):
         if not isinstance(spec, ExportedSpec):
             raise ExportMissingError("controller.from", None,
                                      "a folder written by adcc export --target c")  # fmt: skip
-        return cls(compile_export(spec), design.gains.n, spec.source)
+        return cls(compile_export(spec), design.gains.n, spec.source, spec.link_delay)
 
-    def __init__(self, library: Path, n: int, source: str = ""):
+    def __init__(self, library: Path, n: int, source: str = "", link_delay: int = 0):
         self.library = Path(library)
+        self.link_delay = int(link_delay)
         self.source = source or str(library)
         self._lib = _load(self.library)
         sizes = np.zeros(4, dtype=np.int64)
@@ -276,16 +300,21 @@ class ExportedController(Controller):
         p[0] = n
         p[1] = _bits(self._lib.adcc_sil_step)
         p[2] = _bits(self._lib.adcc_sil_output)
-        p[3], p[4] = pw, self._sw
+        p[3], p[4], p[5] = pw, self._sw, self.link_delay
         for i in range(n):
             self._lib.adcc_sil_params(i, p.ctypes.data + 8 * (_P_HEAD + pw * i))
         return p
 
     def compute_initial_state(self) -> np.ndarray:
-        s = np.zeros(self.n * self._sw)
-        for i in range(self.n):
+        n, d = self.n, self.link_delay
+        s = np.zeros(n * self._sw + (n * d + 1 if d > 0 else 0))
+        for i in range(n):
             self._lib.adcc_sil_init(self.params.ctypes.data + 8 * (_P_HEAD + self._pw * i),
                                     s.ctypes.data + 8 * self._sw * i)  # fmt: skip
+        if d > 0:  # the commands in flight at t0: the bumpless torque the drives hold
+            self.state = s
+            hold = self.compute_initial_torque()
+            s[n * self._sw : n * self._sw + n * d] = np.repeat(hold, d)
         return s
 
     def signal_shapes(self) -> dict[str, tuple[int, ...]]:
