@@ -8,7 +8,7 @@ of d periods). Prints per d: the run's status, the final and rms force error, th
 the largest torque step per period in the run's second half (chatter), and the time at the
 drives' limits; beside it the prediction of docs/hardware.md §4: the fast damping mode of the
 servos, v_{k+1} = v_k − ν v_{k−d}, is stable for ν < 2 sin(π/(4d + 2)), ν from the coupling
-check at the start posture.
+check over the run's planned postures.
 
 Usage: python benchmarks/delay_sweep.py [--duration 3] [--delays 0,1,2,4,8,12,16,24]
 """
@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     nu = setup.coupling.damping if setup.coupling is not None else float("nan")
     period = 1.0 / setup.scenario.simulation.control_rate
     print(f"{setup.scenario.name}, {args.duration:g} s, T = {period * 1e3:g} ms, "
-          f"nu = {nu:.3g} (coupling check, start posture)")  # fmt: skip
+          f"nu = {nu:.3g} (coupling check over the planned postures)")  # fmt: skip
     print(
         "| link delay [periods] | [ms] | predicted (nu < 2 sin(pi/(4d+2))) | status | "
         "force final error [N] | force rms [N] | force peak [N] | max torque step, 2nd half "

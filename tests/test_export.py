@@ -291,6 +291,29 @@ def test_a_link_delay_applies_each_torque_d_periods_later(ur5_export):
     assert np.array_equal(got[3:], want[:-3]) and not np.array_equal(got, want)
 
 
+def test_the_link_delay_the_design_tolerates_is_the_predicted_one(tmp_path):
+    """docs/hardware.md §4: the servos' damping mode v_{k+1} = v_k − ν v_{k−d} is stable for
+    ν < 2 sin(π/(4d + 2)). On the UR5 (ν = 0.49 at the start posture) that allows d = 2 and
+    not d = 3: with 2 periods the torque is as smooth as without delay, with 3 it jumps
+    between the drives' limits (ν: the coupling check's, over the run's planned postures)."""
+    import math
+
+    data = short_scenario(UR5, None, 3.0)
+    setup = build_setup(parse_scenario(data))
+    nu = setup.coupling.damping
+    assert 2 * math.sin(math.pi / 14) < nu < 2 * math.sin(math.pi / 10)  # between d = 3 and 2
+    folder = tmp_path / "export"
+    export_scenario(setup, folder)
+    steps = {}
+    for d in (0, 2, 3):
+        run = _exported(data, folder)
+        run["controller"]["link_delay"] = d
+        rec = run_setup(build_setup(parse_scenario(run))).record
+        assert rec.status == "ok"
+        steps[d] = np.abs(np.diff(rec.tau[rec.t.size // 2 :], axis=0)).max()
+    assert steps[2] < 2.0 * steps[0] + 0.01 and steps[3] > 1000.0 * steps[0]
+
+
 def _cli(args, capsys):
     code = main(args)
     return code, capsys.readouterr()
