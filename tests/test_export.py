@@ -349,10 +349,15 @@ def test_the_exported_controller_names_the_field_of_what_is_wrong(tmp_path, caps
              ({"from": str(planar)}, "controller.from", "an export for an arm of 6 joints"),
              ({"from": str(folder), "compiler": "no-such-cc"}, "controller.compiler",
               "a C compiler on PATH"),
-             ({"from": str(broken)}, "controller.from", "sources that")]  # fmt: skip
+             ({"from": str(broken)}, "controller.from", "sources that"),
+             ({"from": str(folder), "mode": "continuous"}, "simulation.mode",
+              "sampled for exported")]  # fmt: skip
     for ctrl, field, words in cases:
         data = short_scenario(UR5, None, 0.2)
+        mode = ctrl.pop("mode", None)
         data["controller"] = {"type": "exported", **ctrl}
+        if mode is not None:
+            data["simulation"]["mode"] = mode
         path = tmp_path / "s.yaml"
         path.write_text(json.dumps(data))  # JSON is YAML
         code, io = _cli(["validate", str(path)], capsys)

@@ -155,6 +155,11 @@ def check_controller(scn: Scenario) -> None:
                           "a controller with a force loop or contact planning with "
                           "controller.stiffness: unknown",
                           hint="a pure position servo has no way to reach the force")  # fmt: skip
+    if scn.simulation.mode == "continuous" and cls.step_kernel is not None \
+            and cls.derivative_kernel is None:  # fmt: skip
+        raise ConfigError("simulation.mode", "continuous", f"sampled for {ctrl.type}",
+                          hint="its state is advanced only by its sampled step (a sampled "
+                          "law)")  # fmt: skip
 
 
 def check_plant(scn: Scenario) -> None:
