@@ -25,6 +25,7 @@ import json
 import os
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
@@ -139,8 +140,9 @@ def exported_output(
 class ExportedSpec(ControllerSpec):
     """``controller`` of ``exported``: the servos that ``adcc export --target c`` wrote."""
 
-    #: The folder ``adcc export SCENARIO --target c --out DIR`` wrote; its C sources are
-    #: compiled at run time and run as the controller, one servo per joint.
+    #: The folder ``adcc export SCENARIO --target c --out DIR`` wrote (a relative path is taken
+    #: from the current folder); its C sources are compiled at run time and run as the
+    #: controller, one servo per joint.
     source: str = Field(alias="from", min_length=1)
     #: adcc_real of the compiled servos: ``double``, or ``float`` (-DADCC_FLOAT).
     precision: Literal["double", "float"] = "double"
@@ -184,11 +186,18 @@ def compile_export(spec: ExportedSpec) -> Path:
     for name in (*SOURCES, *HEADERS):
         digest.update(name.encode())
         digest.update((folder / name).read_bytes())
-    cache = Path(numba.config.CACHE_DIR).parent / "exported"
-    lib = cache / f"servo-{digest.hexdigest()[:16]}.so"
-    if lib.is_file():
-        return lib
-    cache.mkdir(parents=True, exist_ok=True)
+    name = f"servo-{digest.hexdigest()[:16]}.so"
+    for cache in (Path(numba.config.CACHE_DIR).parent / "exported",
+                  Path(tempfile.gettempdir()) / f"adcc-exported-{os.getuid()}"):  # fmt: skip
+        lib = cache / name
+        if lib.is_file():
+            return lib
+        try:  # the cache beside numba's, or a temporary folder where that is not writable
+            cache.mkdir(parents=True, exist_ok=True)
+            if os.access(cache, os.W_OK):
+                break
+        except OSError:
+            continue
     tmp = cache / f".{lib.name}.{os.getpid()}"
     cmd = [cc, *flags, "-o", str(tmp), *(str(folder / f) for f in SOURCES), "-lm"]
     try:
@@ -196,6 +205,10 @@ def compile_export(spec: ExportedSpec) -> Path:
     except OSError as err:
         raise CompilerMissingError("controller.compiler", cc, "a C compiler that runs",
                                    hint=str(err.strerror or err)) from None  # fmt: skip
+    except subprocess.TimeoutExpired:
+        tmp.unlink(missing_ok=True)
+        raise ExportCompileError("controller.from", spec.source,
+                                 f"sources that {cc} compiles within 300 s") from None  # fmt: skip
     if done.returncode != 0:
         tmp.unlink(missing_ok=True)
         first = next(
