@@ -81,12 +81,24 @@ static void joint_advance(const adcc_servo_params *p, adcc_servo_state *s, adcc_
         adcc_real a, e1;
         w[0] = ADCC_ONE; w[1] = ADCC_ABS(q_d); w[2] = ADCC_ABS(v_d);
         phi[0] = ADCC_ONE; phi[1] = ADCC_ABS(q); phi[2] = ADCC_ABS(v);
-        for (j = 0; j < 3; j++) {
-            /* (3.15), (3.16) with leakage, projected */
-            adcc_real b = p->gain_beta[j] * az * w[j] - sigma * (s->beta_hat[j] - p->beta0[j]);
-            adcc_real d = p->gain_d[j] * az * phi[j] - sigma * (s->d_hat[j] - p->d0[j]);
-            rb[j] = projection(s->beta_hat[j], b, p->upper_beta[j]);
-            rd[j] = projection(s->d_hat[j], d, p->upper_d[j]);
+        if (az != ADCC_ZERO) {
+            for (j = 0; j < 3; j++) {
+                /* (3.15), (3.16) with leakage, projected */
+                adcc_real b = p->gain_beta[j] * az * w[j]
+                              - sigma * (s->beta_hat[j] - p->beta0[j]);
+                adcc_real d = p->gain_d[j] * az * phi[j] - sigma * (s->d_hat[j] - p->d0[j]);
+                rb[j] = projection(s->beta_hat[j], b, p->upper_beta[j]);
+                rd[j] = projection(s->d_hat[j], d, p->upper_d[j]);
+            }
+        } else {
+            /* inside the floored layer and the dead zone (the usual sample): the leakage alone,
+             * 0 - x = -x (Gamma az w is a zero, whose sign no result depends on) */
+            for (j = 0; j < 3; j++) {
+                rb[j] = projection(s->beta_hat[j], -(sigma * (s->beta_hat[j] - p->beta0[j])),
+                                   p->upper_beta[j]);
+                rd[j] = projection(s->d_hat[j], -(sigma * (s->d_hat[j] - p->d0[j])),
+                                   p->upper_d[j]);
+            }
         }
         /* d/dt int(e1) with anti-windup */
         e1 = q - q_d;
