@@ -314,6 +314,24 @@ def test_the_link_delay_the_design_tolerates_is_the_predicted_one(tmp_path):
     assert steps[2] < 2.0 * steps[0] + 0.01 and steps[3] > 1000.0 * steps[0]
 
 
+def test_adcc_compare_runs_the_export_beside_the_built_in_servos(tmp_path, capsys, ur5_export):
+    """A scenario of the exported controller compares with other types (its ``from`` dropped
+    for them, said in the row); the exported row's step cost is measured like the others'."""
+    _, folder, _, _ = ur5_export
+    data = _exported(short_scenario(UR5, None, 0.3), folder)
+    path = tmp_path / "s.yaml"
+    path.write_text(json.dumps(data))
+    out = tmp_path / "cmp"
+    code, io = _cli(["compare", str(path), "--controllers", "exported,adaptive_decentralized",
+                     "--out", str(out), "--no-plots", "--quiet"], capsys)  # fmt: skip
+    assert code == 0, io.err
+    text = (out / "comparison.csv").read_text()
+    rows = {line.split(",")[0]: line for line in text.splitlines()[1:]}
+    assert set(rows) == {"exported", "adaptive_decentralized"}
+    assert all(",ok," in row for row in rows.values()), text
+    assert "controller.from" in rows["adaptive_decentralized"]
+
+
 def _cli(args, capsys):
     code = main(args)
     return code, capsys.readouterr()

@@ -374,11 +374,13 @@ def with_controller(scn: Scenario, kind: str) -> tuple[dict, str]:
     if dropped:
         note.append(f"controller.gains {', '.join(dropped)} of {scn.controller.type} not used")
     new = {"type": kind, "gains": {k: v for k, v in set_gains.items() if k in keep}}
-    fields = type(scn.controller).model_fields
+    # (the dump's keys are the fields' aliases where they have one: ``exported``'s ``from``)
+    fields = {f.alias or k: f for k, f in type(scn.controller).model_fields.items()}
+    keys = {f.alias or k for k, f in spec.model_fields.items()}
     for key, value in ctrl.items():
         if key in ("type", "gains"):
             continue
-        if key in spec.model_fields or key == "generator":
+        if key in keys or key == "generator":
             new[key] = value
         elif value != fields[key].default:
             note.append(f"controller.{key}: {value!r} dropped ({kind} has no such setting)")
