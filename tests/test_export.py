@@ -24,6 +24,7 @@ from adcc.cli import main
 from adcc.controllers import adaptive_law as law
 from adcc.controllers.exported import _P_HEAD as PARAM_HEAD
 from adcc.controllers.exported import BAD_DT, HELD, SATURATED, ExportedController
+from adcc.controllers.gains import round_up_inertia
 from adcc.export import export_scenario
 from adcc.export.c import DT_MAX_PERIODS, param_fields
 from adcc.run import run_setup
@@ -330,6 +331,37 @@ def test_adcc_compare_runs_the_export_beside_the_built_in_servos(tmp_path, capsy
     assert set(rows) == {"exported", "adaptive_decentralized"}
     assert all(",ok," in row for row in rows.values()), text
     assert "controller.from" in rows["adaptive_decentralized"]
+
+
+def test_the_drives_own_pulse_experiment_measures_what_the_built_in_identification_does(
+    ur5_export,
+):
+    """Each joint's exported ``adcc_tune``, fed its own joint's encoder samples of the two
+    pulses on the locked plant (the others braked, as identify_joints applies them), emits
+    ±A = ±5 % of the rated torque and returns the built-in identification's inertia and static
+    torque (1e-12); rounded up to two figures that is the m̄ the exported gains were designed
+    from."""
+    from adcc.contact import ContactModel
+    from adcc.engines.pinocchio_engine import PinocchioEngine
+    from adcc.procedures.identification import _locked, identify_joints
+    from adcc.surfaces import Plane
+
+    setup, folder, ctrl, _ = ur5_export
+    robot, q0 = setup.robot, setup.q0
+    T = 1.0 / setup.scenario.simulation.control_rate
+    built_in = identify_joints(robot, q0, T)
+    rough = json.loads((folder / "params.json").read_text())["rough_inertia"]
+    free_space = ContactModel(Plane([0.0, 0.0, -1.0e3], [0.0, 0.0, 1.0]), 1.0)
+    for i in range(robot.nq):
+        amp = 0.05 * robot.rated_torque[i]
+        plant = PinocchioEngine(_locked(robot, q0, i), free_space)
+        steps = max(round(0.02 / T), 4)
+        qs = plant.rollouts_from(q0[i : i + 1], [[amp], [-amp]], steps, T)[:, :, 0]
+        out, status = ctrl.tune(i, qs[0], qs[1], q0[i])
+        assert status == 0 and out[2] == amp and out[3] == -amp and out[4] == steps
+        assert out[0] == pytest.approx(built_in.inertia[i], rel=REL, abs=0.0)
+        assert out[1] == pytest.approx(built_in.static_torque[i], rel=1e-9, abs=1e-12)
+        assert round_up_inertia([out[0]], significant=2)[0] == rough[i]
 
 
 def _cli(args, capsys):

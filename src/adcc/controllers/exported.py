@@ -51,8 +51,8 @@ if TYPE_CHECKING:
     from adcc.sim.record import RunRecord
 
 #: The sources of an export that the simulator compiles, and the headers they include.
-SOURCES = ("adcc_servo.c", "adcc_params.c", "adcc_sil.c")
-HEADERS = ("adcc_servo.h", "adcc_params.h")
+SOURCES = ("adcc_servo.c", "adcc_tune.c", "adcc_params.c", "adcc_sil.c")
+HEADERS = ("adcc_servo.h", "adcc_tune.h", "adcc_params.h")
 #: The compiler's flags: C99, no fused multiply-add (step-for-step agreement in double).
 CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared")
 #: The C step's status bits.
@@ -231,6 +231,8 @@ def _load(lib: Path) -> ctypes.CDLL:
             getattr(cdll, name).restype = ctypes.c_int
         cdll.adcc_sil_params.argtypes = [ctypes.c_int, vp]
         cdll.adcc_sil_sizes.argtypes = [vp]
+        cdll.adcc_sil_tune.argtypes = [ctypes.c_int, vp, vp, ctypes.c_double, vp]
+        cdll.adcc_sil_tune.restype = ctypes.c_int
         _LOADED[key] = cdll
     return _LOADED[key]
 
@@ -352,6 +354,18 @@ class ExportedController(Controller):
         fn = getattr(self._lib, f"adcc_sil_{which}")
         status = fn(self.params.ctypes.data + 8 * (_P_HEAD + self._pw * joint), where,
                     inp.ctypes.data, out.ctypes.data)  # fmt: skip
+        return out, int(status)
+
+    def tune(self, joint: int, q_plus: np.ndarray, q_minus: np.ndarray, q_start: float
+             ) -> tuple[np.ndarray, int]:  # fmt: skip
+        """Joint ``joint``'s C pulse experiment (``adcc_tune``) on its positions after each
+        period of +A and of −A from rest at ``q_start`` [rad]: (out = [m [kg·m²], τ_g [N·m],
+        the torque of the +A pulse, of the −A pulse, samples per pulse], status)."""
+        qp = np.ascontiguousarray(q_plus, dtype=float)
+        qm = np.ascontiguousarray(q_minus, dtype=float)
+        out = np.zeros(5)
+        status = self._lib.adcc_sil_tune(joint, qp.ctypes.data, qm.ctypes.data, float(q_start),
+                                         out.ctypes.data)  # fmt: skip
         return out, int(status)
 
     def compute_initial_torque(self) -> np.ndarray:

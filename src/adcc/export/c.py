@@ -7,9 +7,10 @@ from the parameter vector of the controller that the scenario's builder made, i.
 numbers the simulator's loop runs: the gains from the rated torques and the drives'
 identification, the noise dead zone, the sampled-mode remedies, the bumpless preset.
 
-Files: ``adcc_servo.h``, ``adcc_servo.c`` (the law), ``adcc_params.h``, ``adcc_params.c``
-(the per-joint parameter table), ``adcc_sil.c`` (the entry points of the simulator's
-``exported`` controller), ``demo.c``, ``Makefile``, ``params.json``.
+Files: ``adcc_servo.h``, ``adcc_servo.c`` (the law), ``adcc_tune.h``, ``adcc_tune.c`` (the
+drive's own pulse experiment: its inertia and static load), ``adcc_params.h``,
+``adcc_params.c`` (the per-joint parameter table), ``adcc_sil.c`` (the entry points of the
+simulator's ``exported`` controller), ``demo.c``, ``Makefile``, ``params.json``.
 """
 
 from __future__ import annotations
@@ -38,8 +39,13 @@ EXPORTABLE = ("adaptive_decentralized", "pid", "dob_decentralized", "adaptive_po
 EXTRA_FIELDS = ("observer_inertia", "observer_bandwidth", "disturbance0", "dt_max")
 #: The longest sample time a servo accepts, in control periods (longer: the state is held).
 DT_MAX_PERIODS = 3.0
+#: The drive's pulse experiment (adcc_tune): A / rated torque and the pulse's length [s], as
+#: adcc.procedures.identification.identify_joints makes them by default.
+TUNE_AMPLITUDE = 0.05
+TUNE_DURATION = 0.02
 #: The fixed sources copied into every export.
-SOURCES = ("adcc_servo.h", "adcc_servo.c", "adcc_sil.c", "demo.c", "Makefile")
+SOURCES = ("adcc_servo.h", "adcc_servo.c", "adcc_tune.h", "adcc_tune.c", "adcc_sil.c", "demo.c",
+           "Makefile")  # fmt: skip
 #: Every file an export writes (the set :func:`adcc.output.replace_folder` replaces).
 FILES = (*SOURCES, "adcc_params.h", "adcc_params.c", "params.json")
 
@@ -95,7 +101,7 @@ def _c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _params_c(joints: list[dict], names: list[str], rough: np.ndarray) -> str:
+def _params_c(joints: list[dict], names: list[str], rough: np.ndarray, tune: list[tuple]) -> str:
     lines = ["/* adcc_params.c: each joint's servo parameters, baked by `adcc export` from the",
              " * design of the scenario's builder (params.json holds the same numbers). */",
              "#include <math.h>", "", '#include "adcc_params.h"', "",
@@ -110,14 +116,18 @@ def _params_c(joints: list[dict], names: list[str], rough: np.ndarray) -> str:
     lines += ["};", "", "const char adcc_joint_names[ADCC_N_JOINTS][ADCC_NAME_SIZE] = {",
               *(f"    {_c_string(x)}," for x in names), "};", "",
               "const adcc_real adcc_rough_inertia[ADCC_N_JOINTS] = {",
-              *(f"    {_c_number(x)}," for x in rough), "};", ""]  # fmt: skip
+              *(f"    {_c_number(x)}," for x in rough), "};", "",
+              "const adcc_tune_params adcc_joint_tune[ADCC_N_JOINTS] = {",
+              *(f"    {{.amplitude = {_c_number(a)}, .period = {_c_number(t)}, .steps = {k}}},"
+                for a, t, k in tune), "};", ""]  # fmt: skip
     return "\n".join(lines)
 
 
 def _params_h(n: int, period: float, info: dict, names: list[str]) -> str:
     return "\n".join([
         "/* adcc_params.h: the exported joints (written by `adcc export`). */",
-        "#ifndef ADCC_PARAMS_H", "#define ADCC_PARAMS_H", "", '#include "adcc_servo.h"', "",
+        "#ifndef ADCC_PARAMS_H", "#define ADCC_PARAMS_H", "", '#include "adcc_servo.h"',
+        '#include "adcc_tune.h"', "",
         f"/* scenario {info['scenario']}, controller {info['controller']}, adcc {__version__} */",
         f"#define ADCC_N_JOINTS {n}",
         f"#define ADCC_CONTROL_PERIOD {_c_number(period)} /* [s] */",
@@ -126,7 +136,9 @@ def _params_h(n: int, period: float, info: dict, names: list[str]) -> str:
         "extern const adcc_servo_params adcc_joint_params[ADCC_N_JOINTS];",
         "extern const char adcc_joint_names[ADCC_N_JOINTS][ADCC_NAME_SIZE];",
         "/* The rough inertias m_bar [kg*m^2] the gains were designed from (the demo's load). */",
-        "extern const adcc_real adcc_rough_inertia[ADCC_N_JOINTS];", "",
+        "extern const adcc_real adcc_rough_inertia[ADCC_N_JOINTS];",
+        "/* Each drive's pulse experiment (adcc_tune.h): A, T, samples per pulse. */",
+        "extern const adcc_tune_params adcc_joint_tune[ADCC_N_JOINTS];", "",
         "#endif /* ADCC_PARAMS_H */", "",
     ])  # fmt: skip
 
@@ -158,7 +170,10 @@ def write_c(setup: RunSetup, folder: Path) -> list[str]:
     for name in SOURCES:
         shutil.copyfile(_HERE / name, folder / name)
     (folder / "adcc_params.h").write_text(_params_h(n, period, info, names), encoding="utf-8")
-    (folder / "adcc_params.c").write_text(_params_c(joints, names, rough), encoding="utf-8")
+    rated = np.asarray(setup.robot.rated_torque, dtype=float)
+    steps = max(round(TUNE_DURATION / period), 4)  # as identify_joints
+    tune = [(TUNE_AMPLITUDE * float(r), period, steps) for r in rated]
+    (folder / "adcc_params.c").write_text(_params_c(joints, names, rough, tune), encoding="utf-8")
     (folder / "params.json").write_text(_json(joints, names, period, info), encoding="utf-8")
     return list(FILES)
 

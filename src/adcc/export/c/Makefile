@@ -6,11 +6,11 @@
 CC ?= cc
 REAL ?=
 CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic -ffp-contract=off
-OBJS = adcc_servo.o adcc_params.o adcc_sil.o
+OBJS = adcc_servo.o adcc_tune.o adcc_params.o adcc_sil.o
 
 all: libadcc_servo.a demo
 
-%.o: %.c adcc_servo.h adcc_params.h
+%.o: %.c adcc_servo.h adcc_tune.h adcc_params.h
 	$(CC) $(CFLAGS) $(REAL) -c -o $@ $<
 
 libadcc_servo.a: $(OBJS)

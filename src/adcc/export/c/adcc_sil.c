@@ -74,3 +74,31 @@ int adcc_sil_output(const adcc_servo_params *p, adcc_servo_state *s, const doubl
     pack(&o, status, out);
     return status;
 }
+
+/* Joint `joint`'s pulse experiment (adcc_tune.h) on recorded samples: q_plus, q_minus are its
+ * positions after 1 ... steps periods of +A and -A from rest at q_start.
+ * out = [m, tau_g, first torque of +A, first torque of -A, steps]; returns adcc_tune_result's. */
+int adcc_sil_tune(int joint, const double *q_plus, const double *q_minus, double q_start,
+                  double *out)
+{
+    const adcc_tune_params *p = &adcc_joint_tune[joint];
+    adcc_tune_state s;
+    adcc_real tau, m = 0, tg = 0;
+    long k;
+    int status;
+    adcc_tune_init(p, &s, (adcc_real)q_start);
+    adcc_tune_sample(p, &s, (adcc_real)q_start, &tau);
+    out[2] = (double)tau;
+    for (k = 0; k < p->steps; k++)
+        adcc_tune_sample(p, &s, (adcc_real)q_plus[k], &tau);
+    adcc_tune_resume(&s);
+    adcc_tune_sample(p, &s, (adcc_real)q_start, &tau);
+    out[3] = (double)tau;
+    for (k = 0; k < p->steps; k++)
+        adcc_tune_sample(p, &s, (adcc_real)q_minus[k], &tau);
+    status = adcc_tune_result(p, &s, &m, &tg);
+    out[0] = (double)m;
+    out[1] = (double)tg;
+    out[4] = (double)p->steps;
+    return status;
+}
