@@ -24,7 +24,6 @@ from adcc.cli import main
 from adcc.controllers import adaptive_law as law
 from adcc.controllers.exported import _P_HEAD as PARAM_HEAD
 from adcc.controllers.exported import BAD_DT, HELD, SATURATED, ExportedController
-from adcc.controllers.gains import round_up_inertia
 from adcc.export import export_scenario
 from adcc.export.c import DT_MAX_PERIODS, param_fields
 from adcc.run import run_setup
@@ -240,8 +239,8 @@ def _struct_fields(header: str, name: str) -> list[str]:
 def test_the_export_is_the_design_the_loop_runs_and_plain_c(ur5_export):
     """The C struct has the law's parameter layout in order; params.json and the compiled
     table hold exactly the controller's parameter vector; the library has no writable global
-    (no state outside the structs) and calls nothing but exp from libm; make builds the static
-    library and the demo in double and float."""
+    (no state outside the structs) and calls nothing from libm but exp and sqrt; make builds
+    the static library and the demo in double and float."""
     setup, folder, ctrl, _ = ur5_export
     header = (folder / "adcc_servo.h").read_text()
     assert _struct_fields(header, "adcc_servo_params") == [k for k, _ in param_fields()]
@@ -271,7 +270,8 @@ def test_the_export_is_the_design_the_loop_runs_and_plain_c(ur5_export):
         assert not [name for kind, name in symbols if kind in "DdBbCG"], nm  # no writable data
         defined = {name for kind, name in symbols if kind != "U"}
         undefined = {name for kind, name in symbols if kind == "U"} - defined
-        assert undefined <= {"exp", "expf", "fabs", "fabsf"}, undefined
+        # libm: exp (the servo), sqrt (the drive's gain design) and fabs (inlined)
+        assert undefined <= {"exp", "expf", "sqrt", "sqrtf", "fabs", "fabsf"}, undefined
 
 
 def test_a_link_delay_applies_each_torque_d_periods_later(ur5_export):
@@ -333,24 +333,30 @@ def test_adcc_compare_runs_the_export_beside_the_built_in_servos(tmp_path, capsy
     assert "controller.from" in rows["adaptive_decentralized"]
 
 
-def test_the_drives_own_pulse_experiment_measures_what_the_built_in_identification_does(
-    ur5_export,
-):
+@pytest.mark.parametrize("encoders", [None, {"noise_std": 2e-5, "resolution": 1e-5,
+                                              "velocity": "differenced",
+                                              "velocity_cutoff_hz": 200.0}])  # fmt: skip
+def test_the_drive_tunes_itself_to_the_design_the_simulator_made(tmp_path, encoders):
     """Each joint's exported ``adcc_tune``, fed its own joint's encoder samples of the two
     pulses on the locked plant (the others braked, as identify_joints applies them), emits
-    ±A = ±5 % of the rated torque and returns the built-in identification's inertia and static
-    torque (1e-12); rounded up to two figures that is the m̄ the exported gains were designed
-    from."""
+    ±A = ±5 % of the rated torque and returns the built-in identification's inertia (1e-12)
+    and static torque (1e-9); ``adcc_tune_design`` from that inertia and the torque the drive
+    holds at q0 gives the parameters of the export (the simulator's design) to 1e-12."""
     from adcc.contact import ContactModel
     from adcc.engines.pinocchio_engine import PinocchioEngine
     from adcc.procedures.identification import _locked, identify_joints
     from adcc.surfaces import Plane
 
-    setup, folder, ctrl, _ = ur5_export
+    edits = None if encoders is None else {"sensors.encoders": encoders}
+    data = short_scenario(UR5, edits, 0.2)
+    setup = build_setup(parse_scenario(data))
+    folder = tmp_path / "export"
+    export_scenario(setup, folder)
+    ctrl = build_setup(parse_scenario(_exported(data, folder))).controller
     robot, q0 = setup.robot, setup.q0
     T = 1.0 / setup.scenario.simulation.control_rate
     built_in = identify_joints(robot, q0, T)
-    rough = json.loads((folder / "params.json").read_text())["rough_inertia"]
+    holding = setup.engine.holding_torque(q0)
     free_space = ContactModel(Plane([0.0, 0.0, -1.0e3], [0.0, 0.0, 1.0]), 1.0)
     for i in range(robot.nq):
         amp = 0.05 * robot.rated_torque[i]
@@ -361,7 +367,14 @@ def test_the_drives_own_pulse_experiment_measures_what_the_built_in_identificati
         assert status == 0 and out[2] == amp and out[3] == -amp and out[4] == steps
         assert out[0] == pytest.approx(built_in.inertia[i], rel=REL, abs=0.0)
         assert out[1] == pytest.approx(built_in.static_torque[i], rel=1e-9, abs=1e-12)
-        assert round_up_inertia([out[0]], significant=2)[0] == rough[i]
+        params, status = ctrl.design(i, out[0], holding[i])
+        k = PARAM_HEAD + ctrl._pw * i
+        want = ctrl.params[k : k + ctrl._pw]
+        assert status == 0
+        bad = [name for (name, size), a, b in zip(
+            [(nm, sz) for nm, sz in param_fields() for _ in range(sz)], params, want,
+            strict=False) if not (a == b or abs(a - b) <= REL * abs(b))]  # fmt: skip
+        assert not bad, (i, bad, params, want)
 
 
 def _cli(args, capsys):

@@ -233,6 +233,8 @@ def _load(lib: Path) -> ctypes.CDLL:
         cdll.adcc_sil_sizes.argtypes = [vp]
         cdll.adcc_sil_tune.argtypes = [ctypes.c_int, vp, vp, ctypes.c_double, vp]
         cdll.adcc_sil_tune.restype = ctypes.c_int
+        cdll.adcc_sil_design.argtypes = [ctypes.c_int, ctypes.c_double, ctypes.c_double, vp]
+        cdll.adcc_sil_design.restype = ctypes.c_int
         _LOADED[key] = cdll
     return _LOADED[key]
 
@@ -366,6 +368,14 @@ class ExportedController(Controller):
         out = np.zeros(5)
         status = self._lib.adcc_sil_tune(joint, qp.ctypes.data, qm.ctypes.data, float(q_start),
                                          out.ctypes.data)  # fmt: skip
+        return out, int(status)
+
+    def design(self, joint: int, inertia: float, holding_torque: float) -> tuple[np.ndarray, int]:
+        """Joint ``joint``'s C gain design (``adcc_tune_design``) from a measured inertia
+        [kg·m²] and holding torque [N·m]: (its parameter struct as words, status)."""
+        out = np.zeros(self._pw)
+        status = self._lib.adcc_sil_design(joint, float(inertia), float(holding_torque),
+                                           out.ctypes.data)  # fmt: skip
         return out, int(status)
 
     def compute_initial_torque(self) -> np.ndarray:

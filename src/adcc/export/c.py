@@ -101,7 +101,8 @@ def _c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _params_c(joints: list[dict], names: list[str], rough: np.ndarray, tune: list[tuple]) -> str:
+def _params_c(joints: list[dict], names: list[str], rough: np.ndarray, tune: list[tuple],
+              design: list[tuple]) -> str:  # fmt: skip
     lines = ["/* adcc_params.c: each joint's servo parameters, baked by `adcc export` from the",
              " * design of the scenario's builder (params.json holds the same numbers). */",
              "#include <math.h>", "", '#include "adcc_params.h"', "",
@@ -119,7 +120,10 @@ def _params_c(joints: list[dict], names: list[str], rough: np.ndarray, tune: lis
               *(f"    {_c_number(x)}," for x in rough), "};", "",
               "const adcc_tune_params adcc_joint_tune[ADCC_N_JOINTS] = {",
               *(f"    {{.amplitude = {_c_number(a)}, .period = {_c_number(t)}, .steps = {k}}},"
-                for a, t, k in tune), "};", ""]  # fmt: skip
+                for a, t, k in tune), "};", "",
+              "const adcc_design_inputs adcc_joint_design[ADCC_N_JOINTS] = {",
+              *("    {" + ", ".join(_c_number(x) for x in row) + "}," for row in design),
+              "};", ""]  # fmt: skip
     return "\n".join(lines)
 
 
@@ -138,7 +142,9 @@ def _params_h(n: int, period: float, info: dict, names: list[str]) -> str:
         "/* The rough inertias m_bar [kg*m^2] the gains were designed from (the demo's load). */",
         "extern const adcc_real adcc_rough_inertia[ADCC_N_JOINTS];",
         "/* Each drive's pulse experiment (adcc_tune.h): A, T, samples per pulse. */",
-        "extern const adcc_tune_params adcc_joint_tune[ADCC_N_JOINTS];", "",
+        "extern const adcc_tune_params adcc_joint_tune[ADCC_N_JOINTS];",
+        "/* What each drive's own gain design needs besides its measurement (adcc_tune.h). */",
+        "extern const adcc_design_inputs adcc_joint_design[ADCC_N_JOINTS];", "",
         "#endif /* ADCC_PARAMS_H */", "",
     ])  # fmt: skip
 
@@ -152,6 +158,20 @@ def _json(joints: list[dict], names: list[str], period: float, info: dict) -> st
                                        else _json_number(v)) for k, v in row.items()}}
                        for i, row in enumerate(joints)]}  # fmt: skip
     return json.dumps(data, indent=2) + "\n"
+
+
+def _design_inputs(setup: RunSetup, joints: list[dict]) -> list[tuple]:
+    """Per joint (τ_r, τ_max, Δτ_max, σ_q, r, differenced, f_c): what ``adcc_tune_design``
+    needs besides the drive's measurement (``adcc_design_inputs``)."""
+    n = len(joints)
+    enc = setup.scenario.sensors.encoders
+    rated = np.broadcast_to(np.asarray(setup.gains.get("rated_torque", np.zeros(n)), float), (n,))
+    noise = np.broadcast_to(np.asarray(enc.noise_std, float), (n,))
+    step = np.broadcast_to(np.asarray(enc.resolution, float), (n,))
+    diff = 1.0 if enc.velocity == "differenced" else 0.0
+    cutoff = float(enc.velocity_cutoff_hz or 0.0)
+    return [(float(rated[i]), row["torque_limit"], row["torque_step_limit"], float(noise[i]),
+             float(step[i]), diff, cutoff) for i, row in enumerate(joints)]  # fmt: skip
 
 
 def write_c(setup: RunSetup, folder: Path) -> list[str]:
@@ -173,7 +193,9 @@ def write_c(setup: RunSetup, folder: Path) -> list[str]:
     rated = np.asarray(setup.robot.rated_torque, dtype=float)
     steps = max(round(TUNE_DURATION / period), 4)  # as identify_joints
     tune = [(TUNE_AMPLITUDE * float(r), period, steps) for r in rated]
-    (folder / "adcc_params.c").write_text(_params_c(joints, names, rough, tune), encoding="utf-8")
+    design = _design_inputs(setup, joints)
+    (folder / "adcc_params.c").write_text(_params_c(joints, names, rough, tune, design),
+                                          encoding="utf-8")  # fmt: skip
     (folder / "params.json").write_text(_json(joints, names, period, info), encoding="utf-8")
     return list(FILES)
 

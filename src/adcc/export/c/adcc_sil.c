@@ -102,3 +102,11 @@ int adcc_sil_tune(int joint, const double *q_plus, const double *q_minus, double
     out[4] = (double)p->steps;
     return status;
 }
+
+/* Joint `joint`'s gain design (adcc_tune_design) from a measured inertia and holding torque,
+ * with its ratings and encoder of adcc_joint_design; the parameters into dst. */
+int adcc_sil_design(int joint, double inertia, double holding_torque, adcc_servo_params *dst)
+{
+    return adcc_tune_design(&adcc_joint_tune[joint], &adcc_joint_design[joint],
+                            (adcc_real)inertia, (adcc_real)holding_torque, dst);
+}

@@ -32,6 +32,17 @@ typedef struct {
     adcc_real sxx;       /* sum of x_k^2 */
 } adcc_tune_state;
 
+/* What the gain design needs of the drive besides its measurement (its ratings and encoder). */
+typedef struct {
+    adcc_real rated_torque;      /* tau_r [N*m] */
+    adcc_real torque_limit;      /* tau_max [N*m] */
+    adcc_real torque_step_limit; /* the rate limit times T [N*m]; INFINITY: none */
+    adcc_real noise_std;         /* sigma_q of the encoder [rad] */
+    adcc_real resolution;        /* its quantization step [rad] */
+    adcc_real differenced;       /* 1: q_dot from differenced positions; 0: the drive's own */
+    adcc_real velocity_cutoff;   /* low-pass of a differenced q_dot [Hz]; 0: none */
+} adcc_design_inputs;
+
 /* Start the experiment at rest at q_start [rad]. */
 void adcc_tune_init(const adcc_tune_params *p, adcc_tune_state *s, adcc_real q_start);
 
@@ -46,5 +57,12 @@ void adcc_tune_resume(adcc_tune_state *s);
  * gave no usable response (a+ - a- not positive). */
 int adcc_tune_result(const adcc_tune_params *p, const adcc_tune_state *s, adcc_real *inertia,
                      adcc_real *static_torque);
+
+/* The servo's parameters from the measured inertia m [kg*m^2] and the torque the drive holds
+ * when its brake releases [N*m]: adcc's default design of adaptive_decentralized with the
+ * sampled-loop law (m_bar = m rounded up to two figures; adcc.controllers.gains.default_gains,
+ * noise_dead_zone, bumpless_start). libm: sqrt, exp. Returns 0, or 1 for a bad input. */
+int adcc_tune_design(const adcc_tune_params *p, const adcc_design_inputs *d, adcc_real inertia,
+                     adcc_real holding_torque, adcc_servo_params *out);
 
 #endif /* ADCC_TUNE_H */
