@@ -340,8 +340,9 @@ def test_the_drive_tunes_itself_to_the_design_the_simulator_made(tmp_path, encod
     """Each joint's exported ``adcc_tune``, fed its own joint's encoder samples of the two
     pulses on the locked plant (the others braked, as identify_joints applies them), emits
     ±A = ±5 % of the rated torque and returns the built-in identification's inertia (1e-12)
-    and static torque (1e-9); ``adcc_tune_design`` from that inertia and the torque the drive
-    holds at q0 gives the parameters of the export (the simulator's design) to 1e-12."""
+    and static torque (1e-9), also when its torques step the plant sample by sample;
+    ``adcc_tune_design`` from that inertia and the torque the drive holds at q0 gives the
+    parameters of the export (the simulator's design) to 1e-12."""
     from adcc.contact import ContactModel
     from adcc.engines.pinocchio_engine import PinocchioEngine
     from adcc.procedures.identification import _locked, identify_joints
@@ -367,6 +368,9 @@ def test_the_drive_tunes_itself_to_the_design_the_simulator_made(tmp_path, encod
         assert status == 0 and out[2] == amp and out[3] == -amp and out[4] == steps
         assert out[0] == pytest.approx(built_in.inertia[i], rel=REL, abs=0.0)
         assert out[1] == pytest.approx(built_in.static_torque[i], rel=1e-9, abs=1e-12)
+        # the same routine closed through the plant: its torques step the locked joint
+        looped, status = ctrl.tune_in_loop(i, plant, q0[i], T)
+        assert status == 0 and looped[0] == pytest.approx(out[0], rel=REL, abs=0.0)
         params, status = ctrl.design(i, out[0], holding[i])
         k = PARAM_HEAD + ctrl._pw * i
         want = ctrl.params[k : k + ctrl._pw]

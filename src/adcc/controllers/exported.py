@@ -235,6 +235,10 @@ def _load(lib: Path) -> ctypes.CDLL:
         cdll.adcc_sil_tune.restype = ctypes.c_int
         cdll.adcc_sil_design.argtypes = [ctypes.c_int, ctypes.c_double, ctypes.c_double, vp]
         cdll.adcc_sil_design.restype = ctypes.c_int
+        cdll.adcc_sil_tune_begin.argtypes = [ctypes.c_int, vp, ctypes.c_double]
+        cdll.adcc_sil_tune_sample.argtypes = [ctypes.c_int, vp, ctypes.c_double, vp]
+        cdll.adcc_sil_tune_resume.argtypes = [vp]
+        cdll.adcc_sil_tune_result.argtypes = [ctypes.c_int, vp, vp]
         _LOADED[key] = cdll
     return _LOADED[key]
 
@@ -300,10 +304,11 @@ class ExportedController(Controller):
         self.link_delay = int(link_delay)
         self.source = source or str(library)
         self._lib = _load(self.library)
-        sizes = np.zeros(4, dtype=np.int64)
+        sizes = np.zeros(5, dtype=np.int64)
         self._lib.adcc_sil_sizes(sizes.ctypes.data)
         self.real_bytes = int(sizes[3])
         self.param_bytes, self.state_bytes = int(sizes[0]), int(sizes[1])
+        self.tune_bytes = int(sizes[4])
         self._pw, self._sw = -(-self.param_bytes // 8), -(-self.state_bytes // 8)
         if int(sizes[2]) != int(n):
             raise ExportError("controller.from", self.source,
@@ -368,6 +373,32 @@ class ExportedController(Controller):
         out = np.zeros(5)
         status = self._lib.adcc_sil_tune(joint, qp.ctypes.data, qm.ctypes.data, float(q_start),
                                          out.ctypes.data)  # fmt: skip
+        return out, int(status)
+
+    def tune_in_loop(self, joint: int, plant: Any, q_start: float, period: float
+                     ) -> tuple[np.ndarray, int]:  # fmt: skip
+        """Joint ``joint``'s C pulse experiment closed through ``plant`` (an engine of that
+        joint alone, the others braked): each sample the routine reads the plant's q and gives
+        the torque the plant is stepped under for one period; at its rest phase the plant is
+        put back at rest at ``q_start`` (the brake). Returns ([m [kg·m²], τ_g [N·m]], status)."""
+        lib = self._lib
+        state = np.zeros(-(-self.tune_bytes // 8))
+        sp = state.ctypes.data
+        tau = np.zeros(1)
+        plant.reset([q_start])
+        phase = lib.adcc_sil_tune_begin(joint, sp, float(q_start))
+        k = 0
+        while phase != 3 and k < 100_000:  # ADCC_TUNE_DONE
+            phase = lib.adcc_sil_tune_sample(joint, sp, float(plant.q[0]), tau.ctypes.data)
+            if phase == 1:  # ADCC_TUNE_REST: the brake holds the joint at rest at q_start
+                plant.reset([q_start])
+                phase = lib.adcc_sil_tune_resume(sp)
+                continue
+            if phase != 3:
+                plant.step(tau, 1, period, k * period)
+            k += 1
+        out = np.zeros(2)
+        status = lib.adcc_sil_tune_result(joint, sp, out.ctypes.data)
         return out, int(status)
 
     def design(self, joint: int, inertia: float, holding_torque: float) -> tuple[np.ndarray, int]:

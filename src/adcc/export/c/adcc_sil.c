@@ -6,9 +6,10 @@
 #include "adcc_params.h"
 #include "adcc_servo.h"
 
-/* [sizeof params, sizeof state, joints, sizeof adcc_real] */
+/* [sizeof params, sizeof state, joints, sizeof adcc_real, sizeof adcc_tune_state] */
 int adcc_sil_sizes(long *out)
 {
+    out[4] = (long)sizeof(adcc_tune_state);
     out[0] = (long)sizeof(adcc_servo_params);
     out[1] = (long)sizeof(adcc_servo_state);
     out[2] = (long)ADCC_N_JOINTS;
@@ -109,4 +110,37 @@ int adcc_sil_design(int joint, double inertia, double holding_torque, adcc_servo
 {
     return adcc_tune_design(&adcc_joint_tune[joint], &adcc_joint_design[joint],
                             (adcc_real)inertia, (adcc_real)holding_torque, dst);
+}
+
+/* The pulse experiment one sample at a time, against a plant the caller steps (the simulator):
+ * state is an adcc_tune_state (adcc_sil_sizes' out[4] bytes). Returns the phase; *tau is the
+ * torque for the coming period. */
+int adcc_sil_tune_begin(int joint, adcc_tune_state *s, double q_start)
+{
+    adcc_tune_init(&adcc_joint_tune[joint], s, (adcc_real)q_start);
+    return s->phase;
+}
+
+int adcc_sil_tune_sample(int joint, adcc_tune_state *s, double q, double *tau)
+{
+    adcc_real t;
+    int phase = adcc_tune_sample(&adcc_joint_tune[joint], s, (adcc_real)q, &t);
+    *tau = (double)t;
+    return phase;
+}
+
+int adcc_sil_tune_resume(adcc_tune_state *s)
+{
+    adcc_tune_resume(s);
+    return s->phase;
+}
+
+/* out = [m, tau_g]; returns adcc_tune_result's status. */
+int adcc_sil_tune_result(int joint, const adcc_tune_state *s, double *out)
+{
+    adcc_real m = 0, tg = 0;
+    int status = adcc_tune_result(&adcc_joint_tune[joint], s, &m, &tg);
+    out[0] = (double)m;
+    out[1] = (double)tg;
+    return status;
 }
