@@ -24,6 +24,7 @@ from _doc_blocks import ROOT, measured_on, read_block, write_block
 
 from adcc.compare import plot_comparison, run_comparison
 from adcc.controllers import CONTROLLERS
+from adcc.parts import FROM_FILES
 from adcc.scenario import load_scenario
 
 PAGE = ROOT / "docs" / "comparison.md"
@@ -92,7 +93,7 @@ def differences(name: str, comparison) -> list[str]:
 def compare(name: str):
     """``adcc compare`` of every registered controller on the shipped scenario ``name``."""
     scn = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
-    return run_comparison(scn, list(CONTROLLERS))
+    return run_comparison(scn, [k for k in CONTROLLERS if not CONTROLLERS[k].has(FROM_FILES)])
 
 
 def main() -> int:

@@ -37,6 +37,7 @@ from _util import ROOT, load_with
 from adcc.compare import build_for
 from adcc.controllers import CONTROLLERS
 from adcc.exceptions import AdccError
+from adcc.parts import FROM_FILES
 from adcc.run import run_setup
 
 BASE = "ur5-plane-known-stiffness"
@@ -101,7 +102,8 @@ def kinds() -> list[str]:
     order = ("adaptive_decentralized", "pid", "dob_decentralized", "pd_gravity", "computed_torque",
              "impedance", "hybrid", "parallel", "admittance", "pd",
              "adaptive_position")  # fmt: skip
-    return [k for k in order if k in CONTROLLERS] + sorted(set(CONTROLLERS) - set(order))
+    built = {k for k in CONTROLLERS if not CONTROLLERS[k].has(FROM_FILES)}  # not exported
+    return [k for k in order if k in built] + sorted(built - set(order))
 
 
 def table(rows: list[dict]) -> str:

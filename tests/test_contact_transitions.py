@@ -29,7 +29,7 @@ from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
 from adcc.surfaces import Plane
 from adcc.surfaces.stiffness import KP_SIZE, SurfaceRegions, stiffness_at, without_regions
-from conftest import PLANAR2, apply_edits, load_shipped, short_scenario
+from conftest import PLANAR2, apply_edits, designed_controllers, load_shipped, short_scenario
 
 GAP = [{"from": 0.04, "to": 0.06}]
 #: |contact_lost_time − time of the path over the gap| [s].
@@ -274,7 +274,7 @@ def _free_space_depth(setup, rec, k: int) -> float | None:
     return None
 
 
-@pytest.mark.parametrize("controller", sorted(CONTROLLERS))
+@pytest.mark.parametrize("controller", designed_controllers())
 def test_every_controller_meets_the_far_edge_of_a_gap_as_its_law_says(controller):
     """2 s on planar2 at the shipped path speed over a 1 cm gap (exact model, no disturbance).
     Over the gap there is no force whoever pushes, so what tells controllers apart is the

@@ -18,10 +18,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from adcc.controllers import CONTROLLERS
 from adcc.scenario import build_setup, parse_scenario
 from adcc.types import make_observation, make_reference
-from conftest import short_scenario
+from conftest import designed_controllers, short_scenario
 
 ARMS = ("planar2-line-known-stiffness", "planar3-line-known-stiffness",
         "ur5-plane-known-stiffness", "panda-plane-known-stiffness")  # fmt: skip
@@ -255,7 +254,7 @@ SERVOS = {"adaptive_decentralized": False, "pid": False, "adaptive_position": Fa
 
 
 def test_every_registered_controller_has_a_reference_here():
-    assert set(CONTROLLERS) == set(REFERENCES) | set(SERVOS)
+    assert set(designed_controllers()) == set(REFERENCES) | set(SERVOS)  # exported: test_export
 
 
 def _random_servo_state(ctrl, rng):

@@ -19,7 +19,7 @@ import pytest
 from adcc.controllers import CONTROLLERS
 from adcc.run import run_setup
 from adcc.scenario import build_setup, parse_scenario
-from conftest import short_scenario
+from conftest import designed_controllers, short_scenario
 from test_baselines import _static_force
 
 _S, _C = math.sin(math.radians(20.0)), math.cos(math.radians(20.0))
@@ -53,7 +53,11 @@ def _setup(surface: str, controller: str, duration: float = 5.0):
 
 
 def test_every_controller_is_checked_on_the_surfaces():
-    assert set(CONTROLLERS) == set(FORCE_BOUND) | {"pd", "pd_gravity", "adaptive_position"}
+    assert set(designed_controllers()) == set(FORCE_BOUND) | {
+        "pd",
+        "pd_gravity",
+        "adaptive_position",
+    }
 
 
 @pytest.mark.parametrize("surface", sorted(SURFACES))

@@ -15,7 +15,6 @@ import numpy as np
 
 from adcc.controllers import CONTROLLERS
 from adcc.exceptions import ConfigError
-from adcc.parts import PLANS_CONTACT
 
 if TYPE_CHECKING:
     from adcc.scenario.schema import Scenario
@@ -151,11 +150,16 @@ def check_controller(scn: Scenario) -> None:
     if ctrl.stiffness == "known" and ctrl.generator is not None:
         raise ConfigError("controller.generator", ctrl.generator.model_dump(exclude_unset=True),
                           "no generator with controller.stiffness: known")  # fmt: skip
-    if ctrl.stiffness == "unknown" and PLANS_CONTACT not in cls.tags:
+    if ctrl.stiffness == "unknown" and not cls.plans_contact(ctrl):
         raise ConfigError("controller.type", ctrl.type,
                           "a controller with a force loop or contact planning with "
                           "controller.stiffness: unknown",
                           hint="a pure position servo has no way to reach the force")  # fmt: skip
+    if scn.simulation.mode == "continuous" and cls.step_kernel is not None \
+            and cls.derivative_kernel is None:  # fmt: skip
+        raise ConfigError("simulation.mode", "continuous", f"sampled for {ctrl.type}",
+                          hint="its state is advanced only by its sampled step (a sampled "
+                          "law)")  # fmt: skip
 
 
 def check_plant(scn: Scenario) -> None:
