@@ -506,8 +506,8 @@ def test_address_refuses_what_it_cannot_point_into():
 
 def test_compile_elsewhere_compiles_in_a_child_and_the_kernel_waits(monkeypatch):
     """On a cold cache the engine's laws compile in a child process (adcc._jit.compile_elsewhere):
-    the kernel waits for it and gives the same law; a child that fails leaves the kernel to
-    compile in this process."""
+    the kernel waits for its own law (the child names each one it cached) and gives the same
+    law; a child that fails leaves the kernel to compile in this process."""
     import adcc._jit as jitmod
     from adcc.controllers.pd import pd_output
 
@@ -522,7 +522,9 @@ def test_compile_elsewhere_compiles_in_a_child_and_the_kernel_waits(monkeypatch)
     ref = np.zeros(2 * 2 + 4)
     tau, want = np.zeros(2), np.zeros(2)
     fresh(p, np.zeros(0), obs, ref, tau, np.zeros(0))
-    assert fresh._pending is None and child.returncode == 0
+    # the kernel went on once the child said its law was in the cache
+    assert fresh._pending is None and "adcc.controllers.pd:pd_output" in child.done
+    assert child.proc.wait() == 0
     pd_output(p, np.zeros(0), obs, ref, want, np.zeros(0))
     np.testing.assert_array_equal(tau, want)
     np.testing.assert_allclose(tau, [-10.0 * 0.1, -20.0 * -0.2])

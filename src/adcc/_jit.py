@@ -15,6 +15,8 @@ serves every controller.
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import hashlib
 import importlib
 import os
@@ -271,7 +273,7 @@ class Kernel:
 
     def __init__(self, signature, func):
         self.signature = signature
-        self._pending: subprocess.Popen | None = None
+        self._pending: _Child | None = None
         self.py_func = func
         self.__name__ = func.__name__
         self.__doc__ = func.__doc__
@@ -285,7 +287,7 @@ class Kernel:
         """The compiled function (compiled or loaded from the cache on first access)."""
         if self._dispatcher is None:
             if self._pending is not None:  # compiled into the cache by a child process
-                self._pending.wait()
+                self._pending.wait_for(f"{self.__module__}:{self.__qualname__}")
                 self._pending = None
             self._dispatcher = jit(self.signature)(self.py_func)
         return self._dispatcher
@@ -321,12 +323,46 @@ def compile_elsewhere(kernels: list[Kernel]) -> bool:
     code = "import sys; from adcc._jit import _compile_named; _compile_named(sys.argv[1:])"
     try:
         proc = subprocess.Popen([sys.executable, "-c", code, *names], stdin=subprocess.DEVNULL,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                text=True)  # fmt: skip
     except OSError:
         return False
+    child = _Child(proc)
     for k in todo:
-        k._pending = proc
+        k._pending = child
     return True
+
+
+class _Child:
+    """The process of :func:`compile_elsewhere`: it prints each kernel's name once that
+    kernel is in the cache, so a kernel waits for its own law, not for the whole list."""
+
+    def __init__(self, proc: subprocess.Popen):
+        self.proc = proc
+        self.done: set[str] = set()
+        atexit.register(self.close)  # the child goes on caching after this process ends
+
+    def close(self) -> None:
+        """Stop reading the child's names (it compiles on; its prints go nowhere)."""
+        if self.proc.stdout is not None:
+            with contextlib.suppress(OSError):
+                self.proc.stdout.close()
+
+    @property
+    def returncode(self) -> int | None:
+        return self.proc.returncode
+
+    def wait_for(self, name: str) -> None:
+        """Return once ``name`` is compiled into the cache, or the child has ended (then the
+        caller compiles what is missing itself)."""
+        stream = self.proc.stdout
+        while name not in self.done and stream is not None:
+            line = stream.readline()
+            if not line:  # the child ended
+                self.proc.wait()
+                self.close()
+                return
+            self.done.add(line.strip())
 
 
 def _is_cached(k: Kernel) -> bool:
@@ -349,6 +385,8 @@ def _compile_named(names: list[str]) -> None:
                 obj = next(v for v in vars(mod).values()
                            if isinstance(v, Kernel) and v.py_func is obj)  # fmt: skip
             obj.dispatcher  # noqa: B018  (compiles into the cache)
+            with contextlib.suppress(OSError):  # the parent may have ended: cache on
+                print(name, flush=True)  # the parent's kernel of this law may go on
         except Exception:  # the parent compiles what the child could not; go on
             failed = True
     if failed:
