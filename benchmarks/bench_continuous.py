@@ -44,7 +44,7 @@ right-hand sides, 14 LU), with rtol 1e-5 and atol 1e-9 it does not finish in 250
 1e-7 on q̇ only or on the controller's state only; which components need which tolerance is not
 yet found.
 
-Usage: python benchmarks/bench_continuous.py [--old DIR] [--cases a,b] [--json]
+Usage: python benchmarks/bench_continuous.py [--old DIR] [--cases a,b] [--timeout S] [--json]
 """
 
 from __future__ import annotations
@@ -149,8 +149,12 @@ CASES = {
 }
 
 
-def run_case(data: dict) -> dict:
-    """Run one case in this interpreter: wall time [s], evaluations, final force error, status."""
+def run_case(data: dict, report: bool = False) -> dict:
+    """Run one case in this interpreter: wall time [s], evaluations, final force error, status.
+
+    With ``report``, each chunk's progress is printed to stderr as ``progress <simulated s>
+    <wall s>`` (what :func:`_run_child` reads when it stops a case at its timeout).
+    """
     from adcc.run import run_setup
     from adcc.scenario import build_setup, parse_scenario
 
@@ -159,9 +163,15 @@ def run_case(data: dict) -> dict:
     run_setup(build_setup(parse_scenario(warm)))
     done = [0.0]
     t0 = time.perf_counter()
+
+    def progress(f: float) -> None:
+        done[0] = f
+        if report:
+            print(f"progress {f * data['task']['duration']:.4f} {time.perf_counter() - t0:.2f}",
+                  file=sys.stderr, flush=True)  # fmt: skip
+
     try:
-        res = run_setup(build_setup(parse_scenario(copy.deepcopy(data))),
-                        progress=lambda f: done.__setitem__(0, f))  # fmt: skip
+        res = run_setup(build_setup(parse_scenario(copy.deepcopy(data))), progress=progress)
     except Exception as err:  # 4adc526 raised where a solve failed
         return {"wall": time.perf_counter() - t0, "rhs": None, "jac": None, "status": "raised",
                 "reason": repr(err)[:80], "simulated": done[0] * data["task"]["duration"],
@@ -174,22 +184,33 @@ def run_case(data: dict) -> dict:
             "force_final_error": res.metrics.get("force_final_error")}  # fmt: skip
 
 
-def _run_elsewhere(tree: str, names: list[str]) -> dict:
+def _run_child(tree: str, name: str, timeout: float | None) -> dict:
+    """One case in a subprocess with ``tree``'s src on PYTHONPATH, stopped after ``timeout`` [s].
+
+    A case stopped at its timeout is ``"stalled"``, with the simulated time of its last chunk.
+    """
     env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
-    out = {}
-    for name in names:
-        here = os.path.dirname(os.path.abspath(__file__))
-        code = (f"import json, sys; sys.path.insert(0, {here!r}); import bench_continuous as b; "
-                f"print(json.dumps(b.run_case(b.CASES[{name!r}])))")  # fmt: skip
+    here = os.path.dirname(os.path.abspath(__file__))
+    code = (f"import json, sys; sys.path.insert(0, {here!r}); import bench_continuous as b; "
+            f"print(json.dumps(b.run_case(b.CASES[{name!r}], report=True)))")  # fmt: skip
+    try:
         proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                              text=True, cwd=tree)  # fmt: skip
-        lines = proc.stdout.strip().splitlines()
-        out[name] = (
-            json.loads(lines[-1])
-            if proc.returncode == 0 and lines
-            else {"status": "failed", "reason": proc.stderr.strip().splitlines()[-1:]}
-        )
-    return out
+                              text=True, cwd=tree, timeout=timeout)  # fmt: skip
+    except subprocess.TimeoutExpired as stop:
+        err = stop.stderr.decode() if isinstance(stop.stderr, bytes) else (stop.stderr or "")
+        marks = [line.split() for line in err.splitlines() if line.startswith("progress ")]
+        return {"wall": float(timeout or 0.0), "rhs": None, "jac": None, "status": "stalled",
+                "reason": f"stopped after {timeout:g} s",
+                "simulated": float(marks[-1][1]) if marks else 0.0,
+                "force_final_error": float("nan")}  # fmt: skip
+    lines = proc.stdout.strip().splitlines()
+    if proc.returncode == 0 and lines:
+        return json.loads(lines[-1])
+    return {"status": "failed", "reason": proc.stderr.strip().splitlines()[-1:]}
+
+
+def _run_elsewhere(tree: str, names: list[str], timeout: float | None = None) -> dict:
+    return {name: _run_child(tree, name, timeout) for name in names}
 
 
 def _fmt(r: dict | None) -> str:
@@ -198,6 +219,7 @@ def _fmt(r: dict | None) -> str:
     if r.get("status") == "failed":
         return f"failed: {r.get('reason')}"
     err = r.get("force_final_error")
+    err = float("nan") if err is None else err
     return (f"{r['wall']:7.2f} s  {r['status']:<8} rhs {r['rhs']}  jac {r['jac']}  "
             f"|e_f| {err:.3g} N" + (f"  ({r['reason']} at {r['simulated']:.2f} s)"
                                     if r["status"] != "ok" else ""))  # fmt: skip
@@ -208,10 +230,17 @@ def main(argv=None) -> int:
     ap.add_argument("--old", help="another checkout whose src to time the same cases with")
     ap.add_argument("--cases", help="comma-separated case names (default: all)")
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
+    ap.add_argument("--timeout", type=float,
+                    help="stop each case after this many seconds [s] (each case then runs in a "
+                         "subprocess) and report how far it got")  # fmt: skip
     args = ap.parse_args(argv)
     names = args.cases.split(",") if args.cases else list(CASES)
-    new = {name: run_case(CASES[name]) for name in names}
-    old = _run_elsewhere(args.old, names) if args.old else {}
+    if args.timeout:
+        here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        new = _run_elsewhere(here, names, args.timeout)
+    else:
+        new = {name: run_case(CASES[name]) for name in names}
+    old = _run_elsewhere(args.old, names, args.timeout) if args.old else {}
     if args.json:
         print(json.dumps({"new": new, "old": old}, indent=1))
         return 0

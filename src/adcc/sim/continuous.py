@@ -188,58 +188,63 @@ def simulate_continuous(
         max_step: Largest solver step [s].
         chunks: Number of solver calls the run is cut into.
     """
-    from scipy.integrate import solve_ivp
-
     ode = ClosedLoopODE(engine, controller, reference, q0, v0)
-    n, m = ode.n, ode.m
-    vmax = np.full(n, 100.0) if v_max is None else np.asarray(v_max, float)
+    vmax = np.full(ode.n, 100.0) if v_max is None else np.asarray(v_max, float)
     use_jac = method in ("Radau", "BDF")
-    y0 = ode.y0
+    solver = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step,
+              "jac": ode.jac if use_jac else None}  # fmt: skip
     N = round(duration * record_rate)
     t_eval = np.arange(N) / record_rate
     t_end = t_eval[-1] if N > 1 else duration
     bounds = np.linspace(0.0, t_end, min(chunks, max(N - 1, 1)) + 1)
-    ys, ts = [y0[None, :]], [np.zeros(1)]
-    reason, stop = None, None
     wall0 = time.perf_counter()
-    y = y0
+    Y, t_rec, reason, stop = _integrate(ode, t_eval, bounds, solver, vmax, duration, progress)
+    wall = time.perf_counter() - wall0
+    keep = np.isfinite(Y).all(axis=1)
+    if not keep.all():
+        first = int(np.argmin(keep))
+        Y, t_rec = Y[:first], t_rec[:first]
+        reason = reason or "the state became non-finite"
+    rec_obs, rec_ref, rec_tau, rec_applied, signals, units = _record(ode, Y, t_rec)
+    if progress is not None and reason is None:
+        progress(1.0)
+    simulated = float(t_rec[-1]) if reason and t_rec.size else duration
+    info = {"mode": "continuous", "wall_time": wall, "duration": simulated, "method": method,
+            "rhs_evaluations": ode.counts["rhs"], "jacobian_evaluations": ode.counts["jac"],
+            "guard_crossings": ode.counts["crossings"],
+            "compiled_jacobian": use_jac, "record_rate": record_rate,
+            "backend": "compiled laws, scipy solver", "dynamics": dynamics.backend()}  # fmt: skip
+    info.update(reference.info())
+    limit = getattr(engine, "torque_limit", None)
+    if limit is not None:
+        info["torque_limit"] = np.asarray(limit, dtype=float).tolist()
+    return build_record(t_rec, rec_obs, rec_ref, rec_tau, rec_applied, ode.n, coordinate_index,
+                        signals, units, info, status="diverged" if reason else "ok",
+                        reason=reason, stop_time=stop)  # fmt: skip
+
+
+def _integrate(
+    ode: ClosedLoopODE,
+    t_eval: np.ndarray,
+    bounds: np.ndarray,
+    solver: dict[str, Any],
+    vmax: np.ndarray,
+    duration: float,
+    progress: Callable[[float], None] | None,
+) -> tuple[np.ndarray, np.ndarray, str | None, float | None]:
+    """The solve, chunk by chunk between ``bounds``: the states at ``t_eval`` and their times.
+
+    Returns:
+        Y (K, M), t (K,) (the samples recorded before a stop), the reason the run stopped (None:
+        it did not) and the time [s] it stopped at.
+    """
+    n = ode.n
+    ys, ts = [ode.y0[None, :]], [np.zeros(1)]
+    reason, stop = None, None
+    y = ode.y0
     for ta, tb in itertools.pairwise(bounds):
         sel = t_eval[(t_eval > ta) & (t_eval <= tb)]
-        t0 = ta
-        crossings = 0
-        while True:
-            todo = sel[sel > t0]
-            extra = todo.size == 0 or todo[-1] < tb  # the chunk's end, to restart from exactly tb
-            te = np.append(todo, tb) if extra else todo
-            evs = ode.events()
-            try:
-                sol = solve_ivp(ode.rhs, (t0, tb), y, method=method, t_eval=te, rtol=rtol,
-                                atol=atol, max_step=max_step, jac=ode.jac if use_jac else None,
-                                events=evs or None)  # fmt: skip
-            except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
-                reason, stop = f"the {method} solver failed: {err}", float(t0)
-                break
-            sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
-            sol_y = sol_y.reshape(y.size, -1)
-            k = int(np.count_nonzero(np.isin(sol_t, todo)))
-            if k:
-                ys.append(sol_y[:, :k].T)
-                ts.append(sol_t[:k])
-            if sol.status == 1:  # a guard crossed: the source's state changes, then go on
-                hit = next(j for j, g in enumerate(evs) if len(sol.t_events[j]))
-                t0 = float(sol.t_events[hit][0])
-                y = ode.cross(evs[hit], t0, sol.y_events[hit][0])
-                crossings += 1
-                if crossings > MAX_CROSSINGS:
-                    reason, stop = "the contact guards chattered (too many crossings)", t0
-                    break
-                continue
-            if not sol.success:
-                reason = f"the {method} solver failed: {sol.message}"
-                stop = float(sol_t[-1]) if sol_t.size else float(t0)
-                break
-            y = sol_y[:, -1]
-            break
+        y, reason, stop = _solve_chunk(ode, y, float(ta), float(tb), sel, solver, ys, ts)
         if reason is not None:
             break
         if not np.isfinite(y).all():
@@ -250,14 +255,69 @@ def simulate_continuous(
             break
         if progress is not None:
             progress(min(tb / duration, 1.0))
-    wall = time.perf_counter() - wall0
-    Y = np.concatenate(ys)
-    t_rec = np.concatenate(ts)
-    keep = np.isfinite(Y).all(axis=1)
-    if not keep.all():
-        first = int(np.argmin(keep))
-        Y, t_rec = Y[:first], t_rec[:first]
-        reason = reason or "the state became non-finite"
+    return np.concatenate(ys), np.concatenate(ts), reason, stop
+
+
+def _solve_chunk(
+    ode: ClosedLoopODE,
+    y: np.ndarray,
+    ta: float,
+    tb: float,
+    sel: np.ndarray,
+    solver: dict[str, Any],
+    ys: list[np.ndarray],
+    ts: list[np.ndarray],
+) -> tuple[np.ndarray, str | None, float | None]:
+    """One chunk from (ta, y) to tb, restarted where a guard crosses; samples at sel into ys, ts.
+
+    Returns:
+        y at tb (or where the chunk stopped), the reason it stopped (None: it did not), the time
+        [s] it stopped at.
+    """
+    from scipy.integrate import solve_ivp
+
+    method = solver["method"]
+    t0 = ta
+    crossings = 0
+    while True:
+        todo = sel[sel > t0]
+        extra = todo.size == 0 or todo[-1] < tb  # the chunk's end, to restart from exactly tb
+        te = np.append(todo, tb) if extra else todo
+        evs = ode.events()
+        try:
+            sol = solve_ivp(ode.rhs, (t0, tb), y, t_eval=te, events=evs or None, **solver)
+        except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
+            return y, f"the {method} solver failed: {err}", float(t0)
+        sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
+        sol_y = sol_y.reshape(y.size, -1)
+        k = int(np.count_nonzero(np.isin(sol_t, todo)))
+        if k:
+            ys.append(sol_y[:, :k].T)
+            ts.append(sol_t[:k])
+        if sol.status == 1:  # a guard crossed: the source's state changes, then go on
+            hit = next(j for j, g in enumerate(evs) if len(sol.t_events[j]))
+            t0 = float(sol.t_events[hit][0])
+            y = ode.cross(evs[hit], t0, sol.y_events[hit][0])
+            crossings += 1
+            if crossings > MAX_CROSSINGS:
+                return y, "the contact guards chattered (too many crossings)", t0
+            continue
+        if not sol.success:
+            stop = float(sol_t[-1]) if sol_t.size else float(t0)
+            return y, f"the {method} solver failed: {sol.message}", stop
+        return sol_y[:, -1], None, None
+
+
+def _record(
+    ode: ClosedLoopODE, Y: np.ndarray, t_rec: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, dict]:
+    """The recorded Observation, Reference, τ, applied τ and the parts' signals at (t_rec, Y).
+
+    The source's event counters count at the recorded instants, not at the solver's stages; the
+    reference source is left in its state at the last sample.
+    """
+    engine, controller, reference = ode.engine, ode.controller, ode.reference
+    n, m = ode.n, ode.m
     n_rec = t_rec.size
     rec_obs = np.zeros((n_rec, observation_size(n)))
     rec_ref = np.zeros((n_rec, reference_size(n)))
@@ -265,7 +325,6 @@ def simulate_continuous(
     rec_applied = np.zeros((n_rec, n))
     rec_c = np.zeros((n_rec, controller.signal_size))
     rec_r = np.zeros((n_rec, reference.signal_size))
-    # the source's event counters count at the recorded instants, not at the solver's stages
     counters = reference.event_entries
     carried = reference.compute_initial_state()[counters]
     for k in range(n_rec):
@@ -286,18 +345,4 @@ def simulate_continuous(
         part_signals, part_units = prefixed_signals(part, flat)
         signals.update(part_signals)
         units.update(part_units)
-    if progress is not None and reason is None:
-        progress(1.0)
-    simulated = float(t_rec[-1]) if reason and n_rec else duration
-    info = {"mode": "continuous", "wall_time": wall, "duration": simulated, "method": method,
-            "rhs_evaluations": ode.counts["rhs"], "jacobian_evaluations": ode.counts["jac"],
-            "guard_crossings": ode.counts["crossings"],
-            "compiled_jacobian": use_jac, "record_rate": record_rate,
-            "backend": "compiled laws, scipy solver", "dynamics": dynamics.backend()}  # fmt: skip
-    info.update(reference.info())
-    limit = getattr(engine, "torque_limit", None)
-    if limit is not None:
-        info["torque_limit"] = np.asarray(limit, dtype=float).tolist()
-    return build_record(t_rec, rec_obs, rec_ref, rec_tau, rec_applied, n, coordinate_index,
-                        signals, units, info, status="diverged" if reason else "ok",
-                        reason=reason, stop_time=stop)  # fmt: skip
+    return rec_obs, rec_ref, rec_tau, rec_applied, signals, units
