@@ -5,44 +5,58 @@ per case the solver's wall time, the right-hand sides and compiled Jacobians, th
 error and the status; ``--old DIR`` runs the same cases in another checkout (its ``src`` on
 PYTHONPATH, in a subprocess) and prints its times beside them.
 
-The stall this guards against: the compiled Jacobian's fixed forward-difference step
+Two stalls this guards against. (1) The compiled Jacobian's fixed forward-difference step
 √eps·max(1, |y_j|) spanned the boundary layer once ε had decayed (half-width ε/ρ̂ ~ 10⁻⁹ rad
-against a step of 2·10⁻⁸ rad), so its columns missed the layer's gain ρ̂²/ε by up to 80 %, and
-Radau's Newton iterations failed step after step (``ur5-known-8s``: 6.4 s → 6.8 s took over
-300 s). The step is now searched per column (:mod:`adcc.sim.closed_loop`).
+against a step of 2·10⁻⁸ rad), so its columns missed the layer's gain ρ̂²/ε by up to 80 %
+(``ur5-known-8s``: 6.4 s → 6.8 s took over 300 s); the step is now searched per column
+(:mod:`adcc.sim.closed_loop`). (2) With the Jacobian right, the error control still held q to
+rtol·|q| ≈ 1.5·10⁻⁷ rad, 10⁴ times the layer once ε < 10⁻⁹: accepted steps put z up to 10⁶
+half-widths outside the layer, and every later step's Newton iteration (stage values on the
+other side of the kink, rate 0.5-4 with a fresh Jacobian) failed until Radau's step was
+~10⁻¹¹ s. Measured from the state at t = 10.36 s of ``ur5-known-12s-heavy`` (0.1 s to do; 30 s
+allowed): rtol 1e-5/atol 1e-7 leaves the layer for good (z = 0.03 rad on joint 1 by 9.75 s,
+then the same stall); atol 1e-7, 1e-6, 1e-5 or 1e-12 on q̇ alone, 1e-20 on ε, 1e-13 on q and q̇
+with rtol 1e-7, rtol 1e-10, Radau with zero Newton starting values: none gets through; a full
+Newton iteration with each stage's own Jacobian cycles for steps ≥ 10⁻⁹ s. From t = 9.6 s,
+rtol 1e-13/atol 1e-15 on q with rtol 1e-10/atol 1e-12 on q̇ (the rest 1e-7/1e-9) did 1 s in
+5.8 s where the defaults stall at 10.37 s; the same tight values from t = 0 do not finish
+panda-known-10s's first second in 400 s. So the tolerance on q_i, q̇_i follows the layer: 5 % of
+the widths the controller reports (:meth:`adcc.controllers.Controller.continuous_resolution`,
+:func:`adcc.sim.continuous.joint_tolerances`, docs/derivation.md §12), the defaults elsewhere.
 
-Measured at commit 2251a3b on the brief's 2-core machine, shared with other sessions (load 2-6),
-against ``/work/wt-cont-old``, the checkout of 4adc526 (continuous mode in Python over
-Pinocchio, SciPy's own Jacobian; it raises where the solve fails). Wall time of the solve [s]:
+Measured at this commit on the brief's 2-core machine shared with three other sessions (load
+3.5-5 for this column; the a94910c and 4adc526 columns ran 06:07-06:33 UTC at load 5 rising to
+a 15-min average of 79, so their times are high), ``--timeout 150`` (300 for a94910c); 4adc526
+is ``/work/wt-cont-old`` (continuous mode in Python over Pinocchio, SciPy's own Jacobian; it
+raises where the solve fails). Wall time of the solve [s], status, final |e_f|:
 
-==========================  ==============================  ==================================
-case                        this commit                     4adc526
-==========================  ==============================  ==================================
-ur5-known-8s                6.14 ok (9,199 rhs, 211 jac),   7.45 and 7.86 ok (9,684 rhs),
-                            |e_f| 2.16e-6 N                 |e_f| 2.17e-6 N
-ur5-unknown-estimated-8s    6.11 ok (10,501 rhs, 426 jac,   raised (NaN in Radau's LU) at
-                            1 guard crossing), 4.2e-7 N     7.42 s after 11.1
-ur5-known-12s-heavy         9.6 s after 5.5, then about     raised at 9.81 s after 5.1
-                            0.06 s simulated per s: NOT
-                            finished (stopped after 2 min)
-ur5-unknown-paper-12s       8.4 s after 9.9, then stalled:  raised at 9.20 s after 15.5
-                            NOT finished
-panda-known-10s             9.0 s after 51, then stalled:   raised at 1.62 s after 6.2
-                            NOT finished in 600 s
-panda-unknown-integral-10s  9.0 s after 18, then stalled:   raised in its 0.05 s warm-up run
-                            NOT finished in 600 s
-==========================  ==============================  ==================================
+==========================  ==========================  ======================  ====================
+case                        this commit                 a94910c (before)        4adc526
+==========================  ==========================  ======================  ====================
+ur5-known-8s                6.02 ok (9,262 rhs, 235     4.41 ok (9,199 rhs),    13.4 ok (9,684 rhs),
+                            jac), 2.1605e-6 N           2.1596e-6 N             2.169e-6 N; 7.45 and
+                                                                                7.86 at 2251a3b's
+                                                                                measurement
+ur5-known-12s-heavy         stalled at 10.80 s          stalled at 9.60 s       raised at 9.81 s
+                            (150 s)                     (300 s)
+panda-known-10s             stalled at 9.00 s (150 s)   stalled at 7.00 s       raised at 1.62 s
+                                                        (300 s, load 79)
+ur5-unknown-paper-12s       stalled at 8.40 s (150 s)   stalled at 8.40 s       raised at 9.20 s
+ur5-unknown-estimated-8s    4.32 ok (10,547 rhs),       16.9 ok (10,501 rhs),   raised at 7.42 s
+                            4.16e-7 N                   4.16e-7 N
+panda-unknown-integral-10s  diverged at 9.56 s after    stalled at 9.00 s       raised in its 0.05 s
+                            11.6 (Radau: step below     (300 s)                 warm-up
+                            the spacing of t)
+==========================  ==========================  ======================  ====================
 
-Left (the three stalls): once ε_i < 10⁻⁹ (t ≳ 9 s with ε(t0) and g of the shipped gains) Radau
-needs steps of ~2·10⁻⁴ s and an LU per step although the Jacobian is right to 4·10⁻⁴ there
-(``tests/test_continuous.py``) and the joints are inside their layers (ρ̂|z|/ε = 0.03-0.3); at
-9.6 s of ``ur5-known-12s-heavy`` 0.1 s takes 1.6 s with the compiled Jacobian or with SciPy's, and
-LSODA fails, BDF takes 39 s. z of joints 2 and 3 oscillates against each other at the step scale:
-a fast coupled mode of the layer gain ρ̂²/ε ~ 10¹³ N·m/rad. The step is set by the absolute
-tolerance: from the same state, Radau with rtol 1e-5 and atol 1e-7 does the 0.1 s in 0.027 s (139
-right-hand sides, 14 LU), with rtol 1e-5 and atol 1e-9 it does not finish in 250 s, nor with atol
-1e-7 on q̇ only or on the controller's state only; which components need which tolerance is not
-yet found.
+Left: four cases do not finish. ``ur5-known-12s-heavy`` and ``panda-unknown-integral-10s`` reach
+the floating-point limit of this approach: by t ≈ 10-11 s the layer's half-width is ~10⁻¹³ rad,
+and q (|q| ≈ 1.5 rad, spacing 2·10⁻¹⁶) cannot be held to 5 % of it (rtol is floored at 100 eps).
+``ur5-unknown-paper-12s`` did not move: with the online planner e1 = q − q_d has q_d as a state of
+the ODE (the reference source's), whose tolerance is still rtol·|q_d| ≈ 10⁻⁷ rad (the source
+does not yet say which of its states are joint positions). Why ``panda-known-10s`` stops at 9.0 s
+was not measured. A remedy beyond the float limit would integrate each layer's branch as its
+own smooth law and switch at the kink by events, or integrate z (or q − q_d) instead of q.
 
 Usage: python benchmarks/bench_continuous.py [--old DIR] [--cases a,b] [--timeout S] [--json]
 """
@@ -180,7 +194,8 @@ def run_case(data: dict, report: bool = False) -> dict:
     return {"wall": info["wall_time"], "rhs": info.get("rhs_evaluations"),
             "jac": info.get("jacobian_evaluations"),
             "status": getattr(res.record, "status", "ok"),  # (4adc526 raised instead)
-            "reason": getattr(res.record, "reason", None), "simulated": info.get("duration"),
+            "reason": getattr(res.record, "reason", None),
+            "simulated": getattr(res.record, "stop_time", None) or info.get("duration"),
             "force_final_error": res.metrics.get("force_final_error")}  # fmt: skip
 
 

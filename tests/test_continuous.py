@@ -17,6 +17,7 @@ import itertools
 from pathlib import Path
 
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 
 from adcc.run import run_setup
@@ -161,3 +162,48 @@ def test_gap_hold_is_the_same_in_both_modes():
             assert rec.info["guard_crossings"] >= 2  # the loss and the re-contact
     # the same hold in both modes, to HOLD_TOLERANCE of the held depth
     assert abs(held["sampled"] - held["continuous"]) <= HOLD_TOLERANCE * held["sampled"], held
+
+
+def test_the_servos_resolution_is_the_width_of_its_boundary_layer():
+    """continuous_resolution's width in q is where (3.13) changes branch: inside it u is the
+    spring −ρ̂² z/ε (|u| < ρ̂), just beyond it |u| = ρ̂; over a horizon ε decays as (3.14)."""
+    from adcc.controllers import adaptive_law as law
+
+    setup = setup_of("ur5-plane-known-stiffness-continuous")
+    ode = ClosedLoopODE(setup.engine, setup.controller, setup.reference, setup.q0)
+    ts, ys = states_along(ode, [1.0])
+    y = ys[-1]
+    wq, wv = ode.resolution(ts[-1], y, 0.0)
+    sig = setup.controller.split_signals(ode.sig.copy())
+    gamma = float(setup.controller.gains.gamma)
+    for i in range(ode.n):
+        rho, eps = float(sig["rho"][i]), float(sig["epsilon"][i])
+        inside = law.compute_compensation(wq[i] * (1 - 1e-6), rho, eps)
+        beyond = law.compute_compensation(wq[i] * (1 + 1e-6), rho, eps)
+        assert abs(inside) < rho and abs(inside) > rho * (1 - 1e-5), (i, inside, rho)
+        assert beyond == pytest.approx(-rho, rel=1e-12), (i, beyond, rho)
+        assert wv[i] == pytest.approx(wq[i] / gamma, rel=1e-12)
+    later, _ = ode.resolution(ts[-1], y, 1.0)
+    decay = np.asarray(setup.controller.gains.epsilon_decay, dtype=float)
+    np.testing.assert_allclose(later, wq * np.exp(-decay), rtol=1e-9)
+
+
+def test_joint_tolerances_tighten_only_q_and_qdot_and_only_where_the_layer_is_thin():
+    from adcc.sim.continuous import RESOLUTION_FRACTION, RTOL_FLOOR, joint_tolerances
+
+    n = 2
+    y = np.array([1.5, -0.3, 0.02, 0.0, 5.0, 1e-12, 7.0])
+    wide = (np.full(n, 1.0), np.full(n, 10.0))
+    assert joint_tolerances(y, n, 1e-7, 1e-9, wide) == (1e-7, 1e-9)
+    assert joint_tolerances(y, n, 1e-7, 1e-9, None) == (1e-7, 1e-9)
+    wq, wv = np.array([1e-11, np.inf]), np.array([2e-10, np.inf])
+    rtol, atol = joint_tolerances(y, n, 1e-7, 1e-9, (wq, wv))
+    weight = atol + rtol * np.abs(y)  # what the solver holds each component's error below
+    need = RESOLUTION_FRACTION * np.concatenate([wq, wv])
+    assert weight[0] <= 2 * need[0] and weight[2] <= 2 * need[2]  # joint 0's q and q̇
+    assert weight[0] >= need[0] * 0.99 or rtol[0] == RTOL_FLOOR
+    np.testing.assert_array_equal(rtol[[1, 3]], 1e-7)  # joint 1 has no layer
+    np.testing.assert_array_equal(atol[[1, 3]], 1e-9)
+    np.testing.assert_array_equal(rtol[2 * n :], 1e-7)  # the controller's states keep theirs
+    np.testing.assert_array_equal(atol[2 * n :], 1e-9)
+    assert rtol.min() >= RTOL_FLOOR

@@ -248,6 +248,28 @@ class AdaptiveDecentralizedController(Controller):
             tau[i] = out[OUT.tau]
         return tau
 
+    def continuous_resolution(
+        self, state: np.ndarray, signals: np.ndarray, horizon: float
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The boundary layers' half-widths ε_eff,i/ρ̂_i in q [rad], and that over γ in q̇ [rad/s].
+
+        (3.13) has a kink at ρ̂_i|z_i| = ε_eff,i: inside it u_i is the spring −(ρ̂²/ε) z_i, outside
+        the constant −ρ̂_i sign z_i; in z = e1 + γ e2 the layer is ε_eff/ρ̂ wide on either side,
+        so in q alone ε_eff/ρ̂ and in q̇ alone ε_eff/(ρ̂ γ). ε_i is taken where it will be after
+        ``horizon`` (ε e^(−g horizon), (3.14); floored at ρ̂²/k_max as in ε_eff); a joint with
+        ρ̂_i = 0 has no layer (inf).
+        """
+        sig = self.split_signals(np.asarray(signals, dtype=float))
+        rho = np.abs(np.asarray(sig["rho"], dtype=float))
+        g = self.gains
+        eps = state.reshape(self.n, JS)[:, STATE.epsilon] * np.exp(
+            -np.asarray(g.epsilon_decay, dtype=float) * horizon
+        )
+        eps = np.maximum(eps, rho * rho / np.asarray(g.gain_limit, dtype=float))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            width = np.where(rho > 0.0, eps / rho, np.inf)
+        return width, width / float(g.gamma)
+
     def _joint_states(self) -> np.ndarray:
         return self.state.reshape(self.n, JS)
 

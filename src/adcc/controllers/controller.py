@@ -171,6 +171,24 @@ class Controller(Part, ABC):
         """The flat state at t0 (default: no state)."""
         return np.zeros(0)
 
+    def continuous_resolution(
+        self, state: np.ndarray, signals: np.ndarray, horizon: float
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """How finely a continuous run must resolve each joint over the next ``horizon`` [s].
+
+        A law that is only piecewise smooth in (q, q̇) (a kink of τ, such as a boundary
+        layer's edge) returns the half-widths in q_i [rad] and in q̇_i [rad/s] of its narrowest
+        smooth piece near this state; the continuous loop holds its solver's error on q and q̇
+        below a fraction of them (:func:`adcc.sim.continuous.joint_tolerances`). Default:
+        None, a law smooth on the solver's scale.
+
+        Args:
+            state: The controller's state (flat, as :attr:`state`).
+            signals: Its signals at this state (flat).
+            horizon: How far ahead [s] the widths must hold.
+        """
+        return None
+
     def reset(self) -> None:
         """Put the state back to its initial value."""
         self.state = np.ascontiguousarray(self.compute_initial_state(), dtype=np.float64)

@@ -87,9 +87,11 @@ class SimulationSpec(Spec):
     planning_rate: float = Field(PLANNING_RATES["sampled"], gt=0.0)
     #: scipy's solve_ivp method in continuous mode.
     solver: Literal["Radau", "BDF", "LSODA"] = "Radau"
-    #: Relative tolerance [-] of the continuous mode's solver.
+    #: Relative tolerance [-] of the continuous mode's solver (on q and q̇ tighter where the law's
+    #: boundary layer is thinner: docs/derivation.md §12).
     rtol: float = Field(1e-7, gt=0.0)
-    #: Absolute tolerance of the continuous mode's solver (in the units of each state entry).
+    #: Absolute tolerance of the continuous mode's solver (in the units of each state entry; on q
+    #: and q̇ tighter where the law's boundary layer is thinner).
     atol: float = Field(1e-9, gt=0.0)
 
     @model_validator(mode="before")

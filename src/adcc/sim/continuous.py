@@ -20,6 +20,7 @@ non-finite state, a solver failure) ends the run as ``"diverged"`` with what was
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from collections.abc import Callable
@@ -50,6 +51,11 @@ if TYPE_CHECKING:
 
 #: At most this many guard crossings per chunk (beyond: the run is stopped as chattering).
 MAX_CROSSINGS = 1000
+#: The solver's error on q and q̇ is held below this fraction of the law's narrowest smooth piece
+#: (:meth:`~adcc.controllers.Controller.continuous_resolution`; measured, bench_continuous).
+RESOLUTION_FRACTION = 0.05
+#: The smallest relative tolerance a solver is given (SciPy's floor, 100 machine epsilons).
+RTOL_FLOOR = 100 * float(np.finfo(float).eps)
 
 
 class ClosedLoopODE:
@@ -127,6 +133,13 @@ class ClosedLoopODE:
         self.counts["jac"] += 1
         return self.evaluate(t, y, self._j).copy()
 
+    def resolution(self, t: float, y: np.ndarray, horizon: float) -> tuple | None:
+        """The controller's :meth:`~adcc.controllers.Controller.continuous_resolution` at (t, y)."""
+        self.evaluate(t, y, np.zeros((1, y.size)))
+        return self.controller.continuous_resolution(
+            np.asarray(y[2 * self.n : self.m], dtype=float), self.sig, horizon
+        )
+
     def observe(self, t: float, y: np.ndarray) -> np.ndarray:
         """The true flat Observation at (t, y) (into :attr:`obs`)."""
         self._ex[: 2 * self.n] = y[: 2 * self.n]
@@ -158,6 +171,62 @@ class ClosedLoopODE:
         y[self.m :] = self.reference.state
         self.counts["crossings"] += 1
         return y
+
+
+def joint_tolerances(
+    y: np.ndarray, n: int, rtol: float, atol: float, resolution: tuple | None
+) -> tuple[Any, Any]:
+    """The solver's (rtol, atol) for y = [q, q̇, …]: per component where the law needs it.
+
+    The closed loop is only piecewise smooth where the law has a kink (the boundary layer's edge
+    of (3.13), half-width ε_eff/ρ̂ in q, which (3.14) shrinks towards 0). A step whose error on
+    z = e1 + γ e2 exceeds that width leaves the layer, and the solver must then cross the kink
+    again, where its Newton iteration does not converge: it cuts the step to 10⁻¹¹ s and
+    stalls (``benchmarks/bench_continuous.py``). So the error on q_i and q̇_i is held below
+    :data:`RESOLUTION_FRACTION` of the joint's widths (relative and absolute, the relative one
+    not below :data:`RTOL_FLOOR`). The controller's and the source's states are smooth, and keep
+    rtol, atol: what the user reads (the contact force, the joint angles) only gets more
+    accurate. Where the widths ask for nothing tighter (or the law has none: ``resolution``
+    None), the scalars are returned unchanged.
+
+    Returns:
+        rtol, atol: floats, or arrays of y's size.
+    """
+    if resolution is None:
+        return rtol, atol
+    wq, wv = (RESOLUTION_FRACTION * np.asarray(w, dtype=float) for w in resolution)
+    q, v = np.abs(y[:n]), np.abs(y[n : 2 * n])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rq = np.clip(np.where(q > 0.0, wq / q, rtol), RTOL_FLOOR, rtol)
+        rv = np.clip(np.where(v > 0.0, wv / v, rtol), RTOL_FLOOR, rtol)
+    aq, av = np.minimum(wq, atol), np.minimum(wv, atol)
+    if min(rq.min(), rv.min()) >= rtol and min(aq.min(), av.min()) >= atol:
+        return rtol, atol
+    r, a = np.full(y.size, rtol), np.full(y.size, atol)
+    r[:n], r[n : 2 * n], a[:n], a[n : 2 * n] = rq, rv, aq, av
+    return r, a
+
+
+@functools.cache
+def _solver_class(method: str) -> Any:
+    """SciPy's Radau or BDF, taking a relative tolerance per component (``rtol_vector``).
+
+    SciPy's own classes take one rtol (their Newton tolerance is set from it), but weigh each
+    component's error by atol + rtol |y| in their steps, so a vector set after construction
+    weighs each component by its own (the Newton tolerance stays that of the scalar rtol).
+    """
+    from scipy.integrate import BDF, Radau
+
+    base = {"Radau": Radau, "BDF": BDF}[method]
+
+    class PerComponent(base):  # type: ignore[valid-type, misc]
+        def __init__(self, *args: Any, rtol_vector: np.ndarray | None = None, **kw: Any):
+            super().__init__(*args, **kw)
+            if rtol_vector is not None:
+                self.rtol = np.asarray(rtol_vector, dtype=float)
+
+    PerComponent.__name__ = f"{method}PerComponent"
+    return PerComponent
 
 
 def simulate_continuous(
@@ -285,7 +354,8 @@ def _solve_chunk(
         te = np.append(todo, tb) if extra else todo
         evs = ode.events()
         try:
-            sol = solve_ivp(ode.rhs, (t0, tb), y, t_eval=te, events=evs or None, **solver)
+            options = _chunk_options(ode, solver, t0, tb, y)
+            sol = solve_ivp(ode.rhs, (t0, tb), y, t_eval=te, events=evs or None, **options)
         except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
             return y, f"the {method} solver failed: {err}", float(t0)
         sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
@@ -306,6 +376,21 @@ def _solve_chunk(
             stop = float(sol_t[-1]) if sol_t.size else float(t0)
             return y, f"the {method} solver failed: {sol.message}", stop
         return sol_y[:, -1], None, None
+
+
+def _chunk_options(
+    ode: ClosedLoopODE, solver: dict[str, Any], t0: float, tb: float, y: np.ndarray
+) -> dict[str, Any]:
+    """solve_ivp's options from (t0, y) to tb: the tolerances of :func:`joint_tolerances`."""
+    rtol, atol = joint_tolerances(y, ode.n, solver["rtol"], solver["atol"],
+                                  ode.resolution(t0, y, tb - t0))  # fmt: skip
+    if np.ndim(rtol) == 0 and np.ndim(atol) == 0:
+        return solver
+    options = dict(solver, atol=atol)
+    if solver["method"] == "LSODA":  # (its rtol is one number: the per-component atol only)
+        return options
+    options.update(method=_solver_class(solver["method"]), rtol=solver["rtol"], rtol_vector=rtol)
+    return options
 
 
 def _record(
