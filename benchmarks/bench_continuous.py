@@ -58,6 +58,19 @@ does not yet say which of its states are joint positions). Why ``panda-known-10s
 was not measured. A remedy beyond the float limit would integrate each layer's branch as its
 own smooth law and switch at the kink by events, or integrate z (or q − q_d) instead of q.
 
+Opt-in, not the paper's law: the existing boundary-layer floor ``controller.gains.gain_limit``
+(k_max, ε_eff = max(ε, ρ̂²/k_max)) at 1e10 N·m/rad (with ``controller.coupling_check: warn``,
+since the coupling check reads it as a sampled-loop gain) finishes all four, measured at this
+commit (load 2-4): ur5-known-12s-heavy 4.54 s, |e_f| 2.02e-5 N; panda-known-10s 33.4 s,
+5.64e-6 N; ur5-unknown-paper-12s 4.30 s, bias 9.960137 N against (G2)'s 9.960159 N;
+panda-unknown-integral-10s 6.62 s, 7.7e-9 N.
+
+``ur5-unknown-paper-12s`` is the paper's generator at λ_f = 50 (the issue's run stopped with NaN
+inside Radau at 10.8 s). No NaN now: it stalls at 8.40 s; the same case cut to 8 s ends ok in
+2.25 s with a final bias of 9.960157 N against the closed form (G2) 9.960159 N (κ_f = 2·10⁻⁵ at
+200 Hz, relative difference 2.5·10⁻⁷); sampled at 1 kHz (κ_f = 10⁻⁴) it gives 9.7208 N at 8 s and
+9.7646 N at 12 s against 9.8039 N.
+
 Usage: python benchmarks/bench_continuous.py [--old DIR] [--cases a,b] [--timeout S] [--json]
 """
 
