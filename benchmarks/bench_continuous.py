@@ -14,9 +14,9 @@ rtol·|q| ≈ 1.5·10⁻⁷ rad, 10⁴ times the layer once ε < 10⁻⁹: accep
 half-widths outside the layer, and every later step's Newton iteration (stage values on the
 other side of the kink, rate 0.5-4 with a fresh Jacobian) failed until Radau's step was
 ~10⁻¹¹ s. Measured from the state at t = 10.36 s of ``ur5-known-12s-heavy`` (0.1 s to do; 30 s
-allowed): rtol 1e-5/atol 1e-7 leaves the layer for good (z = 0.03 rad on joint 1 by 9.75 s,
-then the same stall); atol 1e-7, 1e-6, 1e-5 or 1e-12 on q̇ alone, 1e-20 on ε, 1e-13 on q and q̇
-with rtol 1e-7, rtol 1e-10, Radau with zero Newton starting values: none gets through; a full
+allowed): rtol 1e-5/atol 1e-7 leaves the layer for good (from 9.6 s: z = 0.03 rad on joint 1 by
+9.75 s, then the same stall); atol 1e-7, 1e-6, 1e-5 or 1e-12 on q̇ alone, 1e-20 on ε, 1e-13 on q
+and q̇ with rtol 1e-7, rtol 1e-10, Radau with zero Newton starting values: none gets through; a full
 Newton iteration with each stage's own Jacobian cycles for steps ≥ 10⁻⁹ s. From t = 9.6 s,
 rtol 1e-13/atol 1e-15 on q with rtol 1e-10/atol 1e-12 on q̇ (the rest 1e-7/1e-9) did 1 s in
 5.8 s where the defaults stall at 10.37 s; the same tight values from t = 0 do not finish
@@ -28,7 +28,8 @@ Measured at this commit on the brief's 2-core machine shared with three other se
 3.5-5 for this column; the a94910c and 4adc526 columns ran 06:07-06:33 UTC at load 5 rising to
 a 15-min average of 79, so their times are high), ``--timeout 150`` (300 for a94910c); 4adc526
 is ``/work/wt-cont-old`` (continuous mode in Python over Pinocchio, SciPy's own Jacobian; it
-raises where the solve fails). Wall time of the solve [s], status, final |e_f|:
+raises where the solve fails). Wall time of the solve [s], status, final |e_f|; "stalled at
+t" is the last chunk end reached (chunks of duration/10), the stall itself lies after it:
 
 ==========================  ==========================  ======================  ====================
 case                        this commit                 a94910c (before)        4adc526
@@ -49,14 +50,20 @@ panda-unknown-integral-10s  diverged at 9.56 s after    stalled at 9.00 s       
                             the spacing of t)
 ==========================  ==========================  ======================  ====================
 
-Left: four cases do not finish. ``ur5-known-12s-heavy`` and ``panda-unknown-integral-10s`` reach
-the floating-point limit of this approach: by t ≈ 10-11 s the layer's half-width is ~10⁻¹³ rad,
-and q (|q| ≈ 1.5 rad, spacing 2·10⁻¹⁶) cannot be held to 5 % of it (rtol is floored at 100 eps).
-``ur5-unknown-paper-12s`` did not move: with the online planner e1 = q − q_d has q_d as a state of
-the ODE (the reference source's), whose tolerance is still rtol·|q_d| ≈ 10⁻⁷ rad (the source
-does not yet say which of its states are joint positions). Why ``panda-known-10s`` stops at 9.0 s
-was not measured. A remedy beyond the float limit would integrate each layer's branch as its
-own smooth law and switch at the kink by events, or integrate z (or q − q_d) instead of q.
+Left: four cases do not finish. ``ur5-known-12s-heavy`` and ``panda-unknown-integral-10s`` are
+read as the floating-point limit of this approach (inferred, not proven: lowering the rtol floor
+to 1e-15 or the fraction to 0.2 did not take the UR5 run past 10.8 s either): by t ≈ 10-11 s the
+layer's half-width is ~10⁻¹³ rad, and q (|q| ≈ 1.5 rad, spacing 2·10⁻¹⁶) cannot be held to 5 % of
+it (rtol is floored at 100 eps); Panda's run ends with Radau's step below the spacing of t.
+``ur5-unknown-paper-12s`` did not move past its chunk: from its state at 8.395 s, with the
+tolerances of that state held, Radau reaches 9.4711 s and then stalls with every joint inside
+its layer (ρ̂|z|/ε ≤ 0.31), its Newton iteration failing on q̇ of joints 2, 3 and 5 at steps of
+10⁻¹¹ s: not the layer's edge, not yet understood (rounding of the layer gain's ~10¹³ in q̈
+against tolerances this tight is a suspect, not measured). Tightening the online planner's q_d
+(a state of the ODE, e1 = q − q_d) the same way did not move it either. Why
+``panda-known-10s`` stops after 9.0 s was not measured. A remedy beyond the float limit would
+integrate each layer's branch as its own smooth law and switch at the kink by events, or
+integrate z (or q − q_d) instead of q.
 
 Opt-in, not the paper's law: the existing boundary-layer floor ``controller.gains.gain_limit``
 (k_max, ε_eff = max(ε, ρ̂²/k_max)) at 1e10 N·m/rad (with ``controller.coupling_check: warn``,
@@ -66,7 +73,8 @@ commit (load 2-4): ur5-known-12s-heavy 4.54 s, |e_f| 2.02e-5 N; panda-known-10s 
 panda-unknown-integral-10s 6.62 s, 7.7e-9 N.
 
 ``ur5-unknown-paper-12s`` is the paper's generator at λ_f = 50 (the issue's run stopped with NaN
-inside Radau at 10.8 s). No NaN now: it stalls at 8.40 s; the same case cut to 8 s ends ok in
+inside Radau at 10.8 s; this case is its analogue, not known to be the same file). No NaN now: it
+stalls after 8.40 s (at 9.47 s, above); the same case cut to 8 s ends ok in
 2.25 s with a final bias of 9.960157 N against the closed form (G2) 9.960159 N (κ_f = 2·10⁻⁵ at
 200 Hz, relative difference 2.5·10⁻⁷); sampled at 1 kHz (κ_f = 10⁻⁴) it gives 9.7208 N at 8 s and
 9.7646 N at 12 s against 9.8039 N.
