@@ -50,6 +50,10 @@ panda-unknown-integral-10s  diverged at 9.56 s after    stalled at 9.00 s       
                             the spacing of t)
 ==========================  ==========================  ======================  ====================
 
+Back to back at load 2.1-2.3 (07:05 UTC, ``--cases ur5-known-8s,ur5-unknown-estimated-8s``):
+ur5-known-8s 2.60 s here against 3.46 s at 4adc526 (|e_f| 2.16e-6 and 2.17e-6 N);
+ur5-unknown-estimated-8s 3.63 s here, 4adc526 raised at 7.42 s.
+
 Left: four cases do not finish. ``ur5-known-12s-heavy`` and ``panda-unknown-integral-10s`` are
 read as the floating-point limit of this approach (inferred, not proven: lowering the rtol floor
 to 1e-15 or the fraction to 0.2 did not take the UR5 run past 10.8 s either): by t ≈ 10-11 s the
