@@ -62,9 +62,11 @@ it (rtol is floored at 100 eps); Panda's run ends with Radau's step below the sp
 ``ur5-unknown-paper-12s`` did not move past its chunk: from its state at 8.395 s, with the
 tolerances of that state held, Radau reaches 9.4711 s and then stalls with every joint inside
 its layer (ρ̂|z|/ε ≤ 0.31), its Newton iteration failing on q̇ of joints 2, 3 and 5 at steps of
-10⁻¹¹ s: not the layer's edge, not yet understood (rounding of the layer gain's ~10¹³ in q̈
-against tolerances this tight is a suspect, not measured). Tightening the online planner's q_d
-(a state of the ODE, e1 = q − q_d) the same way did not move it either. Why
+10⁻¹¹ s: not the layer's edge. It is not the tolerance (fractions 0.2 and 0.5 stall at
+9.469-9.471 s too), nor q_d (the online planner's state, e1 = q − q_d, tightened the same way:
+no change). A suspect, not proven: joint 5 (the wrist that does not move on this path) sits at
+q̇_5 ≈ −2·10⁻¹² rad/s, q̇_d,5 ≈ 2·10⁻¹⁴ rad/s there, on the other kink of the law, |q̇_i| and
+|q̇_d,i| in ρ̂_i ((3.12), N4), which no tolerance can resolve at q̇ = 0. Why
 ``panda-known-10s`` stops after 9.0 s was not measured. A remedy beyond the float limit would
 integrate each layer's branch as its own smooth law and switch at the kink by events, or
 integrate z (or q − q_d) instead of q.
