@@ -20,6 +20,7 @@ non-finite state, a solver failure) ends the run as ``"diverged"`` with what was
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from collections.abc import Callable
@@ -50,6 +51,11 @@ if TYPE_CHECKING:
 
 #: At most this many guard crossings per chunk (beyond: the run is stopped as chattering).
 MAX_CROSSINGS = 1000
+#: The solver's error on q and q̇ is held below this fraction of the law's narrowest smooth piece
+#: (:meth:`~adcc.controllers.Controller.continuous_resolution`; measured, bench_continuous).
+RESOLUTION_FRACTION = 0.05
+#: The smallest relative tolerance a solver is given (SciPy's floor, 100 machine epsilons).
+RTOL_FLOOR = 100 * float(np.finfo(float).eps)
 
 
 class ClosedLoopODE:
@@ -127,6 +133,13 @@ class ClosedLoopODE:
         self.counts["jac"] += 1
         return self.evaluate(t, y, self._j).copy()
 
+    def resolution(self, t: float, y: np.ndarray, horizon: float) -> tuple | None:
+        """The controller's :meth:`~adcc.controllers.Controller.continuous_resolution` at (t, y)."""
+        self.evaluate(t, y, np.zeros((1, y.size)))
+        return self.controller.continuous_resolution(
+            np.asarray(y[2 * self.n : self.m], dtype=float), self.sig, horizon
+        )
+
     def observe(self, t: float, y: np.ndarray) -> np.ndarray:
         """The true flat Observation at (t, y) (into :attr:`obs`)."""
         self._ex[: 2 * self.n] = y[: 2 * self.n]
@@ -160,6 +173,62 @@ class ClosedLoopODE:
         return y
 
 
+def joint_tolerances(
+    y: np.ndarray, n: int, rtol: float, atol: float, resolution: tuple | None
+) -> tuple[Any, Any]:
+    """The solver's (rtol, atol) for y = [q, q̇, …]: per component where the law needs it.
+
+    The closed loop is only piecewise smooth where the law has a kink (the boundary layer's edge
+    of (3.13), half-width ε_eff/ρ̂ in q, which (3.14) shrinks towards 0). A step whose error on
+    z = e1 + γ e2 exceeds that width leaves the layer, and the solver must then cross the kink
+    again, where its Newton iteration does not converge: it cuts the step to 10⁻¹¹ s and
+    stalls (``benchmarks/bench_continuous.py``). So the error on q_i and q̇_i is held below
+    :data:`RESOLUTION_FRACTION` of the joint's widths (relative and absolute, the relative one
+    not below :data:`RTOL_FLOOR`). The controller's and the source's states are smooth, and keep
+    rtol, atol: what the user reads (the contact force, the joint angles) only gets more
+    accurate. Where the widths ask for nothing tighter (or the law has none: ``resolution``
+    None), the scalars are returned unchanged.
+
+    Returns:
+        rtol, atol: floats, or arrays of y's size.
+    """
+    if resolution is None:
+        return rtol, atol
+    wq, wv = (RESOLUTION_FRACTION * np.asarray(w, dtype=float) for w in resolution)
+    q, v = np.abs(y[:n]), np.abs(y[n : 2 * n])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rq = np.clip(np.where(q > 0.0, wq / q, rtol), RTOL_FLOOR, rtol)
+        rv = np.clip(np.where(v > 0.0, wv / v, rtol), RTOL_FLOOR, rtol)
+    aq, av = np.minimum(wq, atol), np.minimum(wv, atol)
+    if min(rq.min(), rv.min()) >= rtol and min(aq.min(), av.min()) >= atol:
+        return rtol, atol
+    r, a = np.full(y.size, rtol), np.full(y.size, atol)
+    r[:n], r[n : 2 * n], a[:n], a[n : 2 * n] = rq, rv, aq, av
+    return r, a
+
+
+@functools.cache
+def _solver_class(method: str) -> Any:
+    """SciPy's Radau or BDF, taking a relative tolerance per component (``rtol_vector``).
+
+    SciPy's own classes take one rtol (their Newton tolerance is set from it), but weigh each
+    component's error by atol + rtol |y| in their steps, so a vector set after construction
+    weighs each component by its own (the Newton tolerance stays that of the scalar rtol).
+    """
+    from scipy.integrate import BDF, Radau
+
+    base = {"Radau": Radau, "BDF": BDF}[method]
+
+    class PerComponent(base):  # type: ignore[valid-type, misc]
+        def __init__(self, *args: Any, rtol_vector: np.ndarray | None = None, **kw: Any):
+            super().__init__(*args, **kw)
+            if rtol_vector is not None:
+                self.rtol = np.asarray(rtol_vector, dtype=float)
+
+    PerComponent.__name__ = f"{method}PerComponent"
+    return PerComponent
+
+
 def simulate_continuous(
     engine: Engine,
     controller: Controller,
@@ -188,58 +257,63 @@ def simulate_continuous(
         max_step: Largest solver step [s].
         chunks: Number of solver calls the run is cut into.
     """
-    from scipy.integrate import solve_ivp
-
     ode = ClosedLoopODE(engine, controller, reference, q0, v0)
-    n, m = ode.n, ode.m
-    vmax = np.full(n, 100.0) if v_max is None else np.asarray(v_max, float)
+    vmax = np.full(ode.n, 100.0) if v_max is None else np.asarray(v_max, float)
     use_jac = method in ("Radau", "BDF")
-    y0 = ode.y0
+    solver = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step,
+              "jac": ode.jac if use_jac else None}  # fmt: skip
     N = round(duration * record_rate)
     t_eval = np.arange(N) / record_rate
     t_end = t_eval[-1] if N > 1 else duration
     bounds = np.linspace(0.0, t_end, min(chunks, max(N - 1, 1)) + 1)
-    ys, ts = [y0[None, :]], [np.zeros(1)]
-    reason, stop = None, None
     wall0 = time.perf_counter()
-    y = y0
+    Y, t_rec, reason, stop = _integrate(ode, t_eval, bounds, solver, vmax, duration, progress)
+    wall = time.perf_counter() - wall0
+    keep = np.isfinite(Y).all(axis=1)
+    if not keep.all():
+        first = int(np.argmin(keep))
+        Y, t_rec = Y[:first], t_rec[:first]
+        reason = reason or "the state became non-finite"
+    rec_obs, rec_ref, rec_tau, rec_applied, signals, units = _record(ode, Y, t_rec)
+    if progress is not None and reason is None:
+        progress(1.0)
+    simulated = float(t_rec[-1]) if reason and t_rec.size else duration
+    info = {"mode": "continuous", "wall_time": wall, "duration": simulated, "method": method,
+            "rhs_evaluations": ode.counts["rhs"], "jacobian_evaluations": ode.counts["jac"],
+            "guard_crossings": ode.counts["crossings"],
+            "compiled_jacobian": use_jac, "record_rate": record_rate,
+            "backend": "compiled laws, scipy solver", "dynamics": dynamics.backend()}  # fmt: skip
+    info.update(reference.info())
+    limit = getattr(engine, "torque_limit", None)
+    if limit is not None:
+        info["torque_limit"] = np.asarray(limit, dtype=float).tolist()
+    return build_record(t_rec, rec_obs, rec_ref, rec_tau, rec_applied, ode.n, coordinate_index,
+                        signals, units, info, status="diverged" if reason else "ok",
+                        reason=reason, stop_time=stop)  # fmt: skip
+
+
+def _integrate(
+    ode: ClosedLoopODE,
+    t_eval: np.ndarray,
+    bounds: np.ndarray,
+    solver: dict[str, Any],
+    vmax: np.ndarray,
+    duration: float,
+    progress: Callable[[float], None] | None,
+) -> tuple[np.ndarray, np.ndarray, str | None, float | None]:
+    """The solve, chunk by chunk between ``bounds``: the states at ``t_eval`` and their times.
+
+    Returns:
+        Y (K, M), t (K,) (the samples recorded before a stop), the reason the run stopped (None:
+        it did not) and the time [s] it stopped at.
+    """
+    n = ode.n
+    ys, ts = [ode.y0[None, :]], [np.zeros(1)]
+    reason, stop = None, None
+    y = ode.y0
     for ta, tb in itertools.pairwise(bounds):
         sel = t_eval[(t_eval > ta) & (t_eval <= tb)]
-        t0 = ta
-        crossings = 0
-        while True:
-            todo = sel[sel > t0]
-            extra = todo.size == 0 or todo[-1] < tb  # the chunk's end, to restart from exactly tb
-            te = np.append(todo, tb) if extra else todo
-            evs = ode.events()
-            try:
-                sol = solve_ivp(ode.rhs, (t0, tb), y, method=method, t_eval=te, rtol=rtol,
-                                atol=atol, max_step=max_step, jac=ode.jac if use_jac else None,
-                                events=evs or None)  # fmt: skip
-            except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
-                reason, stop = f"the {method} solver failed: {err}", float(t0)
-                break
-            sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
-            sol_y = sol_y.reshape(y.size, -1)
-            k = int(np.count_nonzero(np.isin(sol_t, todo)))
-            if k:
-                ys.append(sol_y[:, :k].T)
-                ts.append(sol_t[:k])
-            if sol.status == 1:  # a guard crossed: the source's state changes, then go on
-                hit = next(j for j, g in enumerate(evs) if len(sol.t_events[j]))
-                t0 = float(sol.t_events[hit][0])
-                y = ode.cross(evs[hit], t0, sol.y_events[hit][0])
-                crossings += 1
-                if crossings > MAX_CROSSINGS:
-                    reason, stop = "the contact guards chattered (too many crossings)", t0
-                    break
-                continue
-            if not sol.success:
-                reason = f"the {method} solver failed: {sol.message}"
-                stop = float(sol_t[-1]) if sol_t.size else float(t0)
-                break
-            y = sol_y[:, -1]
-            break
+        y, reason, stop = _solve_chunk(ode, y, float(ta), float(tb), sel, solver, ys, ts)
         if reason is not None:
             break
         if not np.isfinite(y).all():
@@ -250,14 +324,85 @@ def simulate_continuous(
             break
         if progress is not None:
             progress(min(tb / duration, 1.0))
-    wall = time.perf_counter() - wall0
-    Y = np.concatenate(ys)
-    t_rec = np.concatenate(ts)
-    keep = np.isfinite(Y).all(axis=1)
-    if not keep.all():
-        first = int(np.argmin(keep))
-        Y, t_rec = Y[:first], t_rec[:first]
-        reason = reason or "the state became non-finite"
+    return np.concatenate(ys), np.concatenate(ts), reason, stop
+
+
+def _solve_chunk(
+    ode: ClosedLoopODE,
+    y: np.ndarray,
+    ta: float,
+    tb: float,
+    sel: np.ndarray,
+    solver: dict[str, Any],
+    ys: list[np.ndarray],
+    ts: list[np.ndarray],
+) -> tuple[np.ndarray, str | None, float | None]:
+    """One chunk from (ta, y) to tb, restarted where a guard crosses; samples at sel into ys, ts.
+
+    Returns:
+        y at tb (or where the chunk stopped), the reason it stopped (None: it did not), the time
+        [s] it stopped at.
+    """
+    from scipy.integrate import solve_ivp
+
+    method = solver["method"]
+    t0 = ta
+    crossings = 0
+    while True:
+        todo = sel[sel > t0]
+        extra = todo.size == 0 or todo[-1] < tb  # the chunk's end, to restart from exactly tb
+        te = np.append(todo, tb) if extra else todo
+        evs = ode.events()
+        try:
+            options = _chunk_options(ode, solver, t0, tb, y)
+            sol = solve_ivp(ode.rhs, (t0, tb), y, t_eval=te, events=evs or None, **options)
+        except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
+            return y, f"the {method} solver failed: {err}", float(t0)
+        sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
+        sol_y = sol_y.reshape(y.size, -1)
+        k = int(np.count_nonzero(np.isin(sol_t, todo)))
+        if k:
+            ys.append(sol_y[:, :k].T)
+            ts.append(sol_t[:k])
+        if sol.status == 1:  # a guard crossed: the source's state changes, then go on
+            hit = next(j for j, g in enumerate(evs) if len(sol.t_events[j]))
+            t0 = float(sol.t_events[hit][0])
+            y = ode.cross(evs[hit], t0, sol.y_events[hit][0])
+            crossings += 1
+            if crossings > MAX_CROSSINGS:
+                return y, "the contact guards chattered (too many crossings)", t0
+            continue
+        if not sol.success:
+            stop = float(sol_t[-1]) if sol_t.size else float(t0)
+            return y, f"the {method} solver failed: {sol.message}", stop
+        return sol_y[:, -1], None, None
+
+
+def _chunk_options(
+    ode: ClosedLoopODE, solver: dict[str, Any], t0: float, tb: float, y: np.ndarray
+) -> dict[str, Any]:
+    """solve_ivp's options from (t0, y) to tb: the tolerances of :func:`joint_tolerances`."""
+    rtol, atol = joint_tolerances(y, ode.n, solver["rtol"], solver["atol"],
+                                  ode.resolution(t0, y, tb - t0))  # fmt: skip
+    if np.ndim(rtol) == 0 and np.ndim(atol) == 0:
+        return solver
+    options = dict(solver, atol=atol)
+    if solver["method"] == "LSODA":  # (its rtol is one number: the per-component atol only)
+        return options
+    options.update(method=_solver_class(solver["method"]), rtol=solver["rtol"], rtol_vector=rtol)
+    return options
+
+
+def _record(
+    ode: ClosedLoopODE, Y: np.ndarray, t_rec: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, dict]:
+    """The recorded Observation, Reference, τ, applied τ and the parts' signals at (t_rec, Y).
+
+    The source's event counters count at the recorded instants, not at the solver's stages; the
+    reference source is left in its state at the last sample.
+    """
+    engine, controller, reference = ode.engine, ode.controller, ode.reference
+    n, m = ode.n, ode.m
     n_rec = t_rec.size
     rec_obs = np.zeros((n_rec, observation_size(n)))
     rec_ref = np.zeros((n_rec, reference_size(n)))
@@ -265,7 +410,6 @@ def simulate_continuous(
     rec_applied = np.zeros((n_rec, n))
     rec_c = np.zeros((n_rec, controller.signal_size))
     rec_r = np.zeros((n_rec, reference.signal_size))
-    # the source's event counters count at the recorded instants, not at the solver's stages
     counters = reference.event_entries
     carried = reference.compute_initial_state()[counters]
     for k in range(n_rec):
@@ -286,18 +430,4 @@ def simulate_continuous(
         part_signals, part_units = prefixed_signals(part, flat)
         signals.update(part_signals)
         units.update(part_units)
-    if progress is not None and reason is None:
-        progress(1.0)
-    simulated = float(t_rec[-1]) if reason and n_rec else duration
-    info = {"mode": "continuous", "wall_time": wall, "duration": simulated, "method": method,
-            "rhs_evaluations": ode.counts["rhs"], "jacobian_evaluations": ode.counts["jac"],
-            "guard_crossings": ode.counts["crossings"],
-            "compiled_jacobian": use_jac, "record_rate": record_rate,
-            "backend": "compiled laws, scipy solver", "dynamics": dynamics.backend()}  # fmt: skip
-    info.update(reference.info())
-    limit = getattr(engine, "torque_limit", None)
-    if limit is not None:
-        info["torque_limit"] = np.asarray(limit, dtype=float).tolist()
-    return build_record(t_rec, rec_obs, rec_ref, rec_tau, rec_applied, n, coordinate_index,
-                        signals, units, info, status="diverged" if reason else "ok",
-                        reason=reason, stop_time=stop)  # fmt: skip
+    return rec_obs, rec_ref, rec_tau, rec_applied, signals, units
