@@ -12,6 +12,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -20,9 +21,10 @@ import pytest
 from adcc import dynamics
 from adcc.exceptions import ModelError
 from adcc.robots import load_robot
-from conftest import REPO
 
 ROBOTS = ("ur5", "panda", "planar2")
+#: The repository (this file also runs as a script in a child process: no conftest there).
+REPO = Path(__file__).resolve().parents[1]
 TOL = 1e-10
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -289,11 +289,11 @@ def test_a_failed_journal_write_is_raised_in_the_callers_thread(tmp_path, monkey
         raise OSError(28, "No space left on device", str(path))
 
     journal = store.Journal(tmp_path)
-    journal.add({"point_id": "a", "status": "ok"})
+    journal.add({"point_id": "a", "controller": "pd", "status": "ok"})  # a row (valid_row)
     journal.flush()
     assert json.loads((tmp_path / ".journal" / "a.json").read_text())["status"] == "ok"
     monkeypatch.setattr(store, "atomic_write_bytes", fail)
-    journal.add({"point_id": "b", "status": "ok"})
+    journal.add({"point_id": "b", "controller": "pd", "status": "ok"})
     with pytest.raises(OSError, match="No space"):
         journal.flush()
     journal.close()
