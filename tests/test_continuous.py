@@ -207,3 +207,27 @@ def test_joint_tolerances_tighten_only_q_and_qdot_and_only_where_the_layer_is_th
     np.testing.assert_array_equal(rtol[2 * n :], 1e-7)  # the controller's states keep theirs
     np.testing.assert_array_equal(atol[2 * n :], 1e-9)
     assert rtol.min() >= RTOL_FLOOR
+
+
+def test_a_solve_past_its_wall_time_budget_stops_as_stalled(tmp_path, capsys):
+    """simulation.max_wall_time: past it the continuous solve stops with status "stalled", the
+    reason naming the field, its series up to the last finished chunk; adcc run writes the
+    folder, prints one line "adcc: stalled: …" and exits 3 (the budget is checked every 64
+    right-hand sides, so a tiny one stops the first chunk)."""
+    from adcc.cli import main
+    from adcc.sim.continuous import STALLED
+
+    path = SCENARIOS / "ur5-plane-known-stiffness-continuous.yaml"
+    data = merge_updates(load_yaml(path.read_text()), {"simulation": {"max_wall_time": 1e-6}})
+    result = run_setup(build_setup(parse_scenario(data)))
+    rec = result.record
+    assert rec.status == result.status == "stalled"
+    assert rec.reason.startswith(STALLED) and "right-hand sides" in rec.reason
+    assert rec.t.size >= 1 and rec.stop_time == 0.0
+    assert result.metrics_json()["status"] == "stalled"
+    out = tmp_path / "out"
+    rc = main(["run", str(path), "--set", "simulation.max_wall_time=1.0e-6", "--out", str(out),
+               "--no-plots", "--quiet"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 3 and err.startswith("adcc: stalled: ") and err.count("\n") == 1, err
+    assert (out / "metrics.json").is_file()

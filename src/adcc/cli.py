@@ -204,8 +204,14 @@ def _cmd_run(args) -> int:
     if rec.status != "ok":
         print(f"wrote {out}/")
         sys.stderr.write(
-            f"adcc: diverged: {name}: {rec.reason} at t = {rec.stop_time:.4f} s; the series "
-            f"up to then are in {out}/ (lower the gains or the physics step)\n"
+            f"adcc: {rec.status}: {name}: {rec.reason} at t = {rec.stop_time:.4f} s; the "
+            f"series up to then are in {out}/ ("
+            + (
+                "a longer simulation.max_wall_time, looser tolerances or another solver"
+                if rec.status == "stalled"
+                else "lower the gains or the physics step"
+            )
+            + ")\n"
         )
         return EXIT_DIVERGED
     settled = m["force_settling_time"] <= float(rec.t[-1]) if rec.t.size else False

@@ -52,7 +52,7 @@ if TYPE_CHECKING:
     from adcc.run import RunResult
 
 #: Statuses of a row.
-STATUSES = ("ok", "implausible", "diverged", "refused")
+STATUSES = ("ok", "implausible", "diverged", "stalled", "refused")
 #: Statuses of a run that went to its end (its metrics describe the whole task).
 FINISHED = ("ok", "implausible")
 #: Columns of ``comparison.csv``, in this order (a public contract).
@@ -364,7 +364,7 @@ def _row_for(scn, kind: str) -> ComparisonRow:
     metrics = {k: float(v) for k, v in result.metrics.items()}  # a part's own ones too
     if rec.status != "ok":
         message = f"{rec.reason} at t = {rec.stop_time:.4f} s"
-        return ComparisonRow(kind, "diverged", message, metrics, knowledge, cost, result)
+        return ComparisonRow(kind, rec.status, message, metrics, knowledge, cost, result)
     message = "; ".join(filter(None, [*result.implausible, *result.warnings, note]))
     if result.implausible:  # finished, but not what a real arm could do (adcc.plausibility)
         return ComparisonRow(kind, "implausible", message, metrics, knowledge, cost, result)

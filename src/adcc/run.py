@@ -73,7 +73,7 @@ class RunResult:
 
     @property
     def status(self) -> str:
-        """``"diverged"`` (the simulation stopped), ``"implausible"`` or ``"ok"``."""
+        """``"diverged"`` or ``"stalled"`` (the run stopped), ``"implausible"`` or ``"ok"``."""
         if self.record.status != "ok":
             return self.record.status
         return "implausible" if self.implausible else "ok"
@@ -126,7 +126,7 @@ def run_setup(setup: RunSetup, progress: Callable[[float], None] | None = None) 
 
             record = simulate_continuous(
                 record_rate=sim.control_rate, method=sim.solver, rtol=sim.rtol, atol=sim.atol,
-                **common,
+                max_wall_time=sim.max_wall_time, **common,
             )  # fmt: skip
     record.info["library_warnings"] = library_notes(caught)
     record.info["approach_time"] = setup.duration - scn.task.duration

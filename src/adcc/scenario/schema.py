@@ -93,6 +93,10 @@ class SimulationSpec(Spec):
     #: Absolute tolerance of the continuous mode's solver (in the units of each state entry; on q
     #: and q̇ tighter where the law's boundary layer is thinner).
     atol: float = Field(1e-9, gt=0.0)
+    #: The most wall time [s] a continuous-mode solve may take; past it the run stops with
+    #: status ``stalled``, the reason and its series up to the last finished chunk (exit code 3).
+    #: No shipped scenario takes more than a few seconds; null: no limit.
+    max_wall_time: float | None = Field(600.0, gt=0.0)
 
     @model_validator(mode="before")
     @classmethod

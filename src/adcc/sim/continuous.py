@@ -58,6 +58,21 @@ RESOLUTION_FRACTION = 0.05
 RTOL_FLOOR = 100 * float(np.finfo(float).eps)
 
 
+#: The reason's start for a solve stopped by its wall-time budget (status ``"stalled"``).
+STALLED = "the solver ran past simulation.max_wall_time"
+
+
+class OutOfTime(Exception):
+    """The solve ran past its wall-time budget (raised inside SciPy's solver, caught here)."""
+
+
+def _status(reason: str | None) -> str:
+    """The record's status of a solve that stopped for ``reason`` (None: it did not)."""
+    if reason is None:
+        return "ok"
+    return "stalled" if reason.startswith(STALLED) else "diverged"
+
+
 class ClosedLoopODE:
     """The closed loop as an ODE for SciPy: y0, ẏ, ∂ẏ/∂y and the guards' events.
 
@@ -74,6 +89,8 @@ class ClosedLoopODE:
     def __init__(self, engine, controller, reference, q0, v0=None):
         check_sizes(engine, controller, reference)
         self.engine, self.controller, self.reference = engine, controller, reference
+        #: perf_counter() time past which :meth:`rhs` raises :class:`OutOfTime` (None: never).
+        self.deadline: float | None = None
         n = self.n = engine.n
         controller.reset()
         reference.reset()
@@ -124,8 +141,11 @@ class ClosedLoopODE:
         return out
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        """ẏ at (t, y)."""
+        """ẏ at (t, y); raises :class:`OutOfTime` past :attr:`deadline` (checked every 64th)."""
         self.counts["rhs"] += 1
+        if self.deadline is not None and self.counts["rhs"] % 64 == 0:
+            if time.perf_counter() > self.deadline:
+                raise OutOfTime(f"at t = {t:.6g} s after {self.counts['rhs']:,} right-hand sides")
         return self.evaluate(t, y, self._f)[0].copy()
 
     def jac(self, t: float, y: np.ndarray) -> np.ndarray:
@@ -245,6 +265,7 @@ def simulate_continuous(
     max_step: float = 0.01,
     progress: Callable[[float], None] | None = None,
     chunks: int = 10,
+    max_wall_time: float | None = None,
 ) -> RunRecord:
     """Integrate the closed loop as one ODE and record it at ``record_rate``.
 
@@ -256,8 +277,12 @@ def simulate_continuous(
         rtol, atol: Solver tolerances.
         max_step: Largest solver step [s].
         chunks: Number of solver calls the run is cut into.
+        max_wall_time: The most wall time [s] the solve may take (None: no limit); past it
+            the run stops with status ``"stalled"`` and what was recorded.
     """
     ode = ClosedLoopODE(engine, controller, reference, q0, v0)
+    if max_wall_time is not None:
+        ode.deadline = time.perf_counter() + max_wall_time
     vmax = np.full(ode.n, 100.0) if v_max is None else np.asarray(v_max, float)
     use_jac = method in ("Radau", "BDF")
     solver = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step,
@@ -288,7 +313,7 @@ def simulate_continuous(
     if limit is not None:
         info["torque_limit"] = np.asarray(limit, dtype=float).tolist()
     return build_record(t_rec, rec_obs, rec_ref, rec_tau, rec_applied, ode.n, coordinate_index,
-                        signals, units, info, status="diverged" if reason else "ok",
+                        signals, units, info, status=_status(reason),
                         reason=reason, stop_time=stop)  # fmt: skip
 
 
@@ -358,6 +383,8 @@ def _solve_chunk(
             sol = solve_ivp(ode.rhs, (t0, tb), y, t_eval=te, events=evs or None, **options)
         except (AdccError, ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
             return y, f"the {method} solver failed: {err}", float(t0)
+        except OutOfTime as late:
+            return y, f"{STALLED}: {late}", float(t0)
         sol_t, sol_y = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
         sol_y = sol_y.reshape(y.size, -1)
         k = int(np.count_nonzero(np.isin(sol_t, todo)))

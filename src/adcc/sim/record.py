@@ -38,7 +38,7 @@ SIGNALS = {
 }
 
 #: Statuses of a run (``metrics.json`` ``status``).
-STATUSES = ("ok", "diverged")
+STATUSES = ("ok", "diverged", "stalled")
 
 
 @dataclass(frozen=True)

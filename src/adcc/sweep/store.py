@@ -57,7 +57,7 @@ JOURNAL_DEPTH = 256
 #: not accept, an unreachable target, the coupling check), ``error`` (an unexpected exception
 #: in the run, or its worker process died). A run may also report a status of its own, such as
 #: ``implausible`` (a finished run that a real arm could not have made).
-STATUSES = ("ok", "diverged", "refused", "error")
+STATUSES = ("ok", "diverged", "stalled", "refused", "error")
 #: Columns whose values measure the machine, not the run (they differ from run to run).
 TIMING_COLUMNS = ("wall_time", "realtime_factor", "build_time")
 
