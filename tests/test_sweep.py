@@ -1046,3 +1046,21 @@ def test_the_figures_leave_out_timing_and_name_constant_metrics():
     _, flat = _plotted(table, table[table["status"] == "ok"])
     assert flat == ["saturation_time = 0",
                     "adaptive.at_bound_time = 0 (in the 1 of 2 ok runs that have it)"]  # fmt: skip
+
+
+@pytest.mark.parametrize("entry, make", [("results.parquet", "dir"), ("series", "file"),
+                                         (".journal", "file")])  # fmt: skip
+def test_a_store_of_the_wrong_kind_is_refused_before_the_first_run(tmp_path, entry, make):
+    """An output folder whose results.parquet is a folder, or whose series or .journal is a
+    file, is refused (naming --out) before any run, so no journal row is written for a store
+    that could not hold the results (was: refused after the runs had been journaled)."""
+    path = make_sweep(tmp_path, {"base": "base.yaml", "grid": {"surface.stiffness": [3.0e3]}})
+    out = tmp_path / "out"
+    out.mkdir()
+    target = out / entry
+    target.mkdir() if make == "dir" else target.write_text("")
+    rc, _, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "1",
+                          "--quiet"])  # fmt: skip
+    assert rc == 2 and stderr.startswith("adcc: error: --out: got ") and entry in stderr, stderr
+    journal = out / ".journal"
+    assert not journal.is_dir() or not any(journal.iterdir())

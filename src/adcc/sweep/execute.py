@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any, Protocol, cast
 
 from adcc.exceptions import SimulationError
 from adcc.sweep.spec import SweepRun
-from adcc.sweep.store import JOURNAL_DEPTH, SERIES, Journal, build_table, write_table
+from adcc.sweep.store import JOURNAL_DEPTH, SERIES, Journal, build_table, check_store, write_table
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -730,6 +730,7 @@ def execute(
     from adcc._jit import cache_is_cold
 
     out = Path(out)
+    check_store(out)  # before the first run, not after the journal has rows
     out.mkdir(parents=True, exist_ok=True)
     # a run's series is about 12 MiB (10 s UR5): fewer of those wait for the disk
     with Journal(out, depth=8 if keep_series else JOURNAL_DEPTH) as journal:

@@ -218,6 +218,21 @@ class Journal:
         prune(self.out, keep)
 
 
+def check_store(out: str | Path) -> None:
+    """Refuse an output folder whose store entries are of the wrong kind (a folder named
+    results.parquet, a file named series or .journal), before the first run."""
+    from adcc.exceptions import ConfigError
+
+    out = Path(out)
+    for name, folder in ((RESULTS, False), (JOURNAL, True), (SERIES, True)):
+        path = out / name
+        if path.exists() and path.is_dir() != folder:
+            kind, other = ("folder", "file") if folder else ("file", "folder")
+            raise ConfigError("--out", str(out), f"a folder whose {name} is a {kind} or absent "
+                              f"(it is a {other})", hint="remove it or choose another "
+                              "--out")  # fmt: skip
+
+
 def _number_or_none(value: Any) -> bool:
     return value is None or (isinstance(value, int | float) and not isinstance(value, bool))
 
