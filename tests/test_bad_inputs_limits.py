@@ -51,3 +51,33 @@ def test_resource_case_answers_within_the_limits(path: Path, tmp_path):
         match = LINE.fullmatch(line)
         assert match and match["field"] == head["field"], line
     assert sorted(p.name for p in folder.iterdir()) == sorted(["urdf", "base.yaml", case.name])
+
+
+@pytest.mark.parametrize("path", LIMITED, ids=[p.stem for p in LIMITED])
+def test_resource_case_starts_no_process(path: Path, tmp_path, monkeypatch):
+    """The same cases in-process: refused before any worker pool or process is started (the
+    process limit a user's machine would set; this machine runs as root, where RLIMIT_NPROC
+    does not bind, so the pools are counted instead)."""
+    import multiprocessing
+
+    import adcc.sweep.execute as execute
+    from test_bad_inputs import call
+
+    started = []
+
+    class Pool(execute.LocalPool):
+        def __init__(self, *args, **kwargs):
+            started.append(args)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(execute, "LocalPool", Pool)
+    head = read_header(path)
+    folder = tmp_path / "case"
+    folder.mkdir()
+    case = materialise(path, head, folder)
+    monkeypatch.chdir(folder)
+    for argv in commands(head, case, folder):
+        rc, _, stderr = call(argv)
+        assert rc == int(head["exit"]), stderr
+        assert started == [], started  # refused before the sweep's pool starts
+        assert multiprocessing.active_children() == []

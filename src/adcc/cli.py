@@ -424,12 +424,11 @@ def _cmd_sweep(args) -> int:
     if workers is not None and args.scheduler not in (None, "local"):
         raise ConfigError("--workers", args.workers, "no --workers with a scheduler's address",
                           hint="the cluster has its own workers")  # fmt: skip
+    spec = _load_sweep(args.sweep)  # the file and its run count, before any process starts
     if args.scheduler is None:  # the workers start Python while the points are validated
-        with LocalPool(workers or default_workers()) as pool:
-            spec = _load_sweep(args.sweep)
-            pool.shrink(spec.size)  # at most one worker per run
+        with LocalPool(min(workers or default_workers(), spec.size)) as pool:
             return _sweep(args, spec, workers, pool)
-    return _sweep(args, _load_sweep(args.sweep), workers, None)
+    return _sweep(args, spec, workers, None)
 
 
 def _load_sweep(path):

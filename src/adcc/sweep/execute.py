@@ -291,9 +291,10 @@ class _Worker:
 class LocalPool:
     """The local pool's worker processes, started ahead of the runs.
 
-    ``adcc sweep`` starts them first, before it imports the rest of adcc and reads the sweep
-    file, so that the workers start Python and import adcc (:func:`_preload`) while the parent
-    validates the points; :meth:`shrink` then ends those the sweep has no run for. The first
+    ``adcc sweep`` starts them once the sweep file is read and its run count checked (no more
+    workers than runs), so that the workers start Python and import adcc (:func:`_preload`)
+    while the parent validates the points; :meth:`shrink` ends workers a caller has no run
+    for. The first
     build of each controller, the check before the sweep, is theirs (:meth:`check`): it loads
     the compiled laws, which a worker does before its first run anyway, while the parent
     validates the points. :func:`run_local` uses them (and replaces those that die);
