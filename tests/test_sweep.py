@@ -1064,3 +1064,36 @@ def test_a_store_of_the_wrong_kind_is_refused_before_the_first_run(tmp_path, ent
     assert rc == 2 and stderr.startswith("adcc: error: --out: got ") and entry in stderr, stderr
     journal = out / ".journal"
     assert not journal.is_dir() or not any(journal.iterdir())
+
+
+def test_kept_series_that_would_not_fit_on_the_disk_are_refused(tmp_path, monkeypatch):
+    """--keep-timeseries: the series' size is estimated from each run's samples and joints
+    (within a factor 2 of a real planar2 series, measured here) and a sweep whose series would
+    not fit on the output's disk is refused before the first run, naming the option."""
+    import shutil
+    from collections import namedtuple
+
+    import adcc.sweep.execute as execute_module
+    import adcc.sweep.store as store
+    from adcc.exceptions import ConfigError
+
+    path = make_sweep(tmp_path, {"base": "base.yaml", "grid": {"surface.stiffness": [3.0e3]}})
+    out = tmp_path / "out"
+    result = run_sweep(path, out, workers=1, keep_series=True, plots=False)
+    (npz,) = (out / "series").glob("*.npz")
+    guess = store.series_bytes(short_scenario(PLANAR2, duration=DURATION), 2)
+    assert 0.5 <= guess / npz.stat().st_size <= 2.0, (guess, npz.stat().st_size)
+    assert result.ran == 1
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: usage(10**12, 10**12, guess // 2))
+    other = tmp_path / "other"
+    rc, _, stderr = call(["sweep", str(path), "--out", str(other), "--workers", "1",
+                          "--keep-timeseries", "--quiet"])  # fmt: skip
+    assert rc == 2 and stderr.startswith("adcc: error: --keep-timeseries: got "), stderr
+    assert not other.exists()
+    started = []  # and before the local pool starts
+    monkeypatch.setattr(execute_module, "LocalPool", lambda *a, **k: started.append(a))
+    rc, _, _ = call(["sweep", str(path), "--out", str(other), "--keep-timeseries", "--quiet"])
+    assert rc == 2 and started == []
+    with pytest.raises(ConfigError, match="keep-timeseries"):  # the library's check too
+        run_sweep(path, other, workers=1, keep_series=True, plots=False)

@@ -425,6 +425,13 @@ def _cmd_sweep(args) -> int:
         raise ConfigError("--workers", args.workers, "no --workers with a scheduler's address",
                           hint="the cluster has its own workers")  # fmt: skip
     spec = _load_sweep(args.sweep)  # the file and its run count, before any process starts
+    if args.keep_timeseries:  # and the disk its series need (from the base; each run's later)
+        from adcc.sweep import joints_of
+        from adcc.sweep.store import check_series_space, series_bytes
+
+        out = Path(args.out) if args.out else Path("runs") / spec.name
+        size = series_bytes(spec.base, joints_of(spec.base))
+        check_series_space(out, [size] * spec.size)
     if args.scheduler is None:  # the workers start Python while the points are validated
         with LocalPool(min(workers or default_workers(), spec.size)) as pool:
             return _sweep(args, spec, workers, pool)

@@ -56,6 +56,18 @@ class SweepResult:
     written: list[Path]
 
 
+def joints_of(scenario: dict) -> int:
+    """The joints of a scenario mapping's arm (for the series' size; 7 for a URDF or a model
+    that does not load: an upper bound of the registry's)."""
+    from adcc.robots import load_robot
+
+    robot = scenario.get("robot") or {}
+    try:
+        return int(load_robot(robot["model"]).nq) if robot.get("model") else 7
+    except Exception:  # a URDF or an unknown model: an upper bound for the estimate
+        return 7
+
+
 def run_sweep(
     sweep: SweepSpec | str | Path,
     out: str | Path,
@@ -93,6 +105,11 @@ def run_sweep(
 
     spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
     runs = expand(spec) if runs is None else runs
+    if keep_series:  # the series must fit on the disk, known before the first run
+        from adcc.sweep.store import check_series_space, series_bytes
+
+        joints = joints_of(runs[0].scenario) if runs else 7
+        check_series_space(out, [series_bytes(r.scenario, joints) for r in runs])
     table, ran = execute(runs, Path(out), spec.fields, bool(spec.draws), workers=workers,
                          client=client, keep_series=keep_series, progress=progress,
                          pool=pool, announce=announce)  # fmt: skip
@@ -115,6 +132,7 @@ __all__ = [
     "check_builds",
     "expand",
     "first_runs",
+    "joints_of",
     "load_sweep",
     "parse_assignment",
     "parse_sweep",

@@ -233,6 +233,41 @@ def check_store(out: str | Path) -> None:
                               "--out")  # fmt: skip
 
 
+#: Bytes per recorded sample and joint of a kept series, and per sample besides (the record's
+#: arrays and the parts' signals, float64): 10 s of the UR5 at 1 kHz, about 12 MiB.
+SERIES_BYTES_PER_JOINT, SERIES_BYTES_BASE = 160, 200
+
+
+def series_bytes(scenario: dict, joints: int) -> int:
+    """About how many bytes the kept series of one run take (``--keep-timeseries``)."""
+    task, sim = scenario.get("task") or {}, scenario.get("simulation") or {}
+    approach = task.get("approach") or {}
+    duration = float(task.get("duration", 0.0))
+    if approach.get("speed"):
+        duration += float(approach.get("height", 0.0)) / float(approach["speed"])
+    samples = duration * float(sim.get("control_rate") or 1000.0)
+    return int(samples * (SERIES_BYTES_PER_JOINT * joints + SERIES_BYTES_BASE))
+
+
+def check_series_space(out: str | Path, sizes: list[int]) -> None:
+    """Refuse ``--keep-timeseries`` when the series of the runs (``sizes`` [bytes], about)
+    would not fit on the disk of ``out``, before the first run."""
+    import shutil
+
+    from adcc.exceptions import ConfigError
+
+    need = sum(sizes)
+    where = Path(out)
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    free = shutil.disk_usage(where).free
+    if need > free:
+        raise ConfigError("--keep-timeseries", f"about {need / 1e9:.3g} GB of series for "
+                          f"{len(sizes):,} runs", f"at most the {free / 1e9:.3g} GB free on "
+                          f"{where}", hint="keep the series of fewer runs, or drop "
+                          "--keep-timeseries")  # fmt: skip
+
+
 def _number_or_none(value: Any) -> bool:
     return value is None or (isinstance(value, int | float) and not isinstance(value, bool))
 
