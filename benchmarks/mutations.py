@@ -211,6 +211,18 @@ MUTATIONS = [
     Mutation("src/adcc/plausibility.py", "if variation > CHATTER_RATE * float(np.sum(rated)):",
              "if variation > CHATTER_RATE * float(np.max(rated)) * 1e3:",
              "plausibility: the chatter warning never given"),
+    # -- the loop, the planner and the builder's checks (session 13)
+    Mutation("src/adcc/sim/loop.py", "if abs(ex[n + i]) > v_max[i]:", "if abs(ex[i]) > v_max[i]:",
+             "loop: the runaway check reads q instead of q̇"),
+    Mutation("src/adcc/sim/loop.py", "    if not _finite(ref):\n        return 4",
+             "    if not _finite(ref):\n        return 3",
+             "loop: a non-finite Reference named as τ"),
+    Mutation("src/adcc/planning/online.py", "A[a * m + a] += sigma2 - s2_min",
+             "A[a * m + a] += sigma2", "planner: damping λ² = σ̄² instead of σ̄² − σ_min²"),
+    Mutation("src/adcc/scenario/build.py", "if (present & wanted).any():", "if present.any():",
+             "builder: the contact check ignores where a force is wanted"),
+    Mutation("src/adcc/scenario/plant.py", "(coulomb >= rated).any()", "(coulomb > rated).any()",
+             "builder: Coulomb friction at the rating let through"),
 ]  # fmt: skip
 
 #: The test files that cover each mutated file (fastest first: ``pytest -x`` stops at the first
@@ -224,6 +236,9 @@ COVERING = {
                             "tests/test_plausibility.py"],
     "src/adcc/plausibility.py": ["tests/test_plausibility.py"],
     "src/adcc/sim/disturbance.py": ["tests/test_actuators.py", "tests/test_loop.py"],
+    "src/adcc/sim/loop.py": ["tests/test_loop.py"],
+    "src/adcc/planning/online.py": ["tests/test_online_planner.py"],
+    "src/adcc/scenario/": ["tests/test_bad_inputs.py"],
 }  # fmt: skip
 
 

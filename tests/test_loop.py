@@ -753,3 +753,28 @@ def test_payload_changes_must_keep_the_kinematics():
     other_tool = Robot(load_robot("ur5").model, "forearm_link", name="ur5-forearm")
     with pytest.raises(ConfigError, match=r"plant\.payload_changes"):
         PinocchioEngine(ur5, contact, changes=[(0.5, other_tool)])
+
+
+def test_the_runaway_check_reads_the_joint_speeds():
+    """A joint started at 10 rad/s against a bound of 5 rad/s is stopped as a runaway after the
+    first period, although every angle stays far below 5 (the check is on q̇, not q)."""
+    setup = setup_of(PLANAR2)
+    sim = setup.scenario.simulation
+    T = 1.0 / sim.control_rate
+    r = simulate_sampled(setup.engine, setup.controller, setup.reference, setup.sensors, 0.05,
+                         sim.control_rate, sim.physics_dt or T, setup.q0, setup.coordinate_index,
+                         v0=np.array([10.0, 0.0]), v_max=np.full(2, 5.0))  # fmt: skip
+    assert r.status == "diverged" and r.reason == STATUS_REASONS[2]
+    assert r.stop_time == pytest.approx(T) and np.abs(r.q).max() < 5.0
+
+
+def test_a_non_finite_output_names_the_part_that_gave_it():
+    """The loop's reason for a period's outputs: 4 for a non-finite Reference, 3 for a
+    non-finite torque (:data:`STATUS_REASONS`), 0 when both are finite."""
+    from adcc.sim.loop import _output_reason
+
+    finite, bad = np.zeros(3), np.array([0.0, np.nan, 0.0])
+    assert _output_reason(bad, finite) == 4 and STATUS_REASONS[4].startswith("the reference")
+    assert _output_reason(finite, bad) == 3 and "torque" in STATUS_REASONS[3]
+    assert _output_reason(bad, bad) == 4
+    assert _output_reason(finite, finite) == 0
