@@ -140,7 +140,7 @@ def test_figure_lists():
 def test_run_writes_exactly_the_contracted_files(cli_run):
     _, _, _, out, _ = cli_run
     # the paper's controller has estimates; known stiffness: no generator figure
-    expected = {*DATA_FILES, *FIGURES, "adaptive_estimates.png"}
+    expected = {*DATA_FILES, *FIGURES, "adaptive_estimates.png", "report.html"}
     assert {p.name for p in out.iterdir()} == expected
     # No temporary folder left beside the output folder.
     assert sorted(p.name for p in out.parent.iterdir()) == ["out", "short.yaml"]
@@ -517,7 +517,7 @@ def test_pd_run_writes_no_adaptive_estimates(pd_run):
     assert len(lines) == 2 and "peaked" in lines[0], stderr
     assert lines[1].startswith("adcc: implausible: planar2-line-known-stiffness: the force ends")
     assert "force final error" in stdout
-    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES, "report.html"}
     for name in FIGURES:
         assert (out / name).read_bytes()[:8] == PNG_MAGIC, name
 
@@ -549,7 +549,7 @@ def test_switching_controller_removes_the_stale_estimates_figure(make_scenario, 
     assert (out / "adaptive_estimates.png").exists()
     pd = make_scenario(edits={"controller.type": "pd"}, duration=0.05, filename="pd.yaml")
     assert main(["run", str(pd), "--out", str(out), "--quiet"]) in (0, 4)  # 4: implausible
-    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES, "report.html"}
 
 
 @pytest.mark.parametrize("base", ["planar2-line-unknown-stiffness"])
@@ -558,7 +558,7 @@ def test_unknown_stiffness_run_writes_the_generator_outputs(base, make_scenario,
     rc, _, stderr = call(["run", str(make_scenario(base, duration=0.1)), "--out", str(out),
                           "--quiet"])  # fmt: skip
     assert rc == 0, stderr
-    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *ALL_FIGURES}
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *ALL_FIGURES, "report.html"}
     with np.load(out / "timeseries.npz") as z:
         arrays = {name: z[name] for name in z.files}
     N = arrays["t"].size

@@ -113,7 +113,7 @@ def test_prints_one_line_per_controller_then_the_folder(pair):
 
 def test_writes_the_tables_and_the_overlay_figures(pair):
     _, _, _, out, _, root = pair
-    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES, "report.html"}
     for name in FIGURES:
         assert (out / name).read_bytes()[:8] == PNG_MAGIC, name
     # nothing left beside the folder (the temporary folder is gone)
@@ -176,7 +176,7 @@ def test_a_diverging_controller_is_a_row_and_the_others_run(tmp_path):
     assert table["pd"]["force_final_error"] == "—"
     assert any("pd: diverged: " in ln for ln in progress_lines(stderr))
     # the diverged series are drawn too
-    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES, "report.html"}
 
 
 class _Refuses(PDController):
@@ -286,11 +286,11 @@ def test_rerun_replaces_the_whole_set(tmp_path):
     rc, _, _ = call(["compare", str(path), "--controllers", ",".join(PAIR), "--out", str(out),
                      "--quiet"])  # fmt: skip
     assert rc == 0
-    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES}
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *FIGURES, "report.html"}
     rc, _, _ = call(["compare", str(path), "--controllers", "pd", "--out", str(out),
                      "--no-plots", "--quiet"])  # fmt: skip
     assert rc == 0
-    assert {p.name for p in out.iterdir()} == set(DATA_FILES)
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, "report.html"}
     assert [r["controller"] for r in read_csv(out)] == ["pd"]
     assert [r["controller"] for r in read_md_table(out)] == ["pd"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "s.yaml"]
@@ -327,7 +327,7 @@ def test_default_folder_is_named_after_the_scenario(tmp_path, monkeypatch):
     assert rc == 0
     out = tmp_path / "runs" / f"{PLANAR2}-compare"
     assert stdout.strip() == f"wrote {out.relative_to(tmp_path)}/"
-    assert {p.name for p in out.iterdir()} == set(DATA_FILES)
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, "report.html"}
 
 
 # ------------------------------------------------------------------------- the step cost

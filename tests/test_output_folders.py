@@ -82,8 +82,9 @@ def test_a_new_result_replaces_the_old_one_in_one_step(result, tmp_path, monkeyp
     out = tmp_path / "out"
     monkeypatch.setattr(adcc.plots, "plot_run", fake_plots(["force.png", "torques.png"]))
     write_results(result, out)
-    assert {p.name for p in out.iterdir()} == {*DATA_FILES, "force.png", "torques.png"}
-    assert listed(out) == {*DATA_FILES, "force.png", "torques.png"}
+    figures = {"force.png", "torques.png", "report.html"}  # the page comes with the figures
+    assert {p.name for p in out.iterdir()} == {*DATA_FILES, *figures}
+    assert listed(out) == {*DATA_FILES, *figures}
     (out / "notes.txt").write_text("mine")
     (out / "mine").mkdir()
     (out / "mine" / "data.csv").write_text("1,2")
@@ -126,7 +127,7 @@ def test_a_reader_never_sees_two_runs_mixed(result, tmp_path, monkeypatch):
             with open(os.open("metrics.json", os.O_RDONLY, dir_fd=fd)) as fh:
                 files = set(json.load(fh)["files"])
             tags = set()
-            for name in names - set(DATA_FILES) - {"notes.txt"}:
+            for name in names - set(DATA_FILES) - {"notes.txt", "report.html"}:
                 with open(os.open(name, os.O_RDONLY, dir_fd=fd)) as fh:
                     tags.add(fh.read().split()[-1])
             if os.stat(out).st_ino != inode:  # replaced meanwhile: this look is not current
@@ -243,7 +244,21 @@ def test_ctrl_c_during_a_run_ends_with_one_line_and_keeps_the_earlier_result(
         assert beside(out) == ["scenario.yaml"]
 
 
-def test_ctrl_c_is_held_while_the_folders_are_swapped():
+@pytest.fixture
+def default_ctrl_c():
+    """Python's own Ctrl-C handler for the test (a shell that starts the suite in the
+    background ignores SIGINT for it, and Python then installs no handler)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def _default_sigint() -> None:
+    """A child's SIGINT as a terminal gives it (``preexec_fn``: see :func:`default_ctrl_c`)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def test_ctrl_c_is_held_while_the_folders_are_swapped(default_ctrl_c):
     held = adcc.output._ctrl_c_deferred
     reached = []
     with pytest.raises(KeyboardInterrupt), held():
@@ -448,7 +463,8 @@ def test_ctrl_c_on_the_command_line_prints_one_line_and_keeps_the_result(tmp_pat
     before = snapshot(out)
     proc = subprocess.Popen([sys.executable, "-m", "adcc", "run", str(scenario), "--out",
                              str(out), "--no-plots"], stderr=subprocess.PIPE, text=True,
-                            stdout=subprocess.PIPE, cwd=tmp_path)  # fmt: skip
+                            stdout=subprocess.PIPE, cwd=tmp_path,
+                            preexec_fn=_default_sigint)  # fmt: skip
     lines = []
     try:
         for line in proc.stderr:  # progress: a line every 10 % (not a terminal)

@@ -60,6 +60,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--out", help="output folder (default runs/<scenario name>/)")
     p_run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p_run.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p_run.add_argument("--replay", action="store_true",
+                       help="also write replay.html, the run in 3D in a browser "
+                       "(as adcc view)")  # fmt: skip
     p_run.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                        help="override a scenario field, e.g. --set task.duration=2.0 (the "
                        "value is read as YAML; repeatable)")  # fmt: skip
@@ -73,6 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "and exit")  # fmt: skip
 
     sub.add_parser("robots", help="list the robot models of the registry")
+    p_view = sub.add_parser("view", help="write replay.html into a run folder: the run in 3D, "
+                            "offline in any browser")  # fmt: skip
+    p_view.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by adcc run")
 
     p_exp = sub.add_parser("export", help="write each joint's servo as code for a joint drive "
                            "(C99: header, source, parameters, Makefile)")  # fmt: skip
@@ -176,7 +182,7 @@ def _check_out(out: Path) -> None:
 
 def _cmd_run(args) -> int:
     from adcc._jit import cache_is_cold
-    from adcc.run import run_setup, write_results
+    from adcc.run import run_setup, summary_lines, write_results
     from adcc.scenario import input_warnings, load_scenario
 
     scn = _scenario_with_overrides(args.scenario, args.set) if args.set else \
@@ -193,13 +199,12 @@ def _cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / name
     _check_out(out)
     result = run_setup(setup, _Progress(f"adcc run {name}", not args.quiet))
-    write_results(result, out, plots=not args.no_plots)
+    write_results(result, out, plots=not args.no_plots, replay=args.replay)
     coupling = setup.coupling
     if coupling is not None and not coupling.proof_holds:
         sys.stderr.write(f"adcc: warning: coupling check: {coupling.describe()}\n")
     for line in result.warnings:  # the generic checks' and the parts' (adcc.report)
         sys.stderr.write(f"adcc: warning: {line}\n")
-    m = result.metrics
     rec = result.record
     if rec.status != "ok":
         print(f"wrote {out}/")
@@ -214,29 +219,8 @@ def _cmd_run(args) -> int:
             + ")\n"
         )
         return EXIT_DIVERGED
-    settled = m["force_settling_time"] <= float(rec.t[-1]) if rec.t.size else False
-    settling = (f"settling {m['force_settling_time']:.3g} s" if settled
-                else "never settled within 5 % of f_nd")  # fmt: skip
-    print(
-        f"{name}: force final error {m['force_final_error']:.4g} N "
-        f"(rms {m['force_rms_error']:.4g} N, {settling}), "
-        f"peak {m['force_peak']:.4g} N, position final error "
-        f"{m['position_final_error'] * 1e3:.4g} mm, "
-        f"real-time factor {m['realtime_factor']:.3g}"
-    )
-    if m.get("contact_losses", 0) > 0:
-        print(
-            f"  contact lost {int(m['contact_losses'])}× for {m['contact_lost_time']:.3g} s "
-            f"({m['contact_lost_unplanned_time']:.3g} s unplanned), re-contact peak "
-            f"{m['recontact_force_peak']:.4g} N"
-        )
-    if m.get("fault_events", 0) > 0:
-        kinds = sorted({e.get("kind", "?") for e in result.events})
-        print(
-            f"  {int(m['fault_events'])} input guard events ({', '.join(kinds)}): {out}/events.json"
-        )
-    for line in (*result.report.summary, *result.notes):
-        print(f"  {line}")
+    for line in summary_lines(result, out):
+        print(line)
     print(f"wrote {out}/")
     if result.implausible:
         for reason in result.implausible:
@@ -326,6 +310,14 @@ def _cmd_export(args) -> int:
         f"({len(files)} files; build: make -C {args.out})"
     )
     print(f"wrote {args.out}/")
+    return EXIT_OK
+
+
+def _cmd_view(args) -> int:
+    from adcc.run import write_view
+
+    path = write_view(args.run_dir)
+    print(f"wrote {path} (open it in a browser)")
     return EXIT_OK
 
 
@@ -558,7 +550,7 @@ def main(argv: list[str] | None = None) -> int:
         sub.choices[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
     handler = {"run": _cmd_run, "validate": _cmd_validate, "robots": _cmd_robots,
                "compare": _cmd_compare, "sweep": _cmd_sweep, "export": _cmd_export,
-               "study": _cmd_study}[args.command]  # fmt: skip
+               "study": _cmd_study, "view": _cmd_view}[args.command]  # fmt: skip
     try:
         _check_options(args)
         return handler(args)

@@ -39,7 +39,7 @@ from numba import types
 
 from adcc._jit import F8, Kernel
 from adcc.exceptions import AdccError, ConfigError, SimulationError
-from adcc.metrics import METRIC_NAMES
+from adcc.metrics import METRIC_NAMES, UNITS, unit_of
 from adcc.signatures import CONTROL_DERIVATIVE, CONTROL_OUTPUT, CONTROL_STEP, step_controller
 from adcc.types import Observation, Reference, pack_observation, pack_reference
 
@@ -72,23 +72,7 @@ TABLE_COLUMNS = (
     "recontact_force_peak",
     "step_cost_us",
 )
-#: Units of the numeric columns (headers of ``comparison.md``).
-UNITS = {
-    "force_rms_error": "N", "force_final_error": "N", "force_max_error": "N",
-    "force_settling_time": "s", "position_rms_error": "m", "position_final_error": "m",
-    "joint_rms_error": "rad", "force_peak": "N", "max_torque": "N·m", "saturation_time": "s",
-    "contact_lost_time": "s", "wall_time": "s", "realtime_factor": "-", "step_cost_us": "µs",
-    "recontact_force_peak": "N", "contact_lost_unplanned_time": "s", "contact_losses": "-",
-    "force_final_bias": "N", "fault_events": "-", "max_torque_ratio": "-",
-    "torque_variation": "N·m/s",
-}  # fmt: skip
-
-
-def unit_of(metric: str) -> str | None:
-    """The unit of a metric: :data:`UNITS`, or [s] for a part's own ``namespace.*_time``."""
-    if metric in UNITS:
-        return UNITS[metric]
-    return "s" if "." in metric and metric.endswith("_time") else None
+#: Units of the numeric columns (headers of ``comparison.md``): :data:`adcc.metrics.UNITS`.
 
 
 #: The data files of a comparison folder.
@@ -566,6 +550,31 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
     return names
 
 
+def write_page(comparison: Comparison, folder: Path, figures: list[str]) -> str:
+    """``report.html`` of a comparison: the table of ``comparison.csv`` (every column, sorted
+    by the RMS force error; any column on the page), the rows that are not ok, the overlays."""
+    import pandas as pd
+
+    from adcc.pages import frame_table, table_block, text_block, write_folder_page
+
+    df = pd.read_csv(folder / "comparison.csv")
+    if "message" in df.columns:  # the long text last
+        df = df[[c for c in df.columns if c != "message"] + ["message"]]
+    bad = [r for r in comparison.rows if r.status != "ok"]
+    status = "ok" if not bad else f"{len(bad)} of {len(comparison.rows)} not ok"
+    blocks = [
+        text_block("Scenario", [comparison.description]),
+        table_block("Controllers", frame_table(df, "comparison", sort_by="force_rms_error",
+                    units={c: u for c in df.columns if (u := unit_of(str(c)))}),
+                    note="One run per controller; click a header or choose a column to sort."),
+    ]  # fmt: skip
+    if bad:
+        lines = [f"{r.controller}: {r.status}: {r.message}" for r in bad]
+        blocks.append(text_block("Not ok", lines))
+    return write_folder_page(folder, f"Controllers compared: {comparison.scenario}", status,
+                             blocks, figures, DATA_FILES)  # fmt: skip
+
+
 def write_comparison(comparison: Comparison, out_dir: str | Path, plots: bool = True) -> list[Path]:
     """Write ``comparison.csv``, ``comparison.md`` and (``plots``) the figures into a folder.
 
@@ -590,7 +599,8 @@ def write_comparison(comparison: Comparison, out_dir: str | Path, plots: bool = 
         names = list(DATA_FILES)
         if plots:
             names += plot_comparison(comparison, tmp)
+        names.append(write_page(comparison, tmp, [n for n in names if n.endswith(".png")]))
         return names
 
-    names = replace_folder(out_dir, fill, static_names((*DATA_FILES, *FIGURES)))
+    names = replace_folder(out_dir, fill, static_names((*DATA_FILES, *FIGURES, "report.html")))
     return [Path(out_dir) / name for name in names]

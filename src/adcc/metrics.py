@@ -73,6 +73,25 @@ METRIC_NAMES = (
 )
 
 
+#: Units of the metrics (the headers of ``comparison.md``, the report pages).
+UNITS = {
+    "force_rms_error": "N", "force_final_error": "N", "force_max_error": "N",
+    "force_settling_time": "s", "position_rms_error": "m", "position_final_error": "m",
+    "joint_rms_error": "rad", "force_peak": "N", "max_torque": "N·m", "saturation_time": "s",
+    "contact_lost_time": "s", "wall_time": "s", "realtime_factor": "-", "step_cost_us": "µs",
+    "recontact_force_peak": "N", "contact_lost_unplanned_time": "s", "contact_losses": "-",
+    "force_final_bias": "N", "fault_events": "-", "max_torque_ratio": "-",
+    "torque_variation": "N·m/s",
+}  # fmt: skip
+
+
+def unit_of(metric: str) -> str | None:
+    """The unit of a metric: :data:`UNITS`, or [s] for a part's own ``namespace.*_time``."""
+    if metric in UNITS:
+        return UNITS[metric]
+    return "s" if "." in metric and metric.endswith("_time") else None
+
+
 #: Window after a re-contact in which its force peak is taken [s].
 RECONTACT_WINDOW = 0.2
 #: A wanted force below this share of its largest value counts as no force wanted.

@@ -250,10 +250,45 @@ DATA_FILES = ("metrics.json", "timeseries.npz", "units.json", "scenario.yaml", "
 FILES_KEY = "files"
 
 
-def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) -> list[Path]:
+def summary_lines(result: RunResult, out: str | Path, notes: bool = True) -> list[str]:
+    """What ``adcc run`` prints after a finished run (and ``report.html`` shows): the summary
+    line, contact losses, input-guard events, then the parts' own lines and (with ``notes``)
+    the notes."""
+    m = result.metrics
+    rec = result.record
+    name = result.setup.scenario.name
+    settled = m["force_settling_time"] <= float(rec.t[-1]) if rec.t.size else False
+    settling = (f"settling {m['force_settling_time']:.3g} s" if settled
+                else "never settled within 5 % of f_nd")  # fmt: skip
+    lines = [
+        f"{name}: force final error {m['force_final_error']:.4g} N "
+        f"(rms {m['force_rms_error']:.4g} N, {settling}), "
+        f"peak {m['force_peak']:.4g} N, position final error "
+        f"{m['position_final_error'] * 1e3:.4g} mm, "
+        f"real-time factor {m['realtime_factor']:.3g}"
+    ]
+    if m.get("contact_losses", 0) > 0:
+        lines.append(
+            f"  contact lost {int(m['contact_losses'])}× for {m['contact_lost_time']:.3g} s "
+            f"({m['contact_lost_unplanned_time']:.3g} s unplanned), re-contact peak "
+            f"{m['recontact_force_peak']:.4g} N"
+        )
+    if m.get("fault_events", 0) > 0:
+        kinds = sorted({e.get("kind", "?") for e in result.events})
+        lines.append(
+            f"  {int(m['fault_events'])} input guard events ({', '.join(kinds)}): {out}/events.json"
+        )
+    lines += [f"  {line}" for line in (*result.report.summary, *(result.notes if notes else ()))]
+    return lines
+
+
+def write_results(
+    result: RunResult, out_dir: str | Path, plots: bool = True, replay: bool = False
+) -> list[Path]:
     """Write metrics.json, timeseries.npz, units.json, scenario.yaml, events.json (what the
     input guard found and did: a list of {time [s], kind, sensor, joint, duration [s],
-    samples, action}, empty when nothing happened) and the figures.
+    samples, action}, empty when nothing happened), the figures and ``report.html`` (with
+    ``plots``), and ``replay.html`` (with ``replay``: :mod:`adcc.replay`).
 
     The result replaces an earlier one as a whole set (:func:`adcc.output.replace_folder`:
     written and fsync'd in a folder beside ``out_dir``, then swapped in by one atomic
@@ -293,16 +328,124 @@ def write_results(result: RunResult, out_dir: str | Path, plots: bool = True) ->
             from adcc.plots import plot_run
 
             names += plot_run(result, tmp)
-        names.append("metrics.json")  # last: its list of files marks the set complete
+        if replay:
+            from adcc.replay import compute_scene, write_replay
+
+            setup = result.setup
+            scene = compute_scene(setup.robot, setup.contact, result.record, result.status,
+                                  setup.scenario.name)  # fmt: skip
+            names.append(write_replay(scene, tmp))
+        if plots:
+            names.append(REPORT_PAGE)
+        names.append("metrics.json")  # its list of files marks the set complete
         metrics = result.metrics_json()
         metrics[FILES_KEY] = sorted(names)
+        if result.status == "ok":
+            metrics["summary"] = [s.strip() for s in summary_lines(result, out_dir, notes=False)]
         (tmp / "metrics.json").write_text(
             json.dumps(metrics, indent=2, default=_json_default) + "\n"
         )
+        if plots:
+            write_run_page(tmp, tmp)
         return names
 
     names = replace_folder(out_dir, fill, _adcc_names)
     return [Path(out_dir) / name for name in names]
+
+
+#: The run's report page (``adcc.pages``), written with the figures.
+REPORT_PAGE = "report.html"
+#: The run's 3D replay (``adcc.replay``): ``adcc run --replay`` or ``adcc view``.
+REPLAY_PAGE = "replay.html"
+
+
+def write_run_page(folder: Path, files: Path) -> None:
+    """Write ``report.html`` into ``folder`` from the run set in ``files`` (the same folder, or
+    the old set whose figures a new page shows): status, summary, warnings, every metric with
+    its unit, the figures, the scenario as run, links to the replay and the raw files."""
+    from adcc.metrics import unit_of
+    from adcc.pages import Table, build_page, figures_block, table_block, text_block
+
+    metrics = json.loads((folder / "metrics.json").read_text())
+    listed = list(metrics.get(FILES_KEY, ()))
+    status = str(metrics.get("status", "?"))
+    if metrics.get("implausible_reasons"):
+        status = "implausible"
+    blocks = []
+    said = [*metrics.get("summary", ())]
+    if metrics.get("reason"):
+        said.append(f"stopped at t = {metrics.get('stop_time')} s: {metrics['reason']}")
+    blocks.append(text_block("Summary", said))
+    headings = {"implausible_reasons": "Implausible", "warnings": "Warnings",
+                "input_warnings": "Warnings before the run", "notes": "Notes"}  # fmt: skip
+    for key, heading in headings.items():
+        if metrics.get(key):
+            blocks.append(text_block(heading, metrics[key]))
+    rows = [(k, v, unit_of(k) or "") for k, v in metrics.items()
+            if isinstance(v, int | float) and not isinstance(v, bool)]  # fmt: skip
+    blocks.append(table_block("Metrics", Table(("metric", "value", "unit"), rows, name="metrics")))
+    about = [(k, str(metrics[k])) for k in ("scenario", "controller", "model_knowledge",
+             "controller_model", "tuning", "start", "mode", "engine", "backend", "dynamics",
+             "adcc_version") if k in metrics]  # fmt: skip
+    blocks.append(table_block("Run", Table(("field", "value"), about, name="run")))
+    figures = [files / n for n in listed if n.endswith(".png")]
+    blocks.append(figures_block("Figures", figures))
+    links = [(REPLAY_PAGE, "3D replay")] if REPLAY_PAGE in listed else []
+    links += [(n, n) for n in listed if n in DATA_FILES]
+    scenario = (files / "scenario.yaml").read_text() if (files / "scenario.yaml").is_file() else ""
+    blocks.append(text_block("Files", links=links))
+    blocks.append(text_block("Scenario as run", pre=scenario))
+    title = str(metrics.get("scenario", "run"))
+    sub = (f"{metrics.get('controller', '')} on {metrics.get('engine', '')}, "
+           f"{metrics.get('mode', '')} mode")  # fmt: skip
+    page = build_page(title, status, blocks, subtitle=sub)
+    (folder / REPORT_PAGE).write_text(page, encoding="utf-8")
+
+
+def write_view(out_dir: str | Path) -> Path:
+    """Add ``replay.html`` to a run folder (``adcc view``): the folder's set is replaced as a
+    whole by the same set with the replay (and a report page that links it).
+
+    Raises:
+        ConfigError: ``out_dir`` holds no run of adcc (no metrics.json of adcc), or its
+            scenario or series cannot be read.
+    """
+    from adcc.exceptions import ConfigError
+    from adcc.output import replace_folder
+    from adcc.replay import compute_scene, write_replay
+    from adcc.scenario import load_scenario
+    from adcc.scenario.plant import build_contact, build_robot
+    from adcc.sim.record import read_record
+
+    folder = Path(out_dir)
+    listed = _adcc_names(folder) if folder.is_dir() else None
+    if listed is None:
+        raise ConfigError("RUN_DIR", str(out_dir), "a folder written by adcc run",
+                          hint="it has no metrics.json of adcc")  # fmt: skip
+    metrics = json.loads((folder / "metrics.json").read_text())
+    scn = load_scenario(folder / "scenario.yaml")
+    robot = build_robot(scn.robot)
+    contact = build_contact(scn, robot)
+    record = read_record(folder / "timeseries.npz")
+    scene = compute_scene(robot, contact, record, str(metrics.get("status", "?")), scn.name)
+    old = folder.resolve()
+
+    def ours(f: Path) -> set[str]:
+        return {n for n in (REPLAY_PAGE, REPORT_PAGE, "metrics.json") if (f / n).exists()}
+
+    def fill(tmp: Path) -> list[str]:
+        write_replay(scene, tmp)
+        names = sorted({*metrics.get(FILES_KEY, ()), REPLAY_PAGE, "metrics.json"})
+        new = dict(metrics, **{FILES_KEY: names})
+        (tmp / "metrics.json").write_text(json.dumps(new, indent=2) + "\n")
+        written = [REPLAY_PAGE, "metrics.json"]
+        if REPORT_PAGE in names:
+            write_run_page(tmp, old)
+            written.append(REPORT_PAGE)
+        return written
+
+    replace_folder(folder, fill, ours, option="RUN_DIR")
+    return folder / REPLAY_PAGE
 
 
 def check_out_dir(out: str | Path) -> None:
@@ -331,4 +474,4 @@ def _adcc_names(folder: Path) -> set[str] | None:
         return set(listed) | {"metrics.json"}
     from adcc.plots import ALL_FIGURES
 
-    return {*DATA_FILES, *ALL_FIGURES}
+    return {*DATA_FILES, *ALL_FIGURES, REPORT_PAGE, REPLAY_PAGE}

@@ -243,6 +243,7 @@ def load_urdf(
         planar=planar,
         orientation_dim=(1 if model.nv >= 3 else 0) if planar else None,
     )
+    robot.urdf_path = str(p)
     if planar:
         axes = joint_axes(model)
         off = np.abs(np.abs(axes[:, 1]) - 1.0)
@@ -266,7 +267,7 @@ def joint_axes(model: pin.Model) -> np.ndarray:
 def _ur5(payload: float = 0.0) -> Robot:
     """Universal Robots UR5 (example-robot-data), tool frame ``tool0``."""
     model = _parse_urdf(find_example_robot_data_file(UR5_URDF))
-    return Robot(
+    robot = Robot(
         model,
         "tool0",
         name="ur5",
@@ -276,13 +277,15 @@ def _ur5(payload: float = 0.0) -> Robot:
         orientation_dim=3,
         rated_payload=UR5_RATED_PAYLOAD,
     )
+    robot.urdf_path = str(find_example_robot_data_file(UR5_URDF))
+    return robot
 
 
 def _panda(payload: float = 0.0) -> Robot:
     """Franka Emika Panda (example-robot-data), fingers locked, tool frame ``panda_hand_tcp``."""
     model = _parse_urdf(find_example_robot_data_file(PANDA_URDF))
     model = _lock_joints(model, {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}, "panda")
-    return Robot(
+    robot = Robot(
         model,
         "panda_hand_tcp",
         name="panda",
@@ -292,6 +295,8 @@ def _panda(payload: float = 0.0) -> Robot:
         orientation_dim=3,
         rated_payload=PANDA_RATED_PAYLOAD,
     )
+    robot.urdf_path = str(find_example_robot_data_file(PANDA_URDF))
+    return robot
 
 
 ROBOTS: dict[str, Callable[..., Robot]] = {

@@ -199,6 +199,9 @@ class Robot:
         #: Joint friction of the plant (:class:`adcc.sim.disturbance.JointFriction`), set by
         #: the scenario (``plant.friction``); None: none. Plant only: no controller reads it.
         self.friction: JointFriction | None = None
+        #: The URDF file the model came from (its visual meshes draw the arm in a replay), or
+        #: None for a model built in code.
+        self.urdf_path: str | None = None
 
         n = int(self.model.nv)
         self.nq: int = n

@@ -11,6 +11,7 @@ non-ideal encoders).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import cast
 
 import numpy as np
@@ -90,6 +91,28 @@ class RunRecord:
     def signal(self, name: str) -> np.ndarray | None:
         """A namespaced signal, or None if the run has none of that name."""
         return self.signals.get(name)
+
+
+def read_record(path: str | Path) -> RunRecord:
+    """The record a run folder's ``timeseries.npz`` holds (its status is not in it: ``ok``).
+
+    Raises:
+        ConfigError: The file is missing, not an npz, or lacks a core signal (named).
+    """
+    from adcc.exceptions import ConfigError
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except (OSError, ValueError) as err:
+        raise ConfigError("timeseries.npz", str(path), "a timeseries.npz written by adcc run",
+                          hint=next(iter(str(err).splitlines()), None)) from None  # fmt: skip
+    missing = [k for k in SIGNALS if k not in arrays]
+    if missing:
+        raise ConfigError("timeseries.npz", str(path), "a timeseries.npz written by adcc run",
+                          hint=f"it has no {missing[0]!r} signal")  # fmt: skip
+    core = {k: arrays.pop(k) for k in SIGNALS}
+    return RunRecord(**core, signals=arrays)
 
 
 def build_record(

@@ -185,6 +185,29 @@ def run_residual_study(
                          table)  # fmt: skip
 
 
+def _write_page(study: ResidualStudy, status: np.ndarray, tmp: Path) -> str:
+    """``report.html`` of the study: its table (``residual.csv``) and figure."""
+    import pandas as pd
+
+    from adcc.pages import frame_table, table_block, text_block, write_folder_page
+
+    df = pd.read_csv(tmp / "residual.csv")
+    bad = int(sum(str(s) not in ("ok", "") for s in np.ravel(status)))
+    blocks = [
+        text_block("Study", [f"Residual force error of the paper's generator, mode "
+                   f"{study.mode}, κ_f = {study.gain:g} m/(N·s), f_nd = {study.f_nd:g} N; "
+                   "closed form −f_nd λ_f / (λ_f + κ_f k_f)."]),
+        table_block("Simulated against the closed form", frame_table(df, "residual")),
+    ]  # fmt: skip
+    links = ["residual.csv", "residual.md"]
+    if study.table is not None:
+        links.append("results.parquet")
+    page = write_folder_page(tmp, f"Residual study: {study.scenario}",
+                             "ok" if bad == 0 else f"{bad} runs not ok", blocks,
+                             ["residual.png"], links)  # fmt: skip
+    return page
+
+
 def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path]:
     """Write the study's set: results.parquet (its table, if it has one), residual.csv,
     residual.md and residual.png, replacing the folder's earlier set as a whole
@@ -265,7 +288,8 @@ def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path
         write_csv(tmp / "residual.csv")
         write_md(tmp / "residual.md")
         write_png(tmp / "residual.png")
-        return ["residual.csv", "residual.md", "residual.png"]
+        page = _write_page(study, status, tmp)
+        return ["residual.csv", "residual.md", "residual.png", page]
 
     names = write_set(out, study.table, fill)
     if study.table is not None:

@@ -49,7 +49,14 @@ JOURNAL = ".journal"
 SERIES = "series"
 RESULTS = "results.parquet"
 #: The files of a sweep's or a study's set besides :data:`RESULTS` (with ``sweep-*.png``).
-SET_FILES = ("summary.csv", "summary.md", "residual.csv", "residual.md", "residual.png")
+SET_FILES = (
+    "summary.csv",
+    "summary.md",
+    "residual.csv",
+    "residual.md",
+    "residual.png",
+    "report.html",
+)
 #: Rows a journal holds in memory, waiting for the disk, before :meth:`Journal.add` waits.
 JOURNAL_DEPTH = 256
 #: Statuses of a row: ``ok``, ``diverged`` (the run stopped early: a non-finite state, a speed

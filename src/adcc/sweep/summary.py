@@ -415,6 +415,36 @@ def plot_sweep(table: pd.DataFrame, spec: SweepSpec, folder: Path) -> list[str]:
     return names
 
 
+def write_page(table: pd.DataFrame, spec: SweepSpec, folder: Path, figures: list[str]) -> str:
+    """``report.html`` of a sweep: the summary per controller (``summary.csv``), the runs that
+    did not end ok (their grid values, status and message, from ``results.parquet``'s table),
+    and the distributions."""
+    import pandas as pd
+
+    from adcc.compare import unit_of
+    from adcc.pages import frame_table, table_block, write_folder_page
+
+    summary = pd.read_csv(folder / "summary.csv")
+    failed = table[table["status"] != "ok"]
+    keep = ["point_id", "controller", *[c for c in spec.grid if c in failed.columns],
+            "status", "message"]  # fmt: skip
+    failed = failed[[c for c in keep if c in failed.columns]]
+    status = "ok" if failed.empty else f"{len(failed)} of {len(table)} runs not ok"
+    units = {}
+    for c in summary.columns:
+        base = str(c).rsplit("_", 1)[0]
+        if unit_of(base):
+            units[str(c)] = unit_of(base) or ""
+    blocks = [
+        table_block("Summary per controller", frame_table(summary, "summary", units=units),
+                    note=f"{len(table)} runs; statistics over the runs that ended ok."),
+        table_block("Runs not ok", frame_table(failed, "failures"),
+                    note="none" if failed.empty else ""),
+    ]  # fmt: skip
+    return write_folder_page(folder, f"Sweep: {spec.name}", status, blocks, figures,
+                             ("results.parquet", "summary.csv", "summary.md"))  # fmt: skip
+
+
 def write_summary(
     table: pd.DataFrame, spec: SweepSpec, out: str | Path, plots: bool = True
 ) -> list[Path]:
@@ -439,6 +469,7 @@ def write_summary(
         names = ["summary.csv", "summary.md"]
         if plots and len(table):
             names += plot_sweep(table, spec, tmp)
+        names.append(write_page(table, spec, tmp, [n for n in names if n.endswith(".png")]))
         return names
 
     names = write_set(out, table, fill)
