@@ -34,6 +34,7 @@ import base64
 import html
 import json
 import os
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -359,8 +360,10 @@ def compute_scene(
     model, data = robot.model, robot.model.createData()
     f_meas = _measured_force(record)
     poses = np.zeros((idx.size, len(shapes) + 2, 12), dtype=np.float32)
+    joints = np.zeros((idx.size, model.njoints, 3))  # where the arm goes: the camera's view
     for f, i in enumerate(idx):
         pin.forwardKinematics(model, data, record.q[i])
+        joints[f] = [data.oMi[j].translation for j in range(model.njoints)]
         for m, s in enumerate(shapes):
             pose = data.oMi[s.joint] * s.placement
             poses[f, m] = np.column_stack([pose.rotation, pose.translation]).ravel(order="F")
@@ -377,8 +380,7 @@ def compute_scene(
         "f_nd": _floats(record.f_nd[idx]), "f_n": _floats(record.f_n[idx]),
         "f_measured": _floats(f_meas[idx]), "contact": [int(x > 0) for x in record.f_n[idx]],
     }  # fmt: skip
-    base = np.array(data.oMi[1].translation if model.njoints > 1 else np.zeros(3))
-    box = np.vstack([record.position, base[None, :]])
+    box = np.vstack([record.position, joints.reshape(-1, 3)])
     info = {"title": title, "status": status, "robot": robot.name, "meshes": meshes,
             "duration": float(record.t[-1]) if record.t.size else 0.0, "fps": fps,
             "center": _floats(0.5 * (box.min(axis=0) + box.max(axis=0))),
@@ -406,11 +408,13 @@ def _b64(data: bytes) -> str:
 
 def replay_html(scene: ReplayScene) -> str:
     """The self-contained page of ``scene`` (the viewer, the scene, the player)."""
+    poses = np.ascontiguousarray(scene.poses, dtype="<f4").tobytes()
     payload = {
-        "commands": [_b64(c) for c in scene.commands],
+        "scene": _b64(zlib.compress(b"".join(scene.commands), 6)),
+        "sizes": [len(c) for c in scene.commands],
         "paths": list(scene.paths),
         "t": _floats(scene.t),
-        "poses": _b64(np.ascontiguousarray(scene.poses, dtype="<f4").tobytes()),
+        "poses": _b64(zlib.compress(poses, 6)),
         "strip": scene.strip,
         "readout": scene.readout,
         "info": scene.info,
