@@ -278,24 +278,35 @@ def test_run_no_plots_and_default_out(make_scenario, tmp_path, monkeypatch):
     assert {p.name for p in out.iterdir()} == DATA_FILES
 
 
-def test_run_progress_on_stderr_without_quiet(make_scenario, tmp_path):
+def test_run_progress_in_a_log_only_when_asked(make_scenario, tmp_path, monkeypatch):
+    """stderr is not a terminal here: no progress, unless ADCC_PROGRESS=log; --quiet wins."""
     scenario = make_scenario(duration=0.05)
     rc, _, stderr = call(["run", str(scenario), "--out", str(tmp_path / "o"), "--no-plots"])
-    assert rc == 0
-    assert "100%" in stderr
+    assert rc == 0 and "%" not in stderr
+    monkeypatch.setenv("ADCC_PROGRESS", "log")
+    rc, _, stderr = call(["run", str(scenario), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert rc == 0 and "100%" in stderr
+    rc, _, stderr = call(["run", str(scenario), "--out", str(tmp_path / "o"), "--no-plots",
+                          "--quiet"])  # fmt: skip
+    assert rc == 0 and "%" not in stderr
+    monkeypatch.setenv("ADCC_PROGRESS", "sometimes")
+    rc, _, stderr = call(["run", str(scenario), "--out", str(tmp_path / "o"), "--no-plots"])
+    assert rc == 2 and stderr.startswith("adcc: error: ADCC_PROGRESS: got 'sometimes'")
 
 
 def test_progress_in_a_log_is_throttled_in_time_but_ends_at_100(capsys, monkeypatch):
     """A short run in a log writes its last line only; with no time limit a line per 10 %."""
     from adcc.cli import _Progress
+    from adcc.progress import Progress
 
+    monkeypatch.setenv("ADCC_PROGRESS", "log")
     fractions = [k / 200 for k in range(201)]
     quick = _Progress("adcc run x", True)
     for f in fractions:
         quick(f)
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("adcc run x: 100%")
-    monkeypatch.setattr(_Progress, "LOG_EVERY", 0.0)
+    monkeypatch.setattr(Progress, "LOG_EVERY", 0.0)
     every = _Progress("adcc run x", True)
     for f in fractions:
         every(f)

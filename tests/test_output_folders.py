@@ -464,10 +464,11 @@ def test_ctrl_c_on_the_command_line_prints_one_line_and_keeps_the_result(tmp_pat
     proc = subprocess.Popen([sys.executable, "-m", "adcc", "run", str(scenario), "--out",
                              str(out), "--no-plots"], stderr=subprocess.PIPE, text=True,
                             stdout=subprocess.PIPE, cwd=tmp_path,
+                            env={**os.environ, "ADCC_PROGRESS": "log"},
                             preexec_fn=_default_sigint)  # fmt: skip
     lines = []
     try:
-        for line in proc.stderr:  # progress: a line every 10 % (not a terminal)
+        for line in proc.stderr:  # progress: a line every 10 % (ADCC_PROGRESS=log)
             lines.append(line)
             if "%" in line:
                 proc.send_signal(signal.SIGINT)

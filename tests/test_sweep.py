@@ -411,7 +411,9 @@ def main_sweep(tmp_path_factory):
     root = tmp_path_factory.mktemp("sweep")
     path = make_sweep(root, MAIN)
     out = root / "out"
-    rc, stdout, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "2"])
+    with pytest.MonkeyPatch.context() as mp:  # progress lines in a log (adcc.progress)
+        mp.setenv("ADCC_PROGRESS", "log")
+        rc, stdout, stderr = call(["sweep", str(path), "--out", str(out), "--workers", "2"])
     return rc, stdout, stderr, path, out
 
 

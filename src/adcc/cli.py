@@ -19,7 +19,6 @@ import argparse
 import contextlib
 import os
 import sys
-import time
 from pathlib import Path
 
 from adcc import __version__
@@ -139,37 +138,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class _Progress:
-    """Progress on stderr: a percentage line rewritten in place on a terminal; in a log, a line
-    every 10 % but at most one per :attr:`LOG_EVERY` seconds (a short run writes its last line
-    only), and always the 100 % line."""
-
-    #: Least time between two progress lines in a log [s].
-    LOG_EVERY = 1.0
+    """A run's progress (:class:`adcc.progress.Progress`, in percent of the simulated time),
+    called with the share done [0, 1]; the bar ends at 100 %."""
 
     def __init__(self, label: str, enabled: bool):
-        self.label = label
-        self.enabled = enabled
-        self.t0 = time.perf_counter()
-        self.last = -1
-        self.written = self.t0
-        self.tty = sys.stderr.isatty()
+        from adcc.progress import Progress
+
+        self.bar = Progress(label, 100, "%", enabled)
 
     def __call__(self, fraction: float) -> None:
-        pct = int(fraction * 100)
-        now = time.perf_counter()
-        if not self.tty:
-            pct -= pct % 10  # a line every 10 % in logs
-            if pct < 100 and now - self.written < self.LOG_EVERY:
-                return
-        if not self.enabled or pct == self.last:
-            return
-        self.last = pct
-        self.written = now
-        el = now - self.t0
-        end = "\n" if (pct >= 100 or not self.tty) else ""
-        start = "\r" if self.tty else ""
-        sys.stderr.write(f"{start}{self.label}: {pct:3d}%  ({el:.1f} s){end}")
-        sys.stderr.flush()
+        self.bar.set(int(fraction * 100))
+        if fraction >= 1.0:
+            self.bar.close()
 
 
 def _check_out(out: Path) -> None:
@@ -343,12 +323,19 @@ def _cmd_compare(args) -> int:
     if cache_is_cold() and not args.quiet:
         sys.stderr.write(COMPILING)
 
-    def progress(row, done: int, total: int) -> None:
-        if not args.quiet:
-            sys.stderr.write(f"adcc compare {scn.name} [{done}/{total}] {format_row(row)}\n")
-            sys.stderr.flush()
+    from adcc.progress import Progress
 
-    study = run_comparison(scn, names, progress)
+    bar = Progress(f"adcc compare {scn.name}", len(names), "controller", not args.quiet)
+
+    def progress(row, done: int, total: int) -> None:
+        if not args.quiet:  # each row's result, and the bar
+            bar.write(f"adcc compare {scn.name} [{done}/{total}] {format_row(row)}")
+        bar.update(1, failed=row.status != "ok")
+
+    try:
+        study = run_comparison(scn, names, progress)
+    finally:
+        bar.close()
     if all(row.status == "refused" for row in study.rows):  # nothing ran: bad input
         first = study.rows[0]
         raise ConfigError("--controllers", args.controllers,
@@ -515,14 +502,22 @@ def _cmd_study(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / f"{scn.name}-residual"
     _check_out(out)
 
+    from adcc.progress import Progress
+
+    bars: list[Progress] = []
+
     def progress(done: int, total: int) -> None:
-        if not args.quiet:
-            sys.stderr.write(f"adcc study residual {scn.name}: run {done}/{total}\n")
-            sys.stderr.flush()
+        if not bars:
+            bars.append(Progress(f"adcc study residual {scn.name}", total, "run", not args.quiet))
+        bars[0].set(done)
 
     workers = _parse_workers(args.workers)
-    study = run_residual_study(scn, args.stiffness, args.lambda_f, args.duration, progress,
-                               out=out, workers=workers)  # fmt: skip
+    try:
+        study = run_residual_study(scn, args.stiffness, args.lambda_f, args.duration, progress,
+                                   out=out, workers=workers)  # fmt: skip
+    finally:
+        for bar in bars:
+            bar.close()
     write_residual_study(study, out)
     print(f"{'k_f [N/m]':>10s} {'lambda_f':>9s} {'simulated [N]':>14s} {'predicted [N]':>14s} "
           f"{'rel. error':>10s}  status")  # fmt: skip

@@ -35,6 +35,7 @@ from time import perf_counter
 from typing import TYPE_CHECKING, Any, Protocol, cast
 
 from adcc.exceptions import SimulationError
+from adcc.progress import Progress as _Progress
 from adcc.sweep.spec import SweepRun
 from adcc.sweep.store import JOURNAL_DEPTH, SERIES, Journal, build_table, check_store, write_table
 
@@ -623,8 +624,9 @@ class Progress(Protocol):
     def close(self) -> None: ...
 
 
-class SweepProgress:
-    """Progress of a sweep on stderr: a tqdm bar on a terminal, plain lines in a log.
+class SweepProgress(_Progress):
+    """Progress of a sweep (:class:`adcc.progress.Progress`: a tqdm bar on a terminal, nothing
+    in a log unless ``ADCC_PROGRESS=log``), counting the runs that did not end ok.
 
     Args:
         label: Shown before the counts.
@@ -636,60 +638,11 @@ class SweepProgress:
 
     def __init__(self, label: str, total: int, done: int = 0, enabled: bool = True,
                  stream=None):  # fmt: skip
-        self.label, self.total, self.done = label, total, done
-        self.start_done = done
-        self.failed = 0
-        self.enabled = enabled
-        self.stream = stream or sys.stderr
-        self.t0 = time.perf_counter()
-        self.last_line = -math.inf
-        self.t_first: float | None = None
-        self.done_first = done
-        self.bar = None
-        if enabled and getattr(self.stream, "isatty", lambda: False)():
-            from tqdm import tqdm
+        super().__init__(label, total, "run", enabled, done, stream)
 
-            self.bar = tqdm(total=total, initial=done, desc=label, unit="run",
-                            file=self.stream, dynamic_ncols=True)  # fmt: skip
-
-    def update(self, row: dict) -> None:
+    def update(self, row: dict) -> None:  # type: ignore[override]
         """One run finished."""
-        self.done += 1
-        self.failed += row.get("status") != "ok"
-        if not self.enabled:
-            return
-        if self.bar is not None:
-            self.bar.set_postfix(failed=self.failed, refresh=False)
-            self.bar.update(1)
-            return
-        now = time.perf_counter()
-        if self.t_first is None:  # the rate is measured from the first run on (not compiling)
-            self.t_first, self.done_first = now, self.done
-        step = max(1, math.ceil(self.total / 20))  # a line every 5 %, or every 30 s
-        if self.done == self.total or self.done % step == 0 or now - self.last_line > 30:
-            self.last_line = now
-            elapsed = now - self.t0
-            ran = self.done - self.done_first
-            left = (self.total - self.done) * (now - self.t_first) / ran if ran else math.nan
-            self.stream.write(f"{self.label}: {self.done}/{self.total} runs done "
-                              f"({self.failed} failed), {elapsed:.0f} s, "
-                              f"about {_duration(left)} left\n")  # fmt: skip
-            self.stream.flush()
-
-    def close(self) -> None:
-        """End the bar."""
-        if self.bar is not None:
-            self.bar.close()
-
-
-def _duration(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "?"
-    if seconds < 90:
-        return f"{seconds:.0f} s"
-    if seconds < 5400:
-        return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.1f} h"
+        super().update(1, failed=row.get("status") != "ok")
 
 
 # ------------------------------------------------------------------------------ the sweep
