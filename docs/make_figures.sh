@@ -9,3 +9,4 @@ python benchmarks/sampled_accuracy.py
 adcc run scenarios/ur5-plane-unknown-stiffness.yaml --out runs/readme-ur5-unknown --quiet
 cp runs/readme-ur5-unknown/force.png docs/figures/ur5-plane-unknown-stiffness-force.png
 adcc study residual scenarios/planar2-line-unknown-stiffness.yaml --duration 6 --out runs/residual-planar2 --quiet && cp runs/residual-planar2/residual.png docs/figures/residual-planar2.png
+python benchmarks/docs_pages.py  # docs/figures/page-*.png (headless Chromium)

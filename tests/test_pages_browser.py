@@ -229,7 +229,8 @@ def _table(pg: Page, name: str) -> tuple[list[str], list[list[str | None]]]:
                                         "h => h.map(x => x.dataset.col)")  # fmt: skip
     rows = pg.page.eval_on_selector_all(
         f"table[data-table={name}] tbody tr",
-        "rows => rows.map(r => [...r.cells].map(c => c.dataset.value ?? c.textContent))",
+        "rows => rows.map(r => [...r.cells].map(c => c.dataset.value ?? c.dataset.text ?? "
+        "c.textContent))",
     )
     return head, rows
 

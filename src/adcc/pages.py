@@ -3,7 +3,8 @@
 A page is one file that opens offline in any browser: its figures are embedded (PNG as
 ``data:`` URIs), its style and its few lines of script are inline, and it links only to the
 files beside it (the raw data, the replay). Every number of a table is shown rounded and
-carried exactly in the cell's ``data-value`` attribute (``repr`` of the float), so that a
+carried exactly in the cell's ``data-value`` attribute (``repr`` of the float; a long text is
+shown cut, and carried whole in ``data-text`` and its tooltip), so that a
 reader (or a test) can check the page against ``metrics.json``, ``comparison.csv`` or
 ``results.parquet`` digit for digit. Tables sort by a chosen column (the ``sort by`` list
 above each, or a click on a header).
@@ -36,6 +37,7 @@ __all__ = [
 
 #: The file name of every report page.
 REPORT = "report.html"
+_SHORT = 90  # characters of a long text cell shown in a table (the whole in its title)
 
 
 @dataclass(frozen=True)
@@ -103,8 +105,13 @@ def table_block(heading: str, table: Table, note: str = "") -> Block:
             text, exact = _fmt(value)
             if exact is not None:
                 attr = f' data-value="{html.escape(exact)}"'
-            else:  # text: left-aligned, long text wrapped
-                attr = ' class="s long"' if len(text) > 60 else ' class="s"'
+            elif len(text) > _SHORT:  # long text: its start shown, the whole on hover
+                attr = (
+                    f' class="s long" data-text="{html.escape(text)}" title="{html.escape(text)}"'
+                )
+                text = text[: _SHORT - 1].rstrip() + "…"
+            else:
+                attr = ' class="s"'
             cells.append(f"<td{attr}>{html.escape(text)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     options = "".join(
@@ -184,7 +191,7 @@ main{padding:0 20px 30px}.sub{margin:4px 0 0;color:#555}
 table{border-collapse:collapse;font-variant-numeric:tabular-nums}
 th,td{border:1px solid #ddd;padding:3px 8px;text-align:right;white-space:nowrap}
 th{background:#f0f2f4;cursor:pointer}td:first-child,th:first-child,td.s{text-align:left}
-td.long{white-space:normal;min-width:28em;max-width:60em}
+td.long{max-width:40em;overflow:hidden;text-overflow:ellipsis}
 .scroll{overflow-x:auto}.sort{margin:4px 0}
 figure{display:inline-block;margin:6px 10px 6px 0}figure img{max-width:100%;height:auto;
 border:1px solid #eee}figcaption{font-size:12px;color:#666}
