@@ -1,0 +1,124 @@
+"""The replay's scene (:mod:`adcc.replay`) and ``adcc view`` (no browser here: the pages are
+opened in tests/test_pages_browser.py)."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import numpy as np
+import pytest
+
+from adcc.cli import main
+from adcc.replay import ARROW_M_PER_N, FPS, compute_scene, replay_html
+from adcc.run import run_scenario, write_results
+from adcc.scenario import parse_scenario
+from conftest import PLANAR2, load_shipped, short_scenario
+
+
+def call(argv: list[str]) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def gap():
+    """``ur5-plane-gap`` (10 s): UR5 meshes, contact lost over the gap and regained."""
+    return run_scenario(parse_scenario(load_shipped("ur5-plane-gap")))
+
+
+@pytest.fixture(scope="module")
+def gap_scene(gap):
+    s = gap.setup
+    return compute_scene(s.robot, s.contact, gap.record, gap.status, s.scenario.name)
+
+
+def test_frames_are_the_run_at_30_per_second_with_its_last_sample(gap, gap_scene):
+    t = gap.record.t
+    assert gap_scene.t[0] == t[0] and gap_scene.t[-1] == t[-1]
+    steps = np.diff(gap_scene.t)
+    assert np.all(steps > 0) and np.median(steps) == pytest.approx(1 / FPS, abs=1e-3)
+    assert gap_scene.poses.shape == (gap_scene.t.size, len(gap_scene.paths), 12)
+
+
+def test_the_tool_ball_is_where_the_engine_recorded_the_tool(gap, gap_scene):
+    """The replay poses the arm from the joint angles (Pinocchio's kinematics); the engine
+    recorded the tool position itself: the two agree to float32."""
+    rec = gap.record
+    k = gap_scene.paths.index(gap_scene.info["tool"])
+    idx = np.searchsorted(rec.t, gap_scene.t)
+    drawn = gap_scene.poses[:, k, 9:12]
+    np.testing.assert_allclose(drawn, rec.position[idx], atol=2e-6)
+    # the rotation block of every link is a rotation (column-major 3x3 in the first 9)
+    for m in range(len(gap_scene.paths) - 2):
+        rot = gap_scene.poses[:, m, :9].reshape(-1, 3, 3).transpose(0, 2, 1)
+        np.testing.assert_allclose(rot @ rot.transpose(0, 2, 1), np.broadcast_to(np.eye(3),
+                                   rot.shape), atol=1e-5)  # fmt: skip
+
+
+def test_force_arrows_scale_with_the_wanted_and_the_measured_force(gap, gap_scene):
+    rec = gap.record
+    idx = np.searchsorted(rec.t, gap_scene.t)
+    wanted = gap_scene.poses[:, gap_scene.paths.index("adcc/wanted"), 3:6]  # the arrow's y axis
+    length = np.linalg.norm(wanted, axis=1)
+    expect = np.clip(np.abs(rec.f_nd[idx]) * ARROW_M_PER_N, 1e-9, 0.4)
+    np.testing.assert_allclose(length, expect, rtol=1e-5)
+    measured = gap_scene.poses[:, gap_scene.paths.index("adcc/measured"), 3:6]
+    sensed = rec.signal("sensor.f_n")[idx]
+    expect = np.clip(np.abs(sensed) * ARROW_M_PER_N, 1e-9, 0.4)
+    np.testing.assert_allclose(np.linalg.norm(measured, axis=1), expect, rtol=1e-5)
+    # the readout says no contact over the gap
+    contact = np.asarray(gap_scene.readout["contact"])
+    assert contact.min() == 0 and contact.max() == 1
+    assert np.array_equal(contact, (rec.f_n[idx] > 0).astype(int))
+
+
+def test_the_ur5_is_drawn_from_its_meshes_and_planar2_from_capsules(gap_scene):
+    assert gap_scene.info["meshes"] == "visual meshes"
+    assert sum(p.startswith("adcc/robot/link") for p in gap_scene.paths) == 7  # its 7 meshes
+    res = run_scenario(parse_scenario(short_scenario(PLANAR2, duration=0.05)))
+    scene = compute_scene(res.setup.robot, res.setup.contact, res.record, res.status, "p2")
+    assert scene.info["meshes"] == "capsules"
+    assert any(p.startswith("adcc/robot/joint") for p in scene.paths)
+
+
+def test_the_page_is_self_contained_and_small(gap_scene):
+    page = replay_html(gap_scene)
+    assert len(page) < 5e6  # a 10 s UR5 run with its visual meshes (issue target)
+    assert "http://" not in page.split("<script>")[0] and 'src="http' not in page
+    assert page.count("<script") == 2  # the viewer and the player, both inline
+
+
+def test_adcc_view_adds_the_replay_to_the_run_set(gap, tmp_path):
+    out = tmp_path / "run"
+    write_results(gap, out)
+    before = json.loads((out / "metrics.json").read_text())
+    assert "replay.html" not in before["files"]
+    assert 'href="replay.html"' not in (out / "report.html").read_text()
+    rc, _, stderr = call(["view", str(out)])
+    assert rc == 0, stderr
+    after = json.loads((out / "metrics.json").read_text())
+    assert after["files"] == sorted([*before["files"], "replay.html"])
+    assert {k: v for k, v in after.items() if k != "files"} == \
+        {k: v for k, v in before.items() if k != "files"}  # fmt: skip
+    assert (out / "replay.html").stat().st_size > 1e6
+    assert 'href="replay.html"' in (out / "report.html").read_text()
+    assert not list(tmp_path.glob(".run.adcc-*"))  # nothing left beside it
+    # a later run without --replay takes the replay away with the old set
+    write_results(gap, out)
+    assert not (out / "replay.html").exists()
+
+
+@pytest.mark.parametrize("make", ["missing", "empty", "not adcc"])
+def test_adcc_view_of_a_folder_without_a_run_is_one_line_and_exit_2(tmp_path, make):
+    target = tmp_path / "x"
+    if make != "missing":
+        target.mkdir()
+    if make == "not adcc":
+        (target / "metrics.json").write_text("{}")
+    rc, _, stderr = call(["view", str(target)])
+    assert rc == 2 and stderr.count("\n") == 1
+    assert stderr.startswith("adcc: error: RUN_DIR: got ") and "Traceback" not in stderr
