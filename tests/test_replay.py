@@ -122,3 +122,45 @@ def test_adcc_view_of_a_folder_without_a_run_is_one_line_and_exit_2(tmp_path, ma
     rc, _, stderr = call(["view", str(target)])
     assert rc == 2 and stderr.count("\n") == 1
     assert stderr.startswith("adcc: error: RUN_DIR: got ") and "Traceback" not in stderr
+
+
+def _surface_mesh(scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertices (V, 3), colours (V, 3), triangles (T, 3)) of the scene's surface command."""
+    import umsgpack
+
+    for cmd in scene.commands:
+        c = umsgpack.unpackb(cmd)
+        if c["path"] == "/adcc/surface":
+            data = c["object"]["geometries"][0]["data"]
+            arr = lambda d, t: np.frombuffer(d["array"].data, dtype=t)  # noqa: E731
+            pos = arr(data["attributes"]["position"], np.float32).reshape(-1, 3)
+            col = arr(data["attributes"]["color"], np.float32).reshape(-1, 3)
+            tri = arr(data["index"], np.uint32).reshape(-1, 3)
+            return pos, col, tri
+    raise AssertionError("no surface in the scene")
+
+
+def test_the_surface_has_its_gap_cut_out_and_its_patch_shaded(gap):
+    """The surface is drawn from the contact law itself: no triangle over the gap (k_f = 0),
+    the stiffer patch redder than the rest."""
+    from adcc.scenario.plant import build_contact, build_robot
+
+    data = load_shipped("ur5-plane-gap")
+    rec = gap.record
+    mid = gap.setup.surface.compute_coordinates(rec.position[0])
+    data["surface"]["stiffness_patch"] = {"center": [float(mid[0]), float(mid[1])],
+                                          "radius": 0.03, "stiffness": 1e5}  # fmt: skip
+    scn = parse_scenario(data)
+    robot = build_robot(scn.robot)
+    contact = build_contact(scn, robot)
+    scene = compute_scene(robot, contact, rec, "ok", "patched")
+    pos, col, tri = _surface_mesh(scene)
+    k = np.array([contact.stiffness_at(p) for p in pos])
+    used = np.unique(tri)
+    assert (k[used] > 0).all()  # no drawn vertex where there is no surface
+    assert (k == 0).any()  # the gap is in the drawn region
+    base = np.median(k[k > 0])
+    patch, rest = k > 2 * base, np.isclose(k, base)
+    assert patch.any() and rest.any()
+    assert (col[patch, 0] > col[patch, 1]).all()  # redder in the stiffer patch
+    assert (col[rest, 1] > col[rest, 0]).all()  # green elsewhere
