@@ -157,9 +157,32 @@ def test_slider_moves_the_tool_to_where_the_run_recorded_it(browser, gap_run):
         readout = pg.page.locator("#readout").inner_text()
         assert f"t = {rec.t[i]:.3f} s" in readout
         assert f"wanted {rec.f_nd[i]:.2f} N" in readout
+        sensed = rec.signal("sensor.f_n")[i]
+        assert f"measured {sensed:.2f} N" in readout and f"contact {rec.f_n[i]:.2f} N" in readout
         seen.append(drawn)
     assert math.dist(seen[0], seen[-1]) > 10.0  # the tool slid along the plane
     assert pg.errors == []
+    pg.page.close()
+
+
+def test_the_replay_shows_a_folder_s_text_as_text(browser, gap_run, tmp_path):
+    """What the page shows of the folder (the status of metrics.json) is text, never markup:
+    a status edited into HTML is shown as its characters and runs nothing."""
+    out, _ = gap_run
+    run = tmp_path / "run"
+    shutil.copytree(out, run)
+    metrics = json.loads((run / "metrics.json").read_text())
+    metrics["status"] = '<img src=x onerror="document.title=1"><!--<script>'
+    (run / "metrics.json").write_text(json.dumps(metrics))
+    from adcc.run import write_view
+
+    write_view(run)
+    pg = Page(browser, run / "replay.html")
+    pg.page.wait_for_function("window.replay !== undefined")
+    assert pg.page.locator("img").count() == 0
+    assert metrics["status"] in pg.page.locator("#readout").inner_text()
+    assert pg.page.title().endswith("adcc replay")
+    assert pg.errors == [] and pg.foreign_requests() == []
     pg.page.close()
 
 

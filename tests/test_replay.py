@@ -70,10 +70,24 @@ def test_force_arrows_scale_with_the_wanted_and_the_measured_force(gap, gap_scen
     sensed = rec.signal("sensor.f_n")[idx]
     expect = np.clip(np.abs(sensed) * ARROW_M_PER_N, 1e-9, 0.4)
     np.testing.assert_allclose(np.linalg.norm(measured, axis=1), expect, rtol=1e-5)
-    # the readout says no contact over the gap
+    # both point into the surface (the force the tool presses with), from the tool ball's edge
+    into = -np.array([gap.setup.surface.compute_normal(p) for p in rec.position[idx]])
+    for name in ("adcc/wanted", "adcc/measured"):
+        pose = gap_scene.poses[:, gap_scene.paths.index(name)]
+        axis = pose[:, 3:6] / np.linalg.norm(pose[:, 3:6], axis=1, keepdims=True)
+        on = rec.f_nd[idx] > 0 if name == "adcc/wanted" else sensed > 0
+        assert (np.einsum("ij,ij->i", axis[on], into[on]) > 0.999).all()
+        middle = (
+            rec.position[idx] + (0.015 + np.linalg.norm(pose[:, 3:6], axis=1)[:, None] / 2) * into
+        )
+        np.testing.assert_allclose(pose[on, 9:12], middle[on], atol=1e-6)
+    # the readout says no contact over the gap, nor at the grazing start (f_n ~ 1e-13 N)
     contact = np.asarray(gap_scene.readout["contact"])
     assert contact.min() == 0 and contact.max() == 1
-    assert np.array_equal(contact, (rec.f_n[idx] > 0).astype(int))
+    assert rec.f_n[0] < 1e-9 and contact[0] == 0
+    off, pressing = rec.f_n[idx] == 0.0, rec.f_n[idx] > 1.0  # over the gap; pressing
+    assert off.sum() >= 25 and pressing.sum() >= 200  # the gap lasts about 1 s of 10
+    assert (contact[off] == 0).all() and (contact[pressing] == 1).all()
 
 
 def test_the_ur5_is_drawn_from_its_meshes_and_planar2_from_capsules(gap_scene):
@@ -164,3 +178,22 @@ def test_the_surface_has_its_gap_cut_out_and_its_patch_shaded(gap):
     assert patch.any() and rest.any()
     assert (col[patch, 0] > col[patch, 1]).all()  # redder in the stiffer patch
     assert (col[rest, 1] > col[rest, 0]).all()  # green elsewhere
+
+
+def test_adcc_view_of_a_folder_without_a_files_list_keeps_its_set(gap, tmp_path):
+    """A folder written by an adcc without metrics.json's list: its set is the contract's
+    names present, all kept, and the next run still replaces it."""
+    out = tmp_path / "run"
+    write_results(gap, out)
+    metrics = json.loads((out / "metrics.json").read_text())
+    files = metrics.pop("files")
+    (out / "force.png").unlink()  # a figure the user removed by hand
+    (out / "metrics.json").write_text(json.dumps(metrics))
+    rc, _, stderr = call(["view", str(out)])
+    assert rc == 0, stderr
+    after = json.loads((out / "metrics.json").read_text())
+    assert after["files"] == sorted({*files, "replay.html"} - {"force.png"})
+    assert {p.name for p in out.iterdir()} == set(after["files"])
+    assert 'href="replay.html"' in (out / "report.html").read_text()
+    write_results(gap, out)  # no clash with a file that looks like the user's
+    assert not (out / "replay.html").exists()

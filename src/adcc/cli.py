@@ -19,6 +19,7 @@ import argparse
 import contextlib
 import os
 import sys
+import warnings
 from pathlib import Path
 
 from adcc import __version__
@@ -179,7 +180,12 @@ def _cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / name
     _check_out(out)
     result = run_setup(setup, _Progress(f"adcc run {name}", not args.quiet))
-    write_results(result, out, plots=not args.no_plots, replay=args.replay)
+    with warnings.catch_warnings(record=True) as caught:  # a replay that cannot be made
+        warnings.simplefilter("always", UserWarning)
+        write_results(result, out, plots=not args.no_plots, replay=args.replay)
+    for w in caught:
+        if issubclass(w.category, UserWarning):
+            sys.stderr.write(f"adcc: warning: {w.message}\n")
     coupling = setup.coupling
     if coupling is not None and not coupling.proof_holds:
         sys.stderr.write(f"adcc: warning: coupling check: {coupling.describe()}\n")

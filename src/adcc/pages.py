@@ -224,6 +224,11 @@ def frame_table(df: Any, name: str, sort_by: str | None = None, descending: bool
                 units: dict[str, str] | None = None) -> Table:  # fmt: skip
     """A :class:`Table` of a pandas DataFrame (its columns and rows as they are)."""
     columns = [str(c) for c in df.columns]
+    # an empty text cell (a CSV's empty message: NaN, or a column of them) is empty, not NaN
+    text = [c for c in df.columns if df[c].dtype == object or df[c].isna().all()]
+    if text:
+        df = df.copy()
+        df[text] = df[text].fillna("")
     rows = [list(r) for r in df.itertuples(index=False, name=None)]
     return Table(columns, rows, units or {}, sort_by if sort_by in columns else None,
                  descending, name)  # fmt: skip

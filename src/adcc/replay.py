@@ -10,20 +10,22 @@ What the scene holds:
 
 * the arm from its URDF's visual meshes (Pinocchio's geometry model, loaded by coal), each
   stored once as float32 vertices and 32-bit triangle indices (the COLLADA text of the
-  UR5's meshes is 6.7 MB, their binary form 1.3 MB); an arm without meshes (the planar arms, a
-  URDF whose meshes cannot be found) is drawn as capsules between its joints;
+  UR5's meshes is 6.7 MB, their arrays 1.7 MB before compression); an arm without meshes (the
+  planar arms, a URDF whose meshes cannot be found) is drawn as capsules between its joints;
 * a magenta ball at the tool frame (placed from the joint angles by Pinocchio's kinematics,
   like the links: the browser test compares its drawn position with the recorded one);
 * the surface over the part of its chart the run used, with its gaps and extent cut out and
   its stiffness patches shaded (the contact law's own stiffness at each vertex, 0: no surface);
-* the planned path (the wanted chart coordinates at the wanted depth, blue) and the tool's
+* the planned path (the wanted chart coordinates at the wanted depth, purple) and the tool's
   trace (orange);
-* arrows at the tool along the surface normal: the wanted force (green) and the force the
-  controller measured (its sensor: bias, noise and filter included; red), 1 N per
-  :data:`ARROW_M_PER_N` metres.
+* arrows from the tool into the surface, along its normal: the force the tool presses with,
+  wanted (a wide translucent green cone) and measured by the controller's sensor (bias, noise
+  and filter included; a thin red cone inside it), :data:`ARROW_M_PER_N` metres per newton,
+  drawn over the meshes like the tool ball.
 
 The run is decimated to :data:`FPS` frames per second: each frame stores every link's pose
-(12 float32), so a 10 s UR5 run is about 2.5 MB and a 120 s run about 5.5 MB. The force strip
+(12 float32); the scene and the poses are zlib-compressed (a 10 s UR5 run about 2.2 MB, a
+120 s run about 3.2 MB: ``benchmarks/bench_replay.py``). The force strip
 under the player draws the whole run's envelope (the peak at first contact stays visible
 between frames).
 """
@@ -34,6 +36,7 @@ import base64
 import html
 import json
 import os
+import re
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,14 +51,26 @@ if TYPE_CHECKING:
     from adcc.robots.robot import Robot
     from adcc.sim.record import RunRecord
 
-__all__ = ["ARROW_M_PER_N", "FPS", "ReplayScene", "compute_scene", "replay_html", "write_replay"]
+__all__ = [
+    "ARROW_M_PER_N",
+    "CONTACT_FORCE",
+    "FPS",
+    "ReplayScene",
+    "compute_scene",
+    "replay_html",
+    "write_replay",
+]
 
 #: Frames per second of the replay (the run is sampled at these instants).
 FPS = 30
+#: The true normal force [N] above which the readout says "in contact" (a force of 1e-13 N at
+#: a grazing start is no contact a user would see).
+CONTACT_FORCE = 1e-6
 #: Length of a force arrow per newton [m/N] (capped at :data:`_ARROW_MAX` metres).
 ARROW_M_PER_N = 0.01
 _ARROW_MAX = 0.4
 _TOOL_COLOR = 0xFF00FF  # the tool ball: a colour nothing else in the scene has
+_TOOL_RADIUS = 0.015  # [m]
 _LINK_COLORS = (0xB8C4CE, 0x8FA3B5)
 _GRID = 81  # vertices per side of the surface's mesh
 _STRIP_POINTS = 800  # points of each curve of the force strip (envelope)
@@ -81,8 +96,8 @@ class ReplayScene:
     paths: tuple[str, ...]
     t: np.ndarray
     poses: np.ndarray
-    strip: dict[str, list[float]]
-    readout: dict[str, list[float] | list[int]]
+    strip: dict[str, list[float | None]]
+    readout: dict[str, list[float | None] | list[int]]
     info: dict[str, Any]
 
 
@@ -193,7 +208,7 @@ def _tool_shape(robot: Robot) -> _Shape:
 
     tool = robot.model.frames[robot.tool_frame_id]
     ball = mg.Mesh(
-        mg.Sphere(0.015),  # drawn over the meshes (the tool frame is inside the flange)
+        mg.Sphere(_TOOL_RADIUS),  # drawn over the meshes (the tool frame is inside the flange)
         mg.MeshBasicMaterial(color=_TOOL_COLOR, transparent=True, depthTest=False),
     )
     return _Shape("tool", ball, int(tool.parentJoint), tool.placement)
@@ -203,8 +218,15 @@ def _tool_shape(robot: Robot) -> _Shape:
 
 
 def _chart_box(contact: ContactModel, record: RunRecord) -> tuple[np.ndarray, np.ndarray]:
-    """The part of the chart the run used (the tool's and the plan's coordinates), widened."""
-    xc = contact.surface.compute_coordinates_array(record.position)
+    """The part of the chart the run used (the tool's coordinates), widened.
+
+    Raises:
+        ValueError: The record has no finite tool position.
+    """
+    pos = record.position[np.isfinite(record.position).all(axis=1)]
+    if pos.size == 0:
+        raise ValueError("the record has no finite tool position")
+    xc = contact.surface.compute_coordinates_array(pos)
     lo, hi = xc.min(axis=0), xc.max(axis=0)
     span = np.maximum(hi - lo, 0.0)
     margin = np.maximum(0.25 * span, 0.12)
@@ -260,13 +282,14 @@ def _planned_points(contact: ContactModel, record: RunRecord) -> np.ndarray:
     """The planned tool positions (N, 3) [m]: the wanted coordinates at the wanted depth (a
     planar task's second coordinate is the tool's own)."""
     surf = contact.surface
-    xc = surf.compute_coordinates_array(record.position)
+    ok = np.isfinite(record.position).all(axis=1) & np.isfinite(record.x_cd).all(axis=1)
+    xc = surf.compute_coordinates_array(record.position[ok])
     if record.x_cd.shape[1] == 2:
-        xc = np.array(record.x_cd, dtype=float)
+        xc = np.array(record.x_cd[ok], dtype=float)
     else:  # the chart coordinate the task uses: the one the record's x_c is
-        err = np.abs(xc - record.x_c[:, :1]).mean(axis=0)
-        xc[:, int(np.argmin(err))] = record.x_cd[:, 0]
-    depth = np.nan_to_num(record.depth_d)
+        err = np.nanmean(np.abs(xc - record.x_c[ok, :1]), axis=0)
+        xc[:, int(np.argmin(err))] = record.x_cd[ok, 0]
+    depth = np.nan_to_num(record.depth_d[ok])
     return np.array([surf.compute_point(x, d) for x, d in zip(xc, depth, strict=True)])
 
 
@@ -277,12 +300,14 @@ def _line(points: np.ndarray, color: int, linewidth: float = 2.0) -> Any:
     return mg.Line(mg.PointsGeometry(pts.T), mg.LineBasicMaterial(color=color, linewidth=linewidth))
 
 
-def _arrow(color: int) -> Any:
-    """A unit arrow along +y (shaft and head), scaled per frame to the force."""
+def _arrow(color: int, opacity: float) -> Any:
+    """A unit cone along +y (its tip at +0.5), scaled per frame to the force; drawn over the
+    meshes (the arm stands above the contact point)."""
     import meshcat.geometry as mg
 
     return mg.Mesh(mg.Cylinder(1.0, radiusTop=0.0, radiusBottom=1.0),
-                   mg.MeshBasicMaterial(color=color))  # fmt: skip
+                   mg.MeshBasicMaterial(color=color, opacity=opacity, transparent=True,
+                                        depthTest=False))  # fmt: skip
 
 
 # --------------------------------------------------------------------------- the frames
@@ -296,8 +321,12 @@ def _frame_indices(t: np.ndarray, fps: int) -> np.ndarray:
     return np.unique(np.append(idx, t.size - 1))
 
 
-def _arrow_pose(base: np.ndarray, direction: np.ndarray, force: float) -> np.ndarray:
-    """The 3x4 pose of a unit arrow scaled to ``force`` [N] along ``direction`` from ``base``."""
+def _arrow_pose(base: np.ndarray, direction: np.ndarray, force: float,
+                width: float) -> np.ndarray:  # fmt: skip
+    """The 3x4 pose of a unit arrow scaled to ``force`` [N] along ``direction`` from ``base``
+    (``width`` [m] at its base; a non-finite force: no arrow)."""
+    if not np.isfinite(force) or not np.isfinite(base).all() or not np.isfinite(direction).all():
+        return np.zeros((3, 4))
     length = float(np.clip(abs(force) * ARROW_M_PER_N, 0.0, _ARROW_MAX))
     y = direction * (1.0 if force >= 0 else -1.0)
     x = np.cross(y, [0.0, 0.0, 1.0])
@@ -305,7 +334,7 @@ def _arrow_pose(base: np.ndarray, direction: np.ndarray, force: float) -> np.nda
         x = np.cross(y, [1.0, 0.0, 0.0])
     x /= np.linalg.norm(x)
     z = np.cross(x, y)
-    width = 0.006 if length > 0 else 0.0
+    width = width if length > 0 else 0.0
     rot = np.column_stack([x * width, y * max(length, 1e-9), z * width])
     return np.column_stack([rot, base + y * length / 2.0])
 
@@ -350,11 +379,12 @@ def compute_scene(
     for s in shapes:
         send(mc.SetObject(s.obj, path=path("robot", s.name)))
     send(mc.SetObject(_surface_object(contact, record), path=path("surface")))
-    send(mc.SetObject(_line(_planned_points(contact, record), 0x1F5FD0), path=path("planned")))
-    _, trace = envelope(record.t, record.position, max_points=1500)
+    send(mc.SetObject(_line(_planned_points(contact, record), 0x7B3FE4), path=path("planned")))
+    finite = np.isfinite(record.position).all(axis=1)
+    _, trace = envelope(record.t[finite], record.position[finite], max_points=1500)
     send(mc.SetObject(_line(trace, 0xFF8C00), path=path("trace")))
-    send(mc.SetObject(_arrow(0x1A9A1A), path=path("wanted")))
-    send(mc.SetObject(_arrow(0xD62020), path=path("measured")))
+    send(mc.SetObject(_arrow(0x1A9A1A, 0.45), path=path("wanted")))
+    send(mc.SetObject(_arrow(0xD62020, 1.0), path=path("measured")))
 
     idx = _frame_indices(record.t, fps)
     model, data = robot.model, robot.model.createData()
@@ -367,20 +397,25 @@ def compute_scene(
         for m, s in enumerate(shapes):
             pose = data.oMi[s.joint] * s.placement
             poses[f, m] = np.column_stack([pose.rotation, pose.translation]).ravel(order="F")
-        normal = contact.surface.compute_normal(record.position[i])
-        poses[f, -2] = _arrow_pose(record.position[i], normal, float(record.f_nd[i])).ravel("F")
-        poses[f, -1] = _arrow_pose(record.position[i], normal, float(f_meas[i])).ravel("F")
+        into = -contact.surface.compute_normal(record.position[i])  # the press: into the surface
+        base = record.position[i] + _TOOL_RADIUS * into  # from the tool ball's edge
+        poses[f, -2] = _arrow_pose(base, into, float(record.f_nd[i]), 0.016).ravel("F")
+        poses[f, -1] = _arrow_pose(base, into, float(f_meas[i]), 0.007).ravel("F")
     names = [*(f"adcc/robot/{s.name}" for s in shapes), "adcc/wanted", "adcc/measured"]
 
     t_s, curves = envelope(record.t, np.column_stack([record.f_nd, record.f_n, f_meas]),
                            max_points=_STRIP_POINTS)  # fmt: skip
     strip = {"t": _floats(t_s), "f_nd": _floats(curves[:, 0]), "f_n": _floats(curves[:, 1]),
              "f_measured": _floats(curves[:, 2])}  # fmt: skip
-    readout: dict[str, list[float] | list[int]] = {
+    readout: dict[str, list[float | None] | list[int]] = {
         "f_nd": _floats(record.f_nd[idx]), "f_n": _floats(record.f_n[idx]),
-        "f_measured": _floats(f_meas[idx]), "contact": [int(x > 0) for x in record.f_n[idx]],
+        "f_measured": _floats(f_meas[idx]),
+        "contact": [int(x > CONTACT_FORCE) for x in record.f_n[idx]],
     }  # fmt: skip
     box = np.vstack([record.position, joints.reshape(-1, 3)])
+    box = box[np.isfinite(box).all(axis=1)]  # a diverged run's last samples may not be
+    if box.size == 0:
+        box = np.zeros((1, 3))
     info = {"title": title, "status": status, "robot": robot.name, "meshes": meshes,
             "duration": float(record.t[-1]) if record.t.size else 0.0, "fps": fps,
             "center": _floats(0.5 * (box.min(axis=0) + box.max(axis=0))),
@@ -389,8 +424,9 @@ def compute_scene(
     return ReplayScene(tuple(commands), tuple(names), record.t[idx], poses, strip, readout, info)
 
 
-def _floats(x: np.ndarray) -> list[float]:
-    return [round(float(v), 6) if np.isfinite(v) else 0.0 for v in np.ravel(x)]
+def _floats(x: np.ndarray) -> list[float | None]:
+    """Rounded floats for the page; a non-finite value is None (shown as —)."""
+    return [round(float(v), 6) if np.isfinite(v) else None for v in np.ravel(x)]
 
 
 # --------------------------------------------------------------------------- the page
@@ -419,10 +455,12 @@ def replay_html(scene: ReplayScene) -> str:
         "readout": scene.readout,
         "info": scene.info,
     }
-    data = json.dumps(payload, separators=(",", ":")).replace("</", "<\\/")
+    # no "<" in the script's data: nothing in it can close or comment out the script
+    data = json.dumps(payload, separators=(",", ":")).replace("<", "\\u003c")
     template = (Path(__file__).parent / "assets" / "replay.html").read_text(encoding="utf-8")
-    page = template.replace("__TITLE__", html.escape(str(scene.info["title"])))
-    return page.replace("__VIEWER__", _viewer_js()).replace("__DATA__", data)
+    parts = {"__TITLE__": html.escape(str(scene.info["title"])), "__VIEWER__": _viewer_js(),
+             "__DATA__": data}  # fmt: skip
+    return re.sub("__TITLE__|__VIEWER__|__DATA__", lambda m: parts[m.group(0)], template)
 
 
 def write_replay(scene: ReplayScene, folder: str | Path) -> str:

@@ -307,6 +307,8 @@ def write_results(
     """
     from adcc.output import replace_folder
 
+    scene = _replay_scene(result) if replay else None  # before the set: a failure loses no data
+
     def fill(tmp: Path) -> list[str]:
         names = []
         with open(tmp / "timeseries.npz", "wb") as fh:
@@ -328,12 +330,9 @@ def write_results(
             from adcc.plots import plot_run
 
             names += plot_run(result, tmp)
-        if replay:
-            from adcc.replay import compute_scene, write_replay
+        if scene is not None:
+            from adcc.replay import write_replay
 
-            setup = result.setup
-            scene = compute_scene(setup.robot, setup.contact, result.record, result.status,
-                                  setup.scenario.name)  # fmt: skip
             names.append(write_replay(scene, tmp))
         if plots:
             names.append(REPORT_PAGE)
@@ -351,6 +350,20 @@ def write_results(
 
     names = replace_folder(out_dir, fill, _adcc_names)
     return [Path(out_dir) / name for name in names]
+
+
+def _replay_scene(result: RunResult) -> Any:
+    """The run's :class:`adcc.replay.ReplayScene`, or None with a warning (``UserWarning``:
+    the CLI prints it) if it cannot be made; the run's results are written either way."""
+    from adcc.replay import compute_scene
+
+    setup = result.setup
+    try:
+        return compute_scene(setup.robot, setup.contact, result.record, result.status,
+                             setup.scenario.name)  # fmt: skip
+    except (ValueError, RuntimeError, OSError) as err:
+        warnings.warn(f"no replay.html: {err}", UserWarning, stacklevel=3)
+        return None
 
 
 #: The run's report page (``adcc.pages``), written with the figures.
@@ -402,6 +415,12 @@ def write_run_page(folder: Path, files: Path) -> None:
     (folder / REPORT_PAGE).write_text(page, encoding="utf-8")
 
 
+def _stamp(path: Path) -> tuple[int, int]:
+    """(inode, modification time [ns]) of a file: another write changes it."""
+    st = path.stat()
+    return st.st_ino, st.st_mtime_ns
+
+
 def write_view(out_dir: str | Path) -> Path:
     """Add ``replay.html`` to a run folder (``adcc view``): the folder's set is replaced as a
     whole by the same set with the replay (and a report page that links it).
@@ -422,7 +441,9 @@ def write_view(out_dir: str | Path) -> Path:
     if listed is None:
         raise ConfigError("RUN_DIR", str(out_dir), "a folder written by adcc run",
                           hint="it has no metrics.json of adcc")  # fmt: skip
+    stamp = _stamp(folder / "metrics.json")
     metrics = json.loads((folder / "metrics.json").read_text())
+    present = sorted(n for n in listed if (folder / n).exists())  # what the set holds now
     scn = load_scenario(folder / "scenario.yaml")
     robot = build_robot(scn.robot)
     contact = build_contact(scn, robot)
@@ -434,8 +455,11 @@ def write_view(out_dir: str | Path) -> Path:
         return {n for n in (REPLAY_PAGE, REPORT_PAGE, "metrics.json") if (f / n).exists()}
 
     def fill(tmp: Path) -> list[str]:
+        if _stamp(old / "metrics.json") != stamp:  # another command wrote the folder meanwhile
+            raise ConfigError("RUN_DIR", str(out_dir), "a run folder no other command writes "
+                              "while adcc view reads it", hint="run adcc view again")  # fmt: skip
         write_replay(scene, tmp)
-        names = sorted({*metrics.get(FILES_KEY, ()), REPLAY_PAGE, "metrics.json"})
+        names = sorted({*present, REPLAY_PAGE, "metrics.json"})
         new = dict(metrics, **{FILES_KEY: names})
         (tmp / "metrics.json").write_text(json.dumps(new, indent=2) + "\n")
         written = [REPLAY_PAGE, "metrics.json"]
