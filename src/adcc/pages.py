@@ -228,7 +228,7 @@ def frame_table(df: Any, name: str, sort_by: str | None = None, descending: bool
     text = [c for c in df.columns if df[c].dtype == object or df[c].isna().all()]
     if text:
         df = df.copy()
-        df[text] = df[text].fillna("")
+        df[text] = df[text].astype(object).fillna("")
     rows = [list(r) for r in df.itertuples(index=False, name=None)]
     return Table(columns, rows, units or {}, sort_by if sort_by in columns else None,
                  descending, name)  # fmt: skip
