@@ -165,7 +165,7 @@ def check_gap_run(result, lo=0.04, hi=0.06, f_d=F_D) -> None:
     assert m["force_final_error"] <= 0.05 * f_d
 
 
-def test_the_force_figure_shades_the_gap(planar2_gap, tmp_path, monkeypatch):
+def test_the_force_figure_shades_the_gap(planar2_gap):
     """The planned crossing of the gap is one interval, from the first to the last sample of
     x_cd over lo < x_cd1 < hi (the geometry, computed here), and the force figure shades it on
     both axes."""
@@ -179,16 +179,9 @@ def test_the_force_figure_shades_the_gap(planar2_gap, tmp_path, monkeypatch):
     assert spans == [(rec.t[inside[0]], rec.t[inside[-1]])]
     assert intervals(rec.t, np.zeros(rec.t.size, bool)) == []
     assert intervals(np.arange(5.0), np.array([1, 1, 0, 1, 0], bool)) == [(0.0, 1.0), (3.0, 3.0)]
-    shaded = {}
-    save = plots._save
-
-    def keep(fig, folder, name):
-        shaded[name] = [[(p.get_x(), p.get_x() + p.get_width()) for p in ax.patches]
-                        for ax in fig.axes]  # fmt: skip
-        return save(fig, folder, name)
-
-    monkeypatch.setattr(plots, "_save", keep)
-    plots.plot_run(planar2_gap, tmp_path)
+    figures = plots.build_figures(planar2_gap)
+    shaded = {name: [[(p.get_x(), p.get_x() + p.get_width()) for p in ax.patches]
+                     for ax in fig.axes] for name, fig in figures}  # fmt: skip
     for axis in shaded["force.png"]:
         assert len(axis) == 1
         np.testing.assert_allclose(axis[0], spans[0], atol=1e-12)

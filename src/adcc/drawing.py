@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["MAX_POINTS", "envelope", "line", "semilogy"]
+__all__ = ["MAX_POINTS", "envelope", "legend_outside", "line", "semilogy", "wrap_label"]
 
 #: Largest number of points drawn per line; longer series are drawn as their envelope.
 MAX_POINTS = 2000
@@ -46,3 +46,47 @@ def semilogy(ax: Any, t: np.ndarray, y: np.ndarray, *args: Any, **kwargs: Any) -
     """``ax.semilogy`` of (t, y) reduced to its :func:`envelope`."""
     tt, yy = envelope(t, y)
     return ax.semilogy(tt, yy, *args, **kwargs)
+
+
+def wrap_label(text: str, width: int = 24) -> str:
+    """A legend's text broken into lines of about ``width`` characters at its spaces, never
+    inside a ``$...$`` formula (each line stays valid mathtext); a text with line breaks is
+    kept as it is."""
+    if "\n" in text or len(text) <= width:
+        return text
+    words, word, math = [], "", False
+    for ch in text:
+        if ch == " " and not math:
+            if word:
+                words.append(word)
+            word = ""
+            continue
+        math ^= ch == "$"
+        word += ch
+    words.append(word)
+    lines: list[str] = []
+    for w in words:
+        if lines and len(lines[-1]) + 1 + len(w) <= width:
+            lines[-1] += " " + w
+        else:
+            lines.append(w)
+    return "\n".join(lines)
+
+
+def legend_outside(ax: Any, handles: list | None = None, **kwargs: Any) -> Any:
+    """The axes' legend to the right of it, outside the data (its top at the axes' top), in
+    8 pt, each text broken into lines (:func:`wrap_label`); the figure's margins make room
+    for it (:func:`adcc.plots.fit_margins`).
+
+    Args:
+        ax: A matplotlib Axes.
+        handles: The artists to name, in order (default: every labelled one of the axes).
+        **kwargs: Other arguments of ``Axes.legend``.
+    """
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
+    else:
+        labels = [h.get_label() for h in handles]
+    kwargs.setdefault("fontsize", 8)
+    return ax.legend(handles, [wrap_label(str(t)) for t in labels], loc="upper left",
+                     bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kwargs)  # fmt: skip

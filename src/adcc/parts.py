@@ -89,7 +89,10 @@ class Figure(NamedTuple):
 
     Attributes:
         name: File name, e.g. ``"adaptive_estimates.png"``.
-        draw: ``draw(plt) -> matplotlib Figure`` (``plt`` is matplotlib's pyplot).
+        draw: ``draw(plt) -> matplotlib Figure``; ``plt`` stands for matplotlib's pyplot: its
+            ``subplots`` and ``figure`` make figures outside pyplot (on an Agg canvas, saved
+            with margins fitted to their text, :func:`adcc.plots.save_figure`), any other
+            attribute is pyplot's.
     """
 
     name: str

@@ -367,7 +367,7 @@ class AdaptiveDecentralizedController(Controller):
         title = record.info.get("scenario", "")
 
         def draw(plt: Any) -> Any:
-            from adcc.drawing import line, semilogy
+            from adcc.drawing import legend_outside, line, semilogy
 
             t = record.t
             fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
@@ -376,7 +376,7 @@ class AdaptiveDecentralizedController(Controller):
                 line(a2, t, d_hat[:, j, 0], lw=1.0)
                 semilogy(a3, t, np.maximum(eps[:, j], 1e-300), lw=1.0)
             a1.set_ylabel(r"$\hat\beta_{i,1}$ [N·m]")
-            a1.legend(loc="best", ncol=2, fontsize=8)
+            legend_outside(a1)
             a1.set_title(f"{title}: adaptive estimates and boundary layer")
             a2.set_ylabel(r"$\hat d_{i,1}$ [N·m]")
             a3.set_ylabel(r"$\varepsilon_i$ in use [N·m·rad]")

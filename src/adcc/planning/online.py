@@ -635,7 +635,7 @@ class UnknownStiffnessPlanner(ReferenceSource):
         title = record.info.get("scenario", "")
 
         def draw(plt: Any) -> Any:
-            from adcc.drawing import line
+            from adcc.drawing import legend_outside, line
 
             t = record.t
             fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -643,14 +643,14 @@ class UnknownStiffnessPlanner(ReferenceSource):
             line(a1, t, record.delta * 1e3, "C0", lw=1.0, label=r"depth $\delta$")
             a1.set_ylabel("depth [mm]")
             a1.set_title(f"{title}: motion modification generator")
-            a1.legend(loc="best")
+            legend_outside(a1)
             if f_m is not None:
-                line(a2, t, f_m, "C7", lw=0.6, label="measured")
+                line(a2, t, f_m, "C7", lw=0.6, label="measured (sensor)")
             line(a2, t, record.f_n, "C0", lw=1.2, label="true $f_n$")
             line(a2, t, record.f_nd, "k--", lw=1.5, label="wanted $f_{nd}$")
             a2.set_ylabel("normal force [N]")
             a2.set_xlabel("time [s]")
-            a2.legend(loc="best")
+            legend_outside(a2)
             return fig
 
         return [Figure("generator.png", draw)]
