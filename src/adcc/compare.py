@@ -32,7 +32,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from time import perf_counter
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numba import types
@@ -474,31 +474,24 @@ def write_markdown(comparison: Comparison, path: Path) -> None:
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
-    """Overlay figures of every controller that ran (:data:`FIGURES`); returns their names.
+#: Line styles of the controllers' curves in the overlays, in turn: (dash pattern, width
+#: [pt]). A thinner line is drawn over a thicker one and dashes leave gaps, so two controllers
+#: with the same curve both stay in sight (with ten colours: 30 controllers stay apart).
+LINE_STYLES = (("-", 3.0), ((0, (6, 2)), 2.2), ((0, (1.5, 1.5)), 1.7), ((0, (7, 2, 1.5, 2)), 1.3),
+               ((0, (3, 1.5)), 1.0), ("-", 0.7))  # fmt: skip
 
-    A diverged run is drawn up to its stop (a dotted vertical line marks it); the vertical
-    range then follows the runs that finished, so that a blow-up does not flatten them.
 
-    Args:
-        comparison: The comparison.
-        folder: Where to write the PNG files.
-    """
-    from adcc.plots import _pyplot, _save, envelope
+def line_style(i: int) -> dict[str, object]:
+    """Colour, dash pattern, width and draw order of controller ``i``'s curve (thinner on
+    top)."""
+    ls, lw = LINE_STYLES[i % len(LINE_STYLES)]
+    return {"color": f"C{i % 10}", "ls": ls, "lw": lw, "zorder": 2.0 + 1.0 / lw}
 
-    plt = _pyplot()
-    folder = Path(folder)
-    ran = [(i, row) for i, row in enumerate(comparison.rows) if row.result is not None
-           and row.result.record.t.size > 0]  # fmt: skip
-    if not ran:
-        return []
 
-    def rated(row):
-        setup = row.result.setup
-        value = setup.gains.get("rated_torque", setup.robot.rated_torque)
-        return np.asarray(value, dtype=float)
-
-    series = {
+def _series() -> dict[str, tuple]:
+    """Per overlay figure: (the value of a record, None for the torque ratio; y label;
+    title)."""
+    return {
         "compare-force.png": (lambda r: r.f_n, "normal force $f_n$ [N]", "normal force"),
         "compare-position.png": (
             lambda r: np.linalg.norm(r.x_c - r.x_cd, axis=1) * 1e3,
@@ -508,45 +501,86 @@ def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
             None, r"$\max_i |\tau_i| / \tau_{rated,i}$ [-]", "largest joint torque / rated",
         ),
     }  # fmt: skip
+
+
+def _overlay_figure(comparison: Comparison, ran: list, name: str) -> Any:
+    """One overlay figure of :data:`FIGURES`: every controller that ran, the legend right
+    of the axes."""
+    from adcc.plots import legend_outside, line, new_figure
+
+    def rated(row):
+        setup = row.result.setup
+        value = setup.gains.get("rated_torque", setup.robot.rated_torque)
+        return np.asarray(value, dtype=float)
+
+    get, ylabel, title = _series()[name]
+    fig = new_figure((8.0, 4.5))
+    ax = fig.subplots()
+    ok_lo, ok_hi = math.inf, -math.inf
+    clipped = False
+    for i, row in ran:
+        r = cast("RunResult", row.result).record  # a row that ran
+        y = np.max(np.abs(r.tau) / rated(row), axis=1) if get is None else get(r)
+        label = row.controller
+        stop = float(r.t[-1] if r.stop_time is None else r.stop_time)
+        if row.status not in FINISHED:
+            label += f" (diverged at\nt = {stop:.4f} s)"
+        line(ax, r.t, y, label=label, **line_style(i))
+        if row.status in FINISHED:
+            ok_lo, ok_hi = min(ok_lo, float(np.min(y))), max(ok_hi, float(np.max(y)))
+        else:
+            ax.axvline(stop, color=f"C{i % 10}", ls=":", lw=1.0)
+            clipped = True
+    if name == "compare-force.png":
+        r = max((cast("RunResult", row.result).record for _, row in ran),
+                key=lambda rec: rec.t.size)  # fmt: skip
+        line(ax, r.t, r.f_nd, "k--", lw=1.2, zorder=4.0, label="wanted $f_{nd}$")
+        ok_lo, ok_hi = min(ok_lo, float(np.min(r.f_nd))), max(ok_hi, float(np.max(r.f_nd)))
+    if name == "compare-torque.png":
+        ax.axhline(1.0, color="k", ls="--", lw=1.0, label="rated torque")
+        ok_lo, ok_hi = min(ok_lo, 0.0), max(ok_hi, 1.0)
+    if clipped and ok_hi > ok_lo:
+        pad = 0.1 * (ok_hi - ok_lo)
+        ax.set_ylim(ok_lo - pad, ok_hi + pad)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"{comparison.scenario}: {title}")
+    legend_outside(ax)
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
+def build_comparison_figures(comparison: Comparison) -> list[tuple[str, Any]]:
+    """The overlay figures of every controller that ran (:data:`FIGURES`), not yet saved.
+
+    Each controller has its colour and line style (:func:`line_style`); a diverged run is
+    drawn up to its stop (a dotted vertical line marks it); the vertical range then follows
+    the runs that finished, so that a blow-up does not flatten them. The legend is right of
+    the axes: it hides no curve.
+
+    Returns:
+        ``[(file name, matplotlib Figure)]``, empty when no controller ran.
+    """
+    ran = [(i, row) for i, row in enumerate(comparison.rows) if row.result is not None
+           and row.result.record.t.size > 0]  # fmt: skip
+    if not ran:
+        return []
+    return [(name, _overlay_figure(comparison, ran, name)) for name in FIGURES]
+
+
+def plot_comparison(comparison: Comparison, folder: str | Path) -> list[str]:
+    """Write the overlay figures (:func:`build_comparison_figures`); returns their names.
+
+    Args:
+        comparison: The comparison.
+        folder: Where to write the PNG files.
+    """
+    from adcc.plots import save_figure
+
     names = []
-    for name in FIGURES:
-        get, ylabel, title = series[name]
-        fig, ax = plt.subplots(figsize=(8, 4.5))
-        ok_lo, ok_hi = math.inf, -math.inf
-        clipped = False
-        for i, row in ran:
-            r = cast("RunResult", row.result).record  # a row that ran
-            y = np.max(np.abs(r.tau) / rated(row), axis=1) if get is None else get(r)
-            label = row.controller
-            stop = float(r.t[-1] if r.stop_time is None else r.stop_time)
-            if row.status not in FINISHED:
-                label += f" (diverged at t = {stop:.4f} s)"
-            # ten colours, then the same colours dashed (eleven controllers stay apart)
-            ax.plot(*envelope(r.t, y), color=f"C{i % 10}", ls="-" if i < 10 else "--", lw=1.1,
-                    label=label)  # fmt: skip
-            if row.status in FINISHED:
-                ok_lo, ok_hi = min(ok_lo, float(np.min(y))), max(ok_hi, float(np.max(y)))
-            else:
-                ax.axvline(stop, color=f"C{i % 10}", ls=":", lw=1.0)
-                clipped = True
-        if name == "compare-force.png":
-            r = max(
-                (cast("RunResult", row.result).record for _, row in ran), key=lambda rec: rec.t.size
-            )
-            ax.plot(*envelope(r.t, r.f_nd), "k--", lw=1.5, label="wanted $f_{nd}$")
-            ok_lo, ok_hi = min(ok_lo, float(np.min(r.f_nd))), max(ok_hi, float(np.max(r.f_nd)))
-        if name == "compare-torque.png":
-            ax.axhline(1.0, color="k", ls="--", lw=1.0, label="rated torque")
-            ok_lo, ok_hi = min(ok_lo, 0.0), max(ok_hi, 1.0)
-        if clipped and ok_hi > ok_lo:
-            pad = 0.1 * (ok_hi - ok_lo)
-            ax.set_ylim(ok_lo - pad, ok_hi + pad)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel(ylabel)
-        ax.set_title(f"{comparison.scenario}: {title}")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(True, alpha=0.3)
-        names.append(_save(fig, folder, name))
+    for name, fig in build_comparison_figures(comparison):
+        save_figure(fig, Path(folder) / name)
+        names.append(name)
     return names
 
 
