@@ -21,6 +21,9 @@ Figures (PNG, ``plots=True``):
 * ``sweep-distributions.png`` with random draws: the empirical distribution (CDF) of every
   metric, one line per controller.
 
+Every axis names its unit (:func:`adcc.metrics.unit_of`, :func:`field_unit`); fonts are
+:data:`TICK_PT` and :data:`LABEL_PT` at least.
+
 The figures leave out the metrics of the machine (wall time, real-time factor) and name, in
 a line below the panels, the metrics that have one value in every ok run.
 """
@@ -30,15 +33,17 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from adcc.metrics import unit_of
 from adcc.sweep.store import STATUSES, TIMING_COLUMNS
 
 if TYPE_CHECKING:
     import pandas as pd
+    from matplotlib.figure import Figure
 
     from adcc.sweep.spec import SweepSpec
 
@@ -52,6 +57,11 @@ HEADLINE = ("force_rms_error", "force_final_error", "force_peak", "position_rms_
 STATS = ("median", "p95", "worst")
 #: Figure names of a sweep folder start with this (earlier ones are replaced as a set).
 FIGURE_PREFIX = "sweep-"
+#: Font sizes of the sweep's figures [pt]: tick labels and cell values, axis labels and
+#: legends, the figure's title, the note of the metrics left out.
+TICK_PT, LABEL_PT, TITLE_PT, NOTE_PT = 8.0, 9.0, 11.0, 8.0
+#: Pixels per inch of the sweep's figures.
+SWEEP_DPI = 100
 
 
 def metric_names(table: pd.DataFrame) -> list[str]:
@@ -213,7 +223,7 @@ def _plotted(table, ok) -> tuple[list[str], list[str]]:
 
 def _note_flat(fig, flat: list[str]) -> None:
     if flat:
-        fig.text(0.01, 0.005, "the same in every ok run: " + ", ".join(flat), fontsize=7,
+        fig.text(0.01, 0.005, "the same in every ok run: " + ", ".join(flat), fontsize=NOTE_PT,
                  ha="left", va="bottom", wrap=True)  # fmt: skip
 
 
@@ -222,23 +232,71 @@ def _grid(n: int) -> tuple[int, int]:
     return math.ceil(n / cols), cols
 
 
-def plot_versus(
-    table: pd.DataFrame, field: str, is_grid: bool, path: Path, log_draw: bool = False
-) -> None:
-    """Every metric against one swept field (ok runs), one colour per controller; a log axis
-    for a field drawn log-uniformly (``log_draw``) or spanning 20× or more."""
-    import matplotlib.pyplot as plt
+def _schema_nodes(schema: dict, node: dict) -> list[dict]:
+    """``node`` and what its ``$ref``, ``anyOf``, ``oneOf`` and ``allOf`` stand for."""
+    out, todo = [], [node]
+    while todo:
+        n = todo.pop()
+        out.append(n)
+        if "$ref" in n:
+            todo.append(schema["$defs"].get(n["$ref"].rsplit("/", 1)[-1], {}))
+        for key in ("anyOf", "oneOf", "allOf"):
+            todo += n.get(key, [])
+    return out
 
-    from adcc.compare import unit_of
+
+def field_unit(field: str) -> str | None:
+    """The unit of a scenario field (``surface.stiffness`` → ``N/m``): the first ``[unit]``
+    of its description in the scenario's schema, where every part that has the field agrees
+    on it; None for a field without one (a name, a choice) or not in the schema."""
+    schema = _schema()
+    nodes = [schema]
+    for key in field.split("."):
+        nodes = [n["properties"][key] for node in nodes for n in _schema_nodes(schema, node)
+                 if key in n.get("properties", {})]  # fmt: skip
+    units = set()
+    for node in nodes:
+        for n in _schema_nodes(schema, node):
+            found = re.search(r"\[([^\[\]\s\d][^\[\]\s]*)\]", n.get("description", ""))
+            if found:
+                units.add(found.group(1))
+    return units.pop() if len(units) == 1 else None
+
+
+def _schema() -> dict:
+    """The scenario's JSON schema (made once per process)."""
+    global _SCHEMA
+    if _SCHEMA is None:
+        from adcc.scenario import scenario_json_schema
+
+        _SCHEMA = scenario_json_schema()
+    return _SCHEMA
+
+
+_SCHEMA: dict | None = None
+
+
+def _with_unit(name: str, unit: str | None) -> str:
+    """``name [unit]``, or the name alone without a unit."""
+    return f"{name} [{unit}]" if unit else name
+
+
+def versus_figure(table: pd.DataFrame, field: str, is_grid: bool, log_draw: bool = False) -> Figure:
+    """Every metric against one swept field (ok runs), one colour per controller; a log axis
+    for a field drawn log-uniformly (``log_draw``) or spanning 20× or more. Each panel's
+    axes say the field's and the metric's units (:func:`field_unit`, :func:`unit_of`)."""
+    from adcc.plots import new_figure
 
     ok = table[table["status"] == "ok"]
     metrics, flat = _plotted(table, ok)
     if not metrics:
         metrics = metric_names(table)[:1]
     rows, cols = _grid(len(metrics))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.7 * rows + 0.3), squeeze=False)
+    fig = new_figure((3.9 * cols + 1.6, 3.0 * rows + 0.6), dpi=SWEEP_DPI)
+    axes = fig.subplots(rows, cols, squeeze=False)
     x_all, labels, log = _axis_values(table[field])
     log = log or (log_draw and labels is None)
+    xlabel = _with_unit(field, None if labels is not None else field_unit(field))
     for ax, m in zip(axes.flat, metrics, strict=False):
         for c, ctrl in enumerate(controllers_of(table)):
             part = ok[ok["controller"] == ctrl]
@@ -254,10 +312,9 @@ def plot_versus(
                 med = [np.nanmedian(y[x == v]) if np.isfinite(y[x == v]).any() else np.nan
                        for v in xs]  # fmt: skip
                 ax.plot(xs, med, "-", color=color, lw=1.2)
-        unit = unit_of(m)
-        ax.set_title(f"{m} [{unit}]" if unit else m, fontsize=8)
-        ax.set_xlabel(field, fontsize=7)
-        ax.tick_params(labelsize=7)
+        ax.set_ylabel(_with_unit(m, unit_of(m)), fontsize=LABEL_PT)
+        ax.set_xlabel(xlabel, fontsize=LABEL_PT)
+        ax.tick_params(labelsize=TICK_PT)
         if log:
             from matplotlib import ticker
 
@@ -266,29 +323,61 @@ def plot_versus(
             ax.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
             ax.xaxis.set_minor_formatter(ticker.NullFormatter())
         if labels is not None:
-            ax.set_xticks(range(len(labels)), labels, rotation=30, fontsize=6)
+            ax.set_xticks(range(len(labels)), labels, rotation=30, fontsize=TICK_PT)
+        elif not log:
+            ax.locator_params(axis="x", nbins=5)  # 8 pt labels side by side
         ax.grid(True, alpha=0.3)
     for ax in axes.flat[len(metrics) :]:
         ax.axis("off")
     handles, names = axes.flat[0].get_legend_handles_labels()
     if handles:
-        fig.legend(handles, names, loc="upper right", fontsize=8)
-    fig.suptitle(f"metrics vs {field} (ok runs)", fontsize=10)
-    fig.tight_layout(rect=(0, 0.03, 0.9, 0.96))
+        fig.legend(handles, names, loc="upper right", fontsize=LABEL_PT)
+    fig.suptitle(f"metrics vs {field} (ok runs)", fontsize=TITLE_PT)
+    fig.set_layout_engine("tight", rect=(0, 0.04, _legend_edge(fig), 0.96))
     _note_flat(fig, flat)
-    fig.savefig(path, dpi=80, format="png")
-    plt.close(fig)
+    return fig
+
+
+def _legend_edge(fig) -> float:
+    """Right edge of the panels (figure fraction) that leaves room for the figure's legend."""
+    width = fig.get_size_inches()[0]
+    return 1.0 - 1.6 / width if fig.legends else 1.0
+
+
+def plot_versus(
+    table: pd.DataFrame, field: str, is_grid: bool, path: Path, log_draw: bool = False
+) -> None:
+    """Write :func:`versus_figure` to ``path``."""
+    from adcc.plots import save_figure
+
+    save_figure(versus_figure(table, field, is_grid, log_draw), path)
 
 
 def _label(value) -> str:
     return f"{value:.3g}" if isinstance(value, float) else str(value)
 
 
-def plot_heatmap(table: pd.DataFrame, fields: list[str], path: Path) -> None:
-    """Median of the headline metrics over each cell of a two-field grid, per controller."""
-    import matplotlib.pyplot as plt
+def _cell_grids(ok, ctrls, metric, xs, ys) -> list[np.ndarray]:
+    """Per controller, the median of ``metric`` over each (y, x) cell (NaN: no ok run)."""
+    grids = []
+    for ctrl in ctrls:
+        part = ok[ok["controller"] == ctrl]
+        z = np.full((len(ys), len(xs)), np.nan)
+        for a, xv in enumerate(xs):
+            for b, yv in enumerate(ys):
+                cell = part[(part["_x"] == xv) & (part["_y"] == yv)][metric].to_numpy(dtype=float)
+                if np.isfinite(cell).any():
+                    z[b, a] = np.nanmedian(cell)
+        grids.append(z)
+    return grids
 
-    from adcc.compare import unit_of
+
+def heatmap_figure(table: pd.DataFrame, fields: list[str]) -> Figure:
+    """Median of the headline metrics over each cell of a two-field grid, per controller
+    (the axes and colour bars with their units)."""
+    import matplotlib
+
+    from adcc.plots import new_figure
 
     fx, fy = fields
     metrics = [m for m in HEADLINE if m in table.columns]
@@ -297,8 +386,9 @@ def plot_heatmap(table: pd.DataFrame, fields: list[str], path: Path) -> None:
     ok = keys[keys["status"] == "ok"]
     xs = list(dict.fromkeys(keys["_x"]))
     ys = list(dict.fromkeys(keys["_y"]))
-    fig, axes = plt.subplots(len(metrics), len(ctrls), squeeze=False, layout="constrained",
-                             figsize=(3.6 * len(ctrls) + 1.2, 2.9 * len(metrics)))  # fmt: skip
+    fig = new_figure((3.9 * len(ctrls) + 1.6, 3.2 * len(metrics)), dpi=SWEEP_DPI,
+                     layout="constrained")  # fmt: skip
+    axes = fig.subplots(len(metrics), len(ctrls), squeeze=False)
     # what a cell without an ok run shows instead of a value: its runs' status
     status = {}
     for ctrl in ctrls:
@@ -306,18 +396,10 @@ def plot_heatmap(table: pd.DataFrame, fields: list[str], path: Path) -> None:
         for (xv, yv), cell in runs.groupby(["_x", "_y"], sort=False):
             bad = cell["status"][cell["status"] != "ok"]
             status[ctrl, xv, yv] = bad.mode().iloc[0] if len(bad) else "—"
-    cmap = plt.get_cmap("viridis").with_extremes(bad="0.85")  # no ok run: grey, named
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.85")  # no ok run: grey, named
+    xlabel, ylabel = (_with_unit(f, field_unit(f)) for f in (fx, fy))
     for i, m in enumerate(metrics):
-        grids = []
-        for ctrl in ctrls:
-            part = ok[ok["controller"] == ctrl]
-            z = np.full((len(ys), len(xs)), np.nan)
-            for a, xv in enumerate(xs):
-                for b, yv in enumerate(ys):
-                    cell = part[(part["_x"] == xv) & (part["_y"] == yv)][m].to_numpy(dtype=float)
-                    if np.isfinite(cell).any():
-                        z[b, a] = np.nanmedian(cell)
-            grids.append(z)
+        grids = _cell_grids(ok, ctrls, m, xs, ys)
         finite = np.concatenate([g[np.isfinite(g)] for g in grids] + [np.zeros(0)])
         lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
         if hi <= lo:  # one value everywhere: the middle of the colour map in every panel
@@ -327,42 +409,48 @@ def plot_heatmap(table: pd.DataFrame, fields: list[str], path: Path) -> None:
             ax = axes[i, j]
             im = ax.imshow(np.ma.masked_invalid(grids[j]), origin="lower", aspect="auto",
                            vmin=lo, vmax=hi, cmap=cmap)  # fmt: skip
-            ax.set_xticks(range(len(xs)), xs, fontsize=7)
-            ax.set_yticks(range(len(ys)), ys, fontsize=7)
+            ax.set_xticks(range(len(xs)), xs, fontsize=TICK_PT)
+            ax.set_yticks(range(len(ys)), ys, fontsize=TICK_PT)
             if len(xs) * len(ys) <= 64:
                 for a in range(len(xs)):
                     for b in range(len(ys)):
                         v = grids[j][b, a]
                         if not np.isfinite(v):
                             ax.text(a, b, status.get((ctrl, xs[a], ys[b]), "—"), ha="center",
-                                    va="center", fontsize=6, color="k")  # fmt: skip
+                                    va="center", fontsize=TICK_PT, color="k")  # fmt: skip
                             continue
                         light = hi > lo and (v - lo) / (hi - lo) > 0.6
-                        ax.text(a, b, f"{v:.3g}", ha="center", va="center", fontsize=6,
+                        ax.text(a, b, f"{v:.3g}", ha="center", va="center", fontsize=TICK_PT,
                                 color="k" if light else "w")  # fmt: skip
-            unit = unit_of(m)
-            ax.set_title(f"{ctrl}: {m}" + (f" [{unit}]" if unit else ""), fontsize=8)
-            ax.set_xlabel(fx, fontsize=7)
-            ax.set_ylabel(fy, fontsize=7)
+            ax.set_title(f"{ctrl}: {m}", fontsize=LABEL_PT)
+            ax.set_xlabel(xlabel, fontsize=LABEL_PT)
+            ax.set_ylabel(ylabel, fontsize=LABEL_PT)
         bar = fig.colorbar(im, ax=list(axes[i]), shrink=0.8)
-        bar.ax.tick_params(labelsize=7)
-        bar.formatter.set_useOffset(False)  # type: ignore[attr-defined]  # a ScalarFormatter
-    fig.savefig(path, dpi=80, format="png")
-    plt.close(fig)
+        bar.ax.tick_params(labelsize=TICK_PT)
+        bar.set_label(_with_unit(m, unit_of(m)), fontsize=LABEL_PT)
+        bar.formatter.set_useOffset(False)  # a ScalarFormatter
+    return fig
 
 
-def plot_distributions(table: pd.DataFrame, path: Path) -> None:
-    """Empirical CDF of every metric over the ok runs, one line per controller."""
-    import matplotlib.pyplot as plt
+def plot_heatmap(table: pd.DataFrame, fields: list[str], path: Path) -> None:
+    """Write :func:`heatmap_figure` to ``path``."""
+    from adcc.plots import save_figure
 
-    from adcc.compare import unit_of
+    save_figure(heatmap_figure(table, fields), path)
+
+
+def distributions_figure(table: pd.DataFrame) -> Figure:
+    """Empirical CDF of every metric over the ok runs, one line per controller (the metric
+    with its unit on the horizontal axis)."""
+    from adcc.plots import new_figure
 
     ok = table[table["status"] == "ok"]
     metrics, flat = _plotted(table, ok)
     if not metrics:
         metrics = metric_names(table)[:1]
     rows, cols = _grid(len(metrics))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.7 * rows + 0.3), squeeze=False)
+    fig = new_figure((3.9 * cols + 1.6, 3.0 * rows + 0.6), dpi=SWEEP_DPI)
+    axes = fig.subplots(rows, cols, squeeze=False)
     for ax, m in zip(axes.flat, metrics, strict=False):
         for c, ctrl in enumerate(controllers_of(table)):
             runs = table[table["controller"] == ctrl]
@@ -373,46 +461,65 @@ def plot_distributions(table: pd.DataFrame, path: Path) -> None:
                 label = ctrl + (f" ({failed} runs not ok)" if failed else "")
                 ax.step(y, np.arange(1, y.size + 1) / y.size, where="post", color=f"C{c}",
                         label=label)  # fmt: skip
-        unit = unit_of(m)
-        ax.set_title(f"{m} [{unit}]" if unit else m, fontsize=8)
+        ax.set_xlabel(_with_unit(m, unit_of(m)), fontsize=LABEL_PT)
+        ax.set_ylabel("fraction of runs [-]", fontsize=LABEL_PT)
         ax.set_ylim(0, 1.02)
-        ax.tick_params(labelsize=7)
+        ax.locator_params(axis="x", nbins=5)  # 8 pt labels side by side
+        ax.tick_params(labelsize=TICK_PT)
         ax.grid(True, alpha=0.3)
     for ax in axes.flat[len(metrics) :]:
         ax.axis("off")
     handles, names = axes.flat[0].get_legend_handles_labels()
     if handles:
-        fig.legend(handles, names, loc="upper right", fontsize=8)
+        fig.legend(handles, names, loc="upper right", fontsize=LABEL_PT)
     fig.suptitle("distributions over the random draws (ok runs; fraction of runs ≤ value)",
-                 fontsize=10)  # fmt: skip
-    fig.tight_layout(rect=(0, 0.03, 0.86, 0.96))
+                 fontsize=TITLE_PT)  # fmt: skip
+    fig.set_layout_engine("tight", rect=(0, 0.04, _legend_edge(fig), 0.96))
     _note_flat(fig, flat)
-    fig.savefig(path, dpi=80, format="png")
-    plt.close(fig)
+    return fig
+
+
+def plot_distributions(table: pd.DataFrame, path: Path) -> None:
+    """Write :func:`distributions_figure` to ``path``."""
+    from adcc.plots import save_figure
+
+    save_figure(distributions_figure(table), path)
 
 
 def plot_sweep(table: pd.DataFrame, spec: SweepSpec, folder: Path) -> list[str]:
     """Write the figures of a sweep into ``folder``; returns their names."""
-    import matplotlib
+    return [name for name, _ in _sweep_figures(table, spec, folder, save=True)]
 
-    matplotlib.use("Agg")
+
+def build_sweep_figures(table: pd.DataFrame, spec: SweepSpec) -> list[tuple[str, object]]:
+    """The figures of a sweep, not yet saved: ``[(file name, matplotlib Figure)]``."""
+    return _sweep_figures(table, spec)
+
+
+def _sweep_figures(table, spec, folder: Path | None = None, save: bool = False) -> list:
+    """The sweep's figures (each saved into ``folder`` as soon as drawn with ``save``)."""
+    from adcc.plots import save_figure
+
     table = table.reset_index(drop=True)
-    names = []
+    out = []
+
+    def add(name, fig):
+        if save:
+            save_figure(fig, cast("Path", folder) / name)
+            fig = None  # let it go
+        out.append((name, fig))
+
     for name in spec.fields:
         if table[name].nunique(dropna=False) < 2:
             continue
-        fname = figure_name(name)
         log_draw = any(d.field == name and d.kind == "loguniform" for d in spec.draws)
-        plot_versus(table, name, name in spec.grid, folder / fname, log_draw)
-        names.append(fname)
+        add(figure_name(name), versus_figure(table, name, name in spec.grid, log_draw))
     wide = [f for f in spec.grid if table[f].nunique(dropna=False) >= 2]
     if len(spec.grid) == 2 and len(wide) == 2:
-        plot_heatmap(table, list(spec.grid), folder / f"{FIGURE_PREFIX}heatmap.png")
-        names.append(f"{FIGURE_PREFIX}heatmap.png")
+        add(f"{FIGURE_PREFIX}heatmap.png", heatmap_figure(table, list(spec.grid)))
     if spec.draws:
-        plot_distributions(table, folder / f"{FIGURE_PREFIX}distributions.png")
-        names.append(f"{FIGURE_PREFIX}distributions.png")
-    return names
+        add(f"{FIGURE_PREFIX}distributions.png", distributions_figure(table))
+    return out
 
 
 def write_page(table: pd.DataFrame, spec: SweepSpec, folder: Path, figures: list[str]) -> str:
