@@ -73,17 +73,21 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for name, res in runs.items():
+    from adcc.compare import line_style
+    from adcc.drawing import legend_outside
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for i, (name, res) in enumerate(runs.items()):  # a style each: coinciding curves both show
         r = res.record
-        ax.plot(r.t, r.f_n, lw=1.0, label=name)
+        ax.plot(r.t, r.f_n, label=name, **line_style(i))
     ax.plot(rec.t, rec.f_nd, "k--", lw=1.2, label="wanted $f_{nd}$")
     ax.axvline(PICKUP, color="0.5", lw=0.8)
-    ax.set_ylim(0, 30)
+    top = max(float(np.nanmax(res.record.f_n)) for res in runs.values())
+    ax.set_ylim(0, 1.05 * top)  # every curve whole (no integral: about 40 N after the pickup)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("normal force [N]")
     ax.set_title(f"UR5: payload 0.5 → {PAYLOAD:g} kg at t = {PICKUP:g} s")
-    ax.legend(loc="upper right", fontsize=8)
+    legend_outside(ax, fontsize=8)
     fig.tight_layout()
     fig.savefig(args.out, dpi=110)
     print(f"\nwrote {args.out}")

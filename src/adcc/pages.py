@@ -225,7 +225,10 @@ def frame_table(df: Any, name: str, sort_by: str | None = None, descending: bool
     """A :class:`Table` of a pandas DataFrame (its columns and rows as they are)."""
     columns = [str(c) for c in df.columns]
     # an empty text cell (a CSV's empty message: NaN, or a column of them) is empty, not NaN
-    text = [c for c in df.columns if df[c].dtype == object or df[c].isna().all()]
+    import pandas as pd
+
+    text = [c for c in df.columns if df[c].dtype == object or df[c].isna().all()
+            or pd.api.types.is_string_dtype(df[c])]  # fmt: skip
     if text:
         df = df.copy()
         df[text] = df[text].astype(object).fillna("")
