@@ -140,8 +140,7 @@ def test_force_figure_shows_the_measured_force(drawn):
     assert labels[:2] == ["wanted $f_{nd}$", "true contact force $f_n$"]
     measured = rec.signal("sensor.f_n")
     assert measured is not None
-    label = labels[2]
-    assert label.startswith("measured by the sensor")
+    (label,) = [x for x in labels if x.startswith("measured by the sensor")]
     tt, yy = envelope(rec.t, measured)
     np.testing.assert_array_equal(lines[label].get_ydata(), yy)
     np.testing.assert_array_equal(lines[label].get_xdata(), tt)

@@ -56,7 +56,11 @@ def test_the_paper_generator_reports_its_residual_summary_and_overlay():
     gen = result.setup.reference.generator
     assert residual == pytest.approx(f_end * 1.0 / (1.0 + gen.gain * k_f), rel=1e-12)
     assert any(f"{residual:.4g} N by design" in line for line in report.summary)
-    (overlay,) = [o for o in report.overlays if o.figure == "force.png"]
+    # on force.png: the planner's predicted force, and the sensors' measured force
+    planner, sensors = [o for o in report.overlays if o.figure == "force.png"]
+    assert sensors.label.startswith("measured by the sensor")
+    np.testing.assert_array_equal(sensors.y, result.record.signal("sensor.f_n"))
+    overlay = planner
     assert isinstance(overlay, Overlay)
     ratio = 1.0 - residual / result.record.f_nd[-1]
     np.testing.assert_allclose(overlay.y, ratio * result.record.f_nd, rtol=1e-12)

@@ -75,6 +75,10 @@ class Overlay(NamedTuple):
         t: Times (N,) [s].
         y: Values (N,), in the figure's unit.
         style: A matplotlib format string (``"C2:"``).
+        lw: Line width [pt].
+        zorder: Drawing order (None: matplotlib's; the shared curves are at 2-2.5).
+        alpha: Opacity [0, 1].
+        dashes: A dash pattern ``(offset, (on, off, ...))`` [pt], or None (``style``'s).
     """
 
     figure: str
@@ -82,6 +86,10 @@ class Overlay(NamedTuple):
     t: np.ndarray
     y: np.ndarray
     style: str = "C7"
+    lw: float = 1.2
+    zorder: float | None = None
+    alpha: float = 1.0
+    dashes: tuple | None = None
 
 
 class Figure(NamedTuple):

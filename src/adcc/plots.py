@@ -2,8 +2,8 @@
 
 :func:`build_figures` draws the figures every run has from the record's core signals, adds
 the curves the parts overlay on them and draws the parts' own figures (both from the run's
-:class:`~adcc.report.RunReport`): it names no part's signal, only the core sensor's measured
-force ``sensor.f_n``. :func:`save_figure` writes one as PNG after fitting its margins to its
+:class:`~adcc.report.RunReport`; the force the sensor measured is the sensors' overlay): it
+names no part's signal. :func:`save_figure` writes one as PNG after fitting its margins to its
 text (:func:`fit_margins`: no label, tick label, title or legend leaves the canvas);
 :func:`plot_run` does both. A part draws with :func:`line` and :func:`semilogy`, which reduce
 long series to their envelope, and :func:`legend_outside`.
@@ -299,17 +299,21 @@ def save_figure(fig: Any, path: str | Path) -> None:
         plt.close(fig)
 
 
-def _overlay(ax: Any, overlays: Any, figure: str) -> None:
+def _overlay(ax: Any, overlays: Any, figure: str) -> list:
+    """Draw the parts' curves of ``figure`` into ``ax``; returns their lines."""
+    drawn = []
     for o in overlays:
         if o.figure == figure:
-            line(ax, o.t, o.y, o.style, lw=1.2, label=o.label)
+            extra = {"ls": o.dashes} if o.dashes is not None else {}
+            drawn += line(ax, o.t, o.y, o.style, lw=o.lw, zorder=o.zorder, alpha=o.alpha,
+                          label=o.label, **extra)  # fmt: skip
+    return drawn
 
 
 def _force_figure(result: RunResult) -> Any:
-    """``force.png``: the wanted force, the true contact force and the force the controller's
-    sensor measured (``sensor.f_n``: bias, noise, filter; a noise-free sensor's is drawn thin
-    and dashed over the true one, and the legend says they are equal); below, the true
-    error."""
+    """``force.png``: the wanted force, the true contact force and the parts' curves (the
+    force the controller's sensor measured:
+    :meth:`adcc.sensors.suite.SensorSuite.compute_overlays`); below, the true error."""
     from adcc.metrics import intervals, planned_off_surface
 
     r = result.record
@@ -323,15 +327,8 @@ def _force_figure(result: RunResult) -> Any:
             ax.axvspan(t0, t1, color="0.85", lw=0, zorder=0, label=label)
     (wanted,) = line(a1, t, r.f_nd, "k--", lw=1.5, zorder=2.5, label="wanted $f_{nd}$")
     (true,) = line(a1, t, r.f_n, "C0", lw=1.6, zorder=2, label="true contact force $f_n$")
-    shown = [wanted, true]
-    measured = r.signal("sensor.f_n")
-    if measured is not None and np.array_equal(measured, r.f_n):
-        shown += line(a1, t, measured, color="C1", ls=(0, (3, 3)), lw=1.0, zorder=3,
-                      label="measured by the sensor:\nequal to $f_n$ (no noise)")  # fmt: skip
-    elif measured is not None:  # beneath the true force: its noise does not hide it
-        shown += line(a1, t, measured, "C1", lw=0.7, alpha=0.85, zorder=1.5,
-                      label="measured by the sensor\n(bias, noise, filter)")  # fmt: skip
-    _overlay(a1, result.report.overlays, "force.png")
+    # the parts' curves: the sensors' measured force among them (adcc.sensors.suite)
+    shown = [wanted, true, *_overlay(a1, result.report.overlays, "force.png")]
     handles, _ = a1.get_legend_handles_labels()
     a1.set_ylabel("normal force [N]")
     a1.set_title(f"{result.setup.scenario.name}: contact force")

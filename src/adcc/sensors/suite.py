@@ -42,7 +42,7 @@ import numpy as np
 
 from adcc._jit import jit, kernel, view
 from adcc.exceptions import ConfigError
-from adcc.parts import Part
+from adcc.parts import Overlay, Part
 from adcc.sensors.encoders import Encoders, EncodersSpec, encoder_position, encoder_velocity
 from adcc.sensors.force_sensor import (
     SENSOR_N_PARAMS,
@@ -373,6 +373,21 @@ class SensorSuite(Part):
         if not self.encoders.noise_std.any():
             return np.ascontiguousarray(f)  # the law reads no encoder column
         return np.ascontiguousarray(np.hstack([f, self.encoders.draw_noise(n_samples)]))
+
+    def compute_overlays(self, record: RunRecord, metrics: dict) -> list[Overlay]:
+        """The force the controller measured (``sensor.f_n``: bias, noise, filter) on
+        ``force.png``, beside the true one: beneath it (its noise does not hide the true
+        force), or thin and dashed over it with a noise-free sensor (and the legend says they
+        are equal)."""
+        measured = record.signal(f"{self.namespace}.f_n")
+        if measured is None:
+            return []
+        if np.array_equal(measured, record.f_n):
+            return [Overlay("force.png", "measured by the sensor:\nequal to $f_n$ (no noise)",
+                            record.t, measured, "C1", lw=1.0, zorder=3.0,
+                            dashes=(0, (3, 3)))]  # fmt: skip
+        return [Overlay("force.png", "measured by the sensor\n(bias, noise, filter)", record.t,
+                        measured, "C1", lw=0.7, zorder=1.5, alpha=0.85)]  # fmt: skip
 
     def compute_events(self, record: RunRecord) -> list[dict]:
         """The input guard's events of a run (``events.json``), from its recorded flags
