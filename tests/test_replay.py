@@ -197,3 +197,20 @@ def test_adcc_view_of_a_folder_without_a_files_list_keeps_its_set(gap, tmp_path)
     assert 'href="replay.html"' in (out / "report.html").read_text()
     write_results(gap, out)  # no clash with a file that looks like the user's
     assert not (out / "replay.html").exists()
+
+
+def test_the_panda_on_its_sphere_is_drawn_from_its_meshes_where_it_ran():
+    """Off the main job: the Panda's 11 visual meshes (fingers locked into the hand), a
+    sphere's chart for the surface, and the tool ball where the engine recorded the tool."""
+    data = short_scenario("panda-sphere-known-stiffness", duration=0.3)
+    res = run_scenario(parse_scenario(data))
+    s = res.setup
+    scene = compute_scene(s.robot, s.contact, res.record, res.status, "panda")
+    assert scene.info["meshes"] == "visual meshes"
+    assert sum(p.startswith("adcc/robot/link") for p in scene.paths) == 11
+    k = scene.paths.index(scene.info["tool"])
+    idx = np.searchsorted(res.record.t, scene.t)
+    np.testing.assert_allclose(scene.poses[:, k, 9:12], res.record.position[idx], atol=2e-6)
+    pos, _, tri = _surface_mesh(scene)
+    radius = np.linalg.norm(pos[np.unique(tri)] - np.asarray(s.surface.params()["center"]), axis=1)
+    np.testing.assert_allclose(radius, s.surface.params()["radius"], rtol=1e-6)  # on the sphere
