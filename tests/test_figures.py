@@ -290,3 +290,25 @@ def test_sweep_figures_are_readable_with_units():
     bars = [ax for ax in fig.axes if ax.get_ylabel().startswith("force_rms_error")]
     assert bars and bars[0].get_ylabel() == "force_rms_error [N]"  # the colour bar's unit
     _check_sweep_figure(distributions_figure(table))
+
+
+def test_the_residual_study_figure_keeps_its_text_on_the_canvas():
+    """``residual.png`` (adcc study residual) on the run figures' canvas: no text leaves it,
+    its legend right of the axes, a hollow dot for a run that did not end ok."""
+    from adcc.studies.residual import ResidualStudy, predicted_residual, residual_figure
+
+    k, lam = np.array([1e3, 1e4, 1e5]), np.array([0.3, 1.0, 3.0])
+    pred = np.array([[predicted_residual(10.0, b, 1e-3, a) for b in lam] for a in k])
+    status = np.full(pred.shape, "ok", dtype=object)
+    status[2, 0] = "diverged"
+    study = ResidualStudy("planar2-line-unknown-stiffness", k, lam, 1e-3, 10.0, 1.01 * pred,
+                          pred, "sampled", status)  # fmt: skip
+    fig = residual_figure(study)
+    fit_margins(fig)
+    assert outside(fig) == []
+    (ax,) = fig.axes
+    legend = ax.get_legend()
+    renderer = fig.canvas.get_renderer()
+    assert legend.get_window_extent(renderer).x0 > ax.get_window_extent(renderer).x1
+    hollow = [ln for ln in ax.get_lines() if ln.get_markerfacecolor() == "none"]
+    assert len(hollow) == 1 and hollow[0].get_xdata().tolist() == [1e5]

@@ -17,7 +17,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -185,6 +185,44 @@ def run_residual_study(
                          table)  # fmt: skip
 
 
+def residual_figure(study: ResidualStudy, status: np.ndarray | None = None) -> Any:
+    """``residual.png``: |steady force error| against k_f, simulated (dots; hollow: a run that
+    did not end ok) and the closed form (lines), one colour per λ_f; on the run figures'
+    canvas (:func:`adcc.plots.new_figure`), its legend right of the axes. Save it with
+    :func:`adcc.plots.save_figure` (margins fitted to its text).
+
+    Args:
+        study: The study.
+        status: Each run's status (K, L) (default the study's; "" where not known).
+    """
+    from adcc.drawing import legend_outside
+    from adcc.plots import new_figure
+
+    if status is None:
+        status = study.status if study.status is not None else \
+            np.full(study.simulated.shape, "", dtype=object)  # fmt: skip
+    fig = new_figure((8.0, 4.5))
+    ax = fig.subplots()
+    kk = np.geomspace(study.stiffness.min() / 2, study.stiffness.max() * 2, 200)
+    for j, lam in enumerate(study.lambda_f):
+        line = ax.semilogx(kk, [abs(predicted_residual(study.f_nd, lam, study.gain, k))
+                                for k in kk], "-", lw=1)[0]  # fmt: skip
+        ok = np.array([str(status[i, j]) in ("ok", "") for i in range(status.shape[0])])
+        y = np.abs(study.simulated[:, j])
+        ax.semilogx(study.stiffness[ok], y[ok], "o", color=line.get_color(),
+                    label=f"λ_f = {lam:g} 1/s")  # fmt: skip
+        if (~ok).any():  # runs that did not end ok: no measurement (hollow)
+            ax.semilogx(study.stiffness[~ok], y[~ok], "o", mfc="none",
+                        color=line.get_color())  # fmt: skip
+    ax.set_xlabel("environment stiffness $k_f$ [N/m]")
+    ax.set_ylabel("|steady force error| [N]")
+    ax.set_title(f"{study.scenario}: simulated (dots; hollow: run not ok) vs closed form "
+                 "(lines)", fontsize=9)  # fmt: skip
+    legend_outside(ax)
+    ax.grid(True, which="both", alpha=0.3)
+    return fig
+
+
 def _write_page(study: ResidualStudy, status: np.ndarray, tmp: Path) -> str:
     """``report.html`` of the study: its table (``residual.csv``) and figure."""
     import pandas as pd
@@ -218,12 +256,7 @@ def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path
     Returns:
         The paths of the three residual files.
     """
-    import matplotlib
-
     from adcc.sweep.store import RESULTS, prune, write_set
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     out = Path(out_dir)
 
@@ -261,33 +294,12 @@ def write_residual_study(study: ResidualStudy, out_dir: str | Path) -> list[Path
                          f"{100 * row[4]:.2f} % | {row[5]} |")  # fmt: skip
         Path(path).write_text("\n".join(lines) + "\n")
 
-    def write_png(path):
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        kk = np.geomspace(study.stiffness.min() / 2, study.stiffness.max() * 2, 200)
-        for j, lam in enumerate(study.lambda_f):
-            line = ax.semilogx(kk, [abs(predicted_residual(study.f_nd, lam, study.gain, k))
-                                    for k in kk], "-", lw=1)[0]  # fmt: skip
-            ok = np.array([str(status[i, j]) in ("ok", "") for i in range(status.shape[0])])
-            y = np.abs(study.simulated[:, j])
-            ax.semilogx(study.stiffness[ok], y[ok], "o", color=line.get_color(),
-                        label=f"λ_f = {lam:g} 1/s")  # fmt: skip
-            if (~ok).any():  # runs that did not end ok: no measurement (hollow)
-                ax.semilogx(study.stiffness[~ok], y[~ok], "o", mfc="none",
-                            color=line.get_color())  # fmt: skip
-        ax.set_xlabel("environment stiffness $k_f$ [N/m]")
-        ax.set_ylabel("|steady force error| [N]")
-        ax.set_title(f"{study.scenario}: simulated (dots; hollow: run not ok) vs closed form "
-                     "(lines)", fontsize=9)  # fmt: skip
-        ax.legend()
-        ax.grid(True, which="both", alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110, format="png")
-        plt.close(fig)
-
     def fill(tmp: Path) -> list[str]:
         write_csv(tmp / "residual.csv")
         write_md(tmp / "residual.md")
-        write_png(tmp / "residual.png")
+        from adcc.plots import save_figure
+
+        save_figure(residual_figure(study, status), tmp / "residual.png")
         page = _write_page(study, status, tmp)
         return ["residual.csv", "residual.md", "residual.png", page]
 
