@@ -223,6 +223,26 @@ MUTATIONS = [
              "builder: the contact check ignores where a force is wanted"),
     Mutation("src/adcc/scenario/plant.py", "(coulomb >= rated).any()", "(coulomb > rated).any()",
              "builder: Coulomb friction at the rating let through"),
+    # -- what a user sees of a run (issue 24): the replay, the report pages, the progress
+    Mutation("src/adcc/replay.py",
+             'poses[f, m] = np.column_stack([pose.rotation, pose.translation]).ravel(order="F")',
+             'poses[f, m] = np.column_stack([pose.rotation, pose.translation]).ravel(order="C")',
+             "replay: the link poses stored row-major (the page reads columns)"),
+    Mutation("src/adcc/replay.py", "into = -contact.surface.compute_normal(record.position[i])",
+             "into = contact.surface.compute_normal(record.position[i])",
+             "replay: the force arrows point out of the surface (into the arm)"),
+    Mutation("src/adcc/replay.py", '"contact": [int(x > CONTACT_FORCE) for x in record.f_n[idx]]',
+             '"contact": [int(x > 0) for x in record.f_n[idx]]',
+             "replay: a grazing 1e-13 N is contact"),
+    Mutation("src/adcc/replay.py", "if present[[v00, v01, v10, v11]].all():",
+             "if present[[v00, v01, v10, v11]].any():",
+             "replay: the surface drawn over the gap's edge cells"),
+    Mutation("src/adcc/pages.py", '        return f"{x:.4g}", repr(x)',
+             '        return f"{x:.4g}", f"{x:.4g}"', "pages: a cell's exact value rounded"),
+    Mutation("src/adcc/progress.py", "        pct -= pct % 10\n", "",
+             "progress: a log line per percent, not per 10 %"),
+    Mutation("src/adcc/sensors/suite.py", "if np.array_equal(measured, record.f_n):",
+             "if True:", "sensors: a noisy measured force labelled equal to the true one"),
 ]  # fmt: skip
 
 #: The test files that cover each mutated file (fastest first: ``pytest -x`` stops at the first
@@ -239,6 +259,10 @@ COVERING = {
     "src/adcc/sim/loop.py": ["tests/test_loop.py"],
     "src/adcc/planning/online.py": ["tests/test_online_planner.py"],
     "src/adcc/scenario/": ["tests/test_bad_inputs.py"],
+    "src/adcc/replay.py": ["tests/test_replay.py"],
+    "src/adcc/pages.py": ["tests/test_pages_browser.py"],
+    "src/adcc/progress.py": ["tests/test_progress.py", "tests/test_cli.py"],
+    "src/adcc/sensors/suite.py": ["tests/test_sensors.py", "tests/test_figures.py"],
 }  # fmt: skip
 
 
