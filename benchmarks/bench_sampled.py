@@ -12,7 +12,11 @@ external force, each split after its first pass, which gives the tool pose; the 
 first pass is the first stage's), in a compiled loop on the same arm and posture. No loop that makes
 these calls can be faster; a target above the floor cannot be met on this machine.
 
-Usage: python benchmarks/bench_sampled.py [--duration 10] [--repeat 1]
+With ``--engines pinocchio,mujoco`` (the default) each case runs on both engines
+(``simulation.engine``): the column ``vs pin`` is the MuJoCo loop's wall time over the
+Pinocchio loop's on the same case (issue 22's target: 1.3 or less); the floor is Pinocchio's.
+
+Usage: python benchmarks/bench_sampled.py [--duration 10] [--repeat 1] [--engines pinocchio,mujoco]
 """
 
 from __future__ import annotations
@@ -83,33 +87,44 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
     ap.add_argument("--repeat", type=int, default=1, help="runs per robot (best is kept)")
+    ap.add_argument("--engines", default="pinocchio,mujoco", help="engines, comma-separated")
     args = ap.parse_args(argv)
-    print(f"{'case':12s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>8s} {'floor':>7s} "
-          f"{'target':>7s}  contact")  # fmt: skip
+    print(f"{'case':12s} {'engine':10s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>8s} "
+          f"{'floor':>7s} {'target':>7s} {'vs pin':>7s}  contact")  # fmt: skip
     for robot, (scn_name, extra, target) in CASES.items():
-        scn = load_with(
-            scn_name,
-            task={"duration": args.duration},
-            simulation={"mode": "sampled", "control_rate": 1000.0, "physics_dt": 0.001,
-                        "integrator": "rk4"},
-            **extra,
-        )  # fmt: skip
-        setup = build_setup(scn)
-        run_setup(setup)  # warm-up: compile or load the cached loop
-        best = None
-        for _ in range(args.repeat):
-            res = run_setup(build_setup(scn))
-            wall = res.record.info["wall_time"]
-            best = wall if best is None else min(best, wall)
-        in_contact = bool((res.record.delta > 0).all())
-        rtf = args.duration / best
-        floor = floor_rtf(setup, args.duration)
-        flag = "ok" if rtf >= target else "BELOW TARGET"
-        if floor < target:
-            flag += " (target above the floor)"
-        print(f"{robot:12s} {args.duration:8.1f} {best:9.3f} {rtf:8.1f} {floor:7.1f} "
-              f"{target:7.0f}x  {'yes' if in_contact else 'no'}  {flag}")  # fmt: skip
+        walls: dict[str, float] = {}
+        for engine in args.engines.split(","):
+            walls[engine] = _case(robot, scn_name, extra, target, engine, args, walls)
     return 0
+
+
+def _case(robot, scn_name, extra, target, engine, args, walls) -> float:
+    """One case on one engine: its line of the table; its best wall time [s]."""
+    scn = load_with(
+        scn_name,
+        task={"duration": args.duration},
+        simulation={"mode": "sampled", "control_rate": 1000.0, "physics_dt": 0.001,
+                "integrator": "rk4", "engine": engine},
+        **extra,
+    )  # fmt: skip
+    setup = build_setup(scn)
+    run_setup(setup)  # warm-up: compile or load the cached loop
+    best = None
+    for _ in range(args.repeat):
+        res = run_setup(build_setup(scn))
+        wall = res.record.info["wall_time"]
+        best = wall if best is None else min(best, wall)
+    in_contact = bool((res.record.delta > 0).all())
+    rtf = args.duration / best
+    floor = floor_rtf(setup, args.duration)
+    flag = "ok" if rtf >= target else "BELOW TARGET"
+    if floor < target:
+        flag += " (target above the floor)"
+    ratio = f"{best / walls['pinocchio']:7.2f}" if "pinocchio" in walls else f"{'':7s}"
+    print(f"{robot:12s} {engine:10s} {args.duration:8.1f} {best:9.3f} {rtf:8.1f} "
+          f"{floor:7.1f} {target:7.0f}x {ratio}  {'yes' if in_contact else 'no'}  "
+          f"{flag}")  # fmt: skip
+    return float(best)
 
 
 if __name__ == "__main__":

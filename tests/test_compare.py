@@ -481,3 +481,44 @@ def test_a_rows_message_carries_its_runs_warnings_and_a_model_based_row_names_it
     assert all(w in row.message for w in row.result.warnings)
     ct = _row_for(scn, "computed_torque")
     assert ct.model_knowledge == "full model: nominal (no payload, link masses ×0.9)"
+
+
+def test_engines_put_each_controller_on_each_engine_in_one_table(tmp_path):
+    """compare --engines pinocchio,mujoco: every controller on each engine, rows named by
+    both in comparison.md and in the progress lines, the engine in comparison.csv's last
+    column; the same controller agrees across the engines (the same plant: 1e-6 N)."""
+    pytest.importorskip("mujoco")
+    path = write_yaml(tmp_path / "s.yaml", short_scenario(PLANAR2, duration=0.2))
+    out = tmp_path / "out"
+    rc, stdout, stderr = call(["compare", str(path), "--controllers", ",".join(PAIR),
+                               "--engines", "pinocchio,mujoco", "--out", str(out),
+                               "--no-plots"])  # fmt: skip
+    assert rc == 0, stderr
+    assert stdout.startswith("wrote ")
+    rows = read_csv(out)
+    assert [(r["controller"], r["engine"]) for r in rows] == [
+        (c, e) for e in ("pinocchio", "mujoco") for c in PAIR
+    ]
+    labels = [r["controller"] for r in read_md_table(out)]
+    assert labels == [f"{c} on {e}" for e in ("pinocchio", "mujoco") for c in PAIR]
+    assert "[4/4] pid on mujoco: " in stderr
+    for a, b in zip(rows[:2], rows[2:], strict=True):
+        for name in ("force_rms_error", "force_peak", "position_final_error"):
+            assert float(a[name]) == pytest.approx(float(b[name]), abs=1e-6)
+    # without --controllers: the scenario's own controller on each engine
+    rc, _, _ = call(["compare", str(path), "--engines", "mujoco", "--out", str(out),
+                     "--no-plots", "--quiet"])  # fmt: skip
+    assert rc == 0
+    assert [(r["controller"], r["engine"]) for r in read_csv(out)] == [
+        ("adaptive_decentralized", "mujoco")
+    ]
+
+
+@pytest.mark.parametrize("engines", ["pinocchio,bullet", "", "mujoco,mujoco"])
+def test_a_bad_engine_list_is_one_line_and_writes_nothing(tmp_path, engines):
+    path = write_yaml(tmp_path / "s.yaml", short_scenario(PLANAR2, duration=0.1))
+    rc, stdout, stderr = call(["compare", str(path), "--engines", engines, "--out",
+                               str(tmp_path / "out")])  # fmt: skip
+    assert rc == 2 and stdout == ""
+    assert stderr.startswith("adcc: error: --engines: got ") and stderr.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]

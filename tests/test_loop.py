@@ -22,6 +22,7 @@ from adcc._jit import jit, kernel
 from adcc.controllers import CONTROLLERS, Controller
 from adcc.controllers.pd import PDSpec
 from adcc.engines.pinocchio_engine import PinocchioEngine
+from adcc.engines.registry import ENGINES
 from adcc.exceptions import ConfigError
 from adcc.run import run_setup
 from adcc.scenario import build_setup, load_yaml, merge_updates, parse_scenario
@@ -157,16 +158,22 @@ class PythonPlant:
 ARMS = {"ur5": "ur5-plane-known-stiffness", "panda": "panda-sphere-known-stiffness"}
 
 
-@pytest.fixture(scope="module", params=sorted(ARMS))
+@pytest.fixture(scope="module", params=[(robot, engine) for robot in sorted(ARMS)
+                                        for engine in ENGINES.names()],
+                ids=lambda pair: "-".join(pair))  # fmt: skip
 def arm(request):
-    """A shipped scenario's setup of ur5 / panda with a per-joint disturbance (2.2)."""
-    n = 6 if request.param == "ur5" else 7
+    """A shipped scenario's setup of ur5 / panda with a per-joint disturbance (2.2), on each
+    engine of the registry: every test of this section holds each engine to the same
+    independent reference (Pinocchio's Python ABA and kinematics, (2.4) written out here)."""
+    robot, engine = request.param
+    n = 6 if robot == "ur5" else 7
     dist = {"constant": np.linspace(0.3, -0.2, n).tolist(),
             "position": np.linspace(-0.1, 0.15, n).tolist(),
             "velocity": np.linspace(0.05, -0.04, n).tolist()}  # fmt: skip
-    setup = setup_of(ARMS[request.param], task={"duration": 0.1}, plant={"disturbance": dist},
-                     controller={"start": "zero"})  # fmt: skip
+    setup = setup_of(ARMS[robot], task={"duration": 0.1}, plant={"disturbance": dist},
+                     controller={"start": "zero"}, simulation={"engine": engine})  # fmt: skip
     assert setup.robot.nq == n
+    assert setup.engine.name == engine
     return setup
 
 
@@ -180,7 +187,8 @@ def random_states(setup, count: int, seed: int = 3):
 
 
 def test_engine_acceleration_is_pinocchio_aba(arm):
-    """q̈ = ABA(q, q̇, τ + J_pᵀ f + d), in and out of contact, with the disturbance; 1e-9."""
+    """q̈ = ABA(q, q̇, τ + J_pᵀ f + d), in and out of contact, with the disturbance; 1e-9 (for
+    the MuJoCo engine: MuJoCo's CRBA, RNE and applied-force Jacobian against Pinocchio's)."""
     plant = PythonPlant(arm)
     engine = arm.engine
     model, data = plant.model, plant.data
@@ -330,9 +338,9 @@ def test_engine_step_integrates_that_acceleration(arm, integrator):
     """engine.step(τ, n, h) is n RK4 (or semi-implicit Euler) steps of the same q̈."""
     plant = PythonPlant(arm)
     d = arm.scenario.plant.disturbance
-    engine = PinocchioEngine(arm.robot, arm.contact,
-                             InputDisturbance(arm.robot.nq, d.constant, d.position, d.velocity),
-                             integrator=integrator)  # fmt: skip
+    engine = type(arm.engine)(arm.robot, arm.contact,
+                              InputDisturbance(arm.robot.nq, d.constant, d.position, d.velocity),
+                              integrator=integrator)  # fmt: skip
     step = plant.rk4 if integrator == "rk4" else plant.euler
     h, n_sub = 2.5e-4, 4
     for t, q, v, tau in random_states(arm, 4, seed=11):

@@ -16,7 +16,8 @@ import pytest
 
 from adcc.contact import ContactModel
 from adcc.controllers import CONTROLLERS
-from adcc.engines.pinocchio_engine import PinocchioEngine, _lambda_at
+from adcc.engines.pinocchio_engine import PinocchioEngine
+from adcc.engines.plant_laws import lambda_at as _lambda_at
 from adcc.exceptions import ConfigError
 from adcc.procedures.identification import _locked, identify_joints
 from adcc.robots import load_robot, scale_masses

@@ -209,6 +209,41 @@ def float_bits(typingctx: Any, x: Any) -> Any:
 
 
 @intrinsic
+def pointer(typingctx: Any, addr: Any) -> Any:
+    """``pointer(a)``: the int64 address ``a`` as a ``void *`` (a C library's object, e.g.
+    MuJoCo's ``mjModel *``, whose address a parameter vector carries; compiled code only)."""
+    if not isinstance(addr, types.Integer):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+
+    return types.voidptr(addr), codegen
+
+
+@intrinsic
+def array_at(typingctx: Any, addr: Any, size: Any) -> Any:
+    """``array_at(a, k)``: the k float64 at the int64 address ``a`` as a 1-D array without an
+    owner (memory a C library owns, e.g. a field of MuJoCo's ``mjData``; compiled code only).
+
+    The memory must stay allocated for as long as the array is used; no bounds check.
+    """
+    if not (isinstance(addr, types.Integer) and _index(size)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        data = builder.inttoptr(args[0], context.get_value_type(F8P))
+        k = context.cast(builder, args[1], sig.args[1], types.intp)
+        out = context.make_array(sig.return_type)(context, builder)
+        intp = context.get_value_type(types.intp)
+        populate_array(out, data=data, shape=[k], strides=[intp(8)], itemsize=intp(8),
+                       meminfo=None)  # fmt: skip
+        return out._getvalue()
+
+    return F8(addr, size), codegen
+
+
+@intrinsic
 def call_c4(typingctx: Any, addr: Any, a: Any, b: Any, c: Any, d: Any) -> Any:
     """``call_c4(f, a, b, c, d)``: call the C function at address ``f`` (an int64, e.g. from
     :func:`float_bits` of a parameter vector's entry), ``int f(double *, double *, double *,
@@ -271,8 +306,11 @@ class Kernel:
         func: The law, numba-compatible Python.
     """
 
-    def __init__(self, signature, func):
+    def __init__(self, signature, func, before: Callable[[], Any] | None = None):
         self.signature = signature
+        #: Called before the law is compiled or loaded (e.g. to load the C library whose
+        #: symbols it calls), in this process or in the child of :func:`compile_elsewhere`.
+        self.before = before
         self._pending: _Child | None = None
         self.py_func = func
         self.__name__ = func.__name__
@@ -289,6 +327,8 @@ class Kernel:
             if self._pending is not None:  # compiled into the cache by a child process
                 self._pending.wait_for(f"{self.__module__}:{self.__qualname__}")
                 self._pending = None
+            if self.before is not None:
+                self.before()
             self._dispatcher = jit(self.signature)(self.py_func)
         return self._dispatcher
 
@@ -296,11 +336,13 @@ class Kernel:
         return self.dispatcher(*args)
 
 
-def kernel(signature: Any) -> Callable[[Callable[..., Any]], Kernel]:
-    """Decorator: a :class:`Kernel` of ``signature``."""
+def kernel(
+    signature: Any, before: Callable[[], Any] | None = None
+) -> Callable[[Callable[..., Any]], Kernel]:
+    """Decorator: a :class:`Kernel` of ``signature`` (``before``: see :attr:`Kernel.before`)."""
 
     def wrap(func):
-        return Kernel(signature, func)
+        return Kernel(signature, func, before)
 
     return wrap
 

@@ -94,8 +94,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_cmp.add_argument("scenario", help="scenario YAML file")
     p_cmp.add_argument(
-        "--controllers", required=True,
-        help="controller types separated by commas, e.g. adaptive_decentralized,pd",
+        "--controllers",
+        help="controller types separated by commas, e.g. adaptive_decentralized,pd (default with "
+        "--engines: the scenario's controller)",
+    )  # fmt: skip
+    p_cmp.add_argument(
+        "--engines",
+        help="engines separated by commas, e.g. pinocchio,mujoco: every controller on each "
+        "(default: the scenario's simulation.engine)",
     )  # fmt: skip
     p_cmp.add_argument("--out", help="output folder (default runs/<scenario name>-compare/)")
     p_cmp.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
@@ -317,13 +323,26 @@ def _cmd_robots(args) -> int:
 
 def _cmd_compare(args) -> int:
     from adcc._jit import cache_is_cold
-    from adcc.compare import format_row, parse_controllers, run_comparison, write_comparison
+    from adcc.compare import (
+        format_row,
+        parse_controllers,
+        parse_engines,
+        run_comparison,
+        write_comparison,
+    )
     from adcc.exceptions import ConfigError
     from adcc.scenario import load_scenario
 
-    names = parse_controllers(args.controllers)
+    if args.controllers is None and args.engines is None:  # argparse's own wording
+        _Parser(prog="adcc compare").error("one of the arguments --controllers --engines is "
+                                           "required")  # fmt: skip
+    names = parse_controllers(args.controllers) if args.controllers is not None else None
+    engines = parse_engines(args.engines) if args.engines is not None else None
     scn = _scenario_with_overrides(args.scenario, args.set) if args.set else \
         load_scenario(args.scenario)  # fmt: skip
+    if names is None:
+        names = [scn.controller.type]
+    runs = len(names) * (1 if engines is None else len(engines))
     out = Path(args.out) if args.out else Path("runs") / f"{scn.name}-compare"
     _check_out(out)
     if cache_is_cold() and not args.quiet:
@@ -331,15 +350,16 @@ def _cmd_compare(args) -> int:
 
     from adcc.progress import Progress
 
-    bar = Progress(f"adcc compare {scn.name}", len(names), "controller", not args.quiet)
+    bar = Progress(f"adcc compare {scn.name}", runs, "run", not args.quiet)
+    shown = 1 if engines is None else len(engines)
 
     def progress(row, done: int, total: int) -> None:
         if not args.quiet:  # each row's result, and the bar
-            bar.write(f"adcc compare {scn.name} [{done}/{total}] {format_row(row)}")
+            bar.write(f"adcc compare {scn.name} [{done}/{total}] {format_row(row, shown)}")
         bar.update(1, failed=row.status != "ok")
 
     try:
-        study = run_comparison(scn, names, progress)
+        study = run_comparison(scn, names, progress, engines)
     finally:
         bar.close()
     if all(row.status == "refused" for row in study.rows):  # nothing ran: bad input

@@ -55,8 +55,10 @@ if TYPE_CHECKING:
 STATUSES = ("ok", "implausible", "diverged", "stalled", "refused")
 #: Statuses of a run that went to its end (its metrics describe the whole task).
 FINISHED = ("ok", "implausible")
-#: Columns of ``comparison.csv``, in this order (a public contract).
-COLUMNS = ("controller", "status", "message", *METRIC_NAMES, "model_knowledge", "step_cost_us")
+#: Columns of ``comparison.csv``, in this order (a public contract; ``engine``: the row's
+#: ``simulation.engine``, last so that the columns before it keep their places).
+COLUMNS = ("controller", "status", "message", *METRIC_NAMES, "model_knowledge", "step_cost_us",
+           "engine")  # fmt: skip
 #: Columns of the table in ``comparison.md``.
 TABLE_COLUMNS = (
     "controller",
@@ -111,6 +113,7 @@ class ComparisonRow:
         step_cost_us: Median compute time of one control step of its compiled law [µs]
             (NaN when refused).
         result: The run (:class:`adcc.run.RunResult`), None when refused.
+        engine: The engine it ran on (``simulation.engine``).
     """
 
     controller: str
@@ -120,6 +123,11 @@ class ComparisonRow:
     model_knowledge: str
     step_cost_us: float
     result: RunResult | None = field(default=None, repr=False, compare=False)
+    engine: str = "pinocchio"
+
+    def label(self, engines: int = 1) -> str:
+        """The row's name: its controller, and its engine when ``engines`` > 1 were compared."""
+        return self.controller if engines <= 1 else f"{self.controller} on {self.engine}"
 
     def values(self) -> dict[str, object]:
         """The row by column of :data:`COLUMNS` (None where a value does not apply)."""
@@ -129,6 +137,7 @@ class ComparisonRow:
             out[name] = self.metrics.get(name)
         out["model_knowledge"] = self.model_knowledge
         out["step_cost_us"] = None if self.status == "refused" else self.step_cost_us
+        out["engine"] = self.engine
         for name in sorted(set(self.metrics) - set(METRIC_NAMES)):  # fault_events, a part's own
             out[name] = self.metrics[name]
         return out
@@ -141,12 +150,18 @@ class Comparison:
     Attributes:
         scenario: Name of the scenario.
         description: One line about the scenario (robot, surface, duration, mode).
-        rows: One row per controller, in the order asked for.
+        rows: One row per controller (and engine), in the order asked for: every controller
+            on the first engine, then on the next.
     """
 
     scenario: str
     description: str
     rows: tuple[ComparisonRow, ...]
+
+    @property
+    def engines(self) -> int:
+        """How many engines the rows ran on."""
+        return len({row.engine for row in self.rows})
 
 
 def parse_controllers(text: str) -> list[str]:
@@ -175,6 +190,34 @@ def parse_controllers(text: str) -> list[str]:
     if len(set(names)) != len(names):
         raise ConfigError("--controllers", text, "each controller once")
     return names
+
+
+def parse_engines(text: str) -> list[str]:
+    """The engine names of ``--engines a,b``, checked against the registry.
+
+    Raises:
+        ConfigError: an empty list, a name that is not a ``simulation.engine``, or a repeat.
+    """
+    from adcc.engines.registry import ENGINES
+
+    known = ENGINES.names()
+    names = [part.strip() for part in str(text).split(",")]
+    if not names or any(not name or name not in known for name in names):
+        raise ConfigError("--engines", text, f"engines of {known} separated by commas")
+    if len(set(names)) != len(names):
+        raise ConfigError("--engines", text, "each engine once")
+    return names
+
+
+def on_engine(scn: Scenario, engine: str) -> Scenario:
+    """``scn`` with ``simulation.engine: engine`` (validated as a scenario file would be)."""
+    from adcc.scenario import parse_scenario
+
+    if engine == scn.simulation.engine:
+        return scn
+    data = scn.model_dump(mode="python", exclude_unset=True)
+    data.setdefault("simulation", {})["engine"] = engine
+    return parse_scenario(data)
 
 
 def scenario_for(scn: Scenario, kind: str) -> tuple[dict, str]:
@@ -322,7 +365,14 @@ def measure_step_cost(
 
 
 def _row_for(scn, kind: str) -> ComparisonRow:
-    """Build, run and time one controller."""
+    """Build, run and time one controller (on the scenario's engine)."""
+    import dataclasses
+
+    row = _run_row(scn, kind)
+    return dataclasses.replace(row, engine=scn.simulation.engine)
+
+
+def _run_row(scn, kind: str) -> ComparisonRow:
     from adcc.controllers import CONTROLLERS
     from adcc.run import run_setup
 
@@ -367,36 +417,44 @@ def run_comparison(
     scn: Scenario,
     controllers: list[str],
     progress: Callable[[ComparisonRow, int, int], None] | None = None,
+    engines: list[str] | None = None,
 ) -> Comparison:
-    """Run the scenario once per controller.
+    """Run the scenario once per controller and engine.
 
     Args:
         scn: The scenario (:class:`~adcc.scenario.Scenario`).
         controllers: Registry names (checked here too, see :func:`parse_controllers`).
-        progress: Called after each controller with (its row, rows done, rows total).
+        progress: Called after each run with (its row, rows done, rows total).
+        engines: ``simulation.engine`` names (:func:`parse_engines`); None: the scenario's.
 
     Raises:
-        ConfigError: a name that is not a controller type, or no names.
+        ConfigError: a name that is not a controller type or an engine, or no names.
     """
     names = parse_controllers(",".join(controllers))
-    rows = []
-    for i, kind in enumerate(names):
-        row = _row_for(scn, kind)
-        rows.append(row)
-        if progress is not None:
-            progress(row, i + 1, len(names))
+    kinds = [scn.simulation.engine] if engines is None else parse_engines(",".join(engines))
+    scenarios = [on_engine(scn, engine) for engine in kinds]
+    rows: list[ComparisonRow] = []
+    total = len(names) * len(scenarios)
+    for each in scenarios:
+        for kind in names:
+            row = _row_for(each, kind)
+            rows.append(row)
+            if progress is not None:
+                progress(row, len(rows), total)
     return Comparison(scn.name, describe_scenario(scn), tuple(rows))
 
 
-def format_row(row: ComparisonRow) -> str:
-    """One line about a row (what ``adcc compare`` prints as it goes)."""
+def format_row(row: ComparisonRow, engines: int = 1) -> str:
+    """One line about a row (what ``adcc compare`` prints as it goes; its engine named when
+    ``engines`` > 1 are compared)."""
+    name = row.label(engines)
     if row.status == "refused":
-        return f"{row.controller}: refused: {row.message}"
+        return f"{name}: refused: {row.message}"
     m = row.metrics
     cost = f"step {row.step_cost_us:.3g} µs"
     if row.status == "diverged":
-        return f"{row.controller}: diverged: {row.message} ({cost})"
-    text = (f"{row.controller}: {row.status}, force final error {m['force_final_error']:.4g} N "
+        return f"{name}: diverged: {row.message} ({cost})"
+    text = (f"{name}: {row.status}, force final error {m['force_final_error']:.4g} N "
             f"(rms {m['force_rms_error']:.4g} N, peak {m['force_peak']:.4g} N), position final "
             f"error {m['position_final_error'] * 1e3:.4g} mm, max torque "
             f"{m['max_torque']:.4g} N·m, {cost}")  # fmt: skip
@@ -439,7 +497,9 @@ def write_markdown(comparison: Comparison, path: Path) -> None:
     lines = [
         f"# Controllers compared: {comparison.scenario}",
         "",
-        f"{comparison.description}; one run per controller (`adcc compare`).",
+        f"{comparison.description}; one run per controller"
+        + (f" on each of {comparison.engines} engines" if comparison.engines > 1 else "")
+        + " (`adcc compare`).",
         "",
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
@@ -452,7 +512,9 @@ def write_markdown(comparison: Comparison, path: Path) -> None:
             if c == "status":
                 ok = row.status == "ok"
                 cells.append(row.status if ok else f"{row.status}: {_md_text(row.message)}")
-            elif c in ("controller", "model_knowledge"):
+            elif c == "controller":
+                cells.append(_md_text(row.label(comparison.engines)))
+            elif c == "model_knowledge":
                 cells.append(_md_text(values[c]))
             elif c == "step_cost_us" or row.status in FINISHED:
                 cells.append(_md_number(values[c]))
@@ -460,7 +522,7 @@ def write_markdown(comparison: Comparison, path: Path) -> None:
                 cells.append("—")
         lines.append("| " + " | ".join(cells) + " |")
         if row.status == "ok" and row.message:
-            notes.append(f"* {row.controller}: {row.message}")
+            notes.append(f"* {row.label(comparison.engines)}: {row.message}")
     lines += [
         "",
         "Errors: final = mean over the last 10 % of the run, position error ‖x_c − x_cd‖ on "
@@ -521,7 +583,7 @@ def _overlay_figure(comparison: Comparison, ran: list, name: str) -> Any:
     for i, row in ran:
         r = cast("RunResult", row.result).record  # a row that ran
         y = np.max(np.abs(r.tau) / rated(row), axis=1) if get is None else get(r)
-        label = row.controller
+        label = row.label(comparison.engines)
         stop = float(r.t[-1] if r.stop_time is None else r.stop_time)
         if row.status not in FINISHED:
             label += f" (diverged at\nt = {stop:.4f} s)"
@@ -603,7 +665,7 @@ def write_page(comparison: Comparison, folder: Path, figures: list[str]) -> str:
                     note="One run per controller; click a header or choose a column to sort."),
     ]  # fmt: skip
     if bad:
-        lines = [f"{r.controller}: {r.status}: {r.message}" for r in bad]
+        lines = [f"{r.label(comparison.engines)}: {r.status}: {r.message}" for r in bad]
         blocks.append(text_block("Not ok", lines))
     return write_folder_page(folder, f"Controllers compared: {comparison.scenario}", status,
                              blocks, figures, DATA_FILES)  # fmt: skip

@@ -208,6 +208,23 @@ class Engine(Part, ABC):
             out[k] = self.state[: self.n]
         return out
 
+    def rollouts_from(self, q: ArrayLike, taus: ArrayLike, steps: int, h: float) -> np.ndarray:
+        """:meth:`rollout` from rest at q under each row of ``taus`` (P, n) [N·m] in turn (a
+        drive's pulse tests); engines may override it with one compiled call.
+
+        Returns:
+            (P, steps, n) joint positions [rad] after each step; the engine is left at the
+            end of the last rollout.
+        """
+        rows = np.atleast_2d(np.asarray(taus, dtype=np.float64))
+        if rows.ndim != 2 or rows.shape[1] != self.n:
+            raise ConfigError("tau", list(rows.shape), f"rows of {self.n} torques [N·m]")
+        out = np.zeros((rows.shape[0], int(steps), self.n))
+        for k, tau in enumerate(rows):
+            self.reset(q)
+            out[k] = self.rollout(tau, steps, h)
+        return out
+
     def observe(self, t: float = 0.0) -> Observation:
         """The true :class:`Observation` at the current state (time t [s])."""
         obs = np.zeros(observation_size(self.n))

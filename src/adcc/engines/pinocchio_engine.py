@@ -21,7 +21,7 @@ integrates the applied torque and the Observation reports it (a drive measures i
 Parameters ``p``::
 
     0 n  1 handle (int64 bits)  2 integrator id
-    3: surface (SP_SIZE = 16 today), then stiffness (KP_SIZE = 33 today), then from _D:
+    3: surface (SP_SIZE = 16 today), then stiffness (KP_SIZE = 33 today), then from D:
     d¹ (n), d² (n), d³ (n), a (n), ω (n) (the disturbance), τ_max (n) [N·m],
     τ̇_max (n) [N·m/s] (inf: no limit), friction b (n) [N·m·s/rad], f_c (n) [N·m], v_s (n)
     [rad/s], λ_f (1) [1/s], then K, the times t_1 < … < t_K [s] at which the payload changes,
@@ -47,7 +47,6 @@ cache tells the stage that the pose is there, and the shim finishes ABA from the
 
 from __future__ import annotations
 
-import itertools
 import math
 from typing import TYPE_CHECKING
 
@@ -57,7 +56,7 @@ from numpy.typing import ArrayLike
 
 from adcc import dynamics
 from adcc._jit import F8, F8_2D, address, float_bits, inline, jit, kernel, view
-from adcc.contact import ContactModel, contact_force
+from adcc.contact import ContactModel
 from adcc.dynamics import (
     pin_aba_first_pass,
     pin_aba_tool_force,
@@ -65,17 +64,22 @@ from adcc.dynamics import (
     pin_tool_kinematics,
 )
 from adcc.engines.base import Engine
+from adcc.engines.plant_laws import (
+    apply_actuator_limits,
+    change_times,
+    compute_loads,
+    lambda_at,
+    limits,
+    observe_at_pose,
+    payload_slot,
+    plant_params,
+    tail_at,
+    tool_contact,
+)
 from adcc.engines.registry import ENGINES
 from adcc.exceptions import ConfigError, ModelError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
-from adcc.sim.disturbance import (
-    FRICTION_PER_JOINT,
-    PARAMS_PER_JOINT,
-    InputDisturbance,
-    JointFriction,
-    compute_disturbance,
-    compute_friction,
-)
+from adcc.sim.disturbance import InputDisturbance, JointFriction
 from adcc.sim.integrators import (
     INTEGRATORS,
     WORKSPACE_PER_JOINT,
@@ -85,50 +89,9 @@ from adcc.sim.integrators import (
     rk4_slot,
     stage_point,
 )
-from adcc.surfaces.kernels import SP_SIZE, surface_frame
-from adcc.surfaces.stiffness import KP_SIZE
-from adcc.types import (
-    obs_depth,
-    obs_fn,
-    obs_force,
-    obs_frame,
-    obs_position,
-    obs_torque,
-    obs_xc,
-)
 
 if TYPE_CHECKING:
     from adcc.sim.record import RunRecord
-
-_SP = 3
-_KP = _SP + SP_SIZE
-_D = _KP + KP_SIZE
-_PD = PARAMS_PER_JOINT
-_PF = FRICTION_PER_JOINT
-
-
-@inline
-def _tmax_at(n):
-    """Offset of τ_max in the parameters."""
-    return _D + _PD * n
-
-
-@inline
-def _friction_at(n):
-    """Offset of the friction block [b, f_c, v_s]."""
-    return _D + (_PD + 2) * n
-
-
-@inline
-def _lambda_at(n):
-    """Offset of λ_f [1/s], the friction's stiffness (0: none)."""
-    return _D + (_PD + 2 + _PF) * n
-
-
-@inline
-def _tail_at(n):
-    """Offset of K, the number of payload changes."""
-    return _lambda_at(n) + 1
 
 
 @inline
@@ -182,19 +145,6 @@ def _handle(p):
 
 
 @inline
-def _dynamics_handle(p, t):
-    """The handle of the arm as it is at t [s] (after the payload changes up to t)."""
-    n = int(p[0])
-    k0 = _tail_at(n)
-    count = int(p[k0])
-    h = float_bits(p[1])
-    for k in range(count):
-        if t >= p[k0 + 1 + k]:
-            h = float_bits(p[k0 + 1 + count + k])
-    return h
-
-
-@inline
 def pin_acceleration(
     p: np.ndarray,
     q: np.ndarray,
@@ -218,46 +168,19 @@ def pin_acceleration(
         0, or the dynamics' nonzero code (a Pinocchio call failed).
     """
     n = int(p[0])
-    h = _dynamics_handle(p, t)
+    h = payload_slot(p, t)
     pos = view(w, 0, 3)
     f = view(w, 12 + 6 * n, 15 + 6 * n)
     xc = view(w, 15 + 6 * n, 17 + 6 * n)
     tt = view(w, 17 + 6 * n, 17 + 7 * n)
     code = _first_pass_cached(h, q, v, w, n)
-    contact_force(view(p, _SP, _KP), view(p, _KP, _D), pos, f, xc)
+    tool_contact(p, pos, f, xc)
     dist = view(w, _loads_at(n), _loads_at(n) + n)
     fric = view(w, _loads_at(n) + n, _loads_at(n) + 2 * n)
-    compute_disturbance(view(p, _D, _tmax_at(n)), n, t, q, v, dist)
-    compute_friction(view(p, _friction_at(n), _lambda_at(n)), n, v, fric)
-    for i in range(n):
-        tt[i] = tau[i] + (dist[i] + fric[i])
+    compute_loads(p, n, t, q, v, tau, dist, fric, tt)
     # J_pᵀ f as ABA's external force on the tool (no Jacobian; f = 0 out of contact)
     return code | pin_aba_tool_force(h, address(q, 0), address(v, 0), address(tt, 0),
                                      address(f, 0), address(qdd, 0))  # fmt: skip
-
-
-@inline
-def apply_actuator_limits(
-    p: np.ndarray, tau: np.ndarray, previous: np.ndarray, period: float, out: np.ndarray
-) -> None:
-    """The torque the drives apply for a commanded τ: rate limit, then magnitude limit.
-
-    Args:
-        p: Engine parameters (τ_max, τ̇_max at the end).
-        tau: Commanded torque (n,) [N·m].
-        previous: Torque applied over the last period (n,) [N·m].
-        period: Period over which the command is held [s]; 0 = no rate limit (continuous).
-        out: Output (n,) [N·m].
-    """
-    n = int(p[0])
-    tmax = view(p, _tmax_at(n), _tmax_at(n) + n)
-    rmax = view(p, _tmax_at(n) + n, _friction_at(n))
-    for i in range(n):
-        u = tau[i]
-        if period > 0.0:
-            step = rmax[i] * period
-            u = min(max(u, previous[i] - step), previous[i] + step)
-        out[i] = min(max(u, -tmax[i]), tmax[i])
 
 
 @inline
@@ -277,7 +200,7 @@ def engine_step(
     apply_actuator_limits(p, tau, applied, h * n_sub, applied)
     tau = applied
     rk4 = int(p[2]) == 0
-    split = max(1, math.ceil(h * p[_lambda_at(n)]))
+    split = max(1, math.ceil(h * p[lambda_at(n)]))
     h = h / split
     for k in range(n_sub * split):
         tk = t + k * h
@@ -356,25 +279,10 @@ def pin_engine_observe(
     stage from t finishes.
     """
     n = int(p[0])
-    h = _dynamics_handle(p, t)
-    obs[0] = t
-    for i in range(2 * n):
-        obs[1 + i] = x[i]
-    pos = view(obs, obs_position(n), obs_position(n) + 3)
+    h = payload_slot(p, t)
     if _first_pass_cached(h, view(x, 0, n), view(x, n, 2 * n), w, n) != 0:
         return 8
-    for i in range(3):
-        pos[i] = w[i]
-    f = view(obs, obs_force(n), obs_force(n) + 3)
-    xc = view(obs, obs_xc(n), obs_xc(n) + 2)
-    sp = view(p, _SP, _KP)
-    depth = contact_force(sp, view(p, _KP, _D), pos, f, xc)
-    obs[obs_fn(n)] = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
-    obs[obs_depth(n)] = depth
-    surface_frame(sp, xc, view(obs, obs_frame(n), obs_frame(n) + 9).reshape((3, 3)))
-    k = obs_torque(n)
-    for i in range(n):
-        obs[k + i] = x[2 * n + i]
+    observe_at_pose(p, x, t, view(w, 0, 3), obs)
     return 0
 
 
@@ -395,18 +303,6 @@ def pin_engine_acceleration(
     return pin_acceleration(p, q, v, applied, t, w, qdd)
 
 
-def _limits(field: str, value, n: int) -> np.ndarray:
-    """(n,) positive limits from None (no limit: inf), a number or n numbers."""
-    if value is None:
-        return np.full(n, np.inf)
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape != (n,) or np.isnan(arr).any() or (arr <= 0).any():
-        raise ConfigError(field, np.asarray(value).tolist(), f"a number or {n} numbers > 0")
-    return arr
-
-
 @jit
 def _holding_torque(p, q, w, out):
     """τ that holds the arm at rest at q: g(q) − J_pᵀ f(q) − d(q, 0) (what a drive measures)."""
@@ -419,33 +315,19 @@ def _holding_torque(p, q, w, out):
     xc = w[15 + 6 * n : 17 + 6 * n]
     code = pin_tool_kinematics(h, q.ctypes, pos.ctypes, w[3:12].ctypes, jac.ctypes)
     w[_cache_at(n)] = 0.0  # p, R overwritten: the pose cache no longer says where they are
-    contact_force(p[_SP:_KP], p[_KP:_D], pos, f, xc)
+    tool_contact(p, pos, f, xc)
     code |= pin_rnea(h, q.ctypes, zero.ctypes, zero.ctypes, out.ctypes)
-    dist = np.zeros(n)
-    compute_disturbance(p[_D : _tmax_at(n)], n, 0.0, q, zero, dist)
-    for i in range(n):  # (friction is zero at rest)
+    dist, fric, load = np.zeros(n), np.zeros(n), np.zeros(n)
+    compute_loads(p, n, 0.0, q, zero, zero, dist, fric, load)  # d(q, 0) (no friction at rest)
+    for i in range(n):
         jtf = jac[i] * f[0] + jac[n + i] * f[1] + jac[2 * n + i] * f[2]
-        out[i] = out[i] - jtf - dist[i]
+        out[i] = out[i] - jtf - load[i]
     return code
 
 
 @jit
 def _applied(p, tau, previous, period, out):
     apply_actuator_limits(p, tau, previous, period, out)
-
-
-def _same_kinematics(a, b) -> bool:
-    """True if the arms a and b have the same joints, joint placements and tool frame (they
-    may differ in their inertias: a payload)."""
-    ma, mb = a.model, b.model
-    if ma.njoints != mb.njoints or int(a.tool_frame_id) != int(b.tool_frame_id):
-        return False
-    fa, fb = ma.frames[int(a.tool_frame_id)], mb.frames[int(b.tool_frame_id)]
-    if fa.parentJoint != fb.parentJoint or not fa.placement.isApprox(fb.placement, 1e-12):
-        return False
-    return all(ja.shortname() == jb.shortname() and pa.isApprox(pb, 1e-12)
-               for ja, jb, pa, pb in zip(ma.joints, mb.joints, ma.jointPlacements,
-                                         mb.jointPlacements, strict=True))  # fmt: skip
 
 
 @ENGINES.register
@@ -487,31 +369,22 @@ class PinocchioEngine(Engine):
             raise ConfigError("plant.friction", self.friction.n, f"friction for {self.n} joints")
         self.integrator = integrator
         self._handle = dynamics.Handle(robot.model, int(robot.tool_frame_id))
-        sp, kp = contact.kernel_params()
-        if sp.size != SP_SIZE or kp.size != KP_SIZE:  # pragma: no cover - a layout change
-            raise ValueError(f"surface/stiffness blocks of {sp.size}/{kp.size}, expected "
-                             f"{SP_SIZE}/{KP_SIZE}")  # fmt: skip
         head = np.array([float(self.n), 0.0, float(INTEGRATORS[integrator])])
         head[1] = self._handle.as_float()
-        self.torque_limit = _limits("actuators.torque_limit", torque_limit, self.n)
-        self.torque_rate_limit = _limits("actuators.torque_rate_limit", torque_rate_limit, self.n)
-        times = [float(t) for t, _ in changes]
-        if any(b <= a for a, b in itertools.pairwise(times)) or any(
-            not np.isfinite(t) for t in times
-        ):
-            raise ConfigError("plant.payload_changes", times, "increasing finite times [s]")
-        for _, other in changes:  # the pose cache serves every handle: one kinematics
-            if not _same_kinematics(robot, other):
-                raise ConfigError("plant.payload_changes", getattr(other, "name", "a robot"),
-                                  "the same arm (joints, tool frame), another payload")  # fmt: skip
+        self.torque_limit = limits("actuators.torque_limit", torque_limit, self.n)
+        self.torque_rate_limit = limits("actuators.torque_rate_limit", torque_rate_limit, self.n)
+        times = change_times(robot, changes)
         self._changes = [dynamics.Handle(r.model, int(r.tool_frame_id)) for _, r in changes]
-        tail = np.concatenate([[float(len(times))], times,
-                               [h.as_float() for h in self._changes]])  # fmt: skip
-        self.params = np.ascontiguousarray(
-            np.concatenate([head, sp, kp, self.disturbance.kernel_params(), self.torque_limit,
-                            self.torque_rate_limit, self.friction.kernel_params(), [0.0],
-                            tail]), dtype=np.float64,
-        )  # fmt: skip
+        self.params = plant_params(
+            head,
+            contact,
+            self.disturbance,
+            self.torque_limit,
+            self.torque_rate_limit,
+            self.friction,
+            times,
+            [h.as_float() for h in self._changes],
+        )
         self.workspace = np.zeros(_loads_at(self.n) + 2 * self.n)
         self.reset(robot.q_rest)
 
@@ -519,7 +392,7 @@ class PinocchioEngine(Engine):
         """A copy with its own Pinocchio handle, rebound in its parameters."""
         new = dynamics.copy_fields(self, memo)
         new.params[1] = new._handle.as_float()
-        k0 = _tail_at(self.n) + 1 + len(self._changes)
+        k0 = tail_at(self.n) + 1 + len(self._changes)
         for k, h in enumerate(new._changes):
             new.params[k0 + k] = h.as_float()
         return new
@@ -527,7 +400,7 @@ class PinocchioEngine(Engine):
     def reset(self, q: ArrayLike, qdot: ArrayLike | None = None) -> None:
         """Put the plant at (q, q̇) (see :meth:`Engine.reset`); λ_f is set for the posture q."""
         super().reset(q, qdot)
-        self.params[_lambda_at(self.n)] = self.friction_stiffness(q)
+        self.params[lambda_at(self.n)] = self.friction_stiffness(q)
 
     def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
         """Pinocchio called through its Python bindings (no compiled shim): a slower run."""

@@ -13,6 +13,7 @@ ENGINES: Registry[type[Engine]] = Registry("engine", "simulation.engine", Engine
 
 
 def _builtin() -> None:
+    import adcc.engines.mujoco_engine
     import adcc.engines.pinocchio_engine  # noqa: F401  (registers itself)
 
 

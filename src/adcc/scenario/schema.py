@@ -76,11 +76,11 @@ class SimulationSpec(Spec):
     #: The plant's integrator step [s] (sampled mode), a divisor of 1/control_rate; null: one step
     #: per control period.
     physics_dt: float | None = Field(None, gt=0.0)
-    #: One of the engine's integrators (``pinocchio``: ``rk4``, ``euler``).
+    #: One of the engine's integrators (``pinocchio``, ``mujoco``: ``rk4``, ``euler``).
     integrator: str = "rk4"
     #: Kept for old scenario files: ``auto`` and ``compiled`` both run the one compiled loop.
     backend: Literal["auto", "compiled"] = "auto"
-    #: A name of the engine registry (``pinocchio``).
+    #: A name of the engine registry (``pinocchio``, ``mujoco``: the same plant by MuJoCo).
     engine: str = "pinocchio"
     #: Rate [Hz] of the plan with known stiffness (IK samples joined by cubic Hermite splines,
     #: docs/derivation.md §9); null: 100 Hz sampled, 200 Hz continuous.

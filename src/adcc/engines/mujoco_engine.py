@@ -1,0 +1,331 @@
+"""The MuJoCo engine: the same plant (2.1) as the Pinocchio engine, by independent code.
+
+M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + J_p(q)ᵀ f(q) + d(t, q, q̇) + τ_f(q̇)        (2.1)
+
+MuJoCo (its C library, called from compiled code: :mod:`adcc.engines.mujoco_model`) computes
+the kinematics, the inertia and its factorization, the bias forces, the Jacobian of the tool
+force and q̈; the laws around them are the ones the Pinocchio engine applies
+(:mod:`adcc.engines.plant_laws`: the contact (2.4) at the tool, the disturbance (2.2), joint
+friction, the drives' limits, the payload changes), and the integrators are adcc's
+(:mod:`adcc.sim.integrators`, RK4 or semi-implicit Euler, the friction's split of a step), so
+that the same integrator means the same scheme on both engines: a cross-check of the plant.
+
+Per evaluation of q̈ at (q, q̇) under τ (every RK4 stage): qpos, qvel ← (q, q̇); MuJoCo's
+``mj_kinematics`` (the tool site's pose), ``mj_comPos``, ``mj_crb`` (M(q), armature
+included) and ``mj_factorM``; the contact force f at the tool position; qfrc_applied ← τ + d +
+τ_f, then ``mj_applyFT`` adds J_pᵀ f for f at the tool point; ``mj_comVel`` and ``mj_rne``
+(C q̇ + g); q̈ = M⁻¹(qfrc_applied − C q̇ − g) by ``mj_solveM``. That is ``mj_forward`` of a
+model without passive forces, actuators, constraints or contacts, less the stages such a
+model does not need (with ``mj_fwdPosition`` and ``mj_forwardSkip`` the planar2 loop was 1.8x
+the Pinocchio loop; benchmarks/bench_sampled.py). MuJoCo's own integrators, its constraints and
+its contacts are not used (``surface.contact: law``).
+
+Parameters ``p``: the shared layout of :mod:`adcc.engines.plant_laws` (p[1] and the payload
+changes' models are the indices 0, 1, … K of the arm's models), then one address block per
+model (:data:`adcc.engines.mujoco_model.BLOCK` entries).
+
+State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
+
+Workspace ``w``: f (3), x_c (2), zero (3), the applied torque of the continuous mode (n), the
+disturbance (n), the friction (n), the bias forces and then the right-hand side (n), then the
+integrator's 9n.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from adcc._jit import address, array_at, float_bits, inline, jit, kernel, pointer, view
+from adcc.contact import ContactModel
+from adcc.engines.base import Engine
+from adcc.engines.mujoco_model import (
+    BLOCK,
+    BODY,
+    DATA,
+    QFRC,
+    QPOS,
+    QVEL,
+    TOOL,
+    M,
+    MjArm,
+    load_library,
+    mj_apply_ft,
+    mj_com_pos,
+    mj_com_vel,
+    mj_crb,
+    mj_factor_m,
+    mj_kinematics,
+    mj_rne,
+    mj_solve_m,
+)
+from adcc.engines.plant_laws import (
+    apply_actuator_limits,
+    change_times,
+    compute_loads,
+    extra_at,
+    int_as_float,
+    lambda_at,
+    limits,
+    observe_at_pose,
+    payload_slot,
+    plant_params,
+    tool_contact,
+)
+from adcc.engines.registry import ENGINES
+from adcc.exceptions import ConfigError
+from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
+from adcc.sim.disturbance import InputDisturbance, JointFriction
+from adcc.sim.integrators import (
+    INTEGRATORS,
+    euler_finish,
+    rk4_finish,
+    rk4_point,
+    rk4_slot,
+    stage_point,
+)
+
+if TYPE_CHECKING:
+    from adcc.sim.record import RunRecord
+
+
+@inline
+def _arm(p, t):
+    """Offset of the address block of the arm's model at t [s]."""
+    return extra_at(p) + BLOCK * payload_slot(p, t)
+
+
+@inline
+def _integrator_at(n):
+    return 8 + 4 * n
+
+
+@inline
+def _set_state(p, b, q, v, n):
+    """qpos, qvel of the model at block b ← (q, q̇)."""
+    qpos = array_at(float_bits(p[b + QPOS]), n)
+    qvel = array_at(float_bits(p[b + QVEL]), n)
+    for i in range(n):
+        qpos[i] = q[i]
+        qvel[i] = v[i]
+
+
+@inline
+def mj_acceleration(p: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float,
+                    w: np.ndarray, qdd: np.ndarray) -> int:  # fmt: skip
+    """q̈ of (2.1) at (q, q̇) under τ [N·m] (after the drives' limits) at t [s], by MuJoCo.
+
+    Returns:
+        0.
+    """
+    n = int(p[0])
+    b = _arm(p, t)
+    m = pointer(float_bits(p[b + M]))
+    d = pointer(float_bits(p[b + DATA]))
+    _set_state(p, b, q, v, n)
+    mj_kinematics(m, d)
+    mj_com_pos(m, d)
+    mj_crb(m, d)
+    mj_factor_m(m, d)
+    pos = array_at(float_bits(p[b + TOOL]), 3)
+    f = view(w, 0, 3)
+    tool_contact(p, pos, f, view(w, 3, 5))
+    qfrc = array_at(float_bits(p[b + QFRC]), n)
+    compute_loads(p, n, t, q, v, tau, view(w, 8 + n, 8 + 2 * n), view(w, 8 + 2 * n, 8 + 3 * n),
+                  qfrc)  # fmt: skip
+    mj_apply_ft(m, d, address(f, 0), address(w, 5), address(pos, 0), np.int32(p[b + BODY]),
+                address(qfrc, 0))  # fmt: skip
+    mj_com_vel(m, d)
+    bias = view(w, 8 + 3 * n, 8 + 4 * n)
+    mj_rne(m, d, np.int32(0), address(bias, 0))
+    for i in range(n):
+        bias[i] = qfrc[i] - bias[i]
+    mj_solve_m(m, d, address(qdd, 0), address(bias, 0), np.int32(1))
+    return 0
+
+
+@kernel(ENGINE_STEP, before=load_library)
+def mj_engine_step(p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray, t: float,
+                   h: float, n_sub: int) -> int:  # fmt: skip
+    """Integrate the plant over n_sub steps of h [s] from t under the held τ (ENGINE_STEP):
+    the drives' limits, then RK4 or semi-implicit Euler stages of :func:`mj_acceleration`, each
+    step split into ⌈h λ_f⌉ where the joint friction is stiff (as the Pinocchio engine)."""
+    n = int(p[0])
+    iw = view(w, _integrator_at(n), w.size)
+    q = view(x, 0, n)
+    v = view(x, n, 2 * n)
+    applied = view(x, 2 * n, 3 * n)
+    apply_actuator_limits(p, tau, applied, h * n_sub, applied)
+    rk4 = int(p[2]) == 0
+    split = max(1, math.ceil(h * p[lambda_at(n)]))
+    h = h / split
+    for k in range(n_sub * split):
+        tk = t + k * h
+        if rk4:
+            for stage in range(4):
+                dt = rk4_point(stage, h, q, v, iw)
+                qs, vs = stage_point(iw, n)
+                mj_acceleration(p, qs, vs, applied, tk + dt, w, rk4_slot(stage, iw, n))
+            rk4_finish(h, q, v, iw)
+        else:
+            a = rk4_slot(0, iw, n)
+            mj_acceleration(p, q, v, applied, tk, w, a)
+            euler_finish(h, q, v, a)
+    return 0
+
+
+@kernel(ENGINE_OBSERVE, before=load_library)
+def mj_engine_observe(p: np.ndarray, x: np.ndarray, w: np.ndarray, t: float,
+                      obs: np.ndarray) -> int:  # fmt: skip
+    """The true Observation at x (ENGINE_OBSERVE): the tool pose from MuJoCo's kinematics."""
+    n = int(p[0])
+    b = _arm(p, t)
+    _set_state(p, b, view(x, 0, n), view(x, n, 2 * n), n)
+    mj_kinematics(pointer(float_bits(p[b + M])), pointer(float_bits(p[b + DATA])))
+    observe_at_pose(p, x, t, array_at(float_bits(p[b + TOOL]), 3), obs)
+    return 0
+
+
+@kernel(ENGINE_ACCELERATION, before=load_library)
+def mj_engine_acceleration(p: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                           t: float, w: np.ndarray, qdd: np.ndarray) -> int:  # fmt: skip
+    """q̈ at (q, q̇) under the commanded τ, limited to ±τ_max (ENGINE_ACCELERATION)."""
+    n = int(p[0])
+    applied = view(w, 8, 8 + n)
+    apply_actuator_limits(p, tau, applied, 0.0, applied)
+    return mj_acceleration(p, q, v, applied, t, w, qdd)
+
+
+@jit
+def _static_loads(p, q, pos, f, xc, load):
+    """The contact force f at ``pos`` and d(q, 0) into load (the holding torque's terms; no
+    friction at rest)."""
+    n = int(p[0])
+    tool_contact(p, pos, f, xc)
+    zero = np.zeros(n)
+    compute_loads(p, n, 0.0, q, zero, zero, np.zeros(n), np.zeros(n), load)
+
+
+@jit
+def _applied(p, tau, previous, period, out):
+    apply_actuator_limits(p, tau, previous, period, out)
+
+
+@ENGINES.register
+class MuJoCoEngine(Engine):
+    """The arm on MuJoCo in contact with a compliant surface (``simulation.engine: mujoco``).
+
+    Args: as :class:`adcc.engines.pinocchio_engine.PinocchioEngine` (the same plant).
+        robot: The plant's arm (payload included in its model).
+        contact: Surface and stiffness.
+        disturbance: Input disturbance d; None for none.
+        integrator: ``"rk4"`` or ``"euler"`` (adcc's, as for Pinocchio).
+        torque_limit, torque_rate_limit: The drives' limits (n,); None: none.
+        changes: ``[(t_k [s], robot_k), ...]``: the payload changes.
+        friction: Joint friction; None: the robot's own ``friction`` attribute, else none.
+    """
+
+    name = "mujoco"
+    integrators = tuple(INTEGRATORS)
+    step_kernel = mj_engine_step
+    observe_kernel = mj_engine_observe
+    acceleration_kernel = mj_engine_acceleration
+
+    def __init__(self, robot, contact: ContactModel, disturbance=None, integrator: str = "rk4",
+                 torque_limit=None, torque_rate_limit=None, changes=(),
+                 friction=None):  # fmt: skip
+        if integrator not in INTEGRATORS:
+            raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
+        self.robot = robot
+        self.contact = contact
+        self.n = robot.nq
+        self.disturbance = disturbance or InputDisturbance(self.n)
+        if friction is None:
+            friction = getattr(robot, "friction", None)
+        self.friction = friction or JointFriction(self.n)
+        if self.friction.n != self.n:
+            raise ConfigError("plant.friction", self.friction.n, f"friction for {self.n} joints")
+        self.integrator = integrator
+        times = change_times(robot, changes)
+        self._arms = [MjArm(robot)] + [MjArm(r) for _, r in changes]
+        self.torque_limit = limits("actuators.torque_limit", torque_limit, self.n)
+        self.torque_rate_limit = limits("actuators.torque_rate_limit", torque_rate_limit, self.n)
+        head = np.array([float(self.n), int_as_float(0), float(INTEGRATORS[integrator])])
+        shared = plant_params(head, contact, self.disturbance, self.torque_limit,
+                              self.torque_rate_limit, self.friction, times,
+                              [int_as_float(k + 1) for k in range(len(times))])  # fmt: skip
+        self._extra = shared.size
+        self.params = np.ascontiguousarray(np.concatenate([shared, self._blocks()]))
+        self.workspace = np.zeros(_integrator_at(self.n) + 9 * self.n)
+        self.reset(robot.q_rest)
+
+    def _blocks(self) -> np.ndarray:
+        return np.concatenate([arm.block() for arm in self._arms])
+
+    def __deepcopy__(self, memo):
+        """A copy with its own ``mjData``, whose addresses are rebound in its parameters."""
+        from adcc.dynamics import copy_fields
+
+        new = copy_fields(self, memo)
+        new.params[new._extra :] = new._blocks()
+        return new
+
+    def reset(self, q: ArrayLike, qdot: ArrayLike | None = None) -> None:
+        """Put the plant at (q, q̇) (see :meth:`Engine.reset`); λ_f is set for the posture q."""
+        super().reset(q, qdot)
+        self.params[lambda_at(self.n)] = self.friction_stiffness(q)
+
+    def friction_stiffness(self, q: ArrayLike) -> float:
+        """λ_f [1/s]: 1.5 λ_max(M(q)⁻¹ diag(b + f_c/v_s)) at q (MuJoCo's M); 0 without
+        friction (the Pinocchio engine's rule)."""
+        if not self.friction.active:
+            return 0.0
+        s = np.sqrt(self.friction.slope)
+        m = self._arms[0].mass_matrix(np.asarray(q, dtype=float))
+        return 1.5 * float(np.linalg.eigvalsh(s[:, None] * np.linalg.inv(m) * s[None, :])[-1])
+
+    def holding_torque(self, q: ArrayLike) -> np.ndarray:
+        """g(q) − J_pᵀ f(q) − d(q, 0) of the real arm at rest at q [N·m] (n,), by MuJoCo."""
+        q = self.joint_vector(q, "q")
+        arm = self._arms[0]
+        gravity = arm.bias(q, np.zeros(self.n))
+        pos, _ = arm.tool_pose(q)
+        f, xc, load = np.zeros(3), np.zeros(2), np.zeros(self.n)
+        _static_loads(self.params, q, pos, f, xc, load)
+        return gravity - arm.tool_jacobian(q)[:3].T @ f - load
+
+    def compute_applied_torque(
+        self, tau: ArrayLike, previous: ArrayLike | None = None, period: float = 0.0
+    ) -> np.ndarray:
+        out = np.zeros(self.n)
+        prev = np.zeros(self.n) if previous is None else self.joint_vector(previous, "previous")
+        _applied(self.params, self.joint_vector(tau), prev, float(period), out)
+        return out
+
+    def acceleration(self, t: float, q: ArrayLike, qdot: ArrayLike, tau: ArrayLike) -> np.ndarray:
+        """q̈ (n,) [rad/s²] at (t, q, q̇) under τ, after the actuator limits (state unchanged)."""
+        qdd = np.zeros(self.n)
+        self.acceleration_kernel(
+            self.params, self.joint_vector(q, "q"), self.joint_vector(qdot, "qdot"),
+            self.joint_vector(tau), float(t), self.workspace, qdd,
+        )  # fmt: skip
+        return qdd
+
+    @property
+    def arm(self) -> MjArm:
+        """The arm's MuJoCo model and data at the start (before any payload change)."""
+        return self._arms[0]
+
+    @property
+    def state_size(self) -> int:
+        """[q, q̇, τ applied]: 3n."""
+        return 3 * self.n
+
+    def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
+        return []
+
+    def describe(self) -> dict:
+        return {"engine": self.name, "dynamics": f"mujoco {self._arms[0].mujoco.__version__}"}
