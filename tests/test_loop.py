@@ -158,13 +158,18 @@ class PythonPlant:
 ARMS = {"ur5": "ur5-plane-known-stiffness", "panda": "panda-sphere-known-stiffness"}
 
 
-@pytest.fixture(scope="module", params=[(robot, engine) for robot in sorted(ARMS)
-                                        for engine in ENGINES.names()],
-                ids=lambda pair: "-".join(pair))  # fmt: skip
+#: (arm, engine) pairs of the engine tests: every engine of the registry on the UR5, the
+#: Panda on the default engine (MuJoCo's Panda: tests/test_mujoco_engine.py, which checks
+#: every arm of the registry against Pinocchio; one setup fewer keeps the suite's time).
+PAIRS = [("ur5", engine) for engine in ENGINES.names()] + [("panda", "pinocchio")]
+
+
+@pytest.fixture(scope="module", params=PAIRS, ids=lambda pair: "-".join(pair))
 def arm(request):
-    """A shipped scenario's setup of ur5 / panda with a per-joint disturbance (2.2), on each
-    engine of the registry: every test of this section holds each engine to the same
-    independent reference (Pinocchio's Python ABA and kinematics, (2.4) written out here)."""
+    """A shipped scenario's setup of ur5 / panda with a per-joint disturbance (2.2), on an
+    engine of the registry (:data:`PAIRS`): every test of this section holds each engine to
+    the same independent reference (Pinocchio's Python ABA and kinematics, (2.4) written out
+    here)."""
     robot, engine = request.param
     n = 6 if robot == "ur5" else 7
     dist = {"constant": np.linspace(0.3, -0.2, n).tolist(),

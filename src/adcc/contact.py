@@ -22,6 +22,7 @@ import numpy as np
 
 from adcc._jit import inline
 from adcc.exceptions import ConfigError
+from adcc.surfaces.friction import ToolFrictionSpec
 from adcc.surfaces.kernels import surface_coordinates, surface_depth_normal
 from adcc.surfaces.stiffness import (
     PatchStiffness,
@@ -100,6 +101,8 @@ class ContactModel:
         stiffness: Contact stiffness k_f > 0 [N/m], a :class:`PatchStiffness`, a
             :class:`~adcc.surfaces.stiffness.SurfaceRegions` (gaps, a finite extent), or a
             function of the surface coordinates ``x_c`` (shape (2,) [m]) returning k_f > 0 [N/m].
+        friction: Friction at the tool (:class:`~adcc.surfaces.friction.ToolFrictionSpec`,
+            applied by the engines, which know the tool's velocity); None: frictionless.
 
     Raises:
         ConfigError: If ``surface`` is not a :class:`Surface` or ``stiffness`` is neither a
@@ -107,10 +110,12 @@ class ContactModel:
             ConfigError when evaluated.
     """
 
-    def __init__(self, surface: Surface, stiffness: Stiffness):
+    def __init__(self, surface: Surface, stiffness: Stiffness,
+                 friction: ToolFrictionSpec | None = None):  # fmt: skip
         if not isinstance(surface, Surface):
             raise ConfigError("contact.surface", surface, "a Surface instance")
         self.surface = surface
+        self.friction = friction if friction is not None else ToolFrictionSpec()
         self.stiffness = stiffness
         self._sp = surface.kernel_params()
         self._k_fun: Callable[[np.ndarray], float] | None = None

@@ -3,9 +3,10 @@
 The loop knows an engine only through this interface and its two compiled laws (signatures
 ENGINE_STEP, ENGINE_OBSERVE and, for the continuous mode, ENGINE_ACCELERATION of
 :mod:`adcc.signatures`): parameters :attr:`Engine.params`,
-state :attr:`Engine.state` = [q (n), q̇ (n)], workspace :attr:`Engine.workspace`. Pinocchio is
-the engine today (:class:`adcc.engines.pinocchio_engine.PinocchioEngine`); another engine
-(e.g. MuJoCo) provides the same and needs no change to the loop.
+state :attr:`Engine.state` = [q (n), q̇ (n)], workspace :attr:`Engine.workspace`. Two engines
+provide them (:class:`adcc.engines.pinocchio_engine.PinocchioEngine`,
+:class:`adcc.engines.mujoco_engine.MuJoCoEngine`) with no change to the loop; what they apply
+besides the rigid-body dynamics is one copy in :mod:`adcc.engines.plant_laws`.
 """
 
 from __future__ import annotations

@@ -12,12 +12,13 @@ that the same integrator means the same scheme on both engines: a cross-check of
 
 Per evaluation of q̈ at (q, q̇) under τ (every RK4 stage): qpos, qvel ← (q, q̇); MuJoCo's
 ``mj_kinematics`` (the tool site's pose), ``mj_comPos``, ``mj_crb`` (M(q), armature
-included) and ``mj_factorM``; the contact force f at the tool position; qfrc_applied ← τ + d +
-τ_f, then ``mj_applyFT`` adds J_pᵀ f for f at the tool point; ``mj_comVel`` and ``mj_rne``
-(C q̇ + g); q̈ = M⁻¹(qfrc_applied − C q̇ − g) by ``mj_solveM``. That is ``mj_forward`` of a
-model without passive forces, actuators, constraints or contacts, less the stages such a
-model does not need (with ``mj_fwdPosition`` and ``mj_forwardSkip`` the planar2 loop was 1.8x
-the Pinocchio loop; benchmarks/bench_sampled.py). MuJoCo's own integrators, its constraints and
+included), ``mj_factorM`` and ``mj_comVel``; the contact force f at the tool position (with
+friction at the tool: the site's velocity by ``mj_objectVelocity``); qfrc_applied ← τ + d +
+τ_f, then ``mj_applyFT`` adds J_pᵀ f for f at the tool point; ``mj_rne`` (C q̇ + g);
+q̈ = M⁻¹(qfrc_applied − C q̇ − g) by ``mj_solveM``. That is ``mj_forward`` of a model
+without passive forces, actuators, constraints or contacts, less the stages such a model does
+not need (with ``mj_fwdPosition`` and ``mj_forwardSkip`` the planar2 loop was 1.8x the
+Pinocchio loop; benchmarks/bench_sampled.py). MuJoCo's own integrators, its constraints and
 its contacts are not used (``surface.contact: law``).
 
 Parameters ``p``: the shared layout of :mod:`adcc.engines.plant_laws` (p[1] and the payload
@@ -27,13 +28,12 @@ model (:data:`adcc.engines.mujoco_model.BLOCK` entries).
 State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
 
 Workspace ``w``: f (3), x_c (2), zero (3), the applied torque of the continuous mode (n), the
-disturbance (n), the friction (n), the bias forces and then the right-hand side (n), then the
-integrator's 9n.
+disturbance (n), the friction (n), the bias forces and then the right-hand side (n), the tool
+site's velocity [ω; v] (6), then the integrator's 9n.
 """
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -46,9 +46,11 @@ from adcc.engines.mujoco_model import (
     BLOCK,
     BODY,
     DATA,
+    OBJ_SITE,
     QFRC,
     QPOS,
     QVEL,
+    SITE,
     TOOL,
     M,
     MjArm,
@@ -59,13 +61,16 @@ from adcc.engines.mujoco_model import (
     mj_crb,
     mj_factor_m,
     mj_kinematics,
+    mj_object_velocity,
     mj_rne,
     mj_solve_m,
 )
 from adcc.engines.plant_laws import (
+    add_tool_friction,
     apply_actuator_limits,
     change_times,
     compute_loads,
+    drags,
     extra_at,
     int_as_float,
     lambda_at,
@@ -74,7 +79,10 @@ from adcc.engines.plant_laws import (
     payload_slot,
     plant_params,
     tool_contact,
+    tool_friction_at,
+    tool_friction_split,
 )
+from adcc.engines.plant_laws import split as step_split
 from adcc.engines.registry import ENGINES
 from adcc.exceptions import ConfigError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
@@ -100,7 +108,7 @@ def _arm(p, t):
 
 @inline
 def _integrator_at(n):
-    return 8 + 4 * n
+    return 14 + 4 * n
 
 
 @inline
@@ -111,6 +119,15 @@ def _set_state(p, b, q, v, n):
     for i in range(n):
         qpos[i] = q[i]
         qvel[i] = v[i]
+
+
+@inline
+def _site_velocity(p, b, m, d, w, n):
+    """The tool site's linear velocity (3) [m/s], world axes (after ``mj_comVel``)."""
+    res = view(w, 8 + 4 * n, 14 + 4 * n)
+    mj_object_velocity(m, d, np.int32(OBJ_SITE), np.int32(p[b + SITE]), address(res, 0),
+                       np.int32(0))  # fmt: skip
+    return view(res, 3, 6)
 
 
 @inline
@@ -130,15 +147,17 @@ def mj_acceleration(p: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray
     mj_com_pos(m, d)
     mj_crb(m, d)
     mj_factor_m(m, d)
+    mj_com_vel(m, d)
     pos = array_at(float_bits(p[b + TOOL]), 3)
     f = view(w, 0, 3)
     tool_contact(p, pos, f, view(w, 3, 5))
+    if drags(p) and (f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0):
+        add_tool_friction(p, f, _site_velocity(p, b, m, d, w, n))
     qfrc = array_at(float_bits(p[b + QFRC]), n)
     compute_loads(p, n, t, q, v, tau, view(w, 8 + n, 8 + 2 * n), view(w, 8 + 2 * n, 8 + 3 * n),
                   qfrc)  # fmt: skip
     mj_apply_ft(m, d, address(f, 0), address(w, 5), address(pos, 0), np.int32(p[b + BODY]),
                 address(qfrc, 0))  # fmt: skip
-    mj_com_vel(m, d)
     bias = view(w, 8 + 3 * n, 8 + 4 * n)
     mj_rne(m, d, np.int32(0), address(bias, 0))
     for i in range(n):
@@ -160,9 +179,9 @@ def mj_engine_step(p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray,
     applied = view(x, 2 * n, 3 * n)
     apply_actuator_limits(p, tau, applied, h * n_sub, applied)
     rk4 = int(p[2]) == 0
-    split = max(1, math.ceil(h * p[lambda_at(n)]))
-    h = h / split
-    for k in range(n_sub * split):
+    m = step_split(p, h, view(w, 0, 3))  # (the last contact force)
+    h = h / m
+    for k in range(n_sub * m):
         tk = t + k * h
         if rk4:
             for stage in range(4):
@@ -183,9 +202,16 @@ def mj_engine_observe(p: np.ndarray, x: np.ndarray, w: np.ndarray, t: float,
     """The true Observation at x (ENGINE_OBSERVE): the tool pose from MuJoCo's kinematics."""
     n = int(p[0])
     b = _arm(p, t)
+    m = pointer(float_bits(p[b + M]))
+    d = pointer(float_bits(p[b + DATA]))
     _set_state(p, b, view(x, 0, n), view(x, n, 2 * n), n)
-    mj_kinematics(pointer(float_bits(p[b + M])), pointer(float_bits(p[b + DATA])))
-    observe_at_pose(p, x, t, array_at(float_bits(p[b + TOOL]), 3), obs)
+    mj_kinematics(m, d)
+    vel = view(w, 11 + 4 * n, 14 + 4 * n)
+    if drags(p):
+        mj_com_pos(m, d)
+        mj_com_vel(m, d)
+        vel = _site_velocity(p, b, m, d, w, n)
+    observe_at_pose(p, x, t, array_at(float_bits(p[b + TOOL]), 3), vel, obs)
     return 0
 
 
@@ -277,6 +303,12 @@ class MuJoCoEngine(Engine):
         """Put the plant at (q, q̇) (see :meth:`Engine.reset`); λ_f is set for the posture q."""
         super().reset(q, qdot)
         self.params[lambda_at(self.n)] = self.friction_stiffness(q)
+        if self.contact.friction.mu > 0.0:  # (the plant reads its model only then)
+            q = np.asarray(q, dtype=float)
+            arm = self._arms[0]
+            self.params[tool_friction_at(self.n) + 2] = tool_friction_split(
+                self.contact, arm.mass_matrix(q), arm.tool_jacobian(q)[:3]
+            )
 
     def friction_stiffness(self, q: ArrayLike) -> float:
         """λ_f [1/s]: 1.5 λ_max(M(q)⁻¹ diag(b + f_c/v_s)) at q (MuJoCo's M); 0 without
@@ -286,6 +318,12 @@ class MuJoCoEngine(Engine):
         s = np.sqrt(self.friction.slope)
         m = self._arms[0].mass_matrix(np.asarray(q, dtype=float))
         return 1.5 * float(np.linalg.eigvalsh(s[:, None] * np.linalg.inv(m) * s[None, :])[-1])
+
+    def tool_friction_stiffness(self) -> float:
+        """c_t [1/(s·N)]: the friction at the tool's stiffness per newton of normal force at
+        the posture of the last :meth:`reset` (:func:`adcc.engines.plant_laws.split`); 0
+        without friction at the tool."""
+        return float(self.params[tool_friction_at(self.n) + 2])
 
     def holding_torque(self, q: ArrayLike) -> np.ndarray:
         """g(q) − J_pᵀ f(q) − d(q, 0) of the real arm at rest at q [N·m] (n,), by MuJoCo."""

@@ -52,15 +52,21 @@ mj_com_vel = types.ExternalFunction("mj_comVel", types.void(_V, _V))
 mj_rne = types.ExternalFunction("mj_rne", types.void(_V, _V, _I4, F8P))
 #: ``mj_solveM(m, d, x, y, k)``: x = M⁻¹ y for k vectors (from the factorization).
 mj_solve_m = types.ExternalFunction("mj_solveM", types.void(_V, _V, F8P, F8P, _I4))
+#: ``mj_objectVelocity(m, d, objtype, objid, res, flg_local)``: an object's 6-D velocity
+#: [ω; v] at its origin (objtype 6: a site; flg_local 0: world axes; after ``mj_comVel``).
+mj_object_velocity = types.ExternalFunction("mj_objectVelocity",
+                                            types.void(_V, _V, _I4, _I4, F8P, _I4))  # fmt: skip
+#: mjOBJ_SITE.
+OBJ_SITE = 6
 #: ``mj_applyFT(m, d, force, torque, point, body, qfrc_target)``: add the generalized force of
 #: a world force [N] and torque [N·m] at a world point [m] on a body to qfrc_target.
 mj_apply_ft = types.ExternalFunction("mj_applyFT", types.void(_V, _V, F8P, F8P, F8P, _I4, F8P))
 
 #: Entries of one arm's address block in the engine's parameters (offsets below).
-BLOCK = 7
+BLOCK = 8
 #: Offsets in an arm's block: mjModel*, mjData*, qpos, qvel, qfrc_applied, the tool site's
-#: world position (3), the body the tool site is on (a number, not an address).
-M, DATA, QPOS, QVEL, QFRC, TOOL, BODY = range(BLOCK)
+#: world position (3), the body the tool site is on and the site's id (numbers, not addresses).
+M, DATA, QPOS, QVEL, QFRC, TOOL, BODY, SITE = range(BLOCK)
 
 _LOCK = threading.Lock()
 _LOADED: list[str] = []
@@ -209,7 +215,7 @@ class MjArm:
         tool = d.site_xpos.ctypes.data + 24 * self.site
         addresses = [self.model._address, d._address, d.qpos.ctypes.data, d.qvel.ctypes.data,
                      d.qfrc_applied.ctypes.data, tool]  # fmt: skip
-        return np.array([int_as_float(a) for a in addresses] + [float(self.body)])
+        return np.array([int_as_float(a) for a in addresses] + [float(self.body), float(self.site)])
 
     def at(self, q: np.ndarray, v: np.ndarray | None = None) -> Any:
         """The ``mjData`` after MuJoCo's position stage at q [rad] (and q̇ [rad/s], default 0)."""

@@ -47,7 +47,6 @@ cache tells the stage that the pose is there, and the shim finishes ABA from the
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -65,9 +64,11 @@ from adcc.dynamics import (
 )
 from adcc.engines.base import Engine
 from adcc.engines.plant_laws import (
+    add_tool_friction,
     apply_actuator_limits,
     change_times,
     compute_loads,
+    drags,
     lambda_at,
     limits,
     observe_at_pose,
@@ -75,7 +76,10 @@ from adcc.engines.plant_laws import (
     plant_params,
     tail_at,
     tool_contact,
+    tool_friction_at,
+    tool_friction_split,
 )
+from adcc.engines.plant_laws import split as step_split
 from adcc.engines.registry import ENGINES
 from adcc.exceptions import ConfigError, ModelError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
@@ -140,6 +144,28 @@ def _first_pass_cached(h, q, v, w, n):
 
 
 @inline
+def _velocity_at(n):
+    """Offset of the tool point's velocity (3) [m/s] in the workspace (friction at the tool)."""
+    return _loads_at(n) + 2 * n
+
+
+@inline
+def _tool_velocity(h, q, v, w, n):
+    """The tool point's velocity J_p(q) q̇ (3) [m/s] into the workspace (:func:`_velocity_at`),
+    from the frame Jacobian at q (friction at the tool only: an extra kinematics pass, after
+    which ABA's next call runs its first pass again)."""
+    jac = view(w, 12, 12 + 6 * n)
+    code = pin_tool_kinematics(h, address(q, 0), address(w, 0), address(w, 3), address(jac, 0))
+    vel = view(w, _velocity_at(n), _velocity_at(n) + 3)
+    for a in range(3):
+        s = 0.0
+        for i in range(n):
+            s += jac[a * n + i] * v[i]
+        vel[a] = s
+    return code
+
+
+@inline
 def _handle(p):
     return float_bits(p[1])
 
@@ -175,6 +201,9 @@ def pin_acceleration(
     tt = view(w, 17 + 6 * n, 17 + 7 * n)
     code = _first_pass_cached(h, q, v, w, n)
     tool_contact(p, pos, f, xc)
+    if drags(p) and (f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0):
+        code |= _tool_velocity(h, q, v, w, n)
+        add_tool_friction(p, f, view(w, _velocity_at(n), _velocity_at(n) + 3))
     dist = view(w, _loads_at(n), _loads_at(n) + n)
     fric = view(w, _loads_at(n) + n, _loads_at(n) + 2 * n)
     compute_loads(p, n, t, q, v, tau, dist, fric, tt)
@@ -200,9 +229,9 @@ def engine_step(
     apply_actuator_limits(p, tau, applied, h * n_sub, applied)
     tau = applied
     rk4 = int(p[2]) == 0
-    split = max(1, math.ceil(h * p[lambda_at(n)]))
-    h = h / split
-    for k in range(n_sub * split):
+    m = step_split(p, h, view(w, 12 + 6 * n, 15 + 6 * n))  # (the last contact force)
+    h = h / m
+    for k in range(n_sub * m):
         tk = t + k * h
         if rk4:
             for stage in range(4):
@@ -282,7 +311,11 @@ def pin_engine_observe(
     h = payload_slot(p, t)
     if _first_pass_cached(h, view(x, 0, n), view(x, n, 2 * n), w, n) != 0:
         return 8
-    observe_at_pose(p, x, t, view(w, 0, 3), obs)
+    vel = view(w, _velocity_at(n), _velocity_at(n) + 3)
+    if drags(p):
+        if _tool_velocity(h, view(x, 0, n), view(x, n, 2 * n), w, n) != 0:
+            return 8
+    observe_at_pose(p, x, t, view(w, 0, 3), vel, obs)
     return 0
 
 
@@ -385,7 +418,7 @@ class PinocchioEngine(Engine):
             times,
             [h.as_float() for h in self._changes],
         )
-        self.workspace = np.zeros(_loads_at(self.n) + 2 * self.n)
+        self.workspace = np.zeros(_velocity_at(self.n) + 3)
         self.reset(robot.q_rest)
 
     def __deepcopy__(self, memo):
@@ -401,6 +434,11 @@ class PinocchioEngine(Engine):
         """Put the plant at (q, q̇) (see :meth:`Engine.reset`); λ_f is set for the posture q."""
         super().reset(q, qdot)
         self.params[lambda_at(self.n)] = self.friction_stiffness(q)
+        if self.contact.friction.mu > 0.0:  # (the plant reads its model only then)
+            q = np.asarray(q, dtype=float)
+            self.params[tool_friction_at(self.n) + 2] = tool_friction_split(
+                self.contact, self.robot.mass_matrix(q), self.robot.tool_jacobian(q)[:3]
+            )
 
     def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
         """Pinocchio called through its Python bindings (no compiled shim): a slower run."""
@@ -417,6 +455,12 @@ class PinocchioEngine(Engine):
         s = np.sqrt(self.friction.slope)
         m = self.robot.mass_matrix(np.asarray(q, dtype=float))
         return 1.5 * float(np.linalg.eigvalsh(s[:, None] * np.linalg.inv(m) * s[None, :])[-1])
+
+    def tool_friction_stiffness(self) -> float:
+        """c_t [1/(s·N)]: the friction at the tool's stiffness per newton of normal force at
+        the posture of the last :meth:`reset` (:func:`adcc.engines.plant_laws.split`); 0
+        without friction at the tool."""
+        return float(self.params[tool_friction_at(self.n) + 2])
 
     def holding_torque(self, q: ArrayLike) -> np.ndarray:
         """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,).

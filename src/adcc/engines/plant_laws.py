@@ -15,7 +15,8 @@ Parameters ``p`` of an engine (the layout both share)::
     0 n  1 the arm's model (int64 bits: a handle of the engine's own)  2 integrator id
     3: surface (SP_SIZE), then stiffness (KP_SIZE), then from D: d¹ (n), d² (n), d³ (n),
     a (n), ω (n) (the disturbance), τ_max (n) [N·m], τ̇_max (n) [N·m/s] (inf: no limit),
-    friction b (n) [N·m·s/rad], f_c (n) [N·m], v_s (n) [rad/s], λ_f (1) [1/s], then K, the
+    friction b (n) [N·m·s/rad], f_c (n) [N·m], v_s (n) [rad/s], λ_f (1) [1/s], the friction at
+    the tool μ, v_s [m/s], c_t [1/(s·N)] (3), then K, the
     times t_1 < … < t_K [s] at which the payload changes and the K models of the arm with the
     new payloads (int64 bits), then whatever the engine adds (:func:`extra_at`).
 """
@@ -23,6 +24,7 @@ Parameters ``p`` of an engine (the layout both share)::
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -39,6 +41,7 @@ from adcc.sim.disturbance import (
     compute_disturbance,
     compute_friction,
 )
+from adcc.surfaces.friction import tool_friction
 from adcc.surfaces.kernels import SP_SIZE, surface_frame
 from adcc.surfaces.stiffness import KP_SIZE
 
@@ -73,9 +76,43 @@ def lambda_at(n: int) -> int:
 
 
 @inline
+def tool_friction_at(n: int) -> int:
+    """Offset of the friction at the tool: [μ, v_s [m/s], c_t [1/(s·N)]] (c_t: :func:`split`)."""
+    return lambda_at(n) + 1
+
+
+@inline
 def tail_at(n: int) -> int:
     """Offset of K, the number of payload changes."""
-    return lambda_at(n) + 1
+    return lambda_at(n) + 4
+
+
+@inline
+def drags(p: np.ndarray) -> bool:
+    """True if the tool has friction on the surface (μ > 0): the engine then needs the tool's
+    velocity at each evaluation in contact."""
+    return p[tool_friction_at(int(p[0]))] > 0.0
+
+
+@inline
+def add_tool_friction(p: np.ndarray, f: np.ndarray, v: np.ndarray) -> None:
+    """Add the friction at the tool (:func:`adcc.surfaces.friction.tool_friction`) to the
+    normal force f (3) [N], the tool point moving at v (3) [m/s]."""
+    k = tool_friction_at(int(p[0]))
+    tool_friction(p[k], p[k + 1], f, v)
+
+
+@inline
+def split(p: np.ndarray, h: float, f: np.ndarray) -> int:
+    """Into how many equal steps a physics step h [s] is split where a law is stiff: m with
+    (h/m) λ ≤ 1, λ = max(λ_f, c_t ‖f‖); λ_f the joint friction's (:attr:`lambda_at`), c_t ‖f‖
+    the tool friction's at the contact force f (3) [N] of the last evaluation (c_t = 2 · 1.5 ·
+    μ/v_s · λ_max(J_p M⁻¹ J_pᵀ) at the start posture: the slope of f_t in joint space, with a
+    margin for the posture and for the force growing within a control period)."""
+    n = int(p[0])
+    fn = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    lam = max(p[lambda_at(n)], p[tool_friction_at(n) + 2] * fn)
+    return max(1, math.ceil(h * lam))
 
 
 @inline
@@ -142,11 +179,12 @@ def apply_actuator_limits(
 
 
 @inline
-def observe_at_pose(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray,
+def observe_at_pose(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray, vel: np.ndarray,
                     obs: np.ndarray) -> None:  # fmt: skip
     """The true Observation (layout of :mod:`adcc.types`) at the state x = [q, q̇, τ applied]
-    and time t [s], the tool at ``pos`` (3) [m]: contact force, depth, contact point, surface
-    frame, applied torque."""
+    and time t [s], the tool at ``pos`` (3) [m] moving at ``vel`` (3) [m/s] (read only with
+    friction at the tool): contact force (normal and friction), normal force f_n, depth,
+    contact point, surface frame, applied torque."""
     n = int(p[0])
     obs[0] = t
     for i in range(2 * n):
@@ -158,6 +196,7 @@ def observe_at_pose(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray,
     xc = view(obs, obs_xc(n), obs_xc(n) + 2)
     depth = tool_contact(p, at, f, xc)
     obs[obs_fn(n)] = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    add_tool_friction(p, f, vel)
     obs[obs_depth(n)] = depth
     surface_frame(view(p, SP, KP), xc, view(obs, obs_frame(n), obs_frame(n) + 9).reshape((3, 3)))
     k = obs_torque(n)
@@ -214,8 +253,9 @@ def plant_params(head: np.ndarray, contact: ContactModel, disturbance: InputDist
                  models: list[float]) -> np.ndarray:  # fmt: skip
     """The shared parameter vector (module docstring): ``head`` = [n, model, integrator id],
     the surface and stiffness blocks of ``contact``, the disturbance, the limits, the friction,
-    λ_f = 0 (set by the engine for its posture), the payload changes (``models``: each as the
-    float64 carrying its int64 bits)."""
+    λ_f = 0, the tool friction [μ, v_s, c_t = 0] (λ_f and c_t set by the engine for its
+    posture: :func:`tool_friction_split`), the payload changes (``models``: each as the float64
+    carrying its int64 bits)."""
     sp, kp = contact.kernel_params()
     if sp.size != SP_SIZE or kp.size != KP_SIZE:  # pragma: no cover - a layout change
         raise ValueError(f"surface/stiffness blocks of {sp.size}/{kp.size}, expected "
@@ -223,9 +263,22 @@ def plant_params(head: np.ndarray, contact: ContactModel, disturbance: InputDist
     tail = np.concatenate([[float(len(times))], times, models])
     return np.ascontiguousarray(
         np.concatenate([head, sp, kp, disturbance.kernel_params(), torque_limit,
-                        torque_rate_limit, friction.kernel_params(), [0.0], tail]),
+                        torque_rate_limit, friction.kernel_params(), [0.0],
+                        contact.friction.kernel_params(), [0.0], tail]),
         dtype=np.float64,
     )  # fmt: skip
+
+
+def tool_friction_split(
+    contact: ContactModel, mass_matrix: np.ndarray, jacobian: np.ndarray
+) -> float:
+    """c_t [1/(s·N)] of :func:`split`: 2 · 1.5 · μ/v_s · λ_max(J_p M⁻¹ J_pᵀ) at a posture
+    (M (n, n) [kg·m²], J_p (3, n) [m/rad]); 0 without friction at the tool."""
+    mu, v_s = contact.friction.kernel_params()
+    if mu <= 0.0:
+        return 0.0
+    mobility = jacobian @ np.linalg.solve(mass_matrix, jacobian.T)
+    return 3.0 * mu / v_s * float(np.linalg.eigvalsh(0.5 * (mobility + mobility.T))[-1])
 
 
 def int_as_float(value: int) -> float:

@@ -67,6 +67,27 @@ def _check_friction_steps(scn, engine, q0) -> None:
                       "control period (the smoothed Coulomb law is stiff near q̇ = 0)")  # fmt: skip
 
 
+def _check_tool_friction_steps(scn, engine) -> None:
+    """Refuse a friction at the tool so stiff (small ``surface.friction.smoothing_velocity``)
+    that the engine would split a control period into more than :data:`MAX_SUBSTEPS` steps at
+    twice the largest wanted force (its rule: (h/m) c_t ‖f‖ ≤ 1)."""
+    rate = getattr(engine, "tool_friction_stiffness", lambda: 0.0)()
+    if rate <= 0.0 or scn.simulation.mode != "sampled":
+        return
+    period = 1.0 / scn.simulation.control_rate
+    t = np.linspace(0.0, scn.task.duration, 201)
+    force = 2.0 * float(np.max(scn.task.force.build().compute_array(t)))
+    if rate * force * period <= MAX_SUBSTEPS:
+        return
+    f = scn.surface.friction
+    smallest = f.smoothing_velocity * rate * force * period / MAX_SUBSTEPS
+    raise ConfigError("surface.friction.smoothing_velocity", f.smoothing_velocity,
+                      f"at least about {smallest:.3g} m/s with this friction, force and arm",
+                      hint=f"a smaller one needs more than {MAX_SUBSTEPS} physics steps per "
+                      "control period (the smoothed Coulomb law is stiff near zero sliding "
+                      "speed)")  # fmt: skip
+
+
 def build_robot(spec: RobotSpec, payload: float | None = None) -> Robot:
     """The arm of a ``robot`` spec (``payload`` overrides the spec's)."""
     m = spec.payload if payload is None else payload
@@ -147,7 +168,7 @@ def _build_patch(scn, robot: Robot):
 
 def build_contact(scn: Scenario, robot: Robot) -> ContactModel:
     """The surface of ``surface`` with its stiffness law (the plant's contact, (2.4))."""
-    return ContactModel(scn.surface.build(), build_stiffness(scn, robot))
+    return ContactModel(scn.surface.build(), build_stiffness(scn, robot), scn.surface.friction)
 
 
 def build_torque_limit(scn: Scenario, robot: Robot) -> np.ndarray:
@@ -184,4 +205,6 @@ def build_engine(scn: Scenario, robot: Robot, contact: ContactModel, q0: np.ndar
         torque_rate_limit=scn.actuators.torque_rate_limit, changes=changes,
     )  # fmt: skip
     _check_friction_steps(scn, engine, q0)
+    engine.reset(q0)
+    _check_tool_friction_steps(scn, engine)
     return engine

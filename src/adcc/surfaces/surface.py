@@ -31,6 +31,7 @@ from pydantic import Field, model_validator
 
 from adcc.exceptions import ConfigError
 from adcc.spec import Spec
+from adcc.surfaces.friction import ToolFrictionSpec
 from adcc.surfaces.kernels import (
     SP_SIZE,
     coordinates_array,
@@ -159,6 +160,8 @@ class SurfaceSpec(Spec):
     #: The region of surface coordinates outside which there is no surface (k_f = 0); null:
     #: unbounded.
     extent: RegionSpec | None = None
+    #: Coulomb friction at the tool, {mu, smoothing_velocity [m/s]} (default: none, as (2.4)).
+    friction: ToolFrictionSpec = ToolFrictionSpec()
 
     @model_validator(mode="after")
     def _checked(self):
