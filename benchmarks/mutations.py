@@ -243,6 +243,30 @@ MUTATIONS = [
              "progress: a log line per percent, not per 10 %"),
     Mutation("src/adcc/sensors/suite.py", "if np.array_equal(measured, record.f_n):",
              "if True:", "sensors: a noisy measured force labelled equal to the true one"),
+    # -- the MuJoCo engine and the friction at the tool (issue 22, session 15)
+    Mutation("src/adcc/engines/mujoco_engine.py",
+             "        new.params[new._extra :] = new._blocks()", "        pass",
+             "mujoco: a copy keeps the original's mjData addresses"),
+    Mutation("src/adcc/engines/mujoco_engine.py", "np.int32(p[b + BODY]),",
+             "np.int32(p[b + BODY]) - 1,", "mujoco: the contact force applied to the parent body"),
+    Mutation("src/adcc/engines/mujoco_engine.py", "        bias[i] = qfrc[i] - bias[i]",
+             "        bias[i] = qfrc[i] + bias[i]", "mujoco: C q̇ + g added, not subtracted"),
+    Mutation("src/adcc/engines/mujoco_engine.py", "    mj_com_vel(m, d)\n    pos =",
+             "    pos =", "mujoco: the bodies' velocities stale (no mj_comVel)"),
+    Mutation("src/adcc/engines/mujoco_engine.py", "return view(res, 3, 6)",
+             "return view(res, 0, 3)", "mujoco: the site's angular velocity as its sliding"),
+    Mutation("src/adcc/engines/pinocchio_engine.py",
+             "            s += jac[a * n + i] * v[i]", "            s += jac[i * 3 + a] * v[i]",
+             "pinocchio: the tool velocity from a transposed Jacobian"),
+    Mutation("src/adcc/surfaces/friction.py", "    f[0] -= g * t0\n    f[1] -= g * t1",
+             "    f[0] += g * t0\n    f[1] += g * t1", "friction: the drag pushes the tool along"),
+    Mutation("src/adcc/surfaces/friction.py", "g = mu * fn * math.tanh(speed / v_s) / speed",
+             "g = mu * fn / speed", "friction: no smoothing (plain Coulomb)"),
+    Mutation("src/adcc/engines/plant_laws.py",
+             "lam = max(p[lambda_at(n)], p[tool_friction_at(n) + 2] * fn)",
+             "lam = p[lambda_at(n)]", "friction: the step never split for the tool's friction"),
+    Mutation("src/adcc/engines/plant_laws.py", "    add_tool_friction(p, f, vel)\n", "",
+             "friction: the observation's force without the drag"),
 ]  # fmt: skip
 
 #: The test files that cover each mutated file (fastest first: ``pytest -x`` stops at the first
@@ -263,6 +287,8 @@ COVERING = {
     "src/adcc/pages.py": ["tests/test_pages_browser.py"],
     "src/adcc/progress.py": ["tests/test_progress.py", "tests/test_cli.py"],
     "src/adcc/sensors/suite.py": ["tests/test_sensors.py", "tests/test_figures.py"],
+    "src/adcc/engines/": ["tests/test_tool_friction.py", "tests/test_mujoco_engine.py"],
+    "src/adcc/surfaces/friction.py": ["tests/test_tool_friction.py"],
 }  # fmt: skip
 
 

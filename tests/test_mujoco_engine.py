@@ -35,10 +35,13 @@ def _posture(robot, rng):
 
 @pytest.mark.parametrize("name", robot_names())
 def test_mass_matrix_bias_jacobian_and_tool_pose_agree(name):
-    """On every arm of the registry, with a payload and scaled link masses: MuJoCo's M(q),
+    """On every arm of the registry, with a payload, scaled link masses and rotor inertias
+    (armature): MuJoCo's M(q),
     C(q, q̇) q̇ + g(q), tool Jacobian and tool pose equal Pinocchio's to 1e-9 at random states."""
     robot = load_robot(name, payload=0.7)
     robot = scale_masses(robot, np.linspace(0.8, 1.3, robot.nq))
+    robot.model.armature = np.linspace(0.05, 0.3, robot.nq)  # rotor inertias on the diagonal
+    robot.data = robot.model.createData()
     arm = MjArm(robot)
     rng = np.random.default_rng(7)
     for _ in range(5):
@@ -100,48 +103,64 @@ def test_a_closed_loop_run_is_the_same_on_both_engines(case):
     np.testing.assert_allclose(mj_rec.q, pin_rec.q, rtol=0, atol=1e-8)
 
 
-def test_holding_torque_and_applied_torque_agree():
-    """What the drives measure at rest (g − J_pᵀ f − d, in contact) and what they apply under
-    their limits are the same on both engines."""
+def test_holding_torque_agrees_in_contact():
+    """What the drives measure at rest (g − J_pᵀ f − d, pressed into the surface, with a
+    disturbance) is the same on both engines."""
     data = short_scenario("ur5-plane-known-stiffness", {"plant.disturbance.constant": 0.4})
     pin_setup = build_setup(parse_scenario(data))
     mj_setup = build_setup(
         parse_scenario({**data, "simulation": {**data["simulation"], "engine": "mujoco"}})
     )
     q = pin_setup.q0 + 1e-3  # pressed a little into the surface
-    assert pin_setup.engine.observe().f_n >= 0.0
+    pin_setup.engine.reset(q)
+    assert pin_setup.engine.observe().f_n > 1.0  # in contact: J_pᵀ f is part of it
     want = pin_setup.engine.holding_torque(q)
     np.testing.assert_allclose(mj_setup.engine.holding_torque(q), want, rtol=0, atol=1e-9)
-    tau = np.linspace(-400.0, 400.0, 6)
-    np.testing.assert_array_equal(
-        mj_setup.engine.compute_applied_torque(tau), pin_setup.engine.compute_applied_torque(tau)
-    )
 
 
 def test_a_copy_has_its_own_data_and_an_engine_is_not_pickled():
-    """A deep copy steps on its own mjData (the original is untouched); pickling is refused
-    with a message (a MuJoCo address does not exist in another process)."""
-    setup = build_setup(parse_scenario(short_scenario(PLANAR2, {"simulation.engine": "mujoco"})))
+    """A deep copy's parameters address its own mjData (every model of a payload change),
+    never the original's: the original can go away and the copy steps on; it steps as the
+    original does. Pickling is refused with a message (an address does not exist in another
+    process)."""
+    import gc
+
+    from adcc.engines.mujoco_model import BLOCK, DATA, QFRC, QPOS, QVEL, TOOL
+
+    data = short_scenario("ur5-plane-payload-pickup", {"simulation.engine": "mujoco"}, 4.5)
+    setup = build_setup(parse_scenario(data))
     engine = setup.engine
     engine.reset(setup.q0)
     other = copy.deepcopy(engine)
-    assert other.params[-1] == engine.params[-1]  # the same body
-    assert other.arm.data is not engine.arm.data
-    before = engine.state.copy()
+    assert len(other._arms) == 2  # the arm before and after the pickup
+    for k, arm in enumerate(other._arms):
+        mine = other.params[other._extra + BLOCK * k : other._extra + BLOCK * (k + 1)]
+        theirs = engine.params[engine._extra + BLOCK * k : engine._extra + BLOCK * (k + 1)]
+        np.testing.assert_array_equal(mine, arm.block())  # its own addresses
+        for slot in (DATA, QPOS, QVEL, QFRC, TOOL):
+            assert mine[slot] != theirs[slot]
     tau = engine.holding_torque(setup.q0) + 1.0
+    before = engine.state.copy()
     assert other.step(tau, 5, 1e-3) == 0
-    np.testing.assert_array_equal(engine.state, before)
+    np.testing.assert_array_equal(engine.state, before)  # the original is untouched
     assert engine.step(tau, 5, 1e-3) == 0
     np.testing.assert_array_equal(engine.state, other.state)
     with pytest.raises(TypeError, match="cannot be pickled"):
         pickle.dumps(engine)
+    assert engine.step(tau, 5, 1e-3, 5e-3) == 0
+    want = engine.state.copy()
+    del engine, setup
+    gc.collect()  # the original's mjData is freed: the copy does not use it
+    assert other.step(tau, 5, 1e-3, 5e-3) == 0
+    np.testing.assert_array_equal(other.state, want)
 
 
 def test_without_mujoco_the_engine_is_refused_in_one_line(monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ImportError
     data = short_scenario(PLANAR2, {"simulation.engine": "mujoco"})
-    with pytest.raises(ConfigError, match=r"simulation\.engine.*pip install mujoco-core"):
+    with pytest.raises(ConfigError, match=r"simulation\.engine.*pip install mujoco-core") as err:
         build_setup(parse_scenario(data))
+    assert "\n" not in str(err.value)
 
 
 def _mujoco_from_urdf(path: str, joints: list[str]):

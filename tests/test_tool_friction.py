@@ -126,21 +126,30 @@ def test_a_sliding_tool_drags_with_mu_times_the_normal_force_on_both_engines():
     np.testing.assert_allclose(b.contact_force, a.contact_force, rtol=0, atol=1e-6)
 
 
-def test_a_stiff_tool_friction_splits_the_step(monkeypatch):
+@pytest.mark.parametrize("engine", ENGINES.names())
+def test_a_stiff_tool_friction_splits_the_step(monkeypatch, engine):
     """v_s = 1e-5 m/s: the law's slope μ f_n / v_s makes h λ ≫ 2.8 at h = 1 ms. With the split
     the run is the one at a 10× finer physics step (1e-3 N); without it (c_t = 0) the tool
-    chatters about zero sliding speed and the force is off."""
-    import adcc.engines.pinocchio_engine as pe
+    chatters about zero sliding speed and the force is off. On each engine."""
+    import importlib
+
+    from adcc.engines.plant_laws import tool_friction_at
+
+    module = importlib.import_module(type(_setup(engine, duration=0.1).engine).__module__)
 
     def run(physics_dt=None, split=True):
-        edits = {"surface.friction": {"mu": 0.5, "smoothing_velocity": 1e-5}}
+        edits = {"surface.friction": {"mu": 0.5, "smoothing_velocity": 1e-5},
+                 "simulation.engine": engine}  # fmt: skip
         if physics_dt is not None:
             edits["simulation.physics_dt"] = physics_dt
         with monkeypatch.context() as m:
             if not split:
-                m.setattr(pe, "tool_friction_split", lambda *a: 0.0)
+                m.setattr(module, "tool_friction_split", lambda *a: 0.0)
             setup = build_setup(parse_scenario(short_scenario(UR5, edits, duration=0.6)))
-            assert (setup.engine.params[pe.tool_friction_at(6) + 2] > 0.0) == split
+            assert (setup.engine.tool_friction_stiffness() > 0.0) == split
+            assert setup.engine.params[tool_friction_at(6) + 2] == (
+                setup.engine.tool_friction_stiffness()
+            )
             return run_setup(setup).record
 
     split, fine, unsplit = run(), run(1e-4), run(split=False)

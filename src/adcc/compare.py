@@ -56,7 +56,8 @@ STATUSES = ("ok", "implausible", "diverged", "stalled", "refused")
 #: Statuses of a run that went to its end (its metrics describe the whole task).
 FINISHED = ("ok", "implausible")
 #: Columns of ``comparison.csv``, in this order (a public contract; ``engine``: the row's
-#: ``simulation.engine``, last so that the columns before it keep their places).
+#: ``simulation.engine``, after the others so that they keep their places; a part's own
+#: metrics follow it).
 COLUMNS = ("controller", "status", "message", *METRIC_NAMES, "model_knowledge", "step_cost_us",
            "engine")  # fmt: skip
 #: Columns of the table in ``comparison.md``.

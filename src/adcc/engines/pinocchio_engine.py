@@ -18,24 +18,18 @@ The actuators are part of the plant: each drive applies the commanded torque lim
 ±τ_max,i and, in sampled mode, changed by at most τ̇_max,i·T per control period T; the plant
 integrates the applied torque and the Observation reports it (a drive measures its own torque).
 
-Parameters ``p``::
-
-    0 n  1 handle (int64 bits)  2 integrator id
-    3: surface (SP_SIZE = 16 today), then stiffness (KP_SIZE = 33 today), then from D:
-    d¹ (n), d² (n), d³ (n), a (n), ω (n) (the disturbance), τ_max (n) [N·m],
-    τ̇_max (n) [N·m/s] (inf: no limit), friction b (n) [N·m·s/rad], f_c (n) [N·m], v_s (n)
-    [rad/s], λ_f (1) [1/s], then K, the times t_1 < … < t_K [s] at which the payload changes,
-    and the K handles of the arm with the new payloads (int64 bits)
-
-(offsets from :data:`adcc.surfaces.kernels.SP_SIZE`, :data:`adcc.surfaces.stiffness.KP_SIZE`,
-:data:`adcc.sim.disturbance.PARAMS_PER_JOINT` and ``FRICTION_PER_JOINT``: see the helpers
-``_tmax_at`` … ``_tail_at`` below)
+Parameters ``p``: the layout every engine shares (:mod:`adcc.engines.plant_laws`: n, the
+handle of the arm (int64 bits), the integrator id, the surface, stiffness, disturbance,
+drives' limits, joint friction, λ_f, the friction at the tool [μ, v_s, c_t], then the payload
+changes' times and the handles of the arm with the new payloads; offsets ``tmax_at`` …
+``tail_at`` there).
 
 State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
 
 Workspace ``w``: p (3), R (9), J (6n), f (3), x_c (2), τ_total (n), τ_applied (n), the pose
 cache (1 + n: a flag, then the q at which p and R were computed), the integrator's 9n, then
-the disturbance and the friction (n each).
+the disturbance and the friction (n each), then the tool point's velocity (3; friction at the
+tool).
 
 Per RK4 stage the engine runs ABA's first pass (``pin_aba_first_pass``: it holds the forward
 kinematics, hence the tool pose), the contact force f at that pose, and the rest of ABA with f
