@@ -114,3 +114,19 @@ def test_readme_continuous_sag():
     assert said
     peak, t, wanted = _first_peak("ur5-plane-known-stiffness-continuous")
     assert (f"{peak:.2g}", f"{t * 1e3:.0f}", f"{wanted:.0f}") == said.groups()
+
+
+def test_the_tool_friction_tables_are_what_their_script_runs():
+    """docs/practice.md "Friction at the tool": the paper's servo's row of the UR5 table (force
+    RMS error and final position error at every μ) against fresh runs of the script's own
+    scenario (the other rows: ``python benchmarks/docs_tool_friction.py --check``)."""
+    import docs_tool_friction as dtf
+
+    row = next(line for line in read_block(dtf.PAGE, "tool-friction-ur5").splitlines()
+               if line.startswith("| adaptive_decentralized |"))  # fmt: skip
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    force, position = cells[2].split(" / "), cells[3].split(" / ")
+    for k, mu in enumerate(dtf.MUS):
+        result = run_setup(build_setup(dtf.scenario("ur5", mu)))
+        assert dtf._g(result.metrics["force_rms_error"]) == force[k], mu
+        assert dtf._g(result.metrics["position_final_error"] * 1e3) == position[k], mu
