@@ -244,6 +244,10 @@ MUTATIONS = [
     Mutation("src/adcc/sensors/suite.py", "if np.array_equal(measured, record.f_n):",
              "if True:", "sensors: a noisy measured force labelled equal to the true one"),
     # -- the MuJoCo engine and the friction at the tool (issue 22, session 15)
+    Mutation("src/adcc/sim/integrators.py", "return -1.0 if j == 0 else 2.0",
+             "return -1.0 if j == 0 else 1.5", "integrators: Kutta's a₂₁ = 1.5 (not 2)"),
+    Mutation("src/adcc/sim/integrators.py", "    return 2.0 / 3.0 if j == 1 else 1.0 / 6.0",
+             "    return 0.5 if j == 1 else 0.25", "integrators: RK3 with weights ¼ ½ ¼"),
     Mutation("src/adcc/engines/mujoco_engine.py",
              "        new.params[new._extra :] = new._blocks()", "        pass",
              "mujoco: a copy keeps the original's mjData addresses"),
@@ -280,6 +284,7 @@ COVERING = {
                             "tests/test_plausibility.py"],
     "src/adcc/plausibility.py": ["tests/test_plausibility.py"],
     "src/adcc/sim/disturbance.py": ["tests/test_actuators.py", "tests/test_loop.py"],
+    "src/adcc/sim/integrators.py": ["tests/test_integrators.py"],
     "src/adcc/sim/loop.py": ["tests/test_loop.py"],
     "src/adcc/planning/online.py": ["tests/test_online_planner.py"],
     "src/adcc/scenario/": ["tests/test_bad_inputs.py"],

@@ -7,8 +7,8 @@ the kinematics, the inertia and its factorization, the bias forces, the Jacobian
 force and q̈; the laws around them are the ones the Pinocchio engine applies
 (:mod:`adcc.engines.plant_laws`: the contact (2.4) at the tool, the disturbance (2.2), joint
 friction, the drives' limits, the payload changes), and the integrators are adcc's
-(:mod:`adcc.sim.integrators`, RK4 or semi-implicit Euler, the friction's split of a step), so
-that the same integrator means the same scheme on both engines: a cross-check of the plant.
+(:mod:`adcc.sim.integrators`: RK4, Heun, RK3 or semi-implicit Euler, the friction's split of
+a step), so that the same integrator means the same scheme on both engines: a cross-check.
 
 Per evaluation of q̈ at (q, q̇) under τ (every RK4 stage): qpos, qvel ← (q, q̇); MuJoCo's
 ``mj_kinematics`` (the tool site's pose), ``mj_comPos``, ``mj_crb`` (M(q), armature
@@ -88,11 +88,13 @@ from adcc.exceptions import ConfigError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
 from adcc.sim.disturbance import InputDisturbance, JointFriction
 from adcc.sim.integrators import (
+    EULER,
     INTEGRATORS,
     euler_finish,
-    rk4_finish,
-    rk4_point,
     rk4_slot,
+    rk_finish,
+    rk_point,
+    stage_count,
     stage_point,
 )
 
@@ -170,25 +172,26 @@ def mj_acceleration(p: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray
 def mj_engine_step(p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray, t: float,
                    h: float, n_sub: int) -> int:  # fmt: skip
     """Integrate the plant over n_sub steps of h [s] from t under the held τ (ENGINE_STEP):
-    the drives' limits, then RK4 or semi-implicit Euler stages of :func:`mj_acceleration`, each
-    step split into ⌈h λ_f⌉ where the joint friction is stiff (as the Pinocchio engine)."""
+    the drives' limits, then Runge–Kutta (or semi-implicit Euler) stages of
+    :func:`mj_acceleration`, each step split where a friction law is stiff (as the Pinocchio
+    engine: :func:`adcc.engines.plant_laws.split`)."""
     n = int(p[0])
     iw = view(w, _integrator_at(n), w.size)
     q = view(x, 0, n)
     v = view(x, n, 2 * n)
     applied = view(x, 2 * n, 3 * n)
     apply_actuator_limits(p, tau, applied, h * n_sub, applied)
-    rk4 = int(p[2]) == 0
+    method = int(p[2])
     m = step_split(p, h, view(w, 0, 3))  # (the last contact force)
     h = h / m
     for k in range(n_sub * m):
         tk = t + k * h
-        if rk4:
-            for stage in range(4):
-                dt = rk4_point(stage, h, q, v, iw)
+        if method != EULER:
+            for stage in range(stage_count(method)):
+                dt = rk_point(method, stage, h, q, v, iw)
                 qs, vs = stage_point(iw, n)
                 mj_acceleration(p, qs, vs, applied, tk + dt, w, rk4_slot(stage, iw, n))
-            rk4_finish(h, q, v, iw)
+            rk_finish(method, h, q, v, iw)
         else:
             a = rk4_slot(0, iw, n)
             mj_acceleration(p, q, v, applied, tk, w, a)
@@ -248,7 +251,7 @@ class MuJoCoEngine(Engine):
         robot: The plant's arm (payload included in its model).
         contact: Surface and stiffness.
         disturbance: Input disturbance d; None for none.
-        integrator: ``"rk4"`` or ``"euler"`` (adcc's, as for Pinocchio).
+        integrator: ``"rk4"``, ``"heun"``, ``"rk3"`` or ``"euler"`` (adcc's, as for Pinocchio).
         torque_limit, torque_rate_limit: The drives' limits (n,); None: none.
         changes: ``[(t_k [s], robot_k), ...]``: the payload changes.
         friction: Joint friction; None: the robot's own ``friction`` attribute, else none.

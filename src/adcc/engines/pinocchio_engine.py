@@ -79,12 +79,14 @@ from adcc.exceptions import ConfigError, ModelError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
 from adcc.sim.disturbance import InputDisturbance, JointFriction
 from adcc.sim.integrators import (
+    EULER,
     INTEGRATORS,
     WORKSPACE_PER_JOINT,
     euler_finish,
-    rk4_finish,
-    rk4_point,
     rk4_slot,
+    rk_finish,
+    rk_point,
+    stage_count,
     stage_point,
 )
 
@@ -222,18 +224,18 @@ def engine_step(
     applied = view(x, 2 * n, 3 * n)
     apply_actuator_limits(p, tau, applied, h * n_sub, applied)
     tau = applied
-    rk4 = int(p[2]) == 0
+    method = int(p[2])
     m = step_split(p, h, view(w, 12 + 6 * n, 15 + 6 * n))  # (the last contact force)
     h = h / m
     for k in range(n_sub * m):
         tk = t + k * h
-        if rk4:
-            for stage in range(4):
-                dt = rk4_point(stage, h, q, v, iw)
+        if method != EULER:
+            for stage in range(stage_count(method)):
+                dt = rk_point(method, stage, h, q, v, iw)
                 qs, vs = stage_point(iw, n)
                 if pin_acceleration(p, qs, vs, tau, tk + dt, w, rk4_slot(stage, iw, n)) != 0:
                     return 8
-            rk4_finish(h, q, v, iw)
+            rk_finish(method, h, q, v, iw)
         else:
             a = rk4_slot(0, iw, n)
             if pin_acceleration(p, q, v, tau, tk, w, a) != 0:
@@ -367,7 +369,7 @@ class PinocchioEngine(Engine):
         disturbance: Input disturbance d; None for none.
         friction: Joint friction (:class:`~adcc.sim.disturbance.JointFriction`); None: the
             robot's own ``friction`` attribute if it has one, else none.
-        integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
+        integrator: ``"rk4"``, ``"heun"``, ``"rk3"`` or ``"euler"`` (semi-implicit).
         torque_limit: τ_max (n,) [N·m] of the drives; None: no limit.
         torque_rate_limit: τ̇_max (n,) [N·m/s]; None: no limit.
         changes: ``[(t_k [s], robot_k), ...]``, increasing t_k: from t_k on the plant is

@@ -76,7 +76,8 @@ class SimulationSpec(Spec):
     #: The plant's integrator step [s] (sampled mode), a divisor of 1/control_rate; null: one step
     #: per control period.
     physics_dt: float | None = Field(None, gt=0.0)
-    #: One of the engine's integrators (``pinocchio``, ``mujoco``: ``rk4``, ``euler``).
+    #: One of the engine's integrators (``pinocchio``, ``mujoco``: ``rk4``, ``rk3``, ``heun``,
+    #: ``euler``: classical RK4, Kutta's third order, Heun's second order, semi-implicit Euler).
     integrator: str = "rk4"
     #: Kept for old scenario files: ``auto`` and ``compiled`` both run the one compiled loop.
     backend: Literal["auto", "compiled"] = "auto"

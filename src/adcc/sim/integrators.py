@@ -10,7 +10,11 @@ it names, not one it is handed)::
         accel(q_s, v_s, t + dt) → rk4_slot(stage, iw, n)
     rk4_finish(h, q, v, iw)
 
-and the semi-implicit Euler step is ``accel(q, v, t) → a; euler_finish(h, q, v, a)``.
+and the semi-implicit Euler step is ``accel(q, v, t) → a; euler_finish(h, q, v, a)``. The
+explicit Runge–Kutta methods of :data:`INTEGRATORS` share that shape through
+:func:`rk_point` / :func:`rk_finish` (``for stage in range(stage_count(method))``): classical
+RK4 (order 4), Heun's method (order 2, two evaluations) and Kutta's third-order method
+(three), as Butcher tableaus over the state (q, q̇) with (q̇, q̈) as its derivative.
 """
 
 from __future__ import annotations
@@ -20,8 +24,12 @@ import numpy as np
 from adcc._jit import inline, view
 from adcc.exceptions import ConfigError
 
-#: Integrator names (``simulation.integrator``) and their ids in the engines' parameters.
-INTEGRATORS = {"rk4": 0, "euler": 1}
+#: Integrator names (``simulation.integrator``) and their ids in the engines' parameters:
+#: classical RK4, semi-implicit Euler, Heun (explicit trapezoid, order 2) and Kutta's
+#: third-order method.
+INTEGRATORS = {"rk4": 0, "euler": 1, "heun": 2, "rk3": 3}
+#: The id of the semi-implicit Euler step (not a Runge–Kutta tableau).
+EULER = 1
 
 
 def compute_n_steps(control_timestep: float, physics_timestep: float) -> int:
@@ -111,6 +119,92 @@ def rk4_finish(h: float, q: np.ndarray, v: np.ndarray, iw: np.ndarray) -> None:
         q[i] = q[i] + c * (v[i] + 2.0 * iw[2 * n + i] + 2.0 * iw[3 * n + i] + iw[4 * n + i])
         v[i] = v[i] + c * (iw[5 * n + i] + 2.0 * iw[6 * n + i] + 2.0 * iw[7 * n + i]
                            + iw[8 * n + i])  # fmt: skip
+
+
+@inline
+def stage_count(method: int) -> int:
+    """The evaluations of q̈ per step of an explicit Runge–Kutta method (``INTEGRATORS`` id)."""
+    if method == 0:
+        return 4
+    if method == 2:
+        return 2
+    if method == 3:
+        return 3
+    return 1
+
+
+@inline
+def _a(method: int, stage: int, j: int) -> float:
+    """Butcher coefficient a_{stage, j} (j < stage) of Heun (2) or Kutta's RK3 (3):
+    Heun a₁₀ = 1; Kutta a₁₀ = ½, a₂₀ = −1, a₂₁ = 2."""
+    if method == 2:
+        return 1.0
+    if stage == 1:
+        return 0.5
+    return -1.0 if j == 0 else 2.0
+
+
+@inline
+def _b(method: int, j: int) -> float:
+    """Butcher weight b_j: Heun ½, ½; Kutta ⅙, ⅔, ⅙."""
+    if method == 2:
+        return 0.5
+    return 2.0 / 3.0 if j == 1 else 1.0 / 6.0
+
+
+@inline
+def rk_point(method: int, stage: int, h: float, q: np.ndarray, v: np.ndarray,
+             iw: np.ndarray) -> float:  # fmt: skip
+    """Where stage ``stage`` of the explicit Runge–Kutta method ``method`` evaluates q̈; returns
+    its time offset c_stage h [s] (RK4: :func:`rk4_point`, the same numbers).
+
+    The stage's point is (q, q̇) + h Σ_j a_{stage,j} (V_j, A_j), with V_0 = q̇, V_j the q̇ of
+    stage j's point and A_j its q̈ (:func:`rk4_slot`); the point goes into the workspace
+    (:func:`stage_point`) and its q̇ is kept as V_stage for the finish.
+    """
+    if method == 0:
+        return rk4_point(stage, h, q, v, iw)
+    n = q.size
+    qs = view(iw, 0, n)
+    vs = view(iw, n, 2 * n)
+    if stage == 0:
+        for i in range(n):
+            qs[i] = q[i]
+            vs[i] = v[i]
+        return 0.0
+    c = 0.0
+    for j in range(stage):
+        c += _a(method, stage, j)
+    for i in range(n):
+        dq = 0.0
+        dv = 0.0
+        for j in range(stage):
+            a = _a(method, stage, j)
+            dq += a * (v[i] if j == 0 else iw[(1 + j) * n + i])
+            dv += a * iw[(5 + j) * n + i]
+        qs[i] = q[i] + h * dq
+        vs[i] = v[i] + h * dv
+        iw[(1 + stage) * n + i] = vs[i]
+    return c * h
+
+
+@inline
+def rk_finish(method: int, h: float, q: np.ndarray, v: np.ndarray, iw: np.ndarray) -> None:
+    """q ← q + h Σ b_j V_j, q̇ ← q̇ + h Σ b_j A_j, in place (RK4: :func:`rk4_finish`)."""
+    if method == 0:
+        rk4_finish(h, q, v, iw)
+        return
+    n = q.size
+    m = stage_count(method)
+    for i in range(n):
+        dq = 0.0
+        dv = 0.0
+        for j in range(m):
+            b = _b(method, j)
+            dq += b * (v[i] if j == 0 else iw[(1 + j) * n + i])
+            dv += b * iw[(5 + j) * n + i]
+        q[i] = q[i] + h * dq
+        v[i] = v[i] + h * dv
 
 
 @inline
