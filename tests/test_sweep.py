@@ -1099,3 +1099,19 @@ def test_kept_series_that_would_not_fit_on_the_disk_are_refused(tmp_path, monkey
     assert rc == 2 and started == []
     with pytest.raises(ConfigError, match="keep-timeseries"):  # the library's check too
         run_sweep(path, other, workers=1, keep_series=True, plots=False)
+
+
+def test_the_engine_is_a_sweep_axis(tmp_path):
+    """``grid: {simulation.engine: [pinocchio, mujoco]}``: one run per engine (distinct
+    points), the same plant: the metrics agree."""
+    pytest.importorskip("mujoco")
+    path = make_sweep(
+        tmp_path, {"base": "base.yaml", "grid": {"simulation.engine": ["pinocchio", "mujoco"]}}
+    )
+    runs = expand(load_sweep(path))
+    assert [r.scenario["simulation"]["engine"] for r in runs] == ["pinocchio", "mujoco"]
+    assert runs[0].run_id != runs[1].run_id
+    rows = [run_task(task_of(r)) for r in runs]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for name in ("force_rms_error", "force_peak", "position_final_error"):
+        assert rows[1]["metrics"][name] == pytest.approx(rows[0]["metrics"][name], abs=1e-9)
