@@ -251,6 +251,8 @@ MUTATIONS = [
     Mutation("src/adcc/engines/mujoco_engine.py",
              "        new.params[new._extra :] = new._blocks()", "        pass",
              "mujoco: a copy keeps the original's mjData addresses"),
+    Mutation("src/adcc/engines/rigid_body.py", "        if self.contact.friction.mu > 0.0:",
+             "        if False:", "engines: the tool friction's stiffness never set at reset"),
     Mutation("src/adcc/engines/mujoco_engine.py", "np.int32(p[b + BODY]),",
              "np.int32(p[b + BODY]) - 1,", "mujoco: the contact force applied to the parent body"),
     Mutation("src/adcc/engines/mujoco_engine.py", "        bias[i] = qfrc[i] - bias[i]",

@@ -99,10 +99,11 @@ def test_each_engine_applies_it_as_a_load_at_the_tool(engine):
 
 
 def test_a_sliding_tool_drags_with_mu_times_the_normal_force_on_both_engines():
-    """The UR5 main job with μ = 0.3 (v_s = 1 mm/s): while the tool slides along the path at
-    2 mm/s or more, the tangential part of the recorded contact force is μ f_n (to 1e-6
-    relative: tanh(2) is not 1, so the speed matters and is checked) and points against the
-    tool's recorded motion on the plane; both engines give the same run (1e-6 N)."""
+    """The UR5 main job with μ = 0.3 (v_s = 1 mm/s): while the tool slides along the path
+    (2 cm/s; samples above 1 cm/s, ten times v_s), the tangential part of the recorded
+    contact force is μ f_n tanh(‖v_t‖/v_s) (to 2e-3 relative, ‖v_t‖ by finite differences of
+    the recorded tool position) and points against the tool's recorded motion on the plane;
+    both engines give the same run (1e-6 N)."""
     records = {}
     for engine in ENGINES.names():
         setup = _setup(engine, duration=3.0, mu=0.3, smoothing_velocity=1e-3)
@@ -115,7 +116,7 @@ def test_a_sliding_tool_drags_with_mu_times_the_normal_force_on_both_engines():
         vel = np.gradient(rec.position, rec.t, axis=0)
         vt = vel - np.outer(vel @ normal, normal)
         speed = np.linalg.norm(vt, axis=1)
-        fast = (speed > 0.02) & (rec.f_n > 1.0)
+        fast = (speed > 0.01) & (rec.f_n > 1.0)
         assert fast.sum() > 100
         expected = 0.3 * rec.f_n[fast] * np.tanh(speed[fast] / 1e-3)
         np.testing.assert_allclose(np.linalg.norm(ft[fast], axis=1), expected, rtol=2e-3)
@@ -131,11 +132,8 @@ def test_a_stiff_tool_friction_splits_the_step(monkeypatch, engine):
     """v_s = 1e-5 m/s: the law's slope μ f_n / v_s makes h λ ≫ 2.8 at h = 1 ms. With the split
     the run is the one at a 10× finer physics step (1e-3 N); without it (c_t = 0) the tool
     chatters about zero sliding speed and the force is off. On each engine."""
-    import importlib
-
+    import adcc.engines.rigid_body as module
     from adcc.engines.plant_laws import tool_friction_at
-
-    module = importlib.import_module(type(_setup(engine, duration=0.1).engine).__module__)
 
     def run(physics_dt=None, split=True):
         edits = {"surface.friction": {"mu": 0.5, "smoothing_velocity": 1e-5},

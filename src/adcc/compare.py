@@ -657,13 +657,18 @@ def write_page(comparison: Comparison, folder: Path, figures: list[str]) -> str:
     df = pd.read_csv(folder / "comparison.csv")
     if "message" in df.columns:  # the long text last
         df = df[[c for c in df.columns if c != "message"] + ["message"]]
+    several = comparison.engines > 1
+    if several:  # the engine beside the controller: the rows are told apart at first sight
+        df = df[["controller", "engine", *(c for c in df.columns if c not in ("controller",
+                                                                          "engine"))]]  # fmt: skip
     bad = [r for r in comparison.rows if r.status != "ok"]
     status = "ok" if not bad else f"{len(bad)} of {len(comparison.rows)} not ok"
     blocks = [
         text_block("Scenario", [comparison.description]),
         table_block("Controllers", frame_table(df, "comparison", sort_by="force_rms_error",
                     units={c: u for c in df.columns if (u := unit_of(str(c)))}),
-                    note="One run per controller; click a header or choose a column to sort."),
+                    note=f"One run per controller{' and engine' if several else ''}; click a "
+                    "header or choose a column to sort."),
     ]  # fmt: skip
     if bad:
         lines = [f"{r.label(comparison.engines)}: {r.status}: {r.message}" for r in bad]

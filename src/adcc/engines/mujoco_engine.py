@@ -34,14 +34,11 @@ site's velocity [ω; v] (6), then the integrator's 9n.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numpy.typing import ArrayLike
 
 from adcc._jit import address, array_at, float_bits, inline, jit, kernel, pointer, view
 from adcc.contact import ContactModel
-from adcc.engines.base import Engine
 from adcc.engines.mujoco_model import (
     BLOCK,
     BODY,
@@ -68,28 +65,21 @@ from adcc.engines.mujoco_model import (
 from adcc.engines.plant_laws import (
     add_tool_friction,
     apply_actuator_limits,
-    change_times,
     compute_loads,
     drags,
     extra_at,
     int_as_float,
-    lambda_at,
-    limits,
     observe_at_pose,
     payload_slot,
     plant_params,
     tool_contact,
-    tool_friction_at,
-    tool_friction_split,
 )
 from adcc.engines.plant_laws import split as step_split
 from adcc.engines.registry import ENGINES
-from adcc.exceptions import ConfigError
+from adcc.engines.rigid_body import RigidBodyEngine
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
-from adcc.sim.disturbance import InputDisturbance, JointFriction
 from adcc.sim.integrators import (
     EULER,
-    INTEGRATORS,
     euler_finish,
     rk4_slot,
     rk_finish,
@@ -97,9 +87,6 @@ from adcc.sim.integrators import (
     stage_count,
     stage_point,
 )
-
-if TYPE_CHECKING:
-    from adcc.sim.record import RunRecord
 
 
 @inline
@@ -238,13 +225,8 @@ def _static_loads(p, q, pos, f, xc, load):
     compute_loads(p, n, 0.0, q, zero, zero, np.zeros(n), np.zeros(n), load)
 
 
-@jit
-def _applied(p, tau, previous, period, out):
-    apply_actuator_limits(p, tau, previous, period, out)
-
-
 @ENGINES.register
-class MuJoCoEngine(Engine):
+class MuJoCoEngine(RigidBodyEngine):
     """The arm on MuJoCo in contact with a compliant surface (``simulation.engine: mujoco``).
 
     Args: as :class:`adcc.engines.pinocchio_engine.PinocchioEngine` (the same plant).
@@ -258,7 +240,6 @@ class MuJoCoEngine(Engine):
     """
 
     name = "mujoco"
-    integrators = tuple(INTEGRATORS)
     step_kernel = mj_engine_step
     observe_kernel = mj_engine_observe
     acceleration_kernel = mj_engine_acceleration
@@ -266,23 +247,10 @@ class MuJoCoEngine(Engine):
     def __init__(self, robot, contact: ContactModel, disturbance=None, integrator: str = "rk4",
                  torque_limit=None, torque_rate_limit=None, changes=(),
                  friction=None):  # fmt: skip
-        if integrator not in INTEGRATORS:
-            raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
-        self.robot = robot
-        self.contact = contact
-        self.n = robot.nq
-        self.disturbance = disturbance or InputDisturbance(self.n)
-        if friction is None:
-            friction = getattr(robot, "friction", None)
-        self.friction = friction or JointFriction(self.n)
-        if self.friction.n != self.n:
-            raise ConfigError("plant.friction", self.friction.n, f"friction for {self.n} joints")
-        self.integrator = integrator
-        times = change_times(robot, changes)
+        times = self._set_plant(robot, contact, disturbance, integrator, torque_limit,
+                                torque_rate_limit, changes, friction)  # fmt: skip
         self._arms = [MjArm(robot)] + [MjArm(r) for _, r in changes]
-        self.torque_limit = limits("actuators.torque_limit", torque_limit, self.n)
-        self.torque_rate_limit = limits("actuators.torque_rate_limit", torque_rate_limit, self.n)
-        head = np.array([float(self.n), int_as_float(0), float(INTEGRATORS[integrator])])
+        head = self._head(int_as_float(0))
         shared = plant_params(head, contact, self.disturbance, self.torque_limit,
                               self.torque_rate_limit, self.friction, times,
                               [int_as_float(k + 1) for k in range(len(times))])  # fmt: skip
@@ -302,31 +270,13 @@ class MuJoCoEngine(Engine):
         new.params[new._extra :] = new._blocks()
         return new
 
-    def reset(self, q: ArrayLike, qdot: ArrayLike | None = None) -> None:
-        """Put the plant at (q, q̇) (see :meth:`Engine.reset`); λ_f is set for the posture q."""
-        super().reset(q, qdot)
-        self.params[lambda_at(self.n)] = self.friction_stiffness(q)
-        if self.contact.friction.mu > 0.0:  # (the plant reads its model only then)
-            q = np.asarray(q, dtype=float)
-            arm = self._arms[0]
-            self.params[tool_friction_at(self.n) + 2] = tool_friction_split(
-                self.contact, arm.mass_matrix(q), arm.tool_jacobian(q)[:3]
-            )
+    def mass_matrix_at(self, q: np.ndarray) -> np.ndarray:
+        """M(q) of the plant (MuJoCo's CRBA)."""
+        return self._arms[0].mass_matrix(q)
 
-    def friction_stiffness(self, q: ArrayLike) -> float:
-        """λ_f [1/s]: 1.5 λ_max(M(q)⁻¹ diag(b + f_c/v_s)) at q (MuJoCo's M); 0 without
-        friction (the Pinocchio engine's rule)."""
-        if not self.friction.active:
-            return 0.0
-        s = np.sqrt(self.friction.slope)
-        m = self._arms[0].mass_matrix(np.asarray(q, dtype=float))
-        return 1.5 * float(np.linalg.eigvalsh(s[:, None] * np.linalg.inv(m) * s[None, :])[-1])
-
-    def tool_friction_stiffness(self) -> float:
-        """c_t [1/(s·N)]: the friction at the tool's stiffness per newton of normal force at
-        the posture of the last :meth:`reset` (:func:`adcc.engines.plant_laws.split`); 0
-        without friction at the tool."""
-        return float(self.params[tool_friction_at(self.n) + 2])
+    def tool_jacobian_at(self, q: np.ndarray) -> np.ndarray:
+        """J_p(q) (3, n) of the plant (MuJoCo's site Jacobian)."""
+        return self._arms[0].tool_jacobian(q)[:3]
 
     def holding_torque(self, q: ArrayLike) -> np.ndarray:
         """g(q) − J_pᵀ f(q) − d(q, 0) of the real arm at rest at q [N·m] (n,), by MuJoCo."""
@@ -338,35 +288,10 @@ class MuJoCoEngine(Engine):
         _static_loads(self.params, q, pos, f, xc, load)
         return gravity - arm.tool_jacobian(q)[:3].T @ f - load
 
-    def compute_applied_torque(
-        self, tau: ArrayLike, previous: ArrayLike | None = None, period: float = 0.0
-    ) -> np.ndarray:
-        out = np.zeros(self.n)
-        prev = np.zeros(self.n) if previous is None else self.joint_vector(previous, "previous")
-        _applied(self.params, self.joint_vector(tau), prev, float(period), out)
-        return out
-
-    def acceleration(self, t: float, q: ArrayLike, qdot: ArrayLike, tau: ArrayLike) -> np.ndarray:
-        """q̈ (n,) [rad/s²] at (t, q, q̇) under τ, after the actuator limits (state unchanged)."""
-        qdd = np.zeros(self.n)
-        self.acceleration_kernel(
-            self.params, self.joint_vector(q, "q"), self.joint_vector(qdot, "qdot"),
-            self.joint_vector(tau), float(t), self.workspace, qdd,
-        )  # fmt: skip
-        return qdd
-
     @property
     def arm(self) -> MjArm:
         """The arm's MuJoCo model and data at the start (before any payload change)."""
         return self._arms[0]
-
-    @property
-    def state_size(self) -> int:
-        """[q, q̇, τ applied]: 3n."""
-        return 3 * self.n
-
-    def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
-        return []
 
     def describe(self) -> dict:
         return {"engine": self.name, "dynamics": f"mujoco {self._arms[0].mujoco.__version__}"}

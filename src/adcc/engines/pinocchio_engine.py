@@ -56,31 +56,24 @@ from adcc.dynamics import (
     pin_rnea,
     pin_tool_kinematics,
 )
-from adcc.engines.base import Engine
 from adcc.engines.plant_laws import (
     add_tool_friction,
     apply_actuator_limits,
-    change_times,
     compute_loads,
     drags,
-    lambda_at,
-    limits,
     observe_at_pose,
     payload_slot,
     plant_params,
     tail_at,
     tool_contact,
-    tool_friction_at,
-    tool_friction_split,
 )
 from adcc.engines.plant_laws import split as step_split
 from adcc.engines.registry import ENGINES
+from adcc.engines.rigid_body import RigidBodyEngine
 from adcc.exceptions import ConfigError, ModelError
 from adcc.signatures import ENGINE_ACCELERATION, ENGINE_OBSERVE, ENGINE_STEP
-from adcc.sim.disturbance import InputDisturbance, JointFriction
 from adcc.sim.integrators import (
     EULER,
-    INTEGRATORS,
     WORKSPACE_PER_JOINT,
     euler_finish,
     rk4_slot,
@@ -354,13 +347,8 @@ def _holding_torque(p, q, w, out):
     return code
 
 
-@jit
-def _applied(p, tau, previous, period, out):
-    apply_actuator_limits(p, tau, previous, period, out)
-
-
 @ENGINES.register
-class PinocchioEngine(Engine):
+class PinocchioEngine(RigidBodyEngine):
     """The arm on Pinocchio in contact with a compliant surface.
 
     Args:
@@ -377,7 +365,6 @@ class PinocchioEngine(Engine):
     """
 
     name = "pinocchio"
-    integrators = tuple(INTEGRATORS)
     step_kernel = pin_engine_step
     observe_kernel = pin_engine_observe
     acceleration_kernel = pin_engine_acceleration
@@ -385,24 +372,10 @@ class PinocchioEngine(Engine):
     def __init__(self, robot, contact: ContactModel, disturbance=None, integrator: str = "rk4",
                  torque_limit=None, torque_rate_limit=None, changes=(),
                  friction=None):  # fmt: skip
-        if integrator not in INTEGRATORS:
-            raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
-        self.robot = robot
-        self.contact = contact
-        self.n = robot.nq
-        self.disturbance = disturbance or InputDisturbance(self.n)
-        if friction is None:
-            friction = getattr(robot, "friction", None)
-        self.friction = friction or JointFriction(self.n)
-        if self.friction.n != self.n:
-            raise ConfigError("plant.friction", self.friction.n, f"friction for {self.n} joints")
-        self.integrator = integrator
+        times = self._set_plant(robot, contact, disturbance, integrator, torque_limit,
+                                torque_rate_limit, changes, friction)  # fmt: skip
         self._handle = dynamics.Handle(robot.model, int(robot.tool_frame_id))
-        head = np.array([float(self.n), 0.0, float(INTEGRATORS[integrator])])
-        head[1] = self._handle.as_float()
-        self.torque_limit = limits("actuators.torque_limit", torque_limit, self.n)
-        self.torque_rate_limit = limits("actuators.torque_rate_limit", torque_rate_limit, self.n)
-        times = change_times(robot, changes)
+        head = self._head(self._handle.as_float())
         self._changes = [dynamics.Handle(r.model, int(r.tool_frame_id)) for _, r in changes]
         self.params = plant_params(
             head,
@@ -426,15 +399,13 @@ class PinocchioEngine(Engine):
             new.params[k0 + k] = h.as_float()
         return new
 
-    def reset(self, q: ArrayLike, qdot: ArrayLike | None = None) -> None:
-        """Put the plant at (q, q̇) (see :meth:`Engine.reset`); λ_f is set for the posture q."""
-        super().reset(q, qdot)
-        self.params[lambda_at(self.n)] = self.friction_stiffness(q)
-        if self.contact.friction.mu > 0.0:  # (the plant reads its model only then)
-            q = np.asarray(q, dtype=float)
-            self.params[tool_friction_at(self.n) + 2] = tool_friction_split(
-                self.contact, self.robot.mass_matrix(q), self.robot.tool_jacobian(q)[:3]
-            )
+    def mass_matrix_at(self, q: np.ndarray) -> np.ndarray:
+        """M(q) of the plant (Pinocchio's CRBA)."""
+        return self.robot.mass_matrix(q)
+
+    def tool_jacobian_at(self, q: np.ndarray) -> np.ndarray:
+        """J_p(q) (3, n) of the plant (Pinocchio's frame Jacobian)."""
+        return self.robot.tool_jacobian(q)[:3]
 
     def compute_warnings(self, record: RunRecord, metrics: dict) -> list[str]:
         """Pinocchio called through its Python bindings (no compiled shim): a slower run."""
@@ -443,20 +414,6 @@ class PinocchioEngine(Engine):
         return ["Pinocchio is called through its Python bindings "
                 f"({dynamics.fallback_reason()}); the run is slower than with the compiled shim "
                 "(reinstall with a C++ compiler: pip install .)"]  # fmt: skip
-
-    def friction_stiffness(self, q: ArrayLike) -> float:
-        """λ_f [1/s]: 1.5 λ_max(M(q)⁻¹ diag(b + f_c/v_s)) of the plant at q; 0 without friction."""
-        if not self.friction.active:
-            return 0.0
-        s = np.sqrt(self.friction.slope)
-        m = self.robot.mass_matrix(np.asarray(q, dtype=float))
-        return 1.5 * float(np.linalg.eigvalsh(s[:, None] * np.linalg.inv(m) * s[None, :])[-1])
-
-    def tool_friction_stiffness(self) -> float:
-        """c_t [1/(s·N)]: the friction at the tool's stiffness per newton of normal force at
-        the posture of the last :meth:`reset` (:func:`adcc.engines.plant_laws.split`); 0
-        without friction at the tool."""
-        return float(self.params[tool_friction_at(self.n) + 2])
 
     def holding_torque(self, q: ArrayLike) -> np.ndarray:
         """The torque each drive holds, at rest at q, to keep the arm still [N·m] (n,).
@@ -467,14 +424,6 @@ class PinocchioEngine(Engine):
         """
         out = np.zeros(self.n)
         _holding_torque(self.params, self.joint_vector(q, "q"), self.workspace, out)
-        return out
-
-    def compute_applied_torque(
-        self, tau: ArrayLike, previous: ArrayLike | None = None, period: float = 0.0
-    ) -> np.ndarray:
-        out = np.zeros(self.n)
-        prev = np.zeros(self.n) if previous is None else self.joint_vector(previous, "previous")
-        _applied(self.params, self.joint_vector(tau), prev, float(period), out)
         return out
 
     def rollout(self, tau: ArrayLike, steps: int, h: float, t: float = 0.0) -> np.ndarray:
@@ -504,20 +453,6 @@ class PinocchioEngine(Engine):
         if code != 0:
             raise ModelError(f"Pinocchio failed during a rollout: {dynamics.last_error()}")
         return out
-
-    def acceleration(self, t: float, q: ArrayLike, qdot: ArrayLike, tau: ArrayLike) -> np.ndarray:
-        """q̈ (n,) [rad/s²] at (t, q, q̇) under τ, after the actuator limits (state unchanged)."""
-        qdd = np.zeros(self.n)
-        self.acceleration_kernel(
-            self.params, self.joint_vector(q, "q"), self.joint_vector(qdot, "qdot"),
-            self.joint_vector(tau), float(t), self.workspace, qdd,
-        )  # fmt: skip
-        return qdd
-
-    @property
-    def state_size(self) -> int:
-        """[q, q̇, τ applied]: 3n."""
-        return 3 * self.n
 
     def describe(self) -> dict:
         return {"engine": self.name, "dynamics": dynamics.backend()}

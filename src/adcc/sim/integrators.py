@@ -162,16 +162,11 @@ def rk_point(method: int, stage: int, h: float, q: np.ndarray, v: np.ndarray,
     stage j's point and A_j its q̈ (:func:`rk4_slot`); the point goes into the workspace
     (:func:`stage_point`) and its q̇ is kept as V_stage for the finish.
     """
-    if method == 0:
+    if method == 0 or stage == 0:  # RK4, or any method's first stage: the point (q, q̇)
         return rk4_point(stage, h, q, v, iw)
     n = q.size
     qs = view(iw, 0, n)
     vs = view(iw, n, 2 * n)
-    if stage == 0:
-        for i in range(n):
-            qs[i] = q[i]
-            vs[i] = v[i]
-        return 0.0
     c = 0.0
     for j in range(stage):
         c += _a(method, stage, j)
