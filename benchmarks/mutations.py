@@ -273,6 +273,27 @@ MUTATIONS = [
              "lam = p[lambda_at(n)]", "friction: the step never split for the tool's friction"),
     Mutation("src/adcc/engines/plant_laws.py", "    add_tool_friction(p, f, vel)\n", "",
              "friction: the observation's force without the drag"),
+    # -- MuJoCo's own contact (surface.contact: native, issue 22, session 16)
+    Mutation("src/adcc/engines/mujoco_contact.py", "model.pair_solref[0] = [-k_f * w, -b_n * w]",
+             "model.pair_solref[0] = [-k_f, -b_n * w]", "native: solref without Ã (k_f/Ã)"),
+    Mutation("src/adcc/engines/mujoco_contact.py", "pos=surface.point - rho * surface.normal",
+             "pos=surface.point", "native: the plane geom not moved by ρ (depth off by ρ)"),
+    Mutation("src/adcc/engines/mujoco_contact.py", "size=[surface.radius - rho, 0.0, 0.0]",
+             "size=[surface.radius, 0.0, 0.0]", "native: the sphere geom not shrunk by ρ"),
+    Mutation("src/adcc/engines/mujoco_contact.py", "b_t = mu * native.reference_force / v_s",
+             "b_t = mu / v_s", "native: the friction damping without its force scale"),
+    Mutation("src/adcc/engines/mujoco_engine.py",
+             "force = view(array_at(float_bits(p[b + CFRC]), 6), 3, 6)",
+             "force = view(array_at(float_bits(p[b + CFRC]), 6), 0, 3)",
+             "native: the tool body's torque recorded as its force"),
+    Mutation("src/adcc/engines/mujoco_engine.py",
+             "view(x, n, 2 * n), view(x, 2 * n, 3 * n), t, w, n)",
+             "view(x, n, 2 * n), view(x, n, 2 * n), t, w, n)",
+             "native: the observation under q̇ as the applied torque"),
+    Mutation("src/adcc/engines/mujoco_engine.py", "w[0] = p[extra_at(p) + 1] if touching else 0.0",
+             "w[0] = 0.0", "native: the step never split for the friction's damping"),
+    Mutation("src/adcc/engines/plant_laws.py", "normal += force[i] * frame[3 * i + 2]",
+             "normal += force[i] * frame[3 * i + 1]", "native: f_n along a tangent"),
 ]  # fmt: skip
 
 #: The test files that cover each mutated file (fastest first: ``pytest -x`` stops at the first
@@ -294,7 +315,9 @@ COVERING = {
     "src/adcc/pages.py": ["tests/test_pages_browser.py"],
     "src/adcc/progress.py": ["tests/test_progress.py", "tests/test_cli.py"],
     "src/adcc/sensors/suite.py": ["tests/test_sensors.py", "tests/test_figures.py"],
-    "src/adcc/engines/": ["tests/test_tool_friction.py", "tests/test_mujoco_engine.py"],
+    "src/adcc/engines/": ["tests/test_tool_friction.py", "tests/test_mujoco_engine.py",
+                          "tests/test_mujoco_native.py"],
+    "src/adcc/engines/mujoco_contact.py": ["tests/test_mujoco_native.py"],
     "src/adcc/surfaces/friction.py": ["tests/test_tool_friction.py"],
 }  # fmt: skip
 

@@ -130,3 +130,30 @@ def test_the_tool_friction_tables_are_what_their_script_runs():
         result = run_setup(build_setup(dtf.scenario("ur5", mu)))
         assert dtf._g(result.metrics["force_rms_error"]) == force[k], mu
         assert dtf._g(result.metrics["position_final_error"] * 1e3) == position[k], mu
+
+
+def test_the_native_contact_tables_are_what_their_script_runs():
+    """docs/engines.md "MuJoCo's own contact": the UR5 main job's row of the native-vs-law table
+    (the force differences and both force errors; not the wall times) and the UR5 μ = 0.3 row
+    of the friction table against fresh runs of the script's scenarios (all rows: ``python
+    benchmarks/native_contact.py --check``)."""
+    import native_contact as nc
+
+    name = "ur5-plane-known-stiffness"
+    row = next(line for line in read_block(nc.PAGE, "native-vs-law").splitlines()
+               if line.startswith(f"| {name} |"))  # fmt: skip
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    law = nc._run(name, nc._contact("law"), warm=False)
+    native = nc._run(name, nc._contact("native"), warm=False)
+    gap = native.record.f_n - law.record.f_n
+    assert f"{np.abs(gap).max():.2g}" == cells[1]
+    assert f"{np.sqrt(np.mean(gap**2)):.2g}" == cells[2]
+    errors = f"{law.metrics['force_rms_error']:.4g} / {native.metrics['force_rms_error']:.4g}"
+    assert errors == cells[4]
+    row = next(line for line in read_block(nc.PAGE, "native-friction").splitlines()
+               if line.startswith("| ur5 | 0.3 |"))  # fmt: skip
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    extra = {"friction": {"mu": 0.3, "smoothing_velocity": 1.0e-3}}
+    runs = [nc._run(name, nc._contact(m, extra), warm=False) for m in ("law", "native")]
+    assert " / ".join(f"{r.metrics['force_rms_error']:.3g}" for r in runs) == cells[2]
+    assert " / ".join(f"{r.metrics['force_peak']:.3g}" for r in runs) == cells[3]

@@ -24,6 +24,7 @@ from adcc._jit import inline
 from adcc.exceptions import ConfigError
 from adcc.surfaces.friction import ToolFrictionSpec
 from adcc.surfaces.kernels import surface_coordinates, surface_depth_normal
+from adcc.surfaces.native import NativeContact
 from adcc.surfaces.stiffness import (
     PatchStiffness,
     SurfaceRegions,
@@ -103,6 +104,8 @@ class ContactModel:
             function of the surface coordinates ``x_c`` (shape (2,) [m]) returning k_f > 0 [N/m].
         friction: Friction at the tool (:class:`~adcc.surfaces.friction.ToolFrictionSpec`,
             applied by the engines, which know the tool's velocity); None: frictionless.
+        native: MuJoCo's own soft contact in place of (2.4) (``surface.contact: native``; only
+            the MuJoCo engine has it); None: the law (2.4).
 
     Raises:
         ConfigError: If ``surface`` is not a :class:`Surface` or ``stiffness`` is neither a
@@ -111,11 +114,13 @@ class ContactModel:
     """
 
     def __init__(self, surface: Surface, stiffness: Stiffness,
-                 friction: ToolFrictionSpec | None = None):  # fmt: skip
+                 friction: ToolFrictionSpec | None = None,
+                 native: NativeContact | None = None):  # fmt: skip
         if not isinstance(surface, Surface):
             raise ConfigError("contact.surface", surface, "a Surface instance")
         self.surface = surface
         self.friction = friction if friction is not None else ToolFrictionSpec()
+        self.native = native
         self.stiffness = stiffness
         self._sp = surface.kernel_params()
         self._k_fun: Callable[[np.ndarray], float] | None = None
@@ -142,6 +147,11 @@ class ContactModel:
             raise ConfigError("contact.stiffness", self.stiffness,
                               "a number > 0 [N/m] or a PatchStiffness (compiled path)")  # fmt: skip
         return self._sp, self._kp
+
+    @property
+    def mode(self) -> str:
+        """``law`` ((2.4), adcc's) or ``native`` (MuJoCo's soft contact)."""
+        return "law" if self.native is None else "native"
 
     @property
     def regions(self) -> SurfaceRegions | None:

@@ -205,6 +205,7 @@ def describe_run(result: RunResult) -> dict:
         "tuning": TUNING_SOURCES[tuning_source(result.setup.scenario)],
         "start": _start(result.setup),
         "engine": result.setup.engine.name,
+        "contact": result.setup.contact.mode,
         "backend": rec.info.get("backend"),
         "dynamics": rec.info.get("dynamics"),
     }
@@ -398,8 +399,8 @@ def write_run_page(folder: Path, files: Path) -> None:
             if isinstance(v, int | float) and not isinstance(v, bool)]  # fmt: skip
     blocks.append(table_block("Metrics", Table(("metric", "value", "unit"), rows, name="metrics")))
     about = [(k, str(metrics[k])) for k in ("scenario", "controller", "model_knowledge",
-             "controller_model", "tuning", "start", "mode", "engine", "backend", "dynamics",
-             "adcc_version") if k in metrics]  # fmt: skip
+             "controller_model", "tuning", "start", "mode", "engine", "contact", "backend",
+             "dynamics", "adcc_version") if k in metrics]  # fmt: skip
     blocks.append(table_block("Run", Table(("field", "value"), about, name="run")))
     figures = [files / n for n in listed if n.endswith(".png")]
     blocks.append(figures_block("Figures", figures))

@@ -120,6 +120,8 @@ class Engine(Part, ABC):
     namespace: ClassVar[str] = "engine"
     #: The integrators ``simulation.integrator`` may name for this engine.
     integrators: ClassVar[tuple[str, ...]] = ()
+    #: The contact modes ``surface.contact`` may name for this engine (``law``: (2.4), adcc's).
+    contact_modes: ClassVar[tuple[str, ...]] = ("law",)
     step_kernel: ClassVar[Kernel]
     #: The torque the drives hold at t0 (set for a bumpless start; unset: zero) [N·m] (n,).
     initial_torque: np.ndarray

@@ -18,12 +18,17 @@ friction at the tool: the site's velocity by ``mj_objectVelocity``); qfrc_applie
 q̈ = M⁻¹(qfrc_applied − C q̇ − g) by ``mj_solveM``. That is ``mj_forward`` of a model
 without passive forces, actuators, constraints or contacts, less the stages such a model does
 not need (with ``mj_fwdPosition`` and ``mj_forwardSkip`` the planar2 loop was 1.8x the
-Pinocchio loop; benchmarks/bench_sampled.py). MuJoCo's own integrators, its constraints and
-its contacts are not used (``surface.contact: law``).
+Pinocchio loop; benchmarks/bench_sampled.py). MuJoCo's own integrators are not used.
+
+With ``surface.contact: native`` MuJoCo's own soft contact replaces the law (2.4)
+(:mod:`adcc.engines.mujoco_contact`: the surface a geom, the tool a sphere): per evaluation
+qfrc_applied ← τ + d + τ_f, then ``mj_forward`` (collision, constraint solver) and q̈ its
+qacc; the Observation's force is the tool body's ``cfrc_ext`` (``mj_rnePostConstraint``).
 
 Parameters ``p``: the shared layout of :mod:`adcc.engines.plant_laws` (p[1] and the payload
-changes' models are the indices 0, 1, … K of the arm's models), then one address block per
-model (:data:`adcc.engines.mujoco_model.BLOCK` entries).
+changes' models are the indices 0, 1, … K of the arm's models), then :data:`EXTRA` entries
+(native or not, f_ref), then one address block per model
+(:data:`adcc.engines.mujoco_model.BLOCK` entries).
 
 State ``x``: [q (n), q̇ (n), τ applied over the last period (n)].
 
@@ -42,9 +47,12 @@ from adcc.contact import ContactModel
 from adcc.engines.mujoco_model import (
     BLOCK,
     BODY,
+    CFRC,
     DATA,
     OBJ_SITE,
+    QACC,
     QFRC,
+    QFRC_CONSTRAINT,
     QPOS,
     QVEL,
     SITE,
@@ -57,9 +65,11 @@ from adcc.engines.mujoco_model import (
     mj_com_vel,
     mj_crb,
     mj_factor_m,
+    mj_forward,
     mj_kinematics,
     mj_object_velocity,
     mj_rne,
+    mj_rne_post_constraint,
     mj_solve_m,
 )
 from adcc.engines.plant_laws import (
@@ -70,6 +80,7 @@ from adcc.engines.plant_laws import (
     extra_at,
     int_as_float,
     observe_at_pose,
+    observe_with_force,
     payload_slot,
     plant_params,
     tool_contact,
@@ -88,11 +99,21 @@ from adcc.sim.integrators import (
     stage_point,
 )
 
+#: The engine's own parameters before the address blocks: [native (1: MuJoCo's contact), f_ref
+#: [N] (the native friction's force scale)].
+EXTRA = 2
+
+
+@inline
+def _native(p):
+    """True with MuJoCo's own contact (``surface.contact: native``)."""
+    return p[extra_at(p)] > 0.0
+
 
 @inline
 def _arm(p, t):
     """Offset of the address block of the arm's model at t [s]."""
-    return extra_at(p) + BLOCK * payload_slot(p, t)
+    return extra_at(p) + EXTRA + BLOCK * payload_slot(p, t)
 
 
 @inline
@@ -127,6 +148,8 @@ def mj_acceleration(p: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray
     Returns:
         0.
     """
+    if _native(p):
+        return _native_acceleration(p, q, v, tau, t, w, qdd)
     n = int(p[0])
     b = _arm(p, t)
     m = pointer(float_bits(p[b + M]))
@@ -152,6 +175,40 @@ def mj_acceleration(p: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray
     for i in range(n):
         bias[i] = qfrc[i] - bias[i]
     mj_solve_m(m, d, address(qdd, 0), address(bias, 0), np.int32(1))
+    return 0
+
+
+@inline
+def _native_loads(p, b, q, v, tau, t, w, n):
+    """qpos, qvel ← (q, q̇); qfrc_applied ← τ + d + τ_f; then ``mj_forward`` (MuJoCo's
+    collision and constraint solver: the native contact)."""
+    m = pointer(float_bits(p[b + M]))
+    d = pointer(float_bits(p[b + DATA]))
+    _set_state(p, b, q, v, n)
+    qfrc = array_at(float_bits(p[b + QFRC]), n)
+    compute_loads(p, n, t, q, v, tau, view(w, 8 + n, 8 + 2 * n), view(w, 8 + 2 * n, 8 + 3 * n),
+                  qfrc)  # fmt: skip
+    mj_forward(m, d)
+
+
+@inline
+def _native_acceleration(p, q, v, tau, t, w, qdd):
+    """q̈ of the plant with MuJoCo's own contact (``mj_forward``'s qacc); w[0:3] ← (f_ref, 0,
+    0) while the contact acts (its constraint force is not zero), else 0: the friction's
+    split (:func:`adcc.engines.plant_laws.split`) for the native friction's damping."""
+    n = int(p[0])
+    b = _arm(p, t)
+    _native_loads(p, b, q, v, tau, t, w, n)
+    qacc = array_at(float_bits(p[b + QACC]), n)
+    constraint = array_at(float_bits(p[b + QFRC_CONSTRAINT]), n)
+    touching = False
+    for i in range(n):
+        qdd[i] = qacc[i]
+        if constraint[i] != 0.0:
+            touching = True
+    w[0] = p[extra_at(p) + 1] if touching else 0.0
+    w[1] = 0.0
+    w[2] = 0.0
     return 0
 
 
@@ -189,9 +246,17 @@ def mj_engine_step(p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray,
 @kernel(ENGINE_OBSERVE, before=load_library)
 def mj_engine_observe(p: np.ndarray, x: np.ndarray, w: np.ndarray, t: float,
                       obs: np.ndarray) -> int:  # fmt: skip
-    """The true Observation at x (ENGINE_OBSERVE): the tool pose from MuJoCo's kinematics."""
+    """The true Observation at x (ENGINE_OBSERVE): the tool pose from MuJoCo's kinematics;
+    with the native contact its force from MuJoCo's solver (the tool body's external force
+    ``cfrc_ext``, under the torque applied over the last period)."""
     n = int(p[0])
     b = _arm(p, t)
+    if _native(p):
+        _native_loads(p, b, view(x, 0, n), view(x, n, 2 * n), view(x, 2 * n, 3 * n), t, w, n)
+        mj_rne_post_constraint(pointer(float_bits(p[b + M])), pointer(float_bits(p[b + DATA])))
+        force = view(array_at(float_bits(p[b + CFRC]), 6), 3, 6)
+        observe_with_force(p, x, t, array_at(float_bits(p[b + TOOL]), 3), force, obs)
+        return 0
     m = pointer(float_bits(p[b + M]))
     d = pointer(float_bits(p[b + DATA]))
     _set_state(p, b, view(x, 0, n), view(x, n, 2 * n), n)
@@ -240,6 +305,7 @@ class MuJoCoEngine(RigidBodyEngine):
     """
 
     name = "mujoco"
+    contact_modes = ("law", "native")
     step_kernel = mj_engine_step
     observe_kernel = mj_engine_observe
     acceleration_kernel = mj_engine_acceleration
@@ -249,13 +315,15 @@ class MuJoCoEngine(RigidBodyEngine):
                  friction=None):  # fmt: skip
         times = self._set_plant(robot, contact, disturbance, integrator, torque_limit,
                                 torque_rate_limit, changes, friction)  # fmt: skip
-        self._arms = [MjArm(robot)] + [MjArm(r) for _, r in changes]
+        self._arms = [MjArm(robot, contact)] + [MjArm(r, contact) for _, r in changes]
         head = self._head(int_as_float(0))
         shared = plant_params(head, contact, self.disturbance, self.torque_limit,
                               self.torque_rate_limit, self.friction, times,
                               [int_as_float(k + 1) for k in range(len(times))])  # fmt: skip
-        self._extra = shared.size
-        self.params = np.ascontiguousarray(np.concatenate([shared, self._blocks()]))
+        native = contact.native
+        own = [0.0, 0.0] if native is None else [1.0, float(native.reference_force)]
+        self._extra = shared.size + EXTRA
+        self.params = np.ascontiguousarray(np.concatenate([shared, own, self._blocks()]))
         self.workspace = np.zeros(_integrator_at(self.n) + 9 * self.n)
         self.reset(robot.q_rest)
 
@@ -294,4 +362,8 @@ class MuJoCoEngine(RigidBodyEngine):
         return self._arms[0]
 
     def describe(self) -> dict:
-        return {"engine": self.name, "dynamics": f"mujoco {self._arms[0].mujoco.__version__}"}
+        return {
+            "engine": self.name,
+            "dynamics": f"mujoco {self._arms[0].mujoco.__version__}",
+            "contact": self.contact.mode,
+        }

@@ -13,9 +13,11 @@ bodies, joint placements, axes, armature and inertias of the robot as loaded fro
 built in code, with the payload and the link-mass scale already in them), the tool as a site,
 no geometry, no actuators (the torque is applied as ``qfrc_applied``), MuJoCo's constraints
 and contacts disabled (the contact is the scenario's law (2.4), applied as an external force
-at the tool: ``mj_applyFT``). What MuJoCo computes itself: the kinematics, the composite
-inertia and its factorization, the bias forces (RNE), the Jacobian of the applied force and
-the forward dynamics: independent code beside Pinocchio's.
+at the tool: ``mj_applyFT``), but with ``surface.contact: native``: then the tool's sphere and
+the surface's geom are in it (:mod:`adcc.engines.mujoco_contact`). What MuJoCo computes
+itself: the kinematics, the composite inertia and its factorization, the bias forces (RNE),
+the Jacobian of the applied force and the forward dynamics: independent code beside
+Pinocchio's.
 """
 
 from __future__ import annotations
@@ -29,10 +31,12 @@ import numpy as np
 from numba import types
 
 from adcc._jit import F8P
+from adcc.engines.mujoco_contact import add_native_contact, set_native_gains
 from adcc.engines.plant_laws import int_as_float
 from adcc.exceptions import ConfigError
 
 if TYPE_CHECKING:
+    from adcc.contact import ContactModel
     from adcc.robots import Robot
 
 _V = types.voidptr
@@ -62,11 +66,18 @@ OBJ_SITE = 6
 #: a world force [N] and torque [N·m] at a world point [m] on a body to qfrc_target.
 mj_apply_ft = types.ExternalFunction("mj_applyFT", types.void(_V, _V, F8P, F8P, F8P, _I4, F8P))
 
+#: ``mj_forward(m, d)``: MuJoCo's whole forward dynamics (``surface.contact: native``: the
+#: collision, the constraint solver; q̈ into qacc).
+mj_forward = types.ExternalFunction("mj_forward", types.void(_V, _V))
+#: ``mj_rnePostConstraint(m, d)``: the bodies' external forces cfrc_ext (the contact's).
+mj_rne_post_constraint = types.ExternalFunction("mj_rnePostConstraint", types.void(_V, _V))
+
 #: Entries of one arm's address block in the engine's parameters (offsets below).
-BLOCK = 8
+BLOCK = 11
 #: Offsets in an arm's block: mjModel*, mjData*, qpos, qvel, qfrc_applied, the tool site's
-#: world position (3), the body the tool site is on and the site's id (numbers, not addresses).
-M, DATA, QPOS, QVEL, QFRC, TOOL, BODY, SITE = range(BLOCK)
+#: world position (3), the body the tool site is on and the site's id (numbers, not
+#: addresses), qacc, qfrc_constraint, the tool body's cfrc_ext [torque; force] (6).
+M, DATA, QPOS, QVEL, QFRC, TOOL, BODY, SITE, QACC, QFRC_CONSTRAINT, CFRC = range(BLOCK)
 
 _LOCK = threading.Lock()
 _LOADED: list[str] = []
@@ -146,13 +157,15 @@ def _axis(joint) -> list[float]:
     return [float(a) for a in joint.extract().axis]
 
 
-def build_model(robot: Robot) -> Any:
+def build_model(robot: Robot, contact: ContactModel | None = None) -> Any:
     """The ``mjModel`` of the plant arm ``robot`` (:class:`adcc.robots.Robot`).
 
     One MuJoCo body per joint, placed as the joint in its parent's frame, a hinge about the
     joint's axis, the link's mass, centre of mass and full inertia (payload and scaling
     included), the joint's armature; the tool frame as the site ``tool``; gravity of the
-    model; constraints (joint limits) and contacts disabled, no geometry, no actuators.
+    model; constraints (joint limits) and contacts disabled, no geometry, no actuators. With
+    a native ``contact`` (``surface.contact: native``): the tool's sphere, the surface's geom
+    and their contact pair (:mod:`adcc.engines.mujoco_contact`), contacts enabled.
     """
     mujoco = load_mujoco()
     model = robot.model
@@ -179,15 +192,20 @@ def build_model(robot: Robot) -> Any:
                        armature=float(model.armature[joint.idx_v]))  # fmt: skip
         bodies[j] = body
     frame = model.frames[int(robot.tool_frame_id)]
-    bodies[int(frame.parentJoint)].add_site(
-        name="tool", pos=np.asarray(frame.placement.translation),
-        quat=_quat(frame.placement.rotation),
-    )  # fmt: skip
+    tool = bodies[int(frame.parentJoint)]
+    tool_pos, tool_quat = np.asarray(frame.placement.translation), _quat(frame.placement.rotation)
+    tool.add_site(name="tool", pos=tool_pos, quat=tool_quat)
+    native = contact if contact is not None and contact.native is not None else None
+    if native is not None:
+        add_native_contact(mujoco, spec, tool, tool_pos, tool_quat, native)
     try:
-        return spec.compile()
+        compiled = spec.compile()
     except ValueError as err:
         raise ConfigError("simulation.engine", "mujoco", "an arm MuJoCo can compile",
                           hint=str(err).splitlines()[0]) from None  # fmt: skip
+    if native is not None:
+        set_native_gains(compiled, native)
+    return compiled
 
 
 class MjArm:
@@ -199,11 +217,12 @@ class MjArm:
 
     Args:
         robot: The plant arm (:class:`adcc.robots.Robot`).
+        contact: The contact, read if native (MuJoCo's own: the geoms and their pair).
     """
 
-    def __init__(self, robot: Robot):
+    def __init__(self, robot: Robot, contact: ContactModel | None = None):
         self.mujoco = load_mujoco()
-        self.model = build_model(robot)
+        self.model = build_model(robot, contact)
         self.data = self.mujoco.MjData(self.model)
         self.n = int(self.model.nv)
         self.site = int(self.model.site("tool").id)
@@ -215,7 +234,10 @@ class MjArm:
         tool = d.site_xpos.ctypes.data + 24 * self.site
         addresses = [self.model._address, d._address, d.qpos.ctypes.data, d.qvel.ctypes.data,
                      d.qfrc_applied.ctypes.data, tool]  # fmt: skip
-        return np.array([int_as_float(a) for a in addresses] + [float(self.body), float(self.site)])
+        after = [d.qacc.ctypes.data, d.qfrc_constraint.ctypes.data,
+                 d.cfrc_ext.ctypes.data + 48 * self.body]  # fmt: skip
+        return np.array([int_as_float(a) for a in addresses] + [float(self.body), float(self.site)]
+                        + [int_as_float(a) for a in after])  # fmt: skip
 
     def at(self, q: np.ndarray, v: np.ndarray | None = None) -> Any:
         """The ``mjData`` after MuJoCo's position stage at q [rad] (and q̇ [rad/s], default 0)."""

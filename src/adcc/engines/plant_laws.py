@@ -7,7 +7,8 @@ pose); the laws around them are here, compiled once, and both engines call them:
 
 * :func:`apply_actuator_limits`: the torque a drive applies for a command;
 * :func:`compute_loads`: τ + d(t, q, q̇) + τ_f(q̇), the joint torque besides the contact;
-* :func:`observe_at_pose`: the true Observation from the state and the tool position;
+* :func:`observe_at_pose`: the true Observation from the state and the tool position
+  (:func:`observe_with_force`: with an engine's own contact force);
 * :func:`payload_slot`: which of the arm's models acts at time t (the payload changes).
 
 Parameters ``p`` of an engine (the layout both share)::
@@ -179,12 +180,10 @@ def apply_actuator_limits(
 
 
 @inline
-def observe_at_pose(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray, vel: np.ndarray,
-                    obs: np.ndarray) -> None:  # fmt: skip
-    """The true Observation (layout of :mod:`adcc.types`) at the state x = [q, q̇, τ applied]
-    and time t [s], the tool at ``pos`` (3) [m] moving at ``vel`` (3) [m/s] (read only with
-    friction at the tool): contact force (normal and friction), normal force f_n, depth,
-    contact point, surface frame, applied torque."""
+def _observe_geometry(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray,
+                      obs: np.ndarray) -> None:  # fmt: skip
+    """The Observation's time, state, tool position, depth, contact point, surface frame and
+    applied torque; its force the normal force of (2.4), f_n its norm."""
     n = int(p[0])
     obs[0] = t
     for i in range(2 * n):
@@ -196,12 +195,40 @@ def observe_at_pose(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray, vel
     xc = view(obs, obs_xc(n), obs_xc(n) + 2)
     depth = tool_contact(p, at, f, xc)
     obs[obs_fn(n)] = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
-    add_tool_friction(p, f, vel)
     obs[obs_depth(n)] = depth
     surface_frame(view(p, SP, KP), xc, view(obs, obs_frame(n), obs_frame(n) + 9).reshape((3, 3)))
     k = obs_torque(n)
     for i in range(n):
         obs[k + i] = x[2 * n + i]
+
+
+@inline
+def observe_at_pose(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray, vel: np.ndarray,
+                    obs: np.ndarray) -> None:  # fmt: skip
+    """The true Observation (layout of :mod:`adcc.types`) at the state x = [q, q̇, τ applied]
+    and time t [s], the tool at ``pos`` (3) [m] moving at ``vel`` (3) [m/s] (read only with
+    friction at the tool): contact force (normal and friction), normal force f_n, depth,
+    contact point, surface frame, applied torque."""
+    _observe_geometry(p, x, t, pos, obs)
+    n = int(p[0])
+    add_tool_friction(p, view(obs, obs_force(n), obs_force(n) + 3), vel)
+
+
+@inline
+def observe_with_force(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray,
+                       force: np.ndarray, obs: np.ndarray) -> None:  # fmt: skip
+    """The true Observation as :func:`observe_at_pose`, the contact force ``force`` (3) [N]
+    given (an engine's own contact: MuJoCo's native); f_n = max(0, force · n_out), its part
+    along the surface's outward normal at the contact point."""
+    _observe_geometry(p, x, t, pos, obs)
+    n = int(p[0])
+    f = view(obs, obs_force(n), obs_force(n) + 3)
+    frame = view(obs, obs_frame(n), obs_frame(n) + 9)
+    normal = 0.0
+    for i in range(3):
+        f[i] = force[i]
+        normal += force[i] * frame[3 * i + 2]
+    obs[obs_fn(n)] = max(normal, 0.0)
 
 
 def limits(field: str, value: object, n: int) -> np.ndarray:

@@ -66,11 +66,16 @@ class RigidBodyEngine(Engine):
         the times [s] of the payload changes.
 
         Raises:
-            ConfigError: an unknown integrator, friction for another number of joints, bad
-                limits or payload changes.
+            ConfigError: an unknown integrator, a contact mode the engine has not, friction
+                for another number of joints, bad limits or payload changes.
         """
         if integrator not in INTEGRATORS:
             raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
+        if contact.mode not in self.contact_modes:
+            raise ConfigError("surface.contact", contact.mode,
+                              f"one of {list(self.contact_modes)} with simulation.engine: "
+                              f"{self.name}", hint="native is MuJoCo's own contact: set "
+                              "simulation.engine: mujoco")  # fmt: skip
         self.robot = robot
         self.contact = contact
         self.n = robot.nq

@@ -19,6 +19,7 @@ from adcc.robots.registry import _parse_urdf, joint_axes
 from adcc.scenario.checks import MAX_SUBSTEPS
 from adcc.sim.disturbance import InputDisturbance, JointFriction
 from adcc.surfaces import PatchStiffness
+from adcc.surfaces.native import NativeContact, NativeContactSpec
 from adcc.surfaces.stiffness import SurfaceRegions
 
 if TYPE_CHECKING:
@@ -167,8 +168,16 @@ def _build_patch(scn, robot: Robot):
 
 
 def build_contact(scn: Scenario, robot: Robot) -> ContactModel:
-    """The surface of ``surface`` with its stiffness law (the plant's contact, (2.4))."""
-    return ContactModel(scn.surface.build(), build_stiffness(scn, robot), scn.surface.friction)
+    """The surface of ``surface`` with its stiffness law (the plant's contact, (2.4)), or
+    MuJoCo's own contact in its place (``surface.contact: native``)."""
+    native = None
+    if scn.surface.contact == "native":
+        t = np.linspace(0.0, scn.task.duration, 201)
+        largest = float(np.max(scn.task.force.build().compute_array(t)))
+        spec = scn.surface.native or NativeContactSpec()
+        native = NativeContact(spec.damping_ratio, spec.impedance, largest)
+    return ContactModel(scn.surface.build(), build_stiffness(scn, robot), scn.surface.friction,
+                        native)  # fmt: skip
 
 
 def build_torque_limit(scn: Scenario, robot: Robot) -> np.ndarray:

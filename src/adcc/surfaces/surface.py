@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -42,6 +42,7 @@ from adcc.surfaces.kernels import (
     surface_point,
     surface_point_velocity,
 )
+from adcc.surfaces.native import NativeContactSpec
 from adcc.surfaces.stiffness import PatchSpec, RegionSpec, SurfaceRegions
 
 __all__ = ["Surface"]
@@ -138,6 +139,10 @@ def _frozen_params(values: list[float]) -> np.ndarray:
     return sp
 
 
+#: The shapes MuJoCo has a geom for (``surface.contact: native``).
+NATIVE_SHAPES = ("plane", "sphere", "cylinder")
+
+
 class SurfaceSpec(Spec):
     """``surface``: its shape and that shape's parameters [m], the stiffness k_f [N/m], and
     where it is softer or absent (surface coordinates [m]).
@@ -162,11 +167,37 @@ class SurfaceSpec(Spec):
     extent: RegionSpec | None = None
     #: Coulomb friction at the tool, {mu, smoothing_velocity [m/s]} (default: none, as (2.4)).
     friction: ToolFrictionSpec = ToolFrictionSpec()
+    #: ``law``: the compliant law (2.4) at the tool point, evaluated by adcc on any engine;
+    #: ``native``: MuJoCo's own soft contact (``simulation.engine: mujoco``; a plane, sphere or
+    #: cylinder of one stiffness, without gaps, extent or patch; docs/engines.md).
+    contact: Literal["law", "native"] = "law"
+    #: MuJoCo's soft contact, {damping_ratio, impedance} (``contact: native`` only; null: its
+    #: defaults).
+    native: NativeContactSpec | None = None
 
     @model_validator(mode="after")
     def _checked(self):
         """The shape's and the regions' own checks (their constructors'), without a run."""
         self.build()
+        if self.contact == "law" and self.native is not None:
+            raise ConfigError("surface.native", self.native.model_dump(),
+                              "absent with surface.contact: law",
+                              hint="surface.native sets MuJoCo's own contact: add "
+                              "surface.contact: native")  # fmt: skip
+        if self.contact == "native":
+            for key in ("stiffness_patch", "gaps", "extent"):
+                value = getattr(self, key)
+                if value is not None:
+                    shown = [v.model_dump(by_alias=True) for v in value] if isinstance(
+                        value, list) else value.model_dump(by_alias=True)  # fmt: skip
+                    raise ConfigError(f"surface.{key}", shown, "absent with surface.contact: "
+                                      "native", hint="MuJoCo's own contact has one stiffness "
+                                      "over the whole shape: use surface.contact: law")  # fmt: skip
+            if self.shape not in NATIVE_SHAPES:
+                raise ConfigError("surface.shape", self.shape,
+                                  f"one of {list(NATIVE_SHAPES)} with surface.contact: native",
+                                  hint="MuJoCo has no geom for this shape: use "
+                                  "surface.contact: law")  # fmt: skip
         if self.gaps is not None or self.extent is not None:
             SurfaceRegions(self.stiffness, self.region_values("gaps"),
                            self.region_values("extent"))  # fmt: skip
