@@ -292,6 +292,11 @@ MUTATIONS = [
              "native: the observation under q̇ as the applied torque"),
     Mutation("src/adcc/engines/mujoco_engine.py", "w[0] = p[extra_at(p) + 1] if touching else 0.0",
              "w[0] = 0.0", "native: the step never split for the friction's damping"),
+    Mutation("src/adcc/engines/mujoco_engine.py",
+             "        mj_com_pos(m, d)  # (mj_applyFT's Jacobian reads the motion axes)\n", "",
+             "mujoco integrators: the law's force applied with stale motion axes"),
+    Mutation("src/adcc/engines/mujoco_engine.py", "    timestep[0] = h\n",
+             "    timestep[0] = 2.0 * h\n", "mujoco integrators: mj_step over twice the step"),
     Mutation("src/adcc/engines/plant_laws.py", "normal += force[i] * frame[3 * i + 2]",
              "normal += force[i] * frame[3 * i + 1]", "native: f_n along a tangent"),
 ]  # fmt: skip

@@ -11,6 +11,11 @@ Block ``native-friction``: the UR5 and Panda main jobs with ``surface.friction: 
 smoothing_velocity: 1 mm/s}``, μ = 0.1, 0.3, 0.6: the RMS force error, the peak force and the
 status with each contact (the paper's servo).
 
+Block ``mujoco-integrators``: the UR5 main job and the payload pickup with each contact, every
+integrator of the MuJoCo engine at physics_dt = 1 ms (adcc's and MuJoCo's own, ``mj_step``),
+against a converged reference (adcc's RK4 at 0.1 ms, same contact): the RMS and the largest
+difference of f_n [N] over the run, and the loop's wall time.
+
 Usage: python benchmarks/native_contact.py [--check]
   (--check: print the cells that differ from the page and exit 1 if any does)
 """
@@ -90,12 +95,38 @@ def friction() -> str:
     return "\n".join(lines) + "\n"
 
 
+INTEGRATORS = ("rk4", "rk3", "heun", "euler", "mujoco_rk4", "mujoco_implicitfast",
+               "mujoco_euler")  # fmt: skip
+
+
+def integrators() -> str:
+    lines = ["| scenario | contact | integrator | rms \\|Δf_n\\| [N] | max \\|Δf_n\\| [N] | "
+             "wall time [s] |", "|---|---|---|---|---|---|"]  # fmt: skip
+    for name in ("ur5-plane-known-stiffness", "ur5-plane-payload-pickup"):
+        for mode in ("law", "native"):
+            base = _contact(mode)
+            ref = _run(name, {**base, "simulation": {"engine": "mujoco", "physics_dt": 1e-4}},
+                       warm=False).record  # fmt: skip
+            for integrator in INTEGRATORS:
+                sim = {"engine": "mujoco", "physics_dt": 1e-3, "integrator": integrator}
+                rec = _run(name, {**base, "simulation": sim}).record
+                gap = rec.f_n - ref.f_n
+                rms, top = np.sqrt(np.mean(gap**2)), np.abs(gap).max()
+                lines.append(f"| {name} | {mode} | {integrator} | {rms:.2g} | {top:.2g} | "
+                             f"{rec.info['wall_time']:.3f} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="compare with the page, write nothing")
+    ap.add_argument("--only", default="", help="one block's key")
     args = ap.parse_args(argv)
     bad = 0
-    for key, make in (("native-vs-law", versus_law), ("native-friction", friction)):
+    blocks = (("native-vs-law", versus_law), ("native-friction", friction),
+              ("mujoco-integrators", integrators))  # fmt: skip
+    ap_only = [b for b in blocks if not args.only or b[0] == args.only]
+    for key, make in ap_only:
         text = make()
         if args.check:
             old = read_block(PAGE, key)

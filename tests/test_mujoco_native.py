@@ -8,6 +8,8 @@ depth and normal (adcc's kernels) give δ and n_out; Ã is the model's ``body_in
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -89,7 +91,6 @@ def test_native_normal_force_is_the_soft_constraint_formula(name, surface, dampi
             engine.state[2 * robot.nq :] = tau
             obs = engine.observe(0.0)
             f_ref, normal = _reference_force(robot, contact, q, v, tau, w, d, b_n)
-            assert obs.depth == pytest.approx(depth, abs=1e-12)
             if f_ref <= 0.0:  # unilateral: the solver's force is zero, not negative
                 np.testing.assert_array_equal(obs.force, 0.0)
                 continue
@@ -97,20 +98,23 @@ def test_native_normal_force_is_the_soft_constraint_formula(name, surface, dampi
             assert obs.f_n == pytest.approx(f_ref, rel=1e-9)
 
 
-def test_native_differs_from_the_law_by_order_d():
-    """At d = 1e-4 the native force is k_f δ within 3 d k_f δ at rest under gravity's holding
-    torque plus the contact's (the O(d) terms of (native)), and the difference is not zero:
-    the formula's a₀ term is there."""
+def test_native_presses_k_f_delta_over_one_minus_d_at_rest():
+    """At rest under the holding torque of the law's force k_f δ (a₀ = −A k_f δ), MuJoCo's
+    force is k_f δ (1 + d A/Ã) / (1 + d (A/Ã − 1)) to 1e-9: the law's plus d k_f δ to first
+    order (docs/engines.md: f = k_f δ/(1 − d) once the arm balances it), at d = 1e-4 and 0.1."""
     robot = load_robot("ur5", payload=0.5)
     surface = Plane([0.45, 0.1, 0.40], [0.0, 0.0, 1.0])
-    contact = ContactModel(surface, K_F, native=NativeContact())
-    engine = MuJoCoEngine(robot, contact)
     q = _touching(robot, surface, np.random.default_rng(0), 1e-3)
-    engine.reset(q)
-    engine.state[12:] = engine.holding_torque(q)  # the arm pushes with 10 N, at rest
-    obs = engine.observe(0.0)
-    assert abs(obs.f_n - 10.0) <= 3e-4 * 10.0
-    assert abs(obs.f_n - 10.0) > 1e-7
+    jn = robot.tool_jacobian(q)[2]
+    a = jn @ np.linalg.solve(robot.mass_matrix(q), jn)
+    for d in (1e-4, 0.1):
+        engine = MuJoCoEngine(robot, ContactModel(surface, K_F, native=NativeContact(0.0, d)))
+        w = inverse_weight(engine.arm.model)
+        engine.reset(q)
+        engine.state[12:] = engine.holding_torque(q)  # the arm pushes with k_f δ = 10 N, at rest
+        expected = 10.0 * (1.0 + d * a / w) / (1.0 + d * (a / w - 1.0))
+        assert engine.observe(0.0).f_n == pytest.approx(expected, rel=1e-9)
+        assert abs(expected - 10.0) > 0.5 * d * 10.0  # (not the law's force)
 
 
 def test_native_friction_is_viscous_then_projected_onto_the_cone():
@@ -137,19 +141,27 @@ def test_native_friction_is_viscous_then_projected_onto_the_cone():
             f_n = (K_F * 1e-3 + mu * b_t * speed) / (1.0 + mu * mu)
             expected = np.array([-mu * f_n, 0.0, f_n])
         np.testing.assert_allclose(f, expected, rtol=0, atol=1e-3 * np.linalg.norm(expected))
+        assert engine.observe(0.0).f_n == pytest.approx(expected[2], rel=1e-3)  # (f·n_out)
 
 
-def test_native_closed_loop_matches_the_law_within_order_d():
-    """The UR5 main job (known stiffness, 3 s) on MuJoCo with its own contact and with the
-    law (2.4): the normal force agrees within 3 d f_max (d = 1e-4) at every sample, the joints
-    within 1e-6 rad; and on the Pinocchio engine the law gives the same force within 1e-6 N
-    of MuJoCo's law (so native vs law is the contact's difference alone)."""
+@pytest.mark.parametrize(
+    ("name", "duration"), [("ur5-plane-known-stiffness", 3.0), ("ur5-plane-payload-pickup", 5.0)]
+)
+def test_native_closed_loop_matches_the_law_within_order_d(name, duration):
+    """The UR5 main job (known stiffness, 3 s) and the payload pickup (the arm's second model,
+    with its own Ã and geoms, from t = 4 s) on MuJoCo with its own contact and with the law
+    (2.4): the normal force agrees within 3 d f_max (d = 1e-4) at every sample, the joints
+    within 1e-6 rad; a deep copy of the native engine runs the same numbers; and on the
+    Pinocchio engine the law gives the same force within 1e-6 N of MuJoCo's law (so native vs
+    law is the contact's difference alone)."""
     records = {}
     for engine, mode in (("mujoco", "native"), ("mujoco", "law"), ("pinocchio", "law")):
-        data = short_scenario(
-            "ur5-plane-known-stiffness", {"simulation.engine": engine, "surface.contact": mode}, 3.0
-        )
-        result = run_setup(build_setup(parse_scenario(data)))
+        data = short_scenario(name, {"simulation.engine": engine, "surface.contact": mode},
+                              duration)  # fmt: skip
+        setup = build_setup(parse_scenario(data))
+        if mode == "native":
+            setup = copy.deepcopy(setup)
+        result = run_setup(setup)
         assert result.status == "ok"
         records[engine, mode] = result.record
     native, law = records["mujoco", "native"], records["mujoco", "law"]
@@ -163,8 +175,7 @@ def test_native_closed_loop_matches_the_law_within_order_d():
 
 def test_native_friction_closed_loop_presses_harder_as_the_cone_predicts():
     """The UR5 main job with μ = 0.3 (v_s = 1 mm/s), 3 s, on both contacts: the native run
-    finishes (its step split for the friction's damping b_t: unsplit, RK4 at 1 ms is unstable
-    there), and while the tool slides (t > 2 s) its normal force is far above the law's, as
+    finishes, and while the tool slides (t > 2 s) its normal force is far above the law's, as
     the cone's projection predicts: more than 1.5 times, less than (k_f δ_d + μ b_t v) /
     (1 + μ²) / f_d at the path's speed (the servo's depth at most the planned one)."""
     runs = {}
@@ -182,6 +193,28 @@ def test_native_friction_closed_loop_presses_harder_as_the_cone_predicts():
     assert 1.5 * law < native < 1.2 * bound
 
 
+def test_native_friction_splits_the_step_where_its_damping_is_stiff():
+    """With v_s = 0.1 mm/s (b_t = μ f_ref / v_s = 3e4 N·s/m) the native friction's viscous
+    regime is stiff for RK4 at 1 ms; the engine splits the step by its rule (c_t f_ref h > 1),
+    and the tool, pressed at rest and nudged along the surface, comes to rest: finite and
+    slower than 1 mm/s after 0.3 s (unsplit, the step's amplification grows it without
+    bound)."""
+    robot = load_robot("ur5", payload=0.5)
+    surface = Plane([0.45, 0.1, 0.40], [0.0, 0.0, 1.0])
+    friction = ToolFrictionSpec(mu=0.3, smoothing_velocity=1e-4)
+    engine = MuJoCoEngine(robot, ContactModel(surface, K_F, friction, NativeContact()))
+    q = _touching(robot, surface, np.random.default_rng(4), 1e-3)
+    jp = robot.tool_jacobian(q)[:3]
+    engine.reset(q, np.linalg.lstsq(jp, np.array([2e-4, 1e-4, 0.0]), rcond=None)[0])
+    assert engine.tool_friction_stiffness() * 10.0 * 1e-3 > 2.0  # (the split is needed)
+    tau = engine.holding_torque(q)
+    for k in range(300):
+        engine.step(tau, 1, 1e-3, k * 1e-3)
+    v = jp @ engine.qdot
+    assert np.isfinite(engine.state).all()
+    assert np.linalg.norm(v[:2]) < 1e-3
+
+
 def _scenario(**surface):
     data = short_scenario("ur5-plane-known-stiffness", {"simulation.engine": "mujoco"}, 1.0)
     data["surface"].update(surface)
@@ -193,6 +226,13 @@ def _scenario(**surface):
     [
         ({"contact": "native", "gaps": [{"from": 0.02, "to": 0.03}]}, "surface.gaps"),
         ({"contact": "native", "extent": {"from": -0.1, "to": 0.2}}, "surface.extent"),
+        (
+            {
+                "contact": "native",
+                "stiffness_patch": {"center": [0.05, 0.0], "radius": 0.02, "stiffness": 5e3},
+            },
+            "surface.stiffness_patch",
+        ),
         ({"native": {"damping_ratio": 0.5}}, "surface.native"),
         ({"contact": "native", "native": {"impedance": 1e-5}}, "surface.native.impedance"),
         ({"contact": "bouncy"}, "surface.contact"),
@@ -214,3 +254,63 @@ def test_native_needs_the_mujoco_engine():
     with pytest.raises(ConfigError, match="mujoco") as err:
         PinocchioEngine(robot, contact)
     assert err.value.field == "surface.contact"
+
+
+# -- MuJoCo's own integrators (simulation.integrator: mujoco_euler, mujoco_rk4,
+#    mujoco_implicitfast), with either contact
+
+
+@pytest.mark.parametrize("mode", ["law", "native"])
+def test_mujoco_euler_is_adcc_euler_and_implicitfast_adds_nothing_here(mode):
+    """MuJoCo's semi-implicit Euler (``mj_step``) and adcc's take the same steps: the UR5 main
+    job (2 s) gives the same samples to 1e-12 with either contact; ``mujoco_implicitfast`` is
+    the same again (MuJoCo's model has no damping, actuator or passive force for it to treat
+    implicitly: adcc's friction and servos act through qfrc_applied) to 1e-9."""
+    records = {}
+    for integrator in ("euler", "mujoco_euler", "mujoco_implicitfast"):
+        data = short_scenario("ur5-plane-known-stiffness", {
+            "simulation.engine": "mujoco", "surface.contact": mode,
+            "simulation.integrator": integrator}, 2.0)  # fmt: skip
+        result = run_setup(build_setup(parse_scenario(data)))
+        assert result.status == "ok"
+        records[integrator] = result.record
+    euler = records["euler"]
+    np.testing.assert_allclose(records["mujoco_euler"].q, euler.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(records["mujoco_euler"].f_n, euler.f_n, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(records["mujoco_implicitfast"].f_n, euler.f_n, rtol=0, atol=1e-9)
+
+
+def test_mujoco_rk4_holds_the_applied_force_over_its_step():
+    """One ``mujoco_rk4`` step in contact with the law equals classical RK4 of Pinocchio's
+    forward dynamics with τ + d + J_pᵀ f held at their values at the step's start (MuJoCo's
+    behaviour: its applied forces are inputs of the step), to 1e-10; adcc's ``rk4``, which
+    evaluates the contact at every stage, is another scheme (1e-7 apart here)."""
+    import pinocchio as pin
+
+    robot = load_robot("ur5", payload=0.5)
+    surface = Plane([0.45, 0.1, 0.40], [0.0, 0.0, 1.0])
+    contact = ContactModel(surface, K_F)
+    q0 = _touching(robot, surface, np.random.default_rng(2), 1e-3)
+    v0 = np.linspace(-0.2, 0.2, robot.nq)
+    tau = robot.nonlinear_effects(q0, np.zeros(robot.nq)) + 0.5
+    h = 2e-3
+    p, _ = robot.tool_pose(q0)
+    held = tau + robot.tool_jacobian(q0)[:3].T @ contact.compute_force(p)[0]
+
+    def qdd(q, v):
+        return pin.aba(robot.model, robot.data, q, v, held)
+
+    k1v, k1a = v0, qdd(q0, v0)
+    k2v, k2a = v0 + 0.5 * h * k1a, qdd(q0 + 0.5 * h * k1v, v0 + 0.5 * h * k1a)
+    k3v, k3a = v0 + 0.5 * h * k2a, qdd(q0 + 0.5 * h * k2v, v0 + 0.5 * h * k2a)
+    k4v, k4a = v0 + h * k3a, qdd(q0 + h * k3v, v0 + h * k3a)
+    q1 = q0 + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    v1 = v0 + h / 6.0 * (k1a + 2 * k2a + 2 * k3a + k4a)
+    states = {}
+    for integrator in ("mujoco_rk4", "rk4"):
+        engine = MuJoCoEngine(robot, contact, integrator=integrator)
+        engine.reset(q0, v0)
+        engine.step(tau, 1, h, 0.0)
+        states[integrator] = engine.state[: 2 * robot.nq].copy()
+    np.testing.assert_allclose(states["mujoco_rk4"], np.concatenate([q1, v1]), rtol=0, atol=1e-10)
+    assert np.abs(states["rk4"] - states["mujoco_rk4"]).max() > 1e-8

@@ -19,7 +19,8 @@ the contact point's acceleration without the contact. With k_s = k_f Ã and b_s 
 millinewtons on the UR5 at 10 N (docs/engines.md derives the bound). With friction (condim 3,
 an elliptic cone of μ, ``solreffriction = (−1, −b_t Ã)``) the tangential rows give the viscous
 force −b_t v_t, and the solver puts the unconstrained force (f_n, −b_t v_t) back into the cone
-by its Euclidean projection (the rows' A + R are equal): while the tool slides faster than
+nearly by its Euclidean projection (it minimises in the metric A + R, and R, the same for the
+three rows, dominates A by 1/d; within 0.2 % measured): while the tool slides faster than
 μ f_n / b_t, the normal force grows to (f_n + μ b_t ‖v_t‖)/(1 + μ²) — MuJoCo's soft cone
 pushes the tool out of a compliant surface, which (2.4) with Coulomb friction does not.
 
@@ -111,8 +112,11 @@ def add_native_contact(mujoco: Any, spec: Any, tool_body: Any, tool_pos: np.ndar
     option.tolerance = SOLVER_TOLERANCE
     option.iterations = SOLVER_ITERATIONS
     off = mujoco.mjtDisableBit
-    option.disableflags = (int(off.mjDSBL_WARMSTART) | int(off.mjDSBL_AUTORESET)
+    kept = int(option.disableflags) & ~(int(off.mjDSBL_CONSTRAINT) | int(off.mjDSBL_CONTACT))
+    option.disableflags = (kept | int(off.mjDSBL_WARMSTART) | int(off.mjDSBL_AUTORESET)
                            | int(off.mjDSBL_LIMIT) | int(off.mjDSBL_EQUALITY))  # fmt: skip
+    # Ã is MuJoCo's approximate diagonal (body_invweight0), not the exact one: k_s = k_f Ã
+    option.enableflags = int(option.enableflags) & ~int(mujoco.mjtEnableBit.mjENBL_DIAGEXACT)
 
 
 def inverse_weight(model: Any) -> float:

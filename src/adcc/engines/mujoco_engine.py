@@ -49,6 +49,7 @@ from adcc.engines.mujoco_model import (
     BODY,
     CFRC,
     DATA,
+    MJ_INTEGRATORS,
     OBJ_SITE,
     QACC,
     QFRC,
@@ -56,6 +57,7 @@ from adcc.engines.mujoco_model import (
     QPOS,
     QVEL,
     SITE,
+    TIMESTEP,
     TOOL,
     M,
     MjArm,
@@ -71,6 +73,7 @@ from adcc.engines.mujoco_model import (
     mj_rne,
     mj_rne_post_constraint,
     mj_solve_m,
+    mj_step,
 )
 from adcc.engines.plant_laws import (
     add_tool_friction,
@@ -212,13 +215,63 @@ def _native_acceleration(p, q, v, tau, t, w, qdd):
     return 0
 
 
+#: The ids of MuJoCo's own integrators in the parameters (p[2]): MUJOCO + mjtIntegrator.
+MUJOCO = 100
+
+
+@inline
+def _mujoco_step(p, x, w, applied, t, h, n):
+    """One step of MuJoCo's own integrator (``mj_step``) from x over h [s]: qfrc_applied ←
+    τ + d + τ_f at the step's start, with the law: + J_pᵀ f of the contact (2.4) (and the
+    friction at the tool) at the start; both held over the step (MuJoCo integrates with its
+    applied forces fixed), the native contact MuJoCo's own at every stage."""
+    b = _arm(p, t)
+    m = pointer(float_bits(p[b + M]))
+    d = pointer(float_bits(p[b + DATA]))
+    q = view(x, 0, n)
+    v = view(x, n, 2 * n)
+    _set_state(p, b, q, v, n)
+    qfrc = array_at(float_bits(p[b + QFRC]), n)
+    compute_loads(p, n, t, q, v, applied, view(w, 8 + n, 8 + 2 * n),
+                  view(w, 8 + 2 * n, 8 + 3 * n), qfrc)  # fmt: skip
+    if not _native(p):
+        mj_kinematics(m, d)
+        mj_com_pos(m, d)  # (mj_applyFT's Jacobian reads the motion axes)
+        pos = array_at(float_bits(p[b + TOOL]), 3)
+        f = view(w, 0, 3)
+        tool_contact(p, pos, f, view(w, 3, 5))
+        if drags(p) and (f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0):
+            mj_com_vel(m, d)
+            add_tool_friction(p, f, _site_velocity(p, b, m, d, w, n))
+        mj_apply_ft(m, d, address(f, 0), address(w, 5), address(pos, 0),
+                    np.int32(p[b + BODY]), address(qfrc, 0))  # fmt: skip
+    timestep = array_at(float_bits(p[b + TIMESTEP]), 1)
+    timestep[0] = h
+    mj_step(m, d)
+    qpos = array_at(float_bits(p[b + QPOS]), n)
+    qvel = array_at(float_bits(p[b + QVEL]), n)
+    for i in range(n):
+        q[i] = qpos[i]
+        v[i] = qvel[i]
+    if _native(p):  # the split's force scale: in contact or not
+        constraint = array_at(float_bits(p[b + QFRC_CONSTRAINT]), n)
+        touching = False
+        for i in range(n):
+            if constraint[i] != 0.0:
+                touching = True
+        w[0] = p[extra_at(p) + 1] if touching else 0.0
+        w[1] = 0.0
+        w[2] = 0.0
+
+
 @kernel(ENGINE_STEP, before=load_library)
 def mj_engine_step(p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray, t: float,
                    h: float, n_sub: int) -> int:  # fmt: skip
     """Integrate the plant over n_sub steps of h [s] from t under the held τ (ENGINE_STEP):
     the drives' limits, then Runge–Kutta (or semi-implicit Euler) stages of
-    :func:`mj_acceleration`, each step split where a friction law is stiff (as the Pinocchio
-    engine: :func:`adcc.engines.plant_laws.split`)."""
+    :func:`mj_acceleration`, or MuJoCo's own integrator (:func:`_mujoco_step`), each step
+    split where a friction law is stiff (as the Pinocchio engine:
+    :func:`adcc.engines.plant_laws.split`)."""
     n = int(p[0])
     iw = view(w, _integrator_at(n), w.size)
     q = view(x, 0, n)
@@ -230,7 +283,9 @@ def mj_engine_step(p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray,
     h = h / m
     for k in range(n_sub * m):
         tk = t + k * h
-        if method != EULER:
+        if method >= MUJOCO:
+            _mujoco_step(p, x, w, applied, tk, h, n)
+        elif method != EULER:
             for stage in range(stage_count(method)):
                 dt = rk_point(method, stage, h, q, v, iw)
                 qs, vs = stage_point(iw, n)
@@ -306,6 +361,7 @@ class MuJoCoEngine(RigidBodyEngine):
 
     name = "mujoco"
     contact_modes = ("law", "native")
+    integrators = (*RigidBodyEngine.integrators, *MJ_INTEGRATORS)
     step_kernel = mj_engine_step
     observe_kernel = mj_engine_observe
     acceleration_kernel = mj_engine_acceleration
@@ -316,6 +372,9 @@ class MuJoCoEngine(RigidBodyEngine):
         times = self._set_plant(robot, contact, disturbance, integrator, torque_limit,
                                 torque_rate_limit, changes, friction)  # fmt: skip
         self._arms = [MjArm(robot, contact)] + [MjArm(r, contact) for _, r in changes]
+        if integrator in MJ_INTEGRATORS:
+            for arm in self._arms:
+                arm.set_integrator(integrator)
         head = self._head(int_as_float(0))
         shared = plant_params(head, contact, self.disturbance, self.torque_limit,
                               self.torque_rate_limit, self.friction, times,
@@ -326,6 +385,12 @@ class MuJoCoEngine(RigidBodyEngine):
         self.params = np.ascontiguousarray(np.concatenate([shared, own, self._blocks()]))
         self.workspace = np.zeros(_integrator_at(self.n) + 9 * self.n)
         self.reset(robot.q_rest)
+
+    def integrator_id(self) -> int:
+        """adcc's integrators' ids; MuJoCo's: :data:`MUJOCO` + its ``mjtIntegrator``."""
+        if self.integrator in MJ_INTEGRATORS:
+            return MUJOCO + MJ_INTEGRATORS[self.integrator]
+        return super().integrator_id()
 
     def _blocks(self) -> np.ndarray:
         return np.concatenate([arm.block() for arm in self._arms])

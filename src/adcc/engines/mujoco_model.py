@@ -69,15 +69,22 @@ mj_apply_ft = types.ExternalFunction("mj_applyFT", types.void(_V, _V, F8P, F8P, 
 #: ``mj_forward(m, d)``: MuJoCo's whole forward dynamics (``surface.contact: native``: the
 #: collision, the constraint solver; q̈ into qacc).
 mj_forward = types.ExternalFunction("mj_forward", types.void(_V, _V))
+#: ``mj_step(m, d)``: one step of MuJoCo's own integrator (``m->opt.integrator``, of
+#: ``m->opt.timestep``), qfrc_applied held over it.
+mj_step = types.ExternalFunction("mj_step", types.void(_V, _V))
 #: ``mj_rnePostConstraint(m, d)``: the bodies' external forces cfrc_ext (the contact's).
 mj_rne_post_constraint = types.ExternalFunction("mj_rnePostConstraint", types.void(_V, _V))
 
 #: Entries of one arm's address block in the engine's parameters (offsets below).
-BLOCK = 11
+BLOCK = 12
 #: Offsets in an arm's block: mjModel*, mjData*, qpos, qvel, qfrc_applied, the tool site's
 #: world position (3), the body the tool site is on and the site's id (numbers, not
-#: addresses), qacc, qfrc_constraint, the tool body's cfrc_ext [torque; force] (6).
-M, DATA, QPOS, QVEL, QFRC, TOOL, BODY, SITE, QACC, QFRC_CONSTRAINT, CFRC = range(BLOCK)
+#: addresses), qacc, qfrc_constraint, the tool body's cfrc_ext [torque; force] (6), the
+#: model's ``opt.timestep``.
+M, DATA, QPOS, QVEL, QFRC, TOOL, BODY, SITE, QACC, QFRC_CONSTRAINT, CFRC, TIMESTEP = range(BLOCK)
+#: MuJoCo's own integrators (``simulation.integrator`` on the MuJoCo engine) and their
+#: ``mjtIntegrator`` values.
+MJ_INTEGRATORS = {"mujoco_euler": 0, "mujoco_rk4": 1, "mujoco_implicitfast": 3}
 
 _LOCK = threading.Lock()
 _LOADED: list[str] = []
@@ -173,7 +180,9 @@ def build_model(robot: Robot, contact: ContactModel | None = None) -> Any:
     spec.modelname = str(getattr(robot, "name", "arm"))
     spec.option.gravity = np.asarray(model.gravity.linear, dtype=float)
     off = mujoco.mjtDisableBit
-    spec.option.disableflags = int(off.mjDSBL_CONSTRAINT) | int(off.mjDSBL_CONTACT)
+    spec.option.disableflags = (
+        int(off.mjDSBL_CONSTRAINT) | int(off.mjDSBL_CONTACT) | int(off.mjDSBL_AUTORESET)
+    )  # (mj_step: a NaN is adcc's)
     bodies: dict[int, Any] = {0: spec.worldbody}
     for j in range(1, model.njoints):
         place = model.jointPlacements[j]
@@ -227,6 +236,33 @@ class MjArm:
         self.n = int(self.model.nv)
         self.site = int(self.model.site("tool").id)
         self.body = int(self.model.site_bodyid[self.site])
+        self._timestep = self._timestep_address()
+
+    def set_integrator(self, name: str) -> None:
+        """``opt.integrator`` of the model: one of :data:`MJ_INTEGRATORS` (read by
+        ``mj_step``; adcc's integrators do not call it)."""
+        self.model.opt.integrator = MJ_INTEGRATORS[name]
+
+    def _timestep_address(self) -> int:
+        """The address of the model's ``opt.timestep`` (found by its value: a sentinel written
+        through the bindings, read back through the address)."""
+        import ctypes
+
+        opt = self.model.opt
+        old, sentinel = float(opt.timestep), 0.000123456789012345
+        opt.timestep = sentinel
+        try:
+            words = (ctypes.c_double * 512).from_address(self.model._address)
+            found = [k for k in range(512) if words[k] == sentinel]
+            if len(found) != 1:
+                raise RuntimeError(f"mjModel.opt.timestep found {len(found)} times")
+            address = self.model._address + 8 * found[0]
+            ctypes.c_double.from_address(address).value = 0.5 * sentinel
+            if float(opt.timestep) != 0.5 * sentinel:
+                raise RuntimeError("mjModel.opt.timestep not at the address found")
+            return address
+        finally:
+            opt.timestep = old
 
     def block(self) -> np.ndarray:
         """The arm's address block (:data:`BLOCK` entries, offsets :data:`M` … :data:`BODY`)."""
@@ -235,7 +271,7 @@ class MjArm:
         addresses = [self.model._address, d._address, d.qpos.ctypes.data, d.qvel.ctypes.data,
                      d.qfrc_applied.ctypes.data, tool]  # fmt: skip
         after = [d.qacc.ctypes.data, d.qfrc_constraint.ctypes.data,
-                 d.cfrc_ext.ctypes.data + 48 * self.body]  # fmt: skip
+                 d.cfrc_ext.ctypes.data + 48 * self.body, self._timestep]  # fmt: skip
         return np.array([int_as_float(a) for a in addresses] + [float(self.body), float(self.site)]
                         + [int_as_float(a) for a in after])  # fmt: skip
 

@@ -69,8 +69,9 @@ class RigidBodyEngine(Engine):
             ConfigError: an unknown integrator, a contact mode the engine has not, friction
                 for another number of joints, bad limits or payload changes.
         """
-        if integrator not in INTEGRATORS:
-            raise ConfigError("simulation.integrator", integrator, f"one of {list(INTEGRATORS)}")
+        if integrator not in self.integrators:
+            raise ConfigError("simulation.integrator", integrator,
+                              f"one of {list(self.integrators)}")  # fmt: skip
         if contact.mode not in self.contact_modes:
             raise ConfigError("surface.contact", contact.mode,
                               f"one of {list(self.contact_modes)} with simulation.engine: "
@@ -90,9 +91,13 @@ class RigidBodyEngine(Engine):
         self.torque_rate_limit = limits("actuators.torque_rate_limit", torque_rate_limit, self.n)
         return change_times(robot, changes)
 
+    def integrator_id(self) -> int:
+        """The id of :attr:`integrator` in the compiled laws (adcc's: :data:`INTEGRATORS`)."""
+        return INTEGRATORS[self.integrator]
+
     def _head(self, model: float) -> np.ndarray:
         """[n, the arm's model (a float carrying int64 bits), integrator id]."""
-        return np.array([float(self.n), model, float(INTEGRATORS[self.integrator])])
+        return np.array([float(self.n), model, float(self.integrator_id())])
 
     @abstractmethod
     def mass_matrix_at(self, q: np.ndarray) -> np.ndarray:

@@ -77,7 +77,9 @@ class SimulationSpec(Spec):
     #: per control period.
     physics_dt: float | None = Field(None, gt=0.0)
     #: One of the engine's integrators (``pinocchio``, ``mujoco``: ``rk4``, ``rk3``, ``heun``,
-    #: ``euler``: classical RK4, Kutta's third order, Heun's second order, semi-implicit Euler).
+    #: ``euler``: classical RK4, Kutta's third order, Heun's second order, semi-implicit Euler;
+    #: ``mujoco`` also MuJoCo's own ``mujoco_euler``, ``mujoco_rk4``, ``mujoco_implicitfast``,
+    #: the applied forces held over each step: docs/engines.md).
     integrator: str = "rk4"
     #: Kept for old scenario files: ``auto`` and ``compiled`` both run the one compiled loop.
     backend: Literal["auto", "compiled"] = "auto"
