@@ -297,6 +297,10 @@ MUTATIONS = [
              "mujoco integrators: the law's force applied with stale motion axes"),
     Mutation("src/adcc/engines/mujoco_engine.py", "    timestep[0] = h\n",
              "    timestep[0] = 2.0 * h\n", "mujoco integrators: mj_step over twice the step"),
+    Mutation("src/adcc/engines/pinocchio_engine.py", "            b = next_change(p, a, end)\n",
+             "            b = end\n", "pinocchio: a step not cut at a payload change"),
+    Mutation("src/adcc/engines/mujoco_engine.py", "            b = next_change(p, a, end)\n",
+             "            b = end\n", "mujoco: a step not cut at a payload change"),
     Mutation("src/adcc/engines/plant_laws.py", "normal += force[i] * frame[3 * i + 2]",
              "normal += force[i] * frame[3 * i + 1]", "native: f_n along a tangent"),
 ]  # fmt: skip

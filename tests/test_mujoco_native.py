@@ -314,3 +314,32 @@ def test_mujoco_rk4_holds_the_applied_force_over_its_step():
         states[integrator] = engine.state[: 2 * robot.nq].copy()
     np.testing.assert_allclose(states["mujoco_rk4"], np.concatenate([q1, v1]), rtol=0, atol=1e-10)
     assert np.abs(states["rk4"] - states["mujoco_rk4"]).max() > 1e-8
+
+
+@pytest.mark.parametrize("engine_cls", [MuJoCoEngine, PinocchioEngine], ids=["mujoco", "pinocchio"])
+@pytest.mark.parametrize("integrator", ["rk4", "heun"])
+def test_a_step_is_cut_where_the_payload_changes(engine_cls, integrator):
+    """A payload change inside a physics step (t = 5.5 ms, steps of 1 ms) cuts the step there:
+    20 ms under a held torque in contact end where 0.05 ms steps (the change on a step's
+    boundary) end, to the method's order (1e-9 rad/s for RK4, 5e-5 for Heun), and not at the
+    state of an arm that changes at a step's end (2e-4 rad/s apart)."""
+    light, heavy = load_robot("ur5", payload=0.5), load_robot("ur5", payload=3.5)
+    surface = Plane([0.45, 0.1, 0.40], [0.0, 0.0, 1.0])
+    contact = ContactModel(surface, K_F)
+    q0 = _touching(light, surface, np.random.default_rng(6), 1e-3)
+    tau = light.nonlinear_effects(q0, np.zeros(6)) + 0.5
+
+    def final(h, change):
+        engine = engine_cls(light, contact, integrator=integrator, changes=[(change, heavy)])
+        engine.reset(q0)
+        steps = round(0.02 / h)
+        for k in range(steps):
+            engine.step(tau, 1, h, k * h)
+        return engine.state[:12].copy()
+
+    fine = final(5e-5, 5.5e-3)
+    cut = final(1e-3, 5.5e-3)
+    late = final(1e-3, 6e-3)  # (the arm that changes at the end of the straddled step)
+    tol = 1e-9 if integrator == "rk4" else 5e-5
+    assert np.abs(cut - fine).max() < tol
+    assert np.abs(late - fine).max() > 2e-4

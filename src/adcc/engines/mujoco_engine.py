@@ -82,6 +82,7 @@ from adcc.engines.plant_laws import (
     drags,
     extra_at,
     int_as_float,
+    next_change,
     observe_at_pose,
     observe_with_force,
     payload_slot,
@@ -145,16 +146,17 @@ def _site_velocity(p, b, m, d, w, n):
 
 @inline
 def mj_acceleration(p: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float,
-                    w: np.ndarray, qdd: np.ndarray) -> int:  # fmt: skip
-    """q̈ of (2.1) at (q, q̇) under τ [N·m] (after the drives' limits) at t [s], by MuJoCo.
+                    w: np.ndarray, qdd: np.ndarray, tm: float) -> int:  # fmt: skip
+    """q̈ of (2.1) at (q, q̇) under τ [N·m] (after the drives' limits) at t [s], by MuJoCo, the
+    arm (payload) of the time tm [s] (a step's: every stage of a piece sees one arm).
 
     Returns:
         0.
     """
     if _native(p):
-        return _native_acceleration(p, q, v, tau, t, w, qdd)
+        return _native_acceleration(p, q, v, tau, t, w, qdd, tm)
     n = int(p[0])
-    b = _arm(p, t)
+    b = _arm(p, tm)
     m = pointer(float_bits(p[b + M]))
     d = pointer(float_bits(p[b + DATA]))
     _set_state(p, b, q, v, n)
@@ -195,23 +197,31 @@ def _native_loads(p, b, q, v, tau, t, w, n):
 
 
 @inline
-def _native_acceleration(p, q, v, tau, t, w, qdd):
-    """q̈ of the plant with MuJoCo's own contact (``mj_forward``'s qacc); w[0:3] ← (f_ref, 0,
-    0) while the contact acts (its constraint force is not zero), else 0: the friction's
-    split (:func:`adcc.engines.plant_laws.split`) for the native friction's damping."""
-    n = int(p[0])
-    b = _arm(p, t)
-    _native_loads(p, b, q, v, tau, t, w, n)
-    qacc = array_at(float_bits(p[b + QACC]), n)
+def _native_split_scale(p, b, w, n):
+    """w[0:3] ← (f_ref, 0, 0) while MuJoCo's contact acts (its constraint force is not zero),
+    else 0: the force scale of the friction's split (:func:`adcc.engines.plant_laws.split`)
+    for the native friction's damping."""
     constraint = array_at(float_bits(p[b + QFRC_CONSTRAINT]), n)
     touching = False
     for i in range(n):
-        qdd[i] = qacc[i]
         if constraint[i] != 0.0:
             touching = True
     w[0] = p[extra_at(p) + 1] if touching else 0.0
     w[1] = 0.0
     w[2] = 0.0
+
+
+@inline
+def _native_acceleration(p, q, v, tau, t, w, qdd, tm):
+    """q̈ of the plant with MuJoCo's own contact (``mj_forward``'s qacc); the split's force
+    scale into w[0:3] (:func:`_native_split_scale`)."""
+    n = int(p[0])
+    b = _arm(p, tm)
+    _native_loads(p, b, q, v, tau, t, w, n)
+    qacc = array_at(float_bits(p[b + QACC]), n)
+    for i in range(n):
+        qdd[i] = qacc[i]
+    _native_split_scale(p, b, w, n)
     return 0
 
 
@@ -224,8 +234,9 @@ def _mujoco_step(p, x, w, applied, t, h, n):
     """One step of MuJoCo's own integrator (``mj_step``) from x over h [s]: qfrc_applied ←
     τ + d + τ_f at the step's start, with the law: + J_pᵀ f of the contact (2.4) (and the
     friction at the tool) at the start; both held over the step (MuJoCo integrates with its
-    applied forces fixed), the native contact MuJoCo's own at every stage."""
-    b = _arm(p, t)
+    applied forces fixed), the native contact MuJoCo's own at every stage; the arm of the step's
+    middle (steps are cut at the payload changes)."""
+    b = _arm(p, t + 0.5 * h)
     m = pointer(float_bits(p[b + M]))
     d = pointer(float_bits(p[b + DATA]))
     q = view(x, 0, n)
@@ -253,15 +264,28 @@ def _mujoco_step(p, x, w, applied, t, h, n):
     for i in range(n):
         q[i] = qpos[i]
         v[i] = qvel[i]
-    if _native(p):  # the split's force scale: in contact or not
-        constraint = array_at(float_bits(p[b + QFRC_CONSTRAINT]), n)
-        touching = False
-        for i in range(n):
-            if constraint[i] != 0.0:
-                touching = True
-        w[0] = p[extra_at(p) + 1] if touching else 0.0
-        w[1] = 0.0
-        w[2] = 0.0
+    if _native(p):
+        _native_split_scale(p, b, w, n)
+
+
+@inline
+def _piece(p, x, w, applied, iw, method, a, h, n):
+    """One step of h [s] from a [s], the arm of its middle (ENGINE_STEP's stages)."""
+    q = view(x, 0, n)
+    v = view(x, n, 2 * n)
+    tm = a + 0.5 * h
+    if method >= MUJOCO:
+        _mujoco_step(p, x, w, applied, a, h, n)
+    elif method != EULER:
+        for stage in range(stage_count(method)):
+            dt = rk_point(method, stage, h, q, v, iw)
+            qs, vs = stage_point(iw, n)
+            mj_acceleration(p, qs, vs, applied, a + dt, w, rk4_slot(stage, iw, n), tm)
+        rk_finish(method, h, q, v, iw)
+    else:
+        acc = rk4_slot(0, iw, n)
+        mj_acceleration(p, q, v, applied, a, w, acc, tm)
+        euler_finish(h, q, v, acc)
 
 
 @kernel(ENGINE_STEP, before=load_library)
@@ -274,27 +298,20 @@ def mj_engine_step(p: np.ndarray, x: np.ndarray, w: np.ndarray, tau: np.ndarray,
     :func:`adcc.engines.plant_laws.split`)."""
     n = int(p[0])
     iw = view(w, _integrator_at(n), w.size)
-    q = view(x, 0, n)
-    v = view(x, n, 2 * n)
     applied = view(x, 2 * n, 3 * n)
     apply_actuator_limits(p, tau, applied, h * n_sub, applied)
     method = int(p[2])
     m = step_split(p, h, view(w, 0, 3))  # (the last contact force)
     h = h / m
     for k in range(n_sub * m):
-        tk = t + k * h
-        if method >= MUJOCO:
-            _mujoco_step(p, x, w, applied, tk, h, n)
-        elif method != EULER:
-            for stage in range(stage_count(method)):
-                dt = rk_point(method, stage, h, q, v, iw)
-                qs, vs = stage_point(iw, n)
-                mj_acceleration(p, qs, vs, applied, tk + dt, w, rk4_slot(stage, iw, n))
-            rk_finish(method, h, q, v, iw)
-        else:
-            a = rk4_slot(0, iw, n)
-            mj_acceleration(p, q, v, applied, tk, w, a)
-            euler_finish(h, q, v, a)
+        a = t + k * h
+        end = a + h
+        while True:  # the step's pieces between payload changes, each with one arm
+            b = next_change(p, a, end)
+            _piece(p, x, w, applied, iw, method, a, b - a, n)
+            if b >= end:
+                break
+            a = b
     return 0
 
 
@@ -332,7 +349,7 @@ def mj_engine_acceleration(p: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.
     n = int(p[0])
     applied = view(w, 8, 8 + n)
     apply_actuator_limits(p, tau, applied, 0.0, applied)
-    return mj_acceleration(p, q, v, applied, t, w, qdd)
+    return mj_acceleration(p, q, v, applied, t, w, qdd, t)
 
 
 @jit

@@ -61,6 +61,7 @@ from adcc.engines.plant_laws import (
     apply_actuator_limits,
     compute_loads,
     drags,
+    next_change,
     observe_at_pose,
     payload_slot,
     plant_params,
@@ -168,6 +169,7 @@ def pin_acceleration(
     t: float,
     w: np.ndarray,
     qdd: np.ndarray,
+    tm: float,
 ) -> int:
     """q̈ of (2.1) at (q, q̇) under τ: contact force on the tool, disturbance, friction, ABA.
 
@@ -175,15 +177,17 @@ def pin_acceleration(
         p: Engine parameters.
         q, v: Joint positions [rad] and velocities [rad/s] (n,).
         tau: Actuator torque (n,) [N·m].
-        t: Time [s] (the disturbance's sine, the payload changes).
+        t: Time [s] (the disturbance's sine).
         w: Engine workspace.
         qdd: Output (n,) [rad/s²].
+        tm: The time [s] whose arm (payload) acts: the step's, so that a step's stages see
+            one arm (steps are cut at the changes: :func:`engine_step`).
 
     Returns:
         0, or the dynamics' nonzero code (a Pinocchio call failed).
     """
     n = int(p[0])
-    h = payload_slot(p, t)
+    h = payload_slot(p, tm)
     pos = view(w, 0, 3)
     f = view(w, 12 + 6 * n, 15 + 6 * n)
     xc = view(w, 15 + 6 * n, 17 + 6 * n)
@@ -208,7 +212,8 @@ def engine_step(
     """Integrate the plant over n_sub steps of h under the held τ; 0, or 8 (Pinocchio failed).
 
     Each step of h is split into m = ⌈h λ_f⌉ equal steps where the friction is stiff (module
-    docstring); m = 1 without friction.
+    docstring); m = 1 without friction. A step is cut where a payload changes
+    (:func:`adcc.engines.plant_laws.next_change`): every stage of a piece sees one arm.
     """
     n = int(p[0])
     iw = view(w, _integrator_at(n), w.size)
@@ -221,19 +226,33 @@ def engine_step(
     m = step_split(p, h, view(w, 12 + 6 * n, 15 + 6 * n))  # (the last contact force)
     h = h / m
     for k in range(n_sub * m):
-        tk = t + k * h
-        if method != EULER:
-            for stage in range(stage_count(method)):
-                dt = rk_point(method, stage, h, q, v, iw)
-                qs, vs = stage_point(iw, n)
-                if pin_acceleration(p, qs, vs, tau, tk + dt, w, rk4_slot(stage, iw, n)) != 0:
-                    return 8
-            rk_finish(method, h, q, v, iw)
-        else:
-            a = rk4_slot(0, iw, n)
-            if pin_acceleration(p, q, v, tau, tk, w, a) != 0:
+        a = t + k * h
+        end = a + h
+        while True:  # the step's pieces between payload changes, each with one arm
+            b = next_change(p, a, end)
+            if _piece(p, q, v, tau, w, iw, method, a, b - a, 0.5 * (a + b), n) != 0:
                 return 8
-            euler_finish(h, q, v, a)
+            if b >= end:
+                break
+            a = b
+    return 0
+
+
+@inline
+def _piece(p, q, v, tau, w, iw, method, a, h, tm, n):
+    """One step of h [s] from a [s] with the arm of tm; 0, or 8 (Pinocchio failed)."""
+    if method != EULER:
+        for stage in range(stage_count(method)):
+            dt = rk_point(method, stage, h, q, v, iw)
+            qs, vs = stage_point(iw, n)
+            if pin_acceleration(p, qs, vs, tau, a + dt, w, rk4_slot(stage, iw, n), tm) != 0:
+                return 8
+        rk_finish(method, h, q, v, iw)
+    else:
+        acc = rk4_slot(0, iw, n)
+        if pin_acceleration(p, q, v, tau, a, w, acc, tm) != 0:
+            return 8
+        euler_finish(h, q, v, acc)
     return 0
 
 
@@ -322,7 +341,7 @@ def pin_engine_acceleration(
     n = int(p[0])
     applied = w[17 + 7 * n : 17 + 8 * n]
     apply_actuator_limits(p, tau, applied, 0.0, applied)
-    return pin_acceleration(p, q, v, applied, t, w, qdd)
+    return pin_acceleration(p, q, v, applied, t, w, qdd, t)
 
 
 @jit

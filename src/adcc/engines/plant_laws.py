@@ -9,7 +9,8 @@ pose); the laws around them are here, compiled once, and both engines call them:
 * :func:`compute_loads`: τ + d(t, q, q̇) + τ_f(q̇), the joint torque besides the contact;
 * :func:`observe_at_pose`: the true Observation from the state and the tool position
   (:func:`observe_with_force`: with an engine's own contact force);
-* :func:`payload_slot`: which of the arm's models acts at time t (the payload changes).
+* :func:`payload_slot`: which of the arm's models acts at time t (the payload changes), and
+  :func:`next_change`: where a step is cut so that each piece has one model.
 
 Parameters ``p`` of an engine (the layout both share)::
 
@@ -135,6 +136,20 @@ def payload_slot(p: np.ndarray, t: float) -> int:
         if t >= p[k0 + 1 + k]:
             h = float_bits(p[k0 + 1 + count + k])
     return h
+
+
+@inline
+def next_change(p: np.ndarray, a: float, b: float) -> float:
+    """The first payload change strictly inside (a, b) [s], else b: where a step is cut so that
+    no piece straddles a change of the arm (a change within 1e-9 (b − a) of an end is at it)."""
+    n = int(p[0])
+    k0 = tail_at(n)
+    eps = 1e-9 * (b - a)
+    for k in range(int(p[k0])):
+        tc = p[k0 + 1 + k]
+        if a + eps < tc < b - eps:
+            return tc
+    return b
 
 
 @inline
