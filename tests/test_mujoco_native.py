@@ -196,9 +196,9 @@ def test_native_friction_closed_loop_presses_harder_as_the_cone_predicts():
 def test_native_friction_splits_the_step_where_its_damping_is_stiff():
     """With v_s = 0.1 mm/s (b_t = μ f_ref / v_s = 3e4 N·s/m) the native friction's viscous
     regime is stiff for RK4 at 1 ms; the engine splits the step by its rule (c_t f_ref h > 1),
-    and the tool, pressed at rest and nudged along the surface, comes to rest: finite and
-    slower than 1 mm/s after 0.3 s (unsplit, the step's amplification grows it without
-    bound)."""
+    and the tool, pressed at rest and nudged along the surface, comes to rest: slower than
+    10 µm/s after 0.3 s (measured 1e-6 m/s; unsplit, RK4 is unstable in the viscous band and
+    the tool chatters at 1–2e-4 m/s, bounded by the cone)."""
     robot = load_robot("ur5", payload=0.5)
     surface = Plane([0.45, 0.1, 0.40], [0.0, 0.0, 1.0])
     friction = ToolFrictionSpec(mu=0.3, smoothing_velocity=1e-4)
@@ -212,7 +212,7 @@ def test_native_friction_splits_the_step_where_its_damping_is_stiff():
         engine.step(tau, 1, 1e-3, k * 1e-3)
     v = jp @ engine.qdot
     assert np.isfinite(engine.state).all()
-    assert np.linalg.norm(v[:2]) < 1e-3
+    assert np.linalg.norm(v[:2]) < 1e-5
 
 
 def _scenario(**surface):
