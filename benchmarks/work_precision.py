@@ -11,12 +11,14 @@ loop (the run's duration over its wall time, after a warm-up run of the case).
 
 Writes the block ``work-precision`` of docs/engines.md and docs/figures/work-precision.png.
 
-Usage: python benchmarks/work_precision.py [--quick]   (--quick: RK4 and Euler only)
+Usage: python benchmarks/work_precision.py [--quick] [--figure-only]
+  (--quick: RK4 and Euler only; --figure-only: redraw the figure from runs/work-precision.json)
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
 import numpy as np
@@ -97,10 +99,13 @@ def table(rows: list[dict]) -> str:
 
 
 def figure(rows: list[dict]) -> None:
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+
     from adcc.plots import new_figure, save_figure
 
-    fig = new_figure((11.0, 6.5))
+    fig = new_figure((11.0, 7.5))
     axes = fig.subplots(2, 3, sharex=False)
+    fig.subplots_adjust(hspace=0.45, wspace=0.32)
     styles = {"rk4": "o", "rk3": "s", "heun": "^", "euler": "v", "mujoco_rk4": "D",
               "mujoco_euler": "x"}  # fmt: skip
     for ax, case in zip(axes.flat, CASES, strict=True):
@@ -119,6 +124,9 @@ def figure(rows: list[dict]) -> None:
         ax.set_xlabel("real-time factor [-]", fontsize=8)
         ax.set_ylabel("rms |Δf_n| [N]", fontsize=8)
         ax.tick_params(labelsize=7)
+        ax.xaxis.set_major_locator(FixedLocator([20, 50, 100, 200, 400]))
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
     axes.flat[0].legend(fontsize=6, ncol=2)
     save_figure(fig, FIGURE)
 
@@ -126,9 +134,15 @@ def figure(rows: list[dict]) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="RK4 and Euler only (a quick look)")
+    ap.add_argument("--figure-only", action="store_true", help="redraw from the last rows")
     args = ap.parse_args(argv)
+    if args.figure_only:
+        figure(json.loads((ROOT / "runs" / "work-precision.json").read_text()))
+        return 0
     rows = measure(args.quick)
     write_block(PAGE, "work-precision", table(rows))
+    (ROOT / "runs").mkdir(exist_ok=True)
+    (ROOT / "runs" / "work-precision.json").write_text(json.dumps(rows, indent=1))
     figure(rows)
     return 0
 
