@@ -84,9 +84,9 @@ from adcc.engines.plant_laws import (
     int_as_float,
     next_change,
     observe_at_pose,
-    observe_with_force,
     payload_slot,
     plant_params,
+    set_observed_force,
     tool_contact,
 )
 from adcc.engines.plant_laws import split as step_split
@@ -270,22 +270,26 @@ def _mujoco_step(p, x, w, applied, t, h, n):
 
 @inline
 def _piece(p, x, w, applied, iw, method, a, h, n):
-    """One step of h [s] from a [s], the arm of its middle (ENGINE_STEP's stages)."""
+    """One step of h [s] from a [s], the arm of its middle (ENGINE_STEP's stages; one call of
+    :func:`mj_acceleration` for adcc's methods: its code is inlined once)."""
     q = view(x, 0, n)
     v = view(x, n, 2 * n)
-    tm = a + 0.5 * h
     if method >= MUJOCO:
         _mujoco_step(p, x, w, applied, a, h, n)
-    elif method != EULER:
-        for stage in range(stage_count(method)):
+        return
+    tm = a + 0.5 * h
+    euler = method == EULER
+    for stage in range(1 if euler else stage_count(method)):
+        if euler:
+            dt, qs, vs = 0.0, q, v
+        else:
             dt = rk_point(method, stage, h, q, v, iw)
             qs, vs = stage_point(iw, n)
-            mj_acceleration(p, qs, vs, applied, a + dt, w, rk4_slot(stage, iw, n), tm)
-        rk_finish(method, h, q, v, iw)
+        mj_acceleration(p, qs, vs, applied, a + dt, w, rk4_slot(stage, iw, n), tm)
+    if euler:
+        euler_finish(h, q, v, rk4_slot(0, iw, n))
     else:
-        acc = rk4_slot(0, iw, n)
-        mj_acceleration(p, q, v, applied, a, w, acc, tm)
-        euler_finish(h, q, v, acc)
+        rk_finish(method, h, q, v, iw)
 
 
 @kernel(ENGINE_STEP, before=load_library)
@@ -323,22 +327,23 @@ def mj_engine_observe(p: np.ndarray, x: np.ndarray, w: np.ndarray, t: float,
     ``cfrc_ext``, under the torque applied over the last period)."""
     n = int(p[0])
     b = _arm(p, t)
-    if _native(p):
-        _native_loads(p, b, view(x, 0, n), view(x, n, 2 * n), view(x, 2 * n, 3 * n), t, w, n)
-        mj_rne_post_constraint(pointer(float_bits(p[b + M])), pointer(float_bits(p[b + DATA])))
-        force = view(array_at(float_bits(p[b + CFRC]), 6), 3, 6)
-        observe_with_force(p, x, t, array_at(float_bits(p[b + TOOL]), 3), force, obs)
-        return 0
     m = pointer(float_bits(p[b + M]))
     d = pointer(float_bits(p[b + DATA]))
-    _set_state(p, b, view(x, 0, n), view(x, n, 2 * n), n)
-    mj_kinematics(m, d)
-    vel = view(w, 11 + 4 * n, 14 + 4 * n)
-    if drags(p):
-        mj_com_pos(m, d)
-        mj_com_vel(m, d)
-        vel = _site_velocity(p, b, m, d, w, n)
+    native = _native(p)
+    vel = view(w, 11 + 4 * n, 14 + 4 * n)  # (zero: read only with the law's friction)
+    if native:
+        _native_loads(p, b, view(x, 0, n), view(x, n, 2 * n), view(x, 2 * n, 3 * n), t, w, n)
+        mj_rne_post_constraint(m, d)
+    else:
+        _set_state(p, b, view(x, 0, n), view(x, n, 2 * n), n)
+        mj_kinematics(m, d)
+        if drags(p):
+            mj_com_pos(m, d)
+            mj_com_vel(m, d)
+            vel = _site_velocity(p, b, m, d, w, n)
     observe_at_pose(p, x, t, array_at(float_bits(p[b + TOOL]), 3), vel, obs)
+    if native:
+        set_observed_force(p, view(array_at(float_bits(p[b + CFRC]), 6), 3, 6), obs)
     return 0
 
 

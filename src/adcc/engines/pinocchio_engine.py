@@ -240,19 +240,21 @@ def engine_step(
 
 @inline
 def _piece(p, q, v, tau, w, iw, method, a, h, tm, n):
-    """One step of h [s] from a [s] with the arm of tm; 0, or 8 (Pinocchio failed)."""
-    if method != EULER:
-        for stage in range(stage_count(method)):
+    """One step of h [s] from a [s] with the arm of tm; 0, or 8 (Pinocchio failed). One call
+    of :func:`pin_acceleration` for every method (its code is inlined once)."""
+    euler = method == EULER
+    for stage in range(1 if euler else stage_count(method)):
+        if euler:
+            dt, qs, vs = 0.0, q, v
+        else:
             dt = rk_point(method, stage, h, q, v, iw)
             qs, vs = stage_point(iw, n)
-            if pin_acceleration(p, qs, vs, tau, a + dt, w, rk4_slot(stage, iw, n), tm) != 0:
-                return 8
-        rk_finish(method, h, q, v, iw)
-    else:
-        acc = rk4_slot(0, iw, n)
-        if pin_acceleration(p, q, v, tau, a, w, acc, tm) != 0:
+        if pin_acceleration(p, qs, vs, tau, a + dt, w, rk4_slot(stage, iw, n), tm) != 0:
             return 8
-        euler_finish(h, q, v, acc)
+    if euler:
+        euler_finish(h, q, v, rk4_slot(0, iw, n))
+    else:
+        rk_finish(method, h, q, v, iw)
     return 0
 
 

@@ -8,7 +8,7 @@ pose); the laws around them are here, compiled once, and both engines call them:
 * :func:`apply_actuator_limits`: the torque a drive applies for a command;
 * :func:`compute_loads`: τ + d(t, q, q̇) + τ_f(q̇), the joint torque besides the contact;
 * :func:`observe_at_pose`: the true Observation from the state and the tool position
-  (:func:`observe_with_force`: with an engine's own contact force);
+  (:func:`set_observed_force`: then an engine's own contact force in it);
 * :func:`payload_slot`: which of the arm's models acts at time t (the payload changes), and
   :func:`next_change`: where a step is cut so that each piece has one model.
 
@@ -230,12 +230,10 @@ def observe_at_pose(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray, vel
 
 
 @inline
-def observe_with_force(p: np.ndarray, x: np.ndarray, t: float, pos: np.ndarray,
-                       force: np.ndarray, obs: np.ndarray) -> None:  # fmt: skip
-    """The true Observation as :func:`observe_at_pose`, the contact force ``force`` (3) [N]
-    given (an engine's own contact: MuJoCo's native); f_n = max(0, force · n_out), its part
-    along the surface's outward normal at the contact point."""
-    _observe_geometry(p, x, t, pos, obs)
+def set_observed_force(p: np.ndarray, force: np.ndarray, obs: np.ndarray) -> None:
+    """The Observation's contact force ← ``force`` (3) [N] (an engine's own contact: MuJoCo's
+    native), after :func:`observe_at_pose`; f_n = max(0, force · n_out), its part along the
+    surface's outward normal at the contact point."""
     n = int(p[0])
     f = view(obs, obs_force(n), obs_force(n) + 3)
     frame = view(obs, obs_frame(n), obs_frame(n) + 9)
