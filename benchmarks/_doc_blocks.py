@@ -39,6 +39,22 @@ def write_block(path: Path, key: str, text: str) -> None:
     path.write_text(pattern.sub(lambda m: m.group(1) + body + m.group(3), old), encoding="utf-8")
 
 
+def check_or_write(path: Path, key: str, text: str, check: bool) -> int:
+    """``check``: print the lines of block ``key`` that differ from ``text`` and return how
+    many; else write ``text`` into the block, print it and return 0."""
+    if not check:
+        write_block(path, key, text)
+        print(text)
+        return 0
+    bad = 0
+    old = read_block(path, key)
+    for a, b in zip(old.splitlines(), text.splitlines(), strict=False):
+        if a != b:
+            bad += 1
+            print(f"{key}:\n  page: {a}\n  now:  {b}")
+    return bad
+
+
 def measured_on() -> str:
     """``commit <short hash> on <CPU model>, <n> cores`` (for the timing tables' captions)."""
     try:

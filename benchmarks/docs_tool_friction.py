@@ -18,7 +18,7 @@ import math
 import sys
 
 import numpy as np
-from _doc_blocks import ROOT, read_block, write_block
+from _doc_blocks import ROOT, check_or_write
 
 from adcc.compare import run_comparison
 from adcc.controllers import CONTROLLERS
@@ -76,17 +76,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     bad = 0
     for arm in ARMS:
-        text = table(arm)
-        key = f"tool-friction-{arm}"
-        if args.check:
-            old = read_block(PAGE, key)
-            for a, b in zip(old.splitlines(), text.splitlines(), strict=False):
-                if a != b:
-                    bad += 1
-                    print(f"{key}:\n  page: {a}\n  now:  {b}")
-        else:
-            write_block(PAGE, key, text)
-            print(text)
+        bad += check_or_write(PAGE, f"tool-friction-{arm}", table(arm), args.check)
     return 1 if bad else 0
 
 

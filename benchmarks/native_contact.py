@@ -26,7 +26,7 @@ import argparse
 import sys
 
 import numpy as np
-from _doc_blocks import ROOT, read_block, write_block
+from _doc_blocks import ROOT, check_or_write
 
 from adcc.exceptions import ConfigError
 from adcc.run import run_setup
@@ -127,16 +127,7 @@ def main(argv=None) -> int:
               ("mujoco-integrators", integrators))  # fmt: skip
     ap_only = [b for b in blocks if not args.only or b[0] == args.only]
     for key, make in ap_only:
-        text = make()
-        if args.check:
-            old = read_block(PAGE, key)
-            for a, b in zip(old.splitlines(), text.splitlines(), strict=False):
-                if a != b:
-                    bad += 1
-                    print(f"{key}:\n  page: {a}\n  now:  {b}")
-        else:
-            write_block(PAGE, key, text)
-            print(text)
+        bad += check_or_write(PAGE, key, make(), args.check)
     return 1 if bad else 0
 
 
